@@ -1,0 +1,118 @@
+"""Rotor terms of a rigid rotor on the tube tip: G, dM(t), dG(t); and the glider's periodic system.
+
+Derivation (small tilt, constant spin)
+--------------------------------------
+The rotor spins at constant omega about the tube axis x; its principal axes are
+(x; eta, zeta) with inertias (J_e; J1, J2), eta at angle psi(t) = omega t + psi_0
+from y. Let theta = (theta_y, theta_z) be the small tilt of the spin axis (rotation
+vector components about the fixed y and z axes). The body's rotation is
+R = R_tilt(theta) R_x(psi), its angular velocity omega_abs = theta' + omega (e_x + theta x e_x).
+With J_s(t) = R_x J_body R_x^T (spin only), the world inertia is, to first order,
+J_w = J_s + [theta]x J_s - J_s [theta]x, and J_s e_x = J_e e_x. The angular momentum
+about the centre of mass is, to first order in theta,
+
+    H = J_w omega_abs = J_e omega e_x + J_tt(t) theta' + J_e omega (theta x e_x)|_(y,z),
+
+(the two terms omega J_s (theta x e_x) cancel), where J_tt(t) is the 2x2 tilt block
+of J_s:  J_tt = J_m I + dJ [[-cos 2psi, -sin 2psi], [-sin 2psi, cos 2psi]],
+J_m = (J1+J2)/2, dJ = (J2-J1)/2. Since theta x e_x = (0, theta_z, -theta_y), the tilt
+moment equation M = dH/dt reads
+
+    J_tt(t) theta'' + ( J_tt'(t) + J_e omega [[0, 1], [-1, 0]] ) theta' = M_tilt.
+
+The beam slopes are s = (v', w') with theta_y = -w', theta_z = v'; the map theta = T s,
+T = [[0, -1], [1, 0]], commutes with rotations and swaps the principal axes, so in
+beam coordinates
+
+    J_m I + dM(t),  dM(t) = dJ [[ cos 2psi,  sin 2psi], [ sin 2psi, -cos 2psi]],
+    G  = J_e omega [[0, 1], [-1, 0]]             (skew: forward whirl stiffens),
+    dG(t) = dM'(t) = 2 omega dJ [[-sin 2psi,  cos 2psi], [ cos 2psi,  sin 2psi]].
+
+dG is symmetric, dM traceless; both have period T_P = pi / omega, Omega_P = 2 omega.
+With E = exp(i(Omega_P t + 2 psi_0)) the Fourier coefficients (k = 1) are
+
+    dM_1 = dJ/2 e^{2 i psi_0} [[1, -i], [-i, -1]],   dG_1 = i Omega_P dM_1.
+
+The rotor mass acts on the tip displacements (v, w) and J_m on the tip slopes; both
+are already in :func:`linear_models.fem.structure_matrices`. The printed paper
+equations lost their signs; the signs here are fixed by this derivation and checked
+in the tests against the rotating-frame solution
+(:mod:`linear_models.rotating_frame`) and, independently, by the multibody model.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from physical_description import Description
+
+from .fem import StructureMatrices, structure_matrices
+from .periodic import PeriodicSystem
+
+__all__ = ["RotorTerms", "rotor_terms", "glider_system", "speed_rad_s"]
+
+
+def speed_rad_s(speed_rpm: float) -> float:
+    """Rotor speed omega in rad/s from rpm."""
+    return float(speed_rpm) * 2.0 * np.pi / 60.0
+
+
+@dataclass(frozen=True)
+class RotorTerms:
+    """Rotor contributions on the tip-slope block (v', w') of the full DOF vector.
+
+    Attributes
+    ----------
+    gyroscopic : G, (n, n) real skew, J_e omega on the slope pair.
+    mass_1 : dM_1, (n, n) complex, first Fourier coefficient of dM(t) in Omega_P.
+    damping_1 : dG_1 = i Omega_P dM_1.
+    parameter_frequency : Omega_P = 2 omega, rad/s.
+    """
+
+    gyroscopic: np.ndarray
+    mass_1: np.ndarray
+    damping_1: np.ndarray
+    parameter_frequency: float
+
+
+def rotor_terms(desc: Description, omega_rad_s: float, n_dof: int, tip_slopes: tuple[int, int],
+                rotor_angle_rad: float = 0.0) -> RotorTerms:
+    """G, dM_1, dG_1 of the rotor for spin speed ``omega_rad_s`` (> 0), rotor angle psi_0 at t = 0."""
+    if not np.isfinite(omega_rad_s) or omega_rad_s <= 0.0:
+        raise ValueError(f"speed = {omega_rad_s!r} rad/s: must be > 0")
+    je = desc.rotor.polar_inertia_kg_m2
+    dj = desc.rotor.inertia_asymmetry_kg_m2
+    i, j = tip_slopes
+    idx = np.ix_([i, j], [i, j])
+    g = np.zeros((n_dof, n_dof))
+    g[idx] = je * omega_rad_s * np.array([[0.0, 1.0], [-1.0, 0.0]])
+    om_p = 2.0 * omega_rad_s
+    dm1 = np.zeros((n_dof, n_dof), dtype=complex)
+    dm1[idx] = 0.5 * dj * np.exp(2j * rotor_angle_rad) * np.array([[1.0, -1j], [-1j, -1.0]])
+    return RotorTerms(gyroscopic=g, mass_1=dm1, damping_1=1j * om_p * dm1, parameter_frequency=om_p)
+
+
+def glider_system(desc: Description, speed_rpm: float, *, rotor_angle_rad: float = 0.0,
+                  structure: StructureMatrices | None = None) -> PeriodicSystem:
+    """(M + dM(t)) y'' + (B + G + dG(t)) y' + K y = 0 as a :class:`PeriodicSystem`.
+
+    Parameters
+    ----------
+    desc : physical description.
+    speed_rpm : rotor speed, rpm (> 0).
+    rotor_angle_rad : rotor angle psi_0 at t = 0 (the exponents do not depend on it).
+    structure : precomputed :func:`structure_matrices` of ``desc`` (to save work in sweeps).
+    """
+    if not np.isfinite(speed_rpm) or speed_rpm <= 0.0:
+        raise ValueError(f"speed_rpm = {speed_rpm!r}: must be > 0")
+    s = structure if structure is not None else structure_matrices(desc)
+    om = speed_rad_s(speed_rpm)
+    r = rotor_terms(desc, om, s.mass.shape[0], s.dofs.tip_slopes, rotor_angle_rad)
+    return PeriodicSystem(
+        r.parameter_frequency,
+        mass={0: s.mass, 1: r.mass_1},
+        damping={0: s.damping + r.gyroscopic, 1: r.damping_1},
+        stiffness={0: s.stiffness},
+    )
