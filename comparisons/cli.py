@@ -1,0 +1,382 @@
+"""The ``rotorstab`` command line.
+
+``main(argv) -> int``; exit codes: 0 ok, 1 regression or instability found where asked
+(``--fail-on-unstable``, ``validate``, ``regress``), 2 bad input (one line on stderr, no
+traceback). ``--json`` prints exactly one JSON object on stdout; figures go to ``--out DIR``.
+"""
+
+from __future__ import annotations
+
+import os
+
+# One BLAS thread per process: the matrices are small and 2-core machines oversubscribe
+# badly (measured up to 100x slower). Must be set before numpy is imported.
+for _v in ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS"):
+    os.environ.setdefault(_v, "1")
+os.environ.setdefault("MPLBACKEND", "Agg")
+
+import argparse  # noqa: E402
+import json  # noqa: E402
+import math  # noqa: E402
+import sys  # noqa: E402
+import warnings  # noqa: E402
+from pathlib import Path  # noqa: E402
+from typing import Any, Sequence  # noqa: E402
+
+import numpy as np  # noqa: E402
+
+from physical_description import (  # noqa: E402
+    Description,
+    DescriptionError,
+    default_description,
+    default_toml_text,
+    dumps_description,
+    load_description,
+)
+
+_OWN_PACKAGES = {"physical_description", "linear_models", "mbs_models", "comparisons"}
+
+
+class UsageError(ValueError):
+    """Bad command-line value (names the option and value)."""
+
+
+# -- helpers --------------------------------------------------------------------------
+def _floats(text: str, option: str) -> list[float]:
+    try:
+        vals = [float(x) for x in text.split(",") if x.strip()]
+    except ValueError as exc:
+        raise UsageError(f"{option} = {text!r}: expected comma-separated numbers") from exc
+    if not vals or not all(math.isfinite(v) for v in vals):
+        raise UsageError(f"{option} = {text!r}: expected finite comma-separated numbers")
+    return vals
+
+
+def parse_speeds(text: str, option: str = "--speeds-rpm") -> np.ndarray:
+    """'lo:hi:n' (n equally spaced, ends included) or a comma list, rpm."""
+    if ":" in text:
+        parts = text.split(":")
+        if len(parts) != 3:
+            raise UsageError(f"{option} = {text!r}: expected LO:HI:N")
+        try:
+            lo, hi, n = float(parts[0]), float(parts[1]), int(parts[2])
+        except ValueError as exc:
+            raise UsageError(f"{option} = {text!r}: expected LO:HI:N with N an integer") from exc
+        if n < 1 or not (math.isfinite(lo) and math.isfinite(hi)) or hi < lo:
+            raise UsageError(f"{option} = {text!r}: need N >= 1 and LO <= HI")
+        sp = np.linspace(lo, hi, n)
+    else:
+        sp = np.array(_floats(text, option))
+    return sp
+
+
+def _positive_speeds(sp: np.ndarray, option: str) -> np.ndarray:
+    if np.any(sp <= 0):
+        raise UsageError(f"{option}: speed {float(sp[sp <= 0][0])!r} rpm must be > 0")
+    return sp
+
+
+def _load(args: argparse.Namespace) -> Description:
+    return load_description(args.config) if getattr(args, "config", None) else default_description()
+
+
+def _cplx(a) -> list[list[float]]:
+    return [[float(np.real(z)), float(np.imag(z))] for z in np.asarray(a).ravel()]
+
+
+def _emit(args: argparse.Namespace, payload: dict, text: str) -> None:
+    if getattr(args, "json", False):
+        sys.stdout.write(json.dumps(payload, allow_nan=False, default=_json_default) + "\n")
+    else:
+        sys.stdout.write(text.rstrip("\n") + "\n")
+
+
+def _json_default(o: Any):
+    if isinstance(o, (np.floating, np.integer)):
+        return o.item()
+    if isinstance(o, np.ndarray):
+        return o.tolist()
+    if isinstance(o, np.bool_):
+        return bool(o)
+    raise TypeError(f"not JSON serialisable: {type(o).__name__}")
+
+
+def _save_figures(args: argparse.Namespace, figures: dict) -> list[Path]:
+    if not getattr(args, "out", None):
+        return []
+    from .report import save_figures
+
+    return save_figures(figures, Path(args.out) / "figures")
+
+
+def _progress(label: str):
+    if not sys.stderr.isatty() and os.environ.get("ROTORSTAB_PROGRESS") != "1":
+        return None
+
+    def cb(done: int, total: int) -> None:
+        width = 30
+        k = int(width * done / max(total, 1))
+        sys.stderr.write(f"\r{label} [{'#' * k}{'.' * (width - k)}] {done}/{total}")
+        if done >= total:
+            sys.stderr.write("\n")
+        sys.stderr.flush()
+
+    return cb
+
+
+# -- subcommands ----------------------------------------------------------------------
+def cmd_init(args: argparse.Namespace) -> int:
+    p = Path(args.path)
+    if p.exists() and not args.force:
+        raise UsageError(f"PATH = {str(p)!r}: exists (use --force to overwrite)")
+    p.parent.mkdir(parents=True, exist_ok=True)
+    p.write_text(default_toml_text(), encoding="utf-8")
+    _emit(args, {"written": str(p)}, f"wrote {p}")
+    return 0
+
+
+def cmd_model(args: argparse.Namespace) -> int:
+    from linear_models.fem import modes_at_rest
+
+    d = _load(args)
+    m = modes_at_rest(d)
+    payload: dict[str, Any] = {
+        "dof": int(len(m.natural_frequencies_hz)),
+        "natural_frequencies_hz": m.natural_frequencies_hz.tolist(),
+        "planes": [("horizontal", "vertical")[p] for p in m.planes],
+    }
+    lines = [f"DOF: {payload['dof']}", "natural frequencies at rest (rotor locked, dJ = 0):"]
+    for i, (f, pl) in enumerate(zip(m.natural_frequencies_hz, payload["planes"])):
+        lines.append(f"  mode {i + 1:2d}: {f:10.4f} Hz  ({pl})")
+    if not args.no_convergence:
+        from linear_models.convergence import mesh_convergence
+
+        conv = mesh_convergence(d)
+        payload["convergence"] = conv.to_dict()
+        lines.append("")
+        lines.append(conv.to_text() if hasattr(conv, "to_text") else json.dumps(conv.to_dict(), indent=1))
+    _emit(args, payload, "\n".join(lines))
+    return 0
+
+
+def cmd_calibrate(args: argparse.Namespace) -> int:
+    from linear_models.calibration import calibrate
+
+    d = _load(args)
+    r = calibrate(d, args.parameter, args.target_hz, mode=args.mode)
+    out = Path(args.output)
+    header = (
+        f"rotorstab calibrate: {args.parameter} chosen so that mode {args.mode + 1} is at "
+        f"{args.target_hz} Hz (achieved {r.achieved_frequency_hz:.9g} Hz)"
+    )
+    out.parent.mkdir(parents=True, exist_ok=True)
+    out.write_text(dumps_description(r.description, header=header), encoding="utf-8")
+    payload = r.to_dict()
+    payload["written"] = str(out)
+    _emit(args, payload, f"{header}\nwrote {out}")
+    return 0
+
+
+def cmd_stability(args: argparse.Namespace) -> int:
+    from linear_models.rotor import glider_system
+
+    if not (math.isfinite(args.speed_rpm) and args.speed_rpm > 0):
+        raise UsageError(f"--speed-rpm = {args.speed_rpm!r}: must be > 0")
+    d = _load(args)
+    if args.damping_ratio is not None:
+        d = d.with_damping_ratio(args.damping_ratio)
+    if args.asymmetry_factor is not None:
+        d = d.with_asymmetry_factor(args.asymmetry_factor)
+    sys_ = glider_system(d, args.speed_rpm)
+    if args.method == "floquet":
+        from linear_models.floquet import floquet
+
+        r = floquet(sys_)
+        mult = np.asarray(r.multipliers)
+    else:
+        from linear_models.hill import hill
+
+        r = hill(sys_, harmonics=args.harmonics)
+        mult = np.exp(np.asarray(r.exponents) * sys_.period_s)
+    exps = np.asarray(r.exponents)
+    order = np.argsort(-exps.real)
+    payload = {
+        "speed_rpm": float(args.speed_rpm),
+        "method": args.method,
+        "harmonics": args.harmonics if args.method == "hill" else None,
+        "damping_ratio": d.damping.modal_damping_ratio,
+        "asymmetry_kg_m2": d.rotor.inertia_asymmetry_kg_m2,
+        "exponents": _cplx(exps[order]),
+        "multipliers": _cplx(mult[np.argsort(-np.abs(mult))]),
+        "max_real_exponent": float(r.max_real_exponent),
+        "max_multiplier_modulus": float(np.max(np.abs(mult))),
+        "stable": bool(r.max_real_exponent <= 0.0),
+    }
+    text = [
+        f"{args.method} at {args.speed_rpm:g} rpm: max Re rho = {payload['max_real_exponent']:.6g} 1/s, "
+        f"max |mu| = {payload['max_multiplier_modulus']:.9f} -> {'stable' if payload['stable'] else 'UNSTABLE'}"
+    ]
+    figs = {}
+    if args.out:
+        from .plotting import plot_multipliers
+
+        figs[f"multipliers_{args.speed_rpm:g}rpm"] = plot_multipliers(payload)
+        _save_figures(args, figs)
+    _emit(args, payload, "\n".join(text))
+    return 1 if (args.fail_on_unstable and not payload["stable"]) else 0
+
+
+def cmd_map(args: argparse.Namespace) -> int:
+    from linear_models.stability_map import stability_map
+
+    d = _load(args)
+    zs = _floats(args.damping_ratios, "--damping-ratios")
+    fs = _floats(args.asymmetry_factors, "--asymmetry-factors")
+    sp = _positive_speeds(parse_speeds(args.speeds_rpm), "--speeds-rpm")
+    m = stability_map(d, zs, fs, sp, method=args.method, harmonics=args.harmonics,
+                      progress=_progress("map"))
+    payload = m.to_dict()
+    lines = [f"stability map ({args.method}), {len(zs)} x {len(fs)} x {len(sp)} points"]
+    any_unstable = False
+    for iz, z in enumerate(zs):
+        for ia, f in enumerate(fs):
+            b = m.unstable_bands_rpm[iz][ia]
+            any_unstable |= bool(b)
+            bs = ", ".join(f"{lo:.2f}-{hi:.2f}" for lo, hi in b) or "none"
+            lines.append(f"  zeta = {z:.3g}, f_dJ = {f:g}: unstable bands [rpm]: {bs}")
+    for fl in m.failures:
+        lines.append(f"  failed point zeta={fl.damping_ratio}, f_dJ={fl.asymmetry_factor}, "
+                     f"{fl.speed_rpm} rpm: {fl.message}")
+    if args.out:
+        from .plotting import plot_stability_map
+
+        _save_figures(args, {"stability_map": plot_stability_map(payload)})
+        _write_json(Path(args.out) / "map.json", payload)
+    _emit(args, payload, "\n".join(lines))
+    return 1 if (args.fail_on_unstable and any_unstable) else 0
+
+
+def cmd_campbell(args: argparse.Namespace) -> int:
+    from linear_models.campbell import campbell
+
+    d = _load(args)
+    sp = parse_speeds(args.speeds_rpm)
+    if np.any(sp < 0):
+        raise UsageError(f"--speeds-rpm: speed {float(sp[sp < 0][0])!r} rpm must be >= 0")
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        c = campbell(d, sp, n_modes=args.modes)
+    payload = c.to_dict()
+    payload["warnings"] = [str(w.message) for w in caught]
+    lines = ["critical speeds [rpm] (crossings with 1x and 2x running speed):"]
+    for i, cs in enumerate(payload["critical_speeds_rpm"]):
+        parts = [f"{k}: " + (", ".join(f"{x:.2f}" for x in v) or "-") for k, v in cs.items()]
+        lines.append(f"  mode {i + 1}: " + "; ".join(parts))
+    lines += [f"warning: {w}" for w in payload["warnings"]]
+    if args.out:
+        from .plotting import plot_campbell
+
+        _save_figures(args, {"campbell": plot_campbell(payload)})
+    _emit(args, payload, "\n".join(lines))
+    return 0
+
+
+def _write_json(path: Path, payload: dict) -> None:
+    """Write JSON atomically (temp file + rename) so an interrupted run leaves no half file."""
+    path.parent.mkdir(parents=True, exist_ok=True)
+    tmp = path.with_suffix(path.suffix + ".tmp")
+    tmp.write_text(json.dumps(payload, indent=1, allow_nan=False, default=_json_default), encoding="utf-8")
+    os.replace(tmp, path)
+
+
+# -- parser ---------------------------------------------------------------------------
+def build_parser() -> argparse.ArgumentParser:
+    p = argparse.ArgumentParser(
+        prog="rotorstab",
+        description="Parametric stability of a tube with a two-blade rotor: linear periodic "
+        "model (Floquet, Hill) validated against an Exudyn multibody model.",
+    )
+    sub = p.add_subparsers(dest="command", required=True, metavar="COMMAND")
+
+    def common(sp: argparse.ArgumentParser, out: bool = True) -> None:
+        sp.add_argument("--config", metavar="PATH", help="TOML description (default: embedded glider)")
+        sp.add_argument("--json", action="store_true", help="print one JSON object on stdout")
+        if out:
+            sp.add_argument("--out", metavar="DIR", help="write figures (and data) to DIR")
+
+    s = sub.add_parser("init", help="write the default description as a commented TOML file")
+    s.add_argument("path", metavar="PATH")
+    s.add_argument("--force", action="store_true", help="overwrite an existing file")
+    s.add_argument("--json", action="store_true")
+    s.set_defaults(func=cmd_init)
+
+    s = sub.add_parser("model", help="DOF count, natural frequencies at rest, mesh convergence")
+    common(s, out=False)
+    s.add_argument("--no-convergence", action="store_true", help="skip the mesh-convergence table")
+    s.set_defaults(func=cmd_model)
+
+    s = sub.add_parser("calibrate", help="solve for a parameter so a target frequency is met")
+    common(s, out=False)
+    s.add_argument("--parameter", default="wall_thickness_m",
+                   choices=["wall_thickness_m", "stiffness_factor_z", "stiffness_factor_y"])
+    s.add_argument("--target-hz", type=float, default=19.75, help="target natural frequency, Hz")
+    s.add_argument("--mode", type=int, default=0, help="mode index (0 = first)")
+    s.add_argument("--output", "-o", required=True, metavar="PATH", help="calibrated TOML to write")
+    s.set_defaults(func=cmd_calibrate)
+
+    s = sub.add_parser("stability", help="Floquet multipliers / Hill exponents at one speed")
+    common(s)
+    s.add_argument("--speed-rpm", type=float, required=True)
+    s.add_argument("--damping-ratio", type=float, help="override modal damping ratio (fraction)")
+    s.add_argument("--asymmetry-factor", type=float, help="scale dJ by this factor (f_dJ)")
+    s.add_argument("--method", choices=["floquet", "hill"], default="floquet")
+    s.add_argument("--harmonics", type=int, default=2, help="Hill truncation L")
+    s.add_argument("--fail-on-unstable", action="store_true", help="exit 1 if unstable")
+    s.set_defaults(func=cmd_stability)
+
+    s = sub.add_parser("map", help="stability map over damping x asymmetry x speed (Fig. 6)")
+    common(s)
+    s.add_argument("--damping-ratios", default="0.005,0.02,0.05")
+    s.add_argument("--asymmetry-factors", default="0.1,0.5,1,2")
+    s.add_argument("--speeds-rpm", default="300:2500:400")
+    s.add_argument("--method", choices=["hill", "floquet"], default="hill")
+    s.add_argument("--harmonics", type=int, default=2)
+    s.add_argument("--fail-on-unstable", action="store_true", help="exit 1 if any point is unstable")
+    s.set_defaults(func=cmd_map)
+
+    s = sub.add_parser("campbell", help="whirl frequencies over speed and critical speeds")
+    common(s)
+    s.add_argument("--speeds-rpm", default="0:2500:400")
+    s.add_argument("--modes", type=int, default=None, help="number of modes (default: all)")
+    s.set_defaults(func=cmd_campbell)
+
+    try:
+        from .validate_cli import add_validation_commands
+    except ImportError:  # pragma: no cover - multibody commands not installed yet
+        pass
+    else:
+        add_validation_commands(sub, common)
+    return p
+
+
+def _is_input_error(exc: BaseException) -> bool:
+    mod = type(exc).__module__.split(".")[0]
+    return isinstance(exc, (ValueError, OSError)) and (
+        mod in _OWN_PACKAGES or isinstance(exc, (DescriptionError, UsageError))
+    )
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    parser = build_parser()
+    args = parser.parse_args(argv)  # argparse itself exits 2 on bad syntax
+    try:
+        return int(args.func(args))
+    except Exception as exc:  # noqa: BLE001 - only our typed input errors are turned into exit 2
+        if _is_input_error(exc):
+            sys.stderr.write(f"rotorstab {args.command}: error: {exc}\n")
+            return 2
+        raise
+
+
+if __name__ == "__main__":  # pragma: no cover
+    sys.exit(main())

@@ -1,0 +1,237 @@
+"""Stability map over damping ratio x asymmetry factor x speed (the paper's Figure 6).
+
+For every (zeta, f_dJ, speed) the glider system is built with
+``desc.with_damping_ratio(zeta).with_asymmetry_factor(f_dJ)`` and its largest real
+exponent computed in one vectorised batch (Hill by default, or Floquet). Sign changes
+between neighbouring grid speeds are then refined with Brent's method on the same
+scalar function, so band edges are located to ``edge_tol_rpm`` rather than to the grid
+spacing. A point that fails (a singular system, a solver error) is recorded with its
+reason as NaN and the sweep goes on.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import Callable, Sequence
+
+import numpy as np
+from scipy import optimize
+
+from physical_description import Description
+
+from .fem import structure_matrices
+from .rotor import glider_system
+
+__all__ = ["StabilityMap", "PointFailure", "stability_map", "max_real_exponent_at", "unstable_bands", "MapError"]
+
+# Band edges are refined until the bracketing interval is below this (rpm); the issue
+# asks for better than 1 rpm.
+DEFAULT_EDGE_TOL_RPM = 0.05
+# Re rho above this counts as unstable when locating bands (1/s). Zero would let round-off
+# of a marginal point flip the verdict; both methods are accurate far below this.
+UNSTABLE_THRESHOLD_1_S = 1e-9
+
+
+class MapError(ValueError):
+    """Bad map arguments (empty grid, unknown method, non-positive speeds)."""
+
+
+@dataclass(frozen=True)
+class PointFailure:
+    """A map point that could not be computed."""
+
+    damping_ratio: float
+    asymmetry_factor: float
+    speed_rpm: float
+    message: str
+
+    def to_dict(self) -> dict:
+        return {
+            "damping_ratio": self.damping_ratio,
+            "asymmetry_factor": self.asymmetry_factor,
+            "speed_rpm": self.speed_rpm,
+            "message": self.message,
+        }
+
+
+@dataclass(frozen=True)
+class StabilityMap:
+    """Max Re rho on a (zeta, f_dJ, speed) grid and the unstable bands.
+
+    Attributes
+    ----------
+    speeds_rpm, damping_ratios, asymmetry_factors : the grid.
+    max_real_exponent : array [damping][asymmetry][speed], 1/s (NaN where failed).
+    unstable_bands_rpm : nested lists [damping][asymmetry] -> list of (lo, hi) rpm.
+        An edge at the grid's end means the band continues beyond it.
+    method, harmonics : how it was computed.
+    failures : points that failed, with reasons.
+    """
+
+    speeds_rpm: np.ndarray
+    damping_ratios: np.ndarray
+    asymmetry_factors: np.ndarray
+    max_real_exponent: np.ndarray
+    unstable_bands_rpm: tuple
+    method: str
+    harmonics: int | None
+    failures: tuple[PointFailure, ...] = field(default=())
+
+    def to_dict(self) -> dict:
+        mre = np.where(np.isfinite(self.max_real_exponent), self.max_real_exponent, np.nan)
+        return {
+            "method": self.method,
+            "harmonics": self.harmonics,
+            "speeds_rpm": self.speeds_rpm.tolist(),
+            "damping_ratios": self.damping_ratios.tolist(),
+            "asymmetry_factors": self.asymmetry_factors.tolist(),
+            "max_real_exponent": [[[None if np.isnan(x) else float(x) for x in row] for row in blk] for blk in mre],
+            "unstable_bands_rpm": [[[list(b) for b in bands] for bands in row] for row in self.unstable_bands_rpm],
+            "failures": [f.to_dict() for f in self.failures],
+        }
+
+
+def _batch_max_real(systems: list, method: str, harmonics: int) -> np.ndarray:
+    if method == "hill":
+        from .hill import hill_many
+
+        res = hill_many(systems, harmonics=harmonics)
+    elif method == "floquet":
+        from .floquet import floquet_many
+
+        res = floquet_many(systems)
+    else:
+        raise MapError(f"method = {method!r}: expected 'hill' or 'floquet'")
+    return np.array([r.max_real_exponent for r in res], dtype=float)
+
+
+def max_real_exponent_at(desc: Description, speed_rpm: float, method: str = "hill", harmonics: int = 2) -> float:
+    """Largest real exponent of the glider system at one speed, 1/s."""
+    return float(_batch_max_real([glider_system(desc, speed_rpm)], method, harmonics)[0])
+
+
+def unstable_bands(desc: Description, speeds_rpm: np.ndarray, values: np.ndarray, *, method: str = "hill",
+                   harmonics: int = 2, edge_tol_rpm: float = DEFAULT_EDGE_TOL_RPM) -> list[tuple[float, float]]:
+    """Unstable speed intervals from grid values, edges refined by Brent's method.
+
+    Parameters
+    ----------
+    speeds_rpm : ascending grid, rpm.
+    values : max Re rho on that grid, 1/s (NaN points are skipped).
+    """
+    ok = np.isfinite(values)
+    s, v = np.asarray(speeds_rpm)[ok], np.asarray(values)[ok]
+    if len(s) == 0:
+        return []
+    unstable = v > UNSTABLE_THRESHOLD_1_S
+
+    def f(rpm: float) -> float:
+        return max_real_exponent_at(desc, rpm, method, harmonics) - UNSTABLE_THRESHOLD_1_S
+
+    def edge(a: float, b: float) -> float:
+        return float(optimize.brentq(f, a, b, xtol=edge_tol_rpm, rtol=1e-12))
+
+    bands = []
+    i = 0
+    n = len(s)
+    while i < n:
+        if not unstable[i]:
+            i += 1
+            continue
+        j = i
+        while j + 1 < n and unstable[j + 1]:
+            j += 1
+        lo = float(s[0]) if i == 0 else edge(float(s[i - 1]), float(s[i]))
+        hi = float(s[-1]) if j == n - 1 else edge(float(s[j]), float(s[j + 1]))
+        bands.append((lo, hi))
+        i = j + 1
+    return bands
+
+
+def stability_map(desc: Description, damping_ratios: Sequence[float], asymmetry_factors: Sequence[float],
+                  speeds_rpm: Sequence[float], *, method: str = "hill", harmonics: int = 2,
+                  refine_edges: bool = True, edge_tol_rpm: float = DEFAULT_EDGE_TOL_RPM,
+                  progress: Callable[[int, int], None] | None = None) -> StabilityMap:
+    """Compute the stability map; see the module docstring.
+
+    Parameters
+    ----------
+    desc : base description (its own zeta and dJ are replaced by the grid values; dJ is
+        the base dJ times the asymmetry factor).
+    damping_ratios : zeta values (fractions).
+    asymmetry_factors : f_dJ values.
+    speeds_rpm : ascending speeds > 0, rpm.
+    method : 'hill' (default) or 'floquet'.
+    progress : optional callback(done, total) after each (zeta, f_dJ) row.
+    """
+    if method not in ("hill", "floquet"):
+        raise MapError(f"method = {method!r}: expected 'hill' or 'floquet'")
+    sp = np.asarray(speeds_rpm, dtype=float)
+    zs = np.asarray(damping_ratios, dtype=float)
+    fs = np.asarray(asymmetry_factors, dtype=float)
+    for name, a in (("speeds_rpm", sp), ("damping_ratios", zs), ("asymmetry_factors", fs)):
+        if a.ndim != 1 or a.size == 0:
+            raise MapError(f"{name}: need a non-empty list, got {a.tolist()!r}")
+        if not np.all(np.isfinite(a)):
+            raise MapError(f"{name}: non-finite entry in {a.tolist()!r}")
+    if np.any(sp <= 0):
+        raise MapError(f"speeds_rpm: every speed must be > 0, got {sp[sp <= 0][0]!r}")
+    if np.any(np.diff(sp) <= 0):
+        raise MapError("speeds_rpm: must be strictly increasing")
+    out = np.full((len(zs), len(fs), len(sp)), np.nan)
+    bands: list[list[list[tuple[float, float]]]] = []
+    failures: list[PointFailure] = []
+    total = len(zs) * len(fs)
+    done = 0
+    for iz, z in enumerate(zs):
+        row_bands = []
+        for ia, fa in enumerate(fs):
+            d = desc.with_damping_ratio(z).with_asymmetry_factor(fa)
+            st = structure_matrices(d)
+            systems, idx = [], []
+            for k, rpm in enumerate(sp):
+                try:
+                    systems.append(glider_system(d, float(rpm), structure=st))
+                    idx.append(k)
+                except ValueError as exc:
+                    failures.append(PointFailure(float(z), float(fa), float(rpm), str(exc)))
+            if systems:
+                try:
+                    out[iz, ia, idx] = _batch_max_real(systems, method, harmonics)
+                except (ValueError, np.linalg.LinAlgError):
+                    for k, s in zip(idx, systems):
+                        try:
+                            out[iz, ia, k] = _batch_max_real([s], method, harmonics)[0]
+                        except (ValueError, np.linalg.LinAlgError) as exc:
+                            failures.append(PointFailure(float(z), float(fa), float(sp[k]), str(exc)))
+            if refine_edges:
+                b = unstable_bands(d, sp, out[iz, ia], method=method, harmonics=harmonics, edge_tol_rpm=edge_tol_rpm)
+            else:
+                b = _grid_bands(sp, out[iz, ia])
+            row_bands.append(b)
+            done += 1
+            if progress is not None:
+                progress(done, total)
+        bands.append(row_bands)
+    return StabilityMap(
+        speeds_rpm=sp, damping_ratios=zs, asymmetry_factors=fs, max_real_exponent=out,
+        unstable_bands_rpm=tuple(tuple(tuple(r) for r in row) for row in bands), method=method,
+        harmonics=harmonics if method == "hill" else None, failures=tuple(failures),
+    )
+
+
+def _grid_bands(sp: np.ndarray, v: np.ndarray) -> list[tuple[float, float]]:
+    """Bands as runs of unstable grid points (no refinement)."""
+    bands = []
+    unstable = np.isfinite(v) & (v > UNSTABLE_THRESHOLD_1_S)
+    i = 0
+    while i < len(sp):
+        if unstable[i]:
+            j = i
+            while j + 1 < len(sp) and unstable[j + 1]:
+                j += 1
+            bands.append((float(sp[i]), float(sp[j])))
+            i = j + 1
+        else:
+            i += 1
+    return bands
