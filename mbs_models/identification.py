@@ -545,23 +545,24 @@ def identify_from_states(
             "model order) are needed"
         )
     notes: list[str] = []
+    upper = min(n, m - 1)
+    why = f"n_states = {n} and snapshot pairs - 1 = {m - 1}: the fit must be overdetermined"
+    if rank is not None:
+        rank = _check_order(rank, "rank", upper, why)
+    x0, y0 = x, y
     if method == "tls":
         # Hemati et al. (2017): project on the leading right singular subspace of [X; Y]
         _, sz, vzh = np.linalg.svd(np.vstack([x, y]), full_matrices=False)
-        r_tls = rank if rank is not None else select_model_order(
-            sz, rank_rtol=rank_rtol, gap_ratio=gap_ratio, max_order=min(n, m - 1)
-        )
-        r_tls = min(int(r_tls), n, m - 1)
+        if rank is not None:
+            r_tls = rank
+        else:
+            r_tls = select_model_order(sz, rank_rtol=rank_rtol, gap_ratio=gap_ratio, max_order=upper)
         proj = vzh[:r_tls].T @ vzh[:r_tls]
         x = x @ proj
         y = y @ proj
     u, s, vh = np.linalg.svd(x, full_matrices=False)
-    upper = min(n, m - 1)
     if rank is not None:
-        r = _check_order(
-            rank, "rank", upper,
-            f"n_states = {n} and snapshot pairs - 1 = {m - 1}: the fit must be overdetermined",
-        )
+        r = rank
     else:
         r = select_model_order(s, rank_rtol=rank_rtol, gap_ratio=gap_ratio)
         if r == 0:
@@ -579,17 +580,17 @@ def identify_from_states(
     xr = ur.T @ x
     yr = ur.T @ y
     a = yr @ np.linalg.pinv(xr)
-    mu, w, std_mu = _eig_with_errors(a, xr, yr)
-    # exact DMD modes in scaled coordinates, normalised; then back to state units
+    # error estimate and residual from the original (unprojected) data
+    mu, w, std_mu = _eig_with_errors(a, ur.T @ x0, ur.T @ y0)
+    # exact DMD modes in scaled coordinates, then back to state units, normalised
     lam_safe = np.where(np.abs(mu) > 0, mu, 1.0)
     phi = (y @ np.linalg.pinv(xr)) @ w / lam_safe
     phi = d[:, None] * phi
     phi = phi / np.maximum(np.linalg.norm(phi, axis=0), np.finfo(float).tiny)
     # n x n monodromy estimate in original coordinates: D U A U^T D^{-1}
     c_full = (d[:, None] * (ur @ a @ ur.T)) / d[None, :]
-    res_full = y - ur @ a @ xr if method == "ls" else y - ur @ a @ (ur.T @ x)
-    ny = np.linalg.norm(y)
-    residual = float(np.linalg.norm(res_full) / ny) if ny > 0 else float("inf")
+    ny = np.linalg.norm(y0)
+    residual = float(np.linalg.norm(y0 - ur @ a @ (ur.T @ x0)) / ny) if ny > 0 else float("inf")
     if m < 2 * r:
         notes.append(f"weakly overdetermined fit ({m} pairs for order {r}); errors are uncertain")
     return _finish(
@@ -884,7 +885,8 @@ def richardson(value_h1, value_h2, h1: float, h2: float, order: float = 2):
 
     Examples
     --------
-    >>> float(richardson(1.0 + 0.04, 1.0 + 0.01, 0.2, 0.1, order=2))
+    >>> # v(h) = 1 + h^2 sampled at h = 0.5 and 0.25
+    >>> float(richardson(1.25, 1.0625, 0.5, 0.25, order=2))
     1.0
     """
     try:
