@@ -143,9 +143,11 @@ def _shade_bands(ax, bands: list[tuple[float, float]], label: str | None = "unst
 # ---------------------------------------------------------------------------------------
 # multipliers (paper Figs. 7-8)
 # ---------------------------------------------------------------------------------------
-#: Half-width of the zoom window around the largest multiplier, as a fraction of (|mu|max - 1),
-#: clipped below so a multiplier sitting on the circle still gets a readable window.
-_ZOOM_MIN_HALF_WIDTH = 0.02
+#: Half-width of the zoom window around the largest multiplier, in multiples of ||mu|max - 1|,
+#: so the gap between multiplier and circle is always a visible fraction of the window.
+_ZOOM_GAP_FACTOR = 4.0
+#: Smallest zoom half-width: a multiplier (numerically) on the circle still gets a window.
+_ZOOM_MIN_HALF_WIDTH = 1e-4
 
 
 def plot_multipliers(stab: Mapping[str, Any]) -> Figure:
@@ -208,13 +210,14 @@ def plot_multipliers(stab: Mapping[str, Any]) -> Figure:
     if finite.any():
         k = int(np.argmax(np.where(finite, mod, -np.inf)))
         zc = mu[k]
-        half = max(_ZOOM_MIN_HALF_WIDTH, 3.0 * abs(abs(zc) - 1.0))
+        half = max(_ZOOM_MIN_HALF_WIDTH, _ZOOM_GAP_FACTOR * abs(abs(zc) - 1.0))
         # centre on the circle point nearest the multiplier so both stay in view
         centre = zc / abs(zc) if abs(zc) > 0 else 1.0 + 0.0j
         cz = 0.5 * (centre + zc)
         axz.set_xlim(cz.real - half, cz.real + half)
         axz.set_ylim(cz.imag - half, cz.imag + half)
-        axz.annotate(f"|mu| = {abs(zc):.6f}", (zc.real, zc.imag), xytext=(6, 6),
+        axz.annotate(f"|mu| = {abs(zc):.7f}\n|mu| - 1 = {abs(zc) - 1.0:+.2e}", (zc.real, zc.imag),
+                     xytext=(6, 6),
                      textcoords="offset points", fontsize=8)
     axz.set_aspect("equal", adjustable="box")
     axz.set_title("zoom on the largest multiplier", fontsize=10)
@@ -456,8 +459,6 @@ def plot_exponents_vs_speed(v: Mapping[str, Any]) -> Figure:
     ax, axd = fig.subplots(2, 1, sharex=True, height_ratios=[2.2, 1.0])
     _shade_bands(ax, _bands(v.get("unstable_bands_rpm")))
     ax.axhline(0.0, color="black", lw=0.9)
-    if math.isfinite(window):
-        ax.axhline(window, color="0.5", lw=0.8, ls=":", label=f"comparison window {window:g} 1/s")
 
     lead = {"hill": [], "floquet": [], "identified": []}
     pts = {"hill": ([], []), "floquet": ([], [])}
@@ -498,6 +499,10 @@ def plot_exponents_vs_speed(v: Mapping[str, Any]) -> Figure:
     if failed:
         ax.plot(failed, np.zeros(len(failed)), "x", color=COLOR_FAILED, ms=8, mew=2,
                 label="failed speed")
+    if math.isfinite(window):  # drawn only if inside the data range; never rescales the axes
+        ylim = ax.get_ylim()
+        ax.axhline(window, color="0.5", lw=0.8, ls=":", label=f"comparison window {window:g} 1/s")
+        ax.set_ylim(ylim)
     ax.set_ylabel(r"Re $\rho$ [1/s]")
     ax.set_title("Characteristic exponents: prediction vs identification", fontsize=10)
     ax.grid(True, lw=0.4, alpha=0.5)
@@ -519,6 +524,10 @@ def plot_exponents_vs_speed(v: Mapping[str, Any]) -> Figure:
 # ---------------------------------------------------------------------------------------
 # time history
 # ---------------------------------------------------------------------------------------
+#: Lower limit of the log panel relative to the smallest envelope / signal peak value.
+_TIME_HISTORY_LOG_DECADES_BELOW = 1e-2
+
+
 def plot_time_history(h: Mapping[str, Any]) -> Figure:
     """Simulated response with the +- identified exponential envelope.
 
@@ -558,7 +567,7 @@ def plot_time_history(h: Mapping[str, Any]) -> Figure:
     ax.set_ylabel(label)
     ax.set_title(f"Time history at {_fmt(speed, '.1f')} rpm", fontsize=10)
     ax.grid(True, lw=0.4, alpha=0.5)
-    ax.legend(fontsize=8, loc="upper right")
+    ax.legend(fontsize=8, loc="best")
 
     ay = np.abs(y)
     ay = np.where(ay > 0, ay, np.nan)
@@ -568,10 +577,17 @@ def plot_time_history(h: Mapping[str, Any]) -> Figure:
         axl.plot(et, ev_pos, "-", color=COLOR_UNSTABLE, lw=1.3, label=env_lab)
     if np.isfinite(ay).any() or (et is not None and np.isfinite(ev).any()):
         axl.set_yscale("log")
+        # zero crossings give arbitrarily deep dips: keep the view on the envelope decades
+        tops = [np.nanmax(ay)] if np.isfinite(ay).any() else []
+        lows = list(tops)
+        if et is not None and np.isfinite(ev_pos).any():
+            tops.append(np.nanmax(ev_pos))
+            lows.append(np.nanmin(ev_pos))
+        axl.set_ylim(bottom=_TIME_HISTORY_LOG_DECADES_BELOW * min(lows), top=2.0 * max(tops))
     axl.set_xlabel("t [s]")
     axl.set_ylabel(f"|{label}|")
     axl.grid(True, which="both", lw=0.4, alpha=0.5)
-    axl.legend(fontsize=8, loc="upper right")
+    axl.legend(fontsize=8, loc="lower left")
     return fig
 
 

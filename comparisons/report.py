@@ -216,11 +216,25 @@ def _flatten(d: Any, prefix: str = "") -> list[tuple[str, Any]]:
     return out
 
 
+#: Lists longer than this are summarised (count, min, max) in key/value tables.
+_MAX_LIST_CELL = 12
+
+
+def _fmt_setting(v: Any) -> str:
+    if isinstance(v, (list, tuple)) and len(v) > _MAX_LIST_CELL:
+        nums = [_num(x) for x in v]
+        fin = [x for x in nums if math.isfinite(x)]
+        if len(fin) == len(v):
+            return f"{len(v)} values from {min(fin):.6g} to {max(fin):.6g}"
+        return f"{len(v)} values: " + ", ".join(_fmt(x) for x in v[:_MAX_LIST_CELL]) + ", ..."
+    return _fmt(v)
+
+
 def _kv_table(d: Any, caption: str) -> Table | None:
     rows = _flatten(d)
     if not rows:
         return None
-    return Table(("key", "value"), [(k, _fmt(v)) for k, v in rows], caption=caption)
+    return Table(("key", "value"), [(k, _fmt_setting(v)) for k, v in rows], caption=caption)
 
 
 def _safe_name(name: str) -> str:
@@ -364,9 +378,10 @@ def _speed_table(speeds: Sequence[Any]) -> tuple[Table, Table | None]:
             "identified max Re rho [1/s]", "id. error est. [1/s]", "delta lead (id - Floquet) [1/s]",
             "predicted stable", "identified stable", "verdict", "message")
     rows, classes, matched_rows = [], [], []
-    for e in speeds:
-        if not isinstance(e, Mapping):
-            continue
+    entries = sorted((e for e in speeds if isinstance(e, Mapping)),
+                     key=lambda e: (_num(e.get("speed_rpm")) if math.isfinite(_num(e.get("speed_rpm")))
+                                    else math.inf))
+    for e in entries:
         hill = e.get("hill") if isinstance(e.get("hill"), Mapping) else {}
         flo = e.get("floquet") if isinstance(e.get("floquet"), Mapping) else {}
         ide = e.get("identified") if isinstance(e.get("identified"), Mapping) else {}

@@ -23,29 +23,37 @@ This module estimates them from simulated or measured response data:
 
 Model-order rule (both identification functions, unless the order is given)
 ----------------------------------------------------------------------------
-With ``s_0 >= s_1 >= ...`` the singular values of the (scaled) data matrix:
+With ``s_0 >= s_1 >= ...`` the singular values of the (scaled) data matrix
+(:func:`select_model_order`):
 
-1. ``r_tol`` = number of ``s_i > rank_rtol * s_0`` (default ``rank_rtol = 1e-10``: well above
-   double-precision round-off of the SVD, well below any physically relevant mode).
-2. Among the first ``r_tol`` values, the largest ratio ``s_i / s_{i+1}`` is located; if it
-   exceeds ``gap_ratio`` (default ``1e3``) the order is ``i + 1`` (the signal / noise gap),
-   otherwise the order is ``r_tol``.
+1. Threshold. ``t = rank_rtol * s_0`` (default ``rank_rtol = 1e-10``: far above the
+   double-precision round-off of the SVD, far below any physically excited mode). For ERA,
+   whose Hankel matrix has more rows than modes, the noise floor is estimated by the median
+   singular value and ``t = max(t, noise_floor_factor * median(s))`` (default factor 10; the
+   largest singular value of a noise-only matrix of this aspect ratio is ~2 median). The
+   order is ``r = #{s_i > t}``.
+2. Gap. Only if the relative threshold is the active one (no noise floor: noise-free or
+   round-off-level data), the order is cut at the *last* ratio ``s_i / s_{i+1} >= gap_ratio``
+   (default ``1e6``) with ``i < r``: the step down to a round-off or integration-error floor.
+   Taking the last (not the largest) gap keeps weakly excited modes that lie below a strongly
+   growing one (a mode that grows by 1.05 per period dominates a long run by orders of
+   magnitude).
 
-In noise-free data the gap to the round-off floor (>= 1e8) dominates every gap between
-physical modes, so the largest-gap rule returns the number of excited and observable modes.
 When the full state of an ``n``-state system is observed from several independent initial
-conditions, ``X`` has full rank and the order is ``n``.
+conditions, ``X`` has full rank and the order is ``n``. With noisy data the rule keeps the
+modes above the noise; noise-dominated modes that slip through are recognisable by large
+``exponent_errors``.
 
 Error estimate
 --------------
 The fit ``A = Y_r X_r^+`` (in the reduced coordinates) is an ordinary least-squares problem.
-With the residual ``R = Y_r - A X_r``, the per-entry noise variance
-``sigma^2 = ||R||_F^2 / (r (M - r))`` (``M`` snapshot pairs, ``r`` model order) and
-``G = (X_r X_r^T)^{-1}``, the rows of the error ``dA`` have covariance ``sigma^2 G``; the
+With the residual ``R = Y_r - A X_r``, its row covariance ``S = R R^T / (M - r)`` (``M``
+snapshot pairs, ``r`` model order) and ``G = (X_r X_r^T)^{-1}``, the error ``dA`` has
+covariance ``S (x) G`` (Kronecker: rows correlated by ``S``, columns by ``G``); the
 first-order eigenvalue perturbation ``d mu_i = l_i^H dA r_i / (l_i^H r_i)`` (left / right
 eigenvectors) then has standard deviation::
 
-    std(mu_i) = sigma ||l_i|| sqrt(r_i^H G r_i) / |l_i^H r_i|
+    std(mu_i) = sqrt(l_i^H S l_i) sqrt(r_i^H G r_i) / |l_i^H r_i|
 
 to which a round-off floor ``eps * cond(X_r) * ||A|| * kappa_i`` is added
 (``kappa_i = ||l_i|| ||r_i|| / |l_i^H r_i|``). The exponent standard error is
@@ -61,8 +69,6 @@ All functions are pure (no I/O, no printing); invalid input raises :class:`Ident
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import Sequence
-
 import numpy as np
 from scipy import linalg as sla
 from scipy.optimize import linear_sum_assignment
@@ -87,8 +93,13 @@ class IdentificationError(ValueError):
 # round-off floor of an SVD in double precision (~1e-15 relative), well below any mode
 # that is physically excited in a simulation.
 DEFAULT_RANK_RTOL = 1e-10
-# Default minimum ratio s_i / s_{i+1} that counts as a signal/noise gap.
-DEFAULT_GAP_RATIO = 1e3
+# Default minimum ratio s_i / s_{i+1} that counts as the step down to a round-off /
+# integration-error floor: larger than the amplitude ratios of physically excited modes in
+# typical runs, much smaller than the ~1e10 step to double-precision round-off.
+DEFAULT_GAP_RATIO = 1e6
+# Default factor above the median Hankel singular value (noise-floor estimate) for ERA;
+# the largest singular value of a pure-noise Hankel matrix is ~2x its median.
+DEFAULT_NOISE_FLOOR_FACTOR = 10.0
 # Relative residual ||Y - C X|| / ||Y|| above which a fit is flagged ``success=False``
 # (a linear time-periodic free response fitted with the right order leaves only noise and
 # integration error, typically far below 1 %).
@@ -338,6 +349,7 @@ def select_model_order(
     *,
     rank_rtol: float = DEFAULT_RANK_RTOL,
     gap_ratio: float = DEFAULT_GAP_RATIO,
+    noise_floor_factor: float | None = None,
     max_order: int | None = None,
 ) -> int:
     """Model order from singular values (the rule of the module docstring).
@@ -346,33 +358,39 @@ def select_model_order(
     ----------
     singular_values : descending non-negative singular values.
     rank_rtol : keep only values above ``rank_rtol * s_0``.
-    gap_ratio : minimum ``s_i / s_{i+1}`` accepted as a signal/noise gap.
-    max_order : upper bound on the returned order (e.g. number of snapshot pairs - 1).
+    gap_ratio : minimum ``s_i / s_{i+1}`` accepted as the step to a round-off floor.
+    noise_floor_factor : if given, also keep only values above this factor times the median
+        singular value (for matrices with more rows than modes, e.g. Hankel matrices).
+    max_order : upper bound on the returned order.
 
     Returns
     -------
     int, the order r >= 1 (0 only if all singular values are zero).
     """
     s = np.asarray(singular_values, dtype=float)
-    if s.ndim != 1 or s.size == 0 or s[0] <= 0.0:
-        return 0
     if not (0.0 < rank_rtol < 1.0):
         raise IdentificationError(f"rank_rtol must be in (0, 1), got {rank_rtol!r}")
     if not gap_ratio > 1.0:
         raise IdentificationError(f"gap_ratio must be > 1, got {gap_ratio!r}")
-    r = int(np.count_nonzero(s > rank_rtol * s[0]))
+    if noise_floor_factor is not None and not noise_floor_factor > 1.0:
+        raise IdentificationError(f"noise_floor_factor must be > 1 or None, got {noise_floor_factor!r}")
+    if s.ndim != 1 or s.size == 0 or s[0] <= 0.0:
+        return 0
+    thr_rel = rank_rtol * s[0]
+    thr = thr_rel
+    if noise_floor_factor is not None and s.size >= 3:
+        thr = max(thr, noise_floor_factor * float(np.median(s)))
+    r = int(np.count_nonzero(s > thr))
     if max_order is not None:
         r = min(r, int(max_order))
     r = max(r, 1)
-    # the gap to the first value below the threshold also counts
-    upto = min(r + 1, s.size)
-    if upto >= 2:
+    if thr <= thr_rel and s.size >= 2:
+        upto = min(r + 1, s.size)
         sv = s[:upto]
-        with np.errstate(divide="ignore"):
-            ratios = sv[:-1] / np.maximum(sv[1:], np.finfo(float).tiny)
-        i = int(np.argmax(ratios))
-        if ratios[i] >= gap_ratio:
-            r = min(r, i + 1)
+        ratios = sv[:-1] / np.maximum(sv[1:], np.finfo(float).tiny)
+        big = np.flatnonzero(ratios >= gap_ratio)
+        if big.size:
+            r = min(r, int(big[-1]) + 1)
     return r
 
 
@@ -394,13 +412,14 @@ def _sort_order(mu: np.ndarray) -> np.ndarray:
 def _eig_with_errors(a: np.ndarray, xr: np.ndarray, yr: np.ndarray):
     """Eigen-decomposition of the LS fit a = yr xr^+ with first-order error estimates.
 
-    Returns (mu, right_vectors, std_mu, residual_rows)
+    Returns the eigenvalues, the right eigenvectors (columns) and the one-sigma error
+    estimate of each eigenvalue (module docstring), as three arrays.
     """
     r, m = xr.shape
     mu, vl, vr = sla.eig(a, left=True, right=True)
     res = yr - a @ xr
-    dof = r * (m - r)
-    sigma2 = float(np.sum(res**2)) / dof if dof > 0 else np.inf
+    # residual covariance across rows (r x r); vec(dA) ~ Sigma_R (x) G
+    sigma_r = res @ res.T / (m - r) if m > r else np.full((r, r), np.inf)
     gram = xr @ xr.T
     try:
         gram_inv_vr = sla.solve(gram, vr, assume_a="pos")
@@ -411,7 +430,8 @@ def _eig_with_errors(a: np.ndarray, xr: np.ndarray, yr: np.ndarray):
     nl = np.linalg.norm(vl, axis=0)
     nr = np.linalg.norm(vr, axis=0)
     lhr = np.maximum(lhr, np.finfo(float).tiny)
-    std = np.sqrt(sigma2 * np.maximum(quad, 0.0)) * nl / lhr
+    lsl = np.real(np.sum(np.conj(vl) * (sigma_r @ vl), axis=0))
+    std = np.sqrt(np.maximum(lsl, 0.0) * np.maximum(quad, 0.0)) / lhr
     sx = np.linalg.svd(xr, compute_uv=False)
     cond_x = sx[0] / sx[-1] if sx[-1] > 0 else np.inf
     kappa = nl * nr / lhr
@@ -506,9 +526,11 @@ def identify_from_states(
     trajectories : array (n_samples, n_states), array (n_traj, n_samples, n_states), or a
         list of arrays (n_samples_i, n_states) -- the state x(t0 + k T_P), k = 0, 1, ...
         (time along axis 0). Several short runs from different initial states are stacked
-        into one regression; each must have the same sampling phase t0 *modulo* T_P only if
-        mode shapes are to be compared (the multipliers do not depend on t0 at all, but
-        mixing phases mixes different, similar, monodromy matrices -- do not).
+        into one regression. All runs must be sampled at the same phase t0 (mod T_P): the
+        map C(t0) depends on t0 (only its eigenvalues do not), so mixing phases in one
+        regression is inconsistent. Several short runs (until the well-damped modes have
+        decayed) identify all modes better than one long run, in which a growing mode
+        dominates the data by orders of magnitude.
     period_s : sampling period = parameter period T_P, s.
     rank : model order; None selects it from the singular values of X (module docstring).
     method : ``"ls"`` -- least squares ``C = Y X^+``; ``"tls"`` -- total least squares
@@ -631,6 +653,7 @@ def identify_from_outputs(
     scale: bool = True,
     rank_rtol: float = DEFAULT_RANK_RTOL,
     gap_ratio: float = DEFAULT_GAP_RATIO,
+    noise_floor_factor: float | None = DEFAULT_NOISE_FLOOR_FACTOR,
     max_residual: float = DEFAULT_MAX_RESIDUAL,
 ) -> IdentificationResult:
     """Identify Floquet multipliers from a few output channels sampled once per period (ERA).
@@ -649,15 +672,18 @@ def identify_from_outputs(
     ----------
     signals : array (n_samples, n_channels), (n_samples,) for one channel,
         (n_traj, n_samples, n_channels), or a list of (n_samples_i, n_channels) arrays;
-        output samples y(t0 + k T_P), time along axis 0. Channels may mix units
-        (displacements and accelerations); see ``scale``.
+        output samples y(t0 + k T_P), time along axis 0, the same phase t0 (mod T_P) for
+        every run. Channels may mix units (displacements and accelerations); see ``scale``.
+        Runs shorter than ``hankel_rows + 1`` samples are skipped (``n_trajectories``
+        counts the runs used).
     period_s : sampling period = parameter period T_P, s.
     order : model order r; None selects it from the Hankel singular values (module doc).
     hankel_rows : number of block rows q; None chooses ``ceil(max(80, 4 r) / n_channels)``,
         reduced if the data are too short (``q * n_channels`` must not exceed the number of
         Hankel columns). ``q * n_channels`` must exceed the number of modes to identify.
     scale : divide every channel by its RMS first (needed when channels mix units).
-    rank_rtol, gap_ratio : parameters of the order rule.
+    rank_rtol, gap_ratio, noise_floor_factor : parameters of the order rule (None switches
+        the noise-floor threshold off).
     max_residual : relative residual above which ``success`` is False.
 
     Returns
@@ -677,16 +703,12 @@ def identify_from_outputs(
     n_total = sum(lengths)
     if order is not None and (isinstance(order, bool) or not isinstance(order, (int, np.integer)) or order < 1):
         raise IdentificationError(f"order must be a positive integer or None, got {order!r}")
-    usable = [a for a in trajs]
     if hankel_rows is None:
         target = max(_DEFAULT_HANKEL_SIZE, 4 * int(order)) if order is not None else _DEFAULT_HANKEL_SIZE
         q = int(np.ceil(target / p))
         # shrink until the Hankel matrix has at least as many columns as rows
         while q > 1 and sum(max(n_s - q, 0) for n_s in lengths) < q * p:
             q -= 1
-        if order is not None:
-            # must still exceed the order
-            q = max(q, int(np.ceil((order + 1) / p)))
     else:
         if isinstance(hankel_rows, bool) or not isinstance(hankel_rows, (int, np.integer)) or hankel_rows < 1:
             raise IdentificationError(f"hankel_rows must be a positive integer or None, got {hankel_rows!r}")
@@ -716,7 +738,9 @@ def identify_from_outputs(
             "and the number of Hankel columns",
         )
     else:
-        r = select_model_order(s, rank_rtol=rank_rtol, gap_ratio=gap_ratio)
+        r = select_model_order(
+            s, rank_rtol=rank_rtol, gap_ratio=gap_ratio, noise_floor_factor=noise_floor_factor
+        )
         if r == 0:
             raise IdentificationError("output data have zero rank; nothing to identify")
         if r > upper:

@@ -1,0 +1,345 @@
+"""One validation point: linear prediction vs exponents identified from the multibody response.
+
+For a speed the linear side gives Hill (robust selection) and Floquet exponents; the
+multibody side integrates the Exudyn model from a few tiny random initial states at two
+step sizes, identifies the monodromy's eigenvalues from stroboscopic samples (full-state
+DMD) at each, and removes the integrator's O(h^2) error by Richardson extrapolation.
+The two exponent sets are matched one to one on the multiplier plane and judged with
+:class:`Tolerances`. Everything here is pure: results are frozen dataclasses / dicts,
+the caller decides what to write.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from dataclasses import asdict, dataclass, field
+from typing import Any, Callable
+
+import numpy as np
+
+from physical_description import Description
+
+__all__ = [
+    "Tolerances",
+    "SimulationSettings",
+    "Prediction",
+    "Identified",
+    "PointComparison",
+    "predict",
+    "identify_mbs",
+    "compare",
+    "validate_speed",
+    "cplx",
+]
+
+SystemBuilder = Callable[[Description, float], Any]
+
+
+@dataclass(frozen=True)
+class Tolerances:
+    """Acceptance limits for MBS vs linear agreement (all 1/s).
+
+    leading_exponent_1_s : |Re rho_lead(MBS) - Re rho_lead(Floquet)| limit. The issue's
+        target; the identification + extrapolated step error measured here is ~1e-4.
+    exponent_1_s : limit for every matched exponent with Re rho > exponent_window_1_s.
+    exponent_window_1_s : exponents more damped than this are not judged (they decay to
+        round-off within a few periods and carry little information in the response).
+    marginal_1_s : a predicted leading Re rho within this of zero makes the stability
+        verdict "marginal": it is not compared, since both sides are then within their
+        error of the stability boundary (edge points of a band are placed farther away).
+    """
+
+    leading_exponent_1_s: float = 1e-3
+    exponent_1_s: float = 1e-2
+    exponent_window_1_s: float = -3.0
+    marginal_1_s: float = 1e-3
+
+    def to_dict(self) -> dict:
+        return asdict(self)
+
+
+@dataclass(frozen=True)
+class SimulationSettings:
+    """How the multibody response is produced and identified.
+
+    periods : simulated parameter periods T_P per trajectory.
+    steps_per_period : the two step counts per T_P for Richardson extrapolation (h^2).
+    trajectories : independent random initial states (full-state DMD needs rank 2n).
+    amplitude_m : size of the initial perturbation (keeps the rigid-body kinematics linear).
+    seed : base seed of the perturbations.
+    """
+
+    periods: int = 30
+    steps_per_period: tuple[int, int] = (200, 400)
+    trajectories: int = 2
+    amplitude_m: float = 1e-6
+    seed: int = 1
+
+    def __post_init__(self) -> None:
+        if self.periods < 25:
+            raise ValueError(f"periods = {self.periods!r}: need >= 25 for a 20-state fit")
+        a, b = self.steps_per_period
+        if not (0 < a < b):
+            raise ValueError(f"steps_per_period = {self.steps_per_period!r}: need 0 < h1-count < h2-count")
+        if self.trajectories < 1 or not (0 < self.amplitude_m < 1e-2):
+            raise ValueError("trajectories must be >= 1 and 0 < amplitude_m < 1e-2 m")
+
+    def to_dict(self) -> dict:
+        d = asdict(self)
+        d["steps_per_period"] = list(self.steps_per_period)
+        return d
+
+
+def cplx(a) -> list[list[float]]:
+    """Complex array -> list of [re, im]."""
+    return [[float(np.real(z)), float(np.imag(z))] for z in np.asarray(a).ravel()]
+
+
+@dataclass(frozen=True)
+class Prediction:
+    """Linear prediction at one speed (Floquet is the reference; Hill the fast method)."""
+
+    speed_rpm: float
+    period_s: float
+    floquet_exponents: np.ndarray
+    floquet_multipliers: np.ndarray
+    hill_exponents: np.ndarray
+    hill_max_real_exponent: float
+    hill_edge_weight: float
+
+    @property
+    def floquet_max_real_exponent(self) -> float:
+        return float(np.max(self.floquet_exponents.real))
+
+    def to_dict(self) -> dict:
+        return {
+            "hill": {
+                "exponents": cplx(_by_real(self.hill_exponents)),
+                "max_real_exponent": self.hill_max_real_exponent,
+                "max_edge_weight": self.hill_edge_weight,
+            },
+            "floquet": {
+                "exponents": cplx(_by_real(self.floquet_exponents)),
+                "multipliers": cplx(self.floquet_multipliers),
+                "max_real_exponent": self.floquet_max_real_exponent,
+                "max_multiplier_modulus": float(np.max(np.abs(self.floquet_multipliers))),
+            },
+        }
+
+
+def _by_real(e: np.ndarray) -> np.ndarray:
+    e = np.asarray(e)
+    return e[np.argsort(-e.real, kind="stable")]
+
+
+def predict(desc: Description, speed_rpm: float, *, harmonics: int = 2,
+            system_builder: SystemBuilder | None = None) -> Prediction:
+    """Hill and Floquet exponents of the linear periodic model (or of a mutated copy)."""
+    from linear_models.floquet import floquet
+    from linear_models.hill import hill
+    from linear_models.rotor import glider_system
+
+    build = system_builder or glider_system
+    s = build(desc, float(speed_rpm))
+    f = floquet(s)
+    h = hill(s, harmonics=harmonics)
+    ew = getattr(h, "edge_weight", None)
+    return Prediction(
+        speed_rpm=float(speed_rpm),
+        period_s=s.period_s,
+        floquet_exponents=np.asarray(f.exponents),
+        floquet_multipliers=np.asarray(f.multipliers),
+        hill_exponents=np.asarray(h.exponents),
+        hill_max_real_exponent=float(h.max_real_exponent),
+        hill_edge_weight=float(np.max(ew)) if ew is not None and np.size(ew) else float("nan"),
+    )
+
+
+@dataclass(frozen=True)
+class Identified:
+    """Exponents identified from the multibody response, extrapolated to h -> 0.
+
+    exponents : Richardson-extrapolated exponents (1/s), one per identified multiplier.
+    exponents_h1, exponents_h2 : identified at the coarse and fine step.
+    error_estimate : per exponent, |extrapolated - fine| + the fit's one-sigma error (1/s).
+    """
+
+    speed_rpm: float
+    period_s: float
+    exponents: np.ndarray
+    exponents_h1: np.ndarray
+    exponents_h2: np.ndarray
+    error_estimate: np.ndarray
+    model_order: int
+    residual: float
+    settings: SimulationSettings
+    step_s: tuple[float, float]
+    wall_time_s: float
+    max_amplitude_m: float
+
+    @property
+    def max_real_exponent(self) -> float:
+        return float(np.max(self.exponents.real))
+
+    def to_dict(self) -> dict:
+        i = int(np.argmax(self.exponents.real))
+        return {
+            "exponents": cplx(self.exponents),
+            "exponents_h1": cplx(self.exponents_h1),
+            "exponents_h2": cplx(self.exponents_h2),
+            "max_real_exponent": self.max_real_exponent,
+            "error_estimate": float(self.error_estimate[i]),
+            "error_estimates": [float(x) for x in self.error_estimate],
+            "model_order": self.model_order,
+            "residual": self.residual,
+        }
+
+
+def _trajectories(desc: Description, speed_rpm: float, steps: int, settings: SimulationSettings, **sim_kw):
+    from mbs_models.exudyn_model import default_perturbation, simulate
+
+    omega = speed_rpm * math.pi / 30.0
+    tp = math.pi / omega
+    runs = []
+    for k in range(settings.trajectories):
+        y0 = default_perturbation(desc, settings.amplitude_m, seed=settings.seed + k)
+        runs.append(simulate(desc, speed_rpm, duration_s=settings.periods * tp, steps_per_period=steps,
+                             initial_beam_state=y0, tip_sensors=False, **sim_kw))
+    return runs
+
+
+def identify_mbs(desc: Description, speed_rpm: float, settings: SimulationSettings | None = None,
+                 **sim_kw) -> Identified:
+    """Simulate at two step sizes, identify, extrapolate (see module docstring).
+
+    Raises
+    ------
+    mbs_models.exudyn_model.SimulationError
+        If a simulation diverges or the solver fails.
+    """
+    from mbs_models.identification import identify_from_states, match_exponents, richardson
+
+    st = settings or SimulationSettings()
+    t0 = time.perf_counter()
+    ids, steps_s, amp = [], [], 0.0
+    for n in st.steps_per_period:
+        runs = _trajectories(desc, speed_rpm, n, st, **sim_kw)
+        ids.append(identify_from_states([r.states for r in runs], runs[0].parameter_period_s))
+        steps_s.append(runs[0].step_s)
+        amp = max(amp, max(r.max_amplitude for r in runs))
+    id1, id2 = ids
+    tp = id2.period_s
+    m = match_exponents(id1.exponents, id2.exponents, tp)
+    e1 = np.array([id1.exponents[i] for i, _ in m.pairs])
+    e2 = np.array([id2.exponents[j] for _, j in m.pairs])
+    e1 = _align_imag(e1, e2, tp)
+    ext = richardson(e1, e2, steps_s[0], steps_s[1], order=2)
+    sig = np.array([id2.exponent_errors[j] for _, j in m.pairs])
+    err = np.abs(np.real(ext - e2)) + sig
+    order = np.argsort(-ext.real)
+    return Identified(
+        speed_rpm=float(speed_rpm), period_s=tp, exponents=ext[order], exponents_h1=e1[order],
+        exponents_h2=e2[order], error_estimate=err[order], model_order=int(id2.model_order),
+        residual=float(id2.residual), settings=st, step_s=(steps_s[0], steps_s[1]),
+        wall_time_s=time.perf_counter() - t0, max_amplitude_m=amp,
+    )
+
+
+def _align_imag(e1: np.ndarray, e2: np.ndarray, tp: float) -> np.ndarray:
+    """Shift Im e1 by multiples of Omega_P onto the branch of e2 (before extrapolating)."""
+    om = 2 * math.pi / tp
+    k = np.round((e2.imag - e1.imag) / om)
+    return e1 + 1j * k * om
+
+
+@dataclass(frozen=True)
+class PointComparison:
+    """Judgement at one speed."""
+
+    leading_delta_re_1_s: float
+    max_window_delta_re_1_s: float
+    matched: tuple[dict, ...]
+    predicted_stable: bool | None
+    identified_stable: bool
+    verdict: str
+    reasons: tuple[str, ...]
+
+    def to_dict(self) -> dict:
+        return {
+            "leading_delta_re_1_s": self.leading_delta_re_1_s,
+            "max_window_delta_re_1_s": self.max_window_delta_re_1_s,
+            "matched": list(self.matched),
+            "predicted_stable": self.predicted_stable,
+            "identified_stable": self.identified_stable,
+            "verdict": self.verdict,
+            "reasons": list(self.reasons),
+        }
+
+
+def compare(pred: Prediction, ident: Identified, tol: Tolerances | None = None) -> PointComparison:
+    """Match identified to Floquet exponents and judge agreement."""
+    from mbs_models.identification import match_exponents
+
+    t = tol or Tolerances()
+    m = match_exponents(ident.exponents, pred.floquet_exponents, pred.period_s)
+    lead_pred = pred.floquet_max_real_exponent
+    lead_delta = float(ident.max_real_exponent - lead_pred)
+    matched = []
+    window_delta = 0.0
+    reasons = []
+    for (i, j), dre in zip(m.pairs, m.real_differences):
+        p = pred.floquet_exponents[j]
+        row = {"predicted": [float(p.real), float(p.imag)],
+               "identified": [float(ident.exponents[i].real), float(ident.exponents[i].imag)],
+               "delta_re_1_s": float(dre), "judged": bool(p.real > t.exponent_window_1_s)}
+        matched.append(row)
+        if row["judged"]:
+            window_delta = max(window_delta, abs(float(dre)))
+    missing = [j for j in m.unmatched_predicted if pred.floquet_exponents[j].real > t.exponent_window_1_s]
+    if missing:
+        reasons.append(f"{len(missing)} predicted exponent(s) with Re > {t.exponent_window_1_s} 1/s not identified")
+    if abs(lead_delta) > t.leading_exponent_1_s:
+        reasons.append(f"leading exponent differs by {lead_delta:+.3e} 1/s (> {t.leading_exponent_1_s:g})")
+    if window_delta > t.exponent_1_s:
+        reasons.append(f"an exponent with Re > {t.exponent_window_1_s} 1/s differs by {window_delta:.3e} 1/s "
+                       f"(> {t.exponent_1_s:g})")
+    pred_stable = None if abs(lead_pred) <= t.marginal_1_s else bool(lead_pred < 0)
+    id_stable = bool(ident.max_real_exponent < 0)
+    if pred_stable is not None and pred_stable != id_stable:
+        reasons.append(f"stability verdict differs: linear {'stable' if pred_stable else 'unstable'}, "
+                       f"multibody {'stable' if id_stable else 'unstable'}")
+    return PointComparison(
+        leading_delta_re_1_s=lead_delta, max_window_delta_re_1_s=window_delta, matched=tuple(matched),
+        predicted_stable=pred_stable, identified_stable=id_stable,
+        verdict="agree" if not reasons else "disagree", reasons=tuple(reasons),
+    )
+
+
+def validate_speed(desc: Description, speed_rpm: float, settings: SimulationSettings | None = None,
+                   tolerances: Tolerances | None = None, harmonics: int = 2) -> dict:
+    """Predict, simulate, identify, compare at one speed; never raises for a failed point.
+
+    Returns the JSON-able per-speed entry of ``results.json`` (``status`` "ok" or "failed"
+    with ``message``).
+    """
+    st = settings or SimulationSettings()
+    entry: dict[str, Any] = {"speed_rpm": float(speed_rpm), "status": "ok", "message": ""}
+    try:
+        pred = predict(desc, speed_rpm, harmonics=harmonics)
+        entry.update(pred.to_dict())
+        ident = identify_mbs(desc, speed_rpm, st)
+        entry["identified"] = ident.to_dict()
+        cmp_ = compare(pred, ident, tolerances)
+        entry.update(cmp_.to_dict())
+        entry["settings"] = {
+            "step_s": list(ident.step_s), "periods": st.periods, "duration_s": st.periods * ident.period_s,
+            "amplitude_m": st.amplitude_m, "trajectories": st.trajectories,
+            "max_amplitude_m": ident.max_amplitude_m, "richardson_order": 2,
+            "wall_time_s": ident.wall_time_s,
+        }
+    except Exception as exc:  # noqa: BLE001 - a sweep records why a point failed and goes on
+        entry["status"] = "failed"
+        entry["verdict"] = "failed"
+        entry["message"] = f"{type(exc).__name__}: {exc}"
+    return entry
