@@ -277,21 +277,23 @@ class PointComparison:
         }
 
 
-def compare(pred: Prediction, ident: Identified, tol: Tolerances | None = None) -> PointComparison:
-    """Match identified to Floquet exponents and judge agreement."""
+def compare(pred: Prediction, identified_exponents: np.ndarray, tol: Tolerances | None = None) -> PointComparison:
+    """Match identified exponents (1/s) to the Floquet exponents and judge agreement."""
     from mbs_models.identification import match_exponents
 
     t = tol or Tolerances()
-    m = match_exponents(ident.exponents, pred.floquet_exponents, pred.period_s)
+    ident_exp = np.asarray(identified_exponents, dtype=complex)
+    m = match_exponents(ident_exp, pred.floquet_exponents, pred.period_s)
     lead_pred = pred.floquet_max_real_exponent
-    lead_delta = float(ident.max_real_exponent - lead_pred)
+    ident_max = float(np.max(ident_exp.real))
+    lead_delta = float(ident_max - lead_pred)
     matched = []
     window_delta = 0.0
     reasons = []
     for (i, j), dre in zip(m.pairs, m.real_differences):
         p = pred.floquet_exponents[j]
         row = {"predicted": [float(p.real), float(p.imag)],
-               "identified": [float(ident.exponents[i].real), float(ident.exponents[i].imag)],
+               "identified": [float(ident_exp[i].real), float(ident_exp[i].imag)],
                "delta_re_1_s": float(dre), "judged": bool(p.real > t.exponent_window_1_s)}
         matched.append(row)
         if row["judged"]:
@@ -305,7 +307,7 @@ def compare(pred: Prediction, ident: Identified, tol: Tolerances | None = None) 
         reasons.append(f"an exponent with Re > {t.exponent_window_1_s} 1/s differs by {window_delta:.3e} 1/s "
                        f"(> {t.exponent_1_s:g})")
     pred_stable = None if abs(lead_pred) <= t.marginal_1_s else bool(lead_pred < 0)
-    id_stable = bool(ident.max_real_exponent < 0)
+    id_stable = bool(ident_max < 0)
     if pred_stable is not None and pred_stable != id_stable:
         reasons.append(f"stability verdict differs: linear {'stable' if pred_stable else 'unstable'}, "
                        f"multibody {'stable' if id_stable else 'unstable'}")
@@ -330,7 +332,7 @@ def validate_speed(desc: Description, speed_rpm: float, settings: SimulationSett
         entry.update(pred.to_dict())
         ident = identify_mbs(desc, speed_rpm, st)
         entry["identified"] = ident.to_dict()
-        cmp_ = compare(pred, ident, tolerances)
+        cmp_ = compare(pred, ident.exponents, tolerances)
         entry.update(cmp_.to_dict())
         entry["settings"] = {
             "step_s": list(ident.step_s), "periods": st.periods, "duration_s": st.periods * ident.period_s,

@@ -1,0 +1,149 @@
+"""Speed sweep of the validation: choose the speeds, run them in parallel, keep every finished point.
+
+Each finished speed is written at once to ``DIR/points/<rpm>.json`` (atomically), so an
+interrupted sweep loses nothing finished and ``--resume`` continues it. Workers are
+separate processes with one BLAS thread each (2-core machines oversubscribe badly).
+"""
+
+from __future__ import annotations
+
+import hashlib
+import json
+import os
+from concurrent.futures import ProcessPoolExecutor, as_completed
+from dataclasses import dataclass
+from multiprocessing import get_context
+from pathlib import Path
+from typing import Callable, Iterable, Sequence
+
+import numpy as np
+
+from physical_description import Description
+
+from .validation import SimulationSettings, Tolerances, validate_speed
+
+__all__ = ["validation_speeds", "run_sweep", "description_hash", "point_path", "load_points", "write_json"]
+
+#: Uniform speeds between these (rpm), the paper's operating range.
+RANGE_RPM = (300.0, 2500.0)
+#: Edge points sit this far outside / inside each predicted band edge (rpm): far enough
+#: that |Re rho| there (about 0.03 1/s per rpm for the glider) is well above the marginal
+#: tolerance, close enough to pin the edge.
+EDGE_OFFSET_RPM = 1.5
+#: Speeds the paper discusses (Figs. 7 and 8).
+PAPER_SPEEDS_RPM = (1125.0, 2500.0)
+
+
+def validation_speeds(bands_rpm: Sequence[Sequence[float]], *, n_uniform: int = 30, n_inside: int = 7,
+                      minimum: int = 40) -> np.ndarray:
+    """Uniform speeds plus dense points inside and at the edges of every predicted band.
+
+    The uniform grid is enlarged until at least ``minimum`` distinct speeds result.
+    """
+    n = n_uniform
+    while True:
+        sp = set(np.round(np.linspace(*RANGE_RPM, n), 3).tolist()) | set(PAPER_SPEEDS_RPM)
+        for lo, hi in bands_rpm:
+            if hi - lo > 2 * EDGE_OFFSET_RPM:
+                sp |= {lo - EDGE_OFFSET_RPM, lo + EDGE_OFFSET_RPM, hi - EDGE_OFFSET_RPM, hi + EDGE_OFFSET_RPM}
+            sp |= set(np.round(np.linspace(lo, hi, n_inside + 2)[1:-1], 3).tolist())
+        arr = np.array(sorted(x for x in sp if x > 0))
+        if len(arr) >= minimum:
+            return arr
+        n += minimum - len(arr)
+
+
+def description_hash(desc: Description, settings: SimulationSettings, tol: Tolerances) -> str:
+    """Identifies the inputs of a sweep; stored points are reused only under the same hash."""
+    blob = json.dumps([desc.to_dict(), settings.to_dict(), tol.to_dict()], sort_keys=True)
+    return hashlib.sha256(blob.encode()).hexdigest()[:16]
+
+
+def point_path(directory: Path, speed_rpm: float) -> Path:
+    return directory / "points" / f"{speed_rpm:09.3f}rpm.json"
+
+
+def write_json(path: Path, payload: dict) -> None:
+    """Write JSON atomically (temp file + rename)."""
+    path.parent.mkdir(parents=True, exist_ok=True)
+    tmp = path.with_name(path.name + ".tmp")
+    tmp.write_text(json.dumps(payload, indent=1, allow_nan=False, default=_default), encoding="utf-8")
+    os.replace(tmp, path)
+
+
+def _default(o):
+    if isinstance(o, (np.floating, np.integer, np.bool_)):
+        return o.item()
+    if isinstance(o, np.ndarray):
+        return o.tolist()
+    raise TypeError(f"not JSON serialisable: {type(o).__name__}")
+
+
+def load_points(directory: Path, run_hash: str) -> dict[float, dict]:
+    """Finished points of an earlier run with the same inputs."""
+    out = {}
+    for p in sorted((directory / "points").glob("*rpm.json")):
+        try:
+            d = json.loads(p.read_text(encoding="utf-8"))
+        except (OSError, json.JSONDecodeError):
+            continue
+        if d.get("run_hash") == run_hash:
+            out[float(d["speed_rpm"])] = d
+    return out
+
+
+def _worker_init() -> None:
+    for v in ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS"):
+        os.environ[v] = "1"
+
+
+def _run_one(desc: Description, speed: float, settings: SimulationSettings, tol: Tolerances, harmonics: int) -> dict:
+    return validate_speed(desc, speed, settings, tol, harmonics)
+
+
+@dataclass(frozen=True)
+class SweepOutcome:
+    points: tuple[dict, ...]
+    reused: int
+
+
+def run_sweep(desc: Description, speeds_rpm: Iterable[float], directory: Path | None, *,
+              settings: SimulationSettings, tolerances: Tolerances, harmonics: int = 2, workers: int = 2,
+              resume: bool = False, progress: Callable[[int, int], None] | None = None) -> SweepOutcome:
+    """Validate every speed; write each finished point under ``directory`` (if given).
+
+    Returns the per-speed entries sorted by speed. A failing point is recorded with its
+    message (``status = "failed"``) and the sweep goes on.
+    """
+    speeds = [float(s) for s in speeds_rpm]
+    run_hash = description_hash(desc, settings, tolerances)
+    done: dict[float, dict] = {}
+    if directory is not None and resume:
+        done = {s: d for s, d in load_points(directory, run_hash).items() if s in set(speeds)}
+    todo = [s for s in speeds if s not in done]
+    total, reused = len(speeds), len(done)
+    if progress:
+        progress(len(done), total)
+
+    def finish(entry: dict) -> None:
+        entry["run_hash"] = run_hash
+        done[entry["speed_rpm"]] = entry
+        if directory is not None:
+            write_json(point_path(directory, entry["speed_rpm"]), entry)
+        if progress:
+            progress(len(done), total)
+
+    if workers <= 1 or len(todo) <= 1:
+        for s in todo:
+            finish(_run_one(desc, s, settings, tolerances, harmonics))
+    else:
+        ctx = get_context("spawn")
+        with ProcessPoolExecutor(max_workers=workers, mp_context=ctx, initializer=_worker_init) as pool:
+            futs = {pool.submit(_run_one, desc, s, settings, tolerances, harmonics): s for s in todo}
+            for fut in as_completed(futs):
+                try:
+                    finish(fut.result())
+                except Exception as exc:  # noqa: BLE001 - a crashed worker is a failed point, not a lost sweep
+                    finish({"speed_rpm": futs[fut], "status": "failed", "verdict": "failed",
+                            "message": f"worker crashed: {type(exc).__name__}: {exc}"})
+    return SweepOutcome(points=tuple(done[s] for s in sorted(done)), reused=reused)
