@@ -145,7 +145,9 @@ def _mutations(desc: Description, points: list[dict], tol: Tolerances, harmonics
         for p in ok:
             pred = predict(desc, p["speed_rpm"], harmonics=harmonics, system_builder=builder)
             ident = np.array([complex(*z) for z in p["identified"]["exponents"]])
-            c = compare(pred, ident, tol)
+            modes = p["identified"].get("modes")
+            modes = np.array([[complex(*z) for z in col] for col in modes]).T if modes else None
+            c = compare(pred, ident, tol, modes)
             if c.verdict != "agree":
                 flagged_at.append(p["speed_rpm"])
         m = stability_map(desc, [desc.damping.modal_damping_ratio], [1.0], speeds_grid, method="hill",

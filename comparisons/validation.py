@@ -48,12 +48,19 @@ class Tolerances:
     marginal_1_s : a predicted leading Re rho within this of zero makes the stability
         verdict "marginal": it is not compared, since both sides are then within their
         error of the stability boundary (edge points of a band are placed farther away).
+    mode_mac_min : minimum modal assurance criterion between the identified monodromy
+        eigenvector (DMD mode, full state) and the Floquet eigenvector, for every judged
+        exponent. Exponents alone cannot see every model error: leaving dG(t) out changes
+        the monodromy by a similarity only (identical multipliers to 1e-12) but turns its
+        eigenvectors (measured MAC 0.77-0.9994 over 300-2500 rpm), while the identified
+        modes reach MAC > 0.9999999 against the correct model.
     """
 
     leading_exponent_1_s: float = 1e-3
     exponent_1_s: float = 1e-2
     exponent_window_1_s: float = -3.0
     marginal_1_s: float = 1e-3
+    mode_mac_min: float = 0.9999
 
     def to_dict(self) -> dict:
         return asdict(self)
@@ -107,6 +114,7 @@ class Prediction:
     hill_exponents: np.ndarray
     hill_max_real_exponent: float
     hill_edge_weight: float
+    floquet_modes: np.ndarray | None = None
 
     @property
     def floquet_max_real_exponent(self) -> float:
@@ -144,6 +152,12 @@ def predict(desc: Description, speed_rpm: float, *, harmonics: int = 2,
     s = build(desc, float(speed_rpm))
     f = floquet(s)
     h = hill(s, harmonics=harmonics)
+    mu = np.asarray(f.multipliers)
+    w, v = np.linalg.eig(np.asarray(f.monodromy))
+    from scipy.optimize import linear_sum_assignment
+
+    r, c = linear_sum_assignment(np.abs(mu[:, None] - w[None, :]))
+    modes = v[:, c[np.argsort(r)]]
     ew = getattr(h, "edge_weight", None)
     return Prediction(
         speed_rpm=float(speed_rpm),
@@ -153,6 +167,7 @@ def predict(desc: Description, speed_rpm: float, *, harmonics: int = 2,
         hill_exponents=np.asarray(h.exponents),
         hill_max_real_exponent=float(h.max_real_exponent),
         hill_edge_weight=float(np.max(ew)) if ew is not None and np.size(ew) else float("nan"),
+        floquet_modes=modes,
     )
 
 
@@ -177,6 +192,7 @@ class Identified:
     step_s: tuple[float, float]
     wall_time_s: float
     max_amplitude_m: float
+    modes: np.ndarray | None = None
 
     @property
     def max_real_exponent(self) -> float:
@@ -185,6 +201,7 @@ class Identified:
     def to_dict(self) -> dict:
         i = int(np.argmax(self.exponents.real))
         return {
+            "modes": [cplx(col) for col in np.asarray(self.modes).T] if self.modes is not None else None,
             "exponents": cplx(self.exponents),
             "exponents_h1": cplx(self.exponents_h1),
             "exponents_h2": cplx(self.exponents_h2),
@@ -238,7 +255,9 @@ def identify_mbs(desc: Description, speed_rpm: float, settings: SimulationSettin
     sig = np.array([id2.exponent_errors[j] for _, j in m.pairs])
     err = np.abs(np.real(ext - e2)) + sig
     order = np.argsort(-ext.real)
+    modes = np.asarray(id2.modes)[:, [j for _, j in m.pairs]]
     return Identified(
+        modes=modes[:, order],
         speed_rpm=float(speed_rpm), period_s=tp, exponents=ext[order], exponents_h1=e1[order],
         exponents_h2=e2[order], error_estimate=err[order], model_order=int(id2.model_order),
         residual=float(id2.residual), settings=st, step_s=(steps_s[0], steps_s[1]),
@@ -257,6 +276,7 @@ def _align_imag(e1: np.ndarray, e2: np.ndarray, tp: float) -> np.ndarray:
 class PointComparison:
     """Judgement at one speed."""
 
+    min_mac: float
     leading_delta_re_1_s: float
     max_window_delta_re_1_s: float
     matched: tuple[dict, ...]
@@ -269,6 +289,7 @@ class PointComparison:
         return {
             "leading_delta_re_1_s": self.leading_delta_re_1_s,
             "max_window_delta_re_1_s": self.max_window_delta_re_1_s,
+            "min_mac": self.min_mac,
             "matched": list(self.matched),
             "predicted_stable": self.predicted_stable,
             "identified_stable": self.identified_stable,
@@ -277,8 +298,18 @@ class PointComparison:
         }
 
 
-def compare(pred: Prediction, identified_exponents: np.ndarray, tol: Tolerances | None = None) -> PointComparison:
-    """Match identified exponents (1/s) to the Floquet exponents and judge agreement."""
+def mac(a: np.ndarray, b: np.ndarray) -> float:
+    """Modal assurance criterion |a^H b|^2 / (|a|^2 |b|^2) of two complex vectors."""
+    return float(abs(np.vdot(a, b)) ** 2 / (np.vdot(a, a).real * np.vdot(b, b).real))
+
+
+def compare(pred: Prediction, identified_exponents: np.ndarray, tol: Tolerances | None = None,
+            identified_modes: np.ndarray | None = None) -> PointComparison:
+    """Match identified exponents (1/s) to the Floquet exponents and judge agreement.
+
+    With ``identified_modes`` (columns aligned with the exponents, full state [y, y'])
+    the eigenvectors of every judged pair are compared too (``Tolerances.mode_mac_min``).
+    """
     from mbs_models.identification import match_exponents
 
     t = tol or Tolerances()
@@ -289,15 +320,21 @@ def compare(pred: Prediction, identified_exponents: np.ndarray, tol: Tolerances 
     lead_delta = float(ident_max - lead_pred)
     matched = []
     window_delta = 0.0
+    min_mac = 1.0
     reasons = []
     for (i, j), dre in zip(m.pairs, m.real_differences):
         p = pred.floquet_exponents[j]
         row = {"predicted": [float(p.real), float(p.imag)],
                "identified": [float(ident_exp[i].real), float(ident_exp[i].imag)],
                "delta_re_1_s": float(dre), "judged": bool(p.real > t.exponent_window_1_s)}
+        if identified_modes is not None and pred.floquet_modes is not None:
+            row["mac"] = mac(np.asarray(identified_modes)[:, i], pred.floquet_modes[:, j])
         matched.append(row)
         if row["judged"]:
             window_delta = max(window_delta, abs(float(dre)))
+            min_mac = min(min_mac, row.get("mac", 1.0))
+    if min_mac < t.mode_mac_min:
+        reasons.append(f"a judged mode shape differs: MAC = {min_mac:.6f} (< {t.mode_mac_min})")
     missing = [j for j in m.unmatched_predicted if pred.floquet_exponents[j].real > t.exponent_window_1_s]
     if missing:
         reasons.append(f"{len(missing)} predicted exponent(s) with Re > {t.exponent_window_1_s} 1/s not identified")
@@ -312,6 +349,7 @@ def compare(pred: Prediction, identified_exponents: np.ndarray, tol: Tolerances 
         reasons.append(f"stability verdict differs: linear {'stable' if pred_stable else 'unstable'}, "
                        f"multibody {'stable' if id_stable else 'unstable'}")
     return PointComparison(
+        min_mac=min_mac,
         leading_delta_re_1_s=lead_delta, max_window_delta_re_1_s=window_delta, matched=tuple(matched),
         predicted_stable=pred_stable, identified_stable=id_stable,
         verdict="agree" if not reasons else "disagree", reasons=tuple(reasons),
@@ -332,7 +370,7 @@ def validate_speed(desc: Description, speed_rpm: float, settings: SimulationSett
         entry.update(pred.to_dict())
         ident = identify_mbs(desc, speed_rpm, st)
         entry["identified"] = ident.to_dict()
-        cmp_ = compare(pred, ident.exponents, tolerances)
+        cmp_ = compare(pred, ident.exponents, tolerances, ident.modes)
         entry.update(cmp_.to_dict())
         entry["settings"] = {
             "step_s": list(ident.step_s), "periods": st.periods, "duration_s": st.periods * ident.period_s,
