@@ -361,6 +361,8 @@ def build_parser() -> argparse.ArgumentParser:
 
 def _is_input_error(exc: BaseException) -> bool:
     mod = type(exc).__module__.split(".")[0]
+    if isinstance(exc, RuntimeError) and mod in _OWN_PACKAGES:
+        return True  # e.g. mbs_models.SimulationError: a diverging simulation, named speed and time
     return isinstance(exc, (ValueError, OSError)) and (
         mod in _OWN_PACKAGES or isinstance(exc, (DescriptionError, UsageError))
     )

@@ -20,6 +20,7 @@ from scipy import optimize
 from physical_description import Description
 
 from .fem import structure_matrices
+from .periodic import PeriodicSystem
 from .rotor import glider_system
 
 __all__ = ["StabilityMap", "PointFailure", "stability_map", "max_real_exponent_at", "unstable_bands", "MapError"]
@@ -105,13 +106,19 @@ def _batch_max_real(systems: list, method: str, harmonics: int) -> np.ndarray:
     return np.array([r.max_real_exponent for r in res], dtype=float)
 
 
-def max_real_exponent_at(desc: Description, speed_rpm: float, method: str = "hill", harmonics: int = 2) -> float:
-    """Largest real exponent of the glider system at one speed, 1/s."""
-    return float(_batch_max_real([glider_system(desc, speed_rpm)], method, harmonics)[0])
+SystemBuilder = Callable[..., PeriodicSystem]
+
+
+def max_real_exponent_at(desc: Description, speed_rpm: float, method: str = "hill", harmonics: int = 2,
+                         system_builder: SystemBuilder | None = None) -> float:
+    """Largest real exponent of the glider system (or ``system_builder(desc, speed_rpm)``) at one speed, 1/s."""
+    build = system_builder or glider_system
+    return float(_batch_max_real([build(desc, speed_rpm)], method, harmonics)[0])
 
 
 def unstable_bands(desc: Description, speeds_rpm: np.ndarray, values: np.ndarray, *, method: str = "hill",
-                   harmonics: int = 2, edge_tol_rpm: float = DEFAULT_EDGE_TOL_RPM) -> list[tuple[float, float]]:
+                   harmonics: int = 2, edge_tol_rpm: float = DEFAULT_EDGE_TOL_RPM,
+                   system_builder: SystemBuilder | None = None) -> list[tuple[float, float]]:
     """Unstable speed intervals from grid values, edges refined by Brent's method.
 
     Parameters
@@ -126,7 +133,7 @@ def unstable_bands(desc: Description, speeds_rpm: np.ndarray, values: np.ndarray
     unstable = v > UNSTABLE_THRESHOLD_1_S
 
     def f(rpm: float) -> float:
-        return max_real_exponent_at(desc, rpm, method, harmonics) - UNSTABLE_THRESHOLD_1_S
+        return max_real_exponent_at(desc, rpm, method, harmonics, system_builder) - UNSTABLE_THRESHOLD_1_S
 
     def edge(a: float, b: float) -> float:
         return float(optimize.brentq(f, a, b, xtol=edge_tol_rpm, rtol=1e-12))
@@ -151,7 +158,8 @@ def unstable_bands(desc: Description, speeds_rpm: np.ndarray, values: np.ndarray
 def stability_map(desc: Description, damping_ratios: Sequence[float], asymmetry_factors: Sequence[float],
                   speeds_rpm: Sequence[float], *, method: str = "hill", harmonics: int = 2,
                   refine_edges: bool = True, edge_tol_rpm: float = DEFAULT_EDGE_TOL_RPM,
-                  progress: Callable[[int, int], None] | None = None) -> StabilityMap:
+                  progress: Callable[[int, int], None] | None = None,
+                  system_builder: SystemBuilder | None = None) -> StabilityMap:
     """Compute the stability map; see the module docstring.
 
     Parameters
@@ -163,7 +171,11 @@ def stability_map(desc: Description, damping_ratios: Sequence[float], asymmetry_
     speeds_rpm : ascending speeds > 0, rpm.
     method : 'hill' (default) or 'floquet'.
     progress : optional callback(done, total) after each (zeta, f_dJ) row.
+    system_builder : ``f(desc, speed_rpm, structure=...) -> PeriodicSystem`` replacing
+        :func:`~linear_models.rotor.glider_system` (e.g. a deliberately wrong model in the
+        harness's self-tests).
     """
+    build = system_builder or glider_system
     if method not in ("hill", "floquet"):
         raise MapError(f"method = {method!r}: expected 'hill' or 'floquet'")
     sp = np.asarray(speeds_rpm, dtype=float)
@@ -191,7 +203,7 @@ def stability_map(desc: Description, damping_ratios: Sequence[float], asymmetry_
             systems, idx = [], []
             for k, rpm in enumerate(sp):
                 try:
-                    systems.append(glider_system(d, float(rpm), structure=st))
+                    systems.append(build(d, float(rpm), structure=st))
                     idx.append(k)
                 except ValueError as exc:
                     failures.append(PointFailure(float(z), float(fa), float(rpm), str(exc)))
@@ -205,7 +217,8 @@ def stability_map(desc: Description, damping_ratios: Sequence[float], asymmetry_
                         except (ValueError, np.linalg.LinAlgError) as exc:
                             failures.append(PointFailure(float(z), float(fa), float(sp[k]), str(exc)))
             if refine_edges:
-                b = unstable_bands(d, sp, out[iz, ia], method=method, harmonics=harmonics, edge_tol_rpm=edge_tol_rpm)
+                b = unstable_bands(d, sp, out[iz, ia], method=method, harmonics=harmonics, edge_tol_rpm=edge_tol_rpm,
+                                   system_builder=system_builder)
             else:
                 b = _grid_bands(sp, out[iz, ia])
             row_bands.append(b)

@@ -1,0 +1,557 @@
+"""Floquet multipliers of a :class:`~linear_models.periodic.PeriodicSystem` by a batched Magnus integrator.
+
+The monodromy matrix Phi(T) of x' = A(t) x, x = [y, y'], A(t) the first-order state
+matrix of ``M(t) y'' + C(t) y' + K(t) y = 0`` (see
+:meth:`PeriodicSystem.state_matrix_at`), is the product of N step propagators
+
+    Phi(T) ~ exp(Omega_N) ... exp(Omega_1),
+
+Omega_j the sixth-order Magnus approximation with three Gauss-Legendre nodes
+(Blanes, Casas & Ros, BIT 40 (2000) 434; Blanes, Casas, Oteo & Ros, Phys. Rep. 470
+(2009) 151, eq. (253)):
+
+    a1 = h A2,  a2 = sqrt(15) h / 3 (A3 - A1),  a3 = 10 h / 3 (A3 - 2 A2 + A1),
+    C1 = [a1, a2],  C2 = -[a1, 2 a3 + C1] / 60,
+    Omega = a1 + a3 / 12 + [-20 a1 - a3 + C1, a2 + C2] / 240.
+
+The method is exact for constant A, time-symmetric (its global error has an
+expansion in even powers h^6, h^8, ...) and needs no step-size restriction from
+stability, only from accuracy: the error grows with h * rho(A) (rho the spectral
+radius, i.e. the highest natural frequency) because the time-varying part of A
+does not commute with its stiff constant part.
+
+Accuracy control
+----------------
+Each system is integrated with three step counts N_a < N_b < N_c (ratio 2). Two
+Richardson steps remove the h^6 term,
+
+    R_ab = (N_b^6 Phi_b - N_a^6 Phi_a) / (N_b^6 - N_a^6),   same for R_bc,
+
+and the returned monodromy is R_bc (error O(h^8)). Its error is estimated from the
+h^8 term, ``(R_ab - R_bc) g(b, c) / (g(a, b) - g(b, c))`` (= (R_ab - R_bc)/255 for
+ratio 2); ``error_estimate`` is that estimate for the multipliers (eigenvalues
+matched by minimal assignment). If it exceeds ``tol`` a finer level is added and the
+estimate is redone with the three finest levels. A monodromy that has converged
+(matrix estimate << tol) while its multipliers still move is an ill-conditioned
+(defective, e.g. a Jordan block on a transition curve) eigenvalue problem: refining
+does not help, the result is returned with its (honest, larger) estimate.
+
+Vectorisation
+-------------
+:func:`floquet_many` works on many systems of equal ``n_dof`` (any periods). All
+systems use a step count per *own* period, so the Gauss nodes are the same
+dimensionless times tau = t / T for all systems of a level; there the Fourier
+factors e^{i k Omega t} = e^{2 pi i k tau} are shared, M(t)^{-1} is computed once per
+distinct mass coefficient set, and Magnus, exponential (Taylor, Paterson-Stockmeyer,
+scaling and squaring) and the step products (binary tree) are batched numpy matmuls
+over (systems x steps). The state is diagonally balanced
+(:func:`scipy.linalg.matrix_balance` of the mean state matrix) so that matrix norms
+reflect frequencies, not units. Nothing is parallelised or pinned here: the caller
+may run chunks of systems in processes.
+
+Conventions
+-----------
+Multipliers mu are the eigenvalues of Phi(T) for the first-order state x = [y, y'];
+exponents lambda = log(mu) / T (principal branch, 1/s; Im lambda only modulo
+Omega = 2 pi / T).
+
+>>> import numpy as np
+>>> from linear_models.periodic import PeriodicSystem
+>>> s = PeriodicSystem(2.0, {0: np.eye(1)}, {}, {0: [[4.0]]})   # y'' + 4 y = 0, T = pi
+>>> r = floquet(s)
+>>> bool(np.allclose(r.multipliers, [1.0, 1.0], atol=1e-10)), r.stability
+(True, 'marginal')
+"""
+
+from __future__ import annotations
+
+import warnings
+from dataclasses import dataclass
+from typing import Sequence
+
+import numpy as np
+from scipy import linalg
+from scipy.optimize import linear_sum_assignment
+
+from .periodic import PeriodicSystem
+
+__all__ = [
+    "FloquetError",
+    "FloquetAccuracyWarning",
+    "FloquetResult",
+    "MARGINAL_TOL",
+    "floquet",
+    "floquet_many",
+    "magnus_monodromy",
+]
+
+
+class FloquetError(ValueError):
+    """Bad input to the Floquet analysis (empty batch, mixed n_dof, not a PeriodicSystem, bad option)."""
+
+
+class FloquetAccuracyWarning(RuntimeWarning):
+    """The requested multiplier accuracy was not reached within the step budget."""
+
+
+# Stability decision on max |mu| - 1. The multipliers are accurate to ~1e-10 or better
+# (``error_estimate``), but an undamped system (Mathieu, conservative structure) has
+# |mu| = 1 exactly in its stable regions, and at a double multiplier on a transition
+# curve (Jordan block) the computed multipliers split by ~sqrt(eps * ||Phi||) ~ 1e-8.
+# 1e-6 sits well above both; |mu| - 1 = 1e-6 is an exponent of 1e-6 / T ~ 1e-5 .. 1e-4 1/s
+# for the glider (T = 0.012 .. 0.1 s), an e-folding time of hours: physically marginal.
+MARGINAL_TOL = 1e-6
+
+# Gauss-Legendre nodes (3 points) on [0, 1].
+_GL3 = np.array([0.5 - np.sqrt(15.0) / 10.0, 0.5, 0.5 + np.sqrt(15.0) / 10.0])
+# Order of the Magnus integrator and of the first Richardson-corrected result.
+_ORDER = 6
+# Coarsest level: steps per period >= kappa / _COARSE_H_RHO with kappa = rho(A) * T, so
+# that h * rho(A) <= 2.5 < pi on every level (the Magnus series converges and all
+# three levels are in the asymptotic range; measured on the glider at 300..2500 rpm).
+_COARSE_H_RHO = 2.5
+# Fewest steps per period on the coarsest level (resolves the parametric excitation,
+# hOmega <= 2 pi / 8, for systems whose structure is not stiff, e.g. Mathieu).
+_MIN_COARSE_STEPS = 8
+# Refinement stops when the monodromy (balanced max-abs) estimate is below this fraction
+# of tol while the multipliers still miss tol: an ill-conditioned eigenvalue problem.
+_MATRIX_CONVERGED_FRACTION = 1e-2
+# Default cap on the finest number of steps per period.
+_DEFAULT_MAX_STEPS = 1 << 16
+# Taylor degree and the 1-norm up to which it is accurate to double precision:
+# theta^(m+1) / (m+1)! <= 1e-16 for m = 16 gives theta = 0.82.
+_TAYLOR_DEGREE = 16
+_TAYLOR_THETA = 0.82
+_TAYLOR_COEF = 1.0 / np.cumprod(np.r_[1.0, np.arange(1.0, _TAYLOR_DEGREE + 1)])  # 1/k!
+_TAYLOR_BLOCKS = np.array([[_TAYLOR_COEF[4 * j + i] for i in (1, 2, 3)] for j in range(4)])
+# Work arrays hold about this many (20 x 20)-equivalents: small enough for L2 cache.
+_WORK_MATRICES_20 = 128
+# Multipliers sort by modulus rounded to this many decimals, then by -Im (stable order
+# of conjugate pairs whose moduli differ by round-off).
+_SORT_DECIMALS = 10
+
+
+@dataclass(frozen=True)
+class FloquetResult:
+    """Floquet multipliers and exponents of one periodic system.
+
+    Attributes
+    ----------
+    multipliers : complex (2n,), eigenvalues of the monodromy, descending modulus.
+    exponents : complex (2n,), log(mu) / T, 1/s, principal branch (Im modulo Omega).
+    max_real_exponent : max Re(exponents), 1/s (> 0: unstable).
+    max_multiplier_modulus : max |mu|.
+    monodromy : (2n, 2n) real, Phi(T) for x = [y, y'] (Richardson-corrected).
+    period_s : T, s.
+    steps : steps per period of the finest level used.
+    error_estimate : estimated max abs error of the multipliers.
+    stability : "stable" (max|mu| < 1 - MARGINAL_TOL), "unstable" (> 1 + MARGINAL_TOL)
+        or "marginal".
+    """
+
+    multipliers: np.ndarray
+    exponents: np.ndarray
+    max_real_exponent: float
+    max_multiplier_modulus: float
+    monodromy: np.ndarray
+    period_s: float
+    steps: int
+    error_estimate: float
+    stability: str
+
+    def to_dict(self, *, include_monodromy: bool = False) -> dict:
+        """JSON-able form; complex numbers as [re, im]."""
+
+        def cplx(a):
+            return [[float(z.real), float(z.imag)] for z in a]
+
+        out = {
+            "multipliers": cplx(self.multipliers),
+            "exponents_1_s": cplx(self.exponents),
+            "max_real_exponent_1_s": float(self.max_real_exponent),
+            "max_multiplier_modulus": float(self.max_multiplier_modulus),
+            "period_s": float(self.period_s),
+            "steps": int(self.steps),
+            "error_estimate": float(self.error_estimate),
+            "stability": self.stability,
+            "marginal_tol": MARGINAL_TOL,
+        }
+        if include_monodromy:
+            out["monodromy"] = self.monodromy.tolist()
+        return out
+
+
+# --------------------------------------------------------------------------------------
+# batched linear algebra
+# --------------------------------------------------------------------------------------
+def _expm_taylor(x: np.ndarray) -> np.ndarray:
+    """exp of a stack of real square matrices: Taylor degree 16 (Paterson-Stockmeyer), scaling and squaring.
+
+    One squaring count for the whole stack (the largest needed): over-scaling costs a
+    little round-off, never truncation error. ``x`` is overwritten.
+    """
+    nrm = float(np.max(np.sum(np.abs(x), axis=-2))) if x.size else 0.0  # max 1-norm
+    s = 0 if nrm <= _TAYLOR_THETA else int(np.ceil(np.log2(nrm / _TAYLOR_THETA)))
+    if s:
+        x *= 0.5**s
+    m = x.shape[-1]
+    x2 = x @ x
+    x3 = x2 @ x
+    x4 = x2 @ x2
+    # blocks B_j = c_{4j} I + c_{4j+1} X + c_{4j+2} X^2 + c_{4j+3} X^3, j = 0..3, by one gemm
+    pw = np.stack([x, x2, x3]).reshape(3, -1)
+    blocks = (_TAYLOR_BLOCKS @ pw).reshape((4,) + x.shape)
+    diag = np.arange(m)
+    blocks[..., diag, diag] += _TAYLOR_COEF[0:16:4].reshape((4,) + (1,) * (x.ndim - 2) + (1,))
+    p = blocks[3] + _TAYLOR_COEF[16] * x4
+    tmp = np.empty_like(p)
+    for j in (2, 1, 0):
+        np.matmul(x4, p, out=tmp)
+        np.add(tmp, blocks[j], out=p)
+    for _ in range(s):
+        np.matmul(p, p, out=tmp)
+        p, tmp = tmp, p
+    return p
+
+
+def _tree_product(e: np.ndarray) -> np.ndarray:
+    """E[..., m-1, :, :] @ ... @ E[..., 0, :, :] by pairwise products along axis -3."""
+    while e.shape[-3] > 1:
+        m = e.shape[-3]
+        half = m // 2
+        prod = e[..., 1 : 2 * half : 2, :, :] @ e[..., 0 : 2 * half : 2, :, :]
+        if m % 2:
+            prod = np.concatenate([prod, e[..., m - 1 :, :, :]], axis=-3)
+        e = prod
+    return e[..., 0, :, :]
+
+
+def _comm(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    out = a @ b
+    out -= b @ a
+    return out
+
+
+# --------------------------------------------------------------------------------------
+# batched evaluation of the state matrix at dimensionless times
+# --------------------------------------------------------------------------------------
+class _Batch:
+    """Fourier data of systems of equal n_dof, stacked, with balancing and shared mass inverses."""
+
+    def __init__(self, systems: Sequence[PeriodicSystem]):
+        self.systems = list(systems)
+        n = systems[0].n_dof
+        self.n = n
+        self.periods = np.array([s.period_s for s in systems])
+        kmax = max(s.max_harmonic for s in systems)
+        self.kmax = kmax
+        b = len(systems)
+
+        def stack(which):
+            out = np.zeros((b, kmax + 1, n, n), dtype=complex)
+            for i, s in enumerate(systems):
+                for k, v in getattr(s, which).items():
+                    out[i, k] = v
+            return out
+
+        self.mass = stack("mass")
+        self.damping = stack("damping")
+        self.stiffness = stack("stiffness")
+        # systems sharing their mass coefficients share M(tau)^-1
+        keys = [self.mass[i].tobytes() for i in range(b)]
+        uniq: dict[bytes, int] = {}
+        self.mass_group = np.array([uniq.setdefault(k, len(uniq)) for k in keys])
+        self.mass_first = np.array([keys.index(k) for k in uniq])
+        # diagonal balancing from the mean state matrix; kappa = rho * T
+        a_mean = self.state_matrices(np.linspace(0.0, 1.0, 2 * kmax + 3, endpoint=False)).mean(axis=1)
+        self.scale = np.empty((b, 2 * n))
+        self.kappa = np.empty(b)
+        for i in range(b):
+            bal, (sc, _) = linalg.matrix_balance(a_mean[i], permute=False, separate=True)
+            self.scale[i] = sc
+            self.kappa[i] = float(np.max(np.abs(np.linalg.eigvals(bal)))) * self.periods[i]
+        self.bal_factor = self.scale[:, None, :] / self.scale[:, :, None]  # B = D^-1 A D
+
+    def _fourier(self, coef: np.ndarray, tau: np.ndarray) -> np.ndarray:
+        """Real X(tau) for coef (b, K+1, n, n) at tau (J,) -> (b, J, n, n)."""
+        k = np.arange(self.kmax + 1)
+        ph = 2.0 * np.pi * np.outer(k, tau)  # (K+1, J)
+        w = np.where(k == 0, 1.0, 2.0)[:, None]
+        cr, ci = w * np.cos(ph), w * np.sin(ph)
+        out = np.einsum("bkij,kt->btij", coef.real, cr) - np.einsum("bkij,kt->btij", coef.imag, ci)
+        return out
+
+    def state_matrices(self, tau: np.ndarray, idx: np.ndarray | None = None, balanced: bool = False,
+                       factor: np.ndarray | None = None) -> np.ndarray:
+        """A(t = tau T_b) for systems ``idx`` (default all), shape (b, J, 2n, 2n).
+
+        ``balanced``: D^-1 A D (see ``scale``); ``factor`` (b,): multiply system b by it.
+        """
+        if idx is None:
+            idx = np.arange(len(self.systems))
+        n = self.n
+        groups = self.mass_group[idx]
+        ug, inv_idx = np.unique(groups, return_inverse=True)
+        m_u = self._fourier(self.mass[self.mass_first[ug]], tau)
+        minv = np.linalg.inv(m_u)[inv_idx]  # (b, J, n, n)
+        kc = np.concatenate(
+            [self._fourier(self.stiffness[idx], tau), self._fourier(self.damping[idx], tau)], axis=-1
+        )
+        a = np.zeros((len(idx), len(tau), 2 * n, 2 * n))
+        a[..., :n, n:] = np.eye(n)
+        a[..., n:, :] = -(minv @ kc)
+        if balanced or factor is not None:
+            f = self.bal_factor[idx] if balanced else np.ones((len(idx), 2 * n, 2 * n))
+            if factor is not None:
+                f = f * np.asarray(factor, dtype=float)[:, None, None]
+            a *= f[:, None]
+        return a
+
+
+def _magnus_level(batch: _Batch, idx: np.ndarray, steps: int) -> np.ndarray:
+    """Balanced monodromy (b, 2n, 2n) of systems ``idx`` with ``steps`` Magnus-6 steps per period."""
+    n2 = 2 * batch.n
+    b = len(idx)
+    work = max(1, int(_WORK_MATRICES_20 * (20.0 / n2) ** 2))
+    out = np.empty((b, n2, n2))
+    chunk = max(1, min(b, work))
+    k2, k3 = np.sqrt(15.0) / 3.0, 10.0 / 3.0
+    for c0 in range(0, b, chunk):
+        sel = idx[c0 : c0 + chunk]
+        nb = max(1, work // len(sel))  # steps per block
+        h = batch.periods[sel] / steps
+        phi = np.broadcast_to(np.eye(n2), (len(sel), n2, n2)).copy()
+        for j0 in range(0, steps, nb):
+            js = np.arange(j0, min(steps, j0 + nb))
+            # node-major order: tau[q, j]
+            tau = ((js[None, :] + _GL3[:, None]) / steps).ravel()
+            a = batch.state_matrices(tau, sel, balanced=True, factor=h).reshape(len(sel), 3, len(js), n2, n2)
+            a = np.moveaxis(a, 1, 0)  # (3, b, nb, n2, n2) views
+            aa, a1, ac = a[0], a[1], a[2]
+            a2 = ac - aa
+            a2 *= k2
+            a3 = ac + aa
+            a3 -= 2.0 * a1
+            a3 *= k3
+            c1 = _comm(a1, a2)
+            u = a3 * 2.0
+            u += c1
+            c2 = _comm(a1, u)
+            c2 *= -1.0 / 60.0
+            c2 += a2  # w = a2 + C2
+            v = a1 * -20.0
+            v -= a3
+            v += c1
+            om = _comm(v, c2)
+            om *= 1.0 / 240.0
+            om += a1
+            a3 *= 1.0 / 12.0
+            om += a3
+            phi = _tree_product(_expm_taylor(om)) @ phi
+        out[c0 : c0 + chunk] = phi
+    return out
+
+
+def magnus_monodromy(system: PeriodicSystem, steps_per_period: int) -> np.ndarray:
+    """Plain (not Richardson-corrected) Magnus-6 monodromy with a fixed step count, (2n, 2n).
+
+    For convergence studies; :func:`floquet` is the accurate, error-controlled entry point.
+    """
+    _check_systems([system])
+    if int(steps_per_period) < 1:
+        raise FloquetError(f"steps_per_period = {steps_per_period!r}: must be >= 1")
+    batch = _Batch([system])
+    phi = _magnus_level(batch, np.arange(1), int(steps_per_period))[0]
+    return phi / batch.bal_factor[0]
+
+
+# --------------------------------------------------------------------------------------
+# accuracy control
+# --------------------------------------------------------------------------------------
+def _nice(x: float) -> int:
+    """Smallest number >= x of the form m 2^k, m in {4, 5, 6, 7}."""
+    x = max(4.0, float(x))
+    k = int(np.floor(np.log2(x))) - 2
+    while True:
+        for m in (4, 5, 6, 7):
+            v = m * (1 << k) if k >= 0 else m
+            if v >= x:
+                return int(v)
+        k += 1
+
+
+def _g(a: int, b: int) -> float:
+    """h^8 coefficient of R_ab (up to the common factor -e8 T^8), see the module docstring."""
+    a, b = float(a), float(b)
+    return (b * b - a * a) / (a * a * b * b * (b**6 - a**6))
+
+
+def _richardson(pa: np.ndarray, pb: np.ndarray, na: int, nb: int) -> np.ndarray:
+    wa, wb = float(na) ** _ORDER, float(nb) ** _ORDER
+    return (wb * pb - wa * pa) / (wb - wa)
+
+
+def _match_error(mu: np.ndarray, nu: np.ndarray) -> float:
+    """max |mu_i - nu_p(i)| over the assignment p minimising the total distance."""
+    d = np.abs(mu[:, None] - nu[None, :])
+    r, c = linear_sum_assignment(d)
+    return float(np.max(d[r, c]))
+
+
+def _sort_multipliers(mu: np.ndarray) -> np.ndarray:
+    order = np.lexsort((-mu.imag, -np.round(np.abs(mu), _SORT_DECIMALS)))
+    return mu[order]
+
+
+def _check_systems(systems) -> list[PeriodicSystem]:
+    try:
+        systems = list(systems)
+    except TypeError as exc:
+        raise FloquetError(f"expected a sequence of PeriodicSystem, got {type(systems).__name__}") from exc
+    if not systems:
+        raise FloquetError("empty list of systems: nothing to analyse")
+    for i, s in enumerate(systems):
+        if not isinstance(s, PeriodicSystem):
+            raise FloquetError(f"systems[{i}] is a {type(s).__name__}, expected a PeriodicSystem")
+    n = {s.n_dof for s in systems}
+    if len(n) > 1:
+        raise FloquetError(f"systems of mixed n_dof {sorted(n)}: floquet_many batches systems of equal n_dof only")
+    return systems
+
+
+def floquet_many(
+    systems: Sequence[PeriodicSystem],
+    *,
+    steps_per_period: int | None = None,
+    tol: float = 1e-11,
+    max_steps_per_period: int = _DEFAULT_MAX_STEPS,
+) -> list[FloquetResult]:
+    """Floquet analysis of many periodic systems of equal ``n_dof`` at once (vectorised).
+
+    Parameters
+    ----------
+    systems : PeriodicSystem objects of equal n_dof (periods may differ).
+    steps_per_period : fixed finest step count (levels ceil(N/4), ceil(N/2), N, no
+        refinement); default None chooses it per system from ``tol``.
+    tol : target max abs error of the multipliers.
+    max_steps_per_period : cap of the adaptive refinement; if reached, a
+        :class:`FloquetAccuracyWarning` is issued and the best result returned.
+
+    Returns
+    -------
+    list of FloquetResult, in the order of ``systems``.
+
+    Raises
+    ------
+    FloquetError
+        Empty input, mixed n_dof, a non-PeriodicSystem, or bad options.
+    """
+    systems = _check_systems(systems)
+    if not (isinstance(tol, (int, float, np.floating)) and np.isfinite(tol) and tol > 0):
+        raise FloquetError(f"tol = {tol!r}: must be a finite number > 0")
+    if steps_per_period is not None and (
+        isinstance(steps_per_period, bool) or not isinstance(steps_per_period, (int, np.integer)) or steps_per_period < 4
+    ):
+        raise FloquetError(f"steps_per_period = {steps_per_period!r}: must be an integer >= 4 (or None)")
+    batch = _Batch(systems)
+    nsys = len(systems)
+
+    # level sequences per system
+    if steps_per_period is not None:
+        nfin = int(steps_per_period)
+        levels = [[int(np.ceil(nfin / 4)), int(np.ceil(nfin / 2)), nfin] for _ in range(nsys)]
+    else:
+        levels = []
+        for kap in batch.kappa:
+            n1 = _nice(max(_MIN_COARSE_STEPS, kap / _COARSE_H_RHO))
+            levels.append([n1, 2 * n1, 4 * n1])
+    phis: list[dict[int, np.ndarray]] = [dict() for _ in range(nsys)]
+    done = np.zeros(nsys, dtype=bool)
+    final: list[tuple[np.ndarray, float, int] | None] = [None] * nsys
+
+    while not np.all(done):
+        # compute every missing (system, level)
+        need: dict[int, list[int]] = {}
+        for i in np.flatnonzero(~done):
+            for lv in levels[i][-3:]:
+                if lv not in phis[i]:
+                    need.setdefault(lv, []).append(int(i))
+        for lv, members in sorted(need.items()):
+            res = _magnus_level(batch, np.array(members), lv)
+            for i, p in zip(members, res):
+                phis[i][lv] = p
+        # Richardson + error estimate
+        for i in np.flatnonzero(~done):
+            na, nb, nc = levels[i][-3:]
+            pa, pb, pc = phis[i][na], phis[i][nb], phis[i][nc]
+            rab, rbc = _richardson(pa, pb, na, nb), _richardson(pb, pc, nb, nc)
+            fac = _g(nb, nc) / (_g(na, nb) - _g(nb, nc))
+            mu_ab, mu_bc = np.linalg.eigvals(rab), np.linalg.eigvals(rbc)
+            est_mu = fac * _match_error(mu_bc, mu_ab)
+            est_mat = fac * float(np.max(np.abs(rab - rbc)))
+            final[i] = (rbc, est_mu, nc)
+            ok = est_mu <= tol or est_mat <= _MATRIX_CONVERGED_FRACTION * tol
+            if ok or steps_per_period is not None:
+                done[i] = True
+                continue
+            grow = (est_mu / (0.25 * tol)) ** (1.0 / (_ORDER + 2))
+            nxt = _nice(nc * min(4.0, max(1.5, grow)))
+            if nxt > max_steps_per_period:
+                warnings.warn(
+                    f"system {i}: multiplier error estimate {est_mu:.3g} > tol = {tol:.3g} with "
+                    f"{nc} steps per period; cap max_steps_per_period = {max_steps_per_period} reached",
+                    FloquetAccuracyWarning,
+                    stacklevel=2,
+                )
+                done[i] = True
+                continue
+            levels[i].append(nxt)
+            for lv in levels[i][:-3]:  # free memory of levels no longer used
+                phis[i].pop(lv, None)
+
+    out = []
+    for i, s in enumerate(systems):
+        rbc, est, nc = final[i]
+        phi = rbc / batch.bal_factor[i]  # back to x = [y, y']: A = D B D^-1
+        out.append(_result(phi, s.period_s, nc, est))
+    return out
+
+
+def _result(phi: np.ndarray, period: float, steps: int, est: float) -> FloquetResult:
+    mu = _sort_multipliers(np.linalg.eigvals(phi).astype(complex))
+    expo = np.log(mu) / period
+    mod = float(np.max(np.abs(mu)))
+    if mod > 1.0 + MARGINAL_TOL:
+        stab = "unstable"
+    elif mod < 1.0 - MARGINAL_TOL:
+        stab = "stable"
+    else:
+        stab = "marginal"
+    for a in (mu, expo, phi):
+        a.setflags(write=False)
+    return FloquetResult(
+        multipliers=mu,
+        exponents=expo,
+        max_real_exponent=float(np.max(expo.real)),
+        max_multiplier_modulus=mod,
+        monodromy=phi,
+        period_s=float(period),
+        steps=int(steps),
+        error_estimate=float(est),
+        stability=stab,
+    )
+
+
+def floquet(
+    system: PeriodicSystem,
+    *,
+    steps_per_period: int | None = None,
+    tol: float = 1e-11,
+    max_steps_per_period: int = _DEFAULT_MAX_STEPS,
+) -> FloquetResult:
+    """Floquet multipliers of one periodic system; see :func:`floquet_many` for the parameters."""
+    if not isinstance(system, PeriodicSystem):
+        raise FloquetError(f"expected a PeriodicSystem, got {type(system).__name__}")
+    return floquet_many(
+        [system], steps_per_period=steps_per_period, tol=tol, max_steps_per_period=max_steps_per_period
+    )[0]

@@ -1,0 +1,78 @@
+"""MBS vs linear model: agreement, the harness catching wrong models, sweep bookkeeping.
+
+The reference for the multibody side is the Floquet solution of the linear periodic
+model; the two share only the tube's structural matrices, so agreement within the
+issue's tolerances is a genuine cross-check of the rotor terms.
+"""
+
+import json
+
+import numpy as np
+import pytest
+
+from comparisons.mutations import MUTATIONS
+from comparisons.sweep import load_points, run_sweep, validation_speeds
+from comparisons.validation import SimulationSettings, Tolerances, compare, predict, validate_speed
+from linear_models.rotating_frame import rotating_frame_exponents
+from physical_description import default_description
+
+TOL = Tolerances()
+# A stable speed (the paper's Fig. 7 speed) and one inside this model's unstable band
+# (the band centre of the exact rotating-frame solution lies near 1299 rpm).
+STABLE_RPM, UNSTABLE_RPM = 1125.0, 1299.0
+
+
+@pytest.fixture(scope="module")
+def points():
+    d = default_description()
+    return {s: validate_speed(d, s) for s in (STABLE_RPM, UNSTABLE_RPM)}
+
+
+def test_mbs_agrees_with_floquet_within_issue_tolerances(points):
+    d = default_description()
+    for s, e in points.items():
+        assert e["status"] == "ok", e["message"]
+        assert e["verdict"] == "agree", e["reasons"]
+        exact = rotating_frame_exponents(d, s).max_real_exponent
+        assert abs(e["identified"]["max_real_exponent"] - exact) < TOL.leading_exponent_1_s, s
+        assert e["min_mac"] > TOL.mode_mac_min
+    assert points[STABLE_RPM]["identified_stable"] is True
+    assert points[UNSTABLE_RPM]["identified_stable"] is False
+
+
+@pytest.mark.parametrize("name", sorted(MUTATIONS))
+def test_harness_flags_every_mutation(points, name):
+    d = default_description()
+    flagged = []
+    for s, e in points.items():
+        ident = np.array([complex(*z) for z in e["identified"]["exponents"]])
+        modes = np.array([[complex(*z) for z in col] for col in e["identified"]["modes"]]).T
+        c = compare(predict(d, s, system_builder=MUTATIONS[name]), ident, TOL, modes)
+        flagged.append(c.verdict == "disagree")
+    assert any(flagged), f"mutation {name} not caught"
+
+
+def test_validation_speeds_cover_band_and_paper_points():
+    sp = validation_speeds([(1291.6, 1306.9)])
+    assert len(sp) >= 40 and 1125.0 in sp and 2500.0 in sp
+    inside = sp[(sp > 1291.6) & (sp < 1306.9)]
+    assert len(inside) >= 7
+    assert np.all(np.diff(sp) > 0)
+
+
+def test_sweep_records_failures_and_resumes(tmp_path):
+    d = default_description()
+    st = SimulationSettings(periods=25, steps_per_period=(40, 80), trajectories=2)
+    out = run_sweep(d, [-5.0, 2500.0], tmp_path, settings=st, tolerances=TOL, workers=1)
+    by = {p["speed_rpm"]: p for p in out.points}
+    assert by[-5.0]["status"] == "failed" and "speed" in by[-5.0]["message"]
+    assert by[2500.0]["status"] == "ok"
+    files = sorted((tmp_path / "points").glob("*.json"))
+    assert len(files) == 2 and all(json.loads(f.read_text())["run_hash"] for f in files)
+    again = run_sweep(d, [-5.0, 2500.0], tmp_path, settings=st, tolerances=TOL, workers=1, resume=True)
+    assert again.reused == 2
+    assert again.points[1]["identified"] == out.points[1]["identified"]
+    # other settings -> other hash -> nothing reused
+    st2 = SimulationSettings(periods=26, steps_per_period=(40, 80), trajectories=2)
+    assert load_points(tmp_path, "0" * 16) == {}
+    assert run_sweep(d, [2500.0], tmp_path, settings=st2, tolerances=TOL, workers=1, resume=True).reused == 0
