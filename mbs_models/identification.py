@@ -68,6 +68,7 @@ All functions are pure (no I/O, no printing); invalid input raises :class:`Ident
 
 from __future__ import annotations
 
+import warnings
 from dataclasses import dataclass
 import numpy as np
 from scipy import linalg as sla
@@ -422,7 +423,12 @@ def _eig_with_errors(a: np.ndarray, xr: np.ndarray, yr: np.ndarray):
     sigma_r = res @ res.T / (m - r) if m > r else np.full((r, r), np.inf)
     gram = xr @ xr.T
     try:
-        gram_inv_vr = sla.solve(gram, vr, assume_a="pos")
+        # Modes that decayed to round-off within a few periods make the Gram matrix nearly
+        # singular; that is expected and is what the error estimate's round-off floor and
+        # its large sigma for such modes express, so the LinAlgWarning is not news here.
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore", sla.LinAlgWarning)
+            gram_inv_vr = sla.solve(gram, vr, assume_a="pos")
     except (sla.LinAlgError, ValueError):
         gram_inv_vr = np.linalg.pinv(gram) @ vr
     quad = np.real(np.sum(np.conj(vr) * gram_inv_vr, axis=0))
