@@ -149,14 +149,67 @@ def cmd_model(args: argparse.Namespace) -> int:
     for i, (f, pl) in enumerate(zip(m.natural_frequencies_hz, payload["planes"])):
         lines.append(f"  mode {i + 1:2d}: {f:10.4f} Hz  ({pl})")
     if not args.no_convergence:
-        from linear_models.convergence import mesh_convergence
+        from linear_models.convergence import converged_modes, mesh_convergence
 
-        conv = mesh_convergence(d)
+        meshes = [int(x) for x in _floats(args.meshes, "--meshes")]
+        if any(m < 1 for m in meshes):
+            raise UsageError(f"--meshes = {args.meshes!r}: elements per span must be >= 1")
+        conv = mesh_convergence(d, meshes, critical_modes=2, band_edges=_band_hook(d))
         payload["convergence"] = conv.to_dict()
-        lines.append("")
-        lines.append(conv.to_text() if hasattr(conv, "to_text") else json.dumps(conv.to_dict(), indent=1))
+        payload["converged_modes"] = converged_modes(d)
+        lines += ["", *format_convergence(conv.to_dict())]
+        k = payload["converged_modes"]
+        lines.append(f"warning: only the first {k} mode(s) per plane of this mesh are within 1e-3 of the "
+                     "converged value; raise tube.elements_per_span for results that use higher modes")
     _emit(args, payload, "\n".join(lines))
     return 0
+
+
+def _band_hook(desc: Description):
+    """Band edges per mesh: exact rotor-frame solution for an isotropic tube, else Hill."""
+    from linear_models.rotating_frame import NotIsotropicError, exact_unstable_bands, rotating_frame_exponents
+    from linear_models.stability_map import stability_map
+
+    # The coarsest mesh is scanned over the whole range; finer meshes only within
+    # WINDOW_RPM of the previous mesh's bands (band edges move < 1 rpm with refinement).
+    window_rpm = 25.0
+    previous: list = []
+
+    def hook(d: Description):
+        try:
+            rotating_frame_exponents(d, 1000.0)
+        except NotIsotropicError:
+            m = stability_map(d, [d.damping.modal_damping_ratio], [1.0], np.linspace(300, 2500, 400))
+            return list(m.unstable_bands_rpm[0][0])
+        if not previous:
+            bands = exact_unstable_bands(d)
+        else:
+            bands = [b for lo, hi in previous[-1]
+                     for b in exact_unstable_bands(d, lo - window_rpm, hi + window_rpm, step_rpm=1.0)]
+        previous.append(bands)
+        return bands
+
+    return hook
+
+
+def format_convergence(c: dict) -> list[str]:
+    """Mesh-convergence table as text lines (frequencies per plane 0, critical speeds, bands)."""
+    f = np.array(c["frequencies_hz"], dtype=float)[:, 0, :]
+    n_modes = f.shape[1]
+    head = f"{'e/span':>6s} {'DOF':>4s} " + " ".join(f"{'f' + str(i + 1) + ' [Hz]':>10s}" for i in range(n_modes))
+    head += f" {'fwd1x m1':>9s} {'bwd1x m1':>9s}  unstable band(s) [rpm]"
+    lines = ["mesh convergence (horizontal plane; both planes equal for an isotropic tube):", head]
+    for k, e in enumerate(c["elements_per_span"]):
+        fs = " ".join(f"{x:10.3f}" if np.isfinite(x) else f"{'-':>10s}" for x in f[k])
+        fw, bw = c["forward_1x_rpm"][k][0], c["backward_1x_rpm"][k][0]
+        bands = c["band_edges"][k] if c.get("band_edges") else []
+        bs = ", ".join(f"{a:.2f}-{b:.2f}" for a, b in bands) or "none"
+        lines.append(f"{e:6d} {c['n_dof'][k]:4d} {fs} {fw if fw is not None else float('nan'):9.2f} "
+                     f"{bw if bw is not None else float('nan'):9.2f}  {bs}")
+    rel = np.array(c["relative_error"], dtype=float)[0, 0, :]
+    lines.append("relative error of the first mesh vs the finest: "
+                 + ", ".join(f"f{i + 1} {x:+.1e}" for i, x in enumerate(rel) if np.isfinite(x)))
+    return lines
 
 
 def cmd_calibrate(args: argparse.Namespace) -> int:
@@ -313,6 +366,7 @@ def build_parser() -> argparse.ArgumentParser:
     s = sub.add_parser("model", help="DOF count, natural frequencies at rest, mesh convergence")
     common(s, out=False)
     s.add_argument("--no-convergence", action="store_true", help="skip the mesh-convergence table")
+    s.add_argument("--meshes", default="1,2,4,8,16", help="elements per span for the convergence table")
     s.set_defaults(func=cmd_model)
 
     s = sub.add_parser("calibrate", help="solve for a parameter so a target frequency is met")

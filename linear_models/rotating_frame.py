@@ -89,9 +89,12 @@ def rotation_generator(dofs: DofMap) -> np.ndarray:
     return j
 
 
-def rotating_frame_exponents(desc: Description, speed_rpm: float) -> RotatingFrameResult:
-    """Exact exponents for an isotropic tube (raises :class:`NotIsotropicError` otherwise)."""
-    s = structure_matrices(desc)
+def rotating_frame_exponents(desc: Description, speed_rpm: float, *, structure=None) -> RotatingFrameResult:
+    """Exact exponents for an isotropic tube (raises :class:`NotIsotropicError` otherwise).
+
+    ``structure``: precomputed :func:`~linear_models.fem.structure_matrices` of ``desc``.
+    """
+    s = structure if structure is not None else structure_matrices(desc)
     sys = glider_system(desc, speed_rpm, structure=s)
     om = speed_rad_s(speed_rpm)
     jg = rotation_generator(s.dofs)
@@ -129,3 +132,30 @@ def rotating_frame_exponents(desc: Description, speed_rpm: float) -> RotatingFra
         max_real_exponent=float(np.max(lam.real)),
         period_s=tp,
     )
+
+
+def exact_unstable_bands(desc: Description, lo_rpm: float = 300.0, hi_rpm: float = 2500.0,
+                         step_rpm: float = 2.0, edge_tol_rpm: float = 0.01) -> list[tuple[float, float]]:
+    """Unstable speed bands of an isotropic tube from the exact rotor-frame exponents.
+
+    The range is scanned every ``step_rpm`` (bands narrower than that can be missed) and
+    each sign change of max Re lambda is refined by Brent's method to ``edge_tol_rpm``.
+    """
+    from scipy.optimize import brentq
+
+    st = structure_matrices(desc)
+
+    def f(rpm: float) -> float:
+        return rotating_frame_exponents(desc, rpm, structure=st).max_real_exponent
+
+    sp = np.arange(lo_rpm, hi_rpm + 0.5 * step_rpm, step_rpm)
+    v = np.array([f(s) for s in sp])
+    bands, start = [], None
+    for k in range(len(sp)):
+        if v[k] > 0 and start is None:
+            start = float(sp[0]) if k == 0 else brentq(f, sp[k - 1], sp[k], xtol=edge_tol_rpm)
+        if start is not None and (v[k] <= 0 or k == len(sp) - 1):
+            end = float(sp[-1]) if v[k] > 0 else brentq(f, sp[k - 1], sp[k], xtol=edge_tol_rpm)
+            bands.append((float(start), float(end)))
+            start = None
+    return bands
