@@ -286,8 +286,10 @@ def cmd_map(args: argparse.Namespace) -> int:
     zs = _floats(args.damping_ratios, "--damping-ratios")
     fs = _floats(args.asymmetry_factors, "--asymmetry-factors")
     sp = _positive_speeds(parse_speeds(args.speeds_rpm), "--speeds-rpm")
+    if args.workers < 1:
+        raise UsageError(f"--workers = {args.workers!r}: must be >= 1")
     m = stability_map(d, zs, fs, sp, method=args.method, harmonics=args.harmonics,
-                      progress=_progress("map"))
+                      progress=_progress("map"), workers=args.workers)
     payload = m.to_dict()
     lines = [f"stability map ({args.method}), {len(zs)} x {len(fs)} x {len(sp)} points"]
     any_unstable = False
@@ -396,6 +398,7 @@ def build_parser() -> argparse.ArgumentParser:
     s.add_argument("--method", choices=["hill", "floquet"], default="hill")
     s.add_argument("--harmonics", type=int, default=2)
     s.add_argument("--fail-on-unstable", action="store_true", help="exit 1 if any point is unstable")
+    s.add_argument("--workers", type=int, default=2, help="processes over the (damping, asymmetry) rows")
     s.set_defaults(func=cmd_map)
 
     s = sub.add_parser("campbell", help="whirl frequencies over speed and critical speeds")

@@ -8,6 +8,7 @@ import math
 import platform
 import sys
 import time
+import warnings
 from datetime import datetime, timezone
 from pathlib import Path
 from typing import Any
@@ -230,7 +231,10 @@ def run_validation(desc: Description, out: Path | None, *, settings: SimulationS
         mp = stability_map(desc, [0.005, 0.02, 0.05], [0.1, 0.5, 1.0, 2.0], grid, method="hill",
                            harmonics=harmonics) if full_map else own
         results["map"] = mp.to_dict()
-        results["campbell"] = campbell(desc, np.linspace(0.0, 2500.0, 251)).to_dict()
+        with warnings.catch_warnings(record=True) as caught:
+            warnings.simplefilter("always")
+            results["campbell"] = campbell(desc, np.linspace(0.0, 2500.0, 251)).to_dict()
+        results.setdefault("warnings", []).extend(str(w.message) for w in caught)
         s1125, s2500 = _stab_payload(desc, 1125.0), _stab_payload(desc, 2500.0)
         results["multipliers"] = {"1125": s1125, "2500": s2500}
         show = 0.5 * (bands[0][0] + bands[0][1]) if bands else FALLBACK_SHOW_SPEED_RPM
@@ -308,6 +312,8 @@ def cmd_regress(args: argparse.Namespace) -> int:
 
     d = _load(args)
     path = Path(args.baseline) if args.baseline else bl.default_baseline_path()
+    if args.update and args.linear_only:
+        raise ValidationInputError("--update rewrites the whole baseline; it cannot be combined with --linear-only")
     current = bl.compute_baseline(d, include_mbs=not args.linear_only)
     if args.update:
         old = bl.load_baseline(path) if path.exists() else None

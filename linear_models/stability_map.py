@@ -159,7 +159,7 @@ def stability_map(desc: Description, damping_ratios: Sequence[float], asymmetry_
                   speeds_rpm: Sequence[float], *, method: str = "hill", harmonics: int = 2,
                   refine_edges: bool = True, edge_tol_rpm: float = DEFAULT_EDGE_TOL_RPM,
                   progress: Callable[[int, int], None] | None = None,
-                  system_builder: SystemBuilder | None = None) -> StabilityMap:
+                  system_builder: SystemBuilder | None = None, workers: int | None = 1) -> StabilityMap:
     """Compute the stability map; see the module docstring.
 
     Parameters
@@ -174,8 +174,10 @@ def stability_map(desc: Description, damping_ratios: Sequence[float], asymmetry_
     system_builder : ``f(desc, speed_rpm, structure=...) -> PeriodicSystem`` replacing
         :func:`~linear_models.rotor.glider_system` (e.g. a deliberately wrong model in the
         harness's self-tests).
+    workers : processes over the (zeta, f_dJ) rows (``None`` or 1: in this process). Each
+        worker should run with one BLAS thread (set ``OMP_NUM_THREADS=1`` before numpy is
+        imported, as the CLI does); the rows are independent.
     """
-    build = system_builder or glider_system
     if method not in ("hill", "floquet"):
         raise MapError(f"method = {method!r}: expected 'hill' or 'floquet'")
     sp = np.asarray(speeds_rpm, dtype=float)
@@ -191,46 +193,68 @@ def stability_map(desc: Description, damping_ratios: Sequence[float], asymmetry_
     if np.any(np.diff(sp) <= 0):
         raise MapError("speeds_rpm: must be strictly increasing")
     out = np.full((len(zs), len(fs), len(sp)), np.nan)
-    bands: list[list[list[tuple[float, float]]]] = []
+    bands: list[list[list[tuple[float, float]]]] = [[[] for _ in fs] for _ in zs]
     failures: list[PointFailure] = []
-    total = len(zs) * len(fs)
-    done = 0
-    for iz, z in enumerate(zs):
-        row_bands = []
-        for ia, fa in enumerate(fs):
-            d = desc.with_damping_ratio(z).with_asymmetry_factor(fa)
-            st = structure_matrices(d)
-            systems, idx = [], []
-            for k, rpm in enumerate(sp):
-                try:
-                    systems.append(build(d, float(rpm), structure=st))
-                    idx.append(k)
-                except ValueError as exc:
-                    failures.append(PointFailure(float(z), float(fa), float(rpm), str(exc)))
-            if systems:
-                try:
-                    out[iz, ia, idx] = _batch_max_real(systems, method, harmonics)
-                except (ValueError, np.linalg.LinAlgError):
-                    for k, s in zip(idx, systems):
-                        try:
-                            out[iz, ia, k] = _batch_max_real([s], method, harmonics)[0]
-                        except (ValueError, np.linalg.LinAlgError) as exc:
-                            failures.append(PointFailure(float(z), float(fa), float(sp[k]), str(exc)))
-            if refine_edges:
-                b = unstable_bands(d, sp, out[iz, ia], method=method, harmonics=harmonics, edge_tol_rpm=edge_tol_rpm,
-                                   system_builder=system_builder)
-            else:
-                b = _grid_bands(sp, out[iz, ia])
-            row_bands.append(b)
-            done += 1
+    jobs = [(iz, ia) for iz in range(len(zs)) for ia in range(len(fs))]
+    args = [(desc, float(zs[iz]), float(fs[ia]), sp, method, harmonics, refine_edges, edge_tol_rpm, system_builder)
+            for iz, ia in jobs]
+    total = len(jobs)
+    if workers is None or workers <= 1 or total == 1:
+        results = map(lambda a: _row(*a), args)
+    else:
+        import multiprocessing as mp
+        from concurrent.futures import ProcessPoolExecutor
+
+        method_name = "fork" if "fork" in mp.get_all_start_methods() else "spawn"
+        pool = ProcessPoolExecutor(max_workers=workers, mp_context=mp.get_context(method_name))
+        results = pool.map(_row, *zip(*args))
+    try:
+        for done, ((iz, ia), (vals, b, fails)) in enumerate(zip(jobs, results), start=1):
+            out[iz, ia] = vals
+            bands[iz][ia] = b
+            failures.extend(fails)
             if progress is not None:
                 progress(done, total)
-        bands.append(row_bands)
+    finally:
+        if workers is not None and workers > 1 and total > 1:
+            pool.shutdown()
     return StabilityMap(
         speeds_rpm=sp, damping_ratios=zs, asymmetry_factors=fs, max_real_exponent=out,
         unstable_bands_rpm=tuple(tuple(tuple(r) for r in row) for row in bands), method=method,
         harmonics=harmonics if method == "hill" else None, failures=tuple(failures),
     )
+
+
+def _row(desc: Description, z: float, fa: float, sp: np.ndarray, method: str, harmonics: int,
+         refine_edges: bool, edge_tol_rpm: float, system_builder):
+    """One (zeta, f_dJ) row of the map: values, bands, failures (runs in a worker)."""
+    build = system_builder or glider_system
+    d = desc.with_damping_ratio(z).with_asymmetry_factor(fa)
+    st = structure_matrices(d)
+    vals = np.full(len(sp), np.nan)
+    failures = []
+    systems, idx = [], []
+    for k, rpm in enumerate(sp):
+        try:
+            systems.append(build(d, float(rpm), structure=st))
+            idx.append(k)
+        except ValueError as exc:
+            failures.append(PointFailure(z, fa, float(rpm), str(exc)))
+    if systems:
+        try:
+            vals[idx] = _batch_max_real(systems, method, harmonics)
+        except (ValueError, np.linalg.LinAlgError):
+            for k, sy in zip(idx, systems):
+                try:
+                    vals[k] = _batch_max_real([sy], method, harmonics)[0]
+                except (ValueError, np.linalg.LinAlgError) as exc:
+                    failures.append(PointFailure(z, fa, float(sp[k]), str(exc)))
+    if refine_edges:
+        b = unstable_bands(d, sp, vals, method=method, harmonics=harmonics, edge_tol_rpm=edge_tol_rpm,
+                           system_builder=system_builder)
+    else:
+        b = _grid_bands(sp, vals)
+    return vals, b, failures
 
 
 def _grid_bands(sp: np.ndarray, v: np.ndarray) -> list[tuple[float, float]]:
