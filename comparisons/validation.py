@@ -193,6 +193,7 @@ class Identified:
     wall_time_s: float
     max_amplitude_m: float
     modes: np.ndarray | None = None
+    as_measured: dict | None = None
 
     @property
     def max_real_exponent(self) -> float:
@@ -210,6 +211,7 @@ class Identified:
             "error_estimates": [float(x) for x in self.error_estimate],
             "model_order": self.model_order,
             "residual": self.residual,
+            "as_measured": self.as_measured,
         }
 
 
@@ -222,7 +224,7 @@ def _trajectories(desc: Description, speed_rpm: float, steps: int, settings: Sim
     for k in range(settings.trajectories):
         y0 = default_perturbation(desc, settings.amplitude_m, seed=settings.seed + k)
         runs.append(simulate(desc, speed_rpm, duration_s=settings.periods * tp, steps_per_period=steps,
-                             initial_beam_state=y0, tip_sensors=False, **sim_kw))
+                             initial_beam_state=y0, tip_sensors=True, **sim_kw))
     return runs
 
 
@@ -246,6 +248,7 @@ def identify_mbs(desc: Description, speed_rpm: float, settings: SimulationSettin
         steps_s.append(runs[0].step_s)
         amp = max(amp, max(r.max_amplitude for r in runs))
     id1, id2 = ids
+    as_measured = _as_measured(runs, st.steps_per_period[1])
     tp = id2.period_s
     m = match_exponents(id1.exponents, id2.exponents, tp)
     e1 = np.array([id1.exponents[i] for i, _ in m.pairs])
@@ -257,12 +260,43 @@ def identify_mbs(desc: Description, speed_rpm: float, settings: SimulationSettin
     order = np.argsort(-ext.real)
     modes = np.asarray(id2.modes)[:, [j for _, j in m.pairs]]
     return Identified(
+        as_measured=as_measured,
         modes=modes[:, order],
         speed_rpm=float(speed_rpm), period_s=tp, exponents=ext[order], exponents_h1=e1[order],
         exponents_h2=e2[order], error_estimate=err[order], model_order=int(id2.model_order),
         residual=float(id2.residual), settings=st, step_s=(steps_s[0], steps_s[1]),
         wall_time_s=time.perf_counter() - t0, max_amplitude_m=amp,
     )
+
+
+#: "As measured" exponents whose one-sigma error estimate exceeds this (1/s) are treated as
+#: fit artefacts when picking the leading one (on the glider the spurious ERA modes have
+#: sigma ~ 0.7 1/s, the physical ones < 0.01 1/s).
+AS_MEASURED_SIGMA_MAX_1_S = 0.1
+
+
+def _as_measured(runs, steps_per_period: int) -> dict:
+    """Leading exponent from tip sensors only, by ERA (the paper's accelerometers' view).
+
+    Two channels per run -- the tip displacements in y and z -- sampled at t = k T_P from
+    the finer-step runs. Reported for information (no Richardson extrapolation, fewer
+    observable modes); the verdict uses the full-state fit. Tip accelerations were tried
+    as well: they weight the poorly resolved high modes and gave spurious leading modes.
+    """
+    from mbs_models.identification import IdentificationError, identify_from_outputs
+
+    sig = [r.tip_displacement_m[::steps_per_period] for r in runs]
+    try:
+        res = identify_from_outputs(sig, runs[0].parameter_period_s)
+    except IdentificationError as exc:
+        return {"success": False, "message": str(exc)}
+    good = np.flatnonzero(np.asarray(res.exponent_errors) < AS_MEASURED_SIGMA_MAX_1_S)
+    if good.size == 0:
+        return {"success": False, "message": "no exponent identified with a small error estimate"}
+    i = int(good[np.argmax(res.exponents.real[good])])
+    return {"success": bool(res.success), "message": res.message, "channels": "tip u_y, u_z",
+            "model_order": int(res.model_order), "max_real_exponent": float(res.exponents[i].real),
+            "error_estimate": float(res.exponent_errors[i]), "exponents": cplx(res.exponents)}
 
 
 def _align_imag(e1: np.ndarray, e2: np.ndarray, tp: float) -> np.ndarray:
@@ -372,6 +406,9 @@ def validate_speed(desc: Description, speed_rpm: float, settings: SimulationSett
         entry["identified"] = ident.to_dict()
         cmp_ = compare(pred, ident.exponents, tolerances, ident.modes)
         entry.update(cmp_.to_dict())
+        am = ident.as_measured or {}
+        if am.get("max_real_exponent") is not None:
+            entry["as_measured_delta_re_1_s"] = am["max_real_exponent"] - pred.floquet_max_real_exponent
         entry["settings"] = {
             "step_s": list(ident.step_s), "periods": st.periods, "duration_s": st.periods * ident.period_s,
             "amplitude_m": st.amplitude_m, "trajectories": st.trajectories,
