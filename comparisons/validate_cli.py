@@ -160,7 +160,7 @@ def _mutations(desc: Description, points: list[dict], tol: Tolerances, harmonics
     return out
 
 
-def _findings(bands: list, stab1125: dict, stab2500: dict, points: list[dict]) -> list[str]:
+def _findings(bands: list, stab1125: dict, stab2500: dict, points: list[dict], mutations: list[dict]) -> list[str]:
     f = []
     lo_p, hi_p = PAPER_BAND_RPM
     if bands:
@@ -184,6 +184,18 @@ def _findings(bands: list, stab1125: dict, stab2500: dict, points: list[dict]) -
         "The paper (Fig. 7) shows one multiplier minimally above 1."
         + (" This model disagrees: 1125 rpm is stable here." if m1125 <= 1 else "")
     )
+    flip = next((m for m in mutations if m["name"] == "flipped_gyroscopic"), None)
+    if flip is not None and flip["band_rpm"]:
+        fb = ", ".join(f"{a:.1f}-{b:.1f} rpm" for a, b in flip["band_rpm"])
+        f.append(
+            f"Evidence on the paper's band: with the gyroscopic sign flipped (G -> -G, a sign the printed "
+            f"equations lost) this model's band moves to {fb}, next to the paper's ~{lo_p:.0f}-{hi_p:.0f} rpm and to "
+            "the backward 1x critical speed of mode 1. The multibody model, whose gyroscopics come from "
+            f"Exudyn's rigid-body kinematics alone, rejects that sign at {flip['n_speeds_flagged']} of "
+            f"{sum(1 for p in points if p.get('status') == 'ok')} speeds. A sign slip of this kind in the "
+            "paper's model would explain the different band speed; the paper's geometry is unknown, so this "
+            "is a hypothesis, not a proof."
+        )
     m2500 = stab2500["max_multiplier_modulus"]
     f.append(f"At 2500 rpm all multipliers are inside the unit circle (max |mu| = {m2500:.6f}), "
              f"{'as' if m2500 < 1 else 'unlike'} the paper's Fig. 8.")
@@ -198,12 +210,16 @@ def run_validation(desc: Description, out: Path | None, *, settings: SimulationS
     from linear_models.stability_map import stability_map
 
     t_start = time.perf_counter()
+    timings: dict[str, float] = {}
     grid = np.linspace(300.0, 2500.0, 400)
     own = stability_map(desc, [desc.damping.modal_damping_ratio], [1.0], grid, method="hill", harmonics=harmonics)
     bands = [list(b) for b in own.unstable_bands_rpm[0][0]]
     sp = np.asarray(speeds, dtype=float) if speeds is not None else validation_speeds(bands)
+    timings["linear_band_map_s"] = time.perf_counter() - t_start
+    t0 = time.perf_counter()
     sweep = run_sweep(desc, sp, out, settings=settings, tolerances=tol, harmonics=harmonics,
                       workers=workers, resume=resume, progress=progress)
+    timings["sweep_s"] = time.perf_counter() - t0
     points = list(sweep.points)
     ok = [p for p in points if p.get("status") == "ok"]
     n_agree = sum(1 for p in ok if p.get("verdict") == "agree")
@@ -228,8 +244,10 @@ def run_validation(desc: Description, out: Path | None, *, settings: SimulationS
         "unstable_bands_rpm": bands,
     }
     if extras:
+        t0 = time.perf_counter()
         mp = stability_map(desc, [0.005, 0.02, 0.05], [0.1, 0.5, 1.0, 2.0], grid, method="hill",
-                           harmonics=harmonics) if full_map else own
+                           harmonics=harmonics, workers=workers) if full_map else own
+        timings["paper_grid_map_s"] = time.perf_counter() - t0
         results["map"] = mp.to_dict()
         with warnings.catch_warnings(record=True) as caught:
             warnings.simplefilter("always")
@@ -239,13 +257,18 @@ def run_validation(desc: Description, out: Path | None, *, settings: SimulationS
         results["multipliers"] = {"1125": s1125, "2500": s2500}
         show = 0.5 * (bands[0][0] + bands[0][1]) if bands else FALLBACK_SHOW_SPEED_RPM
         ref = predict(desc, show, harmonics=harmonics)
+        t0 = time.perf_counter()
         try:
             results["time_history"] = _time_history(desc, show, settings, ref.floquet_max_real_exponent)
             results["step_convergence"] = _step_convergence(desc, show, settings, ref.floquet_max_real_exponent)
         except Exception as exc:  # noqa: BLE001 - extras must not lose the sweep
             results.setdefault("warnings", []).append(f"time history / step study at {show:g} rpm failed: {exc}")
+        timings["time_history_and_step_study_s"] = time.perf_counter() - t0
+        t0 = time.perf_counter()
         results["mutations"] = _mutations(desc, points, tol, harmonics, grid)
-        results["findings"] = _findings(bands, s1125, s2500, points)
+        timings["mutations_s"] = time.perf_counter() - t0
+        results["findings"] = _findings(bands, s1125, s2500, points, results["mutations"])
+    results["timings_s"] = timings
     results["wall_time_s"] = time.perf_counter() - t_start
     return results
 
