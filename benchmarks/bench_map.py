@@ -44,7 +44,7 @@ def ivp_max_real(desc, rpm):
 
 def main() -> None:
     ap = argparse.ArgumentParser()
-    ap.add_argument("--ivp-points", type=int, default=4)
+    ap.add_argument("--ivp-points", type=int, default=12)
     ap.add_argument("--workers", type=int, default=2)
     args = ap.parse_args()
     d = default_description()
@@ -59,8 +59,10 @@ def main() -> None:
     flo_map = stability_map(d, ZETAS, FACTORS, SPEEDS, method="floquet", workers=args.workers)
     rows.append(("Floquet (batched Magnus-6), edges refined", n, time.perf_counter() - t))
 
-    rng = np.random.default_rng(0)
-    pick = [(rng.choice(ZETAS), rng.choice(FACTORS), rng.choice(SPEEDS)) for _ in range(args.ivp_points)]
+    # stratified over the speed range (the cost of an explicit integration over T_P = pi/omega
+    # grows as the speed falls), cycling through the damping / asymmetry values
+    idx = np.linspace(0, len(SPEEDS) - 1, args.ivp_points).round().astype(int)
+    pick = [(ZETAS[k % len(ZETAS)], FACTORS[k % len(FACTORS)], SPEEDS[i]) for k, i in enumerate(idx)]
     t = time.perf_counter()
     ivp_vals = [ivp_max_real(d.with_damping_ratio(z).with_asymmetry_factor(f), s) for z, f, s in pick]
     t_ivp = (time.perf_counter() - t) / len(pick) * n

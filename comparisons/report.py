@@ -431,6 +431,30 @@ def _mutation_table(mutations: Sequence[Any]) -> Table:
                  row_classes=classes)
 
 
+def _beam_section(beam: Mapping[str, Any]) -> Section:
+    """Beam-element tube (Exudyn ObjectBeamGeometricallyExact) vs its same-mesh Floquet model."""
+    rows = []
+    for p in beam["speeds"]:
+        rows.append((_fmt(p.get("speed_rpm"), ".2f"), _esc(p.get("role", "")),
+                     _fmt(p.get("predicted_leading_1_s"), ".6f"), _fmt(p.get("identified_leading_1_s"), ".6f"),
+                     _fmt(p.get("leading_difference_1_s"), ".2e"), "agree" if p.get("agree") else "disagree"))
+    t1 = Table(columns=("speed [rpm]", "role", "Floquet same mesh [1/s]", "identified [1/s]", "difference [1/s]",
+                        "verdict"), rows=tuple(rows), caption="Leading exponent, beam-element tube")
+    conv = beam.get("convergence", {})
+    crow = [(_esc(str(r.get("n_elements"))), _fmt(r.get("f1_hz"), ".4f"), _fmt(r.get("f2_hz"), ".4f"))
+            for r in conv.get("rows", [])]
+    tables = [t1]
+    if crow:
+        tables.append(Table(columns=("elements", "f1 [Hz]", "f2 [Hz]"), rows=tuple(crow),
+                            caption="Beam-element tube convergence (shear-flexible; converges from above)"))
+    band = beam.get("band") or {}
+    para = (f"{beam.get('n_elements')} ObjectBeamGeometricallyExact elements, lumped lateral dashpots "
+            f"{beam.get('dashpot_n_s_m')} N s/m (first-mode damping "
+            f"{100 * float(beam.get('first_mode_damping_ratio', float('nan'))):.2f} %); same-mesh unstable band "
+            f"{_fmt(band.get('lower_rpm'), '.2f')}-{_fmt(band.get('upper_rpm'), '.2f')} rpm.")
+    return Section("Second tube: Exudyn beam elements", paragraphs=(para,), tables=tuple(tables))
+
+
 def build_validation_report(results: Mapping[str, Any], figures: Mapping[str, Figure]) -> list[Section]:
     """Sections of the validation report (no file I/O; figures are embedded as PNG data).
 
@@ -476,6 +500,10 @@ def build_validation_report(results: Mapping[str, Any], figures: Mapping[str, Fi
     mutations = results.get("mutations")
     if isinstance(mutations, Sequence) and not isinstance(mutations, str) and mutations:
         sections.append(Section("Mutation tests", tables=(_mutation_table(mutations),)))
+
+    beam = results.get("beam_check")
+    if isinstance(beam, Mapping) and beam.get("speeds"):
+        sections.append(_beam_section(beam))
 
     tables = [t for t in (
         _kv_table(results.get("tolerances"), "Tolerances"),

@@ -273,10 +273,21 @@ def run_validation(desc: Description, out: Path | None, *, settings: SimulationS
     return results
 
 
+def _attach_beam_check(results: dict, out: Path) -> None:
+    """Add DIR/beam_check.json (written by ``rotorstab beam-check``) to the results, if present."""
+    p = out / "beam_check.json"
+    if p.exists():
+        try:
+            results["beam_check"] = json.loads(p.read_text(encoding="utf-8"))
+        except (OSError, json.JSONDecodeError) as exc:
+            results.setdefault("warnings", []).append(f"{p} not readable: {exc}")
+
+
 def write_outputs(results: dict, out: Path) -> Path:
     """results.json, figures (png + svg) and the self-contained report.html."""
     from .report import build_validation_figures, build_validation_report, render_html, save_figures, write_report
 
+    _attach_beam_check(results, out)
     write_json(out / "results.json", results)
     figs = build_validation_figures(results)
     save_figures(figs, out / "figures")
@@ -308,6 +319,28 @@ def cmd_validate(args: argparse.Namespace) -> int:
     return 0 if s["verdict"] == "confirmed" else 1
 
 
+def cmd_beam_check(args: argparse.Namespace) -> int:
+    """Second tube of Exudyn beam elements vs the same-mesh linear model (minutes)."""
+    from .beam_check import beam_element_check
+    from .cli import _emit, _load
+
+    d = _load(args)
+    if args.n_elements < 2:
+        raise ValidationInputError(f"--n-elements = {args.n_elements!r}: must be >= 2")
+    speeds = [float(x) for x in args.speeds_rpm.split(",")] if args.speeds_rpm else None
+    r = beam_element_check(d, speeds, n_elements=args.n_elements).to_dict()
+    out = Path(args.out)
+    write_json(out / "beam_check.json", r)
+    lines = [f"beam-element tube ({r['n_elements']} elements): {'AGREES' if r['all_agree'] else 'DISAGREES'}; "
+             f"max |leading difference| = {r['max_abs_leading_difference_1_s']:.2e} 1/s"]
+    for p in r["speeds"]:
+        lines.append(f"  {p['speed_rpm']:.2f} rpm ({p['role']}): same-mesh Floquet {p['predicted_leading_1_s']:.6f}, "
+                     f"identified {p['identified_leading_1_s']:.6f} 1/s")
+    lines.append(f"written: {out / 'beam_check.json'} (included in the next 'rotorstab report {out}')")
+    _emit(args, r, "\n".join(lines))
+    return 0 if r["all_agree"] else 1
+
+
 def cmd_report(args: argparse.Namespace) -> int:
     from .cli import _emit
 
@@ -323,6 +356,7 @@ def cmd_report(args: argparse.Namespace) -> int:
         raise ValidationInputError(f"{p}: schema = {res.get('schema')!r}, expected 'rotorstab.validate/1'")
     from .report import build_validation_figures, build_validation_report, render_html, save_figures, write_report
 
+    _attach_beam_check(res, d)
     figs = build_validation_figures(res)
     save_figures(figs, d / "figures")
     page = write_report(d, render_html(build_validation_report(res, figs), "rotorstab validation report"))
@@ -376,6 +410,14 @@ def add_validation_commands(sub, common) -> None:
     s.add_argument("--quick", action="store_true", help="skip the full paper-grid map (own damping only)")
     sim_opts(s)
     s.set_defaults(func=cmd_validate)
+
+    s = sub.add_parser("beam-check", help="second tube of Exudyn beam elements vs its same-mesh linear model")
+    s.add_argument("--config", metavar="PATH", help="TOML description (default: embedded glider)")
+    s.add_argument("--json", action="store_true", help="print one JSON object on stdout")
+    s.add_argument("--out", metavar="DIR", default="rotorstab-out", help="writes DIR/beam_check.json")
+    s.add_argument("--n-elements", type=int, default=24, help="beam elements along the tube")
+    s.add_argument("--speeds-rpm", default=None, help="comma list (default: 1125 rpm and the band centre)")
+    s.set_defaults(func=cmd_beam_check)
 
     s = sub.add_parser("report", help="rebuild report.html and figures from DIR/results.json")
     s.add_argument("dir", metavar="DIR")

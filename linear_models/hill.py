@@ -183,7 +183,8 @@ class HillResult:
     edge_weight : (2n,) norm of the |l| = L blocks / norm of the hyper-vector, per exponent
         (1.0 for L = 0, where there is no truncation check). Large: increase L.
     central_weight : (2n,) ||u_0|| / ||û|| per exponent.
-    residual_eq35 : :class:`Eq35Residual` of the selected modal matrix.
+    residual_eq35 : :class:`Eq35Residual` of the selected modal matrix (None when computed
+        with ``diagnostics=False``, e.g. inside stability maps).
     max_real_resolved : max Re over all well-resolved hyper-eigenvalues (the guard), 1/s
         (-inf if none is resolved, e.g. L = 0).
     hyper_eigenvalues : ((2L+1) 2n,) complex, all hyper-eigenvalues, 1/s.
@@ -204,7 +205,7 @@ class HillResult:
     selection: str
     edge_weight: np.ndarray
     central_weight: np.ndarray
-    residual_eq35: Eq35Residual
+    residual_eq35: Eq35Residual | None
     max_real_resolved: float
     hyper_eigenvalues: np.ndarray
     parameter_frequency: float
@@ -225,7 +226,7 @@ class HillResult:
             "selection": self.selection,
             "edge_weight": [float(x) for x in self.edge_weight],
             "central_weight": [float(x) for x in self.central_weight],
-            "residual_eq35": self.residual_eq35.to_dict(),
+            "residual_eq35": None if self.residual_eq35 is None else self.residual_eq35.to_dict(),
             "max_real_resolved_per_s": float(self.max_real_resolved) if np.isfinite(self.max_real_resolved) else None,
             "hyper_eigenvalues_per_s": _c2l(self.hyper_eigenvalues),
             "parameter_frequency_rad_s": float(self.parameter_frequency),
@@ -532,7 +533,7 @@ def _certified(system: PeriodicSystem, rho: np.ndarray, u: np.ndarray, L0: int) 
 
 
 def _build(s: PeriodicSystem, L: int, selection: str, rho, u, central, edge, sel, certified: bool,
-           solved: int) -> HillResult:
+           solved: int, diagnostics: bool = True) -> HillResult:
     order = np.lexsort((rho[sel].real, rho[sel].imag))
     sel = sel[order]
     ex = rho[sel]
@@ -562,7 +563,7 @@ def _build(s: PeriodicSystem, L: int, selection: str, rho, u, central, edge, sel
         selection=selection,
         edge_weight=ee,
         central_weight=central[sel],
-        residual_eq35=_residual(s, ex, us, L),
+        residual_eq35=_residual(s, ex, us, L) if diagnostics else None,
         max_real_resolved=max_res,
         hyper_eigenvalues=rho.copy(),
         parameter_frequency=om,
@@ -572,7 +573,8 @@ def _build(s: PeriodicSystem, L: int, selection: str, rho, u, central, edge, sel
     )
 
 
-def _chunk(systems: list[PeriodicSystem], L: int, selection: str, fast: bool) -> list[HillResult]:
+def _chunk(systems: list[PeriodicSystem], L: int, selection: str, fast: bool,
+           diagnostics: bool = True) -> list[HillResult]:
     out: list[HillResult | None] = [None] * len(systems)
     todo = list(range(len(systems)))
     if fast and selection == "robust" and L > _FAST_L0:
@@ -581,7 +583,7 @@ def _chunk(systems: list[PeriodicSystem], L: int, selection: str, fast: bool) ->
         for i, (s, sol) in enumerate(zip(systems, sols)):
             rho, u, central, edge, sel = sol
             if _certified(s, rho[sel], u[sel], _FAST_L0):
-                out[i] = _build(s, L, selection, *sol, certified=True, solved=_FAST_L0)
+                out[i] = _build(s, L, selection, *sol, certified=True, solved=_FAST_L0, diagnostics=diagnostics)
             else:
                 rest.append(i)
         todo = rest
@@ -590,7 +592,7 @@ def _chunk(systems: list[PeriodicSystem], L: int, selection: str, fast: bool) ->
         for i, s, sol in zip(todo, sub, _solve(sub, L, selection)):
             rho, u, central, edge, sel = sol
             cert = selection == "robust" and _certified(s, rho[sel], u[sel], L)
-            out[i] = _build(s, L, selection, *sol, certified=cert, solved=L)
+            out[i] = _build(s, L, selection, *sol, certified=cert, solved=L, diagnostics=diagnostics)
     return out
 
 
@@ -611,7 +613,7 @@ def _time_invariant_eigenvalues(systems: Sequence[PeriodicSystem]) -> np.ndarray
 # public API
 # ---------------------------------------------------------------------------------
 def hill_many(systems: Sequence[PeriodicSystem], harmonics: int = 2, selection: str = "robust", *,
-              workers: int | None = 1, fast_path: bool = True) -> list[HillResult]:
+              workers: int | None = 1, fast_path: bool = True, diagnostics: bool = True) -> list[HillResult]:
     """Hill's method for many systems of the same size (vectorised, optionally parallel).
 
     Parameters
@@ -627,6 +629,8 @@ def hill_many(systems: Sequence[PeriodicSystem], harmonics: int = 2, selection: 
         selected solutions are certified exact (see ``HillResult.certified_exact``);
         the others are solved with ``harmonics``. Exact for e.g. an isotropic support,
         where the fixed-frame solution has only the harmonics 0 and -1 (or +1).
+    diagnostics : compute the paper's Eq. (35) residual (about a third of the cost of a
+        point); stability maps switch it off, single-point calls keep it.
 
     Returns
     -------
@@ -647,11 +651,11 @@ def hill_many(systems: Sequence[PeriodicSystem], harmonics: int = 2, selection: 
     chunks = [sys_list[i:i + _CHUNK] for i in range(0, len(sys_list), _CHUNK)]
     fast = bool(fast_path)
     if workers == 1 or len(chunks) == 1:
-        parts = [_chunk(c, L, selection, fast) for c in chunks]
+        parts = [_chunk(c, L, selection, fast, diagnostics) for c in chunks]
     else:
         k = len(chunks)
         with ProcessPoolExecutor(max_workers=min(int(workers), k)) as ex:
-            parts = list(ex.map(_chunk, chunks, [L] * k, [selection] * k, [fast] * k))
+            parts = list(ex.map(_chunk, chunks, [L] * k, [selection] * k, [fast] * k, [diagnostics] * k))
     res = [r for p in parts for r in p]
     worst = max(float(np.max(r.edge_weight)) for r in res)
     if L > 0 and worst > EDGE_WARN_TOL:

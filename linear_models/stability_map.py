@@ -96,7 +96,7 @@ def _batch_max_real(systems: list, method: str, harmonics: int) -> np.ndarray:
     if method == "hill":
         from .hill import hill_many
 
-        res = hill_many(systems, harmonics=harmonics)
+        res = hill_many(systems, harmonics=harmonics, diagnostics=False)
     elif method == "floquet":
         from .floquet import floquet_many
 
