@@ -48,6 +48,8 @@ from scipy.optimize import brentq
 
 from physical_description import Description
 
+from .validation import align_imag
+
 __all__ = [
     "BeamCheckError",
     "DEFAULT_DASHPOT_N_S_M",
@@ -407,11 +409,6 @@ def _initial_state(lin, vectors: np.ndarray, low: np.ndarray, amplitude_m: float
     return x0[:n], x0[n:]
 
 
-def _align_imag(e1: np.ndarray, e2: np.ndarray, tp: float) -> np.ndarray:
-    om = 2 * math.pi / tp
-    return e1 + 1j * np.round((e2.imag - e1.imag) / om) * om
-
-
 def _check_speed(desc: Description, lin, speed_rpm: float, role: str, *, dashpot: float, n_elements: int,
                  periods: int, steps_per_period: tuple[int, int], amplitude_m: float, seed: int,
                  judged_band_hz: float, tol: BeamCheckTolerances) -> SpeedCheck:
@@ -449,7 +446,7 @@ def _check_speed(desc: Description, lin, speed_rpm: float, role: str, *, dashpot
     m12 = match_exponents(id1.exponents, id2.exponents, tp, max_multiplier_distance=MATCH_MAX_MULTIPLIER_DISTANCE)
     e1 = np.array([id1.exponents[i] for i, _ in m12.pairs], dtype=complex)
     e2 = np.array([id2.exponents[j] for _, j in m12.pairs], dtype=complex)
-    e1 = _align_imag(e1, e2, tp)
+    e1 = align_imag(e1, e2, tp)
     ext = np.asarray(richardson(e1, e2, steps[0], steps[1], order=2), dtype=complex).reshape(-1)
     order = np.argsort(-ext.real)
     ext, e1, e2 = ext[order], e1[order], e2[order]

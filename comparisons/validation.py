@@ -253,7 +253,7 @@ def identify_mbs(desc: Description, speed_rpm: float, settings: SimulationSettin
     m = match_exponents(id1.exponents, id2.exponents, tp)
     e1 = np.array([id1.exponents[i] for i, _ in m.pairs])
     e2 = np.array([id2.exponents[j] for _, j in m.pairs])
-    e1 = _align_imag(e1, e2, tp)
+    e1 = align_imag(e1, e2, tp)
     ext = richardson(e1, e2, steps_s[0], steps_s[1], order=2)
     sig = np.array([id2.exponent_errors[j] for _, j in m.pairs])
     err = np.abs(np.real(ext - e2)) + sig
@@ -299,7 +299,7 @@ def _as_measured(runs, steps_per_period: int) -> dict:
             "error_estimate": float(res.exponent_errors[i]), "exponents": cplx(res.exponents)}
 
 
-def _align_imag(e1: np.ndarray, e2: np.ndarray, tp: float) -> np.ndarray:
+def align_imag(e1: np.ndarray, e2: np.ndarray, tp: float) -> np.ndarray:
     """Shift Im e1 by multiples of Omega_P onto the branch of e2 (before extrapolating)."""
     om = 2 * math.pi / tp
     k = np.round((e2.imag - e1.imag) / om)

@@ -73,7 +73,7 @@ import numpy as np
 from scipy import linalg
 from scipy.optimize import linear_sum_assignment
 
-from .periodic import PeriodicSystem
+from .periodic import PeriodicSystem, check_batch
 
 __all__ = [
     "FloquetError",
@@ -404,19 +404,7 @@ def _sort_multipliers(mu: np.ndarray) -> np.ndarray:
 
 
 def _check_systems(systems) -> list[PeriodicSystem]:
-    try:
-        systems = list(systems)
-    except TypeError as exc:
-        raise FloquetError(f"expected a sequence of PeriodicSystem, got {type(systems).__name__}") from exc
-    if not systems:
-        raise FloquetError("empty list of systems: nothing to analyse")
-    for i, s in enumerate(systems):
-        if not isinstance(s, PeriodicSystem):
-            raise FloquetError(f"systems[{i}] is a {type(s).__name__}, expected a PeriodicSystem")
-    n = {s.n_dof for s in systems}
-    if len(n) > 1:
-        raise FloquetError(f"systems of mixed n_dof {sorted(n)}: floquet_many batches systems of equal n_dof only")
-    return systems
+    return check_batch(systems, FloquetError, "floquet_many")
 
 
 def floquet_many(

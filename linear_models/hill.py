@@ -69,7 +69,7 @@ from typing import Sequence
 import numpy as np
 from scipy.optimize import linear_sum_assignment
 
-from .periodic import PeriodicSystem
+from .periodic import PeriodicSystem, check_batch
 
 __all__ = [
     "HillError",
@@ -272,20 +272,7 @@ def _check_selection(selection) -> str:
 
 
 def _check_systems(systems) -> list[PeriodicSystem]:
-    try:
-        sys_list = list(systems)
-    except TypeError as exc:
-        raise HillError(f"systems: expected a sequence of PeriodicSystem, got {type(systems).__name__}") from exc
-    if not sys_list:
-        raise HillError("systems: empty sequence")
-    for i, s in enumerate(sys_list):
-        if not isinstance(s, PeriodicSystem):
-            raise HillError(f"systems[{i}]: expected a PeriodicSystem, got {type(s).__name__}")
-    n = sys_list[0].n_dof
-    bad = [i for i, s in enumerate(sys_list) if s.n_dof != n]
-    if bad:
-        raise HillError(f"systems: all must have the same n_dof = {n}; systems[{bad[0]}] has {sys_list[bad[0]].n_dof}")
-    return sys_list
+    return check_batch(systems, HillError, "hill_many")
 
 
 # ---------------------------------------------------------------------------------

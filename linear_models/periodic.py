@@ -28,7 +28,7 @@ from typing import Mapping
 
 import numpy as np
 
-__all__ = ["PeriodicSystem", "PeriodicSystemError"]
+__all__ = ["PeriodicSystem", "PeriodicSystemError", "check_batch"]
 
 
 class PeriodicSystemError(ValueError):
@@ -192,3 +192,29 @@ class PeriodicSystem:
             "damping": enc(self.damping),
             "stiffness": enc(self.stiffness),
         }
+
+
+def check_batch(systems, error: type[ValueError], what: str) -> list[PeriodicSystem]:
+    """Validate a batch for a vectorised method: a non-empty sequence of equal-size systems.
+
+    Parameters
+    ----------
+    systems : the sequence given by the caller.
+    error : exception class to raise (the calling method's own, e.g. ``HillError``).
+    what : name of the calling function, for the message.
+    """
+    try:
+        sys_list = list(systems)
+    except TypeError as exc:
+        raise error(f"{what}: expected a sequence of PeriodicSystem, got {type(systems).__name__}") from exc
+    if not sys_list:
+        raise error(f"{what}: empty sequence of systems, nothing to analyse")
+    for i, s in enumerate(sys_list):
+        if not isinstance(s, PeriodicSystem):
+            raise error(f"{what}: systems[{i}] is a {type(s).__name__}, expected a PeriodicSystem")
+    n = sys_list[0].n_dof
+    bad = [i for i, s in enumerate(sys_list) if s.n_dof != n]
+    if bad:
+        raise error(f"{what}: all systems must have the same n_dof = {n} (mixed n_dof); "
+                    f"systems[{bad[0]}] has {sys_list[bad[0]].n_dof}")
+    return sys_list
