@@ -302,3 +302,18 @@ def test_save_figures_and_write_report(tmp_path):
             assert "<svg" in p.read_text(encoding="utf-8")
     out = report.write_report(tmp_path, "<html></html>")
     assert out == tmp_path / "report.html" and out.read_text(encoding="utf-8") == "<html></html>"
+
+
+def test_beam_check_section_rendered_from_stored_dict():
+    from comparisons.report import build_validation_report, render_html
+
+    beam = {
+        "n_elements": 24, "dashpot_n_s_m": 6.0, "first_mode_damping_ratio": 0.0147,
+        "band": {"lower_rpm": 1274.9, "upper_rpm": 1314.4},
+        "speeds": [{"speed_rpm": 1125.0, "role": "stable", "predicted_leading_1_s": -1.619035,
+                    "identified_leading_1_s": -1.619036, "leading_difference_1_s": -1.1e-6, "agree": True}],
+        "convergence": {"rows": [{"n_elements": 24, "f1_hz": 19.69, "f2_hz": 91.2}]},
+    }
+    html = render_html(build_validation_report({"summary": {"verdict": "confirmed"}, "beam_check": beam}, {}))
+    assert "Second tube: Exudyn beam elements" in html
+    assert "-1.619036" in html and "1274.90-1314.40" in html
