@@ -269,6 +269,16 @@ def cmd_stability(args: argparse.Namespace) -> int:
         f"{args.method} at {args.speed_rpm:g} rpm: max Re rho = {payload['max_real_exponent']:.6g} 1/s, "
         f"max |mu| = {payload['max_multiplier_modulus']:.9f} -> {'stable' if payload['stable'] else 'UNSTABLE'}"
     ]
+    if args.modes_per_plane is not None:
+        from linear_models.reduction import reduction_effect
+
+        if args.modes_per_plane < 1:
+            raise UsageError(f"--modes-per-plane = {args.modes_per_plane!r}: must be >= 1")
+        red = reduction_effect(d, args.speed_rpm, args.modes_per_plane)
+        payload["reduction"] = red.to_dict()
+        text.append(f"modal reduction to {args.modes_per_plane} bending mode(s) per plane (Floquet): "
+                    f"max Re rho {red.reduced_max_real_exponent:.6g} 1/s, change "
+                    f"{red.delta_max_real_per_s:+.3e} 1/s against the full model")
     figs = {}
     if args.out:
         from .plotting import plot_multipliers
@@ -388,6 +398,8 @@ def build_parser() -> argparse.ArgumentParser:
     s.add_argument("--method", choices=["floquet", "hill"], default="floquet")
     s.add_argument("--harmonics", type=int, default=2, help="Hill truncation L")
     s.add_argument("--fail-on-unstable", action="store_true", help="exit 1 if unstable")
+    s.add_argument("--modes-per-plane", type=int, default=None,
+                   help="also report a modal reduction to N bending modes per plane (paper App. B)")
     s.set_defaults(func=cmd_stability)
 
     s = sub.add_parser("map", help="stability map over damping x asymmetry x speed (Fig. 6)")

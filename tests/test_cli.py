@@ -107,3 +107,12 @@ def test_map_small_grid_json_and_figure(tmp_path, capsys):
     lo, hi = brentq(f, 1270.0, 1300.0, xtol=1e-3), brentq(f, 1300.0, 1330.0, xtol=1e-3)
     assert abs(band[0] - lo) < EDGE_TOL_RPM and abs(band[1] - hi) < EDGE_TOL_RPM, (band, lo, hi)
     assert (tmp_path / "figures" / "stability_map.png").exists()
+
+
+def test_stability_reports_modal_reduction(capsys):
+    rc, out, _ = _run(capsys, "stability", "--speed-rpm", "1125", "--modes-per-plane", "5", "--json")
+    d = json.loads(out)
+    # all 5 modes per plane of the 10-DOF model: the reduction is exact
+    assert rc == 0 and abs(d["reduction"]["delta_max_real_per_s"]) < 1e-9
+    rc, out, _ = _run(capsys, "stability", "--speed-rpm", "1125", "--modes-per-plane", "1", "--json")
+    assert abs(json.loads(out)["reduction"]["delta_max_real_per_s"]) > 1e-3
