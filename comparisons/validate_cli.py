@@ -24,6 +24,8 @@ from .validation import SimulationSettings, Tolerances, compare, cplx, identify_
 # Speed at which the step-size convergence study and the time history are shown when the
 # linear model predicts no band (the paper's "critical" speed).
 FALLBACK_SHOW_SPEED_RPM = 1125.0
+#: Duration (s) and steps per T_P of the time-history figure.
+TIME_HISTORY_S, TIME_HISTORY_STEPS = 8.0, 100
 #: Step counts per T_P of the convergence study (each doubling quarters an O(h^2) error).
 CONVERGENCE_STEPS = (50, 100, 200, 400, 800)
 #: The paper's statements this run is checked against (section 5 and 6 of the paper).
@@ -101,8 +103,9 @@ def _stab_payload(desc: Description, speed_rpm: float) -> dict:
 def _time_history(desc: Description, speed: float, st: SimulationSettings, sigma: float) -> dict:
     from mbs_models.exudyn_model import default_perturbation, simulate
 
-    tp = 30.0 / speed
-    r = simulate(desc, speed, duration_s=st.periods * tp, steps_per_period=st.steps_per_period[1],
+    # Long enough for the damped modes (Re rho ~ -2 1/s) to die out so that the leading
+    # mode's envelope is visible; the figure needs no Richardson accuracy, so a coarser step.
+    r = simulate(desc, speed, duration_s=TIME_HISTORY_S, steps_per_period=TIME_HISTORY_STEPS,
                  initial_beam_state=default_perturbation(desc, st.amplitude_m, seed=st.seed),
                  sample="every_step", tip_sensors=True)
     t = r.tip_times_s

@@ -99,3 +99,16 @@ def test_regress_update_writes_and_reports_changes(tmp_path, capsys):
     assert load_baseline(base)["config"]["tube"]["wall_thickness_m"] == 0.00195
     rc, _, err = _run(capsys, "regress", "--linear-only", "--update", "--baseline", str(base))
     assert rc == 2 and "--linear-only" in err
+
+
+def test_diverging_simulation_exit_2_names_speed(tmp_path, capsys):
+    # undamped, strongly asymmetric rotor in its band: the response grows past the
+    # simulation's growth limit (1e4 x the initial amplitude) -> a clear error, exit 2
+    d = default_description().with_damping_ratio(0.0).with_rotor(inertia_asymmetry_kg_m2=0.13)
+    cfg = tmp_path / "wild.toml"
+    cfg.write_text(dumps_description(d))
+    rc, _, err = _run(capsys, "simulate", "--config", str(cfg), "--speed-rpm", "1300", "--periods", "400",
+                      "--steps-per-period", "20,40")
+    assert rc == 2, err
+    assert "speed_rpm = 1300" in err and "Traceback" not in err
+    assert len(err.strip().splitlines()) == 1
