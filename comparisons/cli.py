@@ -265,6 +265,10 @@ def cmd_stability(args: argparse.Namespace) -> int:
         "max_multiplier_modulus": float(np.max(np.abs(mult))),
         "stable": bool(r.max_real_exponent <= 0.0),
     }
+    if args.method == "hill":
+        payload["max_edge_weight"] = float(np.max(r.edge_weight)) if np.size(r.edge_weight) else 0.0
+        payload["residual_eq35"] = r.residual_eq35.to_dict() if r.residual_eq35 is not None else None
+        payload["certified_exact"] = bool(r.certified_exact)
     text = [
         f"{args.method} at {args.speed_rpm:g} rpm: max Re rho = {payload['max_real_exponent']:.6g} 1/s, "
         f"max |mu| = {payload['max_multiplier_modulus']:.9f} -> {'stable' if payload['stable'] else 'UNSTABLE'}"
@@ -279,6 +283,10 @@ def cmd_stability(args: argparse.Namespace) -> int:
         text.append(f"modal reduction to {args.modes_per_plane} bending mode(s) per plane (Floquet): "
                     f"max Re rho {red.reduced_max_real_exponent:.6g} 1/s, change "
                     f"{red.delta_max_real_per_s:+.3e} 1/s against the full model")
+    if args.method == "hill":
+        res35 = payload["residual_eq35"] or {}
+        text.append(f"truncation L = {args.harmonics}: max edge-block weight {payload['max_edge_weight']:.2e}; "
+                    f"Eq. (35) off-diagonal ratio {res35.get('offdiag_ratio', float('nan')):.2e}")
     figs = {}
     if args.out:
         from .plotting import plot_multipliers
