@@ -371,11 +371,12 @@ def build_parser() -> argparse.ArgumentParser:
     )
     sub = p.add_subparsers(dest="command", required=True, metavar="COMMAND")
 
-    def common(sp: argparse.ArgumentParser, out: bool = True) -> None:
+    def common(sp: argparse.ArgumentParser, out: bool = True, out_default: str | None = None,
+               out_help: str = "write figures (and data) to DIR") -> None:
         sp.add_argument("--config", metavar="PATH", help="TOML description (default: embedded glider)")
         sp.add_argument("--json", action="store_true", help="print one JSON object on stdout")
         if out:
-            sp.add_argument("--out", metavar="DIR", help="write figures (and data) to DIR")
+            sp.add_argument("--out", metavar="DIR", default=out_default, help=out_help)
 
     s = sub.add_parser("init", help="write the default description as a commented TOML file")
     s.add_argument("path", metavar="PATH")

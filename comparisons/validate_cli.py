@@ -403,9 +403,7 @@ def add_validation_commands(sub, common) -> None:
     s.set_defaults(func=cmd_simulate)
 
     s = sub.add_parser("validate", help="MBS vs linear over a speed sweep; report in --out DIR")
-    s.add_argument("--config", metavar="PATH", help="TOML description (default: embedded glider)")
-    s.add_argument("--json", action="store_true", help="print one JSON object on stdout")
-    s.add_argument("--out", metavar="DIR", default="rotorstab-out", help="output directory (default rotorstab-out)")
+    common(s, out_default="rotorstab-out", out_help="output directory (default rotorstab-out)")
     s.add_argument("--speeds-rpm", default=None, help="override the sweep speeds (LO:HI:N or list)")
     s.add_argument("--workers", type=int, default=2, help="parallel worker processes")
     s.add_argument("--harmonics", type=int, default=2, help="Hill truncation L")
@@ -415,9 +413,7 @@ def add_validation_commands(sub, common) -> None:
     s.set_defaults(func=cmd_validate)
 
     s = sub.add_parser("beam-check", help="second tube of Exudyn beam elements vs its same-mesh linear model")
-    s.add_argument("--config", metavar="PATH", help="TOML description (default: embedded glider)")
-    s.add_argument("--json", action="store_true", help="print one JSON object on stdout")
-    s.add_argument("--out", metavar="DIR", default="rotorstab-out", help="writes DIR/beam_check.json")
+    common(s, out_default="rotorstab-out", out_help="writes DIR/beam_check.json (default rotorstab-out)")
     s.add_argument("--n-elements", type=int, default=24, help="beam elements along the tube")
     s.add_argument("--speeds-rpm", default=None, help="comma list (default: 1125 rpm and the band centre)")
     s.set_defaults(func=cmd_beam_check)

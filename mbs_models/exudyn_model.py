@@ -6,7 +6,7 @@ but everything the rotor does -- gyroscopic coupling, the periodic inertia dM(t)
 rate dG(t) -- comes out of Exudyn's rigid-body kinematics: a real rigid body with
 principal inertias (J_e, J_m - dJ, J_m + dJ) on its own node, a revolute joint to the
 tube tip and a velocity constraint that drives the spin at exactly constant speed.
-Nothing here imports :mod:`linear_models.rotor` or any stability code.
+Nothing here imports the linear package's rotor terms, periodic matrices or stability code.
 
 Two tubes are available:
 
