@@ -450,12 +450,33 @@ def main(argv: Sequence[str] | None = None) -> int:
     parser = build_parser()
     args = parser.parse_args(argv)  # argparse itself exits 2 on bad syntax
     try:
-        return int(args.func(args))
+        with warnings.catch_warnings(record=True) as caught:
+            warnings.simplefilter("always")
+            rc = int(args.func(args))
+        _summarise_warnings(args.command, caught)
+        return rc
     except Exception as exc:  # noqa: BLE001 - only our typed input errors are turned into exit 2
         if _is_input_error(exc):
             sys.stderr.write(f"rotorstab {args.command}: error: {exc}\n")
             return 2
         raise
+
+
+#: Distinct warning texts shown in full; the rest are counted (a map can warn per point).
+MAX_WARNINGS_SHOWN = 3
+
+
+def _summarise_warnings(command: str, caught) -> None:
+    """One stderr line per distinct warning (first few), and a count of the others."""
+    seen: dict[str, int] = {}
+    for w in caught:
+        key = f"{w.category.__name__}: {w.message}"
+        seen[key] = seen.get(key, 0) + 1
+    for i, (k, n) in enumerate(seen.items()):
+        if i == MAX_WARNINGS_SHOWN:
+            sys.stderr.write(f"rotorstab {command}: ... and {len(seen) - MAX_WARNINGS_SHOWN} more distinct warnings\n")
+            break
+        sys.stderr.write(f"rotorstab {command}: warning: {k}" + (f" (x{n})" if n > 1 else "") + "\n")
 
 
 if __name__ == "__main__":  # pragma: no cover

@@ -13,6 +13,7 @@ from __future__ import annotations
 
 import math
 import time
+import warnings
 from dataclasses import asdict, dataclass, field
 from typing import Any, Callable
 
@@ -399,6 +400,16 @@ def validate_speed(desc: Description, speed_rpm: float, settings: SimulationSett
     """
     st = settings or SimulationSettings()
     entry: dict[str, Any] = {"speed_rpm": float(speed_rpm), "status": "ok", "message": ""}
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        _validate_into(entry, desc, speed_rpm, st, tolerances, harmonics)
+    if caught:
+        entry["warnings"] = sorted({f"{w.category.__name__}: {w.message}" for w in caught})
+    return entry
+
+
+def _validate_into(entry: dict, desc: Description, speed_rpm: float, st: SimulationSettings,
+                   tolerances: Tolerances | None, harmonics: int) -> None:
     try:
         pred = predict(desc, speed_rpm, harmonics=harmonics)
         entry.update(pred.to_dict())
@@ -419,4 +430,3 @@ def validate_speed(desc: Description, speed_rpm: float, settings: SimulationSett
         entry["status"] = "failed"
         entry["verdict"] = "failed"
         entry["message"] = f"{type(exc).__name__}: {exc}"
-    return entry
