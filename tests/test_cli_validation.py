@@ -112,3 +112,18 @@ def test_diverging_simulation_exit_2_names_speed(tmp_path, capsys):
     assert rc == 2, err
     assert "speed_rpm = 1300" in err and "Traceback" not in err
     assert len(err.strip().splitlines()) == 1
+
+
+def test_validate_records_failed_point_and_exits_1(tmp_path, capsys):
+    d = default_description().with_damping_ratio(0.0).with_rotor(inertia_asymmetry_kg_m2=0.13)
+    cfg = tmp_path / "wild.toml"
+    cfg.write_text(dumps_description(d))
+    out = tmp_path / "out"
+    rc, _, _ = _run(capsys, "validate", "--config", str(cfg), "--speeds-rpm", "2500,1300", "--quick",
+                    "--workers", "2", "--periods", "400", "--steps-per-period", "20,40", "--out", str(out))
+    assert rc == 1
+    res = json.loads((out / "results.json").read_text())
+    by = {p["speed_rpm"]: p for p in res["speeds"]}
+    assert by[1300.0]["status"] == "failed" and "speed_rpm = 1300" in by[1300.0]["message"]
+    assert res["summary"]["verdict"] == "not confirmed" and res["summary"]["n_failed"] >= 1
+    assert (out / "report.html").exists()
