@@ -264,6 +264,7 @@ def cmd_stability(args: argparse.Namespace) -> int:
         "max_real_exponent": float(r.max_real_exponent),
         "max_multiplier_modulus": float(np.max(np.abs(mult))),
         "stable": bool(r.max_real_exponent <= 0.0),
+        "stability": str(r.stability),  # stable / marginal / unstable with the method's stated tolerance
     }
     if args.method == "hill":
         payload["max_edge_weight"] = float(np.max(r.edge_weight)) if np.size(r.edge_weight) else 0.0

@@ -176,7 +176,8 @@ class HillResult:
     max_real_exponent : largest growth rate, 1/s (for "robust" including the guard, see module doc).
     multipliers : (2n,) complex, exp(rho T).
     stable : ``max_real_exponent <= stability_tol_per_s`` (marginal counts as stable).
-    stability : "asymptotically stable", "marginal" or "unstable" (band +- stability_tol_per_s).
+    stability : "stable" (asymptotically), "marginal" or "unstable" (band +- stability_tol_per_s),
+        the same words as :class:`~linear_models.floquet.FloquetResult`.
     stability_tol_per_s : the tolerance used, STABILITY_RTOL * max(Omega, max |rho|), 1/s.
     harmonics : L.
     selection : "robust", "central" or "nearest".
@@ -461,7 +462,7 @@ def _stability(max_re: float, tol: float) -> str:
     if max_re > tol:
         return "unstable"
     if max_re < -tol:
-        return "asymptotically stable"
+        return "stable"
     return "marginal"
 
 
