@@ -431,6 +431,26 @@ def _mutation_table(mutations: Sequence[Any]) -> Table:
                  row_classes=classes)
 
 
+def _method_section(tol: Mapping[str, Any], settings: Mapping[str, Any]) -> Section:
+    """What is compared, and the acceptance limits (from results['tolerances'])."""
+    steps = settings.get("steps_per_period") or ["?", "?"]
+    paras = (
+        "At every speed the linear periodic model (Floquet multipliers; Hill exponents alongside) is compared "
+        "with an independent Exudyn multibody model of the same tube and rigid two-blade rotor, whose "
+        "gyroscopic and parametric terms come from rigid-body kinematics alone. The multibody model is "
+        f"integrated at constant speed from {_esc(settings.get('trajectories', '?'))} tiny random initial "
+        f"states over {_esc(settings.get('periods', '?'))} parameter periods at {_esc(steps[0])} and "
+        f"{_esc(steps[1])} steps per period; the monodromy is identified from stroboscopic samples "
+        "(full-state DMD) and the O(h^2) step error removed by Richardson extrapolation.",
+        f"A speed agrees when the leading exponent is within {_fmt(tol.get('leading_exponent_1_s'))} 1/s of "
+        f"Floquet, every exponent with Re rho > {_fmt(tol.get('exponent_window_1_s'))} 1/s is within "
+        f"{_fmt(tol.get('exponent_1_s'))} 1/s, the matched Floquet mode shapes have MAC >= "
+        f"{_fmt(tol.get('mode_mac_min'))}, and the stable/unstable verdicts are identical (a predicted "
+        f"|Re rho| < {_fmt(tol.get('marginal_1_s'))} 1/s counts as marginal).",
+    )
+    return Section("What is compared", paragraphs=paras)
+
+
 def _beam_section(beam: Mapping[str, Any]) -> Section:
     """Beam-element tube (Exudyn ObjectBeamGeometricallyExact) vs its same-mesh Floquet model."""
     rows = []
@@ -480,6 +500,9 @@ def build_validation_report(results: Mapping[str, Any], figures: Mapping[str, Fi
         warnings.warn(f"results schema {schema!r} is not {VALIDATE_SCHEMA!r}; rendering anyway",
                       stacklevel=2)
     sections = [_verdict_section(results)]
+    tol = results.get("tolerances")
+    if isinstance(tol, Mapping) and tol:
+        sections.append(_method_section(tol, results.get("settings") or {}))
 
     speeds = results.get("speeds")
     if isinstance(speeds, Sequence) and speeds:
