@@ -53,9 +53,18 @@ def validation_speeds(bands_rpm: Sequence[Sequence[float]], *, n_uniform: int = 
         n += minimum - len(arr)
 
 
-def description_hash(desc: Description, settings: SimulationSettings, tol: Tolerances) -> str:
-    """Identifies the inputs of a sweep; stored points are reused only under the same hash."""
-    blob = json.dumps([desc.to_dict(), settings.to_dict(), tol.to_dict()], sort_keys=True)
+def description_hash(desc: Description, settings: SimulationSettings, tol: Tolerances, harmonics: int = 2) -> str:
+    """Identifies the inputs of a sweep; stored points are reused only under the same hash.
+
+    The package version is part of it, so points computed by another release are not reused.
+    """
+    from importlib.metadata import PackageNotFoundError, version
+
+    try:
+        own = version("rotorstab")
+    except PackageNotFoundError:
+        own = "uninstalled"
+    blob = json.dumps([desc.to_dict(), settings.to_dict(), tol.to_dict(), int(harmonics), own], sort_keys=True)
     return hashlib.sha256(blob.encode()).hexdigest()[:16]
 
 
@@ -116,7 +125,7 @@ def run_sweep(desc: Description, speeds_rpm: Iterable[float], directory: Path | 
     message (``status = "failed"``) and the sweep goes on.
     """
     speeds = [float(s) for s in speeds_rpm]
-    run_hash = description_hash(desc, settings, tolerances)
+    run_hash = description_hash(desc, settings, tolerances, harmonics)
     done: dict[float, dict] = {}
     if directory is not None and resume:
         done = {s: d for s, d in load_points(directory, run_hash).items() if s in set(speeds)}
