@@ -456,6 +456,11 @@ def main(argv: Sequence[str] | None = None) -> int:
             rc = int(args.func(args))
         _summarise_warnings(args.command, caught)
         return rc
+    except KeyboardInterrupt:
+        out = getattr(args, "out", None)
+        hint = f"; finished speeds are kept in {out}/points, continue with --resume" if args.command == "validate" else ""
+        sys.stderr.write(f"rotorstab {args.command}: interrupted{hint}\n")
+        return 130
     except Exception as exc:  # noqa: BLE001 - only our typed input errors are turned into exit 2
         if _is_input_error(exc):
             sys.stderr.write(f"rotorstab {args.command}: error: {exc}\n")

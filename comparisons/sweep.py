@@ -147,7 +147,8 @@ def run_sweep(desc: Description, speeds_rpm: Iterable[float], directory: Path | 
             finish(_run_one(desc, s, settings, tolerances, harmonics))
     else:
         ctx = get_context("spawn")
-        with ProcessPoolExecutor(max_workers=workers, mp_context=ctx, initializer=_worker_init) as pool:
+        pool = ProcessPoolExecutor(max_workers=workers, mp_context=ctx, initializer=_worker_init)
+        try:
             futs = {pool.submit(_run_one, desc, s, settings, tolerances, harmonics): s for s in todo}
             for fut in as_completed(futs):
                 try:
@@ -155,4 +156,9 @@ def run_sweep(desc: Description, speeds_rpm: Iterable[float], directory: Path | 
                 except Exception as exc:  # noqa: BLE001 - a crashed worker is a failed point, not a lost sweep
                     finish({"speed_rpm": futs[fut], "status": "failed", "verdict": "failed",
                             "message": f"worker crashed: {type(exc).__name__}: {exc}"})
+        except BaseException:
+            # interrupted (Ctrl-C): drop the queued speeds at once; finished ones are on disk
+            pool.shutdown(wait=False, cancel_futures=True)
+            raise
+        pool.shutdown(wait=True)
     return SweepOutcome(points=tuple(done[s] for s in sorted(done)), reused=reused)
