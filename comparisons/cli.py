@@ -62,8 +62,8 @@ def parse_speeds(text: str, option: str = "--speeds-rpm") -> np.ndarray:
             lo, hi, n = float(parts[0]), float(parts[1]), int(parts[2])
         except ValueError as exc:
             raise UsageError(f"{option} = {text!r}: expected LO:HI:N with N an integer") from exc
-        if n < 1 or not (math.isfinite(lo) and math.isfinite(hi)) or hi < lo:
-            raise UsageError(f"{option} = {text!r}: need N >= 1 and LO <= HI")
+        if n < 1 or not (math.isfinite(lo) and math.isfinite(hi)) or hi < lo or (n == 1 and hi != lo):
+            raise UsageError(f"{option} = {text!r}: need N >= 1, LO <= HI, and N >= 2 unless LO = HI")
         sp = np.linspace(lo, hi, n)
     else:
         sp = np.array(_floats(text, option))
@@ -84,9 +84,22 @@ def _cplx(a) -> list[list[float]]:
     return [[float(np.real(z)), float(np.imag(z))] for z in np.asarray(a).ravel()]
 
 
+def finite_json(o: Any) -> Any:
+    """Replace non-finite floats by None (JSON has no NaN/inf) throughout a nested structure."""
+    if isinstance(o, float) or isinstance(o, np.floating):
+        return float(o) if math.isfinite(o) else None
+    if isinstance(o, dict):
+        return {k: finite_json(v) for k, v in o.items()}
+    if isinstance(o, (list, tuple)):
+        return [finite_json(v) for v in o]
+    if isinstance(o, np.ndarray):
+        return finite_json(o.tolist())
+    return o
+
+
 def _emit(args: argparse.Namespace, payload: dict, text: str) -> None:
     if getattr(args, "json", False):
-        sys.stdout.write(json.dumps(payload, allow_nan=False, default=_json_default) + "\n")
+        sys.stdout.write(json.dumps(finite_json(payload), allow_nan=False, default=_json_default) + "\n")
     else:
         sys.stdout.write(text.rstrip("\n") + "\n")
 
@@ -129,8 +142,11 @@ def cmd_init(args: argparse.Namespace) -> int:
     p = Path(args.path)
     if p.exists() and not args.force:
         raise UsageError(f"PATH = {str(p)!r}: exists (use --force to overwrite)")
-    p.parent.mkdir(parents=True, exist_ok=True)
-    p.write_text(default_toml_text(), encoding="utf-8")
+    try:
+        p.parent.mkdir(parents=True, exist_ok=True)
+        p.write_text(default_toml_text(), encoding="utf-8")
+    except OSError as exc:
+        raise UsageError(f"PATH = {str(p)!r}: cannot write ({exc.strerror})") from exc
     _emit(args, {"written": str(p)}, f"wrote {p}")
     return 0
 
@@ -151,7 +167,10 @@ def cmd_model(args: argparse.Namespace) -> int:
     if not args.no_convergence:
         from linear_models.convergence import converged_modes, mesh_convergence
 
-        meshes = [int(x) for x in _floats(args.meshes, "--meshes")]
+        meshes_f = _floats(args.meshes, "--meshes")
+        if any(m != int(m) for m in meshes_f):
+            raise UsageError(f"--meshes = {args.meshes!r}: elements per span must be whole numbers")
+        meshes = [int(m) for m in meshes_f]
         if any(m < 1 for m in meshes):
             raise UsageError(f"--meshes = {args.meshes!r}: elements per span must be >= 1")
         conv = mesh_convergence(d, meshes, critical_modes=2, band_edges=_band_hook(d))
@@ -159,8 +178,9 @@ def cmd_model(args: argparse.Namespace) -> int:
         payload["converged_modes"] = converged_modes(d)
         lines += ["", *format_convergence(conv.to_dict())]
         k = payload["converged_modes"]
-        lines.append(f"warning: only the first {k} mode(s) per plane of this mesh are within 1e-3 of the "
-                     "converged value; raise tube.elements_per_span for results that use higher modes")
+        if k < len(m.natural_frequencies_hz) // 2:
+            lines.append(f"warning: only the first {k} mode(s) per plane of this mesh are within 1e-3 of the "
+                         "converged value; raise tube.elements_per_span for results that use higher modes")
     _emit(args, payload, "\n".join(lines))
     return 0
 
@@ -263,7 +283,7 @@ def cmd_stability(args: argparse.Namespace) -> int:
         "multipliers": _cplx(mult[np.argsort(-np.abs(mult))]),
         "max_real_exponent": float(r.max_real_exponent),
         "max_multiplier_modulus": float(np.max(np.abs(mult))),
-        "stable": bool(r.max_real_exponent <= 0.0),
+        "stable": str(r.stability) != "unstable",  # marginal counts as stable (method's tolerance)
         "stability": str(r.stability),  # stable / marginal / unstable with the method's stated tolerance
     }
     if args.method == "hill":
@@ -359,7 +379,8 @@ def _write_json(path: Path, payload: dict) -> None:
     """Write JSON atomically (temp file + rename) so an interrupted run leaves no half file."""
     path.parent.mkdir(parents=True, exist_ok=True)
     tmp = path.with_suffix(path.suffix + ".tmp")
-    tmp.write_text(json.dumps(payload, indent=1, allow_nan=False, default=_json_default), encoding="utf-8")
+    tmp.write_text(json.dumps(finite_json(payload), indent=1, allow_nan=False, default=_json_default),
+                   encoding="utf-8")
     os.replace(tmp, path)
 
 
@@ -438,12 +459,26 @@ def build_parser() -> argparse.ArgumentParser:
     return p
 
 
+def _raised_in_own_code(exc: BaseException) -> bool:
+    """True if the innermost frame of the traceback lies in one of this project's packages."""
+    import traceback
+
+    frames = traceback.extract_tb(exc.__traceback__)
+    if not frames:
+        return False
+    parts = Path(frames[-1].filename).parts
+    return any(p in _OWN_PACKAGES for p in parts)
+
+
 def _is_input_error(exc: BaseException) -> bool:
+    """Bad input: our typed errors, a ValueError our code raised on a checked value, a file error."""
     mod = type(exc).__module__.split(".")[0]
     if isinstance(exc, RuntimeError) and mod in _OWN_PACKAGES:
         return True  # e.g. mbs_models.SimulationError: a diverging simulation, named speed and time
-    return isinstance(exc, (ValueError, OSError)) and (
-        mod in _OWN_PACKAGES or isinstance(exc, (DescriptionError, UsageError))
+    if isinstance(exc, OSError):
+        return True  # unreadable / unwritable path: the message names it
+    return isinstance(exc, ValueError) and (
+        mod in _OWN_PACKAGES or isinstance(exc, (DescriptionError, UsageError)) or _raised_in_own_code(exc)
     )
 
 

@@ -438,7 +438,7 @@ def _method_section(tol: Mapping[str, Any], settings: Mapping[str, Any]) -> Sect
         "At every speed the linear periodic model (Floquet multipliers; Hill exponents alongside) is compared "
         "with an independent Exudyn multibody model of the same tube and rigid two-blade rotor, whose "
         "gyroscopic and parametric terms come from rigid-body kinematics alone. The multibody model is "
-        f"integrated at constant speed from {_esc(settings.get('trajectories', '?'))} tiny random initial "
+        f"integrated at constant speed from {_esc(settings.get('trajectories') or 'several')} tiny random initial "
         f"states over {_esc(settings.get('periods', '?'))} parameter periods at {_esc(steps[0])} and "
         f"{_esc(steps[1])} steps per period; the monodromy is identified from stroboscopic samples "
         "(full-state DMD) and the O(h^2) step error removed by Richardson extrapolation.",

@@ -64,8 +64,17 @@ def description_hash(desc: Description, settings: SimulationSettings, tol: Toler
         own = version("rotorstab")
     except PackageNotFoundError:
         own = "uninstalled"
-    blob = json.dumps([desc.to_dict(), settings.to_dict(), tol.to_dict(), int(harmonics), own], sort_keys=True)
+    try:
+        exu = version("exudyn")
+    except PackageNotFoundError:
+        exu = "none"
+    blob = json.dumps([desc.to_dict(), settings.to_dict(), tol.to_dict(), int(harmonics), own, exu], sort_keys=True)
     return hashlib.sha256(blob.encode()).hexdigest()[:16]
+
+
+def _key(speed_rpm: float) -> float:
+    """Speeds are matched on resume at the resolution of the point file names (1e-3 rpm)."""
+    return round(float(speed_rpm), 3)
 
 
 def point_path(directory: Path, speed_rpm: float) -> Path:
@@ -76,7 +85,9 @@ def write_json(path: Path, payload: dict) -> None:
     """Write JSON atomically (temp file + rename)."""
     path.parent.mkdir(parents=True, exist_ok=True)
     tmp = path.with_name(path.name + ".tmp")
-    tmp.write_text(json.dumps(payload, indent=1, allow_nan=False, default=_default), encoding="utf-8")
+    from .cli import finite_json
+
+    tmp.write_text(json.dumps(finite_json(payload), indent=1, allow_nan=False, default=_default), encoding="utf-8")
     os.replace(tmp, path)
 
 
@@ -96,8 +107,8 @@ def load_points(directory: Path, run_hash: str) -> dict[float, dict]:
             d = json.loads(p.read_text(encoding="utf-8"))
         except (OSError, json.JSONDecodeError):
             continue
-        if d.get("run_hash") == run_hash:
-            out[float(d["speed_rpm"])] = d
+        if d.get("run_hash") == run_hash and d.get("status") == "ok":  # failed points are retried
+            out[_key(float(d["speed_rpm"]))] = d
     return out
 
 
@@ -128,7 +139,8 @@ def run_sweep(desc: Description, speeds_rpm: Iterable[float], directory: Path | 
     run_hash = description_hash(desc, settings, tolerances, harmonics)
     done: dict[float, dict] = {}
     if directory is not None and resume:
-        done = {s: d for s, d in load_points(directory, run_hash).items() if s in set(speeds)}
+        stored = load_points(directory, run_hash)
+        done = {s: stored[_key(s)] for s in speeds if _key(s) in stored}
     todo = [s for s in speeds if s not in done]
     total, reused = len(speeds), len(done)
     if progress:
@@ -136,7 +148,7 @@ def run_sweep(desc: Description, speeds_rpm: Iterable[float], directory: Path | 
 
     def finish(entry: dict) -> None:
         entry["run_hash"] = run_hash
-        done[entry["speed_rpm"]] = entry
+        done[float(entry["speed_rpm"])] = entry
         if directory is not None:
             write_json(point_path(directory, entry["speed_rpm"]), entry)
         if progress:

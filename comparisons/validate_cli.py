@@ -19,7 +19,7 @@ from physical_description import Description
 
 from . import baseline as bl
 from .sweep import run_sweep, validation_speeds, write_json
-from .validation import SimulationSettings, Tolerances, compare, cplx, identify_mbs, predict
+from .validation import SimulationSettings, Tolerances, compare, cplx, identify_mbs, n_trajectories, predict
 
 # Speed at which the step-size convergence study and the time history are shown when the
 # linear model predicts no band (the paper's "critical" speed).
@@ -78,7 +78,8 @@ def cmd_simulate(args: argparse.Namespace) -> int:
         "error_estimate_1_s": float(ident.error_estimate[int(np.argmax(ident.exponents.real))]),
         "error_estimates_1_s": [float(x) for x in ident.error_estimate],
         "model_order": ident.model_order,
-        "settings": {**st.to_dict(), "step_s": list(ident.step_s), "duration_s": st.periods * ident.period_s,
+        "settings": {**st.to_dict(), "trajectories": n_trajectories(d, st),
+                     "step_s": list(ident.step_s), "duration_s": st.periods * ident.period_s,
                      "extrapolation": "Richardson h^2 from the two step sizes", "wall_time_s": ident.wall_time_s,
                      "max_amplitude_m": ident.max_amplitude_m},
     }
@@ -128,7 +129,7 @@ def _step_convergence(desc: Description, speed: float, st: SimulationSettings, r
     for n in CONVERGENCE_STEPS:
         runs = [simulate(desc, speed, duration_s=st.periods * tp, steps_per_period=n,
                          initial_beam_state=default_perturbation(desc, st.amplitude_m, seed=st.seed + k),
-                         tip_sensors=False) for k in range(st.trajectories)]
+                         tip_sensors=False) for k in range(n_trajectories(desc, st))]
         idn = identify_from_states([r.states for r in runs], runs[0].parameter_period_s)
         h.append(runs[0].step_s)
         lead.append(float(idn.max_real_exponent))
@@ -168,8 +169,8 @@ def _findings(bands: list, stab1125: dict, stab2500: dict, points: list[dict], m
     lo_p, hi_p = PAPER_BAND_RPM
     if bands:
         bs = ", ".join(f"{a:.1f}-{b:.1f} rpm" for a, b in bands)
-        confirmed = all(p.get("verdict") == "agree" for p in points if p.get("status") == "ok"
-                        and any(a <= p["speed_rpm"] <= b for a, b in bands))
+        inside = [p for p in points if p.get("status") == "ok" and any(a <= p["speed_rpm"] <= b for a, b in bands)]
+        confirmed = bool(inside) and all(p.get("verdict") == "agree" for p in inside)
         f.append(
             f"Unstable band: the verified model puts it at {bs}; the paper reports the risk around "
             f"{lo_p:.0f}-{hi_p:.0f} rpm. The multibody simulation "
@@ -200,8 +201,12 @@ def _findings(bands: list, stab1125: dict, stab2500: dict, points: list[dict], m
             "is a hypothesis, not a proof."
         )
     m2500 = stab2500["max_multiplier_modulus"]
-    f.append(f"At 2500 rpm all multipliers are inside the unit circle (max |mu| = {m2500:.6f}), "
-             f"{'as' if m2500 < 1 else 'unlike'} the paper's Fig. 8.")
+    if m2500 < 1:
+        f.append(f"At 2500 rpm all multipliers are inside the unit circle (max |mu| = {m2500:.6f}), as in the "
+                 "paper's Fig. 8.")
+    else:
+        f.append(f"At 2500 rpm a multiplier lies outside the unit circle (max |mu| = {m2500:.6f}), unlike the "
+                 "paper's Fig. 8.")
     return f
 
 
@@ -330,7 +335,9 @@ def cmd_beam_check(args: argparse.Namespace) -> int:
     d = _load(args)
     if args.n_elements < 2:
         raise ValidationInputError(f"--n-elements = {args.n_elements!r}: must be >= 2")
-    speeds = [float(x) for x in args.speeds_rpm.split(",")] if args.speeds_rpm else None
+    from .cli import _positive_speeds, parse_speeds
+
+    speeds = _positive_speeds(parse_speeds(args.speeds_rpm), "--speeds-rpm").tolist() if args.speeds_rpm else None
     r = beam_element_check(d, speeds, n_elements=args.n_elements).to_dict()
     out = Path(args.out)
     write_json(out / "beam_check.json", r)
@@ -355,8 +362,9 @@ def cmd_report(args: argparse.Namespace) -> int:
         raise ValidationInputError(f"DIR = {str(d)!r}: cannot read {p.name} ({exc.strerror})") from exc
     except json.JSONDecodeError as exc:
         raise ValidationInputError(f"{p}: not valid JSON ({exc})") from exc
-    if res.get("schema") != "rotorstab.validate/1":
-        raise ValidationInputError(f"{p}: schema = {res.get('schema')!r}, expected 'rotorstab.validate/1'")
+    if not isinstance(res, dict) or res.get("schema") != "rotorstab.validate/1":
+        got = res.get("schema") if isinstance(res, dict) else type(res).__name__
+        raise ValidationInputError(f"{p}: schema = {got!r}, expected 'rotorstab.validate/1'")
     from .report import build_validation_figures, build_validation_report, render_html, save_figures, write_report
 
     _attach_beam_check(res, d)
@@ -372,6 +380,12 @@ def cmd_regress(args: argparse.Namespace) -> int:
 
     d = _load(args)
     path = Path(args.baseline) if args.baseline else bl.default_baseline_path()
+    if args.update and not args.baseline and getattr(args, "config", None):
+        shipped = bl.load_baseline(path)
+        if shipped.get("config") != d.to_dict():
+            raise ValidationInputError(
+                f"--update with --config {args.config!r} would overwrite the shipped glider baseline with another "
+                "model; give --baseline PATH")
     if args.update and args.linear_only:
         raise ValidationInputError("--update rewrites the whole baseline; it cannot be combined with --linear-only")
     current = bl.compute_baseline(d, include_mbs=not args.linear_only)
@@ -390,10 +404,11 @@ def cmd_regress(args: argparse.Namespace) -> int:
 
 def add_validation_commands(sub, common) -> None:
     def sim_opts(s):
-        s.add_argument("--periods", type=int, default=30, help="parameter periods T_P per trajectory")
+        s.add_argument("--periods", type=int, default=15, help="parameter periods T_P per trajectory")
         s.add_argument("--steps-per-period", default="200,400",
                        help="two step counts per T_P for Richardson extrapolation")
-        s.add_argument("--trajectories", type=int, default=2, help="random initial states per step size")
+        s.add_argument("--trajectories", type=int, default=None,
+                       help="random initial states per step size (default: one per 4 states, >= 2)")
         s.add_argument("--amplitude-m", type=float, default=1e-6, help="initial perturbation size, m")
 
     s = sub.add_parser("simulate", help="one multibody run: exponents identified from the response")

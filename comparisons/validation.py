@@ -67,31 +67,70 @@ class Tolerances:
         return asdict(self)
 
 
+#: Independent initial states per identified state (automatic trajectory count). Full-state
+#: DMD needs the data to span all 2n states, but heavily damped modes vanish within a period
+#: or two and are seen only in the first samples of each run, so what matters is the number
+#: of independent runs, not their length. Measured on a 48-state tube (sleeves 0.5/2.0 m,
+#: 2 elements per span): 2 runs of 30 periods gave a spurious +1.2 1/s where Floquet says
+#: -1.64, 5 runs of 30 still failed at 800 rpm, 11 runs of 15 periods agreed to 1e-6 1/s at
+#: every speed tried; the 20-state default agrees to 1e-5 1/s with 5 runs of 15 periods.
+STATES_PER_TRAJECTORY = 4
+#: Snapshot pairs required per identified state (a least-squares fit, over-determined).
+MIN_PAIRS_PER_STATE = 2
+#: Length (parameter periods) and step count of the extra run for the "as measured" view:
+#: ERA on two tip channels needs a longer record than the full-state fit.
+AS_MEASURED_PERIODS = 60
+
+
 @dataclass(frozen=True)
 class SimulationSettings:
     """How the multibody response is produced and identified.
 
     periods : simulated parameter periods T_P per trajectory.
     steps_per_period : the two step counts per T_P for Richardson extrapolation (h^2).
-    trajectories : independent random initial states (full-state DMD needs rank 2n).
+    trajectories : independent random initial states per step size; None chooses
+        ``n_trajectories(n_states)``: one run per ``STATES_PER_TRAJECTORY`` states (at
+        least 2), and at least ``MIN_PAIRS_PER_STATE`` snapshot pairs per state.
     amplitude_m : size of the initial perturbation (keeps the rigid-body kinematics linear).
     seed : base seed of the perturbations.
     """
 
-    periods: int = 30
+    periods: int = 15
     steps_per_period: tuple[int, int] = (200, 400)
-    trajectories: int = 2
+    trajectories: int | None = None
     amplitude_m: float = 1e-6
     seed: int = 1
 
     def __post_init__(self) -> None:
-        if self.periods < 25:
-            raise ValueError(f"periods = {self.periods!r}: need >= 25 for a 20-state fit")
+        if isinstance(self.periods, bool) or not isinstance(self.periods, int) or self.periods < 3:
+            raise ValueError(f"periods = {self.periods!r}: need a whole number >= 3 (two snapshot pairs per run)")
         a, b = self.steps_per_period
         if not (0 < a < b):
             raise ValueError(f"steps_per_period = {self.steps_per_period!r}: need 0 < h1-count < h2-count")
-        if self.trajectories < 1 or not (0 < self.amplitude_m < 1e-2):
-            raise ValueError("trajectories must be >= 1 and 0 < amplitude_m < 1e-2 m")
+        if self.trajectories is not None and self.trajectories < 1:
+            raise ValueError(f"trajectories = {self.trajectories!r}: must be >= 1 (or None for automatic)")
+        if not (0 < self.amplitude_m < 1e-2):
+            raise ValueError(f"amplitude_m = {self.amplitude_m!r}: need 0 < amplitude_m < 1e-2 m")
+
+    def n_trajectories(self, n_states: int) -> int:
+        """Runs per step size for a fit of ``n_states`` states (see the class docstring).
+
+        Raises
+        ------
+        ValueError
+            If an explicit ``trajectories`` gives fewer than MIN_PAIRS_PER_STATE snapshot
+            pairs per state (the fit would be under-determined).
+        """
+        need = MIN_PAIRS_PER_STATE * n_states
+        if self.trajectories is not None:
+            have = self.trajectories * (self.periods - 1)
+            if have < need:
+                raise ValueError(
+                    f"trajectories = {self.trajectories} x (periods = {self.periods} - 1) = {have} snapshot pairs "
+                    f"for {n_states} states: need >= {need}; raise --trajectories or --periods (or leave "
+                    "--trajectories unset)")
+            return int(self.trajectories)
+        return max(2, math.ceil(n_states / STATES_PER_TRAJECTORY), math.ceil(need / (self.periods - 1)))
 
     def to_dict(self) -> dict:
         d = asdict(self)
@@ -216,16 +255,23 @@ class Identified:
         }
 
 
+def n_trajectories(desc: Description, settings: SimulationSettings) -> int:
+    """Trajectories per step size for ``desc`` (its beam state has 2 n_dof entries)."""
+    from linear_models.fem import build_dof_map
+
+    return settings.n_trajectories(2 * build_dof_map(desc).n_dof)
+
+
 def _trajectories(desc: Description, speed_rpm: float, steps: int, settings: SimulationSettings, **sim_kw):
     from mbs_models.exudyn_model import default_perturbation, simulate
 
     omega = speed_rpm * math.pi / 30.0
     tp = math.pi / omega
     runs = []
-    for k in range(settings.trajectories):
+    for k in range(n_trajectories(desc, settings)):
         y0 = default_perturbation(desc, settings.amplitude_m, seed=settings.seed + k)
         runs.append(simulate(desc, speed_rpm, duration_s=settings.periods * tp, steps_per_period=steps,
-                             initial_beam_state=y0, tip_sensors=True, **sim_kw))
+                             initial_beam_state=y0, tip_sensors=False, **sim_kw))
     return runs
 
 
@@ -249,7 +295,12 @@ def identify_mbs(desc: Description, speed_rpm: float, settings: SimulationSettin
         steps_s.append(runs[0].step_s)
         amp = max(amp, max(r.max_amplitude for r in runs))
     id1, id2 = ids
-    as_measured = _as_measured(runs, st.steps_per_period[1])
+    from mbs_models.exudyn_model import default_perturbation, simulate
+
+    am_run = simulate(desc, speed_rpm, duration_s=AS_MEASURED_PERIODS * id2.period_s,
+                      steps_per_period=st.steps_per_period[0], tip_sensors=True,
+                      initial_beam_state=default_perturbation(desc, st.amplitude_m, seed=st.seed + 1000), **sim_kw)
+    as_measured = _as_measured([am_run], st.steps_per_period[0], id2.period_s)
     tp = id2.period_s
     m = match_exponents(id1.exponents, id2.exponents, tp)
     e1 = np.array([id1.exponents[i] for i, _ in m.pairs])
@@ -276,11 +327,19 @@ def identify_mbs(desc: Description, speed_rpm: float, settings: SimulationSettin
 AS_MEASURED_SIGMA_MAX_1_S = 0.1
 
 
-def _as_measured(runs, steps_per_period: int) -> dict:
+#: The multibody tip response carries a tiny component locked to the rotor revolution
+#: (about 1e-4 of the free response, multiplier exactly -1: one revolution is two T_P), a
+#: forced second-order effect, not a free mode. ERA on two tip channels picks it up as
+#: rho = i Omega_P / 2 with zero damping (and its 2x twin at mu = +1); multipliers within this of -1 or +1 are excluded from
+#: the "as measured" leading exponent. The full-state fit is not affected.
+REVOLUTION_LOCKED_TOL = 1e-6
+
+
+def _as_measured(runs, steps_per_period: int, period_s: float) -> dict:
     """Leading exponent from tip sensors only, by ERA (the paper's accelerometers' view).
 
-    Two channels per run -- the tip displacements in y and z -- sampled at t = k T_P from
-    the finer-step runs. Reported for information (no Richardson extrapolation, fewer
+    Two channels -- the tip displacements in y and z -- sampled at t = k T_P from one
+    ``AS_MEASURED_PERIODS`` run at the coarser step. Reported for information (no Richardson extrapolation, fewer
     observable modes); the verdict uses the full-state fit. Tip accelerations were tried
     as well: they weight the poorly resolved high modes and gave spurious leading modes.
     """
@@ -291,7 +350,9 @@ def _as_measured(runs, steps_per_period: int) -> dict:
         res = identify_from_outputs(sig, runs[0].parameter_period_s)
     except IdentificationError as exc:
         return {"success": False, "message": str(exc)}
-    good = np.flatnonzero(np.asarray(res.exponent_errors) < AS_MEASURED_SIGMA_MAX_1_S)
+    mu = np.exp(res.exponents * period_s)
+    locked = (np.abs(mu + 1.0) < REVOLUTION_LOCKED_TOL) | (np.abs(mu - 1.0) < REVOLUTION_LOCKED_TOL)
+    good = np.flatnonzero((np.asarray(res.exponent_errors) < AS_MEASURED_SIGMA_MAX_1_S) & ~locked)
     if good.size == 0:
         return {"success": False, "message": "no exponent identified with a small error estimate"}
     i = int(good[np.argmax(res.exponents.real[good])])
@@ -357,6 +418,8 @@ def compare(pred: Prediction, identified_exponents: np.ndarray, tol: Tolerances 
     window_delta = 0.0
     min_mac = 1.0
     reasons = []
+    if identified_modes is None and t.mode_mac_min > 0:
+        reasons.append("no identified mode shapes to compare (the MAC check cannot be skipped)")
     for (i, j), dre in zip(m.pairs, m.real_differences):
         p = pred.floquet_exponents[j]
         row = {"predicted": [float(p.real), float(p.imag)],
@@ -367,8 +430,13 @@ def compare(pred: Prediction, identified_exponents: np.ndarray, tol: Tolerances 
         matched.append(row)
         if row["judged"]:
             window_delta = max(window_delta, abs(float(dre)))
-            min_mac = min(min_mac, row.get("mac", 1.0))
-    if min_mac < t.mode_mac_min:
+            if "mac" in row:
+                min_mac = row["mac"] if not np.isfinite(row["mac"]) else min(min_mac, row["mac"])
+    extra = [i for i in m.unmatched_identified if ident_exp[i].real > t.exponent_window_1_s]
+    if extra:
+        reasons.append(f"{len(extra)} identified exponent(s) with Re > {t.exponent_window_1_s} 1/s have no "
+                       "predicted partner")
+    if not np.isfinite(min_mac) or min_mac < t.mode_mac_min:
         reasons.append(f"a judged mode shape differs: MAC = {min_mac:.6f} (< {t.mode_mac_min})")
     missing = [j for j in m.unmatched_predicted if pred.floquet_exponents[j].real > t.exponent_window_1_s]
     if missing:
@@ -422,7 +490,7 @@ def _validate_into(entry: dict, desc: Description, speed_rpm: float, st: Simulat
             entry["as_measured_delta_re_1_s"] = am["max_real_exponent"] - pred.floquet_max_real_exponent
         entry["settings"] = {
             "step_s": list(ident.step_s), "periods": st.periods, "duration_s": st.periods * ident.period_s,
-            "amplitude_m": st.amplitude_m, "trajectories": st.trajectories,
+            "amplitude_m": st.amplitude_m, "trajectories": n_trajectories(desc, st),
             "max_amplitude_m": ident.max_amplitude_m, "richardson_order": 2,
             "wall_time_s": ident.wall_time_s,
         }

@@ -64,7 +64,9 @@ def beam_element_matrices(length_m: float, ei_n_m2: float, rho_a_kg_m: float) ->
     --------
     >>> K, M = beam_element_matrices(2.0, 1.0, 420.0 / 2.0)
     >>> float(M.sum()), float(K[0, 0])
-    (180.0, 1.5)
+    (428.0, 1.5)
+    >>> float(M[0::2, 0::2].sum())  # translational entries: the element mass rho_a l
+    420.0
     """
     l = float(length_m)
     k = ei_n_m2 / l**3 * np.array(

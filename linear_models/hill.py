@@ -632,6 +632,11 @@ def hill_many(systems: Sequence[PeriodicSystem], harmonics: int = 2, selection: 
     L = _check_harmonics(harmonics)
     selection = _check_selection(selection)
     sys_list = _check_systems(systems)
+    if selection == "robust" and L < 1 and not all(s.is_time_invariant for s in sys_list):
+        # with L = 0 every hyper-vector is all edge: no copy can be recognised and the guard
+        # sees nothing, so an unstable band would be reported stable (exact only for a
+        # time-invariant system)
+        raise HillError(f"harmonics = {L}: the robust selection needs harmonics >= 1 for a periodic system")
     if workers is None:
         workers = os.cpu_count() or 1
     if isinstance(workers, bool) or not isinstance(workers, (int, np.integer)) or workers < 1:

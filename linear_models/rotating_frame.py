@@ -145,8 +145,11 @@ def exact_unstable_bands(desc: Description, lo_rpm: float = 300.0, hi_rpm: float
 
     st = structure_matrices(desc)
 
+    from .stability_map import UNSTABLE_THRESHOLD_1_S
+
     def f(rpm: float) -> float:
-        return rotating_frame_exponents(desc, rpm, structure=st).max_real_exponent
+        # shifted by the map's threshold so that an undamped (marginal) tube is not "unstable"
+        return rotating_frame_exponents(desc, rpm, structure=st).max_real_exponent - UNSTABLE_THRESHOLD_1_S
 
     sp = np.arange(lo_rpm, hi_rpm + 0.5 * step_rpm, step_rpm)
     v = np.array([f(s) for s in sp])

@@ -51,7 +51,11 @@ from physical_description import Description
 from .fem import StructureMatrices, structure_matrices
 from .periodic import PeriodicSystem
 
-__all__ = ["RotorTerms", "rotor_terms", "glider_system", "speed_rad_s"]
+__all__ = ["RotorTerms", "rotor_terms", "glider_system", "speed_rad_s", "MIN_SPEED_RPM"]
+
+#: Lowest speed a periodic model is built for, rpm: T_P = 30 s there, and the Floquet step
+#: count grows with T_P times the highest natural frequency (1e-9 rpm never finished).
+MIN_SPEED_RPM = 1.0
 
 
 def speed_rad_s(speed_rpm: float) -> float:
@@ -105,8 +109,9 @@ def glider_system(desc: Description, speed_rpm: float, *, rotor_angle_rad: float
     rotor_angle_rad : rotor angle psi_0 at t = 0 (the exponents do not depend on it).
     structure : precomputed :func:`structure_matrices` of ``desc`` (to save work in sweeps).
     """
-    if not np.isfinite(speed_rpm) or speed_rpm <= 0.0:
-        raise ValueError(f"speed_rpm = {speed_rpm!r}: must be > 0")
+    if not np.isfinite(speed_rpm) or speed_rpm < MIN_SPEED_RPM:
+        raise ValueError(f"speed_rpm = {speed_rpm!r}: must be >= {MIN_SPEED_RPM} rpm (> 0; below this the "
+                         "parameter period T_P = 30/rpm s makes the periodic analysis meaningless and unbounded in cost)")
     s = structure if structure is not None else structure_matrices(desc)
     om = speed_rad_s(speed_rpm)
     r = rotor_terms(desc, om, s.mass.shape[0], s.dofs.tip_slopes, rotor_angle_rad)

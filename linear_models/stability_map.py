@@ -180,6 +180,9 @@ def stability_map(desc: Description, damping_ratios: Sequence[float], asymmetry_
     """
     if method not in ("hill", "floquet"):
         raise MapError(f"method = {method!r}: expected 'hill' or 'floquet'")
+    if method == "hill" and (isinstance(harmonics, bool) or not isinstance(harmonics, (int, np.integer))
+                             or harmonics < 1):
+        raise MapError(f"harmonics = {harmonics!r}: the map's robust Hill selection needs an integer >= 1")
     sp = np.asarray(speeds_rpm, dtype=float)
     zs = np.asarray(damping_ratios, dtype=float)
     fs = np.asarray(asymmetry_factors, dtype=float)
@@ -205,8 +208,8 @@ def stability_map(desc: Description, damping_ratios: Sequence[float], asymmetry_
         import multiprocessing as mp
         from concurrent.futures import ProcessPoolExecutor
 
-        method_name = "fork" if "fork" in mp.get_all_start_methods() else "spawn"
-        pool = ProcessPoolExecutor(max_workers=workers, mp_context=mp.get_context(method_name))
+        # spawn, not fork: the parent may hold BLAS threads or an Exudyn module
+        pool = ProcessPoolExecutor(max_workers=workers, mp_context=mp.get_context("spawn"))
         results = pool.map(_row, *zip(*args))
     try:
         for done, ((iz, ia), (vals, b, fails)) in enumerate(zip(jobs, results), start=1):
@@ -249,11 +252,14 @@ def _row(desc: Description, z: float, fa: float, sp: np.ndarray, method: str, ha
                     vals[k] = _batch_max_real([sy], method, harmonics)[0]
                 except (ValueError, np.linalg.LinAlgError) as exc:
                     failures.append(PointFailure(z, fa, float(sp[k]), str(exc)))
+    b = _grid_bands(sp, vals)
     if refine_edges:
-        b = unstable_bands(d, sp, vals, method=method, harmonics=harmonics, edge_tol_rpm=edge_tol_rpm,
-                           system_builder=system_builder)
-    else:
-        b = _grid_bands(sp, vals)
+        try:
+            b = unstable_bands(d, sp, vals, method=method, harmonics=harmonics, edge_tol_rpm=edge_tol_rpm,
+                               system_builder=system_builder)
+        except (ValueError, np.linalg.LinAlgError) as exc:
+            # keep the grid-resolution bands and say why they were not refined
+            failures.append(PointFailure(z, fa, float("nan"), f"band-edge refinement failed: {exc}"))
     return vals, b, failures
 
 

@@ -10,7 +10,7 @@ from scipy.optimize import brentq
 from comparisons.cli import main, parse_speeds
 from linear_models.rotating_frame import rotating_frame_exponents
 from linear_models.fem import modes_at_rest
-from physical_description import default_description, load_description
+from physical_description import default_description, dumps_description, load_description
 
 
 # The map refines band edges to 0.05 rpm; the issue asks for better than 1 rpm.
@@ -116,3 +116,37 @@ def test_stability_reports_modal_reduction(capsys):
     assert rc == 0 and abs(d["reduction"]["delta_max_real_per_s"]) < 1e-9
     rc, out, _ = _run(capsys, "stability", "--speed-rpm", "1125", "--modes-per-plane", "1", "--json")
     assert abs(json.loads(out)["reduction"]["delta_max_real_per_s"]) > 1e-3
+
+
+@pytest.mark.parametrize(
+    "argv, needle",
+    [
+        (["stability", "--speed-rpm", "1300", "--method", "hill", "--harmonics", "0"], "harmonics"),
+        (["map", "--harmonics", "-2", "--speeds-rpm", "1250:1350:5"], "harmonics"),
+        (["stability", "--speed-rpm", "1e-9"], "speed_rpm"),
+        (["campbell", "--modes", "0"], "mode"),
+        (["init", "/proc/no/such/dir/x.toml"], "/proc/no/such/dir/x.toml"),
+        (["model", "--meshes", "1.5"], "--meshes"),
+        (["map", "--speeds-rpm", "300:2500:1"], "--speeds-rpm"),
+    ],
+)
+def test_more_bad_input_exit_2(capsys, argv, needle):
+    rc, _, err = _run(capsys, *argv)
+    assert rc == 2, err
+    assert needle in err and "Traceback" not in err and len(err.strip().splitlines()) == 1
+
+
+def test_undamped_marginal_point_is_not_unstable(tmp_path, capsys):
+    # zeta = 0 far from the band: exponents are zero up to round-off (~1e-13 1/s); the
+    # method's marginal tolerance must keep that from being reported as an instability
+    cfg = tmp_path / "undamped.toml"
+    cfg.write_text(dumps_description(default_description().with_damping_ratio(0.0)))
+    rc, out, _ = _run(capsys, "stability", "--speed-rpm", "600", "--config", str(cfg), "--json", "--fail-on-unstable")
+    d = json.loads(out)
+    assert rc == 0 and d["stable"] is True and d["stability"] == "marginal"
+
+
+def test_report_rejects_non_results_json(tmp_path, capsys):
+    (tmp_path / "results.json").write_text("[1, 2]")
+    rc, _, err = _run(capsys, "report", str(tmp_path))
+    assert rc == 2 and "schema" in err

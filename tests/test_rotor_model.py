@@ -100,3 +100,12 @@ def test_multipliers_invariant_to_initial_rotor_angle():
     a = np.linalg.eigvals(_ivp_monodromy(glider_system(d, 1300.0)))
     b = np.linalg.eigvals(_ivp_monodromy(glider_system(d, 1300.0, rotor_angle_rad=0.9)))
     assert _match(a, b) < IVP_MULTIPLIER_ATOL
+
+
+def test_exact_bands_of_an_undamped_tube_exclude_marginal_speeds():
+    from linear_models.rotating_frame import exact_unstable_bands
+
+    d = default_description().with_damping_ratio(0.0)
+    assert exact_unstable_bands(d, 300.0, 500.0, step_rpm=10.0) == []
+    (band,) = exact_unstable_bands(d, 1200.0, 1400.0, step_rpm=2.0)
+    assert band[0] < 1299.0 < band[1]

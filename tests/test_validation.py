@@ -35,7 +35,8 @@ def test_mbs_agrees_with_floquet_within_issue_tolerances(points):
         assert e["verdict"] == "agree", e["reasons"]
         exact = rotating_frame_exponents(d, s).max_real_exponent
         assert abs(e["identified"]["max_real_exponent"] - exact) < TOL.leading_exponent_1_s, s
-        assert e["min_mac"] > TOL.mode_mac_min
+        macs = [m["mac"] for m in e["matched"] if m["judged"]]
+        assert macs and min(macs) > TOL.mode_mac_min
     assert points[STABLE_RPM]["identified_stable"] is True
     assert points[UNSTABLE_RPM]["identified_stable"] is False
 
@@ -49,7 +50,19 @@ def test_harness_flags_every_mutation(points, name):
         modes = np.array([[complex(*z) for z in col] for col in e["identified"]["modes"]]).T
         c = compare(predict(d, s, system_builder=MUTATIONS[name]), ident, TOL, modes)
         flagged.append(c.verdict == "disagree")
-    assert any(flagged), f"mutation {name} not caught"
+    assert all(flagged), f"mutation {name} not caught at every speed: {flagged}"
+
+
+def test_no_delta_g_is_caught_by_mode_shapes_alone(points):
+    # leaving dG out changes the monodromy only by a similarity: the exponents agree, the
+    # Floquet eigenvectors do not
+    d = default_description()
+    for s, e in points.items():
+        ident = np.array([complex(*z) for z in e["identified"]["exponents"]])
+        modes = np.array([[complex(*z) for z in col] for col in e["identified"]["modes"]]).T
+        c = compare(predict(d, s, system_builder=MUTATIONS["no_delta_g"]), ident, TOL, modes)
+        assert abs(c.leading_delta_re_1_s) < TOL.leading_exponent_1_s
+        assert c.min_mac < TOL.mode_mac_min and c.verdict == "disagree"
 
 
 def test_validation_speeds_cover_band_and_paper_points():
@@ -62,7 +75,7 @@ def test_validation_speeds_cover_band_and_paper_points():
 
 def test_sweep_records_failures_and_resumes(tmp_path):
     d = default_description()
-    st = SimulationSettings(periods=25, steps_per_period=(40, 80), trajectories=2)
+    st = SimulationSettings(periods=25, steps_per_period=(40, 80), trajectories=2)  # 48 pairs >= 2 x 20 states
     out = run_sweep(d, [-5.0, 2500.0], tmp_path, settings=st, tolerances=TOL, workers=1)
     by = {p["speed_rpm"]: p for p in out.points}
     assert by[-5.0]["status"] == "failed" and "speed" in by[-5.0]["message"]
@@ -70,8 +83,9 @@ def test_sweep_records_failures_and_resumes(tmp_path):
     files = sorted((tmp_path / "points").glob("*.json"))
     assert len(files) == 2 and all(json.loads(f.read_text())["run_hash"] for f in files)
     again = run_sweep(d, [-5.0, 2500.0], tmp_path, settings=st, tolerances=TOL, workers=1, resume=True)
-    assert again.reused == 2
-    assert again.points[1]["identified"] == out.points[1]["identified"]
+    assert again.reused == 1  # the finished point; the failed one is retried
+    by2 = {p["speed_rpm"]: p for p in again.points}
+    assert by2[2500.0]["identified"] == by[2500.0]["identified"] and by2[-5.0]["status"] == "failed"
     # other settings -> other hash -> nothing reused
     st2 = SimulationSettings(periods=26, steps_per_period=(40, 80), trajectories=2)
     assert load_points(tmp_path, "0" * 16) == {}
