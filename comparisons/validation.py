@@ -77,10 +77,6 @@ class Tolerances:
 STATES_PER_TRAJECTORY = 4
 #: Snapshot pairs required per identified state (a least-squares fit, over-determined).
 MIN_PAIRS_PER_STATE = 2
-#: Length (parameter periods) and step count of the extra run for the "as measured" view:
-#: ERA on two tip channels needs a longer record than the full-state fit.
-AS_MEASURED_PERIODS = 60
-
 
 @dataclass(frozen=True)
 class SimulationSettings:
@@ -271,7 +267,7 @@ def _trajectories(desc: Description, speed_rpm: float, steps: int, settings: Sim
     for k in range(n_trajectories(desc, settings)):
         y0 = default_perturbation(desc, settings.amplitude_m, seed=settings.seed + k)
         runs.append(simulate(desc, speed_rpm, duration_s=settings.periods * tp, steps_per_period=steps,
-                             initial_beam_state=y0, tip_sensors=False, **sim_kw))
+                             initial_beam_state=y0, tip_sensors=True, **sim_kw))
     return runs
 
 
@@ -295,12 +291,7 @@ def identify_mbs(desc: Description, speed_rpm: float, settings: SimulationSettin
         steps_s.append(runs[0].step_s)
         amp = max(amp, max(r.max_amplitude for r in runs))
     id1, id2 = ids
-    from mbs_models.exudyn_model import default_perturbation, simulate
-
-    am_run = simulate(desc, speed_rpm, duration_s=AS_MEASURED_PERIODS * id2.period_s,
-                      steps_per_period=st.steps_per_period[0], tip_sensors=True,
-                      initial_beam_state=default_perturbation(desc, st.amplitude_m, seed=st.seed + 1000), **sim_kw)
-    as_measured = _as_measured([am_run], st.steps_per_period[0], id2.period_s)
+    as_measured = _as_measured(runs, st.steps_per_period[1], id2.period_s)
     tp = id2.period_s
     m = match_exponents(id1.exponents, id2.exponents, tp)
     e1 = np.array([id1.exponents[i] for i, _ in m.pairs])
@@ -338,8 +329,8 @@ REVOLUTION_LOCKED_TOL = 1e-6
 def _as_measured(runs, steps_per_period: int, period_s: float) -> dict:
     """Leading exponent from tip sensors only, by ERA (the paper's accelerometers' view).
 
-    Two channels -- the tip displacements in y and z -- sampled at t = k T_P from one
-    ``AS_MEASURED_PERIODS`` run at the coarser step. Reported for information (no Richardson extrapolation, fewer
+    Two channels -- the tip displacements in y and z -- sampled at t = k T_P from the
+    finer-step runs. Reported for information (no Richardson extrapolation, fewer
     observable modes); the verdict uses the full-state fit. Tip accelerations were tried
     as well: they weight the poorly resolved high modes and gave spurious leading modes.
     """
