@@ -32,6 +32,11 @@ from physical_description import default_description
 SYMMETRY_RTOL = 1e-12
 # Rotor terms are inserted exactly (closed form J_e omega and dJ / 2): round-off only.
 ROTOR_TERM_RTOL = 1e-12
+# The symmetric part of the periodic model's damping is the dashpot matrix copied in:
+# round-off only (absolute, N s/m, against the 6 N s/m default dashpot).
+DAMPING_COPY_ATOL = 1e-12
+# f1 of the same mesh by two eigensolves of the same (K, M): round-off of eigh.
+SAME_MESH_F1_RTOL = 1e-9
 # Linear-interpolation (SE(3)) beam elements converge as h^2: successive differences on meshes
 # 12, 24, 48 shrink by ~4 (measured f1: 4.6, f2: 3.8); accept 3 .. 6. The 6-element mesh is
 # pre-asymptotic for mode 2 (ratio 6.8), so only the finest ratio is judged.
@@ -75,7 +80,7 @@ def test_same_mesh_system_structure():
     g[i, j], g[j, i] = r.polar_inertia_kg_m2 * om, -r.polar_inertia_kg_m2 * om
     np.testing.assert_allclose(skew, g, rtol=0, atol=ROTOR_TERM_RTOL * abs(g[i, j]),
                                err_msg="gyroscopic term is not J_e omega [[0, 1], [-1, 0]] on (v', w') at the tip")
-    np.testing.assert_allclose(0.5 * (c0 + c0.T), lin.damping, rtol=0, atol=1e-12,
+    np.testing.assert_allclose(0.5 * (c0 + c0.T), lin.damping, rtol=0, atol=DAMPING_COPY_ATOL,
                                err_msg="symmetric damping is not the dashpot matrix")
     m1 = s.coefficient("mass", 1)
     np.testing.assert_allclose(np.abs(m1[np.ix_([i, j], [i, j])]), 0.5 * r.inertia_asymmetry_kg_m2,
@@ -84,7 +89,7 @@ def test_same_mesh_system_structure():
     # first frequency of (K, M) = the beam tube's free-vibration value at rest
     f1 = math.sqrt(linalg.eigh(k0, m0, eigvals_only=True)[0]) / (2 * math.pi)
     conv = beam_convergence(DESC, (12, 24))
-    np.testing.assert_allclose(f1, conv.rows[-1].f1_hz, rtol=1e-9,
+    np.testing.assert_allclose(f1, conv.rows[-1].f1_hz, rtol=SAME_MESH_F1_RTOL,
                                err_msg="f1 of the same-mesh model differs from the beam tube's linearisation")
 
 

@@ -23,9 +23,14 @@ DISC_RTOL = 1e-5
 # Critical speeds are refined with brentq to 1e-5 rpm; two independent crossing searches
 # (tracked grid branch vs Hermitian pencil + damped brentq) must agree to this.
 CRITICAL_AGREE_RPM = 1e-3
+# ... relative part of that comparison (numpy's default rtol, formerly implicit: ~1e-4 rpm).
+CRITICAL_AGREE_RTOL = 1e-7
 # On the order line the branch frequency equals r n / 60 up to the brentq speed tolerance
 # (1e-5 rpm, i.e. ~1e-8 relative) and eigen-solver round-off.
 ON_LINE_RTOL = 1e-7
+# Mass-weighted whirl ratio is +1 for pure forward, -1 for pure backward whirl: beyond
+# +-0.5 a branch is mainly of its kind.
+WHIRL_RATIO_MIN = 0.5
 
 SPEEDS = np.linspace(0.0, 3000.0, 31)
 
@@ -62,7 +67,8 @@ def test_forward_stiffens_backward_softens():
     for i in range(2):
         assert np.all(np.diff(r.forward_hz[i]) > 0), f"mode {i}: forward whirl must rise with speed"
         assert np.all(np.diff(r.backward_hz[i]) < 0), f"mode {i}: backward whirl must fall with speed"
-        assert np.all(r.forward_whirl_ratio[i, 1:] > 0.5) and np.all(r.backward_whirl_ratio[i, 1:] < -0.5)
+        assert np.all(r.forward_whirl_ratio[i, 1:] > WHIRL_RATIO_MIN)
+        assert np.all(r.backward_whirl_ratio[i, 1:] < -WHIRL_RATIO_MIN)
 
 
 def test_disc_closed_form():
@@ -103,7 +109,8 @@ def test_critical_speeds_on_lines_and_cross_method():
     for order in (1, 2):
         cs = critical_speeds(d, order, n_modes=2)
         for fam in ("forward", "backward"):
-            np.testing.assert_allclose(cs.first(fam, 0), c[f"{fam}_{order}x"][0], atol=CRITICAL_AGREE_RPM,
+            np.testing.assert_allclose(cs.first(fam, 0), c[f"{fam}_{order}x"][0],
+                                       rtol=CRITICAL_AGREE_RTOL, atol=CRITICAL_AGREE_RPM,
                                        err_msg=f"{fam} {order}x: tracked-branch vs Hermitian-pencil search")
     # mode 1 from the full Campbell grid as well
     with warnings.catch_warnings():
@@ -111,7 +118,7 @@ def test_critical_speeds_on_lines_and_cross_method():
         r2 = campbell(d, np.linspace(0.0, 7000.0, 71), n_modes=2)
     cs1 = critical_speeds(d, 1, n_modes=2)
     np.testing.assert_allclose(r2.critical_speeds_rpm[1]["backward_1x"], cs1.backward_rpm[1],
-                               atol=CRITICAL_AGREE_RPM, err_msg="mode 1 backward 1x: two methods")
+                               rtol=CRITICAL_AGREE_RTOL, atol=CRITICAL_AGREE_RPM, err_msg="mode 1 backward 1x: two methods")
 
 
 def test_unconverged_mode_warns():

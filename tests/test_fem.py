@@ -24,6 +24,11 @@ H4_RATIO_RANGE = (12.0, 20.0)
 CRITICAL_MESH_RTOL = 1e-4
 # Per-plane vs joint eigen-solve of the same pencil: round-off only.
 SPLIT_RTOL = 1e-12
+# Mass normalisation Phi^T M Phi = I: round-off (absolute SPLIT_RTOL) plus numpy's default
+# relative part on the unit diagonal (formerly implicit).
+MASS_NORM_RTOL = 1e-7
+# Published root of tan(bl) = tanh(bl), 3.9266, is given to 4 decimals.
+PUBLISHED_ROOT_ATOL = 1e-4
 
 
 def _beam(spans_m, n_el, clamped_left=False):
@@ -54,7 +59,8 @@ def test_simply_supported_beam():
     length = 1.5
     w = _beam([length], 64)[:3]
     ref = (np.arange(1, 4) * np.pi / length) ** 2 * np.sqrt(EI / RHO_A)
-    np.testing.assert_allclose(w, ref, rtol=CLOSED_FORM_RTOL, err_msg="simply supported beam, (n pi / L)^2 sqrt(EI/rhoA)")
+    np.testing.assert_allclose(w, ref,
+                               rtol=CLOSED_FORM_RTOL, err_msg="simply supported beam, (n pi / L)^2 sqrt(EI/rhoA)")
 
 
 def test_two_span_continuous_beam():
@@ -63,7 +69,7 @@ def test_two_span_continuous_beam():
     # mode 1: each span vibrates as a simply supported span (antisymmetric about the middle support);
     # mode 2: symmetric, the middle support acts as a clamp: clamped-pinned span, tan(bl) = tanh(bl)
     bl = _root(lambda x: np.tan(x) - np.tanh(x), 3.9, 3.95)
-    assert abs(bl - 3.9266) < 1e-4
+    assert abs(bl - 3.9266) < PUBLISHED_ROOT_ATOL
     ref = np.array([np.pi**2, bl**2]) / l**2 * np.sqrt(EI / RHO_A)
     np.testing.assert_allclose(w, ref, rtol=CLOSED_FORM_RTOL, err_msg="two equal spans: SS span, then clamped-pinned")
 
@@ -105,7 +111,8 @@ def test_plane_modes_match_joint_solve():
                                err_msg="per-plane modes are the joint modes split by plane")
     s = structure_matrices(d)
     for sh in pm.shapes:
-        np.testing.assert_allclose(sh.T @ s.mass @ sh, np.eye(sh.shape[1]), atol=SPLIT_RTOL, err_msg="mass normalisation")
+        np.testing.assert_allclose(sh.T @ s.mass @ sh, np.eye(sh.shape[1]),
+                                   rtol=MASS_NORM_RTOL, atol=SPLIT_RTOL, err_msg="mass normalisation")
 
 
 def test_mesh_convergence_h4_and_converged_modes():

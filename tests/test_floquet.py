@@ -34,6 +34,9 @@ from linear_models.floquet import (  # noqa: E402
 )
 
 # --- tolerances ---------------------------------------------------------------------
+# Relative part of the absolute-tolerance checks below: numpy's default rtol, which they
+# applied implicitly before; kept explicit so their strictness is unchanged.
+ALLCLOSE_RTOL = 1e-7
 # Multipliers: floquet's default tol is 1e-11 on the multipliers; 1e-10 leaves a factor
 # 10 for the error estimate being an estimate, and is the accuracy the lead asked for.
 MU_TOL = 1e-10
@@ -140,7 +143,7 @@ def test_mathieu_characteristic_values_match_series():
         "b2": special.mathieu_b(2, q), "a2": special.mathieu_a(2, q),
     }
     for key in series:
-        np.testing.assert_allclose(exact[key], series[key], atol=SERIES_ATOL,
+        np.testing.assert_allclose(exact[key], series[key], rtol=ALLCLOSE_RTOL, atol=SERIES_ATOL,
                                    err_msg=f"scipy Mathieu value {key}(q={q}) vs A&S 20.2.25 series")
 
 
@@ -150,9 +153,9 @@ def test_mathieu_transition_curves_trace(q, kind, order, sign):
     a = special.mathieu_a(order, q) if kind == "a" else special.mathieu_b(order, q)
     res = floquet(_mathieu(float(a), q))
     tr = float(np.trace(res.monodromy))
-    np.testing.assert_allclose(tr, 2.0 * sign, atol=TRACE_ATOL,
+    np.testing.assert_allclose(tr, 2.0 * sign, rtol=ALLCLOSE_RTOL, atol=TRACE_ATOL,
                                err_msg=f"trace Phi at a = {kind}_{order}({q}) should be {2 * sign}")
-    np.testing.assert_allclose(res.multipliers, [sign, sign], atol=JORDAN_ATOL,
+    np.testing.assert_allclose(res.multipliers, [sign, sign], rtol=ALLCLOSE_RTOL, atol=JORDAN_ATOL,
                                err_msg="double multiplier +-1 (Jordan block: ~sqrt(eps) splitting)")
 
 
@@ -165,13 +168,14 @@ def test_mathieu_inside_and_outside_tongues(q):
     assert inside.stability == "unstable"
     assert inside.max_real_exponent > 0.0
     # real multipliers -1 x -1 (det = 1) in the first tongue
-    np.testing.assert_allclose(np.prod(inside.multipliers), 1.0, atol=MU_TOL, err_msg="det Phi = 1 (undamped)")
+    np.testing.assert_allclose(np.prod(inside.multipliers), 1.0,
+                               rtol=ALLCLOSE_RTOL, atol=MU_TOL, err_msg="det Phi = 1 (undamped)")
     outside = floquet(_mathieu(0.5 * (a1 + b2), q))
-    np.testing.assert_allclose(np.abs(outside.multipliers), 1.0, atol=UNIT_MODULUS_ATOL,
+    np.testing.assert_allclose(np.abs(outside.multipliers), 1.0, rtol=ALLCLOSE_RTOL, atol=UNIT_MODULUS_ATOL,
                                err_msg="|mu| = 1 between the tongues (undamped, det = 1)")
     assert outside.stability == "marginal"
     below = floquet(_mathieu(0.5 * (special.mathieu_a(0, q) + b1), q))
-    np.testing.assert_allclose(np.abs(below.multipliers), 1.0, atol=UNIT_MODULUS_ATOL,
+    np.testing.assert_allclose(np.abs(below.multipliers), 1.0, rtol=ALLCLOSE_RTOL, atol=UNIT_MODULUS_ATOL,
                                err_msg="|mu| = 1 between a_0 and b_1")
 
 
@@ -204,7 +208,7 @@ def test_symmetric_rotor_exponents_are_eigenvalues(desc, speed_rpm):
                          np.block([[np.eye(n), np.zeros((n, n))], [np.zeros((n, n)), m]]))
     ref = np.exp(lam * s.period_s)
     res = floquet(s)
-    np.testing.assert_allclose(_match(res.multipliers, ref), res.multipliers, atol=MU_TOL,
+    np.testing.assert_allclose(_match(res.multipliers, ref), res.multipliers, rtol=ALLCLOSE_RTOL, atol=MU_TOL,
                                err_msg="multipliers vs exp(lambda T) of the constant gyroscopic system")
     # exponents equal lambda modulo i Omega_P (pairing taken from the multipliers)
     om = s.parameter_frequency
@@ -212,10 +216,12 @@ def test_symmetric_rotor_exponents_are_eigenvalues(desc, speed_rpm):
     rows, cols = linear_sum_assignment(d)
     lam_m = np.empty_like(lam)
     lam_m[rows] = lam[cols]
-    np.testing.assert_allclose(lam_m.real, res.exponents.real, atol=MU_TOL / (s.period_s * np.min(np.abs(res.multipliers))),
+    np.testing.assert_allclose(lam_m.real, res.exponents.real,
+                               rtol=ALLCLOSE_RTOL, atol=MU_TOL / (s.period_s * np.min(np.abs(res.multipliers))),
                                err_msg="Re exponents vs Re lambda (d|mu| / (|mu| T))")
     k_int = (lam_m.imag - res.exponents.imag) / om
-    np.testing.assert_allclose(k_int, np.round(k_int), atol=MU_TOL, err_msg="Im exponents = Im lambda mod Omega_P")
+    np.testing.assert_allclose(k_int, np.round(k_int),
+                               rtol=ALLCLOSE_RTOL, atol=MU_TOL, err_msg="Im exponents = Im lambda mod Omega_P")
 
 
 # --- 5. batch vs single, rotor angle --------------------------------------------------
@@ -230,7 +236,7 @@ def test_batch_equals_single_and_rotor_angle_invariance(desc):
         assert r.steps == one.steps
     turned = floquet(glider_system(desc, 1125.0, rotor_angle_rad=0.7))
     np.testing.assert_allclose(_match(many[1].multipliers, turned.multipliers), many[1].multipliers,
-                               atol=ANGLE_ATOL, err_msg="multipliers depend on the rotor angle psi_0")
+                               rtol=ALLCLOSE_RTOL, atol=ANGLE_ATOL, err_msg="multipliers depend on the rotor angle psi_0")
 
 
 def test_batch_mixed_periods_and_kinds():
@@ -239,17 +245,18 @@ def test_batch_mixed_periods_and_kinds():
     sys_b = PeriodicSystem(5.0, {0: np.eye(1), 1: [[0.1]]}, {0: [[0.05]]}, {0: [[30.0]], 2: [[1.0 + 0.5j]]})
     many = floquet_many([sys_a, sys_b])
     for s, r in zip((sys_a, sys_b), many):
-        np.testing.assert_allclose(r.multipliers, floquet(s).multipliers, atol=BATCH_ATOL,
+        np.testing.assert_allclose(r.multipliers, floquet(s).multipliers, rtol=ALLCLOSE_RTOL, atol=BATCH_ATOL,
                                    err_msg="batch of different periods vs single")
         np.testing.assert_allclose(_match(r.multipliers, np.linalg.eigvals(_ivp_monodromy(s))), r.multipliers,
-                                   atol=MU_TOL, err_msg="mixed batch vs solve_ivp")
+                                   rtol=ALLCLOSE_RTOL, atol=MU_TOL, err_msg="mixed batch vs solve_ivp")
 
 
 # --- 6. conjugate pairs -------------------------------------------------------------
 def test_multipliers_come_in_conjugate_pairs(desc):
     res = floquet(glider_system(desc, 900.0))
     mu = res.multipliers
-    np.testing.assert_allclose(_match(mu, np.conj(mu)), mu, atol=CONJ_ATOL, err_msg="multipliers not closed under conj")
+    np.testing.assert_allclose(_match(mu, np.conj(mu)), mu,
+                               rtol=ALLCLOSE_RTOL, atol=CONJ_ATOL, err_msg="multipliers not closed under conj")
     assert np.all(np.diff(np.abs(mu)) <= SORT_ATOL), "not sorted by descending modulus"
     np.testing.assert_allclose(np.exp(res.exponents * res.period_s), mu, rtol=LOG_RTOL,
                                err_msg="exponents = log(mu) / T")
@@ -261,7 +268,7 @@ def test_glider_vs_tight_solve_ivp(desc, speed_rpm):
     s = glider_system(desc, speed_rpm)
     ref = np.linalg.eigvals(_ivp_monodromy(s))
     res = floquet(s)
-    np.testing.assert_allclose(_match(res.multipliers, ref), res.multipliers, atol=MU_TOL,
+    np.testing.assert_allclose(_match(res.multipliers, ref), res.multipliers, rtol=ALLCLOSE_RTOL, atol=MU_TOL,
                                err_msg=f"multipliers vs DOP853 rtol=1e-12 at {speed_rpm} rpm")
     assert res.error_estimate <= DEFAULT_TOL
 

@@ -47,6 +47,13 @@ INSIDE_MIN_GROWTH = 1e-3
 # functions decay far below round-off; the damping shift is exact algebra.
 MATHIEU_L = 12
 SHIFT_ABS = 1e-9
+# relative part of the damping-shift check on Re rho ~ -0.05 (numpy's default rtol, formerly implicit).
+SHIFT_RTOL = 1e-7
+# multipliers are exp(rho T) of the returned exponents: round-off of exp only.
+EXP_ROUNDOFF_RTOL = 1e-12
+# in the principal band the unstable exponent is locked at Im rho = Omega / 2 (real negative
+# multiplier): exact up to round-off of the Hill eigensolve.
+HALF_FREQUENCY_RTOL = 1e-9
 # Glider, dJ = 0: time-invariant, exact up to round-off of a 100x100 eig with
 # entries spanning 1e-2..1e7 (relative to max |lambda| ~ 1e4).
 GYRO_RTOL = 1e-9
@@ -67,6 +74,9 @@ RESIDUAL_DEV_MAX = 1e-6  # 1/s
 # Anisotropic glider (EI_z/EI_y = 1.3) at 1500 rpm: measured edge weight 1.9e-4 at L = 6
 # (0.42 at L = 2); 1e-3 asserts convergence with a 5x margin.
 EDGE_CONVERGED = 1e-3
+# Mathieu a = 2.5, q = 1: the Eq. (35) off-diagonal residual ratio is far below 1e-8 when
+# converged (L = 10) and far above it with L = 1, so 1e-8 separates good from poor truncation.
+MATHIEU_RESIDUAL_RATIO = 1e-8
 
 
 # -- helpers ----------------------------------------------------------------------
@@ -136,7 +146,7 @@ def test_result_is_frozen_and_json(desc):
         r.harmonics = 3  # frozen
     d = json.loads(json.dumps(r.to_dict()))
     assert len(d["exponents_per_s"]) == 20 and len(d["exponents_per_s"][0]) == 2
-    np.testing.assert_allclose(r.multipliers, np.exp(r.exponents * r.period_s), rtol=1e-12,
+    np.testing.assert_allclose(r.multipliers, np.exp(r.exponents * r.period_s), rtol=EXP_ROUNDOFF_RTOL,
                                err_msg="multipliers must be exp(rho T)")
     assert r.stable == (r.max_real_exponent <= r.stability_tol_per_s)
 
@@ -207,7 +217,8 @@ def test_mathieu_damping_shift(a):
     q, d = MATHIEU_Q, 0.05
     r_d = hill(_mathieu(a, q, d), harmonics=MATHIEU_L)
     r_0 = hill(_mathieu(a - d * d, q), harmonics=MATHIEU_L)
-    np.testing.assert_allclose(np.sort(r_d.exponents.real), np.sort(r_0.exponents.real) - d, atol=SHIFT_ABS,
+    np.testing.assert_allclose(np.sort(r_d.exponents.real), np.sort(r_0.exponents.real) - d,
+                               rtol=SHIFT_RTOL, atol=SHIFT_ABS,
                                err_msg=f"damping shift at a={a}")
     got, ref = _match(r_d.multipliers, r_0.multipliers * np.exp(-d * np.pi))
     np.testing.assert_allclose(got, ref, rtol=0, atol=SHIFT_ABS,
@@ -290,7 +301,8 @@ def test_central_selection_trap_robust_safe(desc):
         np.testing.assert_allclose(rr[i].max_real_exponent, re_ref, rtol=0, atol=RE_ABS,
                                    err_msg=f"robust max Re rho at {band[i]:.2f} rpm")
         unstable = rr[i].exponents[np.argmax(rr[i].exponents.real)]
-        np.testing.assert_allclose(abs(unstable.imag), systems[i].parameter_frequency / 2, rtol=1e-9,
+        np.testing.assert_allclose(abs(unstable.imag), systems[i].parameter_frequency / 2,
+                                   rtol=HALF_FREQUENCY_RTOL,
                                    err_msg="unstable exponent in the band has Im rho = Omega/2")
 
 
@@ -369,4 +381,4 @@ def test_residual_eq35_detects_poor_truncation():
     s = _mathieu(2.5, 1.0)
     coarse = hill(s, harmonics=1).residual_eq35
     fine = hill(s, harmonics=10).residual_eq35
-    assert fine.offdiag_ratio < 1e-8 < coarse.offdiag_ratio, f"coarse {coarse}, fine {fine}"
+    assert fine.offdiag_ratio < MATHIEU_RESIDUAL_RATIO < coarse.offdiag_ratio, f"coarse {coarse}, fine {fine}"

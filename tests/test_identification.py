@@ -53,6 +53,34 @@ MATCH_PERTURBATION = 1e-3
 # match_exponents returns differences computed from the inputs: exact up to round-off of
 # exp/log (relative 1e-12 of an exponent of ~100 1/s).
 MATCH_ROUNDOFF = 1e-9
+# ... relative part of the same check on differences ~1e-3 (numpy's default rtol, formerly implicit).
+MATCH_RTOL = 1e-7
+# Relative part of the leading-exponent checks on ln 1.05 / T_P ~ 4 1/s (numpy's default
+# rtol, formerly implicit; LEAD_RE_TOL dominates).
+LEAD_RE_RTOL = 1e-7
+# Full-rank DMD returns C itself: its entries, relative to max |C|, carry the round-off of
+# the least squares times the snapshot conditioning, up to 10x the multiplier round-off;
+# relative part per entry is numpy's default rtol (formerly implicit).
+SYSTEM_MATRIX_ATOL_REL = 10 * NOISE_FREE_MU_TOL
+SYSTEM_MATRIX_RTOL = 1e-7
+# Results sorted by decreasing |mu|: ties (conjugate pairs) differ by round-off only.
+SORT_ROUNDOFF = 1e-12
+# Exponents computed from the identified multipliers: round-off of log / angle only
+# (principal branch of ln(-1.05), Re rho = ln|mu| / T_P, |Im rho| <= pi / T_P).
+LOG_ROUNDOFF_RTOL = 1e-12
+# ... the same for the complex principal-branch exponent of a real negative multiplier,
+# whose Im part pi / T_P is compared through the whole complex value.
+BRANCH_RTOL = 1e-9
+# Closed-form monodromy setup: a real multiplier's Im part from eigvals is round-off.
+REAL_MULTIPLIER_IMAG_ATOL = 1e-12
+# |d mu| ~ |mu| T_P |d rho| neglects the second-order term, relative ~|d rho| T_P / 2 ~ 1e-5.
+FIRST_ORDER_RTOL = 1e-3
+# max_real_exponent_difference is a difference of the inputs (pytest.approx's default rel).
+MAX_DIFFERENCE_RTOL = 1e-6
+# Richardson extrapolation is exact for v0 + c h^p: round-off of the combination, relative
+# (complex vector with steps 1e-3 / 5e-4; real scalar with steps 0.3 / 0.1).
+RICHARDSON_EXACT_RTOL = 1e-12
+RICHARDSON_SCALAR_RTOL = 1e-14
 
 # 2500 rpm: T_P = pi / omega = 60 / (2 * 2500) s
 T_P_FAST = 60.0 / (2.0 * 2500.0)
@@ -145,15 +173,16 @@ def test_states_noise_free_several_runs_recovers_all_multipliers(system20):
     assert not m.unmatched_predicted and not m.unmatched_identified
     np.testing.assert_allclose(m.multiplier_distances, 0.0, atol=NOISE_FREE_MU_TOL,
                                err_msg="noise-free multipliers from 4 x 50 periods")
-    np.testing.assert_allclose(res.max_real_exponent, np.log(1.05) / T_P_FAST, atol=LEAD_RE_TOL,
+    np.testing.assert_allclose(res.max_real_exponent, np.log(1.05) / T_P_FAST, rtol=LEAD_RE_RTOL, atol=LEAD_RE_TOL,
                                err_msg="leading exponent = ln 1.05 / T_P (real negative multiplier)")
     assert res.residual < NOISE_FREE_RESIDUAL
     # sorting: decreasing |mu|, leading first; the -1.05 multiplier has Im rho = Omega_P / 2
-    assert np.all(np.diff(np.abs(res.multipliers)) <= 1e-12)
+    assert np.all(np.diff(np.abs(res.multipliers)) <= SORT_ROUNDOFF)
     np.testing.assert_allclose(res.exponents[0], np.log(1.05) / T_P_FAST + 1j * np.pi / T_P_FAST,
-                               rtol=1e-9, err_msg="principal branch of ln(-1.05) / T_P")
+                               rtol=BRANCH_RTOL, err_msg="principal branch of ln(-1.05) / T_P")
     # the full-state estimate of C reproduces the true monodromy (similarity-free here)
-    np.testing.assert_allclose(res.system_matrix, c, atol=NOISE_FREE_MU_TOL * np.abs(c).max() * 10,
+    np.testing.assert_allclose(res.system_matrix, c, rtol=SYSTEM_MATRIX_RTOL,
+                               atol=SYSTEM_MATRIX_ATOL_REL * np.abs(c).max(),
                                err_msg="full-rank DMD must return C itself")
 
 
@@ -269,7 +298,7 @@ def test_periodic_system_any_sampling_phase():
     a1, a2 = a_of(k0 + dk), a_of(k0 - dk)
     mono0 = expm(a2 * t_p / 2) @ expm(a1 * t_p / 2)
     mu_ref = np.linalg.eigvals(mono0)
-    assert np.sum((np.abs(mu_ref.imag) < 1e-12) & (mu_ref.real < -1.0)) == 1, "resonance setup"
+    assert np.sum((np.abs(mu_ref.imag) < REAL_MULTIPLIER_IMAG_ATOL) & (mu_ref.real < -1.0)) == 1, "resonance setup"
     step = expm(a1 * 0.37 * t_p) @ expm(a2 * t_p / 2) @ expm(a1 * 0.13 * t_p)
     trajs = [iterate(step, rng.standard_normal(6), 30) for _ in range(3)]
     res = identify_from_states(trajs, t_p)
@@ -277,9 +306,9 @@ def test_periodic_system_any_sampling_phase():
     m = match_exponents(res, exponents(mu_ref, t_p))
     np.testing.assert_allclose(m.multiplier_distances, 0.0, atol=NOISE_FREE_MU_TOL,
                                err_msg="multipliers independent of the sampling phase")
-    np.testing.assert_allclose(res.exponents.real, np.log(np.abs(res.multipliers)) / t_p, rtol=1e-12,
+    np.testing.assert_allclose(res.exponents.real, np.log(np.abs(res.multipliers)) / t_p, rtol=LOG_ROUNDOFF_RTOL,
                                err_msg="Re rho = ln|mu| / T_P")
-    assert np.all(np.abs(res.exponents.imag) <= np.pi / t_p * (1 + 1e-12)), "principal branch"
+    assert np.all(np.abs(res.exponents.imag) <= np.pi / t_p * (1 + LOG_ROUNDOFF_RTOL)), "principal branch"
 
 
 # ---------------------------------------------------------------------------------------
@@ -339,7 +368,7 @@ def test_outputs_noisy(system20):
 
     y = add_noise([iterate(c, rng.standard_normal(20), 200) @ h.T], NOISE_HIGH, rng)
     res2 = identify_from_outputs(y, T_P_FAST)
-    np.testing.assert_allclose(res2.max_real_exponent, np.log(1.05) / T_P_FAST, atol=LEAD_RE_TOL,
+    np.testing.assert_allclose(res2.max_real_exponent, np.log(1.05) / T_P_FAST, rtol=LEAD_RE_RTOL, atol=LEAD_RE_TOL,
                                err_msg="ERA leading Re rho, one 200-period run, noise 1e-3")
 
 
@@ -399,14 +428,14 @@ def test_match_exponents_permuted_perturbed_subset():
     assert sorted(m.unmatched_predicted) == sorted(set(range(20)) - set(keep.tolist()))
     assert m.unmatched_identified == ()
     order = np.array([i for i, _ in m.pairs])
-    np.testing.assert_allclose(m.real_differences, pert[order].real, atol=MATCH_ROUNDOFF,
+    np.testing.assert_allclose(m.real_differences, pert[order].real, rtol=MATCH_RTOL, atol=MATCH_ROUNDOFF,
                                err_msg="Re rho differences")
-    np.testing.assert_allclose(m.imag_differences, pert[order].imag, atol=MATCH_ROUNDOFF,
+    np.testing.assert_allclose(m.imag_differences, pert[order].imag, rtol=MATCH_RTOL, atol=MATCH_ROUNDOFF,
                                err_msg="Im differences wrapped modulo Omega_P")
     # |d mu| ~ |mu| T_P |d rho| to first order
     mu_id = mu[keep[order]]
     np.testing.assert_allclose(m.multiplier_distances, np.abs(mu_id) * T_P_FAST * np.abs(pert[order]),
-                               rtol=1e-3, err_msg="multiplier distances, first order")
+                               rtol=FIRST_ORDER_RTOL, err_msg="multiplier distances, first order")
     assert m.max_abs_real_difference == pytest.approx(np.abs(pert.real).max(), abs=MATCH_ROUNDOFF)
     # pairs are sorted by decreasing predicted Re rho
     assert np.all(np.diff(m.predicted.real) <= 0)
@@ -420,7 +449,7 @@ def test_match_exponents_distance_limit_and_result_input(system20):
     assert m.pairs == ((0, 0),)
     assert m.unmatched_identified == (1,)
     assert m.unmatched_predicted == (1, 2)
-    assert m.max_real_exponent_difference == pytest.approx(5.0 - (-1.0))
+    assert m.max_real_exponent_difference == pytest.approx(5.0 - (-1.0), rel=MAX_DIFFERENCE_RTOL)
     # IdentificationResult input carries its period; a different period is refused
     mu, c = system20
     rng = np.random.default_rng(14)
@@ -441,11 +470,11 @@ def test_richardson_exact_for_leading_error_term():
     c = np.array([3.0 - 1j, -7.0 + 2j])
     for p in (1, 2, 4):
         f = lambda h: v0 + c * h**p  # noqa: E731
-        np.testing.assert_allclose(richardson(f(1e-3), f(5e-4), 1e-3, 5e-4, order=p), v0, rtol=1e-12,
+        np.testing.assert_allclose(richardson(f(1e-3), f(5e-4), 1e-3, 5e-4, order=p), v0, rtol=RICHARDSON_EXACT_RTOL,
                                    err_msg=f"Richardson must be exact for v0 + c h^{p}")
     # unequal step ratio, scalar
     g = lambda h: 2.0 + 0.5 * h**2  # noqa: E731
-    assert richardson(g(0.3), g(0.1), 0.3, 0.1) == pytest.approx(2.0, rel=1e-14)
+    assert richardson(g(0.3), g(0.1), 0.3, 0.1) == pytest.approx(2.0, rel=RICHARDSON_SCALAR_RTOL)
     with pytest.raises(IdentificationError, match="differ"):
         richardson(1.0, 1.0, 0.1, 0.1)
     with pytest.raises(IdentificationError, match="> 0"):

@@ -30,9 +30,37 @@ DISCRETE_FREQ_RTOL = 1e-7
 # (a) against the continuous 19.75 Hz: the trapezoidal period error (omega h)^2 / 12 is
 # 2.1e-5 at 400 steps per period of f1.
 FREQ_RTOL = 5e-5
+# the default description is calibrated to f1 = 19.75 Hz; 1e-6 allows for the rounding of
+# its stored wall thickness.
+DEFAULT_F1_RTOL = 1e-6
 # (b) the projected mass matrix is exact up to round-off of the SVD null space.
 MASS_ATOL_KG = 1e-10
+# (b) relative part for the kg-size entries (numpy's default rtol, formerly implicit).
+MASS_RTOL = 1e-7
 STIFFNESS_RTOL = 1e-9
+# locked rotor: Exudyn's K and B equal the fem ones up to round-off, relative to max |entry|.
+LOCKED_ATOL_REL = 1e-9
+# locked rotor: relative part for the damping entries (numpy's default rtol, formerly implicit).
+LOCKED_DAMPING_RTOL = 1e-7
+# T_P = pi / omega computed the same way: a few ulp.
+PERIOD_RTOL = 1e-15
+# step * steps_per_period = T_P: one division and one multiplication, a few ulp.
+STEP_PRODUCT_RTOL = 1e-14
+# stroboscopic sample times k T_P: accumulated round-off of the time grid.
+SAMPLE_TIME_RTOL = 1e-12
+# states mapped back from Exudyn coordinates: round-off of the linear map, relative part
+# (numpy's default rtol, formerly implicit) and absolute parts for y (m) and y' (m/s).
+MAPPED_STATE_RTOL = 1e-7
+MAPPED_DISPLACEMENT_ATOL_M = 1e-15
+MAPPED_VELOCITY_ATOL_M_S = 1e-13
+# beam-element tube: M and K assembled symmetric, exact up to round-off (relative part is
+# numpy's default rtol for M, formerly implicit); K's entries are up to ~1e6 N/m.
+BEAM_MASS_SYM_ATOL = 1e-12
+BEAM_MASS_SYM_RTOL = 1e-7
+BEAM_STIFFNESS_SYM_RTOL = 1e-9
+BEAM_STIFFNESS_SYM_ATOL = 1e-6
+# beam-element tube has no section damping: only round-off may remain.
+BEAM_DAMPING_ATOL = 1e-12
 # (c) energy of an undamped dJ = 0 system: the trapezoidal rule conserves it up to an
 # O((omega h)^2) oscillation (rotor coordinates live in the spinning frame): measured
 # 1.7e-4 at 200 steps per T_P; bound it by 5e-4.
@@ -95,7 +123,8 @@ def test_first_natural_frequency_at_rest(undamped_symmetric):
     np.testing.assert_allclose(fm, _trapezoidal_freq_hz(f1, r.step_s), rtol=DISCRETE_FREQ_RTOL,
                                err_msg="MBS f1 differs from the trapezoidal image of the fem f1")
     np.testing.assert_allclose(fm, f1, rtol=FREQ_RTOL, err_msg="MBS f1 differs from the fem f1")
-    np.testing.assert_allclose(f1, 19.75, rtol=1e-6, err_msg="default description no longer at 19.75 Hz")
+    np.testing.assert_allclose(f1, 19.75, rtol=DEFAULT_F1_RTOL,
+                               err_msg="default description no longer at 19.75 Hz")
 
 
 @pytest.mark.parametrize("psi", [0.0, 0.4, 1.3, 2.9])
@@ -109,7 +138,7 @@ def test_mass_matrix_rotates_with_rotor_angle(psi):
     dj = desc.rotor.inertia_asymmetry_kg_m2
     c2, s2 = math.cos(2 * psi), math.sin(2 * psi)
     expected[np.ix_([i, j], [i, j])] += dj * np.array([[c2, s2], [s2, -c2]])
-    np.testing.assert_allclose(lin.mass, expected, atol=MASS_ATOL_KG,
+    np.testing.assert_allclose(lin.mass, expected, rtol=MASS_RTOL, atol=MASS_ATOL_KG,
                                err_msg=f"MBS mass matrix at rotor angle {psi} rad")
 
 
@@ -117,9 +146,11 @@ def test_locked_rotor_linearization_is_the_structure():
     desc = default_description()
     s = structure_matrices(desc)
     lin = em.linearized_beam_system(desc, rotor_angle_rad=0.0, speed_rpm=None)
-    np.testing.assert_allclose(lin.stiffness, s.stiffness, rtol=STIFFNESS_RTOL, atol=1e-9 * np.abs(s.stiffness).max(),
+    np.testing.assert_allclose(lin.stiffness, s.stiffness, rtol=STIFFNESS_RTOL,
+                               atol=LOCKED_ATOL_REL * np.abs(s.stiffness).max(),
                                err_msg="MBS stiffness with locked rotor")
-    np.testing.assert_allclose(lin.damping, s.damping, atol=1e-9 * np.abs(s.damping).max(),
+    np.testing.assert_allclose(lin.damping, s.damping, rtol=LOCKED_DAMPING_RTOL,
+                               atol=LOCKED_ATOL_REL * np.abs(s.damping).max(),
                                err_msg="MBS damping with locked rotor")
 
 
@@ -177,16 +208,21 @@ def test_stroboscopic_sampling_and_mapping():
     r = em.simulate(desc, 1500.0, duration_s=0.2, step_s=1e-4, initial_beam_state=(y0, yd0))
     assert r.success, r.message
     tp = math.pi / em.speed_rad_s(1500.0)
-    np.testing.assert_allclose(r.parameter_period_s, tp, rtol=1e-15, err_msg="T_P")
-    np.testing.assert_allclose(r.step_s * r.steps_per_period, tp, rtol=1e-14, err_msg="step divides T_P")
-    np.testing.assert_allclose(r.times_s, tp * np.arange(r.times_s.size), rtol=1e-12, err_msg="sample times")
-    np.testing.assert_allclose(r.displacements[0], y0, atol=1e-15, err_msg="initial y mapped back")
-    np.testing.assert_allclose(r.velocities[0], yd0, atol=1e-13, err_msg="initial y' mapped back")
+    np.testing.assert_allclose(r.parameter_period_s, tp, rtol=PERIOD_RTOL, err_msg="T_P")
+    np.testing.assert_allclose(r.step_s * r.steps_per_period, tp, rtol=STEP_PRODUCT_RTOL,
+                               err_msg="step divides T_P")
+    np.testing.assert_allclose(r.times_s, tp * np.arange(r.times_s.size), rtol=SAMPLE_TIME_RTOL,
+                               err_msg="sample times")
+    np.testing.assert_allclose(r.displacements[0], y0, rtol=MAPPED_STATE_RTOL, atol=MAPPED_DISPLACEMENT_ATOL_M,
+                               err_msg="initial y mapped back")
+    np.testing.assert_allclose(r.velocities[0], yd0, rtol=MAPPED_STATE_RTOL, atol=MAPPED_VELOCITY_ATOL_M_S,
+                               err_msg="initial y' mapped back")
     # tip sensor (global y, z displacement of the tip node) equals beam (v, w) at the tip
     iv, iw = r.labels.index("v@3.80"), r.labels.index("w@3.80")
     k = r.steps_per_period
     np.testing.assert_allclose(r.tip_displacement_m[::k][: r.times_s.size], r.displacements[:, [iv, iw]],
-                               atol=1e-15, err_msg="tip sensor vs mapped beam coordinates")
+                               rtol=MAPPED_STATE_RTOL, atol=MAPPED_DISPLACEMENT_ATOL_M,
+                               err_msg="tip sensor vs mapped beam coordinates")
     assert r.spin_angle_error_rad < SPIN_ATOL_RAD, r.spin_angle_error_rad
     json.dumps(r.to_dict())
 
@@ -208,8 +244,10 @@ def test_beam_element_tube_linearization():
     s = structure_matrices(desc)
     f_eb = math.sqrt(linalg.eigh(s.stiffness, s.mass, eigvals_only=True)[0]) / (2 * math.pi)
     lin = em.beam_tube_linearization(desc, 12)
-    np.testing.assert_allclose(lin.mass, lin.mass.T, atol=1e-12, err_msg="M symmetric")
-    np.testing.assert_allclose(lin.stiffness, lin.stiffness.T, rtol=1e-9, atol=1e-6, err_msg="K symmetric")
+    np.testing.assert_allclose(lin.mass, lin.mass.T, rtol=BEAM_MASS_SYM_RTOL, atol=BEAM_MASS_SYM_ATOL,
+                               err_msg="M symmetric")
+    np.testing.assert_allclose(lin.stiffness, lin.stiffness.T, rtol=BEAM_STIFFNESS_SYM_RTOL,
+                               atol=BEAM_STIFFNESS_SYM_ATOL, err_msg="K symmetric")
     w = linalg.eigh(lin.stiffness, lin.mass, eigvals_only=True)
     assert w[0] > 0
     np.testing.assert_allclose(math.sqrt(w[0]) / (2 * math.pi), f_eb, rtol=BEAM_F1_RTOL,
@@ -217,7 +255,7 @@ def test_beam_element_tube_linearization():
     # the rotor's share on the tip is exactly m and J_m
     mt = linalg.eigh(lin.stiffness, lin.mass_tube, eigvals_only=True)
     assert math.sqrt(mt[0]) > math.sqrt(w[0]), "removing the rotor must raise f1"
-    np.testing.assert_allclose(lin.damping, 0.0, atol=1e-12, err_msg="no section damping")
+    np.testing.assert_allclose(lin.damping, 0.0, atol=BEAM_DAMPING_ATOL, err_msg="no section damping")
     assert lin.n_dof == 4 * 13 - 6
 
 
@@ -238,48 +276,142 @@ def test_beam_element_tube_free_vibration_matches_its_linearization(undamped_sym
                                err_msg="beam-element tube: time integration vs its linearisation")
 
 
-def _imported_modules(path: Path) -> set[str]:
-    """Dotted names of every module a source file imports (``from a import b`` gives ``a.b``)."""
+def _imports(path: Path) -> list[tuple[str, str]]:
+    """Every import of a source file as ``(form, dotted module name)``.
+
+    ``import a.b`` gives ``("import", "a.b")``; ``from a import b`` gives ``("from", "a")``
+    and ``("from", "a.b")`` (b may be a submodule); relative imports are resolved against
+    the file's package. ``importlib.import_module("a")`` / ``__import__("a")`` with a literal
+    name give ``("dynamic", "a")``. Imports inside functions count as well.
+    """
     tree = ast.parse(path.read_text(encoding="utf-8"))
     pkg = path.parent.name
-    out: set[str] = set()
+    out: list[tuple[str, str]] = []
     for node in ast.walk(tree):
         if isinstance(node, ast.Import):
-            out.update(a.name for a in node.names)
+            out.extend(("import", a.name) for a in node.names)
         elif isinstance(node, ast.ImportFrom):
             base = node.module or ""
             if node.level:
                 base = f"{pkg}.{base}" if base else pkg
-            out.add(base)
-            out.update(f"{base}.{a.name}" for a in node.names)
+            out.append(("from", base))
+            out.extend(("from", f"{base}.{a.name}") for a in node.names if a.name != "*")
+        elif isinstance(node, ast.Call):
+            fn = node.func
+            name = fn.attr if isinstance(fn, ast.Attribute) else getattr(fn, "id", "")
+            if (name in ("import_module", "__import__") and node.args
+                    and isinstance(node.args[0], ast.Constant) and isinstance(node.args[0].value, str)):
+                out.append(("dynamic", node.args[0].value))
     return out
 
 
+def _imported_modules(path: Path) -> set[str]:
+    """Dotted names of every module a source file imports (``from a import b`` gives ``a.b``)."""
+    return {name for _, name in _imports(path)}
+
+
+def _top(name: str) -> str:
+    return name.split(".")[0]
+
+
+def _is_fem(name: str) -> bool:
+    return name == "linear_models.fem" or name.startswith("linear_models.fem.")
+
+
 def _forbidden_linear(name: str) -> bool:
-    if not (name == "linear_models" or name.startswith("linear_models.")):
-        return False
-    if name == "linear_models":
-        return False  # the package itself; its submodules are checked one by one
-    return not (name == "linear_models.fem" or name.startswith("linear_models.fem."))
+    """A linear_models submodule other than fem (used by mbs_models)."""
+    if _top(name) != "linear_models" or name == "linear_models":
+        return False  # the package name alone is judged by its import form in _mbs_violations
+    return not _is_fem(name)
+
+
+# top-level packages each layer must never import (docs/ARCHITECTURE.md)
+LINEAR_FORBIDDEN = ("exudyn", "mbs_models", "comparisons", "matplotlib")
+MBS_FORBIDDEN = ("comparisons", "matplotlib")
+
+
+def _linear_violations(path: Path) -> set[str]:
+    return {name for _, name in _imports(path) if _top(name) in LINEAR_FORBIDDEN}
+
+
+def _mbs_violations(path: Path) -> set[str]:
+    """Forbidden imports of an mbs_models file.
+
+    Only ``import linear_models.fem`` and ``from linear_models.fem import ...`` may touch
+    linear_models: a bare ``import linear_models`` or ``from linear_models import ...``
+    exposes ``linear_models.rotor`` etc. through the package namespace.
+    """
+    bad: set[str] = set()
+    for form, name in _imports(path):
+        if _top(name) in MBS_FORBIDDEN or _forbidden_linear(name):
+            bad.add(name)
+        elif name == "linear_models":
+            # "import linear_models", "from linear_models import x" or a dynamic import of it;
+            # "import linear_models.fem" only yields the name "linear_models.fem"
+            bad.add(f"{form} linear_models")
+    return bad
+
+
+_PLANTED_MBS = """\
+from linear_models import rotor
+import linear_models.floquet
+from linear_models.fem import a
+import linear_models.fem
+import linear_models.fem as lf
+from linear_models.fem import structure_matrices as sm
+import numpy, scipy.linalg
+from physical_description import Description
+from . import exudyn_model
+def f():
+    import matplotlib.pyplot as plt
+    from comparisons.validation import validate
+import linear_models
+from linear_models import fem
+from matplotlib.figure import Figure
+import importlib
+importlib.import_module("comparisons.cli")
+"""
 
 
 def test_import_rule_checker_catches_violations(tmp_path):
+    """The checker flags every planted violation and nothing allowed."""
     bad = tmp_path / "mbs_models" / "x.py"
     bad.parent.mkdir()
-    bad.write_text("from linear_models import rotor\nimport linear_models.floquet\nfrom linear_models.fem import a\n")
+    bad.write_text(_PLANTED_MBS)
     flagged = {m for m in _imported_modules(bad) if _forbidden_linear(m)}
     assert flagged == {"linear_models.rotor", "linear_models.floquet"}, flagged
+    assert _mbs_violations(bad) == {
+        "linear_models.rotor", "linear_models.floquet",
+        "from linear_models", "import linear_models",
+        "matplotlib.pyplot", "matplotlib.figure", "matplotlib.figure.Figure",
+        "comparisons.validation", "comparisons.validation.validate", "comparisons.cli",
+    }, sorted(_mbs_violations(bad))
+    # the allowed forms alone pass
+    ok = tmp_path / "mbs_models" / "ok.py"
+    ok.write_text("import linear_models.fem\nimport linear_models.fem as lf\n"
+                  "from linear_models.fem import structure_matrices\nfrom . import x\nimport numpy\n")
+    assert _mbs_violations(ok) == set(), sorted(_mbs_violations(ok))
+    lin = tmp_path / "linear_models" / "y.py"
+    lin.parent.mkdir()
+    lin.write_text("import numpy\nfrom scipy import linalg\nfrom .fem import a\n"
+                   "def g():\n    from matplotlib import pyplot\n"
+                   "import exudyn.utilities\nfrom mbs_models import exudyn_model\nimport comparisons\n")
+    assert _linear_violations(lin) == {
+        "matplotlib", "matplotlib.pyplot", "exudyn.utilities",
+        "mbs_models", "mbs_models.exudyn_model", "comparisons",
+    }, sorted(_linear_violations(lin))
 
 
 def test_import_rules():
-    """(d) mbs_models only uses linear_models.fem; linear_models never uses exudyn or mbs_models."""
+    """(d) mbs_models only uses linear_models.fem and never comparisons or matplotlib;
+    linear_models never uses exudyn, mbs_models, comparisons or matplotlib."""
     mbs_files = sorted((ROOT / "mbs_models").glob("*.py"))
     assert mbs_files
     for f in mbs_files:
-        bad = {m for m in _imported_modules(f) if _forbidden_linear(m)}
+        bad = _mbs_violations(f)
         assert not bad, f"{f.name} imports {sorted(bad)}"
     lin_files = sorted((ROOT / "linear_models").glob("*.py"))
     assert lin_files
     for f in lin_files:
-        bad = {m for m in _imported_modules(f) if m.split(".")[0] in ("exudyn", "mbs_models")}
+        bad = _linear_violations(f)
         assert not bad, f"{f.name} imports {sorted(bad)}"

@@ -19,6 +19,10 @@ ONE_MODE_LEADING_ATOL_PER_S = 0.05
 # The reference for the full model: the exact rotating-frame exponents (isotropic tube);
 # Floquet and the rotating-frame solution agree to ~1e-9 1/s.
 EXACT_ATOL_PER_S = 1e-7
+# ... relative part on the ~ -2 1/s leading exponent (numpy's default rtol, formerly implicit).
+EXACT_RTOL = 1e-7
+# Phi^T M Phi = I: relative part on the unit diagonal (numpy's default rtol, formerly implicit).
+MASS_IDENTITY_RTOL = 1e-7
 # Identity of matched imaginary parts (same numbers picked): round-off only.
 SAME_VALUES_RTOL = 1e-12
 
@@ -31,7 +35,8 @@ def test_full_basis_reproduces_exponents(speed_rpm):
                                err_msg="all modes kept: matched exponents must not move")
     assert sorted(e.matched_full_index.tolist()) == list(range(20))
     np.testing.assert_allclose(e.full_max_real_exponent, rotating_frame_exponents(d, speed_rpm).max_real_exponent,
-                               atol=EXACT_ATOL_PER_S, err_msg="full-model leading exponent vs rotating-frame exact")
+                               rtol=EXACT_RTOL, atol=EXACT_ATOL_PER_S,
+                               err_msg="full-model leading exponent vs rotating-frame exact")
 
 
 @pytest.mark.parametrize("speed_rpm", [1125.0, 2500.0])
@@ -42,7 +47,8 @@ def test_one_mode_per_plane(speed_rpm):
     assert 0.0 < abs(e.delta_max_real_per_s), "truncation must have some effect (else the test is vacuous)"
     # the retained modes are the first bending pair: reduced exponents match the slowest full ones
     full_slow = np.sort(np.abs(e.full_exponents.imag))[:4]
-    np.testing.assert_allclose(np.sort(np.abs(e.full_exponents.imag[e.matched_full_index])), full_slow, rtol=SAME_VALUES_RTOL,
+    np.testing.assert_allclose(np.sort(np.abs(e.full_exponents.imag[e.matched_full_index])), full_slow,
+                               rtol=SAME_VALUES_RTOL,
                                err_msg="reduced exponents must be matched to the first bending pair")
     assert set(e.to_dict()) >= {"full_exponents", "reduced_exponents", "delta_max_real_per_s"}
 
@@ -52,7 +58,8 @@ def test_reduced_matrices_are_modal():
     r = reduce_system(d, 1125.0, 2)
     s = r.system
     om = 2 * np.pi * r.natural_frequencies_hz
-    np.testing.assert_allclose(s.mass[0].real, np.eye(4), atol=PROJECTION_RTOL, err_msg="Phi^T M Phi = I")
+    np.testing.assert_allclose(s.mass[0].real, np.eye(4), rtol=MASS_IDENTITY_RTOL, atol=PROJECTION_RTOL,
+                               err_msg="Phi^T M Phi = I")
     np.testing.assert_allclose(s.stiffness[0].real, np.diag(om**2), rtol=0, atol=PROJECTION_RTOL * om.max() ** 2,
                                err_msg="Phi^T K Phi = diag(omega^2)")
     c0 = s.damping[0].real
