@@ -267,7 +267,14 @@ def run_validation(desc: Description, out: Path | None, *, settings: SimulationS
         ref = predict(desc, show, harmonics=harmonics)
         t0 = time.perf_counter()
         try:
-            results["time_history"] = _time_history(desc, show, settings, ref.floquet_max_real_exponent)
+            # the envelope uses the exponent identified from the multibody response at (or
+            # nearest to) the shown speed, not the prediction
+            near = min(ok, key=lambda p: abs(p["speed_rpm"] - show)) if ok else None
+            if near is not None and abs(near["speed_rpm"] - show) < 0.01:
+                sigma = float(near["identified"]["max_real_exponent"])
+            else:
+                sigma = identify_mbs(desc, show, settings).max_real_exponent
+            results["time_history"] = _time_history(desc, show, settings, sigma)
             results["step_convergence"] = _step_convergence(desc, show, settings, ref.floquet_max_real_exponent)
         except Exception as exc:  # noqa: BLE001 - extras must not lose the sweep
             results.setdefault("warnings", []).append(f"time history / step study at {show:g} rpm failed: {exc}")
