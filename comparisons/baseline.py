@@ -90,11 +90,10 @@ def load_baseline(path: Path) -> dict:
 
 
 def write_baseline(path: Path, data: dict) -> None:
-    path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    tmp = path.with_name(path.name + ".tmp")
-    tmp.write_text(json.dumps(data, indent=1, allow_nan=False) + "\n", encoding="utf-8")
-    tmp.replace(path)
+    """Write a baseline atomically (see :func:`comparisons.jsonio.write_json`)."""
+    from .jsonio import write_json
+
+    write_json(path, data)
 
 
 def _flat(prefix: str, v: Any) -> list[tuple[str, Any]]:

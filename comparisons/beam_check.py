@@ -48,6 +48,7 @@ from scipy.optimize import brentq
 
 from physical_description import Description
 
+from .jsonio import cplx
 from .validation import align_imag
 
 __all__ = [
@@ -118,10 +119,6 @@ class BeamCheckTolerances:
 
     def to_dict(self) -> dict:
         return asdict(self)
-
-
-def _cplx(a) -> list[list[float]]:
-    return [[float(np.real(z)), float(np.imag(z))] for z in np.asarray(a, dtype=complex).ravel()]
 
 
 # --------------------------------------------------------------------------- linear side
@@ -369,7 +366,7 @@ class SpeedCheck:
         out: dict[str, Any] = {}
         for k, v in self.__dict__.items():
             if isinstance(v, np.ndarray):
-                out[k] = _cplx(v)
+                out[k] = cplx(v)
             elif isinstance(v, tuple):
                 out[k] = list(v)
             else:

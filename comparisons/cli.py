@@ -25,6 +25,7 @@ from typing import Any, Sequence  # noqa: E402
 
 import numpy as np  # noqa: E402
 
+from .jsonio import cplx, finite_json, json_default, write_json  # noqa: E402
 from physical_description import (  # noqa: E402
     Description,
     DescriptionError,
@@ -80,38 +81,11 @@ def _load(args: argparse.Namespace) -> Description:
     return load_description(args.config) if getattr(args, "config", None) else default_description()
 
 
-def _cplx(a) -> list[list[float]]:
-    return [[float(np.real(z)), float(np.imag(z))] for z in np.asarray(a).ravel()]
-
-
-def finite_json(o: Any) -> Any:
-    """Replace non-finite floats by None (JSON has no NaN/inf) throughout a nested structure."""
-    if isinstance(o, float) or isinstance(o, np.floating):
-        return float(o) if math.isfinite(o) else None
-    if isinstance(o, dict):
-        return {k: finite_json(v) for k, v in o.items()}
-    if isinstance(o, (list, tuple)):
-        return [finite_json(v) for v in o]
-    if isinstance(o, np.ndarray):
-        return finite_json(o.tolist())
-    return o
-
-
 def _emit(args: argparse.Namespace, payload: dict, text: str) -> None:
     if getattr(args, "json", False):
-        sys.stdout.write(json.dumps(finite_json(payload), allow_nan=False, default=_json_default) + "\n")
+        sys.stdout.write(json.dumps(finite_json(payload), allow_nan=False, default=json_default) + "\n")
     else:
         sys.stdout.write(text.rstrip("\n") + "\n")
-
-
-def _json_default(o: Any):
-    if isinstance(o, (np.floating, np.integer)):
-        return o.item()
-    if isinstance(o, np.ndarray):
-        return o.tolist()
-    if isinstance(o, np.bool_):
-        return bool(o)
-    raise TypeError(f"not JSON serialisable: {type(o).__name__}")
 
 
 def _save_figures(args: argparse.Namespace, figures: dict) -> list[Path]:
@@ -279,8 +253,8 @@ def cmd_stability(args: argparse.Namespace) -> int:
         "harmonics": args.harmonics if args.method == "hill" else None,
         "damping_ratio": d.damping.modal_damping_ratio,
         "asymmetry_kg_m2": d.rotor.inertia_asymmetry_kg_m2,
-        "exponents": _cplx(exps[order]),
-        "multipliers": _cplx(mult[np.argsort(-np.abs(mult))]),
+        "exponents": cplx(exps[order]),
+        "multipliers": cplx(mult[np.argsort(-np.abs(mult))]),
         "max_real_exponent": float(r.max_real_exponent),
         "max_multiplier_modulus": float(np.max(np.abs(mult))),
         "stable": str(r.stability) != "unstable",  # marginal counts as stable (method's tolerance)
@@ -345,7 +319,7 @@ def cmd_map(args: argparse.Namespace) -> int:
         from .plotting import plot_stability_map
 
         _save_figures(args, {"stability_map": plot_stability_map(payload)})
-        _write_json(Path(args.out) / "map.json", payload)
+        write_json(Path(args.out) / "map.json", payload)
     _emit(args, payload, "\n".join(lines))
     return 1 if (args.fail_on_unstable and any_unstable) else 0
 
@@ -373,15 +347,6 @@ def cmd_campbell(args: argparse.Namespace) -> int:
         _save_figures(args, {"campbell": plot_campbell(payload)})
     _emit(args, payload, "\n".join(lines))
     return 0
-
-
-def _write_json(path: Path, payload: dict) -> None:
-    """Write JSON atomically (temp file + rename) so an interrupted run leaves no half file."""
-    path.parent.mkdir(parents=True, exist_ok=True)
-    tmp = path.with_suffix(path.suffix + ".tmp")
-    tmp.write_text(json.dumps(finite_json(payload), indent=1, allow_nan=False, default=_json_default),
-                   encoding="utf-8")
-    os.replace(tmp, path)
 
 
 # -- parser ---------------------------------------------------------------------------

@@ -20,6 +20,7 @@ import numpy as np
 
 from physical_description import Description
 
+from .jsonio import write_json
 from .validation import SimulationSettings, Tolerances, validate_speed
 
 __all__ = ["validation_speeds", "run_sweep", "description_hash", "point_path", "load_points", "write_json"]
@@ -79,24 +80,6 @@ def _key(speed_rpm: float) -> float:
 
 def point_path(directory: Path, speed_rpm: float) -> Path:
     return directory / "points" / f"{speed_rpm:09.3f}rpm.json"
-
-
-def write_json(path: Path, payload: dict) -> None:
-    """Write JSON atomically (temp file + rename)."""
-    path.parent.mkdir(parents=True, exist_ok=True)
-    tmp = path.with_name(path.name + ".tmp")
-    from .cli import finite_json
-
-    tmp.write_text(json.dumps(finite_json(payload), indent=1, allow_nan=False, default=_default), encoding="utf-8")
-    os.replace(tmp, path)
-
-
-def _default(o):
-    if isinstance(o, (np.floating, np.integer, np.bool_)):
-        return o.item()
-    if isinstance(o, np.ndarray):
-        return o.tolist()
-    raise TypeError(f"not JSON serialisable: {type(o).__name__}")
 
 
 def load_points(directory: Path, run_hash: str) -> dict[float, dict]:

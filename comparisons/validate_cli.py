@@ -6,7 +6,6 @@ import argparse
 import json
 import math
 import platform
-import sys
 import time
 import warnings
 from datetime import datetime, timezone
@@ -18,8 +17,10 @@ import numpy as np
 from physical_description import Description
 
 from . import baseline as bl
-from .sweep import run_sweep, validation_speeds, write_json
-from .validation import SimulationSettings, Tolerances, compare, cplx, identify_mbs, n_trajectories, predict
+from .jsonio import write_json
+from .sweep import run_sweep, validation_speeds
+from .jsonio import cplx
+from .validation import SimulationSettings, Tolerances, compare, identify_mbs, n_trajectories, predict
 
 # Speed at which the step-size convergence study and the time history are shown when the
 # linear model predicts no band (the paper's "critical" speed).

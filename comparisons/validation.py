@@ -14,12 +14,14 @@ from __future__ import annotations
 import math
 import time
 import warnings
-from dataclasses import asdict, dataclass, field
+from dataclasses import asdict, dataclass
 from typing import Any, Callable
 
 import numpy as np
 
 from physical_description import Description
+
+from .jsonio import cplx
 
 __all__ = [
     "Tolerances",
@@ -132,11 +134,6 @@ class SimulationSettings:
         d = asdict(self)
         d["steps_per_period"] = list(self.steps_per_period)
         return d
-
-
-def cplx(a) -> list[list[float]]:
-    """Complex array -> list of [re, im]."""
-    return [[float(np.real(z)), float(np.imag(z))] for z in np.asarray(a).ravel()]
 
 
 @dataclass(frozen=True)

@@ -3,21 +3,13 @@
 General API for any periodic second-order system::
 
     from linear_models import PeriodicSystem, floquet, hill
+
+(Because of this re-export, ``linear_models.floquet`` and ``linear_models.hill`` as package
+attributes are the functions; import the modules with ``from linear_models.floquet import ...``.)
 """
 
+from .floquet import floquet
+from .hill import hill
 from .periodic import PeriodicSystem, PeriodicSystemError
 
-__all__ = ["PeriodicSystem", "PeriodicSystemError"]
-
-try:  # the stability methods are added module by module
-    from .floquet import floquet  # noqa: F401
-
-    __all__.append("floquet")
-except ImportError:  # pragma: no cover
-    pass
-try:
-    from .hill import hill  # noqa: F401
-
-    __all__.append("hill")
-except ImportError:  # pragma: no cover
-    pass
+__all__ = ["PeriodicSystem", "PeriodicSystemError", "floquet", "hill"]
