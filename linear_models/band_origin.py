@@ -1,0 +1,568 @@
+"""Origin of an unstable band: which parametric resonance of which whirls, computed.
+
+Physics
+-------
+The periodic system is (M + dM(t)) y'' + (B + G + dG(t)) y' + K y = 0 with T_P = pi/Omega,
+Omega_P = 2 Omega (Omega the rotor speed, :mod:`linear_models.rotor`). Its *averaged*
+system keeps the k = 0 Fourier terms, M y'' + (B + G) y' + K y = 0: the time-invariant
+gyroscopic system of the Campbell diagram (:mod:`linear_models.campbell`), with whirl
+frequencies omega_i > 0 in the inertial frame, forward (F) or backward (B).
+
+*Isotropic tube.* Write every (v, w) pair as u = v + i w. A forward whirl is
+u ~ e^{+i omega_F t}, a backward one u ~ e^{-i omega_B t}: signed frequencies
+nu = +omega_F, -omega_B. On the tip slopes dM(t) q = dJ e^{2 i psi} conj(q) (psi = Omega t):
+the inertia asymmetry couples u to its conjugate shifted by Omega_P, i.e. a component
+e^{i nu t} forces e^{i (Omega_P - nu) t}. Resonance, to first order in dJ, when both nu
+and Omega_P - nu are natural signed frequencies, nu_a + nu_b = Omega_P:
+
+1. nu_a = nu_b = omega_F,i = Omega_P / 2 = Omega: the forward 1x critical speed of
+   mode i, a *principal* resonance (k = 1). In the rotor frame the whirl has frequency
+   omega_F - Omega, which passes zero there; the asymmetric inertia (constant in the
+   rotor frame) splits the zero-frequency pair into a real, positive eigenvalue: a
+   divergence in the rotor frame, e^{lambda t} with real lambda, i.e. a fixed-frame
+   exponent lambda + i Omega: Im rho = Omega_P / 2 *exactly*, multiplier negative.
+2. omega_F,i + omega_F,j = Omega_P (i != j): *sum* combination of two forward whirls.
+3. omega_F,i - omega_B,j = Omega_P: *difference* combination forward i / backward j.
+4. -omega_B,i - omega_B,j = Omega_P: impossible (Omega > 0).
+
+So for an isotropic tube the backward critical speed (omega_B = Omega), the 2x crossings
+and omega_F + omega_B = Omega_P are *not* resonances: the rotor frame makes the system
+exactly time invariant (:mod:`linear_models.rotating_frame`), the fixed-frame solution
+carries only e^{rho t} and e^{(rho - i Omega_P) t}, and nothing of order k >= 2 exists.
+
+*Anisotropic tube* (``stiffness_factor_z != 1``). K then couples u to conj(u) without
+time dependence (nu -> -nu); with nu -> Omega_P - nu every shift nu -> nu + k Omega_P is
+reached, and all conditions of a general real periodic system appear (Yakubovich &
+Starzhinskii; Nayfeh & Mook): principal 2 omega_i = k Omega_P (the crossing of branch i
+with the k x order line of the Campbell diagram, either family) and combination
+omega_i +- omega_j = k Omega_P (i != j), each of strength O(dJ^a eps^b) with eps the tube
+anisotropy; damping decides which of them is actually unstable.
+
+*What the exponent says.* At a principal resonance of order k the two components
+e^{i nu t}, e^{i (k Omega_P - nu) t} lock at nu = k Omega_P / 2, so Im rho = k Omega_P / 2
+(mod Omega_P): r = |Im rho| / (Omega_P / 2) folded into [0, 1] is k mod 2 (the
+multiplier is real, negative for odd k). At a combination omega_a +- omega_b = k Omega_P
+the components lock at the midpoint, nu = (omega_a -+ omega_b + k Omega_P) / 2 for the
+sum / difference, a generic r. The principal conditions are the Campbell crossings; the
+combination conditions are not on the diagram.
+
+Method
+------
+For a band [lo, hi] (edges of a stability map): max Re rho is sampled and maximised
+(Brent) to find the peak; there the Floquet monodromy gives the leading exponent rho
+and its eigenvector x0. Every condition 2 omega_a, omega_a + omega_b, |omega_a - omega_b|
+= k Omega_P of the averaged system whose speed lies inside the band is found (sign
+changes on the samples, refined by brentq). A condition *explains* the band when it is
+consistent with the computed exponent: (a) r predicted by the locking frequency agrees
+with r measured (``IMAG_TOL``), and (b) the whirls it names carry most of the energy of
+the unstable solution x0 expanded in the averaged system's modes
+(``PARTICIPATION_MIN``). The consistent condition with the largest participation gives
+the kind; if none is consistent (nothing lies inside, or what lies inside does not match
+the exponent) the band is "unexplained" and the conditions found are listed, never
+guessed. Modes are numbered 1-based by frequency rank within their whirl family at the
+condition's speed (the numbering of :func:`linear_models.campbell.critical_speeds`).
+
+With a ``system_builder`` (a deliberately wrong model) the averaged system is that of
+the builder (its k = 0 terms, B' + Omega G_1' affine in speed, checked), so a flipped
+gyroscopic sign swaps the whirl senses as the model says; ``campbell_crossings`` always
+lists the description's own Campbell crossings (the correct model) inside the band.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+from dataclasses import dataclass
+from typing import Callable, Sequence
+
+import numpy as np
+from scipy import linalg, optimize
+
+from physical_description import Description
+
+from .campbell import ORDERS, GyroscopicSystem, critical_speeds, gyroscopic_system
+from .campbell import _spectrum as _whirl_spectrum  # TODO(campbell owner): make public
+from .fem import structure_matrices
+from .floquet import floquet
+from .periodic import PeriodicSystem
+from .rotor import MIN_SPEED_RPM, glider_system, speed_rad_s
+from .stability_map import UNSTABLE_THRESHOLD_1_S, StabilityMap, max_real_exponent_at, unstable_bands
+
+__all__ = [
+    "BandOriginError",
+    "KINDS",
+    "ResonanceCondition",
+    "CampbellCrossing",
+    "BandOrigin",
+    "MapBandOrigins",
+    "band_origin",
+    "exponent_origin",
+    "map_band_origins",
+    "imag_over_half_omega_p",
+]
+
+KINDS = ("forward-critical", "backward-critical", "sum-combination", "difference-combination", "unexplained")
+
+# Speeds sampled across a band for the peak bracket and the sign changes of the conditions.
+# The conditions are smooth in speed (whirl frequencies move by ~1e-3 relative across a
+# band); 9 points resolve any single crossing per condition in bands up to ~100 rpm wide.
+N_SAMPLES = 9
+# Peak of max Re rho located to this (rpm); Re rho is flat at the peak, so the exponent
+# examined there is insensitive to it.
+PEAK_XTOL_RPM = 0.01
+# Measured r = |Im rho| / (Omega_P / 2) must match the locking prediction within this.
+# At a principal resonance r is exactly 0 or 1 (real multiplier; round-off ~1e-12);
+# at a combination the locking frequency is the midpoint only to first order in the
+# detuning, which inside a band is below the coupling strength ~ dJ / J_m * omega
+# (measured < 1e-2 on the glider cases of tests/test_band_origin.py).
+IMAG_TOL = 0.05
+# The whirls a condition names must carry at least this energy fraction of the unstable
+# Floquet solution (expanded in the averaged modes) for the condition to explain it.
+# Measured: > 0.9 at the resonances of the test cases, < 0.05 for spurious high-order
+# conditions that merely fall inside a band.
+PARTICIPATION_MIN = 0.5
+# Matching the eigen-solve of the averaged state matrix to the Campbell whirl spectrum:
+# both solve the same system, so the frequencies agree to round-off (relative).
+SPECTRUM_MATCH_RTOL = 1e-8
+# The builder's averaged damping C_0(Omega) must be affine in Omega (B' + Omega G_1') to
+# this relative accuracy (round-off of the finite difference ~1e-13).
+AFFINE_RTOL = 1e-9
+# brentq tolerance on the speed of a condition, rpm.
+CONDITION_XTOL_RPM = 1e-6
+
+SystemBuilder = Callable[..., PeriodicSystem]
+
+
+class BandOriginError(ValueError):
+    """Bad band / speed, a band without an unstable speed, or a builder whose averaged system is not gyroscopic."""
+
+
+@dataclass(frozen=True)
+class ResonanceCondition:
+    """A resonance condition of the averaged system that holds inside a band.
+
+    Attributes
+    ----------
+    kind : "forward-critical" / "backward-critical" (principal, 2 omega_a = k Omega_P),
+        "sum-combination" (omega_a + omega_b = k Omega_P) or "difference-combination".
+    modes : 1-based mode numbers within their whirl family, one per whirl.
+    whirls : "forward" / "backward", one per mode.
+    order : k.
+    crossing_rpm : speed where the condition holds exactly.
+    predicted_imag_over_half_omega_p : r of the locking frequency at the examined speed.
+    participation : energy fraction of the named whirls in the unstable Floquet solution.
+    consistent : both checks (r within IMAG_TOL, participation >= PARTICIPATION_MIN) pass.
+    """
+
+    kind: str
+    modes: tuple[int, ...]
+    whirls: tuple[str, ...]
+    order: int
+    crossing_rpm: float
+    predicted_imag_over_half_omega_p: float
+    participation: float
+    consistent: bool
+
+    def to_dict(self) -> dict:
+        return {"kind": self.kind, "modes": list(self.modes), "whirls": list(self.whirls), "order": self.order,
+                "crossing_rpm": self.crossing_rpm,
+                "predicted_imag_over_half_omega_p": self.predicted_imag_over_half_omega_p,
+                "participation": self.participation, "consistent": self.consistent}
+
+
+@dataclass(frozen=True)
+class CampbellCrossing:
+    """A critical speed of the description's Campbell diagram (:func:`critical_speeds`) inside a band."""
+
+    whirl: str
+    mode: int
+    order: int
+    speed_rpm: float
+
+    def to_dict(self) -> dict:
+        return {"whirl": self.whirl, "mode": self.mode, "order": self.order, "speed_rpm": self.speed_rpm}
+
+
+@dataclass(frozen=True)
+class BandOrigin:
+    """The computed origin of one unstable band (or of the leading exponent at one speed).
+
+    Attributes
+    ----------
+    band_rpm : (lo, hi), rpm.
+    kind : one of :data:`KINDS`.
+    modes, whirls, order, crossing_rpm : of the explaining condition (empty / None if unexplained).
+    exponent_imag_over_half_omega_p : measured r = |Im rho| / (Omega_P / 2) in [0, 1] of the
+        leading Floquet exponent at ``speed_rpm``.
+    speed_rpm : where the exponent was examined (the band's peak for :func:`band_origin`).
+    real_exponent_1_s : Re rho there, 1/s.
+    peak_rpm, peak_real_exponent_1_s : the band's maximum of max Re rho.
+    participation : energy fraction of the explaining whirls (NaN if unexplained).
+    conditions : every condition of the averaged system inside the band, checked.
+    campbell_crossings : the description's Campbell crossings (1x, 2x) inside the band.
+    """
+
+    band_rpm: tuple[float, float]
+    kind: str
+    modes: tuple[int, ...]
+    whirls: tuple[str, ...]
+    order: int | None
+    crossing_rpm: float | None
+    exponent_imag_over_half_omega_p: float
+    speed_rpm: float
+    real_exponent_1_s: float
+    peak_rpm: float
+    peak_real_exponent_1_s: float
+    participation: float
+    conditions: tuple[ResonanceCondition, ...]
+    campbell_crossings: tuple[CampbellCrossing, ...]
+
+    def to_dict(self) -> dict:
+        return {
+            "band_rpm": [float(self.band_rpm[0]), float(self.band_rpm[1])],
+            "kind": self.kind, "modes": list(self.modes), "whirls": list(self.whirls), "order": self.order,
+            "crossing_rpm": self.crossing_rpm,
+            "exponent_imag_over_half_omega_p": self.exponent_imag_over_half_omega_p,
+            "speed_rpm": self.speed_rpm, "real_exponent_1_s": self.real_exponent_1_s,
+            "peak_rpm": self.peak_rpm, "peak_real_exponent_1_s": self.peak_real_exponent_1_s,
+            "participation": None if np.isnan(self.participation) else self.participation,
+            "conditions": [c.to_dict() for c in self.conditions],
+            "campbell_crossings": [c.to_dict() for c in self.campbell_crossings],
+        }
+
+
+@dataclass(frozen=True)
+class MapBandOrigins:
+    """Band origins of a stability map, nested like ``StabilityMap.unstable_bands_rpm``.
+
+    Attributes
+    ----------
+    damping_ratios, asymmetry_factors : the map's grid.
+    origins : [damping][asymmetry] -> tuple of :class:`BandOrigin`, one per band.
+    """
+
+    damping_ratios: tuple[float, ...]
+    asymmetry_factors: tuple[float, ...]
+    origins: tuple[tuple[tuple[BandOrigin, ...], ...], ...]
+
+    def to_dict(self) -> dict:
+        return {"damping_ratios": list(self.damping_ratios), "asymmetry_factors": list(self.asymmetry_factors),
+                "band_origins": [[[o.to_dict() for o in cell] for cell in row] for row in self.origins]}
+
+
+# ---------------------------------------------------------------------------------
+# the averaged system and its whirls
+# ---------------------------------------------------------------------------------
+def imag_over_half_omega_p(imag_rad_s: float, parameter_frequency_rad_s: float) -> float:
+    """|nu| folded modulo Omega_P into [0, Omega_P/2], divided by Omega_P/2: 0 (mu > 0) ... 1 (mu < 0)."""
+    op = float(parameter_frequency_rad_s)
+    x = float(np.mod(imag_rad_s, op))
+    return min(x, op - x) / (0.5 * op)
+
+
+def _builder_averaged(desc: Description, build: SystemBuilder, speeds_rpm: Sequence[float]) -> GyroscopicSystem:
+    """Averaged system M_0 y'' + (B' + Omega G_1') y' + K_0 y = 0 of a builder, from its k = 0 terms."""
+    base = gyroscopic_system(desc)
+    st = structure_matrices(desc)
+    sa, sm, sb = (float(s) for s in speeds_rpm)
+    pa, pm, pb = (build(desc, s, structure=st) for s in (sa, sm, sb))
+    (oa, om, ob) = (speed_rad_s(s) for s in (sa, sm, sb))
+    c = [np.real(p.coefficient("damping", 0)) for p in (pa, pm, pb)]
+    g1 = (c[2] - c[0]) / (ob - oa)
+    b = c[0] - oa * g1
+    scale = max(1.0, float(np.max(np.abs(c[1]))))
+    if float(np.max(np.abs(b + om * g1 - c[1]))) > AFFINE_RTOL * scale:
+        raise BandOriginError("system_builder: its averaged damping C_0 is not B + Omega G_1 (affine in speed); "
+                              "the whirl spectrum of its averaged system is undefined")
+    m0 = np.real(pa.coefficient("mass", 0))
+    k0 = np.real(pa.coefficient("stiffness", 0))
+    for p in (pm, pb):
+        if not (np.allclose(np.real(p.coefficient("mass", 0)), m0, rtol=AFFINE_RTOL, atol=0.0)
+                and np.allclose(np.real(p.coefficient("stiffness", 0)), k0, rtol=AFFINE_RTOL, atol=0.0)):
+            raise BandOriginError("system_builder: its averaged mass or stiffness depends on the speed")
+    lam, phi = linalg.eigh(k0, m0)
+    return dataclasses.replace(
+        base, mass=m0, damping=b, stiffness=k0, gyroscopic_per_rad_s=g1, modal_basis=phi,
+        modal_omega_rad_s=np.sqrt(np.clip(lam, 0.0, None)), modal_damping=phi.T @ b @ phi,
+        modal_gyroscopic_per_rad_s=phi.T @ g1 @ phi)
+
+
+def _branches_hz(sys: GyroscopicSystem, speed_rpm: float) -> tuple[np.ndarray, np.ndarray]:
+    """Forward and backward whirl frequencies (ascending, Hz) of the averaged system at one speed."""
+    sp = _whirl_spectrum(sys, float(speed_rpm))
+    fw = sp.whirl > 0.0
+    return sp.freq_hz[fw], sp.freq_hz[~fw]
+
+
+def _branch_labels(sys: GyroscopicSystem, speed_rpm: float) -> list[tuple[str, int]]:
+    """(whirl, 1-based mode) of each eigenvalue of the spectrum, in ascending frequency."""
+    sp = _whirl_spectrum(sys, float(speed_rpm))
+    out, counts = [], {"forward": 0, "backward": 0}
+    for r in sp.whirl:
+        fam = "forward" if r > 0.0 else "backward"
+        counts[fam] += 1
+        out.append((fam, counts[fam]))
+    return out
+
+
+def _participation(sys: GyroscopicSystem, speed_rpm: float, x0: np.ndarray) -> dict[tuple[str, int], float]:
+    """Energy fraction of each averaged whirl (whirl, mode) in the state x0 = [y, y'].
+
+    x0 is expanded in the eigenvectors X_m = [y_m, lambda_m y_m] of the averaged state
+    matrix; mode m carries |c_m|^2 (y_m^H K y_m + |lambda_m|^2 y_m^H M y_m) / 2 (cross
+    terms of non-orthogonal damped gyroscopic modes are neglected), conjugates summed.
+    """
+    om = speed_rad_s(speed_rpm)
+    c0 = sys.damping + om * sys.gyroscopic_per_rad_s
+    p0 = PeriodicSystem(2.0 * om, mass={0: sys.mass}, damping={0: c0}, stiffness={0: sys.stiffness})
+    lam, x = np.linalg.eig(p0.state_matrix_at(0.0))
+    n = sys.n_dof
+    coef = np.linalg.solve(x, x0)
+    y = x[:n]
+    energy = 0.5 * (np.real(np.einsum("im,ij,jm->m", y.conj(), sys.stiffness, y))
+                    + np.abs(lam) ** 2 * np.real(np.einsum("im,ij,jm->m", y.conj(), sys.mass, y)))
+    w = np.abs(coef) ** 2 * energy
+    up = np.flatnonzero(lam.imag > 0.0)
+    up = up[np.argsort(lam.imag[up])]
+    ref = _whirl_spectrum(sys, float(speed_rpm)).freq_hz
+    got = lam.imag[up] / (2 * np.pi)
+    if up.size != ref.size or np.max(np.abs(got - ref)) > SPECTRUM_MATCH_RTOL * np.max(ref):
+        raise RuntimeError("averaged state matrix and whirl spectrum disagree (internal error)")
+    total = float(np.sum(w))
+    out: dict[tuple[str, int], float] = {}
+    for k, label in zip(up, _branch_labels(sys, speed_rpm)):
+        partner = int(np.argmin(np.abs(lam - np.conj(lam[k]))))
+        out[label] = float((w[k] + w[partner]) / total)
+    return out
+
+
+# ---------------------------------------------------------------------------------
+# resonance conditions inside a band
+# ---------------------------------------------------------------------------------
+def _labelled(sys: GyroscopicSystem, speed_rpm: float) -> dict[tuple[str, int], float]:
+    fw, bw = _branches_hz(sys, speed_rpm)
+    out = {("forward", i + 1): float(f) for i, f in enumerate(fw)}
+    out.update({("backward", i + 1): float(f) for i, f in enumerate(bw)})
+    return out
+
+
+def _combination_value(freqs: dict, a, b, op: str) -> float:
+    """2 f_a (principal), f_a + f_b (sum) or |f_a - f_b| (difference), Hz."""
+    if op == "principal":
+        return 2.0 * freqs[a]
+    if op == "sum":
+        return freqs[a] + freqs[b]
+    return abs(freqs[a] - freqs[b])
+
+
+def _locking_ratio(freqs: dict, a, b, op: str, order: int, speed_rpm: float) -> float:
+    """Predicted r of the exponent: the locking frequency of the two components (module doc)."""
+    fp = speed_rpm / 30.0  # Omega_P in Hz
+    if op == "principal":
+        nu = 0.5 * order * fp
+    elif op == "sum":
+        nu = 0.5 * (freqs[a] - freqs[b] + order * fp)
+    else:
+        hi, lo = (a, b) if freqs[a] >= freqs[b] else (b, a)
+        nu = 0.5 * (freqs[hi] + freqs[lo] + order * fp)
+    return imag_over_half_omega_p(nu, fp)
+
+
+def _condition_roots(sys: GyroscopicSystem, samples: np.ndarray) -> list[tuple[tuple, tuple, str, int, float]]:
+    """(a, b, op, k, speed) for every condition value = k Omega_P crossed between the samples."""
+    table = [_labelled(sys, s) for s in samples]
+    labels = sorted(table[0])
+    combos = [(a, a, "principal") for a in labels]
+    combos += [(a, b, op) for i, a in enumerate(labels) for b in labels[i + 1:] for op in ("sum", "difference")]
+    fp = samples / 30.0
+    roots = []
+    for a, b, op in combos:
+        q = np.array([_combination_value(t, a, b, op) for t in table]) / fp
+        for i in range(samples.size - 1):
+            lo_q, hi_q = sorted((q[i], q[i + 1]))
+            for k in range(max(1, int(np.ceil(lo_q))), int(np.floor(hi_q)) + 1):
+                def g(s, a=a, b=b, op=op, k=k):
+                    return _combination_value(_labelled(sys, s), a, b, op) - k * s / 30.0
+
+                s0, s1 = float(samples[i]), float(samples[i + 1])
+                ga, gb = g(s0), g(s1)
+                x = s0 if ga == 0.0 else s1 if gb == 0.0 else float(
+                    optimize.brentq(g, s0, s1, xtol=CONDITION_XTOL_RPM))
+                if not any(r[:4] == (a, b, op, k) and abs(r[4] - x) < 1e-3 for r in roots):
+                    roots.append((a, b, op, k, x))
+    return roots
+
+
+def _conditions(sys: GyroscopicSystem, samples: np.ndarray, speed_rpm: float, r_meas: float,
+                part: dict) -> list[ResonanceCondition]:
+    freqs = _labelled(sys, speed_rpm)
+    out = []
+    for a, b, op, k, x in _condition_roots(sys, samples):
+        named = (a,) if op == "principal" else (a, b)
+        if op == "difference" and freqs[b] > freqs[a]:
+            named = (b, a)
+        kind = f"{a[0]}-critical" if op == "principal" else f"{op}-combination"
+        r_pred = _locking_ratio(freqs, a, b, op, k, speed_rpm)
+        p = float(sum(part[n] for n in named))
+        ok = abs(r_pred - r_meas) <= IMAG_TOL and p >= PARTICIPATION_MIN
+        out.append(ResonanceCondition(kind, tuple(n[1] for n in named), tuple(n[0] for n in named), int(k),
+                                      float(x), float(r_pred), p, bool(ok)))
+    return sorted(out, key=lambda c: (not c.consistent, -c.participation, c.order))
+
+
+def _campbell_crossings(desc: Description, lo: float, hi: float) -> tuple[CampbellCrossing, ...]:
+    out = []
+    for order in ORDERS:
+        cs = critical_speeds(desc, order, max_speed_rpm=hi)
+        for whirl, per_mode in (("forward", cs.forward_rpm), ("backward", cs.backward_rpm)):
+            out += [CampbellCrossing(whirl, m + 1, order, float(x)) for m, xs in enumerate(per_mode)
+                    for x in xs if lo <= x <= hi]
+    return tuple(sorted(out, key=lambda c: c.speed_rpm))
+
+
+# ---------------------------------------------------------------------------------
+# public API
+# ---------------------------------------------------------------------------------
+def _check_band(band_rpm) -> tuple[float, float]:
+    try:
+        lo, hi = (float(x) for x in band_rpm)
+    except (TypeError, ValueError) as exc:
+        raise BandOriginError(f"band_rpm = {band_rpm!r}: expected two speeds (lo, hi) in rpm") from exc
+    if not (np.isfinite(lo) and np.isfinite(hi) and MIN_SPEED_RPM <= lo < hi):
+        raise BandOriginError(f"band_rpm = {band_rpm!r}: need finite {MIN_SPEED_RPM:g} <= lo < hi rpm")
+    return lo, hi
+
+
+def _peak(desc, lo, hi, samples, method, harmonics, builder) -> tuple[float, float]:
+    def f(s):
+        return max_real_exponent_at(desc, float(s), method, harmonics, builder)
+
+    vals = np.array([f(s) for s in samples])
+    i = int(np.argmax(vals))
+    a, b = float(samples[max(i - 1, 0)]), float(samples[min(i + 1, samples.size - 1)])
+    res = optimize.minimize_scalar(lambda s: -f(s), bounds=(a, b), method="bounded",
+                                   options={"xatol": PEAK_XTOL_RPM})
+    if -res.fun > vals[i]:
+        return float(res.x), float(-res.fun)
+    return float(samples[i]), float(vals[i])
+
+
+def _leading(desc: Description, speed_rpm: float, build: SystemBuilder):
+    """Leading Floquet exponent, its multiplier's eigenvector x0 = [y, y'] and Omega_P."""
+    p = build(desc, speed_rpm)
+    fl = floquet(p)
+    k = int(np.argmax(fl.exponents.real))
+    mu, vec = np.linalg.eig(fl.monodromy)
+    x0 = vec[:, int(np.argmin(np.abs(mu - fl.multipliers[k])))]
+    return complex(fl.exponents[k]), x0, p.parameter_frequency
+
+
+def _analyse(desc: Description, band: tuple[float, float], speed_rpm: float | None, method: str,
+             harmonics: int, system_builder: SystemBuilder | None) -> BandOrigin:
+    lo, hi = band
+    build = system_builder or glider_system
+    samples = np.linspace(lo, hi, N_SAMPLES)
+    peak_rpm, peak_re = _peak(desc, lo, hi, samples, method, harmonics, system_builder)
+    if peak_re <= UNSTABLE_THRESHOLD_1_S:
+        raise BandOriginError(f"band_rpm = [{lo:g}, {hi:g}]: no unstable speed inside (max Re rho = "
+                              f"{peak_re:.3g} 1/s at {peak_rpm:.2f} rpm)")
+    at = peak_rpm if speed_rpm is None else float(speed_rpm)
+    rho, x0, om_p = _leading(desc, at, build)
+    sys = gyroscopic_system(desc) if system_builder is None else _builder_averaged(
+        desc, system_builder, (lo, 0.5 * (lo + hi), hi))
+    r_meas = imag_over_half_omega_p(rho.imag, om_p)
+    part = _participation(sys, at, x0)
+    conds = _conditions(sys, samples, at, r_meas, part)
+    best = conds[0] if conds and conds[0].consistent else None
+    return BandOrigin(
+        band_rpm=(lo, hi), kind=best.kind if best else "unexplained", modes=best.modes if best else (),
+        whirls=best.whirls if best else (), order=best.order if best else None,
+        crossing_rpm=best.crossing_rpm if best else None, exponent_imag_over_half_omega_p=float(r_meas),
+        speed_rpm=float(at), real_exponent_1_s=float(rho.real), peak_rpm=peak_rpm,
+        peak_real_exponent_1_s=peak_re, participation=best.participation if best else float("nan"),
+        conditions=tuple(conds), campbell_crossings=_campbell_crossings(desc, lo, hi))
+
+
+def band_origin(desc: Description, band_rpm: Sequence[float], *, method: str = "hill", harmonics: int = 2,
+                system_builder: SystemBuilder | None = None) -> BandOrigin:
+    """Origin of one unstable band of ``desc`` (see the module docstring).
+
+    Parameters
+    ----------
+    desc : the description whose band it is (its own zeta and dJ).
+    band_rpm : (lo, hi), rpm, e.g. an entry of ``StabilityMap.unstable_bands_rpm``.
+    method, harmonics : how max Re rho is evaluated for the peak search (as in the map).
+    system_builder : replaces :func:`~linear_models.rotor.glider_system` (a mutated model).
+
+    Examples
+    --------
+    >>> from physical_description import default_description
+    >>> o = band_origin(default_description(), (1291.63, 1306.95))
+    >>> o.kind, o.modes, o.order, round(o.crossing_rpm, 1)
+    ('forward-critical', (1,), 1, 1298.8)
+    """
+    return _analyse(desc, _check_band(band_rpm), None, method, harmonics, system_builder)
+
+
+# Half-width of the first step outward from a speed when looking for the band around it,
+# relative to the speed (bands of the glider are 1-10 % wide); the step doubles until a
+# stable speed is found or BAND_SEARCH_MAX_FACTOR times (or below 1/that of) the speed.
+BAND_SEARCH_REL = 0.002
+BAND_SEARCH_MAX_FACTOR = 4.0
+
+
+def _band_around(desc, speed_rpm, method, harmonics, builder) -> tuple[float, float]:
+    def f(s):
+        return max_real_exponent_at(desc, s, method, harmonics, builder)
+
+    pts = {speed_rpm: f(speed_rpm)}
+    for sign, limit in ((-1.0, max(MIN_SPEED_RPM, speed_rpm / BAND_SEARCH_MAX_FACTOR)),
+                        (1.0, speed_rpm * BAND_SEARCH_MAX_FACTOR)):
+        step = BAND_SEARCH_REL * speed_rpm
+        while True:
+            s = speed_rpm + sign * step
+            s = max(s, limit) if sign < 0 else min(s, limit)
+            pts[s] = f(s)
+            if pts[s] <= UNSTABLE_THRESHOLD_1_S or s == limit:
+                break
+            step *= 2.0
+    sp = np.array(sorted(pts))
+    bands = unstable_bands(desc, sp, np.array([pts[s] for s in sp]), method=method, harmonics=harmonics,
+                           system_builder=builder)
+    return next(b for b in bands if b[0] <= speed_rpm <= b[1])
+
+
+def exponent_origin(desc: Description, speed_rpm: float, *, method: str = "hill", harmonics: int = 2,
+                    system_builder: SystemBuilder | None = None) -> BandOrigin | None:
+    """Origin of the leading exponent at one speed if it is unstable, else None.
+
+    The band containing ``speed_rpm`` is located (steps outward, edges by Brent's method)
+    and the conditions inside it are checked against the Floquet exponent *at this speed*.
+    """
+    s = float(speed_rpm)
+    if not (np.isfinite(s) and s >= MIN_SPEED_RPM):
+        raise BandOriginError(f"speed_rpm = {speed_rpm!r}: must be >= {MIN_SPEED_RPM:g} rpm")
+    if max_real_exponent_at(desc, s, method, harmonics, system_builder) <= UNSTABLE_THRESHOLD_1_S:
+        return None
+    band = _band_around(desc, s, method, harmonics, system_builder)
+    return _analyse(desc, band, s, method, harmonics, system_builder)
+
+
+def map_band_origins(desc: Description, smap: StabilityMap, *,
+                     system_builder: SystemBuilder | None = None) -> MapBandOrigins:
+    """Origins of every band of a stability map computed from ``desc`` (same builder).
+
+    Each (zeta, f_dJ) cell uses ``desc.with_damping_ratio(zeta).with_asymmetry_factor(f_dJ)``
+    as :func:`~linear_models.stability_map.stability_map` does.
+    """
+    harmonics = smap.harmonics if smap.harmonics is not None else 2
+    rows = []
+    for iz, z in enumerate(smap.damping_ratios):
+        row = []
+        for ia, fa in enumerate(smap.asymmetry_factors):
+            d = desc.with_damping_ratio(float(z)).with_asymmetry_factor(float(fa))
+            row.append(tuple(band_origin(d, b, method=smap.method, harmonics=harmonics,
+                                         system_builder=system_builder)
+                             for b in smap.unstable_bands_rpm[iz][ia]))
+        rows.append(tuple(row))
+    return MapBandOrigins(tuple(float(z) for z in smap.damping_ratios),
+                          tuple(float(f) for f in smap.asymmetry_factors), tuple(rows))
