@@ -117,9 +117,14 @@ PEAK_XTOL_RPM = 0.01
 IMAG_TOL = 0.05
 # The whirls a condition names must carry at least this energy fraction of the unstable
 # Floquet solution (expanded in the averaged modes) for the condition to explain it.
-# Measured: > 0.9 at the resonances of the test cases, < 0.05 for spurious high-order
+# Measured: > 0.99 at the resonances of the test cases, < 1e-3 for spurious high-order
 # conditions that merely fall inside a band.
 PARTICIPATION_MIN = 0.5
+# ... and each whirl of a combination at least this fraction: at a combination resonance
+# energy flows into both whirls (Manley-Rowe: E_a / omega_a = E_b / omega_b for the sum
+# type), so a combination with one silent whirl is a principal resonance of the other
+# that merely shares the band. Spurious partners measured < 1e-3.
+PARTICIPATION_EACH_MIN = 0.05
 # Matching the eigen-solve of the averaged state matrix to the Campbell whirl spectrum:
 # both solve the same system, so the frequencies agree to round-off (relative).
 SPECTRUM_MATCH_RTOL = 1e-8
@@ -150,7 +155,9 @@ class ResonanceCondition:
     crossing_rpm : speed where the condition holds exactly.
     predicted_imag_over_half_omega_p : r of the locking frequency at the examined speed.
     participation : energy fraction of the named whirls in the unstable Floquet solution.
-    consistent : both checks (r within IMAG_TOL, participation >= PARTICIPATION_MIN) pass.
+    weakest_participation : the smallest fraction carried by one of the named whirls.
+    consistent : all checks pass: r within IMAG_TOL, participation >= PARTICIPATION_MIN,
+        weakest_participation >= PARTICIPATION_EACH_MIN.
     """
 
     kind: str
@@ -160,13 +167,15 @@ class ResonanceCondition:
     crossing_rpm: float
     predicted_imag_over_half_omega_p: float
     participation: float
+    weakest_participation: float
     consistent: bool
 
     def to_dict(self) -> dict:
         return {"kind": self.kind, "modes": list(self.modes), "whirls": list(self.whirls), "order": self.order,
                 "crossing_rpm": self.crossing_rpm,
                 "predicted_imag_over_half_omega_p": self.predicted_imag_over_half_omega_p,
-                "participation": self.participation, "consistent": self.consistent}
+                "participation": self.participation, "weakest_participation": self.weakest_participation,
+                "consistent": self.consistent}
 
 
 @dataclass(frozen=True)
@@ -403,10 +412,11 @@ def _conditions(sys: GyroscopicSystem, samples: np.ndarray, speed_rpm: float, r_
         kind = f"{a[0]}-critical" if op == "principal" else f"{op}-combination"
         r_pred = _locking_ratio(freqs, a, b, op, k, speed_rpm)
         p = float(sum(part[n] for n in named))
-        ok = abs(r_pred - r_meas) <= IMAG_TOL and p >= PARTICIPATION_MIN
+        weakest = float(min(part[n] for n in named))
+        ok = abs(r_pred - r_meas) <= IMAG_TOL and p >= PARTICIPATION_MIN and weakest >= PARTICIPATION_EACH_MIN
         out.append(ResonanceCondition(kind, tuple(n[1] for n in named), tuple(n[0] for n in named), int(k),
-                                      float(x), float(r_pred), p, bool(ok)))
-    return sorted(out, key=lambda c: (not c.consistent, -c.participation, c.order))
+                                      float(x), float(r_pred), p, weakest, bool(ok)))
+    return sorted(out, key=lambda c: (not c.consistent, -c.weakest_participation, c.order))
 
 
 def _campbell_crossings(desc: Description, lo: float, hi: float) -> tuple[CampbellCrossing, ...]:
