@@ -206,6 +206,9 @@ class BandOrigin:
     real_exponent_1_s : Re rho there, 1/s.
     peak_rpm, peak_real_exponent_1_s : the band's maximum of max Re rho.
     participation : energy fraction of the explaining whirls (NaN if unexplained).
+    dominant_whirls : ((whirl, mode, energy fraction), ...) of the averaged whirls carrying at
+        least PARTICIPATION_EACH_MIN of the unstable solution, largest first: what the
+        exponent is made of, whether or not a condition inside the band explains it.
     conditions : every condition of the averaged system inside the band, checked.
     campbell_crossings : the description's Campbell crossings (1x, 2x) inside the band.
     """
@@ -222,6 +225,7 @@ class BandOrigin:
     peak_rpm: float
     peak_real_exponent_1_s: float
     participation: float
+    dominant_whirls: tuple[tuple[str, int, float], ...]
     conditions: tuple[ResonanceCondition, ...]
     campbell_crossings: tuple[CampbellCrossing, ...]
 
@@ -234,6 +238,7 @@ class BandOrigin:
             "speed_rpm": self.speed_rpm, "real_exponent_1_s": self.real_exponent_1_s,
             "peak_rpm": self.peak_rpm, "peak_real_exponent_1_s": self.peak_real_exponent_1_s,
             "participation": None if np.isnan(self.participation) else self.participation,
+            "dominant_whirls": [{"whirl": w, "mode": m, "energy_fraction": e} for w, m, e in self.dominant_whirls],
             "conditions": [c.to_dict() for c in self.conditions],
             "campbell_crossings": [c.to_dict() for c in self.campbell_crossings],
         }
@@ -489,6 +494,8 @@ def _analyse(desc: Description, band: tuple[float, float], speed_rpm: float | No
         crossing_rpm=best.crossing_rpm if best else None, exponent_imag_over_half_omega_p=float(r_meas),
         speed_rpm=float(at), real_exponent_1_s=float(rho.real), peak_rpm=peak_rpm,
         peak_real_exponent_1_s=peak_re, participation=best.participation if best else float("nan"),
+        dominant_whirls=tuple(sorted(((w, m, e) for (w, m), e in part.items() if e >= PARTICIPATION_EACH_MIN),
+                                     key=lambda t: -t[2])),
         conditions=tuple(conds), campbell_crossings=_campbell_crossings(desc, lo, hi))
 
 
