@@ -21,6 +21,8 @@ import numpy as np
 
 from physical_description import Description
 
+from . import defaults
+
 __all__ = ["TOLERANCES", "compute_baseline", "compare_baseline", "load_baseline", "write_baseline",
            "default_baseline_path", "BaselineDiff", "BaselineError"]
 
@@ -60,7 +62,7 @@ def compute_baseline(desc: Description, *, include_mbs: bool = True) -> dict:
 
     q: dict[str, Any] = {}
     q["natural_frequencies_hz"] = modes_at_rest(desc).natural_frequencies_hz.tolist()
-    m = stability_map(desc, [desc.damping.modal_damping_ratio], [1.0], np.linspace(300, 2500, 400))
+    m = stability_map(desc, [desc.damping.modal_damping_ratio], [1.0], defaults.map_speeds_rpm())
     q["unstable_bands_rpm"] = [list(b) for b in m.unstable_bands_rpm[0][0]]
     fl, hi = {}, {}
     for s in LINEAR_SPEEDS_RPM:
@@ -69,7 +71,7 @@ def compute_baseline(desc: Description, *, include_mbs: bool = True) -> dict:
         hi[f"{s:g}"] = p.hill_max_real_exponent
     q["floquet_max_real_exponent_1_s"] = fl
     q["hill_max_real_exponent_1_s"] = hi
-    c = campbell(desc, np.linspace(0.0, 2500.0, 126), n_modes=1).to_dict()
+    c = campbell(desc, np.linspace(0.0, defaults.OPERATING_RANGE_RPM[1], 126), n_modes=1).to_dict()
     q["critical_speeds_1x_rpm"] = {f"mode{i + 1}_{k}": v for i, cs in enumerate(c["critical_speeds_rpm"])
                                    for k, v in cs.items() if k.endswith("1x")}
     if include_mbs:

@@ -20,19 +20,16 @@ import numpy as np
 
 from physical_description import Description
 
+from . import defaults
 from .jsonio import write_json
 from .validation import SimulationSettings, Tolerances, validate_speed
 
 __all__ = ["validation_speeds", "run_sweep", "description_hash", "point_path", "load_points", "write_json"]
 
-#: Uniform speeds between these (rpm), the paper's operating range.
-RANGE_RPM = (300.0, 2500.0)
 #: Edge points sit this far outside / inside each predicted band edge (rpm): far enough
 #: that |Re rho| there (about 0.03 1/s per rpm for the glider) is well above the marginal
 #: tolerance, close enough to pin the edge.
 EDGE_OFFSET_RPM = 1.5
-#: Speeds the paper discusses (Figs. 7 and 8).
-PAPER_SPEEDS_RPM = (1125.0, 2500.0)
 
 
 def validation_speeds(bands_rpm: Sequence[Sequence[float]], *, n_uniform: int = 30, n_inside: int = 7,
@@ -43,7 +40,7 @@ def validation_speeds(bands_rpm: Sequence[Sequence[float]], *, n_uniform: int = 
     """
     n = n_uniform
     while True:
-        sp = set(np.round(np.linspace(*RANGE_RPM, n), 3).tolist()) | set(PAPER_SPEEDS_RPM)
+        sp = set(np.round(np.linspace(*defaults.OPERATING_RANGE_RPM, n), 3).tolist()) | set(defaults.PAPER_SPEEDS_RPM)
         for lo, hi in bands_rpm:
             if hi - lo > 2 * EDGE_OFFSET_RPM:
                 sp |= {lo - EDGE_OFFSET_RPM, lo + EDGE_OFFSET_RPM, hi - EDGE_OFFSET_RPM, hi + EDGE_OFFSET_RPM}

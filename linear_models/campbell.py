@@ -209,7 +209,7 @@ def _normalise(sys: GyroscopicSystem, y: np.ndarray) -> np.ndarray:
 def _spectrum(sys: GyroscopicSystem, speed_rpm: float) -> _Spectrum:
     """Damped whirl spectrum at one speed (speed 0 resolved as described in the module doc)."""
     if speed_rpm < 0.0 or not np.isfinite(speed_rpm):
-        raise ValueError(f"speed_rpm = {speed_rpm!r}: must be finite and >= 0")
+        raise CampbellError(f"speed_rpm = {speed_rpm!r}: must be finite and >= 0")
     if speed_rpm > 0.0:
         lam, y = _raw_spectrum(sys, speed_rad_s(speed_rpm))
         y = _normalise(sys, y)
@@ -465,14 +465,14 @@ def campbell(desc: Description, speeds_rpm: Sequence[float], n_modes: int | None
     """
     speeds = np.asarray(speeds_rpm, dtype=float)
     if speeds.ndim != 1 or speeds.size < 2 or np.any(np.diff(speeds) <= 0) or speeds[0] < 0:
-        raise ValueError("speeds_rpm: need >= 2 strictly increasing speeds >= 0 rpm")
+        raise CampbellError("speeds_rpm: need >= 2 strictly increasing speeds >= 0 rpm")
     sys = gyroscopic_system(desc)
     freq, whirl, vecs = _track(sys, speeds)
     fwd, bwd = _family_split(freq, whirl, speeds)
     n_all = fwd.size
     n = n_all if n_modes is None else int(n_modes)
     if not 1 <= n <= n_all:
-        raise ValueError(f"n_modes = {n_modes!r}: must be in 1..{n_all} for this mesh")
+        raise CampbellError(f"n_modes = {n_modes!r}: must be in 1..{n_all} for this mesh")
     if warn_unconverged:
         _warn_unconverged(desc, n)
     fwd, bwd = fwd[:n], bwd[:n]
@@ -541,7 +541,7 @@ def critical_speeds(desc: Description, order: int = 1, n_modes: int | None = Non
     max_speed_rpm : drop crossings above this speed.
     """
     if order < 1:
-        raise ValueError(f"order = {order!r}: must be >= 1")
+        raise CampbellError(f"order = {order!r}: must be >= 1")
     sys = gyroscopic_system(desc)
     r = float(order)
     h = r * r * sys.mass - 1j * r * sys.gyroscopic_per_rad_s

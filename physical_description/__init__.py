@@ -404,7 +404,10 @@ def load_description(path: str | Path) -> Description:
     try:
         text = p.read_text(encoding="utf-8")
     except OSError as exc:
-        raise DescriptionError(f"cannot read config {str(p)!r}: {exc.strerror}", "config", str(p)) from exc
+        raise DescriptionError(f"cannot read config {str(p)!r}: {exc.strerror or exc}", "config", str(p)) from exc
+    except UnicodeDecodeError as exc:
+        raise DescriptionError(f"config {str(p)!r} is not a text (UTF-8) file: {exc.reason} at byte {exc.start}",
+                               "config", str(p)) from exc
     try:
         data = tomllib.loads(text)
     except tomllib.TOMLDecodeError as exc:

@@ -123,8 +123,8 @@ def test_stability_reports_modal_reduction(capsys):
     [
         (["stability", "--speed-rpm", "1300", "--method", "hill", "--harmonics", "0"], "harmonics"),
         (["map", "--harmonics", "-2", "--speeds-rpm", "1250:1350:5"], "harmonics"),
-        (["stability", "--speed-rpm", "1e-9"], "speed_rpm"),
-        (["campbell", "--modes", "0"], "mode"),
+        (["stability", "--speed-rpm", "1e-9"], "--speed-rpm"),
+        (["campbell", "--n-modes", "0"], "--n-modes"),
         (["init", "/proc/no/such/dir/x.toml"], "/proc/no/such/dir/x.toml"),
         (["model", "--meshes", "1.5"], "--meshes"),
         (["map", "--speeds-rpm", "300:2500:1"], "--speeds-rpm"),

@@ -1,0 +1,373 @@
+"""Commands of the linear model: ``init``, ``model``, ``calibrate``, ``stability``, ``map``, ``campbell``."""
+
+from __future__ import annotations
+
+import argparse
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from physical_description import default_toml_text, dumps_description
+
+from .. import defaults
+from ..jsonio import cplx, write_json
+from .options import (
+    LIMITS,
+    MIN_PERIODIC_SPEED_RPM,
+    UsageError,
+    add_common,
+    add_speed_option,
+    check_floquet_size,
+    check_hill_size,
+    count,
+    emit,
+    finite_float,
+    load,
+    parse_floats,
+    parse_speeds,
+    positive_float,
+    positive_speeds,
+    progress,
+    save_figures,
+    writable_dir,
+)
+
+
+
+# -- init -------------------------------------------------------------------------------
+def cmd_init(args: argparse.Namespace) -> int:
+    p = Path(args.path)
+    if p.exists() and not args.force:
+        raise UsageError(f"PATH = {str(p)!r}: exists (use --force to overwrite)")
+    try:
+        p.parent.mkdir(parents=True, exist_ok=True)
+        p.write_text(default_toml_text(), encoding="utf-8")
+    except OSError as exc:
+        raise UsageError(f"PATH = {str(p)!r}: cannot write ({exc.strerror or exc})") from exc
+    emit(args, {"written": str(p)}, f"wrote {p}")
+    return 0
+
+
+# -- model ------------------------------------------------------------------------------
+def cmd_model(args: argparse.Namespace) -> int:
+    from linear_models.fem import modes_at_rest
+
+    d = load(args)
+    m = modes_at_rest(d)
+    payload: dict[str, Any] = {
+        "dof": int(len(m.natural_frequencies_hz)),
+        "natural_frequencies_hz": m.natural_frequencies_hz.tolist(),
+        "planes": [("horizontal", "vertical")[p] for p in m.planes],
+    }
+    lines = [f"DOF: {payload['dof']}", "natural frequencies at rest (rotor locked, dJ = 0):"]
+    for i, (f, pl) in enumerate(zip(m.natural_frequencies_hz, payload["planes"])):
+        lines.append(f"  mode {i + 1:2d}: {f:10.4f} Hz  ({pl})")
+    if not args.no_convergence:
+        from linear_models.convergence import converged_modes, mesh_convergence
+
+        meshes = _meshes(args.meshes)
+        conv = mesh_convergence(d, meshes, critical_modes=2, band_edges=_band_hook(d))
+        payload["convergence"] = conv.to_dict()
+        payload["converged_modes"] = converged_modes(d)
+        lines += ["", *format_convergence(conv.to_dict())]
+        k = payload["converged_modes"]
+        if k < len(m.natural_frequencies_hz) // 2:
+            lines.append(f"warning: only the first {k} mode(s) per plane of this mesh are within 1e-3 of the "
+                         "converged value; raise tube.elements_per_span for results that use higher modes")
+    emit(args, payload, "\n".join(lines))
+    return 0
+
+
+#: Finest mesh the convergence table may be asked for (190 DOF at 16; 64 is 766 DOF).
+MAX_CONVERGENCE_ELEMENTS_PER_SPAN = 64
+
+
+def _meshes(text: str) -> list[int]:
+    vals = parse_floats(text, "--meshes")
+    if any(v != int(v) for v in vals):
+        raise UsageError(f"--meshes = {text!r}: elements per span must be whole numbers")
+    meshes = [int(v) for v in vals]
+    if any(not 1 <= v <= MAX_CONVERGENCE_ELEMENTS_PER_SPAN for v in meshes):
+        raise UsageError(f"--meshes = {text!r}: elements per span must be in 1..{MAX_CONVERGENCE_ELEMENTS_PER_SPAN}")
+    return meshes
+
+
+def _band_hook(desc):
+    """Band edges per mesh: exact rotor-frame solution for an isotropic tube, else Hill."""
+    from linear_models.rotating_frame import NotIsotropicError, exact_unstable_bands, rotating_frame_exponents
+    from linear_models.stability_map import stability_map
+
+    # The coarsest mesh is scanned over the whole range; finer meshes only within
+    # WINDOW_RPM of the previous mesh's bands (band edges move < 1 rpm with refinement).
+    window_rpm = 25.0
+    previous: list = []
+
+    def hook(d):
+        try:
+            rotating_frame_exponents(d, 1000.0)
+        except NotIsotropicError:
+            m = stability_map(d, [d.damping.modal_damping_ratio], [1.0], defaults.map_speeds_rpm())
+            return list(m.unstable_bands_rpm[0][0])
+        if not previous:
+            bands = exact_unstable_bands(d)
+        else:
+            bands = [b for lo, hi in previous[-1]
+                     for b in exact_unstable_bands(d, lo - window_rpm, hi + window_rpm, step_rpm=1.0)]
+        previous.append(bands)
+        return bands
+
+    return hook
+
+
+def format_convergence(c: dict) -> list[str]:
+    """Mesh-convergence table as text lines (frequencies per plane 0, critical speeds, bands)."""
+    f = np.array(c["frequencies_hz"], dtype=float)[:, 0, :]
+    n_modes = f.shape[1]
+    head = f"{'e/span':>6s} {'DOF':>4s} " + " ".join(f"{'f' + str(i + 1) + ' [Hz]':>10s}" for i in range(n_modes))
+    head += f" {'fwd1x m1':>9s} {'bwd1x m1':>9s}  unstable band(s) [rpm]"
+    lines = ["mesh convergence (horizontal plane; both planes equal for an isotropic tube):", head]
+    for k, e in enumerate(c["elements_per_span"]):
+        fs = " ".join(f"{x:10.3f}" if np.isfinite(x) else f"{'-':>10s}" for x in f[k])
+        fw, bw = c["forward_1x_rpm"][k][0], c["backward_1x_rpm"][k][0]
+        bands = c["band_edges"][k] if c.get("band_edges") else []
+        bs = ", ".join(f"{a:.2f}-{b:.2f}" for a, b in bands) or "none"
+        lines.append(f"{e:6d} {c['n_dof'][k]:4d} {fs} {fw if fw is not None else float('nan'):9.2f} "
+                     f"{bw if bw is not None else float('nan'):9.2f}  {bs}")
+    rel = np.array(c["relative_error"], dtype=float)[0, 0, :]
+    lines.append("relative error of the first mesh vs the finest: "
+                 + ", ".join(f"f{i + 1} {x:+.1e}" for i, x in enumerate(rel) if np.isfinite(x)))
+    return lines
+
+
+# -- calibrate --------------------------------------------------------------------------
+def cmd_calibrate(args: argparse.Namespace) -> int:
+    from linear_models.calibration import calibrate
+
+    d = load(args)
+    r = calibrate(d, args.parameter, args.target_hz, mode=args.mode - 1)
+    out = Path(args.out)
+    header = (
+        f"rotorstab calibrate: {args.parameter} chosen so that mode {args.mode} is at "
+        f"{args.target_hz} Hz (achieved {r.achieved_frequency_hz:.9g} Hz)"
+    )
+    writable_dir(out.parent if str(out.parent) else ".", "--out")
+    out.write_text(dumps_description(r.description, header=header), encoding="utf-8")
+    payload = r.to_dict()
+    payload["written"] = str(out)
+    emit(args, payload, f"{header}\nwrote {out}")
+    return 0
+
+
+# -- stability --------------------------------------------------------------------------
+def _at_one_speed(args: argparse.Namespace):
+    d = load(args)
+    if args.damping_ratio is not None:
+        d = d.with_damping_ratio(args.damping_ratio)
+    if args.asymmetry_factor is not None:
+        d = d.with_asymmetry_factor(args.asymmetry_factor)
+    return d
+
+
+def cmd_stability(args: argparse.Namespace) -> int:
+    from linear_models.rotor import glider_system
+
+    d = _at_one_speed(args)
+    if args.method == "floquet":
+        from linear_models.floquet import floquet
+
+        check_floquet_size(d)
+        sys_ = glider_system(d, args.speed_rpm)
+        r = floquet(sys_)
+        mult = np.asarray(r.multipliers)
+    else:
+        from linear_models.hill import hill
+
+        check_hill_size(d, args.harmonics)
+        sys_ = glider_system(d, args.speed_rpm)
+        r = hill(sys_, harmonics=args.harmonics)
+        mult = np.exp(np.asarray(r.exponents) * sys_.period_s)
+    exps = np.asarray(r.exponents)
+    order = np.argsort(-exps.real)
+    payload = {
+        "speed_rpm": float(args.speed_rpm),
+        "method": args.method,
+        "harmonics": args.harmonics if args.method == "hill" else None,
+        "damping_ratio": d.damping.modal_damping_ratio,
+        "asymmetry_kg_m2": d.rotor.inertia_asymmetry_kg_m2,
+        "exponents": cplx(exps[order]),
+        "multipliers": cplx(mult[np.argsort(-np.abs(mult))]),
+        "max_real_exponent": float(r.max_real_exponent),
+        "max_multiplier_modulus": float(np.max(np.abs(mult))),
+        "stable": str(r.stability) != "unstable",  # marginal counts as stable (method's tolerance)
+        "stability": str(r.stability),  # stable / marginal / unstable with the method's stated tolerance
+    }
+    if args.method == "hill":
+        payload["max_edge_weight"] = float(np.max(r.edge_weight)) if np.size(r.edge_weight) else 0.0
+        payload["residual_eq35"] = r.residual_eq35.to_dict() if r.residual_eq35 is not None else None
+        payload["certified_exact"] = bool(r.certified_exact)
+    text = [
+        f"{args.method} at {args.speed_rpm:g} rpm: max Re rho = {payload['max_real_exponent']:.6g} 1/s, "
+        f"max |mu| = {payload['max_multiplier_modulus']:.9f} -> {'stable' if payload['stable'] else 'UNSTABLE'}"
+    ]
+    if args.modes_per_plane is not None:
+        text.append(_reduction(d, args, payload))
+    if args.method == "hill":
+        res35 = payload["residual_eq35"] or {}
+        text.append(f"truncation L = {args.harmonics}: max edge-block weight {payload['max_edge_weight']:.2e}; "
+                    f"Eq. (35) off-diagonal ratio {res35.get('offdiag_ratio', float('nan')):.2e}")
+    if args.out:
+        from ..plotting import plot_multipliers
+
+        save_figures(args, {f"multipliers_{args.speed_rpm:g}rpm": plot_multipliers(payload)})
+    emit(args, payload, "\n".join(text))
+    return 1 if (args.fail_on_unstable and not payload["stable"]) else 0
+
+
+def _reduction(d, args: argparse.Namespace, payload: dict) -> str:
+    from linear_models.reduction import reduction_effect
+
+    red = reduction_effect(d, args.speed_rpm, args.modes_per_plane)
+    payload["reduction"] = red.to_dict()
+    return (f"modal reduction to {args.modes_per_plane} bending mode(s) per plane (Floquet): "
+            f"max Re rho {red.reduced_max_real_exponent:.6g} 1/s, change "
+            f"{red.delta_max_real_per_s:+.3e} 1/s against the full model")
+
+
+# -- map --------------------------------------------------------------------------------
+def cmd_map(args: argparse.Namespace) -> int:
+    from linear_models.stability_map import stability_map
+
+    d = load(args)
+    zs = parse_floats(args.damping_ratios, "--damping-ratios")
+    fs = parse_floats(args.asymmetry_factors, "--asymmetry-factors")
+    sp = positive_speeds(parse_speeds(args.speeds_rpm), "--speeds-rpm", MIN_PERIODIC_SPEED_RPM)
+    points = len(zs) * len(fs) * len(sp)
+    if points > LIMITS["map_points"]:
+        raise UsageError(f"--damping-ratios x --asymmetry-factors x --speeds-rpm = {points} points, more than the "
+                         f"limit {LIMITS['map_points']}")
+    if args.method == "hill":
+        check_hill_size(d, args.harmonics)
+    else:
+        check_floquet_size(d)
+    out = writable_dir(args.out) if args.out else None
+    m = stability_map(d, zs, fs, sp, method=args.method, harmonics=args.harmonics,
+                      progress=progress("map", args), workers=args.workers)
+    payload = m.to_dict()
+    lines = [f"stability map ({args.method}), {len(zs)} x {len(fs)} x {len(sp)} points"]
+    any_unstable = False
+    for iz, z in enumerate(zs):
+        for ia, f in enumerate(fs):
+            b = m.unstable_bands_rpm[iz][ia]
+            any_unstable |= bool(b)
+            bs = ", ".join(f"{lo:.2f}-{hi:.2f}" for lo, hi in b) or "none"
+            lines.append(f"  zeta = {z:.3g}, f_dJ = {f:g}: unstable bands [rpm]: {bs}")
+    for fl in m.failures:
+        lines.append(f"  failed point zeta={fl.damping_ratio}, f_dJ={fl.asymmetry_factor}, "
+                     f"{fl.speed_rpm} rpm: {fl.message}")
+    if out is not None:
+        from ..plotting import plot_stability_map
+
+        save_figures(args, {"stability_map": plot_stability_map(payload)})
+        write_json(out / "map.json", payload)
+    emit(args, payload, "\n".join(lines))
+    return 1 if (args.fail_on_unstable and any_unstable) else 0
+
+
+# -- campbell ---------------------------------------------------------------------------
+def cmd_campbell(args: argparse.Namespace) -> int:
+    import warnings
+
+    from linear_models.campbell import campbell
+
+    d = load(args)
+    sp = parse_speeds(args.speeds_rpm)
+    if np.any(sp < 0):
+        raise UsageError(f"--speeds-rpm: speed {float(sp[sp < 0][0])!r} rpm must be >= 0")
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        c = campbell(d, sp, n_modes=args.n_modes)
+    payload = c.to_dict()
+    payload["warnings"] = [str(w.message) for w in caught]
+    lines = ["critical speeds [rpm] (crossings with 1x and 2x running speed):"]
+    for i, cs in enumerate(payload["critical_speeds_rpm"]):
+        parts = [f"{k}: " + (", ".join(f"{x:.2f}" for x in v) or "-") for k, v in cs.items()]
+        lines.append(f"  mode {i + 1}: " + "; ".join(parts))
+    lines += [f"warning: {w}" for w in payload["warnings"]]
+    if args.out:
+        from ..plotting import plot_campbell
+
+        save_figures(args, {"campbell": plot_campbell(payload)})
+    emit(args, payload, "\n".join(lines))
+    return 0
+
+
+# -- parser -----------------------------------------------------------------------------
+def register(sub) -> None:
+    """Add the linear-model commands to the ``rotorstab`` sub-parsers."""
+    s = sub.add_parser("init", help="write the default description as a commented TOML file",
+                       description="Write the embedded glider description as a commented TOML file.")
+    s.add_argument("path", metavar="PATH", help="TOML file to write")
+    s.add_argument("--force", action="store_true", help="overwrite an existing file")
+    add_common(s, config=False, out=None)
+    s.set_defaults(func=cmd_init)
+
+    s = sub.add_parser("model", help="DOF count, natural frequencies at rest, mesh convergence",
+                       description="DOF count, natural frequencies at rest and the mesh-convergence table.")
+    add_common(s, out=None)
+    s.add_argument("--no-convergence", action="store_true", help="skip the mesh-convergence table")
+    s.add_argument("--meshes", default="1,2,4,8,16", help="elements per span for the convergence table")
+    s.set_defaults(func=cmd_model)
+
+    s = sub.add_parser("calibrate", help="solve for a parameter so a target frequency is met",
+                       description="Solve for one description parameter so that a natural frequency is met.")
+    add_common(s, out=None)
+    s.add_argument("--parameter", default="wall_thickness_m",
+                   choices=["wall_thickness_m", "stiffness_factor_z", "stiffness_factor_y"],
+                   help="description parameter to solve for")
+    s.add_argument("--target-hz", type=positive_float("--target-hz"), default=19.75,
+                   help="target natural frequency, Hz (the paper's f0)")
+    s.add_argument("--mode", type=count("--mode", 1, LIMITS["modes"]), default=1,
+                   help="mode number to match (1 = first)")
+    s.add_argument("--out", "-o", required=True, metavar="PATH", help="calibrated TOML description to write")
+    s.set_defaults(func=cmd_calibrate)
+
+    s = sub.add_parser("stability", help="Floquet multipliers / Hill exponents at one speed",
+                       description="Floquet multipliers or Hill exponents of the periodic model at one speed.")
+    add_common(s, out="the multiplier figure")
+    add_speed_option(s)
+    s.add_argument("--damping-ratio", type=finite_float("--damping-ratio"),
+                   help="override the modal damping ratio (fraction; default: the description's)")
+    s.add_argument("--asymmetry-factor", type=finite_float("--asymmetry-factor"),
+                   help="scale the inertia asymmetry dJ by this factor f_dJ (default: 1)")
+    s.add_argument("--method", choices=["floquet", "hill"], default="floquet", help="stability method")
+    s.add_argument("--harmonics", type=count("--harmonics", 1, LIMITS["harmonics"]), default=2,
+                   help="Hill truncation L (harmonics -L..L)")
+    s.add_argument("--fail-on-unstable", action="store_true", help="exit 1 if unstable")
+    s.add_argument("--modes-per-plane", type=count("--modes-per-plane", 1, LIMITS["modes"]), default=None,
+                   help="also report a modal reduction to N bending modes per plane (paper App. B)")
+    s.set_defaults(func=cmd_stability)
+
+    s = sub.add_parser("map", help="stability map over damping x asymmetry x speed (Fig. 6)",
+                       description="Stability map over damping ratio x asymmetry factor x speed (paper Fig. 6).")
+    add_common(s, out="figures/stability_map.png|svg and map.json")
+    s.add_argument("--damping-ratios", default=",".join(f"{z:g}" for z in defaults.PAPER_DAMPING_RATIOS),
+                   help="modal damping ratios (fractions), comma-separated")
+    s.add_argument("--asymmetry-factors", default=",".join(f"{f:g}" for f in defaults.PAPER_ASYMMETRY_FACTORS),
+                   help="factors f_dJ on the inertia asymmetry, comma-separated")
+    s.add_argument("--speeds-rpm", default=defaults.MAP_SPEEDS_SPEC, help="speeds, LO:HI:N or a comma list, rpm")
+    s.add_argument("--method", choices=["hill", "floquet"], default="hill", help="stability method")
+    s.add_argument("--harmonics", type=count("--harmonics", 1, LIMITS["harmonics"]), default=2,
+                   help="Hill truncation L")
+    s.add_argument("--fail-on-unstable", action="store_true", help="exit 1 if any point is unstable")
+    s.add_argument("--workers", type=count("--workers", 1, LIMITS["workers"]), default=2,
+                   help="worker processes")
+    s.set_defaults(func=cmd_map)
+
+    s = sub.add_parser("campbell", help="whirl frequencies over speed and critical speeds",
+                       description="Whirl frequencies of the averaged model over speed, and critical speeds.")
+    add_common(s, out="figures/campbell.png|svg")
+    s.add_argument("--speeds-rpm", default=defaults.CAMPBELL_SPEEDS_SPEC, help="speeds, LO:HI:N or a list, rpm")
+    s.add_argument("--n-modes", type=count("--n-modes", 1, LIMITS["modes"]), default=None,
+                   help="number of bending modes to follow (default: all)")
+    s.set_defaults(func=cmd_campbell)

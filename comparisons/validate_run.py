@@ -1,0 +1,343 @@
+"""The validation job: linear prediction, multibody sweep, extras and the written report.
+
+No argparse here: :func:`run_validation` takes a description and settings and returns
+the results dict (points are written under ``out`` as they finish, see
+:mod:`comparisons.sweep`); :func:`write_outputs` writes ``results.json``, the figures and
+``report.html``; :func:`load_results` reads a stored ``results.json`` back.
+"""
+
+from __future__ import annotations
+
+import json
+import platform
+import time
+import warnings
+from datetime import datetime, timezone
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from physical_description import Description
+
+from . import defaults
+from .jsonio import cplx, write_json
+from .sweep import run_sweep, validation_speeds
+from .validation import SimulationSettings, Tolerances, compare, identify_mbs, n_trajectories, predict
+
+__all__ = ["RESULTS_SCHEMA", "ResultsError", "run_validation", "write_outputs", "load_results", "rebuild_report",
+           "parameter_period_s"]
+
+#: Identifies a validate results file.
+RESULTS_SCHEMA = "rotorstab.validate/1"
+
+
+class ResultsError(ValueError):
+    """A stored results directory cannot be read back (the message names the file)."""
+
+
+def parameter_period_s(speed_rpm: float) -> float:
+    """Period of the parametric excitation T_P = pi / omega, s (two blades: twice per revolution)."""
+    return 60.0 / (2.0 * float(speed_rpm))
+
+
+# Speed at which the step-size convergence study and the time history are shown when the
+# linear model predicts no band (the paper's "critical" speed).
+FALLBACK_SHOW_SPEED_RPM = defaults.PAPER_SPEEDS_RPM[0]
+#: Duration (s) and steps per T_P of the time-history figure.
+TIME_HISTORY_S, TIME_HISTORY_STEPS = 8.0, 100
+#: Step counts per T_P of the convergence study (each doubling quarters an O(h^2) error).
+CONVERGENCE_STEPS = (50, 100, 200, 400, 800)
+#: The paper's statements this run is checked against (section 5 and 6 of the paper).
+PAPER_BAND_RPM = (1100.0, 1125.0)
+
+
+def _versions() -> dict:
+    import exudyn
+    import scipy
+
+    from importlib.metadata import PackageNotFoundError, version
+
+    try:
+        own = version("rotorstab")
+    except PackageNotFoundError:
+        own = "uninstalled"
+    return {"rotorstab": own, "numpy": np.__version__, "scipy": scipy.__version__,
+            "exudyn": exudyn.__version__, "python": platform.python_version()}
+
+
+# -- validate -------------------------------------------------------------------------
+def _stab_payload(desc: Description, speed_rpm: float) -> dict:
+    from linear_models.floquet import floquet
+    from linear_models.rotor import glider_system
+
+    r = floquet(glider_system(desc, speed_rpm))
+    mu = np.asarray(r.multipliers)
+    return {"speed_rpm": speed_rpm, "method": "floquet", "multipliers": cplx(mu), "exponents": cplx(r.exponents),
+            "max_real_exponent": float(r.max_real_exponent), "max_multiplier_modulus": float(np.max(np.abs(mu))),
+            "stable": bool(r.max_real_exponent <= 0)}
+
+
+def _time_history(desc: Description, speed: float, st: SimulationSettings, sigma: float) -> dict:
+    from mbs_models.exudyn_model import default_perturbation, simulate
+
+    # Long enough for the damped modes (Re rho ~ -2 1/s) to die out so that the leading
+    # mode's envelope is visible; the figure needs no Richardson accuracy, so a coarser step.
+    r = simulate(desc, speed, duration_s=TIME_HISTORY_S, steps_per_period=TIME_HISTORY_STEPS,
+                 initial_beam_state=default_perturbation(desc, st.amplitude_m, seed=st.seed),
+                 sample="every_step", tip_sensors=True)
+    t = r.tip_times_s
+    sig = r.tip_displacement_m[:, 0]
+    # envelope a exp(sigma t) anchored on the last third of the record (leading mode dominant)
+    k0 = 2 * len(t) // 3
+    a = float(np.max(np.abs(sig[k0:]) * np.exp(-sigma * t[k0:]))) if len(t) else 0.0
+    stride = max(1, len(t) // 4000)
+    return {"speed_rpm": speed, "t_s": t[::stride].tolist(), "signal": sig[::stride].tolist(),
+            "signal_label": "tip displacement v (horizontal) [m]", "envelope_t_s": t[::stride].tolist(),
+            "envelope": (a * np.exp(sigma * t[::stride])).tolist(), "identified_exponent_1_s": sigma}
+
+
+def _step_convergence(desc: Description, speed: float, st: SimulationSettings, reference: float) -> dict:
+    from mbs_models.exudyn_model import default_perturbation, simulate
+    from mbs_models.identification import identify_from_states, richardson
+
+    tp = parameter_period_s(speed)
+    h, lead = [], []
+    for n in CONVERGENCE_STEPS:
+        runs = [simulate(desc, speed, duration_s=st.periods * tp, steps_per_period=n,
+                         initial_beam_state=default_perturbation(desc, st.amplitude_m, seed=st.seed + k),
+                         tip_sensors=False) for k in range(n_trajectories(desc, st))]
+        idn = identify_from_states([r.states for r in runs], runs[0].parameter_period_s)
+        h.append(runs[0].step_s)
+        lead.append(float(idn.max_real_exponent))
+    ext = float(richardson(lead[-2], lead[-1], h[-2], h[-1], order=2))
+    return {"speed_rpm": speed, "step_s": h, "steps_per_period": list(CONVERGENCE_STEPS),
+            "leading_real_exponent_1_s": lead, "extrapolated_1_s": ext, "reference_1_s": reference}
+
+
+def _mutations(desc: Description, points: list[dict], tol: Tolerances, harmonics: int, speeds_grid) -> list[dict]:
+    from linear_models.stability_map import stability_map
+
+    from .mutations import MUTATIONS
+
+    out = []
+    ok = [p for p in points if p.get("status") == "ok"]
+    for name, builder in MUTATIONS.items():
+        flagged_at = []
+        for p in ok:
+            pred = predict(desc, p["speed_rpm"], harmonics=harmonics, system_builder=builder)
+            ident = np.array([complex(*z) for z in p["identified"]["exponents"]])
+            modes = p["identified"].get("modes")
+            modes = np.array([[complex(*z) for z in col] for col in modes]).T if modes else None
+            c = compare(pred, ident, tol, modes)
+            if c.verdict != "agree":
+                flagged_at.append(p["speed_rpm"])
+        m = stability_map(desc, [desc.damping.modal_damping_ratio], [1.0], speeds_grid, method="hill",
+                          harmonics=harmonics, system_builder=builder)
+        band = [list(b) for b in m.unstable_bands_rpm[0][0]]
+        out.append({"name": name, "flagged": bool(flagged_at), "n_speeds_flagged": len(flagged_at),
+                    "band_rpm": band, "note": f"flagged at {len(flagged_at)} of {len(ok)} speeds; predicted "
+                    f"band {', '.join(f'{a:.1f}-{b:.1f}' for a, b in band) or 'none'} rpm"})
+    return out
+
+
+def _findings(bands: list, stab1125: dict, stab2500: dict, points: list[dict], mutations: list[dict]) -> list[str]:
+    f = []
+    lo_p, hi_p = PAPER_BAND_RPM
+    if bands:
+        bs = ", ".join(f"{a:.1f}-{b:.1f} rpm" for a, b in bands)
+        inside = [p for p in points if p.get("status") == "ok" and any(a <= p["speed_rpm"] <= b for a, b in bands)]
+        confirmed = bool(inside) and all(p.get("verdict") == "agree" for p in inside)
+        f.append(
+            f"Unstable band: the verified model puts it at {bs}; the paper reports the risk around "
+            f"{lo_p:.0f}-{hi_p:.0f} rpm. The multibody simulation "
+            f"{'confirms' if confirmed else 'does NOT confirm'} the band's position (see the per-speed table). "
+            "The paper gives no geometry, so its band speed cannot be reproduced; the band sits where the "
+            "forward and backward whirl frequencies of mode 1 sum to twice the running speed."
+        )
+    else:
+        f.append(f"No unstable band is predicted at the configured damping; the paper reports one around "
+                 f"{lo_p:.0f}-{hi_p:.0f} rpm.")
+    m1125 = stab1125["max_multiplier_modulus"]
+    f.append(
+        f"At 1125 rpm the largest Floquet multiplier modulus is {m1125:.6f} "
+        f"({'outside' if m1125 > 1 else 'inside'} the unit circle; max Re rho = {stab1125['max_real_exponent']:.4f} 1/s). "
+        "The paper (Fig. 7) shows one multiplier minimally above 1."
+        + (" This model disagrees: 1125 rpm is stable here." if m1125 <= 1 else "")
+    )
+    flip = next((m for m in mutations if m["name"] == "flipped_gyroscopic"), None)
+    if flip is not None and flip["band_rpm"]:
+        fb = ", ".join(f"{a:.1f}-{b:.1f} rpm" for a, b in flip["band_rpm"])
+        f.append(
+            f"Evidence on the paper's band: with the gyroscopic sign flipped (G -> -G, a sign the printed "
+            f"equations lost) this model's band moves to {fb}, next to the paper's ~{lo_p:.0f}-{hi_p:.0f} rpm and to "
+            "the backward 1x critical speed of mode 1. The multibody model, whose gyroscopics come from "
+            f"Exudyn's rigid-body kinematics alone, rejects that sign at {flip['n_speeds_flagged']} of "
+            f"{sum(1 for p in points if p.get('status') == 'ok')} speeds. A sign slip of this kind in the "
+            "paper's model would explain the different band speed; the paper's geometry is unknown, so this "
+            "is a hypothesis, not a proof."
+        )
+    m2500 = stab2500["max_multiplier_modulus"]
+    if m2500 < 1:
+        f.append(f"At 2500 rpm all multipliers are inside the unit circle (max |mu| = {m2500:.6f}), as in the "
+                 "paper's Fig. 8.")
+    else:
+        f.append(f"At 2500 rpm a multiplier lies outside the unit circle (max |mu| = {m2500:.6f}), unlike the "
+                 "paper's Fig. 8.")
+    return f
+
+
+def run_validation(desc: Description, out: Path | None, *, settings: SimulationSettings, tol: Tolerances,
+                   harmonics: int = 2, workers: int = 2, speeds=None, resume: bool = False, progress=None,
+                   extras: bool = True, full_map: bool = True) -> dict:
+    """The whole validation job; returns the results dict (points written to ``out`` as they finish).
+
+    Steps: the linear band map at the description's own damping (which places the sweep
+    speeds), the multibody sweep, then (``extras``) the paper-grid map, Campbell diagram,
+    multipliers at the paper's speeds, time history, step study, mutations and findings.
+    """
+    from linear_models.stability_map import stability_map
+
+    t_start = time.perf_counter()
+    timings: dict[str, float] = {}
+    own = stability_map(desc, [desc.damping.modal_damping_ratio], [1.0], defaults.map_speeds_rpm(),
+                        method="hill", harmonics=harmonics)
+    bands = [list(b) for b in own.unstable_bands_rpm[0][0]]
+    sp = np.asarray(speeds, dtype=float) if speeds is not None else validation_speeds(bands)
+    timings["linear_band_map_s"] = time.perf_counter() - t_start
+    t0 = time.perf_counter()
+    sweep = run_sweep(desc, sp, out, settings=settings, tolerances=tol, harmonics=harmonics,
+                      workers=workers, resume=resume, progress=progress)
+    timings["sweep_s"] = time.perf_counter() - t0
+    results = _sweep_results(desc, sweep, settings, tol, harmonics, workers)
+    results["unstable_bands_rpm"] = bands
+    if extras:
+        _add_extras(results, desc, own, settings, tol, harmonics, workers, full_map, timings)
+    results["timings_s"] = timings
+    results["wall_time_s"] = time.perf_counter() - t_start
+    return results
+
+
+def _sweep_results(desc: Description, sweep, settings: SimulationSettings, tol: Tolerances, harmonics: int,
+                   workers: int) -> dict[str, Any]:
+    points = list(sweep.points)
+    ok = [p for p in points if p.get("status") == "ok"]
+    n_agree = sum(1 for p in ok if p.get("verdict") == "agree")
+    lead = [abs(p["leading_delta_re_1_s"]) for p in ok]
+    return {
+        "schema": RESULTS_SCHEMA,
+        "created_utc": datetime.now(timezone.utc).isoformat(timespec="seconds"),
+        "software": _versions(),
+        "config": desc.to_dict(),
+        "settings": {**settings.to_dict(), "harmonics": harmonics, "workers": workers,
+                     "integrator": "Exudyn generalized-alpha in Newmark mode (trapezoidal, no numerical damping), "
+                                   "index-2 constraints, modified Newton",
+                     "identification": "full-state DMD on stroboscopic samples x(k T_P), Richardson h^2 extrapolation",
+                     "reused_points": sweep.reused},
+        "tolerances": tol.to_dict(),
+        "summary": {
+            "verdict": "confirmed" if (ok and n_agree == len(points)) else "not confirmed",
+            "n_speeds": len(points), "n_failed": len(points) - len(ok), "n_agree": n_agree,
+            "max_leading_delta_1_s": max(lead) if lead else None,
+        },
+        "speeds": points,
+    }
+
+
+def _add_extras(results: dict, desc: Description, own, settings: SimulationSettings, tol: Tolerances,
+                harmonics: int, workers: int, full_map: bool, timings: dict) -> None:
+    from linear_models.campbell import campbell
+    from linear_models.stability_map import stability_map
+
+    t0 = time.perf_counter()
+    mp = stability_map(desc, list(defaults.PAPER_DAMPING_RATIOS), list(defaults.PAPER_ASYMMETRY_FACTORS),
+                       defaults.map_speeds_rpm(), method="hill", harmonics=harmonics,
+                       workers=workers) if full_map else own
+    timings["paper_grid_map_s"] = time.perf_counter() - t0
+    results["map"] = mp.to_dict()
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        results["campbell"] = campbell(desc, np.linspace(0.0, defaults.OPERATING_RANGE_RPM[1], 251)).to_dict()
+    results.setdefault("warnings", []).extend(str(w.message) for w in caught)
+    s1125, s2500 = (_stab_payload(desc, s) for s in defaults.PAPER_SPEEDS_RPM)
+    results["multipliers"] = {f"{s:g}": p for s, p in zip(defaults.PAPER_SPEEDS_RPM, (s1125, s2500))}
+    t0 = time.perf_counter()
+    _add_time_history(results, desc, settings, harmonics)
+    timings["time_history_and_step_study_s"] = time.perf_counter() - t0
+    t0 = time.perf_counter()
+    results["mutations"] = _mutations(desc, results["speeds"], tol, harmonics, defaults.map_speeds_rpm())
+    timings["mutations_s"] = time.perf_counter() - t0
+    results["findings"] = _findings(results["unstable_bands_rpm"], s1125, s2500, results["speeds"],
+                                    results["mutations"])
+
+
+def _add_time_history(results: dict, desc: Description, settings: SimulationSettings, harmonics: int) -> None:
+    """Time history and step study at the band centre (or the paper's speed when there is no band)."""
+    from mbs_models.exudyn_model import SimulationError
+    from mbs_models.identification import IdentificationError
+
+    bands = results["unstable_bands_rpm"]
+    ok = [p for p in results["speeds"] if p.get("status") == "ok"]
+    show = 0.5 * (bands[0][0] + bands[0][1]) if bands else FALLBACK_SHOW_SPEED_RPM
+    ref = predict(desc, show, harmonics=harmonics)
+    try:
+        # the envelope uses the exponent identified from the multibody response at (or
+        # nearest to) the shown speed, not the prediction
+        near = min(ok, key=lambda p: abs(p["speed_rpm"] - show)) if ok else None
+        if near is not None and abs(near["speed_rpm"] - show) < 0.01:
+            sigma = float(near["identified"]["max_real_exponent"])
+        else:
+            sigma = identify_mbs(desc, show, settings).max_real_exponent
+        results["time_history"] = _time_history(desc, show, settings, sigma)
+        results["step_convergence"] = _step_convergence(desc, show, settings, ref.floquet_max_real_exponent)
+    except (SimulationError, IdentificationError) as exc:  # a diverging run at the shown speed must not lose the sweep
+        results.setdefault("warnings", []).append(f"time history / step study at {show:g} rpm failed: {exc}")
+
+
+def _attach_beam_check(results: dict, out: Path) -> None:
+    """Add DIR/beam_check.json (written by ``rotorstab beam-check``) to the results, if present."""
+    p = out / "beam_check.json"
+    if p.exists():
+        try:
+            results["beam_check"] = json.loads(p.read_text(encoding="utf-8"))
+        except (OSError, json.JSONDecodeError) as exc:
+            results.setdefault("warnings", []).append(f"{p} not readable: {exc}")
+
+
+def write_outputs(results: dict, out: Path) -> Path:
+    """results.json, figures (png + svg) and the self-contained report.html."""
+    _attach_beam_check(results, out)
+    write_json(out / "results.json", results)
+    return _render(results, out)
+
+
+def _render(results: dict, out: Path) -> Path:
+    from .report import build_validation_figures, build_validation_report, render_html, save_figures, write_report
+
+    figs = build_validation_figures(results)
+    save_figures(figs, out / "figures")
+    return write_report(out, render_html(build_validation_report(results, figs), "rotorstab validation report"))
+
+
+def load_results(directory: str | Path) -> dict:
+    """Read ``DIR/results.json`` written by :func:`write_outputs`; :class:`ResultsError` if it is not one."""
+    d = Path(directory)
+    p = d / "results.json"
+    try:
+        res = json.loads(p.read_text(encoding="utf-8"))
+    except OSError as exc:
+        raise ResultsError(f"DIR = {str(d)!r}: cannot read {p.name} ({exc.strerror or exc})") from exc
+    except (json.JSONDecodeError, UnicodeDecodeError) as exc:
+        raise ResultsError(f"{p}: not valid JSON ({exc})") from exc
+    if not isinstance(res, dict) or res.get("schema") != RESULTS_SCHEMA:
+        got = res.get("schema") if isinstance(res, dict) else type(res).__name__
+        raise ResultsError(f"{p}: schema = {got!r}, expected {RESULTS_SCHEMA!r}")
+    return res
+
+
+def rebuild_report(directory: str | Path) -> Path:
+    """Figures and ``report.html`` again from a stored ``DIR/results.json`` (nothing recomputed)."""
+    d = Path(directory)
+    res = load_results(d)
+    _attach_beam_check(res, d)
+    return _render(res, d)
