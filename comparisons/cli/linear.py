@@ -212,6 +212,9 @@ def cmd_stability(args: argparse.Namespace) -> int:
     ]
     if args.modes_per_plane is not None:
         text.append(_reduction(d, args, payload))
+    payload["origin"] = None  # filled with the computed band origin when unstable
+    if not payload["stable"]:
+        text.append(_origin_line(d, args, payload))
     if args.method == "hill":
         res35 = payload["residual_eq35"] or {}
         text.append(f"truncation L = {args.harmonics}: max edge-block weight {payload['max_edge_weight']:.2e}; "
@@ -222,6 +225,19 @@ def cmd_stability(args: argparse.Namespace) -> int:
         save_figures(args, {f"multipliers_{args.speed_rpm:g}rpm": plot_multipliers(payload)})
     emit(args, payload, "\n".join(text))
     return 1 if (args.fail_on_unstable and not payload["stable"]) else 0
+
+
+def _origin_line(d, args: argparse.Namespace, payload: dict) -> str:
+    """The computed origin of the unstable leading exponent (issue 10), into ``payload["origin"]``."""
+    from linear_models.band_origin import exponent_origin
+
+    from ..findings import origin_clause
+
+    o = exponent_origin(d, args.speed_rpm, method=args.method, harmonics=args.harmonics)
+    payload["origin"] = o.to_dict() if o is not None else None
+    if o is None:
+        return "origin: the leading exponent is within the band search's stability threshold"
+    return f"origin (band {o.band_rpm[0]:.2f}-{o.band_rpm[1]:.2f} rpm, {o.kind}): {origin_clause(o)}"
 
 
 def _reduction(d, args: argparse.Namespace, payload: dict) -> str:
@@ -253,7 +269,13 @@ def cmd_map(args: argparse.Namespace) -> int:
     out = writable_dir(args.out) if args.out else None
     m = stability_map(d, zs, fs, sp, method=args.method, harmonics=args.harmonics,
                       progress=progress("map", args), workers=args.workers)
+    from linear_models.band_origin import map_band_origins
+
+    from ..findings import origin_clause
+
+    origins = map_band_origins(d, m)
     payload = m.to_dict()
+    payload["band_origins"] = origins.to_dict()["band_origins"]
     lines = [f"stability map ({args.method}), {len(zs)} x {len(fs)} x {len(sp)} points"]
     any_unstable = False
     for iz, z in enumerate(zs):
@@ -262,6 +284,8 @@ def cmd_map(args: argparse.Namespace) -> int:
             any_unstable |= bool(b)
             bs = ", ".join(f"{lo:.2f}-{hi:.2f}" for lo, hi in b) or "none"
             lines.append(f"  zeta = {z:.3g}, f_dJ = {f:g}: unstable bands [rpm]: {bs}")
+            lines += [f"    {lo:.2f}-{hi:.2f}: {o.kind}: {origin_clause(o)}"
+                      for (lo, hi), o in zip(b, origins.origins[iz][ia])]
     for fl in m.failures:
         lines.append(f"  failed point zeta={fl.damping_ratio}, f_dJ={fl.asymmetry_factor}, "
                      f"{fl.speed_rpm} rpm: {fl.message}")
