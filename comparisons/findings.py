@@ -27,6 +27,7 @@ from linear_models.band_origin import BandOrigin, band_origin
 from linear_models.campbell import ORDERS, critical_speeds
 from physical_description import Description, default_description
 
+from . import defaults
 from .mutations import MUTATIONS
 
 __all__ = ["Finding", "build_findings", "is_paper_glider", "PAPER_BAND_RPM", "MATCH_RTOL"]
@@ -35,9 +36,9 @@ __all__ = ["Finding", "build_findings", "is_paper_glider", "PAPER_BAND_RPM", "MA
 #: "borderline around 1125 rpm".
 PAPER_BAND_RPM = (1100.0, 1125.0)
 #: Sec. 5 (Fig. 7): at 1125 rpm "one multiplier is minimal above 1.0" (unstable).
-PAPER_FIG7 = (1125.0, True)
+PAPER_FIG7 = (defaults.PAPER_SPEEDS_RPM[0], True)
 #: Sec. 5 (Fig. 8): at 2500 rpm "all multipliers below 1.0" (stable).
-PAPER_FIG8 = (2500.0, False)
+PAPER_FIG8 = (defaults.PAPER_SPEEDS_RPM[1], False)
 #: Sec. 3 (Fig. 4, measured run-down): "resonance effects ... in the range of 1250 rpm".
 PAPER_RUNDOWN_RESONANCE_RPM = 1250.0
 #: Numbers of a description match the embedded glider within this relative tolerance

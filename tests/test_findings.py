@@ -14,9 +14,10 @@ import pytest
 
 from comparisons.findings import PAPER_BAND_RPM, build_findings, is_paper_glider
 from comparisons.mutations import flipped_gyroscopic
-from comparisons.validate_cli import _stab_payload
 from linear_models.band_origin import band_origin
 from linear_models.campbell import critical_speeds
+from linear_models.floquet import floquet
+from linear_models.rotor import glider_system
 from linear_models.stability_map import stability_map
 from physical_description import default_description, dumps_description, load_description
 
@@ -28,6 +29,13 @@ PAPER_MARKERS = re.compile(r"paper|Fig\.|1100|1125|1250|Bienert|Regnet", re.IGNO
 
 GLIDER = default_description()
 OTHER = GLIDER.with_tube(sleeve_positions_m=(0.0, 2.0, 3.0))  # band near 1455 rpm, not the paper's tube
+
+
+def _stab_payload(desc, speed_rpm):
+    """The Floquet facts validate passes at the paper's speeds (results["multipliers"])."""
+    r = floquet(glider_system(desc, speed_rpm))
+    return {"speed_rpm": speed_rpm, "max_multiplier_modulus": float(np.max(np.abs(r.multipliers))),
+            "max_real_exponent": float(r.max_real_exponent)}
 
 
 def _band(desc, lo, hi, builder=None):
