@@ -381,10 +381,27 @@ def _locking_ratio(freqs: dict, a, b, op: str, order: int, speed_rpm: float) -> 
     return imag_over_half_omega_p(nu, fp)
 
 
-def _condition_roots(sys: GyroscopicSystem, samples: np.ndarray) -> list[tuple[tuple, tuple, str, int, float]]:
-    """(a, b, op, k, speed) for every condition value = k Omega_P crossed between the samples."""
+class _BranchLost(Exception):
+    """A (whirl, rank) label is absent at some speed: a nearly linear whirl changed sense (anisotropic tube)."""
+
+
+def _value(sys: GyroscopicSystem, s: float, a, b, op: str) -> float:
+    freqs = _labelled(sys, s)
+    if a not in freqs or b not in freqs:
+        raise _BranchLost
+    return _combination_value(freqs, a, b, op)
+
+
+def _condition_roots(sys: GyroscopicSystem, samples: np.ndarray,
+                     speed_rpm: float) -> list[tuple[tuple, tuple, str, int, float]]:
+    """(a, b, op, k, speed) for every condition value = k Omega_P crossed between the samples.
+
+    Only whirls labelled alike at every sample and at ``speed_rpm`` are combined; a
+    condition whose whirl loses its label inside a sample interval (a nearly linear whirl
+    of an anisotropic tube changing sense) cannot be followed there and is not reported.
+    """
     table = [_labelled(sys, s) for s in samples]
-    labels = sorted(table[0])
+    labels = sorted(set(_labelled(sys, speed_rpm)).intersection(*table))
     combos = [(a, a, "principal") for a in labels]
     combos += [(a, b, op) for i, a in enumerate(labels) for b in labels[i + 1:] for op in ("sum", "difference")]
     fp = samples / 30.0
@@ -393,14 +410,14 @@ def _condition_roots(sys: GyroscopicSystem, samples: np.ndarray) -> list[tuple[t
         q = np.array([_combination_value(t, a, b, op) for t in table]) / fp
         for i in range(samples.size - 1):
             lo_q, hi_q = sorted((q[i], q[i + 1]))
+            s0, s1 = float(samples[i]), float(samples[i + 1])
             for k in range(max(1, int(np.ceil(lo_q))), int(np.floor(hi_q)) + 1):
-                def g(s, a=a, b=b, op=op, k=k):
-                    return _combination_value(_labelled(sys, s), a, b, op) - k * s / 30.0
-
-                s0, s1 = float(samples[i]), float(samples[i + 1])
-                ga, gb = g(s0), g(s1)
-                x = s0 if ga == 0.0 else s1 if gb == 0.0 else float(
-                    optimize.brentq(g, s0, s1, xtol=CONDITION_XTOL_RPM))
+                g0, g1 = (q[i] - k) * fp[i], (q[i + 1] - k) * fp[i + 1]
+                try:
+                    x = s0 if g0 == 0.0 else s1 if g1 == 0.0 else float(optimize.brentq(
+                        lambda s: _value(sys, s, a, b, op) - k * s / 30.0, s0, s1, xtol=CONDITION_XTOL_RPM))
+                except _BranchLost:
+                    continue
                 if not any(r[:4] == (a, b, op, k) and abs(r[4] - x) < 1e-3 for r in roots):
                     roots.append((a, b, op, k, x))
     return roots
@@ -410,14 +427,14 @@ def _conditions(sys: GyroscopicSystem, samples: np.ndarray, speed_rpm: float, r_
                 part: dict) -> list[ResonanceCondition]:
     freqs = _labelled(sys, speed_rpm)
     out = []
-    for a, b, op, k, x in _condition_roots(sys, samples):
+    for a, b, op, k, x in _condition_roots(sys, samples, speed_rpm):
         named = (a,) if op == "principal" else (a, b)
         if op == "difference" and freqs[b] > freqs[a]:
             named = (b, a)
         kind = f"{a[0]}-critical" if op == "principal" else f"{op}-combination"
         r_pred = _locking_ratio(freqs, a, b, op, k, speed_rpm)
-        p = float(sum(part[n] for n in named))
-        weakest = float(min(part[n] for n in named))
+        p = float(sum(part.get(n, 0.0) for n in named))
+        weakest = float(min(part.get(n, 0.0) for n in named))
         ok = abs(r_pred - r_meas) <= IMAG_TOL and p >= PARTICIPATION_MIN and weakest >= PARTICIPATION_EACH_MIN
         out.append(ResonanceCondition(kind, tuple(n[1] for n in named), tuple(n[0] for n in named), int(k),
                                       float(x), float(r_pred), p, weakest, bool(ok)))
