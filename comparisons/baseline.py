@@ -22,11 +22,11 @@ import numpy as np
 from physical_description import Description
 
 from . import defaults
+from .schema import SCHEMA, stamp
 
 __all__ = ["TOLERANCES", "compute_baseline", "compare_baseline", "load_baseline", "write_baseline",
            "default_baseline_path", "BaselineDiff", "BaselineError"]
 
-SCHEMA = "rotorstab.baseline/1"
 #: Speeds whose exponents are pinned (rpm): below, near and in the band, and the top speed.
 LINEAR_SPEEDS_RPM = (600.0, 1125.0, 1300.0, 2500.0)
 #: Multibody speeds (each costs a few seconds): stable point of the paper and the band centre.
@@ -76,7 +76,7 @@ def compute_baseline(desc: Description, *, include_mbs: bool = True) -> dict:
                                    for k, v in cs.items() if k.endswith("1x")}
     if include_mbs:
         q["mbs_max_real_exponent_1_s"] = {f"{s:g}": identify_mbs(desc, s).max_real_exponent for s in MBS_SPEEDS_RPM}
-    return {"schema": SCHEMA, "regenerate": "rotorstab regress --update", "config": desc.to_dict(), "quantities": q}
+    return stamp({"regenerate": "rotorstab regress --update", "config": desc.to_dict(), "quantities": q}, "baseline")
 
 
 def load_baseline(path: Path) -> dict:
@@ -84,10 +84,12 @@ def load_baseline(path: Path) -> dict:
         data = json.loads(Path(path).read_text(encoding="utf-8"))
     except OSError as exc:
         raise BaselineError(f"baseline {str(path)!r}: cannot read ({exc.strerror})") from exc
-    except json.JSONDecodeError as exc:
+    except (json.JSONDecodeError, UnicodeDecodeError) as exc:
         raise BaselineError(f"baseline {str(path)!r}: not valid JSON ({exc})") from exc
-    if data.get("schema") != SCHEMA:
-        raise BaselineError(f"baseline {str(path)!r}: schema = {data.get('schema')!r}, expected {SCHEMA!r}")
+    if not isinstance(data, dict) or data.get("schema") != SCHEMA or data.get("kind") != "baseline":
+        data = data if isinstance(data, dict) else {}
+        raise BaselineError(f"baseline {str(path)!r}: schema = {data.get('schema')!r}, kind = {data.get('kind')!r}, "
+                            f"expected {SCHEMA!r}, 'baseline'")
     return data
 
 

@@ -22,14 +22,13 @@ from physical_description import Description
 
 from . import defaults
 from .jsonio import cplx, write_json
+from .schema import SCHEMA, SchemaError, check
 from .sweep import run_sweep, validation_speeds
 from .validation import SimulationSettings, Tolerances, compare, identify_mbs, n_trajectories, predict
 
-__all__ = ["RESULTS_SCHEMA", "ResultsError", "run_validation", "write_outputs", "load_results", "rebuild_report",
+__all__ = ["ResultsError", "run_validation", "write_outputs", "load_results", "rebuild_report",
            "parameter_period_s"]
 
-#: Identifies a validate results file.
-RESULTS_SCHEMA = "rotorstab.validate/1"
 
 
 class ResultsError(ValueError):
@@ -73,7 +72,7 @@ def _stab_payload(desc: Description, speed_rpm: float) -> dict:
 
     r = floquet(glider_system(desc, speed_rpm))
     mu = np.asarray(r.multipliers)
-    return {"speed_rpm": speed_rpm, "method": "floquet", "multipliers": cplx(mu), "exponents": cplx(r.exponents),
+    return {"speed_rpm": speed_rpm, "method": "floquet", "multipliers": cplx(mu), "exponents_1_s": cplx(r.exponents),
             "max_real_exponent": float(r.max_real_exponent), "max_multiplier_modulus": float(np.max(np.abs(mu))),
             "stable": bool(r.max_real_exponent <= 0)}
 
@@ -225,7 +224,8 @@ def _sweep_results(desc: Description, sweep, settings: SimulationSettings, tol: 
     n_agree = sum(1 for p in ok if p.get("verdict") == "agree")
     lead = [abs(p["leading_delta_re_1_s"]) for p in ok]
     return {
-        "schema": RESULTS_SCHEMA,
+        "schema": SCHEMA,
+        "kind": "validate",
         "created_utc": datetime.now(timezone.utc).isoformat(timespec="seconds"),
         "software": _versions(),
         "config": desc.to_dict(),
@@ -329,9 +329,13 @@ def load_results(directory: str | Path) -> dict:
         raise ResultsError(f"DIR = {str(d)!r}: cannot read {p.name} ({exc.strerror or exc})") from exc
     except (json.JSONDecodeError, UnicodeDecodeError) as exc:
         raise ResultsError(f"{p}: not valid JSON ({exc})") from exc
-    if not isinstance(res, dict) or res.get("schema") != RESULTS_SCHEMA:
-        got = res.get("schema") if isinstance(res, dict) else type(res).__name__
-        raise ResultsError(f"{p}: schema = {got!r}, expected {RESULTS_SCHEMA!r}")
+    if not isinstance(res, dict) or res.get("schema") != SCHEMA or res.get("kind") != "validate":
+        got = (res.get("schema"), res.get("kind")) if isinstance(res, dict) else type(res).__name__
+        raise ResultsError(f"{p}: (schema, kind) = {got!r}, expected ({SCHEMA!r}, 'validate')")
+    try:
+        check(res, str(p))
+    except SchemaError as exc:
+        raise ResultsError(str(exc)) from exc
     return res
 
 

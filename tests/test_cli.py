@@ -46,10 +46,10 @@ def test_stability_json_keys(capsys):
     rc, out, _ = _run(capsys, "stability", "--speed-rpm", "1300", "--json")
     d = json.loads(out)
     assert rc == 0
-    for k in ("speed_rpm", "method", "exponents", "multipliers", "max_real_exponent", "max_multiplier_modulus", "stable"):
+    for k in ("speed_rpm", "method", "exponents_1_s", "multipliers", "max_real_exponent", "max_multiplier_modulus", "stable"):
         assert k in d, k
     assert d["stable"] is False and d["max_multiplier_modulus"] > 1.0
-    assert len(d["exponents"]) == 20 and all(len(z) == 2 for z in d["exponents"])
+    assert len(d["exponents_1_s"]) == 20 and all(len(z) == 2 for z in d["exponents_1_s"])
     rc, out, _ = _run(capsys, "stability", "--speed-rpm", "1300", "--fail-on-unstable")
     assert rc == 1
 

@@ -24,7 +24,7 @@ def test_simulate_json(capsys):
     rc, out, _ = _run(capsys, "simulate", "--speed-rpm", "1125", "--json")
     assert rc == 0
     d = json.loads(out)
-    for k in ("speed_rpm", "identified_exponents", "max_real_exponent", "settings", "error_estimate_1_s"):
+    for k in ("speed_rpm", "exponents_1_s", "max_real_exponent", "settings", "error_estimate_1_s"):
         assert k in d
     exact = rotating_frame_exponents(default_description(), 1125.0).max_real_exponent
     assert abs(d["max_real_exponent"] - exact) < LEADING_TOL_1_S

@@ -12,6 +12,7 @@ from physical_description import default_toml_text, dumps_description
 
 from .. import defaults
 from ..jsonio import cplx, write_json
+from ..schema import stamp
 from .options import (
     LIMITS,
     MIN_PERIODIC_SPEED_RPM,
@@ -195,7 +196,7 @@ def cmd_stability(args: argparse.Namespace) -> int:
         "harmonics": args.harmonics if args.method == "hill" else None,
         "damping_ratio": d.damping.modal_damping_ratio,
         "asymmetry_kg_m2": d.rotor.inertia_asymmetry_kg_m2,
-        "exponents": cplx(exps[order]),
+        "exponents_1_s": cplx(exps[order]),
         "multipliers": cplx(mult[np.argsort(-np.abs(mult))]),
         "max_real_exponent": float(r.max_real_exponent),
         "max_multiplier_modulus": float(np.max(np.abs(mult))),
@@ -269,7 +270,7 @@ def cmd_map(args: argparse.Namespace) -> int:
         from ..plotting import plot_stability_map
 
         save_figures(args, {"stability_map": plot_stability_map(payload)})
-        write_json(out / "map.json", payload)
+        write_json(out / "map.json", stamp(payload, "map"))
     emit(args, payload, "\n".join(lines))
     return 1 if (args.fail_on_unstable and any_unstable) else 0
 

@@ -9,6 +9,7 @@ import numpy as np
 
 from .. import baseline as bl
 from ..jsonio import cplx, write_json
+from ..schema import stamp
 from .options import (
     LIMITS,
     MIN_PERIODIC_SPEED_RPM,
@@ -52,7 +53,7 @@ def cmd_simulate(args: argparse.Namespace) -> int:
     ident = identify_mbs(d, args.speed_rpm, st)
     payload = {
         "speed_rpm": float(args.speed_rpm),
-        "identified_exponents": cplx(ident.exponents),
+        "exponents_1_s": cplx(ident.exponents),
         "max_real_exponent": ident.max_real_exponent,
         "error_estimate_1_s": float(ident.error_estimate[int(np.argmax(ident.exponents.real))]),
         "error_estimates_1_s": [float(x) for x in ident.error_estimate],
@@ -90,7 +91,8 @@ def cmd_validate(args: argparse.Namespace) -> int:
         if p.get("verdict") != "agree":
             lines.append(f"  {p['speed_rpm']:.2f} rpm: {p.get('verdict')}: "
                          f"{p.get('message') or '; '.join(p.get('reasons', []))}")
-    emit(args, {"summary": s, "report": str(page), "results": str(out / "results.json")}, "\n".join(lines))
+    emit(args, {"summary": s, "report": str(page), "results": str(out / "results.json")}, "\n".join(lines),
+         kind="validate-summary")
     return 0 if s["verdict"] == "confirmed" else 1
 
 
@@ -104,7 +106,7 @@ def cmd_beam_check(args: argparse.Namespace) -> int:
               if args.speeds_rpm else None)
     out = writable_dir(args.out)
     r = beam_element_check(d, speeds, n_elements=args.n_elements).to_dict()
-    write_json(out / "beam_check.json", r)
+    write_json(out / "beam_check.json", stamp(r, "beam-check"))
     lines = [f"beam-element tube ({r['n_elements']} elements): {'AGREES' if r['all_agree'] else 'DISAGREES'}; "
              f"max |leading difference| = {r['max_abs_leading_difference_1_s']:.2e} 1/s"]
     for p in r["speeds"]:
@@ -142,7 +144,7 @@ def cmd_regress(args: argparse.Namespace) -> int:
         bl.write_baseline(path, current)
         diff = bl.compare_baseline(old, current) if old else None
         text = f"baseline written: {path}" + (("\n" + diff.to_text(changed_only=True)) if diff else "")
-        emit(args, {"written": str(path), "changes": diff.to_dict() if diff else None}, text)
+        emit(args, {"written": str(path), "changes": diff.to_dict() if diff else None}, text, kind="regress-update")
         return 0
     base = bl.load_baseline(path)
     diff = bl.compare_baseline(base, current)

@@ -22,6 +22,7 @@ import numpy as np
 from physical_description import Description, default_description, load_description
 
 from ..jsonio import finite_json, json_default
+from ..schema import stamp
 
 __all__ = [
     "UsageError",
@@ -248,10 +249,12 @@ def writable_dir(path: str | Path, option: str = "--out") -> Path:
     return p
 
 
-def emit(args: argparse.Namespace, payload: dict, text: str) -> None:
-    """One JSON object (``--json``) or the text, on stdout."""
+def emit(args: argparse.Namespace, payload: dict, text: str, kind: str | None = None) -> None:
+    """One JSON object (``--json``, stamped with the results schema and ``kind``, default the
+    command's name) or the text, on stdout."""
     if getattr(args, "json", False):
-        sys.stdout.write(json.dumps(finite_json(payload), allow_nan=False, default=json_default) + "\n")
+        obj = stamp(payload, kind or args.command)
+        sys.stdout.write(json.dumps(finite_json(obj), allow_nan=False, default=json_default) + "\n")
     elif not getattr(args, "quiet", False) or not text:
         sys.stdout.write(text.rstrip("\n") + "\n")
     else:
