@@ -10,12 +10,13 @@ from typing import Any
 
 import numpy as np
 
+from physical_description.results import complex_pairs
+
 __all__ = ["cplx", "finite_json", "json_default", "write_json"]
 
-
-def cplx(a) -> list[list[float]]:
-    """Complex array -> list of [re, im]."""
-    return [[float(np.real(z)), float(np.imag(z))] for z in np.asarray(a, dtype=complex).ravel()]
+# Complex array -> flat list of [re, im]: the one implementation, re-exported under the
+# name the CLI, validation and beam check import.
+cplx = complex_pairs
 
 
 def finite_json(o: Any) -> Any:
