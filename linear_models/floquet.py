@@ -59,7 +59,7 @@ Omega = 2 pi / T).
 >>> from linear_models.periodic import PeriodicSystem
 >>> s = PeriodicSystem(2.0, {0: np.eye(1)}, {}, {0: [[4.0]]})   # y'' + 4 y = 0, T = pi
 >>> r = floquet(s)
->>> bool(np.allclose(r.multipliers, [1.0, 1.0], atol=1e-10)), r.stability
+>>> bool(np.allclose(r.multipliers, [1.0, 1.0], atol=1e-10)), r.stability.value
 (True, 'marginal')
 """
 
@@ -73,13 +73,15 @@ import numpy as np
 from scipy import linalg
 from scipy.optimize import linear_sum_assignment
 
+from physical_description.results import complex_pairs
+
 from .periodic import PeriodicSystem, check_batch
+from .stability import MARGINAL_TOL, Stability, classify
 
 __all__ = [
     "FloquetError",
     "FloquetAccuracyWarning",
     "FloquetResult",
-    "MARGINAL_TOL",
     "floquet",
     "floquet_many",
     "magnus_monodromy",
@@ -93,14 +95,6 @@ class FloquetError(ValueError):
 class FloquetAccuracyWarning(RuntimeWarning):
     """The requested multiplier accuracy was not reached within the step budget."""
 
-
-# Stability decision on max |mu| - 1. The multipliers are accurate to ~1e-10 or better
-# (``error_estimate``), but an undamped system (Mathieu, conservative structure) has
-# |mu| = 1 exactly in its stable regions, and at a double multiplier on a transition
-# curve (Jordan block) the computed multipliers split by ~sqrt(eps * ||Phi||) ~ 1e-8.
-# 1e-6 sits well above both; |mu| - 1 = 1e-6 is an exponent of 1e-6 / T ~ 1e-5 .. 1e-4 1/s
-# for the glider (T = 0.012 .. 0.1 s), an e-folding time of hours: physically marginal.
-MARGINAL_TOL = 1e-6
 
 # Gauss-Legendre nodes (3 points) on [0, 1].
 _GL3 = np.array([0.5 - np.sqrt(15.0) / 10.0, 0.5, 0.5 + np.sqrt(15.0) / 10.0])
@@ -145,8 +139,8 @@ class FloquetResult:
     period_s : T, s.
     steps : steps per period of the finest level used.
     error_estimate : estimated max abs error of the multipliers.
-    stability : "stable" (max|mu| < 1 - MARGINAL_TOL), "unstable" (> 1 + MARGINAL_TOL)
-        or "marginal".
+    stability : :func:`linear_models.stability.classify` of (max_real_exponent, period_s),
+        i.e. ln max|mu| against ``MARGINAL_TOL``.
     """
 
     multipliers: np.ndarray
@@ -157,23 +151,19 @@ class FloquetResult:
     period_s: float
     steps: int
     error_estimate: float
-    stability: str
+    stability: Stability
 
     def to_dict(self, *, include_monodromy: bool = False) -> dict:
-        """JSON-able form; complex numbers as [re, im]."""
-
-        def cplx(a):
-            return [[float(z.real), float(z.imag)] for z in a]
-
+        """JSON-able form; complex numbers as [re, im] (:func:`physical_description.results.complex_pairs`)."""
         out = {
-            "multipliers": cplx(self.multipliers),
-            "exponents_1_s": cplx(self.exponents),
+            "multipliers": complex_pairs(self.multipliers),
+            "exponents_1_s": complex_pairs(self.exponents),
             "max_real_exponent_1_s": float(self.max_real_exponent),
             "max_multiplier_modulus": float(self.max_multiplier_modulus),
             "period_s": float(self.period_s),
             "steps": int(self.steps),
             "error_estimate": float(self.error_estimate),
-            "stability": self.stability,
+            "stability": self.stability.value,
             "marginal_tol": MARGINAL_TOL,
         }
         if include_monodromy:
@@ -509,24 +499,19 @@ def _result(phi: np.ndarray, period: float, steps: int, est: float) -> FloquetRe
     mu = _sort_multipliers(np.linalg.eigvals(phi).astype(complex))
     expo = np.log(mu) / period
     mod = float(np.max(np.abs(mu)))
-    if mod > 1.0 + MARGINAL_TOL:
-        stab = "unstable"
-    elif mod < 1.0 - MARGINAL_TOL:
-        stab = "stable"
-    else:
-        stab = "marginal"
+    max_re = float(np.max(expo.real))
     for a in (mu, expo, phi):
         a.setflags(write=False)
     return FloquetResult(
         multipliers=mu,
         exponents=expo,
-        max_real_exponent=float(np.max(expo.real)),
+        max_real_exponent=max_re,
         max_multiplier_modulus=mod,
         monodromy=phi,
         period_s=float(period),
         steps=int(steps),
         error_estimate=float(est),
-        stability=stab,
+        stability=classify(max_re, period),
     )
 
 

@@ -22,13 +22,22 @@ from dataclasses import dataclass
 
 import numpy as np
 from scipy import linalg
+from scipy.optimize import brentq
 
 from physical_description import Description
+from physical_description.results import complex_pairs
 
 from .fem import DofMap, structure_matrices
 from .rotor import glider_system, speed_rad_s
+from .stability import Stability, classify, unstable_margin
 
-__all__ = ["RotatingFrameResult", "NotIsotropicError", "rotating_frame_exponents", "rotation_generator"]
+__all__ = [
+    "RotatingFrameResult",
+    "NotIsotropicError",
+    "rotating_frame_exponents",
+    "rotation_generator",
+    "exact_unstable_bands",
+]
 
 # R^T X(t) R must be constant; entries varying more than this (relative to the matrix
 # norm) mean the structure is not rotationally symmetric and the method does not apply.
@@ -51,6 +60,7 @@ class RotatingFrameResult:
     multipliers : -exp(lambda T_P).
     max_real_exponent : max Re lambda, 1/s.
     period_s : T_P = pi / omega.
+    stability : :func:`linear_models.stability.classify` of (max_real_exponent, period_s).
     """
 
     speed_rpm: float
@@ -59,14 +69,15 @@ class RotatingFrameResult:
     multipliers: np.ndarray
     max_real_exponent: float
     period_s: float
+    stability: Stability
 
     def to_dict(self) -> dict:
-        c = lambda a: [[float(z.real), float(z.imag)] for z in a]  # noqa: E731
         return {
             "speed_rpm": self.speed_rpm,
-            "exponents": c(self.exponents),
-            "multipliers": c(self.multipliers),
+            "exponents": complex_pairs(self.exponents),
+            "multipliers": complex_pairs(self.multipliers),
             "max_real_exponent": self.max_real_exponent,
+            "stability": self.stability.value,
         }
 
 
@@ -124,13 +135,15 @@ def rotating_frame_exponents(desc: Description, speed_rpm: float, *, structure=N
     lam = np.linalg.eigvals(a)
     lam = lam[np.argsort(-lam.real)]
     tp = np.pi / om
+    max_re = float(np.max(lam.real))
     return RotatingFrameResult(
         speed_rpm=float(speed_rpm),
         rotating_eigenvalues=lam,
         exponents=lam + 1j * om,
         multipliers=-np.exp(lam * tp),
-        max_real_exponent=float(np.max(lam.real)),
+        max_real_exponent=max_re,
         period_s=tp,
+        stability=classify(max_re, tp),
     )
 
 
@@ -138,18 +151,16 @@ def exact_unstable_bands(desc: Description, lo_rpm: float = 300.0, hi_rpm: float
                          step_rpm: float = 2.0, edge_tol_rpm: float = 0.01) -> list[tuple[float, float]]:
     """Unstable speed bands of an isotropic tube from the exact rotor-frame exponents.
 
-    The range is scanned every ``step_rpm`` (bands narrower than that can be missed) and
-    each sign change of max Re lambda is refined by Brent's method to ``edge_tol_rpm``.
+    "Unstable" is the verdict of :func:`linear_models.stability.classify`: the range is
+    scanned every ``step_rpm`` (bands narrower than that can be missed) and each sign
+    change of :func:`~linear_models.stability.unstable_margin` (so an undamped, marginal
+    tube has no band) is refined by Brent's method to ``edge_tol_rpm``.
     """
-    from scipy.optimize import brentq
-
     st = structure_matrices(desc)
 
-    from .stability_map import UNSTABLE_THRESHOLD_1_S
-
     def f(rpm: float) -> float:
-        # shifted by the map's threshold so that an undamped (marginal) tube is not "unstable"
-        return rotating_frame_exponents(desc, rpm, structure=st).max_real_exponent - UNSTABLE_THRESHOLD_1_S
+        r = rotating_frame_exponents(desc, rpm, structure=st)
+        return unstable_margin(r.max_real_exponent, r.period_s)
 
     sp = np.arange(lo_rpm, hi_rpm + 0.5 * step_rpm, step_rpm)
     v = np.array([f(s) for s in sp])

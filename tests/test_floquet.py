@@ -19,13 +19,13 @@ from scipy.optimize import linear_sum_assignment
 
 from linear_models.periodic import PeriodicSystem
 from linear_models.rotor import glider_system
+from linear_models.stability import MARGINAL_TOL, Stability
 from physical_description import default_description
 
 import linear_models.floquet  # noqa: F401  (the package attribute `floquet` is the function)
 
 fq = sys.modules["linear_models.floquet"]
 from linear_models.floquet import (  # noqa: E402
-    MARGINAL_TOL,
     FloquetAccuracyWarning,
     FloquetError,
     FloquetResult,
@@ -290,7 +290,9 @@ def test_result_fields_and_to_dict(desc):
     assert isinstance(res, FloquetResult)
     n2 = 2 * 10
     assert res.multipliers.shape == (n2,) and res.monodromy.shape == (n2, n2)
-    assert res.stability in ("stable", "marginal", "unstable")
+    # 1500 rpm is outside the glider's unstable band (exact rotating-frame Re lambda < -1 1/s,
+    # tests/test_rotor_model.py): the verdict is the enum member, written as its word
+    assert res.stability is Stability.STABLE
     np.testing.assert_allclose(res.max_multiplier_modulus, np.max(np.abs(res.multipliers)), rtol=0,
                                err_msg="max_multiplier_modulus")
     np.testing.assert_allclose(res.max_real_exponent, np.max(res.exponents.real), rtol=0, err_msg="max_real_exponent")
@@ -298,6 +300,7 @@ def test_result_fields_and_to_dict(desc):
     assert len(d["multipliers"]) == n2 and len(d["multipliers"][0]) == 2
     np.testing.assert_allclose(np.array(d["monodromy"]), res.monodromy, rtol=0, err_msg="to_dict monodromy")
     assert "monodromy" not in res.to_dict()
+    assert d["stability"] == "stable" and d["marginal_tol"] == MARGINAL_TOL
     with pytest.raises(Exception):
         res.steps = 3  # frozen
 
