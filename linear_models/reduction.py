@@ -20,13 +20,16 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
-from scipy import integrate, linalg, optimize
+from scipy import linalg, optimize
 
 from physical_description import Description
+from physical_description.results import complex_pairs
 
 from .fem import PLANES, StructureMatrices, structure_matrices
+from .floquet import floquet
 from .periodic import PeriodicSystem
 from .rotor import glider_system
+from .stability import Stability, classify
 
 __all__ = [
     "ReductionError",
@@ -37,16 +40,11 @@ __all__ = [
     "reduce_periodic_system",
     "ReductionEffect",
     "reduction_effect",
-    "floquet_exponents",
 ]
 
 # Off-plane blocks of M and K below this (relative to the largest entry) count as zero,
 # so the planes are solved separately.
 PLANE_COUPLING_TOL = 1e-13
-# Fallback Floquet (only if linear_models.floquet is absent): DOP853 tolerances on the
-# monodromy matrix over one period; multipliers then carry ~1e-9 relative error.
-_FALLBACK_RTOL = 1e-11
-_FALLBACK_ATOL = 1e-13
 
 
 class ReductionError(ValueError):
@@ -178,31 +176,6 @@ def reduce_system(desc: Description, speed_rpm: float, n_modes_per_plane: int) -
     return ReducedModel(float(speed_rpm), m, phi, freqs, tuple([0] * m + [1] * m), red)
 
 
-def _fallback_multipliers(system: PeriodicSystem) -> np.ndarray:
-    n2 = 2 * system.n_dof
-
-    def rhs(t, x):
-        return (system.state_matrix_at(t) @ x.reshape(n2, n2)).ravel()
-
-    sol = integrate.solve_ivp(rhs, (0.0, system.period_s), np.eye(n2).ravel(), method="DOP853",
-                              rtol=_FALLBACK_RTOL, atol=_FALLBACK_ATOL)
-    return linalg.eigvals(sol.y[:, -1].reshape(n2, n2))
-
-
-def floquet_exponents(system: PeriodicSystem) -> tuple[np.ndarray, np.ndarray]:
-    """(multipliers, exponents) of ``system``; :func:`linear_models.floquet.floquet` if present.
-
-    Exponents are log(mu) / T with the principal logarithm (Im in (-Omega/2, Omega/2]).
-    """
-    try:
-        from .floquet import floquet
-    except ImportError:
-        mu = _fallback_multipliers(system)
-    else:
-        mu = np.asarray(floquet(system).multipliers, dtype=complex)
-    return mu, np.log(mu.astype(complex)) / system.period_s
-
-
 def _averaged_eigenvalues(system: PeriodicSystem) -> np.ndarray:
     """Eigenvalues of the time-averaged system M_0 y'' + C_0 y' + K_0 y = 0 (un-aliased), 1/s."""
     n = system.n_dof
@@ -230,10 +203,6 @@ def _unwrap(system: PeriodicSystem, mu: np.ndarray) -> tuple[np.ndarray, np.ndar
     return ex + 1j * k * om, lab
 
 
-def _pairs(z: np.ndarray) -> list[list[float]]:
-    return [[float(v.real), float(v.imag)] for v in z]
-
-
 @dataclass(frozen=True)
 class ReductionEffect:
     """Floquet exponents of the full and the reduced model, matched one to one.
@@ -253,6 +222,8 @@ class ReductionEffect:
     delta_real_per_s : Re(reduced) - Re(matched full), 1/s.
     full_max_real_exponent, reduced_max_real_exponent : leading real parts, 1/s.
     delta_max_real_per_s : reduced - full leading real part, 1/s.
+    full_stability, reduced_stability : :func:`linear_models.stability.classify` verdicts
+        of the two models (same period): does the reduction change the word?
     """
 
     speed_rpm: float
@@ -264,18 +235,22 @@ class ReductionEffect:
     full_max_real_exponent: float
     reduced_max_real_exponent: float
     delta_max_real_per_s: float
+    full_stability: Stability
+    reduced_stability: Stability
 
     def to_dict(self) -> dict:
         return {
             "speed_rpm": float(self.speed_rpm),
             "n_modes_per_plane": int(self.n_modes_per_plane),
-            "full_exponents": _pairs(self.full_exponents),
-            "reduced_exponents": _pairs(self.reduced_exponents),
+            "full_exponents": complex_pairs(self.full_exponents),
+            "reduced_exponents": complex_pairs(self.reduced_exponents),
             "matched_full_index": [int(i) for i in self.matched_full_index],
             "delta_real_per_s": [float(x) for x in self.delta_real_per_s],
             "full_max_real_exponent": float(self.full_max_real_exponent),
             "reduced_max_real_exponent": float(self.reduced_max_real_exponent),
             "delta_max_real_per_s": float(self.delta_max_real_per_s),
+            "full_stability": self.full_stability.value,
+            "reduced_stability": self.reduced_stability.value,
         }
 
 
@@ -290,12 +265,11 @@ def reduction_effect(desc: Description, speed_rpm: float, n_modes_per_plane: int
     """
     red = reduce_system(desc, speed_rpm, n_modes_per_plane)
     full = glider_system(desc, speed_rpm)
-    mu_f, ex_f = floquet_exponents(full)
-    mu_r, ex_r = floquet_exponents(red.system)
-    ex_f, lab_f = _unwrap(full, mu_f)
-    ex_r, lab_r = _unwrap(red.system, mu_r)
+    ex_f, lab_f = _unwrap(full, np.asarray(floquet(full).multipliers))
+    ex_r, lab_r = _unwrap(red.system, np.asarray(floquet(red.system).multipliers))
     rows, cols = optimize.linear_sum_assignment(np.abs(lab_r[:, None] - lab_f[None, :]))
     match = cols[np.argsort(rows)]
+    max_f, max_r = float(np.max(ex_f.real)), float(np.max(ex_r.real))
     return ReductionEffect(
         speed_rpm=float(speed_rpm),
         n_modes_per_plane=int(n_modes_per_plane),
@@ -303,7 +277,9 @@ def reduction_effect(desc: Description, speed_rpm: float, n_modes_per_plane: int
         reduced_exponents=ex_r,
         matched_full_index=match,
         delta_real_per_s=ex_r.real - ex_f.real[match],
-        full_max_real_exponent=float(np.max(ex_f.real)),
-        reduced_max_real_exponent=float(np.max(ex_r.real)),
-        delta_max_real_per_s=float(np.max(ex_r.real) - np.max(ex_f.real)),
+        full_max_real_exponent=max_f,
+        reduced_max_real_exponent=max_r,
+        delta_max_real_per_s=max_r - max_f,
+        full_stability=classify(max_f, full.period_s),
+        reduced_stability=classify(max_r, red.system.period_s),
     )
