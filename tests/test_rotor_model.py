@@ -11,6 +11,7 @@ from scipy.integrate import solve_ivp
 from linear_models.fem import structure_matrices
 from linear_models.rotating_frame import NotIsotropicError, rotating_frame_exponents
 from linear_models.rotor import glider_system, speed_rad_s
+from linear_models.stability import Stability
 from physical_description import default_description
 
 # Symmetry of assembled matrices: pure round-off of sums of element entries.
@@ -109,3 +110,12 @@ def test_exact_bands_of_an_undamped_tube_exclude_marginal_speeds():
     assert exact_unstable_bands(d, 300.0, 500.0, step_rpm=10.0) == []
     (band,) = exact_unstable_bands(d, 1200.0, 1400.0, step_rpm=2.0)
     assert band[0] < 1299.0 < band[1]
+
+
+def test_rotating_frame_verdict_uses_the_one_rule():
+    """Words of the exact solution: inside the band, outside, and an undamped tube (|mu| = 1)."""
+    d = default_description()
+    assert rotating_frame_exponents(d, 1300.0).stability is Stability.UNSTABLE
+    assert rotating_frame_exponents(d, 1500.0).stability is Stability.STABLE
+    assert rotating_frame_exponents(d.with_damping_ratio(0.0), 1000.0).stability is Stability.MARGINAL
+    assert rotating_frame_exponents(d, 1500.0).to_dict()["stability"] == "stable"
