@@ -27,13 +27,14 @@ Why the growth per period and why ``MARGINAL_TOL = 1e-6``
   in rho, i.e. g error ~1e-13 * |rho| T; over the glider's spectrum (|rho| up to
   ~2 pi 500 Hz, T up to 0.1 s) that is < 1e-9. 1e-6 sits two orders above all of these.
 * g = 1e-6 is an exponent of 1e-6 / T ~ 1e-5 .. 1e-4 1/s for the glider (T_P = 0.012 ..
-  0.1 s), an e-folding time of hours: physically marginal. The glider's damped growth
-  rates are ~1e-2 .. 1 per period, far outside the band.
-* With this one rule Floquet and Hill (robust selection, the map's harmonics) give the
-  same word on every point of the paper's Figure 6 grid (D = 0.5, 2, 5 %,
-  f_dJ = 0.1, 0.5, 1, 2, 300 .. 2500 rpm in 400 steps); ``tests/test_stability_classification.py``
-  checks a subsample. Before, Floquet used |mu| - 1 vs 1e-6 and Hill |Re rho| vs
-  1e-9 max(Omega, |rho|): two rules with different bands.
+  0.1 s), an e-folding time of hours: physically marginal.
+* Measured on the paper's Figure 6 grid (D = 0.5, 2, 5 %, f_dJ = 0.1, 0.5, 1, 2,
+  300 .. 2500 rpm in 400 steps; 4800 points): the damped glider's smallest |g| is 4.8e-4
+  (480 MARGINAL_TOL, next to a band edge near 1292 rpm), and Floquet and Hill (robust
+  selection, L = 2) differ by at most 5e-13 in g, so with this one rule they give the same
+  word on every point; ``tests/test_stability_classification.py`` checks a subsample and
+  an undamped tube, where the stable speeds are "marginal". Before, Floquet used
+  |mu| - 1 vs 1e-6 and Hill |Re rho| vs 1e-9 max(Omega, |rho|): two rules, two bands.
 
 >>> classify(-0.5, 0.02).value, classify(0.0, 0.02).value, classify(1e-3, 0.02).value
 ('stable', 'marginal', 'unstable')
