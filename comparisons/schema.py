@@ -16,10 +16,12 @@ from functools import lru_cache
 from importlib import resources
 from typing import Any
 
+from physical_description.results import RESULTS_SCHEMA_VERSION
+
 __all__ = ["SCHEMA", "SchemaError", "stamp", "check", "schema_document"]
 
-#: Name and version of the results schema (bumped when a payload's meaning changes).
-SCHEMA = "rotorstab/2"
+#: Name and version of the results schema (the version is the shared vocabulary's).
+SCHEMA = f"rotorstab/{RESULTS_SCHEMA_VERSION}"
 
 
 class SchemaError(ValueError):

@@ -19,6 +19,7 @@ from typing import Any
 import numpy as np
 
 from physical_description import Description
+from physical_description.results import pairs_to_complex
 
 from . import defaults
 from .jsonio import cplx, write_json
@@ -74,7 +75,7 @@ def _stab_payload(desc: Description, speed_rpm: float) -> dict:
     mu = np.asarray(r.multipliers)
     return {"speed_rpm": speed_rpm, "method": "floquet", "multipliers": cplx(mu), "exponents_1_s": cplx(r.exponents),
             "max_real_exponent": float(r.max_real_exponent), "max_multiplier_modulus": float(np.max(np.abs(mu))),
-            "stable": bool(r.max_real_exponent <= 0)}
+            "stable": not r.stability.is_unstable, "stability": r.stability.value}
 
 
 def _time_history(desc: Description, speed: float, st: SimulationSettings, sigma: float) -> dict:
@@ -125,7 +126,7 @@ def _mutations(desc: Description, points: list[dict], tol: Tolerances, harmonics
         flagged_at = []
         for p in ok:
             pred = predict(desc, p["speed_rpm"], harmonics=harmonics, system_builder=builder)
-            ident = np.array([complex(*z) for z in p["identified"]["exponents"]])
+            ident = np.array(pairs_to_complex(p["identified"]["exponents"], field="identified.exponents"))
             modes = p["identified"].get("modes")
             modes = np.array([[complex(*z) for z in col] for col in modes]).T if modes else None
             c = compare(pred, ident, tol, modes)

@@ -8,7 +8,7 @@ import pytest
 
 from comparisons.baseline import default_baseline_path, load_baseline
 from comparisons.cli import main
-from comparisons.schema import SCHEMA, SchemaError, check, stamp
+from comparisons.schema import SCHEMA, SchemaError, check, schema_document, stamp
 
 LINEAR_COMMANDS = [
     ["stability", "--speed-rpm", "1300", "--json"],
@@ -58,3 +58,8 @@ def test_old_name_is_found_at_any_depth():
     nested = stamp({"speeds": [{"hill": {"exponents_per_s": []}}]}, "campaign")
     with pytest.raises(SchemaError):
         check(nested)
+
+
+def test_schema_file_and_code_name_the_same_version():
+    assert schema_document()["properties"]["schema"]["const"] == SCHEMA
+    assert schema_document()["$id"].endswith(SCHEMA.split("/")[1])

@@ -44,6 +44,8 @@ EXIT_INTERNAL_ERROR = 3
 #: whose module is already imported, so no module is imported just to check.
 INPUT_ERRORS = (
     ("physical_description", "DescriptionError"),
+    ("physical_description.results", "ResultsError"),
+    ("comparisons.schema", "SchemaError"),
     ("comparisons.cli.options", "UsageError"),
     ("comparisons.validate_run", "ResultsError"),
     ("comparisons.baseline", "BaselineError"),

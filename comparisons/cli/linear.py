@@ -172,6 +172,7 @@ def _at_one_speed(args: argparse.Namespace):
 
 def cmd_stability(args: argparse.Namespace) -> int:
     from linear_models.rotor import glider_system
+    from linear_models.stability import classify
 
     d = _at_one_speed(args)
     if args.method == "floquet":
@@ -190,6 +191,7 @@ def cmd_stability(args: argparse.Namespace) -> int:
         mult = np.exp(np.asarray(r.exponents) * sys_.period_s)
     exps = np.asarray(r.exponents)
     order = np.argsort(-exps.real)
+    verdict = classify(float(r.max_real_exponent), sys_.period_s)
     payload = {
         "speed_rpm": float(args.speed_rpm),
         "method": args.method,
@@ -200,8 +202,8 @@ def cmd_stability(args: argparse.Namespace) -> int:
         "multipliers": cplx(mult[np.argsort(-np.abs(mult))]),
         "max_real_exponent": float(r.max_real_exponent),
         "max_multiplier_modulus": float(np.max(np.abs(mult))),
-        "stable": str(r.stability) != "unstable",  # marginal counts as stable (method's tolerance)
-        "stability": str(r.stability),  # stable / marginal / unstable with the method's stated tolerance
+        "stable": not verdict.is_unstable,  # marginal counts as not unstable
+        "stability": verdict.value,  # the one rule of linear_models.stability
     }
     if args.method == "hill":
         payload["max_edge_weight"] = float(np.max(r.edge_weight)) if np.size(r.edge_weight) else 0.0
