@@ -12,6 +12,7 @@ from physical_description import default_toml_text, dumps_description
 
 from .. import defaults
 from ..jsonio import cplx, write_json
+from ..schema import stamp
 from .options import (
     LIMITS,
     MIN_PERIODIC_SPEED_RPM,
@@ -171,6 +172,7 @@ def _at_one_speed(args: argparse.Namespace):
 
 def cmd_stability(args: argparse.Namespace) -> int:
     from linear_models.rotor import glider_system
+    from linear_models.stability import classify
 
     d = _at_one_speed(args)
     if args.method == "floquet":
@@ -189,18 +191,19 @@ def cmd_stability(args: argparse.Namespace) -> int:
         mult = np.exp(np.asarray(r.exponents) * sys_.period_s)
     exps = np.asarray(r.exponents)
     order = np.argsort(-exps.real)
+    verdict = classify(float(r.max_real_exponent), sys_.period_s)
     payload = {
         "speed_rpm": float(args.speed_rpm),
         "method": args.method,
         "harmonics": args.harmonics if args.method == "hill" else None,
         "damping_ratio": d.damping.modal_damping_ratio,
         "asymmetry_kg_m2": d.rotor.inertia_asymmetry_kg_m2,
-        "exponents": cplx(exps[order]),
+        "exponents_1_s": cplx(exps[order]),
         "multipliers": cplx(mult[np.argsort(-np.abs(mult))]),
         "max_real_exponent": float(r.max_real_exponent),
         "max_multiplier_modulus": float(np.max(np.abs(mult))),
-        "stable": str(r.stability) != "unstable",  # marginal counts as stable (method's tolerance)
-        "stability": str(r.stability),  # stable / marginal / unstable with the method's stated tolerance
+        "stable": not verdict.is_unstable,  # marginal counts as not unstable
+        "stability": verdict.value,  # the one rule of linear_models.stability
     }
     if args.method == "hill":
         payload["max_edge_weight"] = float(np.max(r.edge_weight)) if np.size(r.edge_weight) else 0.0
@@ -293,7 +296,7 @@ def cmd_map(args: argparse.Namespace) -> int:
         from ..plotting import plot_stability_map
 
         save_figures(args, {"stability_map": plot_stability_map(payload)})
-        write_json(out / "map.json", payload)
+        write_json(out / "map.json", stamp(payload, "map"))
     emit(args, payload, "\n".join(lines))
     return 1 if (args.fail_on_unstable and any_unstable) else 0
 
