@@ -288,7 +288,8 @@ def _paper_multipliers(stab: Mapping, claim: tuple[float, bool], figure: str) ->
     paper = "one multiplier minimally above 1" if paper_unstable else "all multipliers inside the unit circle"
     text = (f"At {float(stab['speed_rpm']):.0f} rpm the largest Floquet multiplier modulus is {mod:.6f} "
             f"({'outside' if ours else 'inside'} the unit circle; max Re rho = {float(stab['max_real_exponent']):.4f} "
-            f"1/s). The paper ({figure}) shows {paper}: this model {'agrees' if ours == paper_unstable else 'disagrees'}.")
+            f"1/s). The paper ({figure}) shows {paper}: "
+            f"this model {'agrees' if ours == paper_unstable else 'disagrees'}.")
     return Finding("paper", text, (("speed_rpm", float(stab["speed_rpm"])), ("max_multiplier_modulus", mod),
                                    ("paper_speed_rpm", speed), ("paper_unstable", paper_unstable)))
 

@@ -85,6 +85,7 @@ from .fem import structure_matrices
 from .floquet import floquet
 from .periodic import PeriodicSystem
 from .rotor import MIN_SPEED_RPM, glider_system, speed_rad_s
+from .stability import Stability, classify
 from .stability_map import UNSTABLE_THRESHOLD_1_S, StabilityMap, max_real_exponent_at, unstable_bands
 
 __all__ = [
@@ -569,13 +570,16 @@ def exponent_origin(desc: Description, speed_rpm: float, *, method: str = "hill"
                     system_builder: SystemBuilder | None = None) -> BandOrigin | None:
     """Origin of the leading exponent at one speed if it is unstable, else None.
 
+    "Unstable" is the one verdict rule, :func:`linear_models.stability.classify`.
+
     The band containing ``speed_rpm`` is located (steps outward, edges by Brent's method)
     and the conditions inside it are checked against the Floquet exponent *at this speed*.
     """
     s = float(speed_rpm)
     if not (np.isfinite(s) and s >= MIN_SPEED_RPM):
         raise BandOriginError(f"speed_rpm = {speed_rpm!r}: must be >= {MIN_SPEED_RPM:g} rpm")
-    if max_real_exponent_at(desc, s, method, harmonics, system_builder) <= UNSTABLE_THRESHOLD_1_S:
+    # the one verdict rule (growth per period T_P = 30 / rpm s), as ``rotorstab stability`` reports it
+    if classify(max_real_exponent_at(desc, s, method, harmonics, system_builder), 30.0 / s) is not Stability.UNSTABLE:
         return None
     band = _band_around(desc, s, method, harmonics, system_builder)
     return _analyse(desc, band, s, method, harmonics, system_builder)
