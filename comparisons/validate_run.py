@@ -48,8 +48,6 @@ FALLBACK_SHOW_SPEED_RPM = defaults.PAPER_SPEEDS_RPM[0]
 TIME_HISTORY_S, TIME_HISTORY_STEPS = 8.0, 100
 #: Step counts per T_P of the convergence study (each doubling quarters an O(h^2) error).
 CONVERGENCE_STEPS = (50, 100, 200, 400, 800)
-#: The paper's statements this run is checked against (section 5 and 6 of the paper).
-PAPER_BAND_RPM = (1100.0, 1125.0)
 
 
 def _versions() -> dict:
@@ -141,52 +139,6 @@ def _mutations(desc: Description, points: list[dict], tol: Tolerances, harmonics
     return out
 
 
-def _findings(bands: list, stab1125: dict, stab2500: dict, points: list[dict], mutations: list[dict]) -> list[str]:
-    f = []
-    lo_p, hi_p = PAPER_BAND_RPM
-    if bands:
-        bs = ", ".join(f"{a:.1f}-{b:.1f} rpm" for a, b in bands)
-        inside = [p for p in points if p.get("status") == "ok" and any(a <= p["speed_rpm"] <= b for a, b in bands)]
-        confirmed = bool(inside) and all(p.get("verdict") == "agree" for p in inside)
-        f.append(
-            f"Unstable band: the verified model puts it at {bs}; the paper reports the risk around "
-            f"{lo_p:.0f}-{hi_p:.0f} rpm. The multibody simulation "
-            f"{'confirms' if confirmed else 'does NOT confirm'} the band's position (see the per-speed table). "
-            "The paper gives no geometry, so its band speed cannot be reproduced; the band sits where the "
-            "forward and backward whirl frequencies of mode 1 sum to twice the running speed."
-        )
-    else:
-        f.append(f"No unstable band is predicted at the configured damping; the paper reports one around "
-                 f"{lo_p:.0f}-{hi_p:.0f} rpm.")
-    m1125 = stab1125["max_multiplier_modulus"]
-    f.append(
-        f"At 1125 rpm the largest Floquet multiplier modulus is {m1125:.6f} "
-        f"({'outside' if m1125 > 1 else 'inside'} the unit circle; max Re rho = {stab1125['max_real_exponent']:.4f} 1/s). "
-        "The paper (Fig. 7) shows one multiplier minimally above 1."
-        + (" This model disagrees: 1125 rpm is stable here." if m1125 <= 1 else "")
-    )
-    flip = next((m for m in mutations if m["name"] == "flipped_gyroscopic"), None)
-    if flip is not None and flip["band_rpm"]:
-        fb = ", ".join(f"{a:.1f}-{b:.1f} rpm" for a, b in flip["band_rpm"])
-        f.append(
-            f"Evidence on the paper's band: with the gyroscopic sign flipped (G -> -G, a sign the printed "
-            f"equations lost) this model's band moves to {fb}, next to the paper's ~{lo_p:.0f}-{hi_p:.0f} rpm and to "
-            "the backward 1x critical speed of mode 1. The multibody model, whose gyroscopics come from "
-            f"Exudyn's rigid-body kinematics alone, rejects that sign at {flip['n_speeds_flagged']} of "
-            f"{sum(1 for p in points if p.get('status') == 'ok')} speeds. A sign slip of this kind in the "
-            "paper's model would explain the different band speed; the paper's geometry is unknown, so this "
-            "is a hypothesis, not a proof."
-        )
-    m2500 = stab2500["max_multiplier_modulus"]
-    if m2500 < 1:
-        f.append(f"At 2500 rpm all multipliers are inside the unit circle (max |mu| = {m2500:.6f}), as in the "
-                 "paper's Fig. 8.")
-    else:
-        f.append(f"At 2500 rpm a multiplier lies outside the unit circle (max |mu| = {m2500:.6f}), unlike the "
-                 "paper's Fig. 8.")
-    return f
-
-
 def run_validation(desc: Description, out: Path | None, *, settings: SimulationSettings, tol: Tolerances,
                    harmonics: int = 2, workers: int = 2, speeds=None, resume: bool = False, progress=None,
                    extras: bool = True, full_map: bool = True) -> dict:
@@ -268,8 +220,22 @@ def _add_extras(results: dict, desc: Description, own, settings: SimulationSetti
     t0 = time.perf_counter()
     results["mutations"] = _mutations(desc, results["speeds"], tol, harmonics, defaults.map_speeds_rpm())
     timings["mutations_s"] = time.perf_counter() - t0
-    results["findings"] = _findings(results["unstable_bands_rpm"], s1125, s2500, results["speeds"],
-                                    results["mutations"])
+    _add_findings(results, desc, mp, s1125, s2500, harmonics)
+
+
+def _add_findings(results: dict, desc: Description, mp, s1125: dict, s2500: dict, harmonics: int) -> None:
+    """Band origins (computed) and the findings built from them and from the measured comparison."""
+    from linear_models.band_origin import band_origin, map_band_origins
+
+    from .findings import build_findings
+
+    origins = [band_origin(desc, b, harmonics=harmonics) for b in results["unstable_bands_rpm"]]
+    results["band_origins"] = [o.to_dict() for o in origins]
+    results["map"]["band_origins"] = map_band_origins(desc, mp).to_dict()["band_origins"]
+    found = build_findings(desc, results["unstable_bands_rpm"], s1125, s2500, results["speeds"],
+                           results["mutations"], origins=origins)
+    results["findings"] = [f.text for f in found]
+    results["findings_evidence"] = [f.to_dict() for f in found]
 
 
 def _add_time_history(results: dict, desc: Description, settings: SimulationSettings, harmonics: int) -> None:
