@@ -27,6 +27,7 @@ the value::
 from __future__ import annotations
 
 import dataclasses
+import json
 import math
 import sys
 from dataclasses import dataclass
@@ -44,6 +45,7 @@ __all__ = [
     "TubeSpec",
     "RotorSpec",
     "DampingSpec",
+    "RigSpec",
     "Description",
     "default_description",
     "default_toml_text",
@@ -185,13 +187,77 @@ class DampingSpec:
     modal_damping_ratio: float
 
 
+#: ISO 21940-11 balance quality grade G 6.3 (e_per * Omega <= 6.3 mm/s: fans, general machinery,
+#: the grade usually asked of propellers) at the top speed 2500 rpm and the 2.8 kg rotor:
+#: e_per = 6.3e-3 / (2500 * 2 pi / 60) = 2.406e-5 m, U = m e_per = 6.74e-5 kg m (67 g mm).
+DEFAULT_UNBALANCE_KG_M = 6.7e-5
+
+
+@dataclass(frozen=True)
+class RigSpec:
+    """The test rig of the paper's experiments (Sec. 2.2 tap test, Sec. 2.3 run-up).
+
+    Optional table ``[rig]``; every key has a default that works for the embedded glider.
+
+    Attributes
+    ----------
+    sensor_names : names of the accelerometer stations (unique, non-empty).
+    sensor_positions_m : their axial positions x along the tube, m, in [0, length_m] and
+        not at a sleeve (the lateral displacement is held there, a sensor would read 0).
+        Default: ``rotor_end`` at x = length_m (the paper's "very end close to the
+        propeller") and ``overhang`` at 3.4 m, the middle of the 3.0-3.8 m overhang (the
+        paper's second station, "the end of the vertical tail", has no published position;
+        mid-overhang keeps it off the sleeve and with a first-mode amplitude of ~40 % of the tip).
+        A default ``rotor_end`` follows the tube length when the table gives no positions.
+    sample_rate_hz : test-lab sampling rate, Hz.
+    unbalance_kg_m : static unbalance U = m e of the rotor, kg m. Default
+        :data:`DEFAULT_UNBALANCE_KG_M` (ISO 21940 G 6.3 at 2500 rpm for the 2.8 kg rotor).
+    noise_ratio : measurement noise, standard deviation relative to the RMS of each
+        clean channel (0 = no noise).
+    blade_angle_deg : blade angle at rest for the tap test, deg (0 = blades along horizontal y).
+    hammer_pulse_s : duration of the half-sine hammer pulse, s.
+    """
+
+    sensor_names: tuple[str, ...] = ("rotor_end", "overhang")
+    sensor_positions_m: tuple[float, ...] | None = None
+    sample_rate_hz: float = 2048.0
+    unbalance_kg_m: float = DEFAULT_UNBALANCE_KG_M
+    noise_ratio: float = 0.01
+    blade_angle_deg: float = 0.0
+    hammer_pulse_s: float = 1.0e-3
+
+    @property
+    def sensors(self) -> tuple[dict[str, Any], ...]:
+        """``({"name", "x_m"}, ...)`` in the order used by every nested sensor array."""
+        return tuple({"name": n, "x_m": float(x)} for n, x in zip(self.sensor_names, self.sensor_positions_m or ()))
+
+
+#: Default second station on the overhang, m (see :class:`RigSpec`).
+DEFAULT_OVERHANG_SENSOR_M = 3.4
+
+
+def _rig_defaults(rig: RigSpec, tube: TubeSpec) -> RigSpec:
+    """Fill default sensor positions (rotor end = length_m, overhang station) when not given."""
+    if rig.sensor_positions_m is not None:
+        return rig
+    if rig.sensor_names != RigSpec.sensor_names:
+        raise DescriptionError(
+            f"rig.sensor_names = {list(rig.sensor_names)!r}: give rig.sensor_positions_m too "
+            "(defaults exist only for the default names)", "rig.sensor_positions_m", None)
+    over = DEFAULT_OVERHANG_SENSOR_M
+    if not tube.sleeve_positions_m[-1] < over < tube.length_m:
+        over = 0.5 * (tube.sleeve_positions_m[-1] + tube.length_m)
+    return dataclasses.replace(rig, sensor_positions_m=(tube.length_m, over))
+
+
 @dataclass(frozen=True)
 class Description:
-    """The whole physical description: tube, rotor, damping."""
+    """The whole physical description: tube, rotor, damping, and the test rig (optional)."""
 
     tube: TubeSpec
     rotor: RotorSpec
     damping: DampingSpec
+    rig: RigSpec = RigSpec()
 
     def with_damping_ratio(self, zeta: float) -> "Description":
         """Return a copy with another modal damping ratio (validated)."""
@@ -216,7 +282,7 @@ class Description:
     def to_dict(self) -> dict[str, dict[str, Any]]:
         """Plain nested dict with the TOML key names (tuples become lists)."""
         out: dict[str, dict[str, Any]] = {}
-        for section in ("tube", "rotor", "damping"):
+        for section in ("tube", "rotor", "damping", "rig"):
             obj = getattr(self, section)
             out[section] = {
                 f.name: (list(v) if isinstance(v, tuple) else v)
@@ -226,7 +292,9 @@ class Description:
         return out
 
 
-_SECTIONS: dict[str, type] = {"tube": TubeSpec, "rotor": RotorSpec, "damping": DampingSpec}
+_SECTIONS: dict[str, type] = {"tube": TubeSpec, "rotor": RotorSpec, "damping": DampingSpec, "rig": RigSpec}
+#: Sections that may be absent (every key has a default).
+_OPTIONAL_SECTIONS = ("rig",)
 
 
 def _fmt(value: Any) -> str:
@@ -336,14 +404,69 @@ def _validated(d: Description) -> Description:
         raise DescriptionError(
             f"{key} = {z!r}: must be in [0, 1) (a fraction: 0.02 means 2 %)", key, z
         )
-    return d
+    rig = _rig_defaults(d.rig, t)
+    _validate_rig(rig, t)
+    return d if rig is d.rig else dataclasses.replace(d, rig=rig)
+
+
+# A sensor closer than this to a sleeve (m) counts as "at the sleeve": its lateral
+# displacement is held there, so it would read zero.
+_SLEEVE_CLEARANCE_M = 1.0e-6
+
+
+def _validate_rig(rig: RigSpec, t: TubeSpec) -> None:
+    """Check the [rig] table against the tube; raise :class:`DescriptionError` naming the key."""
+    names, xs = rig.sensor_names, rig.sensor_positions_m
+    if not isinstance(names, tuple) or not names:
+        raise DescriptionError(f"rig.sensor_names = {names!r}: need at least one sensor", "rig.sensor_names", names)
+    for i, n in enumerate(names):
+        if not isinstance(n, str) or not n.strip():
+            raise DescriptionError(f"rig.sensor_names[{i}] = {n!r}: expected a non-empty string",
+                                   f"rig.sensor_names[{i}]", n)
+    if len(set(names)) != len(names):
+        raise DescriptionError(f"rig.sensor_names = {list(names)!r}: names must be unique", "rig.sensor_names",
+                               list(names))
+    if not isinstance(xs, tuple) or len(xs) != len(names):
+        raise DescriptionError(
+            f"rig.sensor_positions_m = {list(xs) if isinstance(xs, tuple) else xs!r}: need one position per "
+            f"name in rig.sensor_names ({len(names)})", "rig.sensor_positions_m", xs)
+    for i, x in enumerate(xs):
+        key = f"rig.sensor_positions_m[{i}]"
+        x = _number(key, x)
+        if not 0.0 <= x <= t.length_m:
+            raise DescriptionError(f"{key} = {x!r}: outside the tube [0, length_m = {t.length_m!r}] m", key, x)
+        near = [s for s in t.sleeve_positions_m if abs(x - s) <= _SLEEVE_CLEARANCE_M]
+        if near:
+            raise DescriptionError(
+                f"{key} = {x!r}: at the sleeve at {near[0]!r} m, where the lateral displacement is held "
+                "(the sensor would read zero)", key, x)
+    fs = _number("rig.sample_rate_hz", rig.sample_rate_hz)
+    if not 1.0 <= fs <= 1.0e7:
+        raise DescriptionError(f"rig.sample_rate_hz = {fs!r}: must be in [1, 1e7] Hz", "rig.sample_rate_hz", fs)
+    for name in ("unbalance_kg_m", "noise_ratio"):
+        key = f"rig.{name}"
+        v = _number(key, getattr(rig, name))
+        if v < 0.0:
+            raise DescriptionError(f"{key} = {v!r}: must be >= 0", key, v)
+    if rig.unbalance_kg_m > 1.0:
+        raise DescriptionError(f"rig.unbalance_kg_m = {rig.unbalance_kg_m!r}: implausibly large; expected unit "
+                               "kg m (not g mm: 67 g mm = 6.7e-5 kg m)", "rig.unbalance_kg_m", rig.unbalance_kg_m)
+    _number("rig.blade_angle_deg", rig.blade_angle_deg)
+    tp = _number("rig.hammer_pulse_s", rig.hammer_pulse_s)
+    if not 0.0 < tp <= 1.0:
+        raise DescriptionError(f"rig.hammer_pulse_s = {tp!r}: must be in (0, 1] s (not ms)", "rig.hammer_pulse_s", tp)
+    if tp * fs < 2.0:
+        raise DescriptionError(
+            f"rig.hammer_pulse_s = {tp!r}: shorter than two samples at rig.sample_rate_hz = {fs!r} "
+            "(the pulse would not be resolved)", "rig.hammer_pulse_s", tp)
 
 
 def description_from_dict(data: Mapping[str, Any], source: str = "<dict>") -> Description:
     """Build and validate a :class:`Description` from nested mappings (parsed TOML).
 
-    Every key is required except ``tube.elements_per_span`` and
-    ``tube.stiffness_factor_z``; unknown sections or keys are errors.
+    Every key is required except ``tube.elements_per_span``, ``tube.stiffness_factor_z``
+    and the whole optional ``[rig]`` table (see :class:`RigSpec`); unknown sections or keys
+    are errors.
     """
     if not isinstance(data, Mapping):
         raise DescriptionError(f"{source}: expected a table of sections, got {type(data).__name__}")
@@ -356,6 +479,8 @@ def description_from_dict(data: Mapping[str, Any], source: str = "<dict>") -> De
     for sec, cls in _SECTIONS.items():
         table = data.get(sec)
         fields = {f.name: f for f in dataclasses.fields(cls)}
+        if table is None and sec in _OPTIONAL_SECTIONS:
+            table = {}
         if table is None:
             first = next(iter(fields))
             raise DescriptionError(f"missing key '{sec}.{first}' (section [{sec}] absent) in {source}",
@@ -378,7 +503,11 @@ def description_from_dict(data: Mapping[str, Any], source: str = "<dict>") -> De
                     continue
                 raise DescriptionError(f"missing key '{dotted}' in {source}", dotted, None)
             v = table[name]
-            if name == "sleeve_positions_m":
+            if name == "sensor_names":
+                if not isinstance(v, (list, tuple)) or not all(isinstance(x, str) for x in v):
+                    raise DescriptionError(f"{dotted} = {v!r}: expected a list of strings", dotted, v)
+                kwargs[name] = tuple(v)
+            elif name in ("sleeve_positions_m", "sensor_positions_m"):
                 if not isinstance(v, (list, tuple)):
                     raise DescriptionError(f"{dotted} = {v!r}: expected a list of numbers in m", dotted, v)
                 kwargs[name] = tuple(_number(f"{dotted}[{i}]", s) for i, s in enumerate(v))
@@ -429,6 +558,8 @@ def _toml_value(v: Any) -> str:
         return str(v)
     if isinstance(v, float):
         return repr(v)
+    if isinstance(v, str):
+        return json.dumps(v)  # a JSON string is a valid TOML basic string
     if isinstance(v, (list, tuple)):
         return "[" + ", ".join(_toml_value(x) for x in v) + "]"
     raise TypeError(f"cannot write {v!r} as TOML")
