@@ -51,7 +51,8 @@ from physical_description import Description
 from .fem import StructureMatrices, structure_matrices
 from .periodic import PeriodicSystem
 
-__all__ = ["RotorTerms", "rotor_terms", "glider_system", "speed_rad_s", "MIN_SPEED_RPM"]
+__all__ = ["RotorTerms", "rotor_terms", "glider_system", "speed_rad_s", "MIN_SPEED_RPM", "unbalance_force",
+           "glider_at_rest"]
 
 #: Lowest speed a periodic model is built for, rpm: T_P = 30 s there, and the Floquet step
 #: count grows with T_P times the highest natural frequency (1e-9 rpm never finished).
@@ -121,3 +122,59 @@ def glider_system(desc: Description, speed_rpm: float, *, rotor_angle_rad: float
         damping={0: s.damping + r.gyroscopic, 1: r.damping_1},
         stiffness={0: s.stiffness},
     )
+
+
+def unbalance_force(n_dof: int, tip_displacements: tuple[int, int], unbalance_kg_m: float, omega_rad_s: float,
+                    phase_rad: float = 0.0) -> np.ndarray:
+    """Complex amplitude F of the 1x unbalance force on the tip displacements (v, w).
+
+    Derivation: the rotor's centre of mass sits at e (cos psi_u, sin psi_u) off the spin
+    axis in the (y, z) plane, psi_u(t) = omega t + phase_rad measured from +y towards +z
+    (the positive rotation about +x, the sense of psi in this module). With the tip
+    displacement q = (v, w), the rotor's translation equation is
+    m (q + r)'' = F_shaft->rotor with r'' = -omega^2 r, so the force the rotor puts on the
+    tube tip is minus that, and on the tip DOFs the equation gains
+
+        f(t) = m e omega^2 (cos psi_u, sin psi_u) = U omega^2 (cos psi_u, sin psi_u),
+
+    U = m e. Written as f(t) = Re(F e^{i omega t}): F = U omega^2 e^{i phase} (1, -i)
+    (Re(-i e^{i a}) = sin a). The sense is that of the spin, a forward-rotating force.
+    Omitted: the e-offset's own (second-order small) change of the rotor inertia.
+
+    Parameters
+    ----------
+    n_dof : number of free DOFs.
+    tip_displacements : free indices of (v, w) at the rotor node.
+    unbalance_kg_m : U = m e, kg m (>= 0).
+    omega_rad_s : spin speed, rad/s.
+    phase_rad : angle of the unbalance from +y at t = 0, rad.
+    """
+    f = np.zeros(n_dof, dtype=complex)
+    iv, iw = tip_displacements
+    a = float(unbalance_kg_m) * omega_rad_s**2 * np.exp(1j * phase_rad)
+    f[iv], f[iw] = a, -1j * a
+    return f
+
+
+def glider_at_rest(desc: Description, blade_angle_rad: float = 0.0, *,
+                   structure: StructureMatrices | None = None) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """(M + dM(psi0), B, K) of the glider with the rotor at rest at blade angle psi0.
+
+    At rest (omega = 0) G = dG = 0 and dM is frozen at its value for psi = psi0:
+    dM(psi0) = dJ [[cos 2psi0, sin 2psi0], [sin 2psi0, -cos 2psi0]] on the tip slopes (v', w').
+    psi0 = 0 (blades along y) gives tilt inertia J_m + dJ on v' (horizontal bending turns the
+    rotor about z, across the blades) and J_m - dJ on w' (about y, along the blades): the
+    first mode splits per plane. B is the modal damping of the rotor-locked structure with
+    dJ = 0 (paper Eq. (1)), unchanged by the blade angle.
+
+    Returns
+    -------
+    (mass, damping, stiffness) : real (n, n) arrays.
+    """
+    s = structure if structure is not None else structure_matrices(desc)
+    i, j = s.dofs.tip_slopes
+    dj = desc.rotor.inertia_asymmetry_kg_m2
+    c, sn = np.cos(2.0 * blade_angle_rad), np.sin(2.0 * blade_angle_rad)
+    m = s.mass.copy()
+    m[np.ix_([i, j], [i, j])] += dj * np.array([[c, sn], [sn, -c]])
+    return m, s.damping.copy(), s.stiffness.copy()

@@ -1,0 +1,315 @@
+"""Steady periodic response of a periodic system to harmonic forcing (harmonic balance).
+
+Formulation
+-----------
+For M(t) y'' + C(t) y' + K(t) y = Re(F e^{i w t}) with coefficients periodic in
+Omega (X(t) = sum_k X_k e^{i k Omega t}), the steady response of the complex forcing
+F e^{i w t} is sought as
+
+    y(t) = sum_{l=-L..L} Y_l e^{i (w + l Omega) t}.
+
+Balancing the coefficient of e^{i (w + n Omega) t} gives, for n = -L..L,
+
+    sum_l [ -(w + l Omega)^2 M_{n-l} + i (w + l Omega) C_{n-l} + K_{n-l} ] Y_l = F delta_{n0},
+
+which is exactly the truncated Hill operator of :mod:`linear_models.hill` evaluated at
+rho = i w: (i w Â_1 + Â_0) û = [F; 0] in block 0 (:func:`linear_models.hill.hill_matrices`,
+û_l = [Y_l; i (w + l Omega) Y_l]). The coefficients are real, so the real forcing gives
+y(t) = Re sum_l Y_l e^{i (w + l Omega) t}.
+
+For the rotor, the 1x unbalance has w = omega = Omega_P / 2, half the parameter
+frequency: the harmonic set w + l Omega_P = (2 l + 1) omega holds the odd multiples of
+omega only (the shifted set; even orders are not excited by a 1x force). The real
+component of order 2m + 1 >= 1 collects l = m and the conjugate of l = -m - 1
+(frequency -(2m + 1) omega): A_{2m+1} = Y_m + conj(Y_{-m-1}), q(t) = Re(A e^{i (2m+1) omega t}).
+
+Inside an unstable band no steady state exists (any particular solution is swamped by the
+growing free response): the response is NaN there and ``unstable`` is True. Stability is
+decided by :func:`linear_models.hill.hill` against the stability map's threshold.
+
+Sensors between nodes are interpolated with the cubic Hermite shape functions of the
+Euler-Bernoulli elements of :mod:`linear_models.fem` (exact for the element's deflection).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import Sequence
+
+import numpy as np
+
+from physical_description import Description
+
+from .fem import PLANES, DofMap, structure_matrices
+from .floquet import floquet
+from .hill import hill, hill_matrices
+from .periodic import PeriodicSystem
+from .rotor import glider_system, speed_rad_s, unbalance_force
+from .stability_map import UNSTABLE_THRESHOLD_1_S
+
+__all__ = [
+    "ForcedResponseError",
+    "HarmonicResponse",
+    "harmonic_response",
+    "UnbalanceResponse",
+    "unbalance_response",
+    "sensor_matrix",
+    "DEFAULT_HARMONICS",
+]
+
+#: Harmonics L each side. Measured on the glider at 300-2500 rpm outside the band:
+#: the 1x amplitude changes by < 1e-10 relative between L = 3 and L = 8 (the 3x part is
+#: ~1e-3 of the 1x, the 5x ~1e-6), so L = 4 is converged far below the 1 % / 1 deg target.
+DEFAULT_HARMONICS = 4
+#: Orders (multiples of omega) reported by :func:`unbalance_response`.
+REPORTED_ORDERS = (1, 3)
+
+
+class ForcedResponseError(ValueError):
+    """Invalid input to the forced response (speeds, sensors, forcing vector)."""
+
+
+@dataclass(frozen=True)
+class HarmonicResponse:
+    """Steady response y(t) = Re sum_l Y_l e^{i (w + l Omega) t} to Re(F e^{i w t}).
+
+    Attributes
+    ----------
+    forcing_frequency_rad_s : w, rad/s.
+    parameter_frequency_rad_s : Omega, rad/s.
+    frequencies_rad_s : (2L+1,) w + l Omega, l = -L..L.
+    coefficients : (2L+1, n) complex Y_l (NaN if unstable).
+    max_real_exponent : largest Re rho of the free system (Hill), 1/s.
+    unstable : True when no steady state exists.
+    """
+
+    forcing_frequency_rad_s: float
+    parameter_frequency_rad_s: float
+    frequencies_rad_s: np.ndarray
+    coefficients: np.ndarray
+    max_real_exponent: float
+    unstable: bool
+
+    @property
+    def harmonics(self) -> int:
+        return (self.coefficients.shape[0] - 1) // 2
+
+    def component(self, l: int) -> np.ndarray:
+        """Y_l (zero outside the truncation)."""
+        L = self.harmonics
+        if abs(l) > L:
+            return np.zeros(self.coefficients.shape[1], dtype=complex)
+        return self.coefficients[l + L]
+
+    def at(self, t) -> np.ndarray:
+        """y(t), shape ``t.shape + (n,)``."""
+        t = np.asarray(t, dtype=float)
+        e = np.exp(1j * t[..., None] * self.frequencies_rad_s)
+        return np.real(e @ self.coefficients)
+
+    def to_dict(self) -> dict:
+        c = self.coefficients
+        return {
+            "forcing_frequency_rad_s": self.forcing_frequency_rad_s,
+            "parameter_frequency_rad_s": self.parameter_frequency_rad_s,
+            "frequencies_rad_s": self.frequencies_rad_s.tolist(),
+            "coefficients": None if self.unstable else np.stack([c.real, c.imag], axis=-1).tolist(),
+            "max_real_exponent": self.max_real_exponent,
+            "unstable": self.unstable,
+        }
+
+
+def _max_real_exponent(system: PeriodicSystem, method: str) -> float:
+    if method == "floquet":
+        return float(floquet(system).max_real_exponent)
+    if method == "hill":
+        return float(hill(system, harmonics=DEFAULT_HARMONICS).max_real_exponent)
+    raise ForcedResponseError(f"stability_method = {method!r}: expected 'floquet' or 'hill'")
+
+
+def harmonic_response(system: PeriodicSystem, forcing_frequency_rad_s: float, force, *,
+                      harmonics: int = DEFAULT_HARMONICS, stability_method: str = "floquet",
+                      max_real_exponent: float | None = None) -> HarmonicResponse:
+    """Steady periodic response of ``system`` to the real force Re(F e^{i w t}).
+
+    Parameters
+    ----------
+    system : the periodic system (parameter frequency Omega).
+    forcing_frequency_rad_s : w, rad/s (any real value; w = Omega/2 for the rotor's 1x).
+    force : (n,) complex amplitude F.
+    harmonics : L, harmonics each side in the balance.
+    stability_method : ``"floquet"`` (default) or ``"hill"`` for the stability check. Floquet
+        because Hill's selection warns of large edge weights on anisotropic tubes even at
+        L = 4 (measured at 300-2500 rpm, stiffness_factor_z = 1.3) while Floquet costs ~20 ms
+        per speed (under contention), less than Hill at L = 8.
+    max_real_exponent : the free system's max Re rho if already known (skips the check).
+
+    Returns
+    -------
+    HarmonicResponse : NaN coefficients and ``unstable=True`` when max Re rho exceeds
+        the stability map's threshold.
+    """
+    w = float(forcing_frequency_rad_s)
+    if not np.isfinite(w):
+        raise ForcedResponseError(f"forcing_frequency_rad_s = {forcing_frequency_rad_s!r}: must be finite")
+    f = np.asarray(force, dtype=complex)
+    n = system.n_dof
+    if f.shape != (n,):
+        raise ForcedResponseError(f"force: shape {f.shape} does not match n_dof = {n}")
+    mre = _max_real_exponent(system, stability_method) if max_real_exponent is None else float(max_real_exponent)
+    L = int(harmonics)
+    om = system.parameter_frequency
+    freqs = w + om * np.arange(-L, L + 1)
+    unstable = bool(mre > UNSTABLE_THRESHOLD_1_S)
+    if unstable:
+        coeffs = np.full((2 * L + 1, n), np.nan + 0j)
+    else:
+        hm = hill_matrices(system, L)
+        rhs = np.zeros(hm.a1_hat.shape[0], dtype=complex)
+        rhs[L * 2 * n: L * 2 * n + n] = f  # block l = 0, first (force) half
+        u = np.linalg.solve(1j * w * hm.a1_hat + hm.a0_hat, rhs)
+        coeffs = u.reshape(2 * L + 1, 2 * n)[:, :n]
+    return HarmonicResponse(w, om, freqs, coeffs, mre, unstable)
+
+
+def order_amplitude(resp: HarmonicResponse, order: int) -> np.ndarray:
+    """Complex amplitude A (per DOF) of the real component Re(A e^{i order w t}), order odd >= 1.
+
+    Valid for the shifted set w = Omega/2: A_{2m+1} = Y_m + conj(Y_{-m-1}).
+    """
+    if order < 1 or order % 2 == 0:
+        raise ForcedResponseError(f"order = {order!r}: must be odd >= 1 (w = Omega/2 excites odd orders only)")
+    m = (order - 1) // 2
+    return resp.component(m) + np.conj(resp.component(-m - 1))
+
+
+def hermite_shape(xi: float, length_m: float) -> np.ndarray:
+    """Cubic Hermite shape functions (N1..N4) on (w1, w1', w2, w2') at xi = s / l in [0, 1].
+
+    The interpolation of the Euler-Bernoulli element of :func:`linear_models.fem.beam_element_matrices`.
+    """
+    l = float(length_m)
+    return np.array([1 - 3 * xi**2 + 2 * xi**3, l * (xi - 2 * xi**2 + xi**3),
+                     3 * xi**2 - 2 * xi**3, l * (-xi**2 + xi**3)])
+
+
+def sensor_matrix(dofs: DofMap, positions_m: Sequence[float]) -> np.ndarray:
+    """(n_sensors, 2, n_dof) map from the free DOF vector to (v, w) at each position.
+
+    Positions outside the meshed tube raise :class:`ForcedResponseError`; a sleeve
+    displacement (fixed) contributes zero.
+    """
+    xs = np.asarray(dofs.node_x_m)
+    out = np.zeros((len(positions_m), 2, dofs.n_dof))
+    for s, x in enumerate(positions_m):
+        if not xs[0] <= x <= xs[-1]:
+            raise ForcedResponseError(f"sensor position {x!r} m: outside the tube [{xs[0]}, {xs[-1]}] m")
+        e = int(min(np.searchsorted(xs, x, side="right") - 1, xs.size - 2))
+        le = xs[e + 1] - xs[e]
+        nvec = hermite_shape((x - xs[e]) / le, le)
+        for p in range(2):
+            for a, (node, kind) in enumerate(((e, 0), (e, 1), (e + 1, 0), (e + 1, 1))):
+                i = dofs.index(p, node, kind)
+                if i >= 0:
+                    out[s, p, i] += nvec[a]
+    return out
+
+
+@dataclass(frozen=True)
+class UnbalanceResponse:
+    """1x unbalance response of the glider at the sensor stations versus speed.
+
+    The displacement in direction d (0 horizontal v, 1 vertical w) at sensor s is
+    q(t) = A cos(omega t + phase) + (3x, ...) with t = 0 where the rotor angle is psi0
+    and the unbalance points at psi0 + unbalance angle from +y.
+
+    Attributes
+    ----------
+    speeds_rpm : (m,) speeds.
+    sensors : ``({"name", "x_m"}, ...)``, the order of the first array axis.
+    directions : ``("horizontal", "vertical")``, the order of the second axis.
+    unbalance_kg_m : U, kg m.
+    amplitude_m : (s, 2, m) 1x amplitudes |A|, m; NaN at unstable speeds.
+    phase_deg : (s, 2, m) arg A, deg, in (-180, 180]; NaN at unstable speeds.
+    complex_amplitude_m : (s, 2, m) A (complex), NaN at unstable speeds.
+    order3_amplitude_m : (s, 2, m) 3x amplitudes (from the parametric coupling), m.
+    unstable : (m,) no steady state there.
+    max_real_exponent : (m,) Hill max Re rho, 1/s.
+    harmonics : L used.
+    """
+
+    speeds_rpm: np.ndarray
+    sensors: tuple
+    directions: tuple
+    unbalance_kg_m: float
+    amplitude_m: np.ndarray
+    phase_deg: np.ndarray
+    complex_amplitude_m: np.ndarray
+    order3_amplitude_m: np.ndarray
+    unstable: np.ndarray
+    max_real_exponent: np.ndarray
+    harmonics: int = field(default=DEFAULT_HARMONICS)
+
+    def to_dict(self) -> dict:
+        def nul(a):
+            return [[[None if not np.isfinite(v) else float(v) for v in row] for row in blk] for blk in a]
+
+        return {
+            "speeds_rpm": self.speeds_rpm.tolist(),
+            "sensors": list(self.sensors),
+            "directions": list(self.directions),
+            "unbalance_kg_m": self.unbalance_kg_m,
+            "amplitude_m": nul(self.amplitude_m),
+            "phase_deg": nul(self.phase_deg),
+            "order3_amplitude_m": nul(self.order3_amplitude_m),
+            "unstable": [bool(u) for u in self.unstable],
+            "max_real_exponent": self.max_real_exponent.tolist(),
+            "harmonics": self.harmonics,
+        }
+
+
+def unbalance_response(desc: Description, speeds_rpm: Sequence[float], *, unbalance_kg_m: float | None = None,
+                       sensors: Sequence[dict] | None = None, rotor_angle_rad: float = 0.0,
+                       unbalance_angle_rad: float = 0.0,
+                       harmonics: int = DEFAULT_HARMONICS) -> UnbalanceResponse:
+    """Steady 1x (and 3x) unbalance response at the sensor stations versus speed.
+
+    Parameters
+    ----------
+    desc : physical description.
+    speeds_rpm : speeds, rpm (each >= :data:`linear_models.rotor.MIN_SPEED_RPM`).
+    unbalance_kg_m : U = m e, kg m; default ``desc.rig.unbalance_kg_m``.
+    sensors : ``[{"name", "x_m"}, ...]``; default ``desc.rig.sensors``.
+    rotor_angle_rad : blade angle psi0 at t = 0 (dM(t) phase), rad.
+    unbalance_angle_rad : angle of the unbalance from the blade axis, rad.
+    harmonics : L of the balance.
+    """
+    sp = np.atleast_1d(np.asarray(speeds_rpm, dtype=float))
+    if sp.ndim != 1 or sp.size == 0 or not np.all(np.isfinite(sp)):
+        raise ForcedResponseError(f"speeds_rpm = {speeds_rpm!r}: expected a non-empty list of finite speeds")
+    u = desc.rig.unbalance_kg_m if unbalance_kg_m is None else float(unbalance_kg_m)
+    if not np.isfinite(u) or u < 0:
+        raise ForcedResponseError(f"unbalance_kg_m = {unbalance_kg_m!r}: must be >= 0 (kg m)")
+    sens = tuple(desc.rig.sensors if sensors is None else ({"name": str(s["name"]), "x_m": float(s["x_m"])}
+                                                           for s in sensors))
+    st = structure_matrices(desc)
+    smat = sensor_matrix(st.dofs, [s["x_m"] for s in sens])
+    ns = len(sens)
+    amp = {o: np.full((ns, 2, sp.size), np.nan + 0j) for o in REPORTED_ORDERS}
+    unst = np.zeros(sp.size, dtype=bool)
+    mre = np.zeros(sp.size)
+    for k, rpm in enumerate(sp):
+        system = glider_system(desc, rpm, rotor_angle_rad=rotor_angle_rad, structure=st)
+        om = speed_rad_s(rpm)
+        f = unbalance_force(st.mass.shape[0], st.dofs.tip_displacements, u, om, rotor_angle_rad + unbalance_angle_rad)
+        r = harmonic_response(system, om, f, harmonics=harmonics)
+        unst[k], mre[k] = r.unstable, r.max_real_exponent
+        if not r.unstable:
+            for o in REPORTED_ORDERS:
+                amp[o][:, :, k] = smat @ order_amplitude(r, o)
+    a1 = amp[1]
+    return UnbalanceResponse(
+        speeds_rpm=sp, sensors=sens, directions=PLANES, unbalance_kg_m=u,
+        amplitude_m=np.abs(a1), phase_deg=np.degrees(np.angle(a1)), complex_amplitude_m=a1,
+        order3_amplitude_m=np.abs(amp[3]), unstable=unst, max_real_exponent=mre, harmonics=int(harmonics),
+    )
