@@ -15,7 +15,12 @@ Parameters
     The target is the ``mode``-th vertical-plane frequency. The reported value is c.
 
 Frequencies are those of the undamped structure at rest (rotor locked, dJ = 0), i.e. of
-:func:`linear_models.fem.modes_at_rest`, the quantity measured in the paper's FRF tests.
+:func:`linear_models.fem.modes_at_rest`.
+
+Tap tests (:func:`calibrate_from_taptest`) measure the structure at rest with the rotor
+standing at a blade angle psi0: its tilt inertia is then J_m + dM(psi0), not J_m, and the first
+mode splits per plane. That calibration models the test configuration
+(:func:`modes_at_blade_angle`) and fits one stiffness factor per plane.
 """
 
 from __future__ import annotations
@@ -28,9 +33,11 @@ from scipy import optimize
 
 from physical_description import Description, DescriptionError
 
+from .fem import structure_matrices
 from .reduction import plane_modes
 
-__all__ = ["CalibrationError", "CalibrationResult", "calibrate", "PARAMETERS", "FREQUENCY_RTOL"]
+__all__ = ["CalibrationError", "CalibrationResult", "calibrate", "PARAMETERS", "FREQUENCY_RTOL",
+           "RestMode", "modes_at_blade_angle", "TapTestCalibration", "calibrate_from_taptest"]
 
 PARAMETERS = ("wall_thickness_m", "stiffness_factor_z", "stiffness_factor_y")
 # brentq stops when the parameter is known to this relative precision; the frequency is
@@ -196,3 +203,197 @@ def calibrate(desc: Description, parameter: str, target_frequency_hz: float, mod
             "(frequency discontinuous in the bracket?)"
         )
     return CalibrationResult(parameter, float(x), d, float(target_frequency_hz), f, int(mode), int(iters), calls)
+
+
+# ---------------------------------------------------------------------------------
+# tap test: the structure at rest with the rotor at a blade angle
+# ---------------------------------------------------------------------------------
+#: Planes of the identified / model modes, in the order of the DOF blocks.
+TAPTEST_PLANES = ("horizontal", "vertical")
+#: root() on the log stiffness factors stops at this step size (relative factor precision).
+TAPTEST_XTOL = 1e-13
+
+
+@dataclass(frozen=True)
+class RestMode:
+    """A damped mode of the glider at rest with the rotor at a blade angle.
+
+    Attributes
+    ----------
+    plane : ``"horizontal"`` or ``"vertical"``, the plane holding most of the mode's kinetic
+        energy (mass-weighted diagonal plane blocks).
+    frequency_hz : undamped natural frequency |lambda| / 2 pi, Hz (what LSCF reports).
+    damping_ratio : -Re lambda / |lambda|.
+    horizontal_fraction : share of the horizontal plane in that energy (1 or 0 at blade angles
+        0 and 90 deg, where the planes decouple).
+    """
+
+    plane: str
+    frequency_hz: float
+    damping_ratio: float
+    horizontal_fraction: float
+
+    def to_dict(self) -> dict:
+        return {"plane": self.plane, "frequency_hz": self.frequency_hz, "damping_ratio": self.damping_ratio,
+                "horizontal_fraction": self.horizontal_fraction}
+
+
+def modes_at_blade_angle(desc: Description, blade_angle_rad: float = 0.0, modes_per_plane: int = 1) -> tuple[RestMode, ...]:
+    """The linear model's damped modes at rest (omega = 0) **with** dM(psi0), lowest first per plane.
+
+    At rest the rotor adds J_m + dM(psi0) to the tip slopes (:func:`linear_models.rotor.glider_at_rest`),
+    so at psi0 = 0 the horizontal first mode carries J_m + dJ and the vertical J_m - dJ: the
+    pair splits although the tube is isotropic. Returned ordered horizontal modes first, then
+    vertical, each ascending, ``modes_per_plane`` of each.
+    """
+    from .rotor import glider_at_rest
+
+    s = structure_matrices(desc)
+    m, b, k = glider_at_rest(desc, blade_angle_rad, structure=s)
+    n = m.shape[0]
+    a = np.zeros((2 * n, 2 * n))
+    a[:n, n:] = np.eye(n)
+    a[n:, :n] = -np.linalg.solve(m, k)
+    a[n:, n:] = -np.linalg.solve(m, b)
+    lam, vec = np.linalg.eig(a)
+    keep = lam.imag > 0
+    lam, y = lam[keep], vec[:n, keep]
+    n_h = sum(1 for i in range(2 * s.dofs.n_nodes) if s.dofs.free[i] >= 0)
+    h, v = slice(0, n_h), slice(n_h, n)
+    e_h = np.real(np.einsum("ij,ik,kj->j", y[h].conj(), m[h, h], y[h]))
+    e_v = np.real(np.einsum("ij,ik,kj->j", y[v].conj(), m[v, v], y[v]))
+    frac = e_h / (e_h + e_v)
+    # the 2k lowest modes, k per plane, assigned to maximise the plane fractions (at 45 deg
+    # the first pair is 50/50: the lower one is then called horizontal, by the rank tie-break)
+    k_ = int(modes_per_plane)
+    cand = np.argsort(np.abs(lam))[: 2 * k_]
+    rank = np.arange(cand.size)[:, None] * 1e-9
+    cost = np.hstack([np.repeat(-frac[cand][:, None], k_, 1) + rank, np.repeat(frac[cand][:, None] - 1, k_, 1)])
+    rows, cols = optimize.linear_sum_assignment(cost)
+    out = []
+    for p, name in enumerate(TAPTEST_PLANES):
+        sel = sorted((cand[r] for r, c in zip(rows, cols) if (c >= k_) == bool(p)), key=lambda i: abs(lam[i]))
+        out += [RestMode(name, float(abs(lam[i]) / (2 * np.pi)), float(-lam[i].real / abs(lam[i])), float(frac[i]))
+                for i in sel]
+    return tuple(out)
+
+
+@dataclass(frozen=True)
+class TapTestCalibration:
+    """Outcome of :func:`calibrate_from_taptest`.
+
+    Attributes
+    ----------
+    description : the calibrated description.
+    stiffness_factor_z : EI_z / EI_y of the calibrated description (absolute, the TOML key).
+    stiffness_factor_y : factor on EI_y relative to the start description (see :data:`PARAMETERS`).
+    horizontal_factor : factor on EI_z relative to the start description.
+    blade_angle_deg : blade angle of the test configuration, deg.
+    target_modes, model_modes_before, model_modes_after : first mode per calibrated plane.
+    """
+
+    description: Description
+    stiffness_factor_z: float
+    stiffness_factor_y: float
+    horizontal_factor: float
+    blade_angle_deg: float
+    target_modes: tuple
+    model_modes_before: tuple[RestMode, ...]
+    model_modes_after: tuple[RestMode, ...]
+
+    def to_dict(self) -> dict:
+        return {
+            "description": self.description.to_dict(),
+            "stiffness_factor_z": self.stiffness_factor_z,
+            "stiffness_factor_y": self.stiffness_factor_y,
+            "horizontal_factor": self.horizontal_factor,
+            "blade_angle_deg": self.blade_angle_deg,
+            "target_modes": [dict(t) for t in self.target_modes],
+            "model_modes_before": [m.to_dict() for m in self.model_modes_before],
+            "model_modes_after": [m.to_dict() for m in self.model_modes_after],
+        }
+
+
+def _taptest_targets(modes) -> dict[str, float]:
+    """Lowest identified frequency per plane from ``[{"plane", "frequency_hz", ...}]``."""
+    targets: dict[str, float] = {}
+    for i, md in enumerate(modes):
+        try:
+            plane, f = md["plane"], md["frequency_hz"]
+        except (KeyError, TypeError) as exc:
+            raise CalibrationError(f"modes[{i}] = {md!r}: needs keys 'plane' and 'frequency_hz'") from exc
+        if plane not in TAPTEST_PLANES:
+            raise CalibrationError(f"modes[{i}].plane = {plane!r}: must be one of {', '.join(TAPTEST_PLANES)}")
+        if isinstance(f, bool) or not isinstance(f, (int, float)) or not math.isfinite(f) or f <= 0:
+            raise CalibrationError(f"modes[{i}].frequency_hz = {f!r}: must be a finite number > 0")
+        targets[plane] = min(float(f), targets.get(plane, math.inf))
+    if not targets:
+        raise CalibrationError("modes = []: no identified mode to calibrate to")
+    return targets
+
+
+def calibrate_from_taptest(desc: Description, modes, blade_angle_deg: float = 0.0) -> TapTestCalibration:
+    """Calibrate the bending stiffness per plane to tap-test frequencies, modelling the test configuration.
+
+    The model is the glider at rest with the rotor at the test's blade angle
+    (:func:`modes_at_blade_angle`, dM(psi0) included), so the split of the first mode that the
+    rotor's tilt inertia J_m -+ dJ causes is reproduced by the model and not read as support
+    anisotropy. Unknowns: a factor on EI_z (horizontal) and one on EI_y (vertical, realised as
+    for ``stiffness_factor_y``: E -> c E, stiffness_factor_z -> a stiffness_factor_z / c); one
+    per plane present in ``modes`` (a missing plane keeps its factor 1). The equations
+    f_model,p(a, c) = f_target,p for the lowest mode of each plane are solved by
+    :func:`scipy.optimize.root` in the log factors (exact decoupling at 0 and 90 deg, weak
+    coupling through dM(psi0) otherwise).
+
+    Parameters
+    ----------
+    desc : the start description.
+    modes : identified modes ``[{"plane", "frequency_hz", "damping_ratio"}, ...]``; per plane the
+        lowest frequency is the first-mode target (damping ratios are not calibrated).
+    blade_angle_deg : blade angle of the test, deg (0 = blades along horizontal y).
+
+    Raises
+    ------
+    CalibrationError
+        Bad modes, or the target not reached (the message names plane and frequencies).
+    """
+    if isinstance(blade_angle_deg, bool) or not isinstance(blade_angle_deg, (int, float)) \
+            or not math.isfinite(blade_angle_deg):
+        raise CalibrationError(f"blade_angle_deg = {blade_angle_deg!r}: must be a finite number")
+    targets = _taptest_targets(modes)
+    psi0 = math.radians(blade_angle_deg)
+    planes = [p for p in TAPTEST_PLANES if p in targets]
+    e, sz = desc.tube.youngs_modulus_pa, desc.tube.stiffness_factor_z
+
+    def make(logs: np.ndarray) -> Description:
+        fac = dict(zip(planes, np.exp(logs)))
+        a, c = fac.get("horizontal", 1.0), fac.get("vertical", 1.0)
+        try:
+            return desc.with_tube(youngs_modulus_pa=e * c, stiffness_factor_z=sz * a / c)
+        except DescriptionError as exc:
+            raise CalibrationError(f"tap-test calibration left the valid range: {exc}") from exc
+
+    def first(d: Description) -> dict[str, RestMode]:
+        return {m.plane: m for m in modes_at_blade_angle(d, psi0)}
+
+    def resid(logs: np.ndarray) -> np.ndarray:
+        got = first(make(logs))
+        return np.array([got[p].frequency_hz / targets[p] - 1.0 for p in planes])
+
+    sol = optimize.root(resid, np.zeros(len(planes)), method="hybr", options={"xtol": TAPTEST_XTOL})
+    d = make(sol.x)
+    after = first(d)
+    for p in planes:
+        if abs(after[p].frequency_hz - targets[p]) > FREQUENCY_RTOL * targets[p]:
+            raise CalibrationError(
+                f"tap-test calibration: {p} first mode {after[p].frequency_hz:.9g} Hz, target {targets[p]:.9g} Hz "
+                f"not reached ({sol.message})")
+    fac = dict(zip(planes, np.exp(sol.x)))
+    before = first(desc)
+    return TapTestCalibration(
+        description=d, stiffness_factor_z=float(d.tube.stiffness_factor_z),
+        stiffness_factor_y=float(fac.get("vertical", 1.0)), horizontal_factor=float(fac.get("horizontal", 1.0)),
+        blade_angle_deg=float(blade_angle_deg),
+        target_modes=tuple({"plane": p, "frequency_hz": targets[p]} for p in planes),
+        model_modes_before=tuple(before[p] for p in planes), model_modes_after=tuple(after[p] for p in planes),
+    )

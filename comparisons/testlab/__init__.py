@@ -1,0 +1,27 @@
+"""Test-lab signal processing shared by simulated and measured experiments (paper Sec. 2.2-2.3).
+
+Pure functions on arrays (no plotting; :mod:`comparisons.plotting` draws the payloads):
+
+* :mod:`.frf` -- H1 FRF estimate with coherence from averaged hammer hits, and the
+  half-sine hammer pulse;
+* :mod:`.ema` -- modal parameters with sdypy-EMA (LSCF poles, automatic stabilisation-based
+  pole selection per frequency band, LSFD constants);
+* :mod:`.uff` -- universal file format dataset 58 (FRFs and time series) write / read via pyuff;
+* :mod:`.orders` -- run-up order analysis: waterfall (ShortTimeFFT), window-averaged speed
+  from the tachometer angle, order cuts, 1x peak.
+
+Every payload carries ``sensors`` (``[{"name", "x_m"}]``) and ``directions``
+(``["horizontal", "vertical"]``) where it has per-sensor arrays.
+"""
+
+from .ema import EmaError, IdentifiedMode, identify_modes
+from .frf import FrfError, FrfEstimate, h1_estimate, half_sine_pulse
+from .orders import OrderAnalysis, OrderError, order_analysis
+from .uff import UffError, read_uff58, write_uff58
+
+__all__ = [
+    "EmaError", "IdentifiedMode", "identify_modes",
+    "FrfError", "FrfEstimate", "h1_estimate", "half_sine_pulse",
+    "OrderAnalysis", "OrderError", "order_analysis",
+    "UffError", "read_uff58", "write_uff58",
+]

@@ -1,0 +1,108 @@
+"""Universal file format dataset 58 (function at nodal DOF) via pyuff: FRFs and time series.
+
+A record is a plain dict (the JSON-able form used by the experiments)::
+
+    {"kind": "frf" | "time", "name": str, "response_node": int, "response_dir": int,
+     "reference_node": int, "reference_dir": int, "x": (m,) abscissa (Hz or s, equally spaced),
+     "data": (m,) complex (frf) or real (time) ordinate}
+
+Direction codes follow UFF: 1..3 = +X, +Y, +Z (here 2 = horizontal y, 3 = vertical z).
+UFF function types: 1 = time response, 4 = frequency response function. The abscissa is
+stored as (min, increment), so it must be equally spaced; ordinates are written in double
+precision (``force_double``), so a write/read round trip is exact.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Iterable
+
+import numpy as np
+
+__all__ = ["UffError", "write_uff58", "read_uff58", "DIRECTION_CODES"]
+
+#: UFF direction code of each of our directions.
+DIRECTION_CODES = {"horizontal": 2, "vertical": 3}
+_FUNC = {"time": 1, "frf": 4}
+_KIND = {v: k for k, v in _FUNC.items()}
+# Abscissa spacing must be uniform to this relative precision (UFF stores min and increment).
+_SPACING_RTOL = 1e-9
+
+
+class UffError(ValueError):
+    """A UFF file cannot be written or read as dataset 58 records; the message names the file."""
+
+
+def _prepare(rec: dict, i: int):
+    import pyuff
+
+    kind = rec.get("kind")
+    if kind not in _FUNC:
+        raise UffError(f"records[{i}].kind = {kind!r}: expected 'frf' or 'time'")
+    x = np.asarray(rec["x"], dtype=float)
+    dx = np.diff(x)
+    if x.ndim != 1 or x.size < 2 or np.any(np.abs(dx - dx[0]) > _SPACING_RTOL * abs(dx[0])):
+        raise UffError(f"records[{i}].x: must be equally spaced (UFF stores abscissa min and increment)")
+    data = np.asarray(rec["data"], dtype=complex if kind == "frf" else float)
+    if data.shape != x.shape:
+        raise UffError(f"records[{i}].data: shape {data.shape} does not match x {x.shape}")
+    return pyuff.prepare_58(
+        func_type=_FUNC[kind], id1=str(rec.get("name", f"record {i}"))[:80],
+        rsp_node=int(rec.get("response_node", 1)), rsp_dir=int(rec.get("response_dir", 2)),
+        ref_node=int(rec.get("reference_node", 0)), ref_dir=int(rec.get("reference_dir", 0)),
+        data=data, x=x, abscissa_spacing=1, abscissa_min=float(x[0]), abscissa_inc=float(dx[0]),
+        abscissa_spec_data_type=17 if kind == "time" else 18, ordinate_spec_data_type=8 if kind == "time" else 12,
+    )
+
+
+def write_uff58(path: str | Path, records: Iterable[dict]) -> Path:
+    """Write records as dataset 58 (overwrites ``path``); returns the path."""
+    import pyuff
+
+    p = Path(path)
+    sets = [_prepare(r, i) for i, r in enumerate(records)]
+    if not sets:
+        raise UffError(f"{p}: no records to write")
+    if p.exists():
+        p.unlink()
+    pyuff.UFF(str(p)).write_sets(sets, mode="add", force_double=True)
+    return p
+
+
+def read_uff58(path: str | Path) -> list[dict]:
+    """Read every dataset 58 record of ``path``.
+
+    Raises
+    ------
+    UffError
+        If the file is missing, unreadable, or holds no dataset 58 (or other datasets).
+    """
+    import pyuff
+
+    p = Path(path)
+    if not p.is_file():
+        raise UffError(f"UFF file {str(p)!r}: not found")
+    try:
+        uff = pyuff.UFF(str(p))
+        types = [int(t) for t in uff.get_set_types()]
+    except Exception as exc:  # pyuff raises bare Exception / parse errors on malformed files
+        raise UffError(f"UFF file {str(p)!r}: cannot be parsed as universal file ({exc})") from exc
+    if not types or any(t != 58 for t in types):
+        raise UffError(f"UFF file {str(p)!r}: expected dataset 58 only, found datasets {sorted(set(types)) or 'none'}")
+    sets = uff.read_sets()
+    sets = [sets] if isinstance(sets, dict) else sets
+    out = []
+    for s in sets:
+        ft = int(s["func_type"])
+        if ft not in _KIND:
+            raise UffError(f"UFF file {str(p)!r}: dataset 58 function type {ft} (only 1 time, 4 FRF supported)")
+        kind = _KIND[ft]
+        data = np.asarray(s["data"])
+        out.append({
+            "kind": kind, "name": str(s.get("id1", "")).strip(),
+            "response_node": int(s["rsp_node"]), "response_dir": int(s["rsp_dir"]),
+            "reference_node": int(s["ref_node"]), "reference_dir": int(s["ref_dir"]),
+            "x": np.asarray(s["x"], dtype=float),
+            "data": data.astype(complex) if kind == "frf" else data.real.astype(float),
+        })
+    return out
