@@ -3,13 +3,15 @@
 A record is a plain dict (the JSON-able form used by the experiments)::
 
     {"kind": "frf" | "time", "name": str, "response_node": int, "response_dir": int,
-     "reference_node": int, "reference_dir": int, "x": (m,) abscissa (Hz or s, equally spaced),
+     "reference_node": int, "reference_dir": int, "x": (m,) abscissa (Hz or s, increasing),
      "data": (m,) complex (frf) or real (time) ordinate}
 
 Direction codes follow UFF: 1..3 = +X, +Y, +Z (here 2 = horizontal y, 3 = vertical z).
-UFF function types: 1 = time response, 4 = frequency response function. The abscissa is
-stored as (min, increment), so it must be equally spaced; ordinates are written in double
-precision (``force_double``), so a write/read round trip is exact.
+UFF function types: 1 = time response, 4 = frequency response function. Records are written
+as binary dataset 58 (58b) in double precision with the abscissa stored value by value
+("uneven" spacing): the ASCII header holds the increment with 6 digits only (1/2048 s would
+come back 2.5e-7 s off after 1000 samples), so this is what makes a write/read round trip
+bit-exact. Readers of measured files get both forms (even and uneven, ASCII and binary).
 """
 
 from __future__ import annotations
@@ -25,8 +27,6 @@ __all__ = ["UffError", "write_uff58", "read_uff58", "DIRECTION_CODES"]
 DIRECTION_CODES = {"horizontal": 2, "vertical": 3}
 _FUNC = {"time": 1, "frf": 4}
 _KIND = {v: k for k, v in _FUNC.items()}
-# Abscissa spacing must be uniform to this relative precision (UFF stores min and increment).
-_SPACING_RTOL = 1e-9
 
 
 class UffError(ValueError):
@@ -41,8 +41,8 @@ def _prepare(rec: dict, i: int):
         raise UffError(f"records[{i}].kind = {kind!r}: expected 'frf' or 'time'")
     x = np.asarray(rec["x"], dtype=float)
     dx = np.diff(x)
-    if x.ndim != 1 or x.size < 2 or np.any(np.abs(dx - dx[0]) > _SPACING_RTOL * abs(dx[0])):
-        raise UffError(f"records[{i}].x: must be equally spaced (UFF stores abscissa min and increment)")
+    if x.ndim != 1 or x.size < 2 or np.any(dx <= 0):
+        raise UffError(f"records[{i}].x: must be a strictly increasing 1-d abscissa (Hz or s)")
     data = np.asarray(rec["data"], dtype=complex if kind == "frf" else float)
     if data.shape != x.shape:
         raise UffError(f"records[{i}].data: shape {data.shape} does not match x {x.shape}")
@@ -50,8 +50,18 @@ def _prepare(rec: dict, i: int):
         func_type=_FUNC[kind], id1=str(rec.get("name", f"record {i}"))[:80],
         rsp_node=int(rec.get("response_node", 1)), rsp_dir=int(rec.get("response_dir", 2)),
         ref_node=int(rec.get("reference_node", 0)), ref_dir=int(rec.get("reference_dir", 0)),
-        data=data, x=x, abscissa_spacing=1, abscissa_min=float(x[0]), abscissa_inc=float(dx[0]),
-        abscissa_spec_data_type=17 if kind == "time" else 18, ordinate_spec_data_type=8 if kind == "time" else 12,
+        binary=1, data=data, x=x, abscissa_spacing=0, abscissa_min=float(x[0]), abscissa_inc=float(dx[0]),
+        ord_data_type=6 if kind == "frf" else 4, num_pts=int(x.size), load_case_id=0, ver_num=0,
+        # UFF specific data types: 17 time, 18 frequency, 8 displacement, 13 excitation force, 0 unknown
+        abscissa_spec_data_type=17 if kind == "time" else 18, abscissa_len_unit_exp=0, abscissa_force_unit_exp=0,
+        abscissa_temp_unit_exp=0, abscissa_axis_units_lab="s" if kind == "time" else "Hz",
+        ordinate_spec_data_type=8, ordinate_len_unit_exp=1, ordinate_force_unit_exp=0, ordinate_temp_unit_exp=0,
+        ordinate_axis_units_lab=str(rec.get("unit", "m")),
+        orddenom_spec_data_type=13 if kind == "frf" else 0, orddenom_len_unit_exp=0,
+        orddenom_force_unit_exp=1 if kind == "frf" else 0, orddenom_temp_unit_exp=0,
+        orddenom_axis_units_lab="N" if kind == "frf" else "",
+        z_axis_spec_data_type=0, z_axis_len_unit_exp=0, z_axis_force_unit_exp=0, z_axis_temp_unit_exp=0,
+        z_axis_axis_units_lab="", z_axis_value=0.0,
     )
 
 

@@ -1,0 +1,57 @@
+"""UFF dataset 58 write -> read round trip (exact) and typed errors for other files."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from comparisons.testlab import UffError, read_uff58, write_uff58
+
+
+def _records():
+    f = np.arange(0.0, 256.0, 0.125)
+    h = 1e-3 / (1 - (f / 19.75) ** 2 + 0.04j * f / 19.75)
+    t = np.arange(4096) / 2048.0  # 1/2048 s has 8 significant digits: an ASCII header would round it
+    x = 1e-5 * np.sin(2 * np.pi * 19.75 * t) * np.exp(-t)
+    return [
+        {"kind": "frf", "name": "rotor_end/horizontal / tip/horizontal", "response_node": 1, "response_dir": 2,
+         "reference_node": 1, "reference_dir": 2, "x": f, "data": h},
+        {"kind": "time", "name": "overhang/vertical", "response_node": 2, "response_dir": 3,
+         "reference_node": 0, "reference_dir": 0, "x": t, "data": x},
+    ]
+
+
+def test_round_trip_is_exact(tmp_path):
+    recs = _records()
+    back = read_uff58(write_uff58(tmp_path / "frf.uff", recs))
+    assert len(back) == len(recs)
+    for a, b in zip(recs, back):
+        for key in ("kind", "name", "response_node", "response_dir", "reference_node", "reference_dir"):
+            assert a[key] == b[key], key
+        assert np.array_equal(a["x"], b["x"]) and np.array_equal(a["data"], b["data"]), a["name"]
+        assert b["data"].dtype == (np.complex128 if a["kind"] == "frf" else np.float64)
+
+
+def test_other_dataset_or_missing_file_is_a_typed_error_naming_the_file(tmp_path):
+    import pyuff
+
+    p = tmp_path / "geometry.uff"
+    pyuff.UFF(str(p)).write_sets(pyuff.prepare_15(node_nums=[1, 2], def_cs=[0, 0], disp_cs=[0, 0], color=[1, 1],
+                                                  x=[0.0, 1.0], y=[0.0, 0.0], z=[0.0, 0.0]), mode="add")
+    with pytest.raises(UffError, match="geometry.uff.*dataset 58.*15"):
+        read_uff58(p)
+    text = tmp_path / "notes.uff"
+    text.write_text("not a universal file\n")
+    with pytest.raises(UffError, match="notes.uff"):
+        read_uff58(text)
+    with pytest.raises(UffError, match="missing.uff.*not found"):
+        read_uff58(tmp_path / "missing.uff")
+
+
+def test_bad_record_is_rejected(tmp_path):
+    r = _records()[0] | {"kind": "psd"}
+    with pytest.raises(UffError, match="records\\[0\\].kind"):
+        write_uff58(tmp_path / "x.uff", [r])
+    r = _records()[1] | {"x": _records()[1]["x"][::-1]}
+    with pytest.raises(UffError, match="records\\[0\\].x"):
+        write_uff58(tmp_path / "x.uff", [r])
