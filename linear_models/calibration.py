@@ -33,8 +33,9 @@ from scipy import optimize
 
 from physical_description import Description, DescriptionError
 
-from .fem import structure_matrices
+from .fem import PLANES, structure_matrices
 from .reduction import plane_modes
+from .rotor import glider_at_rest
 
 __all__ = ["CalibrationError", "CalibrationResult", "calibrate", "PARAMETERS", "FREQUENCY_RTOL",
            "RestMode", "modes_at_blade_angle", "TapTestCalibration", "calibrate_from_taptest"]
@@ -209,7 +210,7 @@ def calibrate(desc: Description, parameter: str, target_frequency_hz: float, mod
 # tap test: the structure at rest with the rotor at a blade angle
 # ---------------------------------------------------------------------------------
 #: Planes of the identified / model modes, in the order of the DOF blocks.
-TAPTEST_PLANES = ("horizontal", "vertical")
+TAPTEST_PLANES = PLANES
 #: root() on the log stiffness factors stops at this step size (relative factor precision).
 TAPTEST_XTOL = 1e-13
 
@@ -246,8 +247,6 @@ def modes_at_blade_angle(desc: Description, blade_angle_rad: float = 0.0, modes_
     pair splits although the tube is isotropic. Returned ordered horizontal modes first, then
     vertical, each ascending, ``modes_per_plane`` of each.
     """
-    from .rotor import glider_at_rest
-
     s = structure_matrices(desc)
     m, b, k = glider_at_rest(desc, blade_angle_rad, structure=s)
     n = m.shape[0]

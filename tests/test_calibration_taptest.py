@@ -12,7 +12,7 @@ import math
 import numpy as np
 import pytest
 
-from comparisons.testlab import identify_modes
+from comparisons.testlab import bands_around, identify_modes
 from linear_models.calibration import CalibrationError, calibrate_from_taptest, modes_at_blade_angle
 from linear_models.fem import structure_matrices
 from linear_models.reduction import plane_modes
@@ -33,7 +33,8 @@ NAIVE_MIN_ERROR = 0.01
 NOISE_RATIO = 0.01
 ANISOTROPY = 1.3
 FREQ_LINES_HZ = np.arange(0.0, 256.0, 0.125)
-BANDS_HZ = {"horizontal": (16.0, 24.0), "vertical": (16.0, 24.0)}
+BAND_CENTRE_HZ = 20.0
+BAND_HALF_WIDTH = 0.2  # 16-24 Hz holds the first modes of both planes of every tube tested here (19.4-22.4 Hz)
 
 
 def _synthetic_taptest(desc, blade_angle_deg: float, seed: int = 7) -> list[dict]:
@@ -49,7 +50,7 @@ def _synthetic_taptest(desc, blade_angle_deg: float, seed: int = 7) -> list[dict
         h = np.array([np.linalg.solve(k - wi**2 * m + 1j * wi * b, e)[dof] for wi in w])
         h = h + NOISE_RATIO * np.sqrt(np.mean(np.abs(h) ** 2)) * (rng.standard_normal(h.size)
                                                                    + 1j * rng.standard_normal(h.size)) / np.sqrt(2)
-        (mode,) = identify_modes(FREQ_LINES_HZ, h[None, :], [BANDS_HZ[plane]], planes=[plane])
+        (mode,) = identify_modes(FREQ_LINES_HZ, h[None, :], bands_around([BAND_CENTRE_HZ], BAND_HALF_WIDTH), planes=[plane])
         out.append(mode.to_dict())
     return out
 

@@ -55,3 +55,18 @@ def test_bad_record_is_rejected(tmp_path):
     r = _records()[1] | {"x": _records()[1]["x"][::-1]}
     with pytest.raises(UffError, match="records\\[0\\].x"):
         write_uff58(tmp_path / "x.uff", [r])
+
+
+def test_frf_records_group_back_by_reference(tmp_path):
+    f = np.arange(0.0, 64.0, 0.25)
+    h = np.array([1.0 / (1 - (f / 19.0) ** 2 + 0.04j), 0.5 / (1 - (f / 21.0) ** 2 + 0.03j)])
+    from comparisons.testlab.uff import frf_to_records, records_to_frf
+
+    recs = frf_to_records(f, h, outputs=[(1, "horizontal"), (2, "horizontal")], reference=(1, "horizontal"))
+    recs += frf_to_records(f, h[::-1], outputs=[(1, "vertical"), (2, "vertical")], reference=(1, "vertical"))
+    groups = records_to_frf(read_uff58(write_uff58(tmp_path / "frf.uff", recs)), "frf.uff")
+    assert sorted(groups) == [(1, 2), (1, 3)]
+    assert np.array_equal(groups[(1, 2)]["frf"], h) and np.array_equal(groups[(1, 3)]["frf"], h[::-1])
+    assert groups[(1, 3)]["responses"] == [(1, 3), (2, 3)]
+    with pytest.raises(UffError, match="t.uff: no FRF records"):
+        records_to_frf([{"kind": "time"}], "t.uff")

@@ -14,14 +14,14 @@ Every payload carries ``sensors`` (``[{"name", "x_m"}]``) and ``directions``
 (``["horizontal", "vertical"]``) where it has per-sensor arrays.
 """
 
-from .ema import EmaError, IdentifiedMode, identify_modes
+from .ema import EmaError, IdentifiedMode, bands_around, identify_modes
 from .frf import FrfError, FrfEstimate, h1_estimate, half_sine_pulse
 from .orders import OrderAnalysis, OrderError, order_analysis
-from .uff import UffError, read_uff58, write_uff58
+from .uff import UffError, frf_to_records, read_uff58, records_to_frf, write_uff58
 
 __all__ = [
-    "EmaError", "IdentifiedMode", "identify_modes",
+    "EmaError", "IdentifiedMode", "bands_around", "identify_modes",
     "FrfError", "FrfEstimate", "h1_estimate", "half_sine_pulse",
     "OrderAnalysis", "OrderError", "order_analysis",
-    "UffError", "read_uff58", "write_uff58",
+    "UffError", "frf_to_records", "read_uff58", "records_to_frf", "write_uff58",
 ]

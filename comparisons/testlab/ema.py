@@ -25,7 +25,7 @@ from typing import Sequence
 
 import numpy as np
 
-__all__ = ["EmaError", "IdentifiedMode", "identify_modes", "FREQ_RTOL", "DAMPING_RTOL"]
+__all__ = ["EmaError", "IdentifiedMode", "identify_modes", "bands_around", "FREQ_RTOL", "DAMPING_RTOL"]
 
 #: Stabilisation: relative change in frequency between successive model orders (0.1 %).
 FREQ_RTOL = 1e-3
@@ -121,6 +121,17 @@ def _pick(stable, band) -> tuple[int, int, np.ndarray, np.ndarray]:
     cand = [p for p in inside if p[0] >= top - 2]  # the three highest orders
     best = min(cand, key=lambda p: abs(p[2] - med))
     return best[0], best[1], fs, zs
+
+
+def bands_around(frequencies_hz: Sequence[float], rel_half_width: float = 0.1) -> list[tuple[float, float]]:
+    """Search bands f (1 -+ rel_half_width) around expected frequencies (e.g. the model modes at rest).
+
+    For the tap test: hit horizontally, search the horizontal model mode's band (the vertical
+    first mode, ~4 % away at blade angle 0, is barely excited by that hit).
+    """
+    if not 0 < rel_half_width < 1:
+        raise EmaError(f"rel_half_width = {rel_half_width!r}: must be in (0, 1)")
+    return [(float(f) * (1 - rel_half_width), float(f) * (1 + rel_half_width)) for f in frequencies_hz]
 
 
 def identify_modes(freq_hz, frf, bands_hz: Sequence[tuple[float, float]], *, frf_form: str = "receptance",

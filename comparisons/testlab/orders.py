@@ -22,9 +22,10 @@ from typing import Sequence
 import numpy as np
 from scipy import signal
 
+from linear_models.fem import PLANES as DIRECTIONS
+
 __all__ = ["OrderError", "OrderAnalysis", "order_analysis", "DIRECTIONS"]
 
-DIRECTIONS = ("horizontal", "vertical")
 
 
 class OrderError(ValueError):

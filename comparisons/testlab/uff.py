@@ -21,7 +21,7 @@ from typing import Iterable
 
 import numpy as np
 
-__all__ = ["UffError", "write_uff58", "read_uff58", "DIRECTION_CODES"]
+__all__ = ["UffError", "write_uff58", "read_uff58", "DIRECTION_CODES", "frf_to_records", "records_to_frf"]
 
 #: UFF direction code of each of our directions.
 DIRECTION_CODES = {"horizontal": 2, "vertical": 3}
@@ -116,3 +116,52 @@ def read_uff58(path: str | Path) -> list[dict]:
             "data": data.astype(complex) if kind == "frf" else data.real.astype(float),
         })
     return out
+
+
+def frf_to_records(freq_hz, h1, *, outputs: Iterable[tuple[int, str]], reference: tuple[int, str],
+                   names: Iterable[str] | None = None) -> list[dict]:
+    """FRF records (one per output) for :func:`write_uff58`.
+
+    Parameters
+    ----------
+    freq_hz : (m,) frequencies, Hz.
+    h1 : (n_out, m) complex FRFs.
+    outputs : ``(node, direction)`` per output, direction ``"horizontal"`` / ``"vertical"``
+        (node numbers: 1-based sensor index, the hammer point its own number).
+    reference : ``(node, direction)`` of the input.
+    names : optional record names (default ``"node:dir/ref_node:ref_dir"``).
+    """
+    outs = list(outputs)
+    h = np.atleast_2d(np.asarray(h1))
+    if h.shape[0] != len(outs):
+        raise UffError(f"outputs: {len(outs)} entries for {h.shape[0]} FRFs")
+    labels = list(names) if names is not None else [f"{n}:{d}/{reference[0]}:{reference[1]}" for n, d in outs]
+    return [{"kind": "frf", "name": labels[i], "response_node": int(n), "response_dir": DIRECTION_CODES[d],
+             "reference_node": int(reference[0]), "reference_dir": DIRECTION_CODES[reference[1]],
+             "x": np.asarray(freq_hz, dtype=float), "data": h[i]} for i, (n, d) in enumerate(outs)]
+
+
+def records_to_frf(records: Iterable[dict], source: str = "<records>") -> dict[tuple[int, int], dict]:
+    """Group FRF records by reference (node, direction code) into arrays for identification.
+
+    Returns ``{(ref_node, ref_dir): {"freq_hz": (m,), "frf": (n_out, m), "names": [...],
+    "responses": [(node, dir), ...]}}``; time records are skipped. Records of one reference
+    must share the frequency axis (else :class:`UffError` naming ``source``).
+    """
+    groups: dict[tuple[int, int], dict] = {}
+    for r in records:
+        if r["kind"] != "frf":
+            continue
+        key = (int(r["reference_node"]), int(r["reference_dir"]))
+        g = groups.setdefault(key, {"freq_hz": np.asarray(r["x"], dtype=float), "frf": [], "names": [],
+                                    "responses": []})
+        if g["freq_hz"].shape != np.shape(r["x"]) or not np.allclose(g["freq_hz"], r["x"], rtol=1e-9, atol=0):
+            raise UffError(f"{source}: FRFs of reference {key} have different frequency axes ({r['name']!r})")
+        g["frf"].append(np.asarray(r["data"], dtype=complex))
+        g["names"].append(r["name"])
+        g["responses"].append((int(r["response_node"]), int(r["response_dir"])))
+    if not groups:
+        raise UffError(f"{source}: no FRF records (dataset 58 function type 4)")
+    for g in groups.values():
+        g["frf"] = np.array(g["frf"])
+    return groups
