@@ -172,9 +172,6 @@ def glider_at_rest(desc: Description, blade_angle_rad: float = 0.0, *,
     (mass, damping, stiffness) : real (n, n) arrays.
     """
     s = structure if structure is not None else structure_matrices(desc)
-    i, j = s.dofs.tip_slopes
-    dj = desc.rotor.inertia_asymmetry_kg_m2
-    c, sn = np.cos(2.0 * blade_angle_rad), np.sin(2.0 * blade_angle_rad)
-    m = s.mass.copy()
-    m[np.ix_([i, j], [i, j])] += dj * np.array([[c, sn], [sn, -c]])
-    return m, s.damping.copy(), s.stiffness.copy()
+    # dM(t = 0) = 2 Re dM_1 (the Fourier series at t = 0); dM_1 does not depend on the speed
+    dm1 = rotor_terms(desc, 1.0, s.mass.shape[0], s.dofs.tip_slopes, blade_angle_rad).mass_1
+    return s.mass + 2.0 * dm1.real, s.damping.copy(), s.stiffness.copy()
