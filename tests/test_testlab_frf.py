@@ -109,3 +109,21 @@ def test_errors_name_the_problem():
         h1_estimate(np.zeros((2, 64)), np.zeros((2, 1, 64)), 0.0)
     with pytest.raises(FrfError, match="expected"):
         h1_estimate(np.zeros((2, 64)), np.zeros((3, 1, 64)), FS_HZ)
+
+
+# Sample standard deviation of 1e5 Gaussian samples: relative standard error 1/sqrt(2N) = 0.22 %;
+# 1 % is > 4 sigma.
+NOISE_STD_RTOL = 0.01
+
+
+def test_measurement_noise_is_relative_to_each_channel_rms_and_seeded():
+    from comparisons.testlab import add_measurement_noise
+
+    t = np.arange(100_000) / FS_HZ
+    x = np.vstack([1e-3 * np.sin(2 * np.pi * 20 * t), 1e-6 * np.cos(2 * np.pi * 7 * t)])
+    y = add_measurement_noise(x, 0.05, np.random.default_rng(5))
+    rms = np.sqrt(np.mean(x**2, axis=1))
+    np.testing.assert_allclose(np.std(y - x, axis=1), 0.05 * rms, rtol=NOISE_STD_RTOL, err_msg="noise std per channel")
+    assert np.array_equal(y, add_measurement_noise(x, 0.05, np.random.default_rng(5)))
+    with pytest.raises(FrfError, match="noise_ratio = -0.1"):
+        add_measurement_noise(x, -0.1, np.random.default_rng(0))

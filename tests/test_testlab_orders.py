@@ -91,3 +91,36 @@ def test_bad_options_name_the_option(kw, match):
     x = np.zeros((1, 2, 4096))
     with pytest.raises(OrderError, match=match):
         order_analysis(x, np.linspace(0, 100, 4096), FS_HZ, sensors=SENSORS, **kw)
+
+
+# Whole revolutions, uniform samples: the discrete orthogonality of e^{i k psi} is exact to round-off.
+EXACT_RTOL = 1e-10
+
+
+def test_order_amplitude_of_a_steady_record_is_exact():
+    """x = Re(A e^{i (psi - psi0)}) + Re(B e^{3 i (psi - psi0)}) over 7 revolutions at 1100 rpm."""
+    from comparisons.testlab import order_amplitude
+
+    om, n_rev, per_rev = 1100 * np.pi / 30, 7, 96
+    psi0 = 0.4
+    t = np.arange(n_rev * per_rev) * (2 * np.pi / om) / per_rev
+    psi = psi0 + om * t
+    a, b = 3e-5 * np.exp(-0.7j), 2e-7 * np.exp(1.1j)
+    x = np.real(a * np.exp(1j * (psi - psi0)) + b * np.exp(3j * (psi - psi0)))
+    np.testing.assert_allclose(order_amplitude(x, np.mod(psi, 2 * np.pi), 1, psi0), a, rtol=EXACT_RTOL,
+                               err_msg="1x complex amplitude")
+    np.testing.assert_allclose(order_amplitude(x, psi, 3, psi0), b, rtol=EXACT_RTOL, err_msg="3x complex amplitude")
+    with pytest.raises(OrderError, match="revolutions"):
+        order_amplitude(x[:10], psi[:10])
+
+
+def test_acceleration_to_displacement_of_periodic_components():
+    from comparisons.testlab import acceleration_to_displacement
+
+    t = np.arange(4096) / FS_HZ  # 4 s: 20 Hz and 55.25 Hz are periodic in the record
+    x = 1e-4 * np.sin(2 * np.pi * 20 * t) + 3e-6 * np.cos(2 * np.pi * 55.25 * t) + 1e-3  # offset: removed
+    acc = -(2 * np.pi * 20) ** 2 * 1e-4 * np.sin(2 * np.pi * 20 * t) - (2 * np.pi * 55.25) ** 2 * 3e-6 * np.cos(
+        2 * np.pi * 55.25 * t)
+    got = acceleration_to_displacement(acc, FS_HZ, highpass_hz=2.0)
+    np.testing.assert_allclose(got, x - 1e-3, rtol=0, atol=EXACT_RTOL * 1e-4 * 100,
+                               err_msg="double integration of periodic components")

@@ -20,7 +20,7 @@ from dataclasses import dataclass
 import numpy as np
 from scipy import signal
 
-__all__ = ["FrfError", "FrfEstimate", "h1_estimate", "half_sine_pulse"]
+__all__ = ["FrfError", "FrfEstimate", "h1_estimate", "half_sine_pulse", "add_measurement_noise"]
 
 
 class FrfError(ValueError):
@@ -112,3 +112,16 @@ def half_sine_pulse(t_s, duration_s: float, peak_n: float = 1.0, start_s: float 
     t = np.asarray(t_s, dtype=float) - start_s
     inside = (t >= 0) & (t <= duration_s)
     return np.where(inside, peak_n * np.sin(np.pi * np.clip(t, 0, duration_s) / duration_s), 0.0)
+
+
+def add_measurement_noise(x, noise_ratio: float, rng: np.random.Generator) -> np.ndarray:
+    """x plus white Gaussian noise of standard deviation ``noise_ratio`` times each channel's RMS.
+
+    The definition of ``rig.noise_ratio`` (:class:`physical_description.RigSpec`): channels are
+    the last axis' records; a seeded ``rng`` (``np.random.default_rng(seed)``) makes it repeatable.
+    """
+    if not np.isfinite(noise_ratio) or noise_ratio < 0:
+        raise FrfError(f"noise_ratio = {noise_ratio!r}: must be >= 0")
+    a = np.asarray(x, dtype=float)
+    rms = np.sqrt(np.mean(a**2, axis=-1, keepdims=True))
+    return a + noise_ratio * rms * rng.standard_normal(a.shape)

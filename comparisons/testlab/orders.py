@@ -24,7 +24,8 @@ from scipy import signal
 
 from linear_models.fem import PLANES as DIRECTIONS
 
-__all__ = ["OrderError", "OrderAnalysis", "order_analysis", "DIRECTIONS"]
+__all__ = ["OrderError", "OrderAnalysis", "order_analysis", "order_amplitude", "acceleration_to_displacement",
+           "DIRECTIONS"]
 
 
 
@@ -85,6 +86,58 @@ def _peak(speeds: np.ndarray, amps: np.ndarray) -> tuple[float, float]:
     return float(speeds[i]), float(amps[i])
 
 
+def _demodulate(x: np.ndarray, psi: np.ndarray, order: int, weights: np.ndarray) -> np.ndarray:
+    """Complex order amplitude 2 sum w x e^{-i k psi} / sum w over the last axis."""
+    return 2.0 * np.sum(x * (weights * np.exp(-1j * order * psi)), axis=-1) / np.sum(weights)
+
+
+def order_amplitude(x, psi_rad, order: int = 1, psi0_rad: float = 0.0) -> np.ndarray:
+    """Complex amplitude A of order k in a steady record: x(t) ~ Re(A e^{i k (psi(t) - psi0)}).
+
+    For comparing a constant-speed multibody run with
+    :func:`linear_models.forced.unbalance_response` (same convention with psi0 the rotor angle
+    at t = 0 there): pass a steady record of a whole number of revolutions at constant speed,
+    uniformly sampled, without the closing sample (psi[-1] + dpsi = psi[0] + 2 pi N); the
+    rectangular window is then exact for every order (no leakage between orders).
+
+    Parameters
+    ----------
+    x : (..., n) samples.
+    psi_rad : (n,) rotor angle (tachometer), rad.
+    order : k >= 1.
+    psi0_rad : reference angle, rad.
+    """
+    x = np.asarray(x, dtype=float)
+    psi = np.unwrap(np.asarray(psi_rad, dtype=float))
+    if psi.shape != x.shape[-1:]:
+        raise OrderError(f"psi_rad {psi.shape}: must match the last axis of x {x.shape}")
+    revs = abs(psi[-1] - psi[0]) / (2 * np.pi)
+    if revs < 1:
+        raise OrderError(f"record spans {revs:.3g} revolutions: need at least one")
+    if int(order) != order or order < 1:
+        raise OrderError(f"order = {order!r}: must be an integer >= 1")
+    return _demodulate(x, psi - psi0_rad, int(order), np.ones(psi.size))
+
+
+def acceleration_to_displacement(acc, sample_rate_hz: float, highpass_hz: float) -> np.ndarray:
+    """Double integration in the frequency domain, X = -A / (2 pi f)^2, lines below ``highpass_hz`` zeroed.
+
+    What the paper did with its accelerometers; the high-pass removes the integration drift
+    (choose it below the lowest order of interest, e.g. half the lowest 1x frequency). Exact
+    for components periodic in the record; others leak (window the record if needed).
+    """
+    a = np.asarray(acc, dtype=float)
+    if not np.isfinite(highpass_hz) or highpass_hz <= 0:
+        raise OrderError(f"highpass_hz = {highpass_hz!r}: must be > 0 Hz")
+    n = a.shape[-1]
+    f = np.fft.rfftfreq(n, 1.0 / sample_rate_hz)
+    spec = np.fft.rfft(a, axis=-1)
+    gain = np.zeros_like(f)
+    keep = f >= highpass_hz
+    gain[keep] = -1.0 / (2 * np.pi * f[keep]) ** 2
+    return np.fft.irfft(spec * gain, n=n, axis=-1)
+
+
 def order_analysis(signals, tacho_angle_rad, sample_rate_hz: float, *, sensors: Sequence[dict],
                    window_s: float = 1.0, overlap: float = 0.75, orders: Sequence[int] = (1, 2)) -> OrderAnalysis:
     """Waterfall, window speeds, order cuts and 1x peaks of a run-up or run-down.
@@ -128,8 +181,7 @@ def order_analysis(signals, tacho_angle_rad, sample_rate_hz: float, *, sensors: 
     speeds = (dpsi[idx] @ win) / wsum
     cuts = np.empty((len(orders), x.shape[0], 2, idx.shape[0]))
     for a, k in enumerate(orders):
-        demod = np.exp(-1j * k * psi[idx]) * win  # (p, nwin)
-        cuts[a] = np.abs(2.0 * np.einsum("sdpn,pn->sdp", x[:, :, idx], demod) / wsum)
+        cuts[a] = np.abs(_demodulate(x[:, :, idx], psi[idx], k, win))
     rpm = speeds * 60 / (2 * np.pi)
     peaks = []
     if 1 in orders:
