@@ -57,9 +57,10 @@ __all__ = [
     "DEFAULT_HARMONICS",
 ]
 
-#: Harmonics L each side. Measured on the glider at 300-2500 rpm outside the band:
-#: the 1x amplitude changes by < 1e-10 relative between L = 3 and L = 8 (the 3x part is
-#: ~1e-3 of the 1x, the 5x ~1e-6), so L = 4 is converged far below the 1 % / 1 deg target.
+#: Harmonics L each side. Measured at 300-2500 rpm (outside the band) on an anisotropic tube
+#: (stiffness_factor_z = 1.3; 3x up to 10 % of the 1x), max relative change of the complex 1x
+#: amplitude against L = 10: L = 1: 3e-3, 2: 2e-4, 3: 1e-5, 4: 8e-7, 6: 9e-10. The isotropic
+#: tube is exact at any L (its response is a pure 1x circle). L = 4 is far below 1 % / 1 deg.
 DEFAULT_HARMONICS = 4
 #: Orders (multiples of omega) reported by :func:`unbalance_response`.
 REPORTED_ORDERS = (1, 3)
