@@ -208,7 +208,9 @@ class RigSpec:
         propeller") and ``overhang`` at 3.4 m, the middle of the 3.0-3.8 m overhang (the
         paper's second station, "the end of the vertical tail", has no published position;
         mid-overhang keeps it off the sleeve and with a first-mode amplitude of ~40 % of the tip).
-        A default ``rotor_end`` follows the tube length when the table gives no positions.
+        Without ``sensor_positions_m`` in the table the defaults are taken from the tube at load
+        time (x = length_m, overhang midpoint if 3.4 m is not on the overhang); they are then
+        fixed values: ``Description.with_tube(length_m=...)`` keeps them.
     sample_rate_hz : test-lab sampling rate, Hz.
     unbalance_kg_m : static unbalance U = m e of the rotor, kg m. Default
         :data:`DEFAULT_UNBALANCE_KG_M` (ISO 21940 G 6.3 at 2500 rpm for the 2.8 kg rotor).
