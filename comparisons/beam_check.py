@@ -396,12 +396,14 @@ def _initial_state(lin, vectors: np.ndarray, low: np.ndarray, amplitude_m: float
     coupling makes every low motion carry a quasi-static high-mode part, and a start in
     rest modes would set the shear modes ringing (measured: no singular-value gap in ERA).
     """
+    from mbs_models.coordinate_map import DOF_DISPLACEMENT
+
     rng = np.random.default_rng(seed)
     k = int(np.sum(low))
     c = rng.uniform(-1.0, 1.0, k) + 1j * rng.uniform(-1.0, 1.0, k)
     x0 = np.real(vectors[:, low] @ c)
     n = lin.n_dof
-    disp = np.array(["'" not in lab for lab in lin.labels])
+    disp = np.array([k == DOF_DISPLACEMENT for k in lin.dof_kinds])
     x0 = x0 * (amplitude_m / float(np.max(np.abs(x0[:n][disp]))))
     return x0[:n], x0[n:]
 

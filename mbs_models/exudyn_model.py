@@ -21,22 +21,24 @@ Two tubes are available:
     reads it back as zero), so it is undamped unless lumped lateral dashpots are
     requested; :func:`beam_tube_linearization` returns the matching M, K, D.
 
-DOF and sign map
-----------------
+Parts
+-----
+The model is assembled from pieces with one job each, all working on a ``MainSystem``
+passed in (so k independent copies of tube + rotor can share one system and one solver
+loop: call :func:`add_tube_rotor` k times):
+
+* :func:`tube_layout` -- nodes, sleeves and the coordinate maps
+  (:mod:`mbs_models.coordinate_map`: node coordinate, sign, plane and DOF kind of every
+  beam / lateral coordinate, built once and kept in the handle);
+* :func:`add_tube_nodes`, :func:`add_generic_ode2_tube` / :func:`add_beam_element_tube`,
+  :func:`add_tube_supports` -- the tube;
+* :func:`add_rotor` (rigid body + revolute joint) and :func:`add_drive` (:class:`Drive`:
+  constant speed or a fixed blade angle);
+* :func:`add_sensors` -- node sensors keyed by fem node, read back by :func:`beam_history`.
+
 Node coordinates of ``NodeRigidBodyRxyz`` are (u_x, u_y, u_z, r_x, r_y, r_z); for small
 rotations with r_x = 0, R = R_y(r_y) R_z(r_z) ~ I + [(0, r_y, r_z)]x, so r_y is the tilt
-about y and r_z the tilt about z. The beam coordinates of :func:`linear_models.fem.build_dof_map`
-map to them as
-
-==========  ===============  =====
-beam DOF    node coordinate  sign
-==========  ===============  =====
-v           u_y              +1
-v'          r_z              +1
-w           u_z              +1
-w'          r_y              -1  (a rising w(x) tilts the section by -w' about y)
-==========  ===============  =====
-
+about y and r_z the tilt about z (sign table in :mod:`mbs_models.coordinate_map`);
 y = S q with S a signed selection matrix; the GenericODE2 matrices are S^T X S.
 Axial translations u_x and torsion r_x of every tube node and the lateral translations
 at the sleeves are held by ``CoordinateConstraint``s to a ground node.
@@ -74,6 +76,8 @@ import exudyn.rigidBodyUtilities as erb
 from physical_description import Description
 from linear_models.fem import build_dof_map, structure_matrices
 
+from .coordinate_map import CoordinateMap, fem_coordinate_map, lateral_coordinate_map
+
 __all__ = [
     "TUBE_GENERIC_ODE2",
     "TUBE_BEAM_ELEMENTS",
@@ -93,6 +97,28 @@ __all__ = [
     "beam_tube_linearization",
     "beam_tube_section",
     "speed_rad_s",
+    "check_speed_rpm",
+    "ModelInputError",
+    "ModelStructureError",
+    "TubeLayout",
+    "tube_layout",
+    "initial_node_state",
+    "Drive",
+    "DRIVE_CONSTANT_SPEED",
+    "DRIVE_FIXED_ANGLE",
+    "add_drive",
+    "add_ground",
+    "add_tube_nodes",
+    "add_generic_ode2_tube",
+    "add_beam_element_tube",
+    "add_tube_supports",
+    "add_rotor",
+    "TubeRotorPart",
+    "add_tube_rotor",
+    "add_sensors",
+    "fem_node_sensor_name",
+    "ode2_indices",
+    "beam_history",
 ]
 
 TUBE_GENERIC_ODE2 = "generic_ode2"
@@ -113,17 +139,18 @@ DEFAULT_GROWTH_LIMIT = 1.0e4
 #: is node x (the tube / spin axis), marker x = node y, marker y = node z (det = +1).
 _JOINT_FRAME = np.array([[0.0, 0.0, 1.0], [1.0, 0.0, 0.0], [0.0, 1.0, 0.0]])
 
-# (node coordinate, sign) of (plane, kind): plane 0 horizontal (v, v'), 1 vertical (w, w').
-_SIGN_MAP: dict[tuple[int, int], tuple[int, float]] = {
-    (0, 0): (1, 1.0),   # v  -> u_y
-    (0, 1): (5, 1.0),   # v' -> r_z
-    (1, 0): (2, 1.0),   # w  -> u_z
-    (1, 1): (4, -1.0),  # w' -> r_y, tilt about y = -w'
-}
 
 
 class SimulationError(RuntimeError):
     """A multibody simulation failed or diverged; the message names speed and time."""
+
+
+class ModelInputError(ValueError):
+    """Bad input to the multibody model; the message names the option and its value."""
+
+
+class ModelStructureError(RuntimeError):
+    """The assembled model is not what this module built (an internal bug, not bad input)."""
 
 
 def speed_rad_s(speed_rpm: float) -> float:
@@ -131,13 +158,14 @@ def speed_rad_s(speed_rpm: float) -> float:
     return float(speed_rpm) * 2.0 * math.pi / 60.0
 
 
-def _check_speed(speed_rpm: float) -> float:
+def check_speed_rpm(speed_rpm: float) -> float:
+    """``speed_rpm`` as a float; :class:`ModelInputError` unless a finite number > 0."""
     try:
         v = float(speed_rpm)
     except (TypeError, ValueError) as exc:
-        raise ValueError(f"speed_rpm = {speed_rpm!r}: expected a number > 0 (rpm)") from exc
+        raise ModelInputError(f"speed_rpm = {speed_rpm!r}: expected a number > 0 (rpm)") from exc
     if not math.isfinite(v) or v <= 0.0:
-        raise ValueError(f"speed_rpm = {speed_rpm!r}: must be a finite number > 0 (rpm)")
+        raise ModelInputError(f"speed_rpm = {speed_rpm!r}: must be a finite number > 0 (rpm)")
     return v
 
 
@@ -233,77 +261,9 @@ def _quiet_settings(solver: SolverSettings) -> Any:
 
 
 # --------------------------------------------------------------------------- DOF map
-@dataclass(frozen=True)
-class BeamCoordinateMap:
-    """Where each of the linear model's beam coordinates lives in the multibody model.
-
-    Attributes
-    ----------
-    labels : beam DOF names in the order of :func:`linear_models.fem.build_dof_map`.
-    node_x_m : axial positions of the beam (fem) nodes, m.
-    tube_node_of_dof : index into ``ModelHandle.tube_nodes`` for every beam DOF.
-    coordinate_of_dof : node coordinate 0..5 (u_x, u_y, u_z, r_x, r_y, r_z) of every beam DOF.
-    sign_of_dof : +1 / -1, beam DOF = sign * node coordinate.
-    tip_displacements, tip_slopes : beam indices of (v, w) and (v', w') at the tip.
-    """
-
-    labels: tuple[str, ...]
-    node_x_m: tuple[float, ...]
-    tube_node_of_dof: tuple[int, ...]
-    coordinate_of_dof: tuple[int, ...]
-    sign_of_dof: tuple[float, ...]
-    tip_displacements: tuple[int, int]
-    tip_slopes: tuple[int, int]
-
-    @property
-    def n_dof(self) -> int:
-        return len(self.labels)
-
-    def to_dict(self) -> dict[str, Any]:
-        return {
-            "labels": list(self.labels),
-            "node_x_m": list(self.node_x_m),
-            "tube_node_of_dof": list(self.tube_node_of_dof),
-            "coordinate_of_dof": list(self.coordinate_of_dof),
-            "sign_of_dof": list(self.sign_of_dof),
-            "tip_displacements": list(self.tip_displacements),
-            "tip_slopes": list(self.tip_slopes),
-        }
-
-
-def _beam_map(desc: Description, tube_node_at_fem_node: list[int]) -> BeamCoordinateMap:
-    dm = build_dof_map(desc)
-    n = dm.n_dof
-    node_of = [0] * n
-    coord_of = [0] * n
-    sign_of = [0.0] * n
-    for p in range(2):
-        for node in range(dm.n_nodes):
-            for kind in range(2):
-                i = dm.index(p, node, kind)
-                if i < 0:
-                    continue
-                c, sg = _SIGN_MAP[(p, kind)]
-                node_of[i] = tube_node_at_fem_node[node]
-                coord_of[i] = c
-                sign_of[i] = sg
-    return BeamCoordinateMap(
-        labels=tuple(dm.labels()),
-        node_x_m=tuple(dm.node_x_m),
-        tube_node_of_dof=tuple(node_of),
-        coordinate_of_dof=tuple(coord_of),
-        sign_of_dof=tuple(sign_of),
-        tip_displacements=dm.tip_displacements,
-        tip_slopes=dm.tip_slopes,
-    )
-
-
-def _selection(bmap: BeamCoordinateMap, n_tube_nodes: int) -> np.ndarray:
-    """Signed selection S (n_dof x 6 n_tube_nodes) with y = S q_tube."""
-    s = np.zeros((bmap.n_dof, 6 * n_tube_nodes))
-    for i in range(bmap.n_dof):
-        s[i, 6 * bmap.tube_node_of_dof[i] + bmap.coordinate_of_dof[i]] = bmap.sign_of_dof[i]
-    return s
+#: The linear model's beam coordinates in the multibody model: one map class for the fem and
+#: the lateral coordinates (:class:`mbs_models.coordinate_map.CoordinateMap`).
+BeamCoordinateMap = CoordinateMap
 
 
 # --------------------------------------------------------------------------- beam section
@@ -355,7 +315,7 @@ def _beam_mesh(desc: Description, n_elements: int) -> tuple[list[float], list[in
     spans = list(zip(fem_x[:-1], fem_x[1:]))
     total = fem_x[-1] - fem_x[0]
     if n_elements < len(spans):
-        raise ValueError(
+        raise ModelInputError(
             f"n_elements = {n_elements!r}: need at least one element per fem span ({len(spans)})"
         )
     counts = [max(1, int(round(n_elements * (b - a) / total))) for a, b in spans]
@@ -376,93 +336,152 @@ def _beam_mesh(desc: Description, n_elements: int) -> tuple[list[float], list[in
     return xs, fem_idx
 
 
-# --------------------------------------------------------------------------- handle
-@dataclass(frozen=True, eq=False)
-class ModelHandle:
-    """An assembled Exudyn model and where its pieces are.
+# --------------------------------------------------------------------------- layout
+@dataclass(frozen=True)
+class TubeLayout:
+    """Geometry and coordinate maps of one tube, decided before anything is added to Exudyn.
 
     Attributes
     ----------
-    system_container, mbs : the Exudyn ``SystemContainer`` and its ``MainSystem`` (assembled).
     tube : ``"generic_ode2"`` or ``"beam_elements"``.
-    speed_rpm, omega_rad_s : rotor speed (0 for a locked rotor).
-    rotor_angle_rad : psi_0, angle of the J1 = J_m - dJ principal axis from y at t = 0.
-    tube_nodes : Exudyn node numbers of the tube, along x.
-    tube_node_x_m : their axial positions.
-    rotor_node, rotor_body : the rotor's node and ``ObjectRigidBody``.
-    beam_map : DOF / sign map of the linear model's beam coordinates.
-    beam_ode2_index : global ODE2 index of every beam coordinate.
-    lateral_ode2_index : global ODE2 index of every lateral tube coordinate (all tube
-        nodes, fem ordering convention), the coordinates of :func:`beam_tube_linearization`.
-    lateral_sign : signs of those (beam coordinate = sign * node coordinate).
-    sensors : sensor name -> Exudyn sensor number.
-    spin_locked : rotor spin held by a position constraint instead of driven.
+    node_x_m : axial positions of the multibody tube nodes, m.
+    tube_node_of_fem_node : tube node at every fem node of :func:`linear_models.fem.build_dof_map`.
+    sleeve_nodes : tube nodes whose lateral translations are held.
+    beam_map : the linear model's beam coordinates (fem nodes).
+    lateral_map : every lateral coordinate of every tube node (fem ordering convention).
     """
 
-    system_container: Any
-    mbs: Any
     tube: str
-    speed_rpm: float
-    omega_rad_s: float
-    rotor_angle_rad: float
-    tube_nodes: tuple[int, ...]
-    tube_node_x_m: tuple[float, ...]
-    rotor_node: int
-    rotor_body: int
-    beam_map: BeamCoordinateMap
-    beam_ode2_index: np.ndarray
-    beam_sign: np.ndarray
-    lateral_ode2_index: np.ndarray
-    lateral_sign: np.ndarray
-    lateral_labels: tuple[str, ...]
-    sensors: dict[str, int] = field(default_factory=dict)
-    spin_locked: bool = False
+    node_x_m: tuple[float, ...]
+    tube_node_of_fem_node: tuple[int, ...]
+    sleeve_nodes: frozenset[int]
+    beam_map: CoordinateMap
+    lateral_map: CoordinateMap
 
     @property
-    def n_beam_dof(self) -> int:
-        return self.beam_map.n_dof
+    def n_nodes(self) -> int:
+        return len(self.node_x_m)
 
-    def beam_state(self) -> tuple[np.ndarray, np.ndarray]:
-        """Current (y, y') in the beam coordinates (sign map inverted)."""
-        sd = self.mbs.systemData
-        q = np.asarray(sd.GetODE2Coordinates())
-        qd = np.asarray(sd.GetODE2Coordinates_t())
-        return self.beam_sign * q[self.beam_ode2_index], self.beam_sign * qd[self.beam_ode2_index]
+
+def tube_layout(desc: Description, tube: str = TUBE_GENERIC_ODE2,
+                n_elements: int = DEFAULT_BEAM_ELEMENTS) -> TubeLayout:
+    """Tube nodes and coordinate maps: the fem mesh (GenericODE2) or a refinement of it (beam elements)."""
+    if tube not in _TUBES:
+        raise ModelInputError(f"tube = {tube!r}: expected one of {', '.join(_TUBES)}")
+    dm = build_dof_map(desc)
+    if tube == TUBE_GENERIC_ODE2:
+        node_x, fem_nodes = list(dm.node_x_m), list(range(dm.n_nodes))
+    else:
+        if isinstance(n_elements, bool) or not isinstance(n_elements, (int, np.integer)):
+            raise ModelInputError(f"n_elements = {n_elements!r}: expected a whole number")
+        node_x, fem_nodes = _beam_mesh(desc, int(n_elements))
+    sleeves = frozenset(fem_nodes[k] for k in dm.sleeve_nodes)
+    return TubeLayout(tube=tube, node_x_m=tuple(float(x) for x in node_x), tube_node_of_fem_node=tuple(fem_nodes),
+                      sleeve_nodes=sleeves, beam_map=fem_coordinate_map(desc, fem_nodes),
+                      lateral_map=lateral_coordinate_map(node_x, set(sleeves)))
+
+
+def _check_beam_state(state: Any, n: int) -> tuple[np.ndarray, np.ndarray]:
+    if state is None:
+        return np.zeros(n), np.zeros(n)
+    try:
+        y0, yd0 = state
+    except (TypeError, ValueError) as exc:
+        raise ModelInputError("initial state: expected a pair (y0, ydot0) of beam-coordinate vectors") from exc
+    y0 = np.asarray(y0, dtype=float).reshape(-1)
+    yd0 = np.asarray(yd0, dtype=float).reshape(-1)
+    if y0.shape != (n,) or yd0.shape != (n,):
+        raise ModelInputError(
+            f"initial state: y0 and ydot0 must have {n} beam coordinates, got {y0.shape[0]} and {yd0.shape[0]}"
+        )
+    if not (np.all(np.isfinite(y0)) and np.all(np.isfinite(yd0))):
+        raise ModelInputError("initial state: y0 and ydot0 must be finite")
+    return y0, yd0
+
+
+def initial_node_state(layout: TubeLayout, initial_state: Any) -> tuple[np.ndarray, np.ndarray]:
+    """Coordinates and velocities (6 per tube node) from a beam state.
+
+    ``initial_state`` is (y0, ydot0) in the beam coordinates, or -- beam-element tube only --
+    in the tube's own lateral coordinates (``layout.lateral_map``; e.g. an exact mode).
+    A beam state of the beam-element tube is interpolated linearly between the fem nodes
+    (enough for a tiny perturbation); sleeve translations stay zero.
+    """
+    bmap, lmap, n = layout.beam_map, layout.lateral_map, layout.n_nodes
+    lateral_given = (layout.tube == TUBE_BEAM_ELEMENTS and initial_state is not None
+                     and np.size(initial_state[0]) == lmap.n_dof != bmap.n_dof)
+    cmap = lmap if lateral_given else bmap
+    y0, yd0 = _check_beam_state(initial_state, cmap.n_dof)
+    smat = cmap.selection(n)
+    q0, qd0 = smat.T @ y0, smat.T @ yd0
+    if layout.tube == TUBE_BEAM_ELEMENTS and not lateral_given:
+        fem_x = [layout.node_x_m[k] for k in layout.tube_node_of_fem_node]
+        for c in (1, 2, 4, 5):
+            for vec in (q0, qd0):
+                vals = np.array([vec[6 * k + c] for k in layout.tube_node_of_fem_node])
+                vec[c::6] = np.interp(layout.node_x_m, fem_x, vals)
+        for k in layout.sleeve_nodes:
+            for vec in (q0, qd0):
+                vec[6 * k + 1] = vec[6 * k + 2] = 0.0
+    return q0, qd0
+
+
+# --------------------------------------------------------------------------- drive
+DRIVE_CONSTANT_SPEED = "constant_speed"
+DRIVE_FIXED_ANGLE = "fixed_angle"
+_DRIVES = (DRIVE_CONSTANT_SPEED, DRIVE_FIXED_ANGLE)
+
+
+@dataclass(frozen=True)
+class Drive:
+    """How the rotor spin psi is held relative to the tube tip.
+
+    ``constant_speed``: a velocity-level ``CoordinateConstraint`` between the r_x
+    coordinates of rotor and tip with offset omega, psi(t) = psi_0 + omega t exactly.
+    ``fixed_angle``: a position-level one, the rotor at rest at psi_0.
+    A prescribed psi(t) (speed ramp) is the position-level constraint with a symbolic
+    ``offsetUserFunction`` (``exudyn.symbolic``) added as a third mode in :func:`add_drive`.
+
+    Attributes
+    ----------
+    mode : :data:`DRIVE_CONSTANT_SPEED` or :data:`DRIVE_FIXED_ANGLE`.
+    speed_rad_s : omega (0 for a fixed angle).
+    angle_rad : psi_0, angle of the J1 = J_m - dJ principal axis from y at t = 0.
+    """
+
+    mode: str = DRIVE_CONSTANT_SPEED
+    speed_rad_s: float = 0.0
+    angle_rad: float = 0.0
+
+    def __post_init__(self) -> None:
+        if self.mode not in _DRIVES:
+            raise ModelInputError(f"drive mode = {self.mode!r}: expected one of {', '.join(_DRIVES)}")
+        if not math.isfinite(self.angle_rad):
+            raise ModelInputError(f"rotor_angle_rad = {self.angle_rad!r}: must be finite")
+        if self.mode == DRIVE_FIXED_ANGLE and self.speed_rad_s != 0.0:
+            raise ModelInputError(f"speed_rad_s = {self.speed_rad_s!r}: a fixed-angle drive has speed 0")
+
+    @property
+    def spin_rate_rad_s(self) -> float:
+        """Initial relative spin rate psi'(0)."""
+        return float(self.speed_rad_s) if self.mode == DRIVE_CONSTANT_SPEED else 0.0
 
     def to_dict(self) -> dict[str, Any]:
-        return {
-            "tube": self.tube,
-            "speed_rpm": self.speed_rpm,
-            "omega_rad_s": self.omega_rad_s,
-            "rotor_angle_rad": self.rotor_angle_rad,
-            "tube_nodes": [int(n) for n in self.tube_nodes],
-            "tube_node_x_m": list(self.tube_node_x_m),
-            "rotor_node": int(self.rotor_node),
-            "rotor_body": int(self.rotor_body),
-            "beam_map": self.beam_map.to_dict(),
-            "beam_ode2_index": self.beam_ode2_index.tolist(),
-            "spin_locked": self.spin_locked,
-            "n_ode2": int(self.mbs.systemData.ODE2Size()),
-            "n_ae": int(self.mbs.systemData.AEsize()),
-        }
+        return dataclasses.asdict(self)
 
 
-def _lateral_layout(node_x: list[float], sleeve_nodes: set[int]) -> tuple[list[int], list[int], list[float], list[str]]:
-    """Lateral coordinates of all tube nodes, fem ordering: plane, node, (disp, slope)."""
-    nodes, coords, signs, labels = [], [], [], []
-    for p, names in enumerate((("v", "v'"), ("w", "w'"))):
-        for k, x in enumerate(node_x):
-            for kind in range(2):
-                if kind == 0 and k in sleeve_nodes:
-                    continue
-                c, sg = _SIGN_MAP[(p, kind)]
-                nodes.append(k)
-                coords.append(c)
-                signs.append(sg)
-                labels.append(f"{names[kind]}@{x:.3f}")
-    return nodes, coords, signs, labels
+def add_drive(mbs: Any, tip_node: int, rotor_node: int, drive: Drive, spin_angle_rad: float) -> int:
+    """Add the spin constraint of ``drive``; ``spin_angle_rad`` is the rotor's initial r_x. Returns the object."""
+    ms_tip = mbs.AddMarker(eii.MarkerNodeCoordinate(nodeNumber=tip_node, coordinate=3))
+    ms_rot = mbs.AddMarker(eii.MarkerNodeCoordinate(nodeNumber=rotor_node, coordinate=3))
+    if drive.mode == DRIVE_FIXED_ANGLE:
+        return int(mbs.AddObject(eii.ObjectConnectorCoordinate(markerNumbers=[ms_tip, ms_rot],
+                                                               offset=float(spin_angle_rad))))
+    return int(mbs.AddObject(eii.ObjectConnectorCoordinate(markerNumbers=[ms_tip, ms_rot], velocityLevel=True,
+                                                           offset=float(drive.speed_rad_s))))
 
 
+# --------------------------------------------------------------------------- parts
 def _rotor_initial(tip_q: np.ndarray, tip_qd: np.ndarray, psi0: float, omega: float) -> tuple[list[float], list[float]]:
     """Rotor node coordinates/velocities consistent with the revolute joint and the drive.
 
@@ -487,181 +506,238 @@ def _rotor_initial(tip_q: np.ndarray, tip_qd: np.ndarray, psi0: float, omega: fl
     return q, qd
 
 
-def _check_beam_state(state: Any, n: int) -> tuple[np.ndarray, np.ndarray]:
-    if state is None:
-        return np.zeros(n), np.zeros(n)
-    try:
-        y0, yd0 = state
-    except (TypeError, ValueError) as exc:
-        raise ValueError("initial state: expected a pair (y0, ydot0) of beam-coordinate vectors") from exc
-    y0 = np.asarray(y0, dtype=float).reshape(-1)
-    yd0 = np.asarray(yd0, dtype=float).reshape(-1)
-    if y0.shape != (n,) or yd0.shape != (n,):
-        raise ValueError(
-            f"initial state: y0 and ydot0 must have {n} beam coordinates, got {y0.shape[0]} and {yd0.shape[0]}"
-        )
-    if not (np.all(np.isfinite(y0)) and np.all(np.isfinite(yd0))):
-        raise ValueError("initial state: y0 and ydot0 must be finite")
-    return y0, yd0
-
-
-def _build(desc: Description, omega: float, *, initial_state: Any, rotor_angle_rad: float,
-           tube: str, n_elements: int, include_damping: bool, lateral_dashpot_n_s_m: float,
-           lock_spin: bool, tip_sensors: bool, all_step_sensors: bool) -> ModelHandle:
-    if tube not in _TUBES:
-        raise ValueError(f"tube = {tube!r}: expected one of {', '.join(_TUBES)}")
-    if lateral_dashpot_n_s_m < 0 or not math.isfinite(lateral_dashpot_n_s_m):
-        raise ValueError(f"lateral_dashpot_n_s_m = {lateral_dashpot_n_s_m!r}: must be finite and >= 0")
-    dm = build_dof_map(desc)
-    if tube == TUBE_GENERIC_ODE2:
-        node_x = list(dm.node_x_m)
-        fem_nodes = list(range(dm.n_nodes))
-    else:
-        if isinstance(n_elements, bool) or not isinstance(n_elements, (int, np.integer)):
-            raise ValueError(f"n_elements = {n_elements!r}: expected a whole number")
-        node_x, fem_nodes = _beam_mesh(desc, int(n_elements))
-    n_nodes = len(node_x)
-    sleeve_nodes = {fem_nodes[k] for k in dm.sleeve_nodes}
-    bmap = _beam_map(desc, fem_nodes)
-    lat_nodes, lat_coords, lat_signs, lat_labels = _lateral_layout(node_x, sleeve_nodes)
-    smat = _selection(bmap, n_nodes)
-    lateral_given = (tube == TUBE_BEAM_ELEMENTS and initial_state is not None
-                     and np.size(initial_state[0]) == len(lat_labels) != bmap.n_dof)
-    if lateral_given:
-        # beam-element tube started in its own lateral coordinates (fem ordering convention)
-        y0, yd0 = _check_beam_state(initial_state, len(lat_labels))
-        q0 = np.zeros(6 * n_nodes)
-        qd0 = np.zeros(6 * n_nodes)
-        for i, (k, c, sg) in enumerate(zip(lat_nodes, lat_coords, lat_signs)):
-            q0[6 * k + c] = sg * y0[i]
-            qd0[6 * k + c] = sg * yd0[i]
-    else:
-        y0, yd0 = _check_beam_state(initial_state, bmap.n_dof)
-        # node initial coordinates from the beam state (6 per tube node)
-        q0 = smat.T @ y0
-        qd0 = smat.T @ yd0
-    if tube == TUBE_BEAM_ELEMENTS and not lateral_given:
-        # beam state given only at fem nodes: interpolate lateral coordinates in between
-        # (piecewise linear in each coordinate; enough for a tiny perturbation)
-        for c in (1, 2, 4, 5):
-            for vec in (q0, qd0):
-                vals = np.array([vec[6 * k + c] for k in fem_nodes])
-                vec[c::6] = np.interp(node_x, [node_x[k] for k in fem_nodes], vals)
-        for k in sleeve_nodes:
-            for vec in (q0, qd0):
-                vec[6 * k + 1] = vec[6 * k + 2] = 0.0
-
-    sc = exu.SystemContainer()
-    mbs = sc.AddSystem()
-    nodes = []
-    for k in range(n_nodes):
-        nodes.append(int(mbs.AddNode(eii.NodeRigidBodyRxyz(
-            referenceCoordinates=[node_x[k], 0.0, 0.0, 0.0, 0.0, 0.0],
-            initialCoordinates=[float(v) for v in q0[6 * k:6 * k + 6]],
-            initialVelocities=[float(v) for v in qd0[6 * k:6 * k + 6]],
-        ))))
+def add_ground(mbs: Any) -> int:
+    """A ground node and the coordinate marker every support and dashpot attaches to."""
     ground = mbs.AddNode(eii.NodePointGround(referenceCoordinates=[0.0, 0.0, 0.0]))
-    m_ground = mbs.AddMarker(eii.MarkerNodeCoordinate(nodeNumber=ground, coordinate=0))
+    return int(mbs.AddMarker(eii.MarkerNodeCoordinate(nodeNumber=ground, coordinate=0)))
 
-    def fix(node: int, coord: int) -> None:
-        mk = mbs.AddMarker(eii.MarkerNodeCoordinate(nodeNumber=node, coordinate=coord))
-        mbs.AddObject(eii.ObjectConnectorCoordinate(markerNumbers=[m_ground, mk]))
 
-    if tube == TUBE_GENERIC_ODE2:
-        s = structure_matrices(desc)
-        mq = smat.T @ s.mass_tube @ smat
-        kq = smat.T @ s.stiffness @ smat
-        dq = smat.T @ (s.damping if include_damping else np.zeros_like(s.damping)) @ smat
-        mbs.AddObject(eii.ObjectGenericODE2(nodeNumbers=nodes, massMatrix=mq, stiffnessMatrix=kq,
-                                            dampingMatrix=dq))
-    else:
-        sec = beam_tube_section(desc)
-        bs = exu.BeamSection()
-        bs.stiffnessMatrix = np.diag([sec.ea_n, sec.ga_n, sec.ga_n, sec.gj_n_m2, sec.ei_y_n_m2, sec.ei_z_n_m2])
-        bs.dampingMatrix = np.zeros((6, 6))
-        bs.massPerLength = sec.mass_per_length_kg_m
-        ri = sec.rotary_inertia_kg_m
-        bs.inertia = np.diag([2.0 * ri, ri, ri])
-        for k in range(n_nodes - 1):
-            mbs.AddObject(eii.ObjectBeamGeometricallyExact(
-                nodeNumbers=[nodes[k], nodes[k + 1]], length=node_x[k + 1] - node_x[k], sectionData=bs))
-        if lateral_dashpot_n_s_m > 0.0:
-            for k in range(n_nodes):
-                if k in sleeve_nodes:
-                    continue
-                for c in (1, 2):
-                    mk = mbs.AddMarker(eii.MarkerNodeCoordinate(nodeNumber=nodes[k], coordinate=c))
-                    mbs.AddObject(eii.ObjectConnectorCoordinateSpringDamper(
-                        markerNumbers=[m_ground, mk], stiffness=0.0, damping=lateral_dashpot_n_s_m))
-    for k in range(n_nodes):
-        fix(nodes[k], 0)   # axial translation
-        fix(nodes[k], 3)   # torsion
-        if k in sleeve_nodes:
-            fix(nodes[k], 1)
-            fix(nodes[k], 2)
+def add_tube_nodes(mbs: Any, layout: TubeLayout, q0: np.ndarray, qd0: np.ndarray) -> list[int]:
+    """One ``NodeRigidBodyRxyz`` per tube node with the given initial coordinates / velocities."""
+    return [int(mbs.AddNode(eii.NodeRigidBodyRxyz(
+        referenceCoordinates=[x, 0.0, 0.0, 0.0, 0.0, 0.0],
+        initialCoordinates=[float(v) for v in q0[6 * k:6 * k + 6]],
+        initialVelocities=[float(v) for v in qd0[6 * k:6 * k + 6]])))
+        for k, x in enumerate(layout.node_x_m)]
 
-    # rotor
+
+def add_generic_ode2_tube(mbs: Any, desc: Description, layout: TubeLayout, nodes: list[int],
+                          include_damping: bool, structure: Any = None) -> int:
+    """The fem tube as one ``ObjectGenericODE2``: M, K, D of :func:`linear_models.fem.structure_matrices`, S^T X S.
+
+    ``structure`` may pass precomputed :class:`linear_models.fem.StructureMatrices` (e.g.
+    when k copies of the tube go into one system).
+    """
+    s = structure if structure is not None else structure_matrices(desc)
+    smat = layout.beam_map.selection(layout.n_nodes)
+    damping = s.damping if include_damping else np.zeros_like(s.damping)
+    return int(mbs.AddObject(eii.ObjectGenericODE2(
+        nodeNumbers=nodes, massMatrix=smat.T @ s.mass_tube @ smat, stiffnessMatrix=smat.T @ s.stiffness @ smat,
+        dampingMatrix=smat.T @ damping @ smat)))
+
+
+def add_beam_element_tube(mbs: Any, desc: Description, layout: TubeLayout, nodes: list[int], m_ground: int,
+                          lateral_dashpot_n_s_m: float) -> None:
+    """``ObjectBeamGeometricallyExact`` elements between the tube nodes, plus lumped lateral dashpots."""
+    sec = beam_tube_section(desc)
+    bs = exu.BeamSection()
+    bs.stiffnessMatrix = np.diag([sec.ea_n, sec.ga_n, sec.ga_n, sec.gj_n_m2, sec.ei_y_n_m2, sec.ei_z_n_m2])
+    bs.dampingMatrix = np.zeros((6, 6))
+    bs.massPerLength = sec.mass_per_length_kg_m
+    ri = sec.rotary_inertia_kg_m
+    bs.inertia = np.diag([2.0 * ri, ri, ri])
+    x = layout.node_x_m
+    for k in range(layout.n_nodes - 1):
+        mbs.AddObject(eii.ObjectBeamGeometricallyExact(
+            nodeNumbers=[nodes[k], nodes[k + 1]], length=x[k + 1] - x[k], sectionData=bs))
+    if lateral_dashpot_n_s_m > 0.0:
+        for k in range(layout.n_nodes):
+            if k in layout.sleeve_nodes:
+                continue
+            for c in (1, 2):
+                mk = mbs.AddMarker(eii.MarkerNodeCoordinate(nodeNumber=nodes[k], coordinate=c))
+                mbs.AddObject(eii.ObjectConnectorCoordinateSpringDamper(
+                    markerNumbers=[m_ground, mk], stiffness=0.0, damping=lateral_dashpot_n_s_m))
+
+
+def add_tube_supports(mbs: Any, layout: TubeLayout, nodes: list[int], m_ground: int) -> None:
+    """Hold axial translation and torsion of every tube node, lateral translations at the sleeves."""
+    for k, node in enumerate(nodes):
+        held = (0, 3, 1, 2) if k in layout.sleeve_nodes else (0, 3)
+        for c in held:
+            mk = mbs.AddMarker(eii.MarkerNodeCoordinate(nodeNumber=node, coordinate=c))
+            mbs.AddObject(eii.ObjectConnectorCoordinate(markerNumbers=[m_ground, mk]))
+
+
+def add_rotor(mbs: Any, desc: Description, layout: TubeLayout, tip_node: int, tip_q: np.ndarray,
+              tip_qd: np.ndarray, drive: Drive) -> tuple[int, int]:
+    """Rigid rotor on its own node, revolute joint to the tube tip and the spin drive.
+
+    Returns (rotor node, rotor body). Principal inertias (J_e, J_m - dJ, J_m + dJ); the joint
+    frames are rotated so that their local z is the node x axis (:data:`_JOINT_FRAME`).
+    """
     r = desc.rotor
-    tip = nodes[-1]
-    rq, rqd = _rotor_initial(q0[-6:], qd0[-6:], float(rotor_angle_rad), 0.0 if lock_spin else omega)
+    rq, rqd = _rotor_initial(tip_q, tip_qd, float(drive.angle_rad), drive.spin_rate_rad_s)
     rotor_node = int(mbs.AddNode(eii.NodeRigidBodyRxyz(
-        referenceCoordinates=[node_x[-1], 0.0, 0.0, 0.0, 0.0, 0.0],
+        referenceCoordinates=[layout.node_x_m[-1], 0.0, 0.0, 0.0, 0.0, 0.0],
         initialCoordinates=rq, initialVelocities=rqd)))
     j1, j2 = r.tilt_inertias_kg_m2
     rotor_body = int(mbs.AddObject(eii.ObjectRigidBody(
         nodeNumber=rotor_node, mass=r.mass_kg, inertia=[r.polar_inertia_kg_m2, j1, j2, 0.0, 0.0, 0.0])))
-    m_tip = mbs.AddMarker(eii.MarkerNodeRigid(nodeNumber=tip, localHT=exu.HT(rotation=_JOINT_FRAME)))
+    m_tip = mbs.AddMarker(eii.MarkerNodeRigid(nodeNumber=tip_node, localHT=exu.HT(rotation=_JOINT_FRAME)))
     m_rot = mbs.AddMarker(eii.MarkerNodeRigid(nodeNumber=rotor_node, localHT=exu.HT(rotation=_JOINT_FRAME)))
     mbs.AddObject(eii.ObjectJointRevoluteZ(markerNumbers=[m_tip, m_rot]))
-    ms_tip = mbs.AddMarker(eii.MarkerNodeCoordinate(nodeNumber=tip, coordinate=3))
-    ms_rot = mbs.AddMarker(eii.MarkerNodeCoordinate(nodeNumber=rotor_node, coordinate=3))
-    if lock_spin:
-        mbs.AddObject(eii.ObjectConnectorCoordinate(markerNumbers=[ms_tip, ms_rot], offset=float(rq[3])))
-    else:
-        mbs.AddObject(eii.ObjectConnectorCoordinate(markerNumbers=[ms_tip, ms_rot], velocityLevel=True,
-                                                    offset=float(omega)))
+    add_drive(mbs, tip_node, rotor_node, drive, rq[3])
+    return rotor_node, rotor_body
 
-    sensors: dict[str, int] = {}
+
+@dataclass(frozen=True)
+class TubeRotorPart:
+    """One tube + rotor added to a ``MainSystem`` (k copies may share one system and solver loop)."""
+
+    layout: TubeLayout
+    tube_nodes: tuple[int, ...]
+    rotor_node: int
+    rotor_body: int
+
+
+def add_tube_rotor(mbs: Any, m_ground: int, desc: Description, layout: TubeLayout, initial_state: Any,
+                   drive: Drive, *, include_damping: bool = True, lateral_dashpot_n_s_m: float = 0.0,
+                   structure: Any = None) -> TubeRotorPart:
+    """Add one complete tube with supports, rotor, joint and drive; independent of anything else in ``mbs``."""
+    if not (math.isfinite(lateral_dashpot_n_s_m) and lateral_dashpot_n_s_m >= 0):
+        raise ModelInputError(f"lateral_dashpot_n_s_m = {lateral_dashpot_n_s_m!r}: must be finite and >= 0")
+    q0, qd0 = initial_node_state(layout, initial_state)
+    nodes = add_tube_nodes(mbs, layout, q0, qd0)
+    if layout.tube == TUBE_GENERIC_ODE2:
+        add_generic_ode2_tube(mbs, desc, layout, nodes, include_damping, structure)
+    else:
+        add_beam_element_tube(mbs, desc, layout, nodes, m_ground, lateral_dashpot_n_s_m)
+    add_tube_supports(mbs, layout, nodes, m_ground)
+    rotor_node, rotor_body = add_rotor(mbs, desc, layout, nodes[-1], q0[-6:], qd0[-6:], drive)
+    return TubeRotorPart(layout=layout, tube_nodes=tuple(nodes), rotor_node=rotor_node, rotor_body=rotor_body)
+
+
+# --------------------------------------------------------------------------- sensors
+def fem_node_sensor_name(kind: str, fem_node: int) -> str:
+    """Name of the node sensor (``kind`` "q", "qd" or "qdd") at fem node ``fem_node``."""
+    return f"{kind}{fem_node}"
+
+
+def add_sensors(mbs: Any, part: TubeRotorPart, *, node_sensors: bool, tip_sensors: bool) -> dict[str, int]:
+    """Internally stored node sensors: coordinates and velocities at every fem node, the rotor, the tip.
+
+    Sensors are keyed by fem node (:func:`fem_node_sensor_name`), so the beam coordinate i
+    reads column ``coordinate_of_dof[i]`` of the sensor at ``beam_map.node_of_dof[i]``; a
+    station at any x combines them with :func:`mbs_models.coordinate_map.station_weights`.
+    """
     ovt = exu.OutputVariableType
-    if all_step_sensors:
-        for j, k in enumerate(fem_nodes):
-            sensors[f"q{j}"] = int(mbs.AddSensor(eii.SensorNode(
-                nodeNumber=nodes[k], storeInternal=True, outputVariableType=ovt.Coordinates)))
-            sensors[f"qd{j}"] = int(mbs.AddSensor(eii.SensorNode(
-                nodeNumber=nodes[k], storeInternal=True, outputVariableType=ovt.Coordinates_t)))
-        sensors["spin"] = int(mbs.AddSensor(eii.SensorNode(
-            nodeNumber=rotor_node, storeInternal=True, outputVariableType=ovt.Coordinates)))
+    sensors: dict[str, int] = {}
+
+    def node_sensor(node: int, var: Any) -> int:
+        return int(mbs.AddSensor(eii.SensorNode(nodeNumber=node, storeInternal=True, outputVariableType=var)))
+
+    if node_sensors:
+        for j, k in enumerate(part.layout.tube_node_of_fem_node):
+            sensors[fem_node_sensor_name("q", j)] = node_sensor(part.tube_nodes[k], ovt.Coordinates)
+            sensors[fem_node_sensor_name("qd", j)] = node_sensor(part.tube_nodes[k], ovt.Coordinates_t)
+        sensors["spin"] = node_sensor(part.rotor_node, ovt.Coordinates)
     if tip_sensors:
-        sensors["tip_displacement"] = int(mbs.AddSensor(eii.SensorNode(
-            nodeNumber=tip, storeInternal=True, outputVariableType=ovt.Displacement)))
-        sensors["tip_acceleration"] = int(mbs.AddSensor(eii.SensorNode(
-            nodeNumber=tip, storeInternal=True, outputVariableType=ovt.Acceleration)))
+        sensors["tip_displacement"] = node_sensor(part.tube_nodes[-1], ovt.Displacement)
+        sensors["tip_acceleration"] = node_sensor(part.tube_nodes[-1], ovt.Acceleration)
+    return sensors
+
+
+# --------------------------------------------------------------------------- handle
+@dataclass(frozen=True, eq=False)
+class ModelHandle:
+    """An assembled Exudyn model and where its pieces are.
+
+    Attributes
+    ----------
+    system_container, mbs : the Exudyn ``SystemContainer`` and its ``MainSystem`` (assembled).
+    part : the tube + rotor (layout with its coordinate maps, node and body numbers).
+    drive : how the spin is held.
+    beam_ode2_index : global ODE2 index of every beam coordinate.
+    lateral_ode2_index : global ODE2 index of every lateral tube coordinate (all tube
+        nodes, fem ordering convention), the coordinates of :func:`beam_tube_linearization`.
+    sensors : sensor name -> Exudyn sensor number.
+    """
+
+    system_container: Any
+    mbs: Any
+    part: TubeRotorPart
+    drive: Drive
+    beam_ode2_index: np.ndarray
+    lateral_ode2_index: np.ndarray
+    sensors: dict[str, int] = field(default_factory=dict)
+
+    tube = property(lambda self: self.part.layout.tube, doc="``generic_ode2`` or ``beam_elements``.")
+    omega_rad_s = property(lambda self: float(self.drive.speed_rad_s), doc="Rotor speed (0 at a fixed angle).")
+    speed_rpm = property(lambda self: self.omega_rad_s * 60.0 / (2 * math.pi), doc="Rotor speed, rpm.")
+    rotor_angle_rad = property(lambda self: float(self.drive.angle_rad), doc="psi_0.")
+    spin_locked = property(lambda self: self.drive.mode == DRIVE_FIXED_ANGLE, doc="Rotor held at psi_0.")
+    tube_nodes = property(lambda self: self.part.tube_nodes, doc="Exudyn node numbers of the tube, along x.")
+    tube_node_x_m = property(lambda self: self.part.layout.node_x_m, doc="Their axial positions, m.")
+    rotor_node = property(lambda self: self.part.rotor_node, doc="The rotor's node.")
+    rotor_body = property(lambda self: self.part.rotor_body, doc="The rotor's ``ObjectRigidBody``.")
+    beam_map = property(lambda self: self.part.layout.beam_map, doc="The linear model's beam coordinates.")
+    lateral_map = property(lambda self: self.part.layout.lateral_map, doc="All lateral tube coordinates.")
+    beam_sign = property(lambda self: np.array(self.beam_map.sign_of_dof), doc="Beam coordinate signs.")
+    lateral_sign = property(lambda self: np.array(self.lateral_map.sign_of_dof), doc="Lateral signs.")
+    lateral_labels = property(lambda self: self.lateral_map.labels, doc="Lateral coordinate names.")
+
+    @property
+    def n_beam_dof(self) -> int:
+        return self.beam_map.n_dof
+
+    def beam_state(self) -> tuple[np.ndarray, np.ndarray]:
+        """Current (y, y') in the beam coordinates (sign map inverted)."""
+        sd = self.mbs.systemData
+        q = np.asarray(sd.GetODE2Coordinates())
+        qd = np.asarray(sd.GetODE2Coordinates_t())
+        return self.beam_sign * q[self.beam_ode2_index], self.beam_sign * qd[self.beam_ode2_index]
+
+    def to_dict(self) -> dict[str, Any]:
+        return {
+            "tube": self.tube,
+            "speed_rpm": self.speed_rpm,
+            "omega_rad_s": self.omega_rad_s,
+            "rotor_angle_rad": self.rotor_angle_rad,
+            "drive": self.drive.to_dict(),
+            "tube_nodes": [int(n) for n in self.tube_nodes],
+            "tube_node_x_m": list(self.tube_node_x_m),
+            "rotor_node": int(self.rotor_node),
+            "rotor_body": int(self.rotor_body),
+            "beam_map": self.beam_map.to_dict(),
+            "beam_ode2_index": self.beam_ode2_index.tolist(),
+            "spin_locked": self.spin_locked,
+            "n_ode2": int(self.mbs.systemData.ODE2Size()),
+            "n_ae": int(self.mbs.systemData.AEsize()),
+        }
+
+
+def ode2_indices(mbs: Any, part: TubeRotorPart, cmap: CoordinateMap) -> np.ndarray:
+    """Global ODE2 index of every coordinate of ``cmap`` (after ``Assemble``)."""
+    return np.array([mbs.GetNodeODE2Index(part.tube_nodes[k]) + c
+                     for k, c in zip(cmap.tube_node_of_dof, cmap.coordinate_of_dof)], dtype=int)
+
+
+def _build(desc: Description, drive: Drive, *, initial_state: Any, tube: str, n_elements: int,
+           include_damping: bool, lateral_dashpot_n_s_m: float, tip_sensors: bool,
+           node_sensors: bool) -> ModelHandle:
+    layout = tube_layout(desc, tube, n_elements)
+    sc = exu.SystemContainer()
+    mbs = sc.AddSystem()
+    m_ground = add_ground(mbs)
+    part = add_tube_rotor(mbs, m_ground, desc, layout, initial_state, drive, include_damping=include_damping,
+                          lateral_dashpot_n_s_m=lateral_dashpot_n_s_m)
+    sensors = add_sensors(mbs, part, node_sensors=node_sensors, tip_sensors=tip_sensors)
     with _quiet_exudyn():
         mbs.Assemble()
-
-    def ode2(node_list_idx: list[int], coords: list[int]) -> np.ndarray:
-        return np.array([mbs.GetNodeODE2Index(nodes[k]) + c for k, c in zip(node_list_idx, coords)], dtype=int)
-
-    return ModelHandle(
-        system_container=sc,
-        mbs=mbs,
-        tube=tube,
-        speed_rpm=omega * 60.0 / (2 * math.pi),
-        omega_rad_s=float(omega),
-        rotor_angle_rad=float(rotor_angle_rad),
-        tube_nodes=tuple(nodes),
-        tube_node_x_m=tuple(float(x) for x in node_x),
-        rotor_node=rotor_node,
-        rotor_body=rotor_body,
-        beam_map=bmap,
-        beam_ode2_index=ode2(list(bmap.tube_node_of_dof), list(bmap.coordinate_of_dof)),
-        beam_sign=np.array(bmap.sign_of_dof),
-        lateral_ode2_index=ode2(lat_nodes, lat_coords),
-        lateral_sign=np.array(lat_signs),
-        lateral_labels=tuple(lat_labels),
-        sensors=sensors,
-        spin_locked=lock_spin,
-    )
+    return ModelHandle(system_container=sc, mbs=mbs, part=part, drive=drive,
+                       beam_ode2_index=ode2_indices(mbs, part, layout.beam_map),
+                       lateral_ode2_index=ode2_indices(mbs, part, layout.lateral_map), sensors=sensors)
 
 
 def build_model(desc: Description, speed_rpm: float, *, initial_state: Any = None,
@@ -689,14 +765,13 @@ def build_model(desc: Description, speed_rpm: float, *, initial_state: Any = Non
 
     Raises
     ------
-    ValueError
+    ModelInputError
         ``speed_rpm <= 0`` or a malformed initial state / option.
     """
-    v = _check_speed(speed_rpm)
-    return _build(desc, speed_rad_s(v), initial_state=initial_state, rotor_angle_rad=rotor_angle_rad,
-                  tube=tube, n_elements=n_elements, include_damping=include_damping,
-                  lateral_dashpot_n_s_m=lateral_dashpot_n_s_m, lock_spin=False,
-                  tip_sensors=tip_sensors, all_step_sensors=True)
+    drive = Drive(DRIVE_CONSTANT_SPEED, speed_rad_s(check_speed_rpm(speed_rpm)), float(rotor_angle_rad))
+    return _build(desc, drive, initial_state=initial_state, tube=tube, n_elements=n_elements,
+                  include_damping=include_damping, lateral_dashpot_n_s_m=lateral_dashpot_n_s_m,
+                  tip_sensors=tip_sensors, node_sensors=True)
 
 
 def default_perturbation(desc: Description, amplitude_m: float = 1e-6, seed: int = 0) -> tuple[np.ndarray, np.ndarray]:
@@ -792,20 +867,117 @@ class SimulationResult:
 def _resolve_steps(period: float, duration_s: float, step_s: float | None,
                    steps_per_period: int | None) -> tuple[int, int]:
     if (step_s is None) == (steps_per_period is None):
-        raise ValueError("give exactly one of step_s and steps_per_period")
+        raise ModelInputError("give exactly one of step_s and steps_per_period")
     if steps_per_period is not None:
         if isinstance(steps_per_period, bool) or int(steps_per_period) != steps_per_period or steps_per_period < 1:
-            raise ValueError(f"steps_per_period = {steps_per_period!r}: expected a whole number >= 1")
+            raise ModelInputError(f"steps_per_period = {steps_per_period!r}: expected a whole number >= 1")
         n_per = int(steps_per_period)
     else:
         if not math.isfinite(step_s) or step_s <= 0:
-            raise ValueError(f"step_s = {step_s!r}: must be a finite number > 0 (s)")
+            raise ModelInputError(f"step_s = {step_s!r}: must be a finite number > 0 (s)")
         n_per = max(1, int(round(period / step_s)))
     if not math.isfinite(duration_s) or duration_s <= 0:
-        raise ValueError(f"duration_s = {duration_s!r}: must be a finite number > 0 (s)")
+        raise ModelInputError(f"duration_s = {duration_s!r}: must be a finite number > 0 (s)")
     h = period / n_per
     n_steps = max(1, int(round(duration_s / h)))
     return n_per, n_steps
+
+
+@dataclass(frozen=True)
+class _Run:
+    """What the solver did: status and the time it reached."""
+
+    ok: bool
+    message: str
+    t_reached_s: float
+    wall_time_s: float
+    cause: BaseException | None = None
+
+
+def _solve(handle: ModelHandle, solver: SolverSettings, n_steps: int, h: float) -> _Run:
+    """Run ``SolveDynamic`` for ``n_steps`` steps of ``h``, sensors stored every step."""
+    ss = _quiet_settings(solver)
+    ti = ss.timeIntegration
+    ti.numberOfSteps = n_steps
+    ti.endTime = n_steps * h
+    ti.startTime = 0.0
+    ti.initialStepSize = h
+    ti.minimumStepSize = h * 1e-3
+    ss.solution.sensors.writePeriod = h * 0.5  # every step (Exudyn writes at most once per step)
+    mbs = handle.mbs
+    t0 = time.perf_counter()
+    try:
+        with _quiet_exudyn():
+            ok = bool(mbs.SolveDynamic(ss, showHints=False, showCausingItems=False))
+    except Exception as exc:  # noqa: BLE001 - Exudyn raises on singular Jacobians etc.; kept as the cause
+        return _Run(False, f"Exudyn raised {type(exc).__name__}: {exc}", float(mbs.systemData.GetTime()),
+                    time.perf_counter() - t0, exc)
+    msg = "ok" if ok else "Newton iteration failed (Exudyn SolveDynamic returned False)"
+    return _Run(ok, msg, float(mbs.systemData.GetTime()), time.perf_counter() - t0)
+
+
+def beam_history(handle: ModelHandle) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """(times, y, y') of every stored step in the beam coordinates, read through the coordinate map."""
+    mbs, bmap = handle.mbs, handle.beam_map
+    n_fem = len(bmap.node_x_m)
+    qs = [np.asarray(mbs.GetSensorStoredData(handle.sensors[fem_node_sensor_name("q", j)])) for j in range(n_fem)]
+    qds = [np.asarray(mbs.GetSensorStoredData(handle.sensors[fem_node_sensor_name("qd", j)])) for j in range(n_fem)]
+    times = qs[0][:, 0] if qs[0].ndim == 2 and qs[0].size else np.zeros(0)
+    disp = np.zeros((times.shape[0], bmap.n_dof))
+    vel = np.zeros_like(disp)
+    for i, (j, c, sg) in enumerate(zip(bmap.node_of_dof, bmap.coordinate_of_dof, bmap.sign_of_dof)):
+        disp[:, i] = sg * qs[j][:, 1 + c]
+        vel[:, i] = sg * qds[j][:, 1 + c]
+    return times, disp, vel
+
+
+def _judge_run(run: _Run, times: np.ndarray, disp: np.ndarray, vel: np.ndarray, disp_idx: np.ndarray,
+               amp0: float, growth_limit: float, n_steps: int, h: float) -> tuple[_Run, float]:
+    """Turn a finished run into its verdict: record length, finiteness, growth bound. Returns (run, max amplitude)."""
+    n_rows = times.shape[0]
+    ok, message, t_reached = run.ok, run.message, run.t_reached_s
+    if ok and (n_rows != n_steps + 1 or np.max(np.abs(times - h * np.arange(n_rows))) > 1e-6 * h):
+        ok = False
+        message = (f"sensor record has {n_rows} rows, expected one per step ({n_steps + 1}); "
+                   "cannot sample stroboscopically")
+    finite = np.all(np.isfinite(disp), axis=1) & np.all(np.isfinite(vel), axis=1)
+    if ok and not np.all(finite):
+        k = int(np.argmin(finite))
+        ok, message, t_reached = False, f"NaN/inf in the response at t = {times[k]:.6g} s", float(times[k])
+    max_amp = float(np.nanmax(np.abs(disp[:, disp_idx]))) if n_rows and disp_idx.size else float("nan")
+    if ok and amp0 > 0 and max_amp > growth_limit * amp0:
+        k = int(np.argmax(np.max(np.abs(disp[:, disp_idx]), axis=1) > growth_limit * amp0))
+        ok = False
+        message = (f"amplitude grew beyond {growth_limit:g} x the initial {amp0:.3g} m "
+                   f"(reached {max_amp:.3g} m) at t = {times[k]:.6g} s")
+        t_reached = float(times[k])
+    return dataclasses.replace(run, ok=ok, message=message, t_reached_s=t_reached), max_amp
+
+
+def _tip_history(handle: ModelHandle) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """(times, (y, z) displacement, (y, z) acceleration) of the tip node; empty without tip sensors."""
+    if "tip_displacement" not in handle.sensors:
+        return np.zeros(0), np.zeros((0, 2)), np.zeros((0, 2))
+    td = np.asarray(handle.mbs.GetSensorStoredData(handle.sensors["tip_displacement"]))
+    ta = np.asarray(handle.mbs.GetSensorStoredData(handle.sensors["tip_acceleration"]))
+    return td[:, 0], td[:, 2:4], ta[:, 2:4]
+
+
+def _spin_angle_error(handle: ModelHandle) -> float:
+    """max |psi(t) - psi_0 - omega t| from the rotor node sensor."""
+    spin = np.asarray(handle.mbs.GetSensorStoredData(handle.sensors["spin"]))
+    if not spin.size:
+        return float("nan")
+    return float(np.max(np.abs(spin[:, 4] - handle.rotor_angle_rad - handle.omega_rad_s * spin[:, 0])))
+
+
+def _check_simulate_options(speed_rpm: float, sample: str, growth_limit: float) -> float:
+    v = check_speed_rpm(speed_rpm)
+    if sample not in ("stroboscopic", "every_step"):
+        raise ModelInputError(f"sample = {sample!r}: expected 'stroboscopic' or 'every_step'")
+    if not (isinstance(growth_limit, (int, float)) and math.isfinite(growth_limit) and growth_limit > 0):
+        raise ModelInputError(f"growth_limit = {growth_limit!r}: must be a finite number > 0")
+    return v
 
 
 def simulate(desc: Description, speed_rpm: float, *, duration_s: float, step_s: float | None = None,
@@ -839,16 +1011,12 @@ def simulate(desc: Description, speed_rpm: float, *, duration_s: float, step_s: 
 
     Raises
     ------
-    ValueError
+    ModelInputError
         ``speed_rpm <= 0``, bad step / duration / sample.
     SimulationError
         Newton failure, NaN or amplitude growth beyond the bound (names speed and time).
     """
-    v = _check_speed(speed_rpm)
-    if sample not in ("stroboscopic", "every_step"):
-        raise ValueError(f"sample = {sample!r}: expected 'stroboscopic' or 'every_step'")
-    if not (isinstance(growth_limit, (int, float)) and math.isfinite(growth_limit) and growth_limit > 0):
-        raise ValueError(f"growth_limit = {growth_limit!r}: must be a finite number > 0")
+    v = _check_simulate_options(speed_rpm, sample, growth_limit)
     omega = speed_rad_s(v)
     period = math.pi / omega
     n_per, n_steps = _resolve_steps(period, duration_s, step_s, steps_per_period)
@@ -857,119 +1025,32 @@ def simulate(desc: Description, speed_rpm: float, *, duration_s: float, step_s: 
         solver = BEAM_ELEMENT_SOLVER if tube == TUBE_BEAM_ELEMENTS else SolverSettings()
     if initial_beam_state is None:
         initial_beam_state = default_perturbation(desc)
-    handle = _build(desc, omega, initial_state=initial_beam_state, rotor_angle_rad=rotor_angle_rad,
-                    tube=tube, n_elements=n_elements, include_damping=include_damping,
-                    lateral_dashpot_n_s_m=lateral_dashpot_n_s_m, lock_spin=False,
-                    tip_sensors=tip_sensors, all_step_sensors=True)
+    handle = _build(desc, Drive(DRIVE_CONSTANT_SPEED, omega, float(rotor_angle_rad)),
+                    initial_state=initial_beam_state, tube=tube, n_elements=n_elements,
+                    include_damping=include_damping, lateral_dashpot_n_s_m=lateral_dashpot_n_s_m,
+                    tip_sensors=tip_sensors, node_sensors=True)
     y0, _ = handle.beam_state()  # initial state in the 10 beam coordinates
-    disp_idx = np.array([i for i, lab in enumerate(handle.beam_map.labels) if "'" not in lab])
+    disp_idx = handle.beam_map.displacement_dofs
     amp0 = float(np.max(np.abs(y0[disp_idx]))) if disp_idx.size else 0.0
-
-    ss = _quiet_settings(solver)
-    ss.timeIntegration.numberOfSteps = n_steps
-    ss.timeIntegration.endTime = n_steps * h
-    ss.timeIntegration.startTime = 0.0
-    ss.timeIntegration.initialStepSize = h
-    ss.timeIntegration.minimumStepSize = h * 1e-3
-    ss.solution.sensors.writePeriod = h * 0.5  # every step (Exudyn writes at most once per step)
-    mbs = handle.mbs
-    message = "ok"
-    t0 = time.perf_counter()
-    try:
-        with _quiet_exudyn():
-            ok = bool(mbs.SolveDynamic(ss, showHints=False, showCausingItems=False))
-    except Exception as exc:  # Exudyn raises on singular Jacobians etc.
-        ok = False
-        message = f"Exudyn raised {type(exc).__name__}: {exc}"
-    wall = time.perf_counter() - t0
-    t_reached = float(mbs.systemData.GetTime())
-    if not ok and message == "ok":
-        message = "Newton iteration failed (Exudyn SolveDynamic returned False)"
-
-    # collect sensor data
-    qs = [np.asarray(mbs.GetSensorStoredData(handle.sensors[f"q{j}"])) for j in range(len(handle.beam_map.node_x_m))]
-    qds = [np.asarray(mbs.GetSensorStoredData(handle.sensors[f"qd{j}"])) for j in range(len(handle.beam_map.node_x_m))]
-    times = qs[0][:, 0] if qs[0].ndim == 2 and qs[0].size else np.zeros(0)
-    n_rows = times.shape[0]
-    disp = np.zeros((n_rows, handle.n_beam_dof))
-    vel = np.zeros((n_rows, handle.n_beam_dof))
-    # beam DOF i -> the q/qd sensor pair j at its fem node, node coordinate c, sign
-    for i in range(handle.n_beam_dof):
-        tn = handle.beam_map.tube_node_of_dof[i]
-        j = _fem_sensor_index(handle, tn)
-        c = handle.beam_map.coordinate_of_dof[i]
-        sg = handle.beam_map.sign_of_dof[i]
-        disp[:, i] = sg * qs[j][:, 1 + c]
-        vel[:, i] = sg * qds[j][:, 1 + c]
-    spin = np.asarray(mbs.GetSensorStoredData(handle.sensors["spin"]))
-    spin_err = float(np.max(np.abs(spin[:, 4] - rotor_angle_rad - omega * spin[:, 0]))) if spin.size else float("nan")
-
-    if ok:
-        expected = n_steps + 1
-        if n_rows != expected or np.max(np.abs(times - h * np.arange(n_rows))) > 1e-6 * h:
-            ok = False
-            message = (f"sensor record has {n_rows} rows, expected one per step ({expected}); "
-                       "cannot sample stroboscopically")
-    finite = np.all(np.isfinite(disp), axis=1) & np.all(np.isfinite(vel), axis=1)
-    if ok and not np.all(finite):
-        ok = False
-        k = int(np.argmin(finite))
-        message = f"NaN/inf in the response at t = {times[k]:.6g} s"
-        t_reached = float(times[k])
-    max_amp = float(np.nanmax(np.abs(disp[:, disp_idx]))) if n_rows and disp_idx.size else float("nan")
-    if ok and amp0 > 0 and max_amp > growth_limit * amp0:
-        k = int(np.argmax(np.max(np.abs(disp[:, disp_idx]), axis=1) > growth_limit * amp0))
-        ok = False
-        message = (f"amplitude grew beyond {growth_limit:g} x the initial {amp0:.3g} m "
-                   f"(reached {max_amp:.3g} m) at t = {times[k]:.6g} s")
-        t_reached = float(times[k])
-    if not ok and raise_on_failure:
+    run = _solve(handle, solver, n_steps, h)
+    times, disp, vel = beam_history(handle)
+    run, max_amp = _judge_run(run, times, disp, vel, disp_idx, amp0, growth_limit, n_steps, h)
+    if not run.ok and raise_on_failure:
         raise SimulationError(
             f"multibody simulation at speed_rpm = {v:g} ({tube}, step {h:.4g} s) failed at "
-            f"t = {t_reached:.6g} s of {n_steps * h:.6g} s: {message}"
-        )
-
-    if sample == "stroboscopic" and n_rows:
-        sel = np.arange(0, n_rows, n_per)
-    else:
-        sel = np.arange(n_rows)
-    if tip_sensors:
-        td = np.asarray(mbs.GetSensorStoredData(handle.sensors["tip_displacement"]))
-        ta = np.asarray(mbs.GetSensorStoredData(handle.sensors["tip_acceleration"]))
-        tip_t, tip_d, tip_a = td[:, 0], td[:, 2:4], ta[:, 2:4]
-    else:
-        tip_t, tip_d, tip_a = np.zeros(0), np.zeros((0, 2)), np.zeros((0, 2))
+            f"t = {run.t_reached_s:.6g} s of {n_steps * h:.6g} s: {run.message}"
+        ) from run.cause
+    sel = np.arange(0, times.shape[0], n_per) if sample == "stroboscopic" else np.arange(times.shape[0])
+    tip_t, tip_d, tip_a = _tip_history(handle)
     return SimulationResult(
-        speed_rpm=v,
-        omega_rad_s=omega,
-        tube=tube,
-        parameter_period_s=period,
-        step_s=h,
-        steps_per_period=n_per,
-        n_steps=n_steps,
-        duration_s=n_steps * h,
-        sample=sample,
-        times_s=(sel * h).astype(float) if ok else times[sel],
-        displacements=disp[sel],
-        velocities=vel[sel],
-        labels=handle.beam_map.labels,
-        tip_times_s=tip_t,
-        tip_displacement_m=tip_d,
-        tip_acceleration_m_s2=tip_a,
-        spin_angle_error_rad=spin_err,
-        initial_amplitude=amp0,
-        max_amplitude=max_amp,
-        solver=solver,
-        success=ok,
-        message=message,
-        wall_time_s=wall,
+        speed_rpm=v, omega_rad_s=omega, tube=tube, parameter_period_s=period, step_s=h, steps_per_period=n_per,
+        n_steps=n_steps, duration_s=n_steps * h, sample=sample,
+        times_s=(sel * h).astype(float) if run.ok else times[sel],
+        displacements=disp[sel], velocities=vel[sel], labels=handle.beam_map.labels,
+        tip_times_s=tip_t, tip_displacement_m=tip_d, tip_acceleration_m_s2=tip_a,
+        spin_angle_error_rad=_spin_angle_error(handle), initial_amplitude=amp0, max_amplitude=max_amp,
+        solver=solver, success=run.ok, message=run.message, wall_time_s=run.wall_time_s,
     )
-
-
-def _fem_sensor_index(handle: ModelHandle, tube_node: int) -> int:
-    """Index j of the q/qd sensor pair at the fem node whose tube node is ``tube_node``."""
-    x = handle.tube_node_x_m[tube_node]
-    return int(np.argmin(np.abs(np.asarray(handle.beam_map.node_x_m) - x)))
 
 
 # --------------------------------------------------------------------------- linearisation
@@ -992,6 +1073,7 @@ class LinearizedBeamSystem:
         instead of G = J_e omega [[0, 1], [-1, 0]] (the transport terms are missing), and
         the stiffness picks up O(J omega^2) terms; use it at rest (spin locked) only.
     tip_displacements, tip_slopes : indices of (v, w) and (v', w') at the tip.
+    dof_kinds : :data:`~mbs_models.coordinate_map.DOF_DISPLACEMENT` or ``DOF_SLOPE`` per coordinate.
     rotor_angle_rad : psi at which it was taken.
     """
 
@@ -1003,6 +1085,7 @@ class LinearizedBeamSystem:
     tip_displacements: tuple[int, int]
     tip_slopes: tuple[int, int]
     rotor_angle_rad: float
+    dof_kinds: tuple[str, ...]
 
     def to_dict(self) -> dict[str, Any]:
         return {
@@ -1014,6 +1097,7 @@ class LinearizedBeamSystem:
             "tip_displacements": list(self.tip_displacements),
             "tip_slopes": list(self.tip_slopes),
             "rotor_angle_rad": self.rotor_angle_rad,
+            "dof_kinds": list(self.dof_kinds),
         }
 
 
@@ -1034,7 +1118,7 @@ def _project(handle: ModelHandle, idx: np.ndarray, sign: np.ndarray) -> tuple[np
     sel[np.arange(idx.size), idx] = sign
     sn = sel @ null
     if null.shape[1] != idx.size:
-        raise RuntimeError(
+        raise ModelStructureError(
             f"constraint null space has {null.shape[1]} directions, expected {idx.size} beam coordinates"
         )
     t = null @ np.linalg.inv(sn)
@@ -1059,33 +1143,22 @@ def linearized_beam_system(desc: Description, *, rotor_angle_rad: float = 0.0, s
         other nodes are condensed only kinematically, so use it for the GenericODE2 tube)
         or ``"lateral"`` (all lateral coordinates of every tube node).
     """
-    if speed_rpm is None:
-        omega, lock = 0.0, True
-    else:
-        omega, lock = speed_rad_s(_check_speed(speed_rpm)), False
     if coordinates not in ("beam", "lateral"):
-        raise ValueError(f"coordinates = {coordinates!r}: expected 'beam' or 'lateral'")
-    h = _build(desc, omega, initial_state=None, rotor_angle_rad=rotor_angle_rad, tube=tube,
-               n_elements=n_elements, include_damping=include_damping,
-               lateral_dashpot_n_s_m=lateral_dashpot_n_s_m, lock_spin=lock, tip_sensors=False,
-               all_step_sensors=False)
-    if coordinates == "beam":
-        if tube == TUBE_BEAM_ELEMENTS:
-            raise ValueError("coordinates = 'beam' with tube = 'beam_elements': the other beam nodes "
-                             "would be left unconstrained; use coordinates = 'lateral'")
-        idx, sign, labels = h.beam_ode2_index, h.beam_sign, h.beam_map.labels
-        x = h.beam_map.node_x_m
-        tip_d, tip_s = h.beam_map.tip_displacements, h.beam_map.tip_slopes
+        raise ModelInputError(f"coordinates = {coordinates!r}: expected 'beam' or 'lateral'")
+    if coordinates == "beam" and tube == TUBE_BEAM_ELEMENTS:
+        raise ModelInputError("coordinates = 'beam' with tube = 'beam_elements': the other beam nodes "
+                              "would be left unconstrained; use coordinates = 'lateral'")
+    if speed_rpm is None:
+        drive = Drive(DRIVE_FIXED_ANGLE, 0.0, float(rotor_angle_rad))
     else:
-        idx, sign, labels = h.lateral_ode2_index, h.lateral_sign, h.lateral_labels
-        x = h.tube_node_x_m
-        n_h = len(labels) // 2
-        tip_d = (n_h - 2, len(labels) - 2)
-        tip_s = (n_h - 1, len(labels) - 1)
-    m, k, d = _project(h, idx, sign)
-    return LinearizedBeamSystem(labels=tuple(labels), node_x_m=tuple(x), mass=m, stiffness=k, damping=d,
-                                tip_displacements=tip_d, tip_slopes=tip_s,
-                                rotor_angle_rad=float(rotor_angle_rad))
+        drive = Drive(DRIVE_CONSTANT_SPEED, speed_rad_s(check_speed_rpm(speed_rpm)), float(rotor_angle_rad))
+    h = _build(desc, drive, initial_state=None, tube=tube, n_elements=n_elements, include_damping=include_damping,
+               lateral_dashpot_n_s_m=lateral_dashpot_n_s_m, tip_sensors=False, node_sensors=False)
+    cmap, idx = (h.beam_map, h.beam_ode2_index) if coordinates == "beam" else (h.lateral_map, h.lateral_ode2_index)
+    m, k, d = _project(h, idx, np.array(cmap.sign_of_dof))
+    return LinearizedBeamSystem(labels=cmap.labels, node_x_m=cmap.node_x_m, mass=m, stiffness=k, damping=d,
+                                tip_displacements=cmap.tip_displacements, tip_slopes=cmap.tip_slopes,
+                                rotor_angle_rad=float(rotor_angle_rad), dof_kinds=cmap.kind_of_dof)
 
 
 @dataclass(frozen=True)
@@ -1105,6 +1178,7 @@ class BeamTubeLinearization:
         displacements and J_m on the tip slopes (what a periodic model adds dM(t) to).
     stiffness, damping : from Exudyn; damping is zero unless lumped dashpots are used.
     tip_displacements, tip_slopes : indices at the rotor node.
+    dof_kinds : displacement or slope per coordinate (:mod:`mbs_models.coordinate_map`).
     n_elements : number of beam elements.
     """
 
@@ -1117,6 +1191,7 @@ class BeamTubeLinearization:
     tip_displacements: tuple[int, int]
     tip_slopes: tuple[int, int]
     n_elements: int
+    dof_kinds: tuple[str, ...]
 
     @property
     def n_dof(self) -> int:
@@ -1147,4 +1222,4 @@ def beam_tube_linearization(desc: Description, n_elements: int = DEFAULT_BEAM_EL
     return BeamTubeLinearization(labels=lin.labels, node_x_m=lin.node_x_m, mass_tube=m_tube, mass=lin.mass,
                                  stiffness=lin.stiffness, damping=lin.damping,
                                  tip_displacements=lin.tip_displacements, tip_slopes=lin.tip_slopes,
-                                 n_elements=int(n_elements))
+                                 n_elements=int(n_elements), dof_kinds=lin.dof_kinds)
