@@ -49,15 +49,15 @@ from scipy.optimize import brentq
 from physical_description import Description
 
 from .jsonio import cplx
-from .validation import align_imag
+from .validation import extrapolate_exponents, judge_leading_exponent
 
 __all__ = [
     "BeamCheckError",
     "DEFAULT_DASHPOT_N_S_M",
     "DEFAULT_STABLE_SPEED_RPM",
     "BeamCheckTolerances",
-    "ConvergenceRow",
-    "ConvergenceTable",
+    "BeamElementConvergenceRow",
+    "BeamElementConvergence",
     "UnstableBand",
     "SpeedCheck",
     "BeamCheckResult",
@@ -178,14 +178,17 @@ def _rest_modes(lin) -> tuple[np.ndarray, np.ndarray]:
 def first_mode_damping_ratio(desc: Description, n_elements: int = 24,
                              dashpot: float = DEFAULT_DASHPOT_N_S_M) -> float:
     """Modal damping ratio phi_1^T D phi_1 / (2 omega_1) of the first mode at rest (no rotor spin)."""
-    lin = _linearization(desc, n_elements, dashpot)
+    return _first_mode_zeta(_linearization(desc, n_elements, dashpot))
+
+
+def _first_mode_zeta(lin) -> float:
     f, phi = _rest_modes(lin)
     return float(phi[:, 0] @ lin.damping @ phi[:, 0] / (2 * 2 * np.pi * f[0]))
 
 
 # --------------------------------------------------------------------------- convergence
 @dataclass(frozen=True)
-class ConvergenceRow:
+class BeamElementConvergenceRow:
     """First two bending frequencies (horizontal plane) of the beam-element tube at rest, Hz."""
 
     n_elements: int
@@ -198,7 +201,7 @@ class ConvergenceRow:
 
 
 @dataclass(frozen=True)
-class ConvergenceTable:
+class BeamElementConvergence:
     """f1, f2 of the beam-element tube vs n_elements, with the converged Euler-Bernoulli values.
 
     rows : ascending n_elements.
@@ -207,7 +210,7 @@ class ConvergenceTable:
     extrapolated_f1_hz : Richardson (h^2) limit from the two finest meshes.
     """
 
-    rows: tuple[ConvergenceRow, ...]
+    rows: tuple[BeamElementConvergenceRow, ...]
     euler_bernoulli_elements_per_span: int
     euler_bernoulli_f1_hz: float
     euler_bernoulli_f2_hz: float
@@ -230,9 +233,10 @@ def _horizontal_frequencies(lin) -> np.ndarray:
 
 
 def beam_convergence(desc: Description, n_elements: Sequence[int] = (6, 12, 24, 48), *,
-                     euler_bernoulli_elements_per_span: int = 16) -> ConvergenceTable:
+                     euler_bernoulli_elements_per_span: int = 16) -> BeamElementConvergence:
     """Mesh convergence of f1, f2 of the beam-element tube (rotor locked, dJ = 0, undamped)."""
     from linear_models.fem import modes_at_rest
+    from mbs_models.identification import richardson
 
     ns = sorted(int(n) for n in n_elements)
     if len(ns) < 2:
@@ -241,13 +245,12 @@ def beam_convergence(desc: Description, n_elements: Sequence[int] = (6, 12, 24, 
     for n in ns:
         lin = _linearization(desc, n, 0.0)
         f = _horizontal_frequencies(lin)
-        rows.append(ConvergenceRow(n_elements=n, n_dof=lin.n_dof, f1_hz=float(f[0]), f2_hz=float(f[1])))
+        rows.append(BeamElementConvergenceRow(n_elements=n, n_dof=lin.n_dof, f1_hz=float(f[0]), f2_hz=float(f[1])))
     eb = modes_at_rest(desc.with_tube(elements_per_span=int(euler_bernoulli_elements_per_span)))
     f_eb = np.asarray(eb.natural_frequencies_hz)[np.asarray(eb.planes) == 0]
     a, b = rows[-2], rows[-1]
-    ratio = (b.n_elements / a.n_elements) ** 2
-    ext = b.f1_hz + (b.f1_hz - a.f1_hz) / (ratio - 1.0)
-    return ConvergenceTable(rows=tuple(rows), euler_bernoulli_elements_per_span=int(euler_bernoulli_elements_per_span),
+    ext = richardson(a.f1_hz, b.f1_hz, 1.0 / a.n_elements, 1.0 / b.n_elements, order=2)
+    return BeamElementConvergence(rows=tuple(rows), euler_bernoulli_elements_per_span=int(euler_bernoulli_elements_per_span),
                             euler_bernoulli_f1_hz=float(f_eb[0]), euler_bernoulli_f2_hz=float(f_eb[1]),
                             extrapolated_f1_hz=float(ext))
 
@@ -408,91 +411,114 @@ def _initial_state(lin, vectors: np.ndarray, low: np.ndarray, amplitude_m: float
     return x0[:n], x0[n:]
 
 
-def _check_speed(desc: Description, lin, speed_rpm: float, role: str, *, dashpot: float, n_elements: int,
-                 periods: int, steps_per_period: tuple[int, int], amplitude_m: float, seed: int,
-                 judged_band_hz: float, tol: BeamCheckTolerances) -> SpeedCheck:
-    from linear_models.floquet import floquet
-    from mbs_models.exudyn_model import TUBE_BEAM_ELEMENTS, simulate
-    from mbs_models.identification import identify_from_outputs, match_exponents, richardson
+@dataclass(frozen=True)
+class _SameMeshPrediction:
+    """Floquet exponents of the same-mesh model at one speed and which of them are judged."""
 
-    t_start = time.perf_counter()
-    # linear prediction
+    floquet: Any
+    exponents: np.ndarray
+    vectors: np.ndarray
+    low: np.ndarray
+    wall_time_s: float
+
+    @property
+    def leading_1_s(self) -> float:
+        return float(np.max(self.exponents.real[self.low]))
+
+
+def _same_mesh_prediction(desc: Description, lin, speed_rpm: float, judged_band_hz: float) -> _SameMeshPrediction:
+    from linear_models.floquet import floquet
+
     t0 = time.perf_counter()
     fl = floquet(_system_from_lin(desc, lin, speed_rpm), steps_per_period=PREDICTION_FLOQUET_STEPS)
     w, v = np.linalg.eig(np.asarray(fl.monodromy))
-    tp = fl.period_s
-    rho_pr = np.log(w.astype(complex)) / tp
     low = _low_mode_mask(lin, v, judged_band_hz)
     if not np.any(low):
         raise BeamCheckError(f"no Floquet mode in the bending modes below {judged_band_hz} Hz")
-    wall_fl = time.perf_counter() - t0
-    lead_pred = float(np.max(rho_pr.real[low]))
+    return _SameMeshPrediction(floquet=fl, exponents=np.log(w.astype(complex)) / fl.period_s, vectors=v, low=low,
+                               wall_time_s=time.perf_counter() - t0)
 
-    # multibody side at two steps
-    t0 = time.perf_counter()
-    init = _initial_state(lin, v, low, amplitude_m, seed)
-    n_low = int(np.sum(low))
+
+def _identify_beam_runs(desc: Description, speed_rpm: float, init, n_low: int, period_s: float, *, dashpot: float,
+                        n_elements: int, periods: int, steps_per_period: tuple[int, int]):
+    """Beam-element runs at the two steps, ERA of order ``n_low`` on the lateral fem-node channels."""
+    from mbs_models.exudyn_model import TUBE_BEAM_ELEMENTS, simulate
+    from mbs_models.identification import identify_from_outputs
+
     ids, steps, amp = [], [], 0.0
     for n in steps_per_period:
-        r = simulate(desc, speed_rpm, duration_s=periods * tp, steps_per_period=int(n), initial_beam_state=init,
-                     tube=TUBE_BEAM_ELEMENTS, n_elements=n_elements, lateral_dashpot_n_s_m=dashpot,
-                     tip_sensors=False)
+        r = simulate(desc, speed_rpm, duration_s=periods * period_s, steps_per_period=int(n),
+                     initial_beam_state=init, tube=TUBE_BEAM_ELEMENTS, n_elements=n_elements,
+                     lateral_dashpot_n_s_m=dashpot, tip_sensors=False)
         ids.append(identify_from_outputs(r.displacements, r.parameter_period_s, order=n_low))
         steps.append(r.step_s)
         amp = max(amp, r.max_amplitude)
-    wall_mbs = time.perf_counter() - t0
-    id1, id2 = ids
-    m12 = match_exponents(id1.exponents, id2.exponents, tp, max_multiplier_distance=MATCH_MAX_MULTIPLIER_DISTANCE)
-    e1 = np.array([id1.exponents[i] for i, _ in m12.pairs], dtype=complex)
-    e2 = np.array([id2.exponents[j] for _, j in m12.pairs], dtype=complex)
-    e1 = align_imag(e1, e2, tp)
-    ext = np.asarray(richardson(e1, e2, steps[0], steps[1], order=2), dtype=complex).reshape(-1)
-    order = np.argsort(-ext.real)
-    ext, e1, e2 = ext[order], e1[order], e2[order]
+    return ids, (float(steps[0]), float(steps[1])), float(amp)
 
-    # match to the prediction
-    reasons: list[str] = []
-    m = match_exponents(ext, rho_pr, tp, max_multiplier_distance=MATCH_MAX_MULTIPLIER_DISTANCE)
+
+def _match_judged(ext: np.ndarray, e2: np.ndarray, pred: _SameMeshPrediction) -> dict[str, Any]:
+    """Identified vs judged (low-mode) predicted exponents: leading values, differences, reasons."""
+    rho_pr, low = pred.exponents, pred.low
+    m = _match_to_prediction(ext, rho_pr, pred.floquet.period_s)
     judged = [(i, j) for i, j in m.pairs if low[j]]
-    if judged:
-        id_lead_idx = max(judged, key=lambda ij: ext[ij[0]].real)
-        id_lead = float(ext[id_lead_idx[0]].real)
-        diffs = np.array([ext[i].real - rho_pr[j].real for i, j in judged])
-        max_diff = float(np.max(np.abs(diffs)))
-        matched_pred = np.array([rho_pr[j] for _, j in judged])
-        lead_j = int(np.flatnonzero(low)[np.argmax(rho_pr.real[low])])
-        if lead_j not in {j for _, j in judged}:
-            reasons.append("the predicted leading exponent has no identified partner")
-        corr = float(abs(ext[id_lead_idx[0]].real - e2[id_lead_idx[0]].real))
-    else:
-        id_lead, max_diff, matched_pred, corr = float("nan"), float("nan"), np.zeros(0, complex), float("nan")
-        reasons.append("no identified exponent matches a judged Floquet exponent")
-    lead_diff = id_lead - lead_pred
-    if not abs(lead_diff) <= tol.leading_exponent_1_s:
-        reasons.append(f"leading exponent differs by {lead_diff:+.3e} 1/s (> {tol.leading_exponent_1_s:g})")
-    pred_stable = None if abs(lead_pred) <= tol.marginal_1_s else bool(lead_pred < 0)
-    id_stable = bool(id_lead < 0)
-    if pred_stable is not None and pred_stable != id_stable:
-        reasons.append("stability verdicts differ")
+    if not judged:
+        return {"identified_leading": float("nan"), "max_diff": float("nan"), "matched": np.zeros(0, complex),
+                "correction": float("nan"), "reasons": ["no identified exponent matches a judged Floquet exponent"]}
+    i_lead = max(judged, key=lambda ij: ext[ij[0]].real)[0]
+    lead_j = int(np.flatnonzero(low)[np.argmax(rho_pr.real[low])])
+    reasons = [] if lead_j in {j for _, j in judged} else ["the predicted leading exponent has no identified partner"]
+    return {"identified_leading": float(ext[i_lead].real),
+            "max_diff": float(np.max(np.abs([ext[i].real - rho_pr[j].real for i, j in judged]))),
+            "matched": np.array([rho_pr[j] for _, j in judged]),
+            "correction": float(abs(ext[i_lead].real - e2[i_lead].real)), "reasons": reasons}
+
+
+def _match_to_prediction(identified: np.ndarray, predicted: np.ndarray, period_s: float):
+    """:func:`mbs_models.identification.match_exponents` with this check's multiplier-distance cut."""
+    from mbs_models.identification import match_exponents
+
+    return match_exponents(identified, predicted, period_s, max_multiplier_distance=MATCH_MAX_MULTIPLIER_DISTANCE)
+
+
+def _speed_check(desc: Description, lin, speed_rpm: float, role: str, *, dashpot: float, n_elements: int,
+                 periods: int, steps_per_period: tuple[int, int], amplitude_m: float, seed: int,
+                 judged_band_hz: float, tol: BeamCheckTolerances) -> SpeedCheck:
+    """Same-mesh Floquet vs extrapolated identified exponents of the beam-element model at one speed."""
+    t_start = time.perf_counter()
+    pred = _same_mesh_prediction(desc, lin, speed_rpm, judged_band_hz)
+    tp, rho_pr, low = pred.floquet.period_s, pred.exponents, pred.low
+    t0 = time.perf_counter()
+    n_low = int(np.sum(low))
+    init = _initial_state(lin, pred.vectors, low, amplitude_m, seed)
+    (id1, id2), steps, amp = _identify_beam_runs(desc, speed_rpm, init, n_low, tp, dashpot=dashpot,
+                                                 n_elements=n_elements, periods=periods,
+                                                 steps_per_period=steps_per_period)
+    wall_mbs = time.perf_counter() - t0
+    ex = extrapolate_exponents(id1, id2, steps, tp, max_multiplier_distance=MATCH_MAX_MULTIPLIER_DISTANCE)
+    mj = _match_judged(ex.exponents, ex.exponents_h2, pred)
+    verdict = judge_leading_exponent(pred.leading_1_s, mj["identified_leading"],
+                                     tolerance_1_s=tol.leading_exponent_1_s, marginal_1_s=tol.marginal_1_s)
+    reasons = tuple(mj["reasons"]) + verdict.reasons
     return SpeedCheck(
         speed_rpm=float(speed_rpm), role=role, period_s=float(tp),
         predicted_exponents=rho_pr[low][np.argsort(-rho_pr.real[low])],
-        predicted_leading_1_s=lead_pred, predicted_max_real_all_1_s=float(np.max(rho_pr.real)),
-        floquet_error_estimate=float(fl.error_estimate), floquet_steps=int(fl.steps),
-        identified_exponents=ext, identified_exponents_h1=e1, identified_exponents_h2=e2,
-        matched_predicted=matched_pred, identified_leading_1_s=id_lead,
-        identified_max_real_all_1_s=float(np.max(ext.real)) if ext.size else float("nan"),
-        leading_difference_1_s=float(lead_diff), max_matched_difference_1_s=max_diff,
-        richardson_correction_1_s=corr, predicted_stable=pred_stable, identified_stable=id_stable,
-        agree=not reasons, reasons=tuple(reasons),
-        steps_per_period=(int(steps_per_period[0]), int(steps_per_period[1])),
-        step_s=(float(steps[0]), float(steps[1])), periods=int(periods), amplitude_m=float(amplitude_m),
-        model_order=(int(id1.model_order), int(id2.model_order)),
+        predicted_leading_1_s=pred.leading_1_s, predicted_max_real_all_1_s=float(np.max(rho_pr.real)),
+        floquet_error_estimate=float(pred.floquet.error_estimate), floquet_steps=int(pred.floquet.steps),
+        identified_exponents=ex.exponents, identified_exponents_h1=ex.exponents_h1,
+        identified_exponents_h2=ex.exponents_h2, matched_predicted=mj["matched"],
+        identified_leading_1_s=mj["identified_leading"],
+        identified_max_real_all_1_s=float(np.max(ex.exponents.real)) if ex.exponents.size else float("nan"),
+        leading_difference_1_s=float(mj["identified_leading"] - pred.leading_1_s),
+        max_matched_difference_1_s=mj["max_diff"], richardson_correction_1_s=mj["correction"],
+        predicted_stable=verdict.predicted_stable, identified_stable=verdict.identified_stable,
+        agree=not reasons, reasons=reasons,
+        steps_per_period=(int(steps_per_period[0]), int(steps_per_period[1])), step_s=steps, periods=int(periods),
+        amplitude_m=float(amplitude_m), model_order=(int(id1.model_order), int(id2.model_order)),
         residual=(float(id1.residual), float(id2.residual)),
         hankel_gap=tuple(float(i.singular_values[n_low - 1] / i.singular_values[n_low])
                          if i.singular_values.size > n_low else float("inf") for i in (id1, id2)),
-        max_amplitude_m=float(amp),
-        wall_time_mbs_s=wall_mbs, wall_time_floquet_s=wall_fl, wall_time_s=time.perf_counter() - t_start,
+        max_amplitude_m=amp, wall_time_mbs_s=wall_mbs, wall_time_floquet_s=pred.wall_time_s,
+        wall_time_s=time.perf_counter() - t_start,
     )
 
 
@@ -507,7 +533,7 @@ class BeamCheckResult:
     judged_band_hz: float
     speeds: tuple[SpeedCheck, ...]
     band: UnstableBand | None
-    convergence: ConvergenceTable
+    convergence: BeamElementConvergence
     tolerances: BeamCheckTolerances
     all_agree: bool
     max_abs_leading_difference_1_s: float
@@ -566,8 +592,7 @@ def beam_element_check(desc: Description, speeds_rpm: Sequence[float] | None = N
     if int(periods) < 20:
         raise BeamCheckError(f"periods = {periods!r}: need >= 20 stroboscopic samples for ERA")
     lin = _linearization(desc, n_elements, dashpot_n_s_m)
-    f, phi = _rest_modes(lin)
-    zeta1 = float(phi[:, 0] @ lin.damping @ phi[:, 0] / (2 * 2 * np.pi * f[0]))
+    zeta1 = _first_mode_zeta(lin)
     band = None
     if speeds_rpm is None:
         band = unstable_band(desc, n_elements, dashpot_n_s_m)
@@ -577,7 +602,7 @@ def beam_element_check(desc: Description, speeds_rpm: Sequence[float] | None = N
         if not plan:
             raise BeamCheckError("speeds_rpm: empty")
     checks = tuple(
-        _check_speed(desc, lin, v, role, dashpot=dashpot_n_s_m, n_elements=n_elements, periods=int(periods),
+        _speed_check(desc, lin, v, role, dashpot=dashpot_n_s_m, n_elements=n_elements, periods=int(periods),
                      steps_per_period=(a, b), amplitude_m=amplitude_m, seed=seed, judged_band_hz=judged_band_hz,
                      tol=tol)
         for v, role in plan

@@ -34,6 +34,12 @@ __all__ = [
     "compare",
     "validate_speed",
     "cplx",
+    "align_imag",
+    "StepExtrapolation",
+    "extrapolate_exponents",
+    "StabilityJudgement",
+    "judge_leading_exponent",
+    "n_trajectories",
 ]
 
 SystemBuilder = Callable[[Description, float], Any]
@@ -277,7 +283,7 @@ def identify_mbs(desc: Description, speed_rpm: float, settings: SimulationSettin
     mbs_models.exudyn_model.SimulationError
         If a simulation diverges or the solver fails.
     """
-    from mbs_models.identification import identify_from_states, match_exponents, richardson
+    from mbs_models.identification import identify_from_states
 
     st = settings or SimulationSettings()
     t0 = time.perf_counter()
@@ -290,20 +296,14 @@ def identify_mbs(desc: Description, speed_rpm: float, settings: SimulationSettin
     id1, id2 = ids
     as_measured = _as_measured(runs, st.steps_per_period[1], id2.period_s)
     tp = id2.period_s
-    m = match_exponents(id1.exponents, id2.exponents, tp)
-    e1 = np.array([id1.exponents[i] for i, _ in m.pairs])
-    e2 = np.array([id2.exponents[j] for _, j in m.pairs])
-    e1 = align_imag(e1, e2, tp)
-    ext = richardson(e1, e2, steps_s[0], steps_s[1], order=2)
-    sig = np.array([id2.exponent_errors[j] for _, j in m.pairs])
-    err = np.abs(np.real(ext - e2)) + sig
-    order = np.argsort(-ext.real)
-    modes = np.asarray(id2.modes)[:, [j for _, j in m.pairs]]
+    ex = extrapolate_exponents(id1, id2, (steps_s[0], steps_s[1]), tp)
+    j2 = [j for _, j in ex.pairs]
+    err = np.abs(np.real(ex.exponents - ex.exponents_h2)) + np.asarray(id2.exponent_errors)[j2]
     return Identified(
         as_measured=as_measured,
-        modes=modes[:, order],
-        speed_rpm=float(speed_rpm), period_s=tp, exponents=ext[order], exponents_h1=e1[order],
-        exponents_h2=e2[order], error_estimate=err[order], model_order=int(id2.model_order),
+        modes=np.asarray(id2.modes)[:, j2],
+        speed_rpm=float(speed_rpm), period_s=tp, exponents=ex.exponents, exponents_h1=ex.exponents_h1,
+        exponents_h2=ex.exponents_h2, error_estimate=err, model_order=int(id2.model_order),
         residual=float(id2.residual), settings=st, step_s=(steps_s[0], steps_s[1]),
         wall_time_s=time.perf_counter() - t0, max_amplitude_m=amp,
     )
@@ -354,6 +354,80 @@ def align_imag(e1: np.ndarray, e2: np.ndarray, tp: float) -> np.ndarray:
     om = 2 * math.pi / tp
     k = np.round((e2.imag - e1.imag) / om)
     return e1 + 1j * k * om
+
+
+@dataclass(frozen=True)
+class StepExtrapolation:
+    """Exponents identified at two step sizes, paired, aligned and extrapolated to h -> 0.
+
+    All arrays are sorted by descending Re of the extrapolated exponent.
+
+    exponents : Richardson (h^2) limits, 1/s.
+    exponents_h1, exponents_h2 : the paired identified exponents at the coarse / fine step
+        (h1 shifted onto the branch of h2, :func:`align_imag`).
+    pairs : (index in the h1 identification, index in the h2 identification) per exponent.
+    """
+
+    exponents: np.ndarray
+    exponents_h1: np.ndarray
+    exponents_h2: np.ndarray
+    pairs: tuple[tuple[int, int], ...]
+
+
+def extrapolate_exponents(id1: Any, id2: Any, step_s: tuple[float, float], period_s: float, *,
+                          max_multiplier_distance: float = np.inf) -> StepExtrapolation:
+    """Pair the exponents of two identifications on the multiplier plane, align, Richardson-extrapolate.
+
+    The one identify -> align -> extrapolate pipeline of the harness (GenericODE2 validation
+    and the beam-element check). The trapezoidal rule's exponent error is O(h^2), so the
+    limit is e2 + (e2 - e1) / ((h1 / h2)^2 - 1).
+
+    Parameters
+    ----------
+    id1, id2 : :class:`mbs_models.identification.IdentificationResult` at steps h1 > h2.
+    step_s : (h1, h2), s.
+    period_s : T_P, s.
+    max_multiplier_distance : pairs farther apart on the multiplier plane stay unmatched.
+    """
+    from mbs_models.identification import match_exponents, richardson
+
+    m = match_exponents(id1.exponents, id2.exponents, period_s, max_multiplier_distance=max_multiplier_distance)
+    e1 = np.array([id1.exponents[i] for i, _ in m.pairs], dtype=complex)
+    e2 = np.array([id2.exponents[j] for _, j in m.pairs], dtype=complex)
+    e1 = align_imag(e1, e2, period_s)
+    ext = np.asarray(richardson(e1, e2, step_s[0], step_s[1], order=2), dtype=complex).reshape(-1)
+    order = np.argsort(-ext.real)
+    pairs = tuple((int(m.pairs[k][0]), int(m.pairs[k][1])) for k in order)
+    return StepExtrapolation(exponents=ext[order], exponents_h1=e1[order], exponents_h2=e2[order], pairs=pairs)
+
+
+@dataclass(frozen=True)
+class StabilityJudgement:
+    """Leading-exponent agreement and the two stability verdicts at one speed.
+
+    predicted_stable : None when the predicted leading Re rho is within the marginal band.
+    identified_stable : identified leading Re rho < 0.
+    reasons : why the two sides disagree (empty: they agree).
+    """
+
+    predicted_stable: bool | None
+    identified_stable: bool
+    reasons: tuple[str, ...]
+
+
+def judge_leading_exponent(predicted_1_s: float, identified_1_s: float, *, tolerance_1_s: float,
+                           marginal_1_s: float) -> StabilityJudgement:
+    """The harness's one verdict on the leading exponent (a NaN difference never agrees)."""
+    reasons = []
+    delta = identified_1_s - predicted_1_s
+    if not abs(delta) <= tolerance_1_s:
+        reasons.append(f"leading exponent differs by {delta:+.3e} 1/s (> {tolerance_1_s:g})")
+    pred_stable = None if abs(predicted_1_s) <= marginal_1_s else bool(predicted_1_s < 0)
+    id_stable = bool(identified_1_s < 0)
+    if pred_stable is not None and pred_stable != id_stable:
+        reasons.append(f"stability verdict differs: linear {'stable' if pred_stable else 'unstable'}, "
+                       f"multibody {'stable' if id_stable else 'unstable'}")
+    return StabilityJudgement(predicted_stable=pred_stable, identified_stable=id_stable, reasons=tuple(reasons))
 
 
 @dataclass(frozen=True)
@@ -429,20 +503,16 @@ def compare(pred: Prediction, identified_exponents: np.ndarray, tol: Tolerances 
     missing = [j for j in m.unmatched_predicted if pred.floquet_exponents[j].real > t.exponent_window_1_s]
     if missing:
         reasons.append(f"{len(missing)} predicted exponent(s) with Re > {t.exponent_window_1_s} 1/s not identified")
-    if abs(lead_delta) > t.leading_exponent_1_s:
-        reasons.append(f"leading exponent differs by {lead_delta:+.3e} 1/s (> {t.leading_exponent_1_s:g})")
     if window_delta > t.exponent_1_s:
         reasons.append(f"an exponent with Re > {t.exponent_window_1_s} 1/s differs by {window_delta:.3e} 1/s "
                        f"(> {t.exponent_1_s:g})")
-    pred_stable = None if abs(lead_pred) <= t.marginal_1_s else bool(lead_pred < 0)
-    id_stable = bool(ident_max < 0)
-    if pred_stable is not None and pred_stable != id_stable:
-        reasons.append(f"stability verdict differs: linear {'stable' if pred_stable else 'unstable'}, "
-                       f"multibody {'stable' if id_stable else 'unstable'}")
+    judged = judge_leading_exponent(lead_pred, ident_max, tolerance_1_s=t.leading_exponent_1_s,
+                                    marginal_1_s=t.marginal_1_s)
+    reasons.extend(judged.reasons)
     return PointComparison(
         min_mac=min_mac,
         leading_delta_re_1_s=lead_delta, max_window_delta_re_1_s=window_delta, matched=tuple(matched),
-        predicted_stable=pred_stable, identified_stable=id_stable,
+        predicted_stable=judged.predicted_stable, identified_stable=judged.identified_stable,
         verdict="agree" if not reasons else "disagree", reasons=tuple(reasons),
     )
 
