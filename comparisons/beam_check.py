@@ -44,7 +44,6 @@ from typing import Any, Sequence
 
 import numpy as np
 from scipy import linalg
-from scipy.optimize import brentq
 
 from physical_description import Description
 
@@ -86,10 +85,9 @@ DEFAULT_BAND_SEARCH_RPM = (1200.0, 1400.0)
 #: Grid points of the bracketing scan in the search window (10 rpm spacing; the band of the
 #: 24-element tube with 6 N s/m is ~45 rpm wide).
 DEFAULT_BAND_GRID_POINTS = 21
-#: Floquet steps per period for the band search: levels 32/64/128, multiplier error
-#: estimate ~6e-6 on the 24-element tube (exponent ~3e-4 1/s), enough to place an edge;
-#: 1.6 s per system instead of 6 s.
-BAND_FLOQUET_STEPS = 128
+#: Hill harmonics of the band search (the stability map's robust selection); 2 agrees with
+#: a converged Floquet exponent to 1e-8 1/s at 1300 rpm on the 24-element tube (see UnstableBand).
+BAND_HILL_HARMONICS = 2
 #: Floquet steps per period of the reported prediction: levels 128/256/512, measured
 #: multiplier error estimate 7e-11 at 1300 rpm on the 24-element tube (kappa = rho(A) T
 #: ~ 2700 from the 18.6 kHz shear modes), leading exponent unchanged to 1e-8 vs 1024.
@@ -258,15 +256,21 @@ def beam_convergence(desc: Description, n_elements: Sequence[int] = (6, 12, 24, 
 # --------------------------------------------------------------------------- band search
 @dataclass(frozen=True)
 class UnstableBand:
-    """Unstable band of the same-mesh linear model (max Re rho > threshold), rpm."""
+    """Unstable band of the same-mesh linear model, rpm (edges where the map's max Re rho crosses its threshold).
+
+    method, harmonics : the stability-map method used for grid and edges (Hill with the
+        map's robust selection; measured on the 24-element tube with 6 N s/m at 1300 rpm:
+        Hill (2 harmonics) 0.69675094 1/s vs Floquet at 5120 steps 0.69675094 1/s, in 0.6 s
+        instead of 150 s; Floquet at 128 steps, used before, gave 0.69674115).
+    """
 
     lower_rpm: float
     upper_rpm: float
     centre_rpm: float
-    threshold_1_s: float
     search_rpm: tuple[float, float]
-    floquet_steps: int
-    evaluations: int
+    grid_points: int
+    method: str
+    harmonics: int
     wall_time_s: float
 
     def to_dict(self) -> dict:
@@ -275,45 +279,51 @@ class UnstableBand:
         return d
 
 
+@dataclass(frozen=True)
+class _SameMeshBuilder:
+    """``system_builder`` for :mod:`linear_models.stability_map`: the same-mesh model at a speed (picklable)."""
+
+    lin: Any
+
+    def __call__(self, desc: Description, speed_rpm: float, **_: Any):
+        return _system_from_lin(desc, self.lin, speed_rpm)
+
+
 def unstable_band(desc: Description, n_elements: int = 24, dashpot: float = DEFAULT_DASHPOT_N_S_M, *,
                   search_rpm: tuple[float, float] = DEFAULT_BAND_SEARCH_RPM,
-                  grid_points: int = DEFAULT_BAND_GRID_POINTS, threshold_1_s: float | None = None,
-                  floquet_steps: int = BAND_FLOQUET_STEPS, xtol_rpm: float = 0.05) -> UnstableBand:
-    """Locate the first unstable band in ``search_rpm`` by a Floquet grid scan and brentq on each edge.
+                  grid_points: int = DEFAULT_BAND_GRID_POINTS, xtol_rpm: float = 0.05,
+                  harmonics: int = BAND_HILL_HARMONICS) -> UnstableBand:
+    """The first unstable band in ``search_rpm``, by :func:`linear_models.stability_map.stability_map`.
 
-    ``threshold_1_s`` defaults to 0 with dashpots; without damping the stable side is
-    marginal (Re rho = 0 up to round-off), so it defaults to 1e-3 1/s there.
+    One map row (the description's own zeta and dJ) on a grid of ``grid_points`` speeds with
+    the same-mesh model as ``system_builder``; edges refined by the map (Brent, ``xtol_rpm``).
+    Needs dashpots: without damping the stable side is marginal (Re rho = 0 up to round-off)
+    and the map's threshold cannot place an edge.
     """
-    from linear_models.floquet import floquet, floquet_many
+    from linear_models.stability_map import stability_map
 
     t0 = time.perf_counter()
-    lin = _linearization(desc, n_elements, dashpot)
-    thr = (0.0 if dashpot > 0 else 1e-3) if threshold_1_s is None else float(threshold_1_s)
-    lo, hi = map(float, search_rpm)
+    if not dashpot > 0:
+        raise BeamCheckError(f"dashpot = {dashpot!r} N s/m: the band search needs dashpots > 0 (an undamped "
+                             "model is marginal outside the band)")
+    lo, hi = (float(x) for x in search_rpm)
     if not (0 < lo < hi) or grid_points < 3:
         raise BeamCheckError(f"search_rpm = {search_rpm!r}, grid_points = {grid_points!r}: need 0 < lo < hi, >= 3 points")
+    lin = _linearization(desc, n_elements, dashpot)
     grid = np.linspace(lo, hi, int(grid_points))
-    res = floquet_many([_system_from_lin(desc, lin, v) for v in grid], steps_per_period=floquet_steps)
-    vals = np.array([r.max_real_exponent for r in res]) - thr
-    count = [len(grid)]
-    unstable = np.flatnonzero(vals > 0)
-    if unstable.size == 0:
-        raise BeamCheckError(f"no unstable band (max Re rho > {thr:g} 1/s) found in {search_rpm} rpm")
-    i0 = int(unstable[0])
-    i1 = i0
-    while i1 + 1 < len(grid) and vals[i1 + 1] > 0:
-        i1 += 1
-    if i0 == 0 or i1 == len(grid) - 1:
+    smap = stability_map(desc, damping_ratios=[desc.damping.modal_damping_ratio], asymmetry_factors=[1.0],
+                         speeds_rpm=grid, method="hill", harmonics=int(harmonics), refine_edges=True,
+                         edge_tol_rpm=float(xtol_rpm), system_builder=_SameMeshBuilder(lin))
+    if smap.failures:
+        raise BeamCheckError(f"band search failed: {smap.failures[0].to_dict()}")
+    bands = smap.unstable_bands_rpm[0][0]
+    if not bands:
+        raise BeamCheckError(f"no unstable band found in {search_rpm} rpm")
+    a, b = bands[0]
+    if a <= lo or b >= hi:
         raise BeamCheckError(f"unstable band reaches the edge of the search window {search_rpm} rpm; widen it")
-
-    def f(v: float) -> float:
-        count[0] += 1
-        return floquet(_system_from_lin(desc, lin, v), steps_per_period=floquet_steps).max_real_exponent - thr
-
-    a = brentq(f, grid[i0 - 1], grid[i0], xtol=xtol_rpm)
-    b = brentq(f, grid[i1], grid[i1 + 1], xtol=xtol_rpm)
-    return UnstableBand(lower_rpm=float(a), upper_rpm=float(b), centre_rpm=0.5 * (a + b), threshold_1_s=thr,
-                        search_rpm=(lo, hi), floquet_steps=int(floquet_steps), evaluations=count[0],
+    return UnstableBand(lower_rpm=float(a), upper_rpm=float(b), centre_rpm=0.5 * (a + b), search_rpm=(lo, hi),
+                        grid_points=int(grid_points), method="hill", harmonics=int(harmonics),
                         wall_time_s=time.perf_counter() - t0)
 
 
