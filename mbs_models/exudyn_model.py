@@ -65,7 +65,7 @@ import dataclasses
 import math
 import time
 from dataclasses import dataclass, field
-from typing import Any, Iterator
+from typing import Any, Iterator, Sequence
 
 import numpy as np
 
@@ -76,7 +76,7 @@ import exudyn.rigidBodyUtilities as erb
 from physical_description import Description
 from linear_models.fem import build_dof_map, structure_matrices
 
-from .coordinate_map import CoordinateMap, fem_coordinate_map, lateral_coordinate_map
+from .coordinate_map import CoordinateMap, fem_coordinate_map, lateral_coordinate_map, station_weights
 
 __all__ = [
     "TUBE_GENERIC_ODE2",
@@ -119,6 +119,11 @@ __all__ = [
     "fem_node_sensor_name",
     "ode2_indices",
     "beam_history",
+    "build_copies",
+    "StationResponse",
+    "station_response",
+    "RunStatus",
+    "solve",
 ]
 
 TUBE_GENERIC_ODE2 = "generic_ode2"
@@ -624,10 +629,12 @@ def fem_node_sensor_name(kind: str, fem_node: int) -> str:
     return f"{kind}{fem_node}"
 
 
-def add_sensors(mbs: Any, part: TubeRotorPart, *, node_sensors: bool, tip_sensors: bool) -> dict[str, int]:
+def add_sensors(mbs: Any, part: TubeRotorPart, *, node_sensors: bool, tip_sensors: bool,
+                accelerations: bool = False) -> dict[str, int]:
     """Internally stored node sensors: coordinates and velocities at every fem node, the rotor, the tip.
 
-    Sensors are keyed by fem node (:func:`fem_node_sensor_name`), so the beam coordinate i
+    ``accelerations`` adds the coordinate accelerations at the fem nodes (``"qdd"``, for
+    :func:`station_response`). Sensors are keyed by fem node (:func:`fem_node_sensor_name`), so the beam coordinate i
     reads column ``coordinate_of_dof[i]`` of the sensor at ``beam_map.node_of_dof[i]``; a
     station at any x combines them with :func:`mbs_models.coordinate_map.station_weights`.
     """
@@ -641,6 +648,8 @@ def add_sensors(mbs: Any, part: TubeRotorPart, *, node_sensors: bool, tip_sensor
         for j, k in enumerate(part.layout.tube_node_of_fem_node):
             sensors[fem_node_sensor_name("q", j)] = node_sensor(part.tube_nodes[k], ovt.Coordinates)
             sensors[fem_node_sensor_name("qd", j)] = node_sensor(part.tube_nodes[k], ovt.Coordinates_t)
+            if accelerations:
+                sensors[fem_node_sensor_name("qdd", j)] = node_sensor(part.tube_nodes[k], ovt.Coordinates_tt)
         sensors["spin"] = node_sensor(part.rotor_node, ovt.Coordinates)
     if tip_sensors:
         sensors["tip_displacement"] = node_sensor(part.tube_nodes[-1], ovt.Displacement)
@@ -723,27 +732,48 @@ def ode2_indices(mbs: Any, part: TubeRotorPart, cmap: CoordinateMap) -> np.ndarr
                      for k, c in zip(cmap.tube_node_of_dof, cmap.coordinate_of_dof)], dtype=int)
 
 
-def _build(desc: Description, drive: Drive, *, initial_state: Any, tube: str, n_elements: int,
-           include_damping: bool, lateral_dashpot_n_s_m: float, tip_sensors: bool,
-           node_sensors: bool) -> ModelHandle:
+def build_copies(desc: Description, drive: Drive, initial_states: Sequence[Any], *, tube: str = TUBE_GENERIC_ODE2,
+                 n_elements: int = DEFAULT_BEAM_ELEMENTS, include_damping: bool = True,
+                 lateral_dashpot_n_s_m: float = 0.0, tip_sensors: bool = False, node_sensors: bool = True,
+                 accelerations: bool = False) -> tuple[ModelHandle, ...]:
+    """k independent tube + rotor copies in ONE assembled Exudyn system, one per initial state.
+
+    The copies share only the ground; one :func:`solve` on any of the handles integrates all
+    k trajectories in one solver loop (what a multi-trajectory identification needs). Each
+    handle reads its own copy (its own nodes, ODE2 indices and sensors).
+    """
+    if len(initial_states) < 1:
+        raise ModelInputError("initial_states: need at least one copy")
     layout = tube_layout(desc, tube, n_elements)
+    structure = structure_matrices(desc) if tube == TUBE_GENERIC_ODE2 else None
     sc = exu.SystemContainer()
     mbs = sc.AddSystem()
     m_ground = add_ground(mbs)
-    part = add_tube_rotor(mbs, m_ground, desc, layout, initial_state, drive, include_damping=include_damping,
-                          lateral_dashpot_n_s_m=lateral_dashpot_n_s_m)
-    sensors = add_sensors(mbs, part, node_sensors=node_sensors, tip_sensors=tip_sensors)
+    parts, sensors = [], []
+    for state in initial_states:
+        part = add_tube_rotor(mbs, m_ground, desc, layout, state, drive, include_damping=include_damping,
+                              lateral_dashpot_n_s_m=lateral_dashpot_n_s_m, structure=structure)
+        parts.append(part)
+        sensors.append(add_sensors(mbs, part, node_sensors=node_sensors, tip_sensors=tip_sensors,
+                                   accelerations=accelerations))
     with _quiet_exudyn():
         mbs.Assemble()
-    return ModelHandle(system_container=sc, mbs=mbs, part=part, drive=drive,
-                       beam_ode2_index=ode2_indices(mbs, part, layout.beam_map),
-                       lateral_ode2_index=ode2_indices(mbs, part, layout.lateral_map), sensors=sensors)
+    return tuple(ModelHandle(system_container=sc, mbs=mbs, part=part, drive=drive,
+                             beam_ode2_index=ode2_indices(mbs, part, layout.beam_map),
+                             lateral_ode2_index=ode2_indices(mbs, part, layout.lateral_map), sensors=sens)
+                 for part, sens in zip(parts, sensors))
+
+
+def _build(desc: Description, drive: Drive, *, initial_state: Any, **options: Any) -> ModelHandle:
+    """The single-copy model (see :func:`build_copies` for the options)."""
+    return build_copies(desc, drive, [initial_state], **options)[0]
 
 
 def build_model(desc: Description, speed_rpm: float, *, initial_state: Any = None,
                 rotor_angle_rad: float = 0.0, tube: str = TUBE_GENERIC_ODE2,
                 n_elements: int = DEFAULT_BEAM_ELEMENTS, include_damping: bool = True,
-                lateral_dashpot_n_s_m: float = 0.0, tip_sensors: bool = True) -> ModelHandle:
+                lateral_dashpot_n_s_m: float = 0.0, tip_sensors: bool = True,
+                accelerations: bool = False) -> ModelHandle:
     """Build and assemble the multibody model at constant rotor speed.
 
     Parameters
@@ -758,6 +788,7 @@ def build_model(desc: Description, speed_rpm: float, *, initial_state: Any = Non
     lateral_dashpot_n_s_m : beam-element tube: lumped lateral dashpots to ground at every
         non-sleeve node (N s/m); the element's own section damping is not used.
     tip_sensors : add tip displacement / acceleration sensors.
+    accelerations : add coordinate-acceleration sensors at the fem nodes (:func:`station_response`).
 
     Returns
     -------
@@ -771,7 +802,7 @@ def build_model(desc: Description, speed_rpm: float, *, initial_state: Any = Non
     drive = Drive(DRIVE_CONSTANT_SPEED, speed_rad_s(check_speed_rpm(speed_rpm)), float(rotor_angle_rad))
     return _build(desc, drive, initial_state=initial_state, tube=tube, n_elements=n_elements,
                   include_damping=include_damping, lateral_dashpot_n_s_m=lateral_dashpot_n_s_m,
-                  tip_sensors=tip_sensors, node_sensors=True)
+                  tip_sensors=tip_sensors, node_sensors=True, accelerations=accelerations)
 
 
 def default_perturbation(desc: Description, amplitude_m: float = 1e-6, seed: int = 0) -> tuple[np.ndarray, np.ndarray]:
@@ -884,8 +915,8 @@ def _resolve_steps(period: float, duration_s: float, step_s: float | None,
 
 
 @dataclass(frozen=True)
-class _Run:
-    """What the solver did: status and the time it reached."""
+class RunStatus:
+    """What the solver did: status, the time it reached and (if Exudyn raised) the cause."""
 
     ok: bool
     message: str
@@ -894,7 +925,7 @@ class _Run:
     cause: BaseException | None = None
 
 
-def _solve(handle: ModelHandle, solver: SolverSettings, n_steps: int, h: float) -> _Run:
+def solve(handle: ModelHandle, solver: SolverSettings, n_steps: int, h: float) -> RunStatus:
     """Run ``SolveDynamic`` for ``n_steps`` steps of ``h``, sensors stored every step."""
     ss = _quiet_settings(solver)
     ti = ss.timeIntegration
@@ -910,29 +941,66 @@ def _solve(handle: ModelHandle, solver: SolverSettings, n_steps: int, h: float) 
         with _quiet_exudyn():
             ok = bool(mbs.SolveDynamic(ss, showHints=False, showCausingItems=False))
     except Exception as exc:  # noqa: BLE001 - Exudyn raises on singular Jacobians etc.; kept as the cause
-        return _Run(False, f"Exudyn raised {type(exc).__name__}: {exc}", float(mbs.systemData.GetTime()),
+        return RunStatus(False, f"Exudyn raised {type(exc).__name__}: {exc}", float(mbs.systemData.GetTime()),
                     time.perf_counter() - t0, exc)
     msg = "ok" if ok else "Newton iteration failed (Exudyn SolveDynamic returned False)"
-    return _Run(ok, msg, float(mbs.systemData.GetTime()), time.perf_counter() - t0)
+    return RunStatus(ok, msg, float(mbs.systemData.GetTime()), time.perf_counter() - t0)
+
+
+def _beam_channels(handle: ModelHandle, kind: str) -> tuple[np.ndarray, np.ndarray]:
+    """(times, values) of the beam coordinates from the fem-node sensors ``kind`` ("q", "qd", "qdd")."""
+    mbs, bmap = handle.mbs, handle.beam_map
+    data = [np.asarray(mbs.GetSensorStoredData(handle.sensors[fem_node_sensor_name(kind, j)]))
+            for j in range(len(bmap.node_x_m))]
+    times = data[0][:, 0] if data[0].ndim == 2 and data[0].size else np.zeros(0)
+    out = np.zeros((times.shape[0], bmap.n_dof))
+    for i, (j, c, sg) in enumerate(zip(bmap.node_of_dof, bmap.coordinate_of_dof, bmap.sign_of_dof)):
+        out[:, i] = sg * data[j][:, 1 + c]
+    return times, out
 
 
 def beam_history(handle: ModelHandle) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """(times, y, y') of every stored step in the beam coordinates, read through the coordinate map."""
-    mbs, bmap = handle.mbs, handle.beam_map
-    n_fem = len(bmap.node_x_m)
-    qs = [np.asarray(mbs.GetSensorStoredData(handle.sensors[fem_node_sensor_name("q", j)])) for j in range(n_fem)]
-    qds = [np.asarray(mbs.GetSensorStoredData(handle.sensors[fem_node_sensor_name("qd", j)])) for j in range(n_fem)]
-    times = qs[0][:, 0] if qs[0].ndim == 2 and qs[0].size else np.zeros(0)
-    disp = np.zeros((times.shape[0], bmap.n_dof))
-    vel = np.zeros_like(disp)
-    for i, (j, c, sg) in enumerate(zip(bmap.node_of_dof, bmap.coordinate_of_dof, bmap.sign_of_dof)):
-        disp[:, i] = sg * qs[j][:, 1 + c]
-        vel[:, i] = sg * qds[j][:, 1 + c]
-    return times, disp, vel
+    times, disp = _beam_channels(handle, "q")
+    return times, disp, _beam_channels(handle, "qd")[1]
 
 
-def _judge_run(run: _Run, times: np.ndarray, disp: np.ndarray, vel: np.ndarray, disp_idx: np.ndarray,
-               amp0: float, growth_limit: float, n_steps: int, h: float) -> tuple[_Run, float]:
+@dataclass(frozen=True)
+class StationResponse:
+    """Lateral response at one station x of the tube (every stored step).
+
+    times_s : s. displacement_m, acceleration_m_s2 : in the plane asked for.
+    """
+
+    x_m: float
+    plane: int
+    times_s: np.ndarray
+    displacement_m: np.ndarray
+    acceleration_m_s2: np.ndarray
+
+    def to_dict(self) -> dict[str, Any]:
+        return {k: v.tolist() if isinstance(v, np.ndarray) else v for k, v in self.__dict__.items()}
+
+
+def station_response(handle: ModelHandle, x_m: float, plane: int) -> StationResponse:
+    """Displacement and acceleration at any x, from the fem-node sensors and the beam shape functions.
+
+    GenericODE2 tube only: its displacement field *is* the Hermite interpolation of the fem
+    nodes (:func:`mbs_models.coordinate_map.station_weights`); the model must have been built
+    with ``add_sensors(..., accelerations=True)`` and solved.
+    """
+    if handle.tube != TUBE_GENERIC_ODE2:
+        raise ModelInputError(f"tube = {handle.tube!r}: stations between nodes need the '{TUBE_GENERIC_ODE2}' tube")
+    if fem_node_sensor_name("qdd", 0) not in handle.sensors:
+        raise ModelInputError("station_response: the model has no acceleration sensors (accelerations=True)")
+    w = station_weights(handle.beam_map, x_m, plane)
+    times, disp = _beam_channels(handle, "q")
+    return StationResponse(x_m=float(x_m), plane=int(plane), times_s=times, displacement_m=disp @ w,
+                           acceleration_m_s2=_beam_channels(handle, "qdd")[1] @ w)
+
+
+def _judge_run(run: RunStatus, times: np.ndarray, disp: np.ndarray, vel: np.ndarray, disp_idx: np.ndarray,
+               amp0: float, growth_limit: float, n_steps: int, h: float) -> tuple[RunStatus, float]:
     """Turn a finished run into its verdict: record length, finiteness, growth bound. Returns (run, max amplitude)."""
     n_rows = times.shape[0]
     ok, message, t_reached = run.ok, run.message, run.t_reached_s
@@ -1032,7 +1100,7 @@ def simulate(desc: Description, speed_rpm: float, *, duration_s: float, step_s: 
     y0, _ = handle.beam_state()  # initial state in the 10 beam coordinates
     disp_idx = handle.beam_map.displacement_dofs
     amp0 = float(np.max(np.abs(y0[disp_idx]))) if disp_idx.size else 0.0
-    run = _solve(handle, solver, n_steps, h)
+    run = solve(handle, solver, n_steps, h)
     times, disp, vel = beam_history(handle)
     run, max_amp = _judge_run(run, times, disp, vel, disp_idx, amp0, growth_limit, n_steps, h)
     if not run.ok and raise_on_failure:
