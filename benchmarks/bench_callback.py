@@ -7,7 +7,9 @@ The rotor spin is driven by a built-in velocity-level ``ObjectConnectorCoordinat
 1125 rpm, h = T_P/400, 20 periods) with
   (b) a no-op ``preStepUserFunction`` (the minimum cost of any Python hook per step), and
   (c) the drive's constant offset replaced by a Python ``offsetUserFunction_t`` (the velocity-level offset)
-      returning omega (the callback a naive model would use to prescribe the speed).
+      returning omega (the callback a naive model would use to prescribe the speed), and
+  (d) the ramp drive's symbolic ``offsetUserFunction_t`` (exudyn.symbolic, evaluated in C++)
+      with omega_0 = omega_1 = omega, i.e. the same motion through the symbolic path.
 Prints wall time, steps/s and the ratio to the built-in variant.
 """
 
@@ -36,7 +38,11 @@ def _count(value):
 def run(variant: str) -> tuple[float, int]:
     d = default_description()
     omega = RPM * math.pi / 30.0
-    h = em.build_model(d, RPM, initial_state=em.default_perturbation(d))
+    if variant == "symbolic":
+        drive = em.Drive(em.DRIVE_SPEED_RAMP, omega, 0.0, final_speed_rad_s=omega, ramp_s=1.0)
+        (h,) = em.build_copies(d, drive, [em.default_perturbation(d)], tip_sensors=True)
+    else:
+        h = em.build_model(d, RPM, initial_state=em.default_perturbation(d))
     mbs = h.mbs
     if variant == "prestep":
         mbs.SetPreStepUserFunction(lambda mbs_, t: _count(True))
@@ -62,7 +68,7 @@ def run(variant: str) -> tuple[float, int]:
 def main() -> None:
     rows = []
     calls = {}
-    for v in ("builtin", "prestep", "offset_uf"):
+    for v in ("builtin", "prestep", "offset_uf", "symbolic"):
         CALLS["n"] = 0
         best = min(run(v)[0] for _ in range(3))
         calls[v] = CALLS["n"] // 3
@@ -71,7 +77,7 @@ def main() -> None:
     base = rows[0][1]
     print(f"{'variant':40s} {'wall [s]':>9s} {'steps/s':>9s} {'cost vs built-in':>17s} {'Python calls/run':>17s}")
     names = {"builtin": "built-in velocity constraint (used)", "prestep": "+ no-op preStepUserFunction",
-             "offset_uf": "Python offsetUserFunction drive"}
+             "offset_uf": "Python offsetUserFunction drive", "symbolic": "symbolic ramp drive (exudyn.symbolic)"}
     for v, w in rows:
         print(f"{names[v]:40s} {w:9.3f} {n / w:9.0f} {w / base:16.2f}x {calls[v]:17d}")
 

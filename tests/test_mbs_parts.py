@@ -68,7 +68,7 @@ def test_k_copies_in_one_system_equal_separate_runs():
 
 def test_drive_and_station_inputs_are_typed_errors():
     with pytest.raises(em.ModelInputError, match="drive mode"):
-        em.Drive("ramp")
+        em.Drive("spin-up")
     with pytest.raises(em.ModelInputError, match="speed_rad_s"):
         em.Drive(em.DRIVE_FIXED_ANGLE, 10.0, 0.0)
     with pytest.raises(em.ModelInputError, match="initial_states"):
@@ -76,3 +76,23 @@ def test_drive_and_station_inputs_are_typed_errors():
     (h,) = em.build_copies(DESC, em.Drive(em.DRIVE_FIXED_ANGLE, 0.0, 0.2), [None])
     with pytest.raises(em.ModelInputError, match="acceleration sensors"):
         em.station_response(h, 1.0, PLANE_HORIZONTAL)
+
+
+# A ramp drive's spin vs the closed-form integral of omega(t): the velocity constraint is
+# integrated by the trapezoidal rule, exact for a piecewise-linear omega with the kink on a
+# step; measured 8e-13 rad over 24 rad.
+RAMP_ANGLE_ATOL_RAD = 1e-9
+
+
+def test_speed_ramp_follows_the_integral_of_omega():
+    w1 = em.speed_rad_s(300.0)
+    drive = em.Drive(em.DRIVE_SPEED_RAMP, 0.0, 0.4, final_speed_rad_s=w1, ramp_s=0.5)
+    (h,) = em.build_copies(DESC, drive, [None])
+    assert h.part.user_functions, "the ramp's symbolic function must be kept alive with the model"
+    assert em.solve(h, em.SolverSettings(), 2000, 1.0 / 2000).ok
+    spin = np.asarray(h.mbs.GetSensorStoredData(h.sensors["spin"]))
+    t = spin[:, 0]
+    exact = 0.4 + np.where(t <= 0.5, w1 * t**2 / (2 * 0.5), w1 * 0.5 / 2 + w1 * (t - 0.5))
+    np.testing.assert_allclose(spin[:, 4], exact, rtol=0, atol=RAMP_ANGLE_ATOL_RAD, err_msg="psi(t) of the ramp")
+    with pytest.raises(em.ModelInputError, match="ramp_s"):
+        em.Drive(em.DRIVE_SPEED_RAMP, 0.0, 0.0, final_speed_rad_s=w1, ramp_s=0.0)
