@@ -121,6 +121,7 @@ __all__ = [
     "ode2_indices",
     "beam_history",
     "build_copies",
+    "add_point_force",
     "StationResponse",
     "station_response",
     "RunStatus",
@@ -616,20 +617,32 @@ def add_tube_supports(mbs: Any, layout: TubeLayout, nodes: list[int], m_ground: 
 
 
 def add_rotor(mbs: Any, desc: Description, layout: TubeLayout, tip_node: int, tip_q: np.ndarray,
-              tip_qd: np.ndarray, drive: Drive) -> tuple[int, int, Any]:
+              tip_qd: np.ndarray, drive: Drive, unbalance_kg_m: float = 0.0) -> tuple[int, int, Any]:
     """Rigid rotor on its own node, revolute joint to the tube tip and the spin drive.
 
-    Returns (rotor node, rotor body, the drive's symbolic user function or None). Principal inertias (J_e, J_m - dJ, J_m + dJ); the joint
-    frames are rotated so that their local z is the node x axis (:data:`_JOINT_FRAME`).
+    Returns (rotor node, rotor body, the drive's symbolic user function or None). Principal
+    inertias (J_e, J_m - dJ, J_m + dJ) about the centre of mass; the joint frames are rotated
+    so that their local z is the node x axis (:data:`_JOINT_FRAME`).
+
+    ``unbalance_kg_m`` U = m e puts the centre of mass at e = U / m along the rotor's J1 axis
+    (local y, at angle psi from the tube's y): a static unbalance, the 1x forcing
+    m e omega^2. Exudyn takes the inertia about the node, so the parallel-axis terms
+    m e^2 are added to J_xx and J_zz.
     """
     r = desc.rotor
+    if not math.isfinite(unbalance_kg_m):
+        raise ModelInputError(f"unbalance_kg_m = {unbalance_kg_m!r}: must be finite")
     rq, rqd = _rotor_initial(tip_q, tip_qd, float(drive.angle_rad), drive.spin_rate_rad_s)
     rotor_node = int(mbs.AddNode(eii.NodeRigidBodyRxyz(
         referenceCoordinates=[layout.node_x_m[-1], 0.0, 0.0, 0.0, 0.0, 0.0],
         initialCoordinates=rq, initialVelocities=rqd)))
     j1, j2 = r.tilt_inertias_kg_m2
-    rotor_body = int(mbs.AddObject(eii.ObjectRigidBody(
-        nodeNumber=rotor_node, mass=r.mass_kg, inertia=[r.polar_inertia_kg_m2, j1, j2, 0.0, 0.0, 0.0])))
+    body = {"nodeNumber": rotor_node, "mass": r.mass_kg, "inertia": [r.polar_inertia_kg_m2, j1, j2, 0.0, 0.0, 0.0]}
+    if unbalance_kg_m != 0.0:
+        e = float(unbalance_kg_m) / r.mass_kg
+        me2 = r.mass_kg * e * e
+        body.update(inertia=[r.polar_inertia_kg_m2 + me2, j1, j2 + me2, 0.0, 0.0, 0.0], centerOfMass=[0.0, e, 0.0])
+    rotor_body = int(mbs.AddObject(eii.ObjectRigidBody(**body)))
     m_tip = mbs.AddMarker(eii.MarkerNodeRigid(nodeNumber=tip_node, localHT=exu.HT(rotation=_JOINT_FRAME)))
     m_rot = mbs.AddMarker(eii.MarkerNodeRigid(nodeNumber=rotor_node, localHT=exu.HT(rotation=_JOINT_FRAME)))
     mbs.AddObject(eii.ObjectJointRevoluteZ(markerNumbers=[m_tip, m_rot]))
@@ -650,7 +663,7 @@ class TubeRotorPart:
 
 def add_tube_rotor(mbs: Any, m_ground: int, desc: Description, layout: TubeLayout, initial_state: Any,
                    drive: Drive, *, include_damping: bool = True, lateral_dashpot_n_s_m: float = 0.0,
-                   structure: Any = None) -> TubeRotorPart:
+                   structure: Any = None, unbalance_kg_m: float = 0.0) -> TubeRotorPart:
     """Add one complete tube with supports, rotor, joint and drive; independent of anything else in ``mbs``."""
     if not (math.isfinite(lateral_dashpot_n_s_m) and lateral_dashpot_n_s_m >= 0):
         raise ModelInputError(f"lateral_dashpot_n_s_m = {lateral_dashpot_n_s_m!r}: must be finite and >= 0")
@@ -661,9 +674,51 @@ def add_tube_rotor(mbs: Any, m_ground: int, desc: Description, layout: TubeLayou
     else:
         add_beam_element_tube(mbs, desc, layout, nodes, m_ground, lateral_dashpot_n_s_m)
     add_tube_supports(mbs, layout, nodes, m_ground)
-    rotor_node, rotor_body, uf = add_rotor(mbs, desc, layout, nodes[-1], q0[-6:], qd0[-6:], drive)
+    rotor_node, rotor_body, uf = add_rotor(mbs, desc, layout, nodes[-1], q0[-6:], qd0[-6:], drive, unbalance_kg_m)
     return TubeRotorPart(layout=layout, tube_nodes=tuple(nodes), rotor_node=rotor_node, rotor_body=rotor_body,
                          user_functions=() if uf is None else (uf,))
+
+
+# --------------------------------------------------------------------------- loads
+def _half_sine_function(amplitude_n: float, pulse_s: float) -> Any:
+    """F(t) = F0 sin(pi t / tau) for t < tau, else 0, as an Exudyn symbolic ``loadUserFunction``."""
+    esym = exu.symbolic
+
+    def load(mbs: Any, t: Any, load_value: Any) -> Any:
+        return esym.IfThenElse(t < pulse_s, amplitude_n * esym.sin(math.pi * t / pulse_s), esym.Real(0.0))
+
+    return load
+
+
+def add_point_force(mbs: Any, part: TubeRotorPart, x_m: float, plane: int, amplitude_n: float,
+                    pulse_s: float) -> tuple[Any, ...]:
+    """A lateral point force at station ``x_m`` with a half-sine pulse (a hammer blow), no Python callback.
+
+    The force is distributed on the element's nodal coordinates by the Hermite shape
+    functions (work-consistent: Q_i = N_i(x) F, :func:`mbs_models.coordinate_map.station_weights`),
+    one ``LoadCoordinate`` with a symbolic time function per coordinate. GenericODE2 tube only.
+    Returns the symbolic functions (keep them alive as long as the system).
+    """
+    if part.layout.tube != TUBE_GENERIC_ODE2:
+        raise ModelInputError(f"tube = {part.layout.tube!r}: point forces between nodes need '{TUBE_GENERIC_ODE2}'")
+    if not (math.isfinite(pulse_s) and pulse_s > 0) or not math.isfinite(amplitude_n):
+        raise ModelInputError(f"pulse_s = {pulse_s!r}, amplitude_n = {amplitude_n!r}: need a finite force and "
+                              "a pulse > 0 s")
+    from exudyn.advancedUtilities import CreateSymbolicUserFunction
+
+    bmap = part.layout.beam_map
+    keep = []
+    for i, wi in enumerate(station_weights(bmap, x_m, plane)):
+        if wi == 0.0:
+            continue
+        node = part.tube_nodes[bmap.tube_node_of_dof[i]]
+        mk = mbs.AddMarker(eii.MarkerNodeCoordinate(nodeNumber=node, coordinate=bmap.coordinate_of_dof[i]))
+        ld = mbs.AddLoad(eii.LoadCoordinate(markerNumber=mk, load=0.0))
+        uf = CreateSymbolicUserFunction(mbs, _half_sine_function(bmap.sign_of_dof[i] * wi * amplitude_n, pulse_s),
+                                        "loadUserFunction", ld)
+        mbs.SetLoadParameter(ld, "loadUserFunction", uf)
+        keep.append(uf)
+    return tuple(keep)
 
 
 # --------------------------------------------------------------------------- sensors
@@ -778,7 +833,7 @@ def ode2_indices(mbs: Any, part: TubeRotorPart, cmap: CoordinateMap) -> np.ndarr
 def build_copies(desc: Description, drive: Drive, initial_states: Sequence[Any], *, tube: str = TUBE_GENERIC_ODE2,
                  n_elements: int = DEFAULT_BEAM_ELEMENTS, include_damping: bool = True,
                  lateral_dashpot_n_s_m: float = 0.0, tip_sensors: bool = False, node_sensors: bool = True,
-                 accelerations: bool = False) -> tuple[ModelHandle, ...]:
+                 accelerations: bool = False, unbalance_kg_m: float = 0.0) -> tuple[ModelHandle, ...]:
     """k independent tube + rotor copies in ONE assembled Exudyn system, one per initial state.
 
     The copies share only the ground; one :func:`solve` on any of the handles integrates all
@@ -795,7 +850,8 @@ def build_copies(desc: Description, drive: Drive, initial_states: Sequence[Any],
     parts, sensors = [], []
     for state in initial_states:
         part = add_tube_rotor(mbs, m_ground, desc, layout, state, drive, include_damping=include_damping,
-                              lateral_dashpot_n_s_m=lateral_dashpot_n_s_m, structure=structure)
+                              lateral_dashpot_n_s_m=lateral_dashpot_n_s_m, structure=structure,
+                              unbalance_kg_m=unbalance_kg_m)
         parts.append(part)
         sensors.append(add_sensors(mbs, part, node_sensors=node_sensors, tip_sensors=tip_sensors,
                                    accelerations=accelerations))

@@ -96,3 +96,70 @@ def test_speed_ramp_follows_the_integral_of_omega():
     np.testing.assert_allclose(spin[:, 4], exact, rtol=0, atol=RAMP_ANGLE_ATOL_RAD, err_msg="psi(t) of the ramp")
     with pytest.raises(em.ModelInputError, match="ramp_s"):
         em.Drive(em.DRIVE_SPEED_RAMP, 0.0, 0.0, final_speed_rad_s=w1, ramp_s=0.0)
+
+
+# Hammer pulse vs scipy's DOP853 (rtol 1e-11) on Exudyn's own projected M, K, D at the
+# same fixed blade angle: the trapezoidal rule at h = 1e-5 s leaves (omega h)^2 / 12 on the
+# higher modes; measured 1e-4 of the peak tip displacement. 1e-3 still catches a force
+# at the wrong station (3.8 instead of 3.41 m changes the response by ~20 %) or sign.
+HAMMER_TIP_ATOL_FRACTION = 1e-3
+
+
+def test_hammer_pulse_between_nodes_matches_an_independent_integration():
+    from scipy.integrate import solve_ivp
+
+    from mbs_models.coordinate_map import station_weights
+
+    psi0, x_m, f0, tau, t_end, n = 0.3, 3.41, 10.0, 1e-3, 0.05, 5000
+    (h,) = em.build_copies(DESC, em.Drive(em.DRIVE_FIXED_ANGLE, 0.0, psi0), [None])
+    keep = em.add_point_force(h.mbs, h.part, x_m, PLANE_VERTICAL, f0, tau)
+    h.mbs.Assemble()
+    assert keep and em.solve(h, em.SolverSettings(), n, t_end / n).ok
+    t, y, _ = em.beam_history(h)
+    lin = em.linearized_beam_system(DESC, rotor_angle_rad=psi0)
+    w = station_weights(h.beam_map, x_m, PLANE_VERTICAL)
+    m_inv, k, d = np.linalg.inv(lin.mass), lin.stiffness, lin.damping
+    nd = k.shape[0]
+
+    def rhs(tt, z):
+        f = f0 * math.sin(math.pi * tt / tau) if tt < tau else 0.0
+        return np.concatenate([z[nd:], m_inv @ (w * f - k @ z[:nd] - d @ z[nd:])])
+
+    ref = solve_ivp(rhs, (0, t_end), np.zeros(2 * nd), t_eval=t, rtol=1e-11, atol=1e-16, method="DOP853",
+                    max_step=tau / 20).y[:nd].T
+    i = h.beam_map.tip_displacements[1]
+    np.testing.assert_allclose(y[:, i], ref[:, i], rtol=0, atol=HAMMER_TIP_ATOL_FRACTION * np.max(np.abs(ref[:, i])),
+                               err_msg="vertical tip displacement after a hammer pulse at 3.41 m")
+    with pytest.raises(em.ModelInputError, match="pulse_s"):
+        em.add_point_force(h.mbs, h.part, x_m, PLANE_VERTICAL, f0, 0.0)
+
+
+# Unbalance response started on the linear steady state: any mismatch in the 1x forcing
+# (size m e omega^2, direction, phase) starts a transient of the same order as the orbit.
+# Remaining: the trapezoidal phase error (omega h)^2 / 12 ~ 3e-4 at 100 steps per T_P over
+# two revolutions, and the O(e^2) inertia terms; measured 7e-4 of the orbit radius (no
+# unbalance: 1.3, opposite sign: 2.6).
+UNBALANCE_ORBIT_ATOL_FRACTION = 5e-3
+
+
+def test_static_unbalance_gives_the_linear_1x_orbit():
+    from linear_models.rotor import rotor_terms
+
+    d0 = DESC.with_asymmetry_factor(0.0)
+    omega, psi0, u = em.speed_rad_s(SPEED_RPM), 0.2, 1e-4
+    lin = em.linearized_beam_system(d0)
+    g = rotor_terms(d0, omega, len(lin.labels), lin.tip_slopes, psi0).gyroscopic
+    f = np.zeros(len(lin.labels), dtype=complex)
+    f[lin.tip_displacements[0]], f[lin.tip_displacements[1]] = 1.0, -1j
+    f *= u * omega**2 * np.exp(1j * psi0)
+    amp = np.linalg.solve(lin.stiffness - omega**2 * lin.mass + 1j * omega * (lin.damping + g), f)
+    drive = em.Drive(em.DRIVE_CONSTANT_SPEED, omega, psi0)
+    (h,) = em.build_copies(d0, drive, [(amp.real, (1j * omega * amp).real)], unbalance_kg_m=u)
+    n, step = 4 * STEPS_PER_PERIOD, math.pi / omega / STEPS_PER_PERIOD
+    assert em.solve(h, em.SolverSettings(), n, step).ok
+    t, y, _ = em.beam_history(h)
+    ref = np.real(amp[None, :] * np.exp(1j * omega * t)[:, None])
+    radius = float(np.max(np.abs(amp[list(lin.tip_displacements)])))
+    for i in lin.tip_displacements:
+        np.testing.assert_allclose(y[:, i], ref[:, i], rtol=0, atol=UNBALANCE_ORBIT_ATOL_FRACTION * radius,
+                                   err_msg=f"1x unbalance orbit, {lin.labels[i]}")
