@@ -514,6 +514,56 @@ def _check_order(value, name: str, upper: int, why: str) -> int:
 # --------------------------------------------------------------------------------------
 # Full-state identification (DMD)
 # --------------------------------------------------------------------------------------
+def _tls_projection(x: np.ndarray, y: np.ndarray, rank, upper: int, *, rank_rtol: float,
+                    gap_ratio: float) -> tuple[np.ndarray, np.ndarray]:
+    """Hemati et al. (2017): project X and Y on the leading right singular subspace of [X; Y]."""
+    _, sz, vzh = np.linalg.svd(np.vstack([x, y]), full_matrices=False)
+    if rank is not None:
+        r_tls = rank
+    else:
+        r_tls = select_model_order(sz, rank_rtol=rank_rtol, gap_ratio=gap_ratio, max_order=upper)
+    proj = vzh[:r_tls].T @ vzh[:r_tls]
+    return x @ proj, y @ proj
+
+
+def _dmd_rank(s: np.ndarray, rank, upper: int, n: int, m: int, notes: list[str], *, rank_rtol: float,
+              gap_ratio: float) -> int:
+    """DMD model order: the given (checked) rank or the singular-value rule; appends notes."""
+    if rank is not None:
+        r = rank
+    else:
+        r = select_model_order(s, rank_rtol=rank_rtol, gap_ratio=gap_ratio)
+        if r == 0:
+            raise IdentificationError("state data have zero rank; nothing to identify")
+        if r > upper:
+            raise IdentificationError(
+                f"too few samples: the data have rank {r} but only {m} snapshot pairs; "
+                f"more than {r} pairs (longer or more trajectories) are needed"
+            )
+        if r < n:
+            notes.append(f"rank truncated to {r} of {n} states (singular-value rule)")
+    if s[r - 1] <= 0.0:
+        raise IdentificationError(f"rank {r} exceeds the numerical rank of the state data")
+    return r
+
+
+def _dmd_fit(a: np.ndarray, ur: np.ndarray, xr: np.ndarray, x0: np.ndarray, y0: np.ndarray, y: np.ndarray,
+             d: np.ndarray):
+    """Multipliers, their errors, exact DMD modes (state units), monodromy estimate and residual of a fit A."""
+    # error estimate and residual from the original (unprojected) data
+    mu, w, std_mu = _eig_with_errors(a, ur.T @ x0, ur.T @ y0)
+    # exact DMD modes in scaled coordinates, then back to state units, normalised
+    lam_safe = np.where(np.abs(mu) > 0, mu, 1.0)
+    phi = (y @ np.linalg.pinv(xr)) @ w / lam_safe
+    phi = d[:, None] * phi
+    phi = phi / np.maximum(np.linalg.norm(phi, axis=0), np.finfo(float).tiny)
+    # n x n monodromy estimate in original coordinates: D U A U^T D^{-1}
+    c_full = (d[:, None] * (ur @ a @ ur.T)) / d[None, :]
+    ny = np.linalg.norm(y0)
+    residual = float(np.linalg.norm(y0 - ur @ a @ (ur.T @ x0)) / ny) if ny > 0 else float("inf")
+    return mu, std_mu, phi, c_full, residual
+
+
 def identify_from_states(
     trajectories,
     period_s: float,
@@ -579,46 +629,14 @@ def identify_from_states(
         rank = _check_order(rank, "rank", upper, why)
     x0, y0 = x, y
     if method == "tls":
-        # Hemati et al. (2017): project on the leading right singular subspace of [X; Y]
-        _, sz, vzh = np.linalg.svd(np.vstack([x, y]), full_matrices=False)
-        if rank is not None:
-            r_tls = rank
-        else:
-            r_tls = select_model_order(sz, rank_rtol=rank_rtol, gap_ratio=gap_ratio, max_order=upper)
-        proj = vzh[:r_tls].T @ vzh[:r_tls]
-        x = x @ proj
-        y = y @ proj
+        x, y = _tls_projection(x, y, rank, upper, rank_rtol=rank_rtol, gap_ratio=gap_ratio)
     u, s, vh = np.linalg.svd(x, full_matrices=False)
-    if rank is not None:
-        r = rank
-    else:
-        r = select_model_order(s, rank_rtol=rank_rtol, gap_ratio=gap_ratio)
-        if r == 0:
-            raise IdentificationError("state data have zero rank; nothing to identify")
-        if r > upper:
-            raise IdentificationError(
-                f"too few samples: the data have rank {r} but only {m} snapshot pairs; "
-                f"more than {r} pairs (longer or more trajectories) are needed"
-            )
-        if r < n:
-            notes.append(f"rank truncated to {r} of {n} states (singular-value rule)")
-    if s[r - 1] <= 0.0:
-        raise IdentificationError(f"rank {r} exceeds the numerical rank of the state data")
+    r = _dmd_rank(s, rank, upper, n, m, notes, rank_rtol=rank_rtol, gap_ratio=gap_ratio)
     ur = u[:, :r]
     xr = ur.T @ x
     yr = ur.T @ y
     a = yr @ np.linalg.pinv(xr)
-    # error estimate and residual from the original (unprojected) data
-    mu, w, std_mu = _eig_with_errors(a, ur.T @ x0, ur.T @ y0)
-    # exact DMD modes in scaled coordinates, then back to state units, normalised
-    lam_safe = np.where(np.abs(mu) > 0, mu, 1.0)
-    phi = (y @ np.linalg.pinv(xr)) @ w / lam_safe
-    phi = d[:, None] * phi
-    phi = phi / np.maximum(np.linalg.norm(phi, axis=0), np.finfo(float).tiny)
-    # n x n monodromy estimate in original coordinates: D U A U^T D^{-1}
-    c_full = (d[:, None] * (ur @ a @ ur.T)) / d[None, :]
-    ny = np.linalg.norm(y0)
-    residual = float(np.linalg.norm(y0 - ur @ a @ (ur.T @ x0)) / ny) if ny > 0 else float("inf")
+    mu, std_mu, phi, c_full, residual = _dmd_fit(a, ur, xr, x0, y0, y, d)
     if m < 2 * r:
         notes.append(f"weakly overdetermined fit ({m} pairs for order {r}); errors are uncertain")
     return _finish(
@@ -648,6 +666,81 @@ def _hankel(sig: np.ndarray, rows: int, shift: int) -> np.ndarray:
     # windows of length rows starting at shift .. shift+cols-1
     idx = np.arange(rows)[:, None] + np.arange(cols)[None, :] + shift
     return sig[idx].transpose(0, 2, 1).reshape(rows * p, cols)
+
+
+def _hankel_pair(trajs: list[np.ndarray], q: int, d: np.ndarray):
+    """(runs used, H0, H1) of the scaled runs longer than q samples, side by side."""
+    usable = [a for a in trajs if a.shape[0] > q]
+    if not usable:
+        raise IdentificationError(
+            f"too few samples: every signal is shorter than hankel_rows + 1 = {q + 1} "
+            f"(lengths {[a.shape[0] for a in trajs]})"
+        )
+    h0 = np.concatenate([_hankel(a / d, q, 0) for a in usable], axis=1)
+    h1 = np.concatenate([_hankel(a / d, q, 1) for a in usable], axis=1)
+    return usable, h0, h1
+
+
+def _hankel_block_rows(hankel_rows, order, lengths: list[int], p: int) -> int:
+    """Block rows q of the Hankel matrix: given, or ``ceil(max(80, 4 r) / p)`` shrunk to fit the data."""
+    if hankel_rows is not None:
+        if isinstance(hankel_rows, bool) or not isinstance(hankel_rows, (int, np.integer)) or hankel_rows < 1:
+            raise IdentificationError(f"hankel_rows must be a positive integer or None, got {hankel_rows!r}")
+        return int(hankel_rows)
+    target = max(_DEFAULT_HANKEL_SIZE, 4 * int(order)) if order is not None else _DEFAULT_HANKEL_SIZE
+    q = int(np.ceil(target / p))
+    # shrink until the Hankel matrix has at least as many columns as rows
+    while q > 1 and sum(max(n_s - q, 0) for n_s in lengths) < q * p:
+        q -= 1
+    return q
+
+
+def _era_order(s: np.ndarray, order, upper: int, n_rows: int, m: int, notes: list[str], *, rank_rtol: float,
+               gap_ratio: float, noise_floor_factor: float | None) -> int:
+    """Model order of the ERA fit: checked if given, else by the singular-value rule (appends notes)."""
+    if order is not None:
+        r = _check_order(
+            order, "order", upper,
+            f"Hankel matrix {n_rows} x {m}: the order must be below hankel_rows * n_channels "
+            "and the number of Hankel columns",
+        )
+    else:
+        r = select_model_order(
+            s, rank_rtol=rank_rtol, gap_ratio=gap_ratio, noise_floor_factor=noise_floor_factor
+        )
+        if r == 0:
+            raise IdentificationError("output data have zero rank; nothing to identify")
+        if r > upper:
+            raise IdentificationError(
+                f"too few samples / Hankel rows: rank {r} found but the Hankel matrix "
+                f"{n_rows} x {m} allows at most order {upper}; give longer data or more "
+                "hankel_rows"
+            )
+        if r >= n_rows - 1:
+            notes.append("no singular-value gap inside the Hankel matrix: increase hankel_rows")
+    if s[r - 1] <= 0.0:
+        raise IdentificationError(f"order {r} exceeds the numerical rank of the Hankel matrix")
+    return r
+
+
+def _era_realisation(u: np.ndarray, s: np.ndarray, vh: np.ndarray, h1: np.ndarray, r: int, d: np.ndarray):
+    """Balanced realisation of order r: (A, multipliers, their errors, output mode shapes, residual)."""
+    p = d.shape[0]
+    ur = u[:, :r]
+    sr = s[:r]
+    vr = vh[:r].T
+    s_half = np.sqrt(sr)
+    xr = s_half[:, None] * vr.T  # balanced state sequence (r x m)
+    yr = (ur.T @ h1) / s_half[:, None]  # shifted state sequence, LS-consistent
+    a = yr @ vr / s_half[None, :]
+    mu, w, std_mu = _eig_with_errors(a, xr, yr)
+    c_out = (ur[:p] * s_half[None, :])  # output matrix, scaled channels
+    shapes = d[:, None] * (c_out @ w)
+    shapes = shapes / np.maximum(np.linalg.norm(shapes, axis=0), np.finfo(float).tiny)
+    recon = (ur * s_half[None, :]) @ a @ xr
+    nh = np.linalg.norm(h1)
+    residual = float(np.linalg.norm(h1 - recon) / nh) if nh > 0 else float("inf")
+    return a, mu, std_mu, shapes, residual
 
 
 def identify_from_outputs(
@@ -709,25 +802,9 @@ def identify_from_outputs(
     n_total = sum(lengths)
     if order is not None and (isinstance(order, bool) or not isinstance(order, (int, np.integer)) or order < 1):
         raise IdentificationError(f"order must be a positive integer or None, got {order!r}")
-    if hankel_rows is None:
-        target = max(_DEFAULT_HANKEL_SIZE, 4 * int(order)) if order is not None else _DEFAULT_HANKEL_SIZE
-        q = int(np.ceil(target / p))
-        # shrink until the Hankel matrix has at least as many columns as rows
-        while q > 1 and sum(max(n_s - q, 0) for n_s in lengths) < q * p:
-            q -= 1
-    else:
-        if isinstance(hankel_rows, bool) or not isinstance(hankel_rows, (int, np.integer)) or hankel_rows < 1:
-            raise IdentificationError(f"hankel_rows must be a positive integer or None, got {hankel_rows!r}")
-        q = int(hankel_rows)
-    usable = [a for a in trajs if a.shape[0] > q]
-    if not usable:
-        raise IdentificationError(
-            f"too few samples: every signal is shorter than hankel_rows + 1 = {q + 1} "
-            f"(lengths {lengths})"
-        )
+    q = _hankel_block_rows(hankel_rows, order, lengths, p)
     d = _channel_scale(trajs, scale)
-    h0 = np.concatenate([_hankel(a / d, q, 0) for a in usable], axis=1)
-    h1 = np.concatenate([_hankel(a / d, q, 1) for a in usable], axis=1)
+    usable, h0, h1 = _hankel_pair(trajs, q, d)
     m = h0.shape[1]
     upper = min(q * p - 1, m - 1)
     if upper < 1:
@@ -737,42 +814,9 @@ def identify_from_outputs(
         )
     u, s, vh = np.linalg.svd(h0, full_matrices=False)
     notes: list[str] = []
-    if order is not None:
-        r = _check_order(
-            order, "order", upper,
-            f"Hankel matrix {q * p} x {m}: the order must be below hankel_rows * n_channels "
-            "and the number of Hankel columns",
-        )
-    else:
-        r = select_model_order(
-            s, rank_rtol=rank_rtol, gap_ratio=gap_ratio, noise_floor_factor=noise_floor_factor
-        )
-        if r == 0:
-            raise IdentificationError("output data have zero rank; nothing to identify")
-        if r > upper:
-            raise IdentificationError(
-                f"too few samples / Hankel rows: rank {r} found but the Hankel matrix "
-                f"{q * p} x {m} allows at most order {upper}; give longer data or more "
-                "hankel_rows"
-            )
-        if r >= q * p - 1:
-            notes.append("no singular-value gap inside the Hankel matrix: increase hankel_rows")
-    if s[r - 1] <= 0.0:
-        raise IdentificationError(f"order {r} exceeds the numerical rank of the Hankel matrix")
-    ur = u[:, :r]
-    sr = s[:r]
-    vr = vh[:r].T
-    s_half = np.sqrt(sr)
-    xr = s_half[:, None] * vr.T  # balanced state sequence (r x m)
-    yr = (ur.T @ h1) / s_half[:, None]  # shifted state sequence, LS-consistent
-    a = yr @ vr / s_half[None, :]
-    mu, w, std_mu = _eig_with_errors(a, xr, yr)
-    c_out = (ur[:p] * s_half[None, :])  # output matrix, scaled channels
-    shapes = d[:, None] * (c_out @ w)
-    shapes = shapes / np.maximum(np.linalg.norm(shapes, axis=0), np.finfo(float).tiny)
-    recon = (ur * s_half[None, :]) @ a @ xr
-    nh = np.linalg.norm(h1)
-    residual = float(np.linalg.norm(h1 - recon) / nh) if nh > 0 else float("inf")
+    r = _era_order(s, order, upper, q * p, m, notes, rank_rtol=rank_rtol, gap_ratio=gap_ratio,
+                   noise_floor_factor=noise_floor_factor)
+    a, mu, std_mu, shapes, residual = _era_realisation(u, s, vh, h1, r, d)
     if m < 2 * r:
         notes.append(f"weakly overdetermined fit ({m} Hankel columns for order {r})")
     return _finish(
