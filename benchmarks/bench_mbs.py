@@ -8,7 +8,9 @@ Run ``python benchmarks/bench_mbs.py`` (about a minute). Prints tables; asserts 
 3. step-size error: decay rate of mode 1 at ~zero speed (zeta = 2 %) against the exact
    -zeta omega_1 of modal damping, at three steps, with Richardson extrapolation;
 4. leading Floquet exponent of the parametric system (dJ != 0) from a least-squares
-   stroboscopic map (a crude stand-in for mbs_models.identification) at two steps.
+   stroboscopic map (a crude stand-in for mbs_models.identification) at two steps;
+5. k trajectories: k separate systems vs k copies in ONE system (``build_copies``, one
+   solver loop), the same steps (what issue 8 would use to speed up ``validate``).
 """
 
 from __future__ import annotations
@@ -131,8 +133,40 @@ def bench_floquet() -> None:
            ["h", "Re rho [1/s]", "wall [s]"], rows)
 
 
+def _run_copies(desc, k: int, together: bool, n_steps: int, h: float, sparse: bool) -> float:
+    drive = em.Drive(em.DRIVE_CONSTANT_SPEED, em.speed_rad_s(RPM), 0.0)
+    states = [em.default_perturbation(desc, seed=j) for j in range(k)]
+    groups = [states] if together else [[s0] for s0 in states]
+    wall = 0.0
+    for g in groups:
+        handles = em.build_copies(desc, drive, g)
+        run = em.solve(handles[0], em.SolverSettings(sparse_solver=sparse), n_steps, h)
+        if not run.ok:
+            raise RuntimeError(run.message)
+        wall += run.wall_time_s
+    return wall
+
+
+def bench_copies() -> None:
+    desc = default_description()
+    h = math.pi / em.speed_rad_s(RPM) / 400
+    n_steps = 15 * 400
+    rows = []
+    for k in (1, 5, 10):
+        sep = _run_copies(desc, k, False, n_steps, h, False)
+        dense = _run_copies(desc, k, True, n_steps, h, False)
+        sparse = _run_copies(desc, k, True, n_steps, h, True)
+        rows.append([str(k), f"{sep:.3f}", f"{dense:.3f}", f"{sparse:.3f}", f"{dense / sep:.2f}", f"{sparse / sep:.2f}"])
+    _table(f"5. k trajectories at {RPM:g} rpm, 15 periods, T_P/400 (solver wall time; baseline: k dense systems)",
+           ["k", "k systems [s]", "one, dense [s]", "one, sparse [s]", "dense ratio", "sparse ratio"], rows)
+
+
 if __name__ == "__main__":
+    if sys.argv[1:] == ["copies"]:
+        bench_copies()
+        sys.exit(0)
     bench_speed()
     bench_energy()
     bench_step_error()
     bench_floquet()
+    bench_copies()

@@ -208,6 +208,9 @@ class SolverSettings:
         2e-9 (relative state error) and runs ~2x faster.
     max_newton_iterations : per step.
     adaptive_step : False so that a Newton failure is an error instead of a silent step cut.
+    sparse_solver : Eigen's sparse LU instead of Exudyn's dense one. Needed for k copies
+        in one system (:func:`build_copies`): dense LU grows as (k n)^3, measured (shared
+        machine) 10 copies 27 s dense vs 5.5 s sparse for 6000 steps; one copy 0.54 vs 0.47 s.
     """
 
     use_newmark: bool = True
@@ -220,6 +223,7 @@ class SolverSettings:
     newton_relative_tolerance: float | None = 1e-10
     max_newton_iterations: int = 25
     adaptive_step: bool = False
+    sparse_solver: bool = False
 
     def apply(self, ss: Any) -> None:
         """Write these settings into an ``exu.SimulationSettings``."""
@@ -238,6 +242,8 @@ class SolverSettings:
             ti.newton.relativeTolerance = float(self.newton_relative_tolerance)
         ti.newton.maxIterations = int(self.max_newton_iterations)
         ti.adaptiveStep = bool(self.adaptive_step)
+        if self.sparse_solver:
+            ss.linearSolver.solverType = exu.LinearSolverType.EigenSparse
         ti.verboseMode = 0
         ti.verboseModeFile = 0
 
