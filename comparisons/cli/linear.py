@@ -142,16 +142,33 @@ def format_convergence(c: dict) -> list[str]:
 
 
 # -- calibrate --------------------------------------------------------------------------
+def _calibrate_from_taptest(args: argparse.Namespace, d):
+    """calibrate_from_taptest on the ``modes`` and ``blade_angle_deg`` of a ``rotorstab taptest`` results.json."""
+    from linear_models.calibration import calibrate_from_taptest
+
+    from .experiments import read_taptest_results
+
+    res = read_taptest_results(args.from_taptest)
+    r = calibrate_from_taptest(d, res["modes"], blade_angle_deg=res["blade_angle_deg"])
+    header = (f"rotorstab calibrate --from-taptest {args.from_taptest}: EI per plane fitted to the identified first "
+              f"modes at blade angle {r.blade_angle_deg:g} deg (horizontal x{r.horizontal_factor:.6g}, vertical "
+              f"x{r.stiffness_factor_y:.6g}; stiffness_factor_z = {r.stiffness_factor_z:.6g})")
+    return r, header
+
+
 def cmd_calibrate(args: argparse.Namespace) -> int:
     from linear_models.calibration import calibrate
 
     d = load(args)
-    r = calibrate(d, args.parameter, args.target_hz, mode=args.mode - 1)
     out = Path(args.out)
-    header = (
-        f"rotorstab calibrate: {args.parameter} chosen so that mode {args.mode} is at "
-        f"{args.target_hz} Hz (achieved {r.achieved_frequency_hz:.9g} Hz)"
-    )
+    if getattr(args, "from_taptest", None):
+        r, header = _calibrate_from_taptest(args, d)
+    else:
+        r = calibrate(d, args.parameter, args.target_hz, mode=args.mode - 1)
+        header = (
+            f"rotorstab calibrate: {args.parameter} chosen so that mode {args.mode} is at "
+            f"{args.target_hz} Hz (achieved {r.achieved_frequency_hz:.9g} Hz)"
+        )
     writable_dir(out.parent if str(out.parent) else ".", "--out")
     out.write_text(dumps_description(r.description, header=header), encoding="utf-8")
     payload = r.to_dict()
@@ -357,6 +374,9 @@ def register(sub) -> None:
     s.add_argument("--mode", type=count("--mode", 1, LIMITS["modes"]), default=1,
                    help="mode number to match (1 = first)")
     s.add_argument("--out", "-o", required=True, metavar="PATH", help="calibrated TOML description to write")
+    s.add_argument("--from-taptest", metavar="DIR/results.json", default=None,
+                   help="calibrate EI per plane to a 'rotorstab taptest' result, modelling its blade angle at rest "
+                        "(--parameter/--target-hz/--mode are then not used)")
     s.set_defaults(func=cmd_calibrate)
 
     s = sub.add_parser("stability", help="Floquet multipliers / Hill exponents at one speed",

@@ -1,0 +1,359 @@
+"""The paper's experiments on the multibody model: tap test, run-up / run-down, steady unbalance run.
+
+Each function builds the Exudyn model from the parts of :mod:`mbs_models.exudyn_model`,
+integrates it, and returns what a test rig's data acquisition would record: accelerations
+(and, for convenience, displacements) at the sensor stations in both directions, the force
+of a hammer or the tachometer angle psi(t), all sampled at the rig's rate. Noise, averaging
+and every signal-processing step are the test lab's (:mod:`comparisons.testlab`), applied by
+the caller -- so a simulated and a measured test go through the same pipeline.
+
+Nothing here uses the linear package's rotor terms, periodic matrices or stability code:
+the rotor's inertia, gyroscopic and periodic terms come out of Exudyn's rigid-body kinematics
+as everywhere on the multibody side.
+
+Sampling
+--------
+The model is integrated with the trapezoidal rule (no numerical damping: decay rates and
+damping ratios are not polluted) at ``oversampling`` steps per sample. The records are then
+low-pass filtered and decimated with a zero-phase FIR (:func:`scipy.signal.decimate`): the
+anti-aliasing of a test-lab ADC. Force and responses go through the same filter, so their
+ratio (the FRF) is unchanged in the pass band. A hammer record gets a pre-trigger of
+:data:`PRETRIGGER_S` of zeros (the model is at rest before the blow), which keeps the
+filter's start-up transient away from the pulse.
+
+Why one simulation per hit direction: the model at micrometre amplitudes is linear and
+time-invariant at rest, so N hits of the same hammer give N identical records; what differs
+between real hits (force level, noise) is added by the caller -- scaling a record by the hit's
+force and adding independent noise is exact for this model and N times cheaper.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from typing import Any, Sequence
+
+import numpy as np
+from scipy import signal
+
+import exudyn as exu
+import exudyn.itemInterface as eii
+
+from physical_description import Description
+from linear_models.fem import PLANES as DIRECTIONS
+
+from . import exudyn_model as em
+from .coordinate_map import PLANE_HORIZONTAL, PLANE_VERTICAL
+
+__all__ = [
+    "ExperimentInputError",
+    "SampledRecord",
+    "DEFAULT_OVERSAMPLING",
+    "TAPTEST_RECORD_S",
+    "PRETRIGGER_S",
+    "HAMMER_PEAK_N",
+    "simulate_hit",
+    "simulate_ramp",
+    "simulate_steady",
+    "steady_record_steps",
+]
+
+#: Integration steps per sample. Tap test: 4 x 2048 Hz = 8192 Hz, the trapezoidal period
+#: error (omega h)^2 / 12 is 2e-5 at the 20 Hz first mode (the 0.1 % target needs < 1e-3)
+#: and the 1 ms pulse is resolved by 8 steps.
+DEFAULT_OVERSAMPLING = 4
+#: Record length of one hit, s: the first mode (zeta 0.02, 20 Hz) decays by exp(-10) in 4 s,
+#: so the boxcar window of the H1 estimate does not leak (a leaking record biases damping up).
+TAPTEST_RECORD_S = 4.0
+#: Zeros before the blow (the rig's pre-trigger), s; longer than the decimation FIR's half length.
+PRETRIGGER_S = 1.0 / 32.0
+#: Peak force of the simulated hammer, N (any value: the model is linear; FRFs divide it out).
+HAMMER_PEAK_N = 100.0
+#: Decimating FIR order per decimation factor (scipy's default for ftype="fir" is 20 x factor).
+_FIR_PER_FACTOR = 20
+_PLANES = (PLANE_HORIZONTAL, PLANE_VERTICAL)
+
+
+class ExperimentInputError(ValueError):
+    """Bad input to a simulated experiment; the message names the option and its value."""
+
+
+@dataclass(frozen=True)
+class SampledRecord:
+    """What the rig's data acquisition records, sampled at ``sample_rate_hz``.
+
+    Attributes
+    ----------
+    sample_rate_hz : Hz.
+    times_s : (n,) sample times, s (0 = start of the run; a hammer record starts at -pretrigger).
+    sensors : ``({"name", "x_m"}, ...)``, order of the first array axis.
+    directions : ``("horizontal", "vertical")``, order of the second axis.
+    acceleration_m_s2 : (s, 2, n) accelerations, m/s^2.
+    displacement_m : (s, 2, n) displacements, m (the model's, not integrated accelerations).
+    force_n : (n,) hammer force, N (None without a hammer).
+    tacho_rad : (n,) rotor angle psi(t), rad, from the rotor node (None at rest).
+    step_s : integration step, s.
+    n_steps : steps integrated.
+    wall_time_s : solver wall time, s.
+    """
+
+    sample_rate_hz: float
+    times_s: np.ndarray
+    sensors: tuple
+    directions: tuple
+    acceleration_m_s2: np.ndarray
+    displacement_m: np.ndarray
+    force_n: np.ndarray | None
+    tacho_rad: np.ndarray | None
+    step_s: float
+    n_steps: int
+    wall_time_s: float
+
+    @property
+    def steps_per_second(self) -> float:
+        return self.n_steps / self.wall_time_s if self.wall_time_s > 0 else float("inf")
+
+    def to_dict(self) -> dict:
+        out = {}
+        for k, v in self.__dict__.items():
+            out[k] = v.tolist() if isinstance(v, np.ndarray) else list(v) if isinstance(v, tuple) else v
+        out["steps_per_second"] = self.steps_per_second
+        return out
+
+
+def _positive(name: str, value: Any) -> float:
+    try:
+        v = float(value)
+    except (TypeError, ValueError) as exc:
+        raise ExperimentInputError(f"{name} = {value!r}: expected a number") from exc
+    if not math.isfinite(v) or v <= 0:
+        raise ExperimentInputError(f"{name} = {value!r}: must be a finite number > 0")
+    return v
+
+
+def _whole(name: str, value: Any, low: int = 1) -> int:
+    if isinstance(value, bool) or not isinstance(value, (int, np.integer)) or value < low:
+        raise ExperimentInputError(f"{name} = {value!r}: expected a whole number >= {low}")
+    return int(value)
+
+
+def _sensors(desc: Description, sensors: Sequence[dict] | None) -> tuple:
+    sens = tuple({"name": str(s["name"]), "x_m": float(s["x_m"])} for s in (desc.rig.sensors if sensors is None
+                                                                                 else sensors))
+    if not sens:
+        raise ExperimentInputError("sensors: need at least one station")
+    return sens
+
+
+def _run(handle: em.ModelHandle, n_steps: int, step_s: float, what: str) -> em.RunStatus:
+    run = em.solve(handle, em.SolverSettings(), n_steps, step_s)
+    if not run.ok:
+        raise em.SimulationError(f"{what}: failed at t = {run.t_reached_s:.6g} s of {n_steps * step_s:.6g} s: "
+                                 f"{run.message}") from run.cause
+    return run
+
+
+def _stations(handle: em.ModelHandle, sensors: tuple) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """(times, displacement (s, 2, n), acceleration (s, 2, n)) of every stored step."""
+    disp, acc, times = [], [], None
+    for s in sensors:
+        rows = [em.station_response(handle, s["x_m"], p) for p in _PLANES]
+        times = rows[0].times_s
+        disp.append([r.displacement_m for r in rows])
+        acc.append([r.acceleration_m_s2 for r in rows])
+    return times, np.array(disp), np.array(acc)
+
+
+def _decimate(x: np.ndarray, factor: int) -> np.ndarray:
+    """Anti-aliasing low-pass + every ``factor``-th sample (zero phase); identity for factor 1."""
+    if factor == 1:
+        return np.array(x, dtype=float)
+    return signal.decimate(x, factor, n=_FIR_PER_FACTOR * factor, ftype="fir", zero_phase=True, axis=-1)
+
+
+def _spin(handle: em.ModelHandle) -> np.ndarray:
+    """psi(t) of every stored step from the rotor node's first Tait-Bryan angle, rad."""
+    return np.asarray(handle.mbs.GetSensorStoredData(handle.sensors["spin"]))[:, 4]
+
+
+# --------------------------------------------------------------------------- tap test
+def simulate_hit(desc: Description, plane: int, *, blade_angle_rad: float | None = None,
+                 sensors: Sequence[dict] | None = None, hit_x_m: float | None = None,
+                 record_s: float = TAPTEST_RECORD_S, oversampling: int = DEFAULT_OVERSAMPLING,
+                 peak_n: float = HAMMER_PEAK_N) -> SampledRecord:
+    """One hammer blow on the non-rotating model: rotor at rest at the blade angle, half-sine at the tip.
+
+    Parameters
+    ----------
+    desc : physical description (its ``rig`` gives sample rate, pulse length, blade angle, sensors).
+    plane : 0 horizontal (y), 1 vertical (z) hit.
+    blade_angle_rad : rotor angle at rest (default ``desc.rig.blade_angle_deg``).
+    sensors : stations ``[{"name", "x_m"}]`` (default ``desc.rig.sensors``).
+    hit_x_m : hammer station (default the tip, x = length_m).
+    record_s : record length after the blow, s.
+    oversampling : integration steps per sample.
+    peak_n : peak hammer force, N.
+
+    Returns
+    -------
+    SampledRecord : clean (noise-free) accelerations and the force, with the pre-trigger.
+    """
+    if plane not in _PLANES:
+        raise ExperimentInputError(f"plane = {plane!r}: expected 0 (horizontal) or 1 (vertical)")
+    rig = desc.rig
+    psi0 = math.radians(rig.blade_angle_deg) if blade_angle_rad is None else float(blade_angle_rad)
+    if not math.isfinite(psi0):
+        raise ExperimentInputError(f"blade_angle_rad = {blade_angle_rad!r}: must be finite")
+    sens = _sensors(desc, sensors)
+    ov = _whole("oversampling", oversampling)
+    fs = _positive("rig.sample_rate_hz", rig.sample_rate_hz)
+    tau = _positive("rig.hammer_pulse_s", rig.hammer_pulse_s)
+    x_hit = desc.tube.length_m if hit_x_m is None else float(hit_x_m)
+    h = 1.0 / (fs * ov)
+    n = int(round(_positive("record_s", record_s) / h))
+    (handle,) = em.build_copies(desc, em.Drive(em.DRIVE_FIXED_ANGLE, 0.0, psi0), [None], accelerations=True)
+    keep = em.add_point_force(handle.mbs, handle.part, x_hit, plane, float(peak_n), tau)  # noqa: F841 - alive
+    handle.mbs.Assemble()
+    run = _run(handle, n, h, f"tap test ({'horizontal' if plane == 0 else 'vertical'} hit)")
+    t, _, acc = _stations(handle, sens)
+    force = np.where(t < tau, peak_n * np.sin(math.pi * np.minimum(t, tau) / tau), 0.0)
+    pre = int(round(PRETRIGGER_S * fs)) * ov
+    # drop the closing sample so the record has a whole number of samples per decimation block
+    acc = np.concatenate([np.zeros(acc.shape[:-1] + (pre,)), acc[..., :-1]], axis=-1)
+    force = np.concatenate([np.zeros(pre), force[:-1]])
+    a_s, f_s = _decimate(acc, ov), _decimate(force, ov)
+    times = (np.arange(a_s.shape[-1]) - pre // ov) / fs
+    return SampledRecord(sample_rate_hz=fs, times_s=times, sensors=sens, directions=tuple(DIRECTIONS),
+                         acceleration_m_s2=a_s, displacement_m=np.full_like(a_s, np.nan), force_n=f_s,
+                         tacho_rad=None, step_s=h, n_steps=n, wall_time_s=run.wall_time_s)
+
+
+# --------------------------------------------------------------------------- 2/rev excitation
+def _two_per_rev_function(amplitude_n: float, drive: em.Drive, quadrature: bool) -> Any:
+    """F cos(2 psi(t)) (or sin) as a symbolic ``loadUserFunction``, psi(t) the ramp's closed form."""
+    esym = exu.symbolic
+    w0, dw, tr, p0 = drive.speed_rad_s, drive.final_speed_rad_s - drive.speed_rad_s, drive.ramp_s, drive.angle_rad
+
+    def load(mbs: Any, t: Any, load_value: Any) -> Any:
+        tc = esym.min(t, tr)
+        psi = p0 + w0 * t + dw * tc * tc / (2.0 * tr) + dw * (t - tc)
+        return amplitude_n * (esym.sin(2.0 * psi) if quadrature else esym.cos(2.0 * psi))
+
+    return load
+
+
+def _add_two_per_rev(handle: em.ModelHandle, drive: em.Drive, amplitude_n: float) -> tuple[Any, ...]:
+    """A tip force rotating at 2 psi: F (cos 2psi, sin 2psi) on (v, w), blade passing of two blades."""
+    from exudyn.advancedUtilities import CreateSymbolicUserFunction
+
+    mbs, part = handle.mbs, handle.part
+    bmap = part.layout.beam_map
+    keep = []
+    for plane, i in zip(_PLANES, bmap.tip_displacements):
+        node = part.tube_nodes[bmap.tube_node_of_dof[i]]
+        mk = mbs.AddMarker(eii.MarkerNodeCoordinate(nodeNumber=node, coordinate=bmap.coordinate_of_dof[i]))
+        ld = mbs.AddLoad(eii.LoadCoordinate(markerNumber=mk, load=0.0))
+        fn = _two_per_rev_function(bmap.sign_of_dof[i] * amplitude_n, drive, quadrature=bool(plane))
+        uf = CreateSymbolicUserFunction(mbs, fn, "loadUserFunction", ld)
+        mbs.SetLoadParameter(ld, "loadUserFunction", uf)
+        keep.append(uf)
+    return tuple(keep)
+
+
+# --------------------------------------------------------------------------- operation
+def _operating_record(desc: Description, drive: em.Drive, n_steps: int, h: float, oversampling: int,
+                      sensors: tuple, unbalance_kg_m: float, two_per_rev_n: float, what: str,
+                      sample_rate_hz: float) -> SampledRecord:
+    (handle,) = em.build_copies(desc, drive, [None], accelerations=True, unbalance_kg_m=float(unbalance_kg_m))
+    keep = ()
+    if two_per_rev_n:
+        keep = _add_two_per_rev(handle, drive, float(two_per_rev_n))  # noqa: F841 - kept alive for the run
+        handle.mbs.Assemble()
+    run = _run(handle, n_steps, h, what)
+    t, disp, acc = _stations(handle, sensors)
+    psi = _spin(handle)
+    sl = slice(0, None, oversampling)
+    return SampledRecord(sample_rate_hz=float(sample_rate_hz), times_s=t[sl], sensors=sensors,
+                         directions=tuple(DIRECTIONS), acceleration_m_s2=acc[..., sl], displacement_m=disp[..., sl],
+                         force_n=None, tacho_rad=psi[sl], step_s=h, n_steps=n_steps, wall_time_s=run.wall_time_s)
+
+
+def simulate_ramp(desc: Description, from_rpm: float, to_rpm: float, duration_s: float, *,
+                  unbalance_kg_m: float | None = None, two_per_rev_n: float = 0.0,
+                  sensors: Sequence[dict] | None = None, oversampling: int = 2,
+                  blade_angle_rad: float = 0.0) -> SampledRecord:
+    """Run-up (``from < to``) or run-down: linear speed ramp, static unbalance, optional 2/rev force.
+
+    The drive prescribes psi(t) = psi_0 + int omega dt through a symbolic user function
+    (:data:`mbs_models.exudyn_model.DRIVE_SPEED_RAMP`, no Python in the solver loop). The tube
+    starts at rest with the rotor already at ``from_rpm`` (the unbalance transient decays in
+    ~1 / (zeta omega_1) = 0.4 s). Records are taken every ``oversampling``-th step (a
+    tachometer and accelerometers sampled at the rig's rate; the response above the first
+    modes is tiny in operation, so no anti-aliasing filter is applied here -- it would smear
+    the start of the record).
+
+    Parameters
+    ----------
+    from_rpm, to_rpm : speeds, rpm (> 0, different).
+    duration_s : ramp duration, s (> 0).
+    unbalance_kg_m : U = m e, kg m (default ``desc.rig.unbalance_kg_m``).
+    two_per_rev_n : amplitude of a tip force rotating at 2 psi (blade passing), N; 0 = none.
+    oversampling : steps per sample (2: h = 1 / 4096 s at the default rate; 1e5 steps for 60 s).
+    """
+    lo, hi = em.check_speed_rpm(from_rpm), em.check_speed_rpm(to_rpm)
+    if lo == hi:
+        raise ExperimentInputError(f"from_rpm = to_rpm = {lo:g}: a ramp needs two different speeds")
+    dur = _positive("duration_s", duration_s)
+    u = desc.rig.unbalance_kg_m if unbalance_kg_m is None else float(unbalance_kg_m)
+    if not math.isfinite(u) or u < 0:
+        raise ExperimentInputError(f"unbalance_kg_m = {unbalance_kg_m!r}: must be >= 0 (kg m)")
+    if not math.isfinite(two_per_rev_n):
+        raise ExperimentInputError(f"two_per_rev_n = {two_per_rev_n!r}: must be finite (N)")
+    ov = _whole("oversampling", oversampling)
+    fs = _positive("rig.sample_rate_hz", desc.rig.sample_rate_hz)
+    h = 1.0 / (fs * ov)
+    drive = em.Drive(em.DRIVE_SPEED_RAMP, em.speed_rad_s(lo), float(blade_angle_rad),
+                     final_speed_rad_s=em.speed_rad_s(hi), ramp_s=dur)
+    n = int(round(dur / h))
+    what = f"{'run-up' if hi > lo else 'run-down'} {lo:g} -> {hi:g} rpm in {dur:g} s"
+    return _operating_record(desc, drive, n, h, ov, _sensors(desc, sensors), u, two_per_rev_n, what, fs)
+
+
+def steady_record_steps(speed_rpm: float, settle_s: float, revolutions: int,
+                        steps_per_revolution: int) -> tuple[float, int, int]:
+    """(step, total steps, first step of the analysed record) of a constant-speed run.
+
+    The step divides a revolution exactly, and the analysed record is the last ``revolutions``
+    whole revolutions after at least ``settle_s`` of settling.
+    """
+    v = em.check_speed_rpm(speed_rpm)
+    rev_s = 60.0 / v
+    h = rev_s / _whole("steps_per_revolution", steps_per_revolution, 4)
+    n_rev = _whole("revolutions", revolutions)
+    n_settle = int(math.ceil(max(float(settle_s), 0.0) / rev_s))
+    return h, (n_settle + n_rev) * steps_per_revolution, n_settle * steps_per_revolution
+
+
+def simulate_steady(desc: Description, speed_rpm: float, *, unbalance_kg_m: float | None = None,
+                    settle_s: float = 6.0, revolutions: int = 10, steps_per_revolution: int = 200,
+                    sensors: Sequence[dict] | None = None, rotor_angle_rad: float = 0.0) -> SampledRecord:
+    """Constant speed with a static unbalance, started at rest, run to steady state.
+
+    Returns the last ``revolutions`` whole revolutions (without the closing sample) at every
+    step (``sample_rate_hz`` = 1 / step): what :func:`comparisons.testlab.order_amplitude`
+    needs for an exact rectangular window. ``settle_s`` must let the free response die out:
+    it decays like exp(-zeta omega_n t) of the least damped mode (6 s at zeta 0.02, 20 Hz:
+    exp(-15)); close to an unstable band the decay is slower (the comparison is made outside).
+    """
+    u = desc.rig.unbalance_kg_m if unbalance_kg_m is None else float(unbalance_kg_m)
+    if not math.isfinite(u) or u < 0:
+        raise ExperimentInputError(f"unbalance_kg_m = {unbalance_kg_m!r}: must be >= 0 (kg m)")
+    h, n, first = steady_record_steps(speed_rpm, settle_s, revolutions, steps_per_revolution)
+    drive = em.Drive(em.DRIVE_CONSTANT_SPEED, em.speed_rad_s(speed_rpm), float(rotor_angle_rad))
+    rec = _operating_record(desc, drive, n, h, 1, _sensors(desc, sensors), u, 0.0,
+                            f"steady unbalance run at {float(speed_rpm):g} rpm", 1.0 / h)
+    sl = slice(first, n)  # rows 0..n: keep first..n-1 (whole revolutions, no closing sample)
+    return SampledRecord(sample_rate_hz=rec.sample_rate_hz, times_s=rec.times_s[sl], sensors=rec.sensors,
+                         directions=rec.directions, acceleration_m_s2=rec.acceleration_m_s2[..., sl],
+                         displacement_m=rec.displacement_m[..., sl], force_n=None, tacho_rad=rec.tacho_rad[sl],
+                         step_s=h, n_steps=n, wall_time_s=rec.wall_time_s)
