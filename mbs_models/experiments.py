@@ -49,6 +49,7 @@ __all__ = [
     "ExperimentInputError",
     "SampledRecord",
     "DEFAULT_OVERSAMPLING",
+    "OPERATION_SOLVER",
     "TAPTEST_RECORD_S",
     "PRETRIGGER_S",
     "HAMMER_PEAK_N",
@@ -72,6 +73,17 @@ HAMMER_PEAK_N = 100.0
 #: Decimating FIR order per decimation factor (scipy's default for ftype="fir" is 20 x factor).
 _FIR_PER_FACTOR = 20
 _PLANES = (PLANE_HORIZONTAL, PLANE_VERTICAL)
+#: Integrator of the rotating runs (ramp, steady unbalance): generalized alpha, index-3
+#: constraints, spectral radius 0.9. Measured at 1340 rpm (33 rpm above the band, where the
+#: response is sensitive), 400 steps/rev, 12 s: the default Newmark / index-2 settings let the
+#: revolute joint's position-level constraint drift (it is enforced on velocity level only),
+#: and the steady 1x amplitude fell by 0.55 %/s (2.3 %/s at 200 steps/rev: ~h^2 t); here it
+#: holds at 0.7253 mm to 1e-7 from 4 s on, against the harmonic-balance 0.726 mm. The
+#: algorithmic damping of generalized alpha is third order in omega h for resolved modes
+#: (omega h <= 0.07 here: < 1e-4 of the structure's zeta = 0.02) and damps only the
+#: unresolved high modes, so it does not pollute the response near the first modes.
+#: The tap test keeps the default (rotor locked, no spin: nothing drifts; measured 2e-5).
+OPERATION_SOLVER = em.SolverSettings(use_newmark=False, use_index2_constraints=False, spectral_radius=0.9)
 
 
 class ExperimentInputError(ValueError):
@@ -145,8 +157,9 @@ def _sensors(desc: Description, sensors: Sequence[dict] | None) -> tuple:
     return sens
 
 
-def _run(handle: em.ModelHandle, n_steps: int, step_s: float, what: str) -> em.RunStatus:
-    run = em.solve(handle, em.SolverSettings(), n_steps, step_s)
+def _run(handle: em.ModelHandle, n_steps: int, step_s: float, what: str,
+         solver: em.SolverSettings | None = None) -> em.RunStatus:
+    run = em.solve(handle, solver or em.SolverSettings(), n_steps, step_s)
     if not run.ok:
         raise em.SimulationError(f"{what}: failed at t = {run.t_reached_s:.6g} s of {n_steps * step_s:.6g} s: "
                                  f"{run.message}") from run.cause
@@ -269,7 +282,7 @@ def _operating_record(desc: Description, drive: em.Drive, n_steps: int, h: float
     if two_per_rev_n:
         keep = _add_two_per_rev(handle, drive, float(two_per_rev_n))  # noqa: F841 - kept alive for the run
         handle.mbs.Assemble()
-    run = _run(handle, n_steps, h, what)
+    run = _run(handle, n_steps, h, what, OPERATION_SOLVER)
     t, disp, acc = _stations(handle, sensors)
     psi = _spin(handle)
     sl = slice(0, None, oversampling)
