@@ -1,0 +1,83 @@
+"""Steady unbalance response, multibody vs harmonic balance (issue 7 Sec. 3), and the ``forced`` command.
+
+Reference: :func:`linear_models.forced.unbalance_response` (harmonic balance on the Hill
+matrices of the linear model): an independent method on an independent model. Speeds are
+outside the unstable band (1291.6-1306.9 rpm for the default) and away from its edges.
+Each multibody run: 6 s settling (exp(-15) of the free response at zeta 0.02, 20 Hz) + 10
+revolutions at 200 steps per revolution (~7000-9000 steps, ~1-2 s each).
+"""
+
+from __future__ import annotations
+
+import json
+
+import numpy as np
+import pytest
+
+from comparisons.cli import main
+from comparisons.experiments import run_forced
+from comparisons.schema import check
+from linear_models.campbell import critical_speeds
+from physical_description import default_description
+
+DESC = default_description()
+#: Four speeds outside the band, below and above it.
+SPEEDS_RPM = (600.0, 900.0, 1700.0, 2200.0)
+#: The issue's bound, amplitude 1 %. Measured: <= 5e-4 at these speeds (trapezoidal-like
+#: O((omega h)^2) error of generalized alpha at 200 steps/rev and the O(e^2) inertia terms).
+AMPLITUDE_RTOL = 0.01
+#: ... and phase 1 deg. Measured: <= 0.002 deg.
+PHASE_TOL_DEG = 1.0
+#: Circular orbit: |A_v| = |A_h| and arg A_v = arg A_h - 90 deg, to the step error of the run
+#: (the isotropic check is of the multibody model itself; measured 1e-9 relative).
+CIRCULAR_RTOL = 1e-4
+CIRCULAR_PHASE_TOL_DEG = 0.01
+
+
+@pytest.fixture(scope="module")
+def forced():
+    return run_forced(DESC, SPEEDS_RPM, mbs=True)
+
+
+def test_multibody_steady_response_matches_harmonic_balance(forced):
+    assert not any(forced["unstable"])
+    lin_a = np.array(forced["amplitude_m"], dtype=float)
+    mbs_a = np.array(forced["mbs_amplitude_m"], dtype=float)
+    np.testing.assert_allclose(mbs_a, lin_a, rtol=AMPLITUDE_RTOL, err_msg="1x amplitude [sensor][dir][speed]")
+    dph = (np.array(forced["mbs_phase_deg"], float) - np.array(forced["phase_deg"], float) + 180) % 360 - 180
+    np.testing.assert_allclose(dph, 0.0, atol=PHASE_TOL_DEG, err_msg="1x phase [sensor][dir][speed], deg")
+
+
+def test_isotropic_tube_steady_orbit_is_circular(forced):
+    """Why circular: tube isotropic, so the system (tube + asymmetric rotor) is time-invariant in the
+    frame rotating with the rotor (the rotor's dJ is constant there), and the unbalance force is
+    constant in that frame. The steady response is then constant in the rotating frame: a circle
+    traversed at omega in the fixed frame, v = r cos(psi + a), w = r sin(psi + a), so the vertical
+    1x phase lags the horizontal one by exactly 90 deg at every station."""
+    a = np.array(forced["mbs_amplitude_m"], dtype=float)
+    ph = np.array(forced["mbs_phase_deg"], dtype=float)
+    np.testing.assert_allclose(a[:, 1], a[:, 0], rtol=CIRCULAR_RTOL, err_msg="|A_vertical| = |A_horizontal|")
+    lag = (ph[:, 0] - ph[:, 1] + 180) % 360 - 180
+    np.testing.assert_allclose(lag, 90.0, atol=CIRCULAR_PHASE_TOL_DEG, err_msg="vertical lags horizontal by 90 deg")
+
+
+def test_forced_command_json_nulls_inside_the_band(capsys):
+    fwd = critical_speeds(DESC, 1, n_modes=1).first("forward", 0)  # the band sits at the forward critical
+    assert main(["forced", "--speeds-rpm", f"600,{fwd:.3f},2200", "--json"]) == 0
+    p = json.loads(capsys.readouterr().out)
+    check(p, "forced --json")
+    assert p["kind"] == "forced" and p["unstable"] == [False, True, False]
+    assert p["directions"] == ["horizontal", "vertical"] and [s["name"] for s in p["sensors"]] == \
+        [s["name"] for s in DESC.rig.sensors]
+    assert all(p["amplitude_m"][s][d][1] is None for s in range(2) for d in range(2))
+    assert all(p["amplitude_m"][s][d][k] > 0 for s in range(2) for d in range(2) for k in (0, 2))
+
+
+@pytest.mark.parametrize("argv, needle", [
+    (["forced", "--speeds-rpm", "0:100:3"], "--speeds-rpm"),
+    (["forced", "--unbalance-kg-m", "-1"], "--unbalance-kg-m"),
+])
+def test_bad_forced_input_is_one_line_exit_2(argv, needle, capsys):
+    assert main(argv) == 2
+    err = capsys.readouterr().err
+    assert needle in err and err.count("\n") == 1, err
