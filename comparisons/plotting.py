@@ -700,7 +700,7 @@ def plot_convergence_table(c: Mapping[str, Any]) -> Figure:
 # Experiments (issue 7): tap-test FRF (paper Fig. 3), run-up waterfall (Fig. 4), order cuts.
 # Built from the payloads of comparisons.experiments (results.json); never saved here.
 # =====================================================================================
-__all__ += ["plot_taptest_frf", "plot_waterfall", "plot_order_cuts"]
+__all__ += ["plot_taptest_frf", "plot_waterfall", "plot_order_cuts", "plot_ramp_rates"]
 
 #: Colours of the two bending planes / hit directions.
 _PLANE_COLORS = {"horizontal": "tab:blue", "vertical": "tab:orange"}
@@ -839,4 +839,28 @@ def plot_order_cuts(w: Mapping[str, Any]) -> Figure:
         ax.grid(True, alpha=0.3)
         ax.legend(fontsize=7, ncol=2)
     ax.set_xlabel("speed (rpm)")
+    return fig
+
+
+def plot_ramp_rates(runs: Sequence[Mapping[str, Any]], bands_rpm: Sequence[Sequence[float]] = (),
+                    critical_rpm: float | None = None) -> Figure:
+    """1x order cut of one channel for ramps of several rates: the peak moving to the band's exit edge.
+
+    ``runs``: ``[{"label", "speeds_rpm", "amplitude_m"}, ...]`` (e.g. the rotor-end horizontal
+    1x cut of each :func:`comparisons.experiments.run_runup` figure_data).
+    """
+    fig = _new_figure((8.0, 4.5))
+    ax = fig.add_subplot(1, 1, 1)
+    for r in runs:
+        sp = _floats(_require(r, "speeds_rpm", "ramp run"), "speeds_rpm", "ramp run")
+        a = _floats(_require(r, "amplitude_m", "ramp run"), "amplitude_m", "ramp run")
+        ax.semilogy(sp, a, "-" if "up" in str(r.get("label", "")) else "--", lw=1.1, label=str(r.get("label", "")))
+    for b in bands_rpm:
+        ax.axvspan(float(b[0]), float(b[1]), color=COLOR_UNSTABLE, alpha=0.25, lw=0, label="unstable band (linear)")
+    if critical_rpm is not None and math.isfinite(critical_rpm):
+        ax.axvline(critical_rpm, color="k", lw=0.8, label="forward 1× critical (linear)")
+    ax.set_xlabel("speed (rpm)")
+    ax.set_ylabel("1× amplitude, rotor end horizontal (m)")
+    ax.grid(True, alpha=0.3)
+    ax.legend(fontsize=7, ncol=2)
     return fig

@@ -215,6 +215,17 @@ def cmd_forced(args: argparse.Namespace) -> int:
     return 0
 
 
+def _noise_options(s) -> None:
+    s.add_argument("--noise-ratio", type=positive_float("--noise-ratio", allow_zero=True), default=None,
+                   help="measurement noise std / channel RMS (default rig.noise_ratio)")
+    s.add_argument("--seed", type=count("--seed", 0, 2**32 - 1), default=0, help="noise seed")
+
+
+def _unbalance_option(s) -> None:
+    s.add_argument("--unbalance-kg-m", type=positive_float("--unbalance-kg-m", allow_zero=True), default=None,
+                   help="static unbalance U = m e, kg m (default rig.unbalance_kg_m)")
+
+
 def register(sub) -> None:
     s = sub.add_parser("taptest", help="simulated (or measured) hammer test at rest: FRF, modes, vs the model",
                        description="Hammer test of the rotor-at-rest multibody model (paper Sec. 2.2, Fig. 3): "
@@ -224,9 +235,7 @@ def register(sub) -> None:
     s.add_argument("--blade-angle-deg", type=finite_float("--blade-angle-deg"), default=None,
                    help="rotor blade angle at rest, deg (default rig.blade_angle_deg; 0 = blades along y)")
     s.add_argument("--hits", type=count("--hits", 1, MAX_HITS), default=5, help="hammer hits averaged")
-    s.add_argument("--noise-ratio", type=positive_float("--noise-ratio", allow_zero=True), default=None,
-                   help="measurement noise std / channel RMS (default rig.noise_ratio)")
-    s.add_argument("--seed", type=count("--seed", 0, 2**32 - 1), default=0, help="noise seed")
+    _noise_options(s)
     s.add_argument("--measured", metavar="FILE.uff", default=None, help="identify measured FRFs (UFF dataset 58)")
     s.set_defaults(func=cmd_taptest)
 
@@ -240,13 +249,10 @@ def register(sub) -> None:
     s.add_argument("--to-rpm", type=positive_float("--to-rpm", minimum=MIN_PERIODIC_SPEED_RPM, reason=SPEED_REASON),
                    default=2500.0, help="end speed, rpm (below --from-rpm: a run-down)")
     s.add_argument("--duration-s", type=_duration, default=60.0, help="ramp duration, s")
-    s.add_argument("--unbalance-kg-m", type=positive_float("--unbalance-kg-m", allow_zero=True), default=None,
-                   help="static unbalance U = m e, kg m (default rig.unbalance_kg_m)")
+    _unbalance_option(s)
     s.add_argument("--two-per-rev-n", type=positive_float("--two-per-rev-n", allow_zero=True), default=0.0,
                    help="amplitude of a 2/rev tip force rotating with 2 psi (blade passing), N")
-    s.add_argument("--noise-ratio", type=positive_float("--noise-ratio", allow_zero=True), default=None,
-                   help="measurement noise std / channel RMS (default rig.noise_ratio)")
-    s.add_argument("--seed", type=count("--seed", 0, 2**32 - 1), default=0, help="noise seed")
+    _noise_options(s)
     s.set_defaults(func=cmd_runup)
 
     s = sub.add_parser("forced", help="steady 1x unbalance response vs speed (linear; --mbs: multibody beside)",
@@ -255,8 +261,7 @@ def register(sub) -> None:
                                    "stable speed to steady state and compares amplitude and phase.")
     add_common(s, out="results.json")
     s.add_argument("--speeds-rpm", default="300:2500:12", help="LO:HI:N or a comma list, rpm")
-    s.add_argument("--unbalance-kg-m", type=positive_float("--unbalance-kg-m", allow_zero=True), default=None,
-                   help="static unbalance U = m e, kg m (default rig.unbalance_kg_m)")
+    _unbalance_option(s)
     s.add_argument("--mbs", action="store_true", help="also run the multibody model to steady state at each speed")
     s.set_defaults(func=cmd_forced)
 
