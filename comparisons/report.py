@@ -475,6 +475,41 @@ def _beam_section(beam: Mapping[str, Any]) -> Section:
     return Section("Second tube: Exudyn beam elements", paragraphs=(para,), tables=tuple(tables))
 
 
+#: The forced-response bounds of issue 7 (multibody vs harmonic balance, 1x at each station).
+FORCED_AMPLITUDE_RTOL = 0.01
+FORCED_PHASE_TOL_DEG = 1.0
+
+
+def _forced_section(f: Mapping[str, Any]) -> Section:
+    """Steady 1x unbalance response: multibody at constant speed vs harmonic balance (``rotorstab forced --mbs``)."""
+    rows, classes = [], []
+    names = [s.get("name", "?") for s in f.get("sensors", [])]
+    dirs = list(f.get("directions", ()))
+    for k, sp in enumerate(f.get("speeds_rpm", [])):
+        for si, name in enumerate(names):
+            for di, dn in enumerate(dirs):
+                a, m = f["amplitude_m"][si][di][k], f["mbs_amplitude_m"][si][di][k]
+                ph, mph = f["phase_deg"][si][di][k], f["mbs_phase_deg"][si][di][k]
+                if a is None or m is None:
+                    rows.append((_fmt(sp, ".1f"), _esc(name), _esc(dn), None, None, None, None, None, None,
+                                 "unstable: no steady state"))
+                    classes.append("failed")
+                    continue
+                rel, dph = m / a - 1.0, (mph - ph + 180.0) % 360.0 - 180.0
+                ok = abs(rel) <= FORCED_AMPLITUDE_RTOL and abs(dph) <= FORCED_PHASE_TOL_DEG
+                rows.append((_fmt(sp, ".1f"), _esc(name), _esc(dn), _fmt(a, ".4e"), _fmt(m, ".4e"), _fmt(rel, ".2e"),
+                             _fmt(ph, ".3f"), _fmt(mph, ".3f"), _fmt(dph, ".3f"), "agree" if ok else "disagree"))
+                classes.append("good" if ok else "bad")
+    t = Table(columns=("speed [rpm]", "sensor", "direction", "linear |A| [m]", "multibody |A| [m]", "rel. error",
+                       "linear phase [deg]", "multibody phase [deg]", "phase error [deg]", "verdict"),
+              rows=tuple(rows), caption="1x unbalance response per station and direction", row_classes=tuple(classes))
+    para = (f"Static unbalance U = {_fmt(f.get('unbalance_kg_m'), '.3g')} kg m. The multibody model runs at constant "
+            "speed from rest to steady state; amplitude and phase of the 1x order are demodulated with the "
+            "tachometer angle over whole revolutions. Bounds: amplitude "
+            f"{100 * FORCED_AMPLITUDE_RTOL:g} %, phase {FORCED_PHASE_TOL_DEG:g} deg (issue 7).")
+    return Section("Forced response: multibody vs harmonic balance", paragraphs=(para,), tables=(t,))
+
+
 def build_validation_report(results: Mapping[str, Any], figures: Mapping[str, Figure]) -> list[Section]:
     """Sections of the validation report (no file I/O; figures are embedded as PNG data).
 
@@ -527,6 +562,10 @@ def build_validation_report(results: Mapping[str, Any], figures: Mapping[str, Fi
     beam = results.get("beam_check")
     if isinstance(beam, Mapping) and beam.get("speeds"):
         sections.append(_beam_section(beam))
+
+    forced = results.get("forced_response")
+    if isinstance(forced, Mapping) and forced.get("mbs_amplitude_m"):
+        sections.append(_forced_section(forced))
 
     tables = [t for t in (
         _kv_table(results.get("tolerances"), "Tolerances"),

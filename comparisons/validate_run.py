@@ -271,9 +271,20 @@ def _attach_beam_check(results: dict, out: Path) -> None:
             results.setdefault("warnings", []).append(f"{p} not readable: {exc}")
 
 
+def _attach_forced(results: dict, out: Path) -> None:
+    """Add DIR/forced.json (written by ``rotorstab forced --mbs --out DIR``) to the results, if present."""
+    p = out / "forced.json"
+    if p.exists():
+        try:
+            results["forced_response"] = json.loads(p.read_text(encoding="utf-8"))
+        except (OSError, json.JSONDecodeError) as exc:
+            results.setdefault("warnings", []).append(f"{p} not readable: {exc}")
+
+
 def write_outputs(results: dict, out: Path) -> Path:
     """results.json, figures (png + svg) and the self-contained report.html."""
     _attach_beam_check(results, out)
+    _attach_forced(results, out)
     write_json(out / "results.json", results)
     return _render(results, out)
 
@@ -311,4 +322,5 @@ def rebuild_report(directory: str | Path) -> Path:
     d = Path(directory)
     res = load_results(d)
     _attach_beam_check(res, d)
+    _attach_forced(res, d)
     return _render(res, d)

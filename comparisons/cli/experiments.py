@@ -194,7 +194,8 @@ def cmd_forced(args: argparse.Namespace) -> int:
         payload = run_forced(d, speeds, unbalance_kg_m=args.unbalance_kg_m, mbs=args.mbs,
                              progress=progress("forced --mbs", args) if args.mbs else None)
     if args.out:
-        write_json(writable_dir(args.out) / "results.json", stamp(payload, "forced"))
+        # forced.json, not results.json: it may share a validate directory (the report attaches it)
+        write_json(writable_dir(args.out) / "forced.json", stamp(payload, "forced"))
     lines = [f"steady 1x unbalance response, U = {payload['unbalance_kg_m']:.3g} kg m "
              f"({len(payload['speeds_rpm'])} speeds, {sum(payload['unstable'])} inside unstable bands)"]
     amp = payload["amplitude_m"]
@@ -259,7 +260,7 @@ def register(sub) -> None:
                        description="Steady unbalance response at the sensor stations versus speed from harmonic "
                                    "balance; null inside unstable bands. --mbs runs the multibody model at each "
                                    "stable speed to steady state and compares amplitude and phase.")
-    add_common(s, out="results.json")
+    add_common(s, out="forced.json (a validate DIR: its report gains a forced-response section)")
     s.add_argument("--speeds-rpm", default="300:2500:12", help="LO:HI:N or a comma list, rpm")
     _unbalance_option(s)
     s.add_argument("--mbs", action="store_true", help="also run the multibody model to steady state at each speed")
