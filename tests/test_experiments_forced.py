@@ -29,7 +29,7 @@ AMPLITUDE_RTOL = 0.01
 #: ... and phase 1 deg. Measured: <= 0.002 deg.
 PHASE_TOL_DEG = 1.0
 #: Circular orbit: |A_v| = |A_h| and arg A_v = arg A_h - 90 deg, to the step error of the run
-#: (the isotropic check is of the multibody model itself; measured 1e-9 relative).
+#: (the isotropic check is of the multibody model itself; measured 1.3e-7 relative, 1.2e-6 deg).
 CIRCULAR_RTOL = 1e-4
 CIRCULAR_PHASE_TOL_DEG = 0.01
 
