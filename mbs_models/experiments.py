@@ -225,9 +225,10 @@ def simulate_hit(desc: Description, plane: int, *, blade_angle_rad: float | None
     h = 1.0 / (fs * ov)
     n = int(round(_positive("record_s", record_s) / h))
     (handle,) = em.build_copies(desc, em.Drive(em.DRIVE_FIXED_ANGLE, 0.0, psi0), [None], accelerations=True)
-    keep = em.add_point_force(handle.mbs, handle.part, x_hit, plane, float(peak_n), tau)  # noqa: F841 - alive
+    keep = em.add_point_force(handle.mbs, handle.part, x_hit, plane, float(peak_n), tau)
     handle.mbs.Assemble()
     run = _run(handle, n, h, f"tap test ({'horizontal' if plane == 0 else 'vertical'} hit)")
+    del keep  # the symbolic load functions had to outlive the run
     t, _, acc = _stations(handle, sens)
     force = np.where(t < tau, peak_n * np.sin(math.pi * np.minimum(t, tau) / tau), 0.0)
     pre = int(round(PRETRIGGER_S * fs)) * ov
@@ -280,9 +281,10 @@ def _operating_record(desc: Description, drive: em.Drive, n_steps: int, h: float
     (handle,) = em.build_copies(desc, drive, [None], accelerations=True, unbalance_kg_m=float(unbalance_kg_m))
     keep = ()
     if two_per_rev_n:
-        keep = _add_two_per_rev(handle, drive, float(two_per_rev_n))  # noqa: F841 - kept alive for the run
+        keep = _add_two_per_rev(handle, drive, float(two_per_rev_n))
         handle.mbs.Assemble()
     run = _run(handle, n_steps, h, what, OPERATION_SOLVER)
+    del keep  # the symbolic load functions had to outlive the run
     t, disp, acc = _stations(handle, sensors)
     psi = _spin(handle)
     sl = slice(0, None, oversampling)
