@@ -23,6 +23,7 @@ from typing import Any
 import matplotlib
 import numpy as np
 from matplotlib import colors as mcolors
+from matplotlib import ticker as mticker
 from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.figure import Figure
 from matplotlib.patches import Rectangle
@@ -32,6 +33,7 @@ __all__ = [
     "plot_multipliers",
     "plot_stability_map",
     "plot_campbell",
+    "excitation_crossings",
     "plot_exponents_vs_speed",
     "plot_time_history",
     "plot_step_convergence",
@@ -132,6 +134,53 @@ def _cell_edges(centres: np.ndarray) -> np.ndarray:
     return np.concatenate([[c[0] - (mid[0] - c[0])], mid, [c[-1] + (c[-1] - mid[-1])]])
 
 
+# ---------------------------------------------------------------------------------------
+# shared axes styling (every figure uses these, so new plots look like the old ones)
+# ---------------------------------------------------------------------------------------
+#: Font size of titles, legends and annotations.
+TITLE_FONTSIZE = 10
+LEGEND_FONTSIZE = 8
+ANNOTATION_FONTSIZE = 7
+#: Axis label of every speed axis.
+SPEED_LABEL = "speed [rpm]"
+
+
+def _style_axes(ax, *, xlabel: str | None = None, ylabel: str | None = None,
+                title: str | None = None, log_grid: bool = False) -> None:
+    """Labels (with units), title and a light grid; ``log_grid`` adds the minor grid."""
+    if xlabel is not None:
+        ax.set_xlabel(xlabel)
+    if ylabel is not None:
+        ax.set_ylabel(ylabel)
+    if title is not None:
+        ax.set_title(title, fontsize=TITLE_FONTSIZE)
+    ax.grid(True, which="both" if log_grid else "major", lw=0.4, alpha=0.5)
+
+
+def _legend_outside(ax, **kw: Any) -> None:
+    """Legend to the right of the axes, so it never covers data (constrained layout makes room)."""
+    handles, labels = ax.get_legend_handles_labels()
+    if handles:
+        ax.legend(handles, labels, loc="upper left", bbox_to_anchor=(1.01, 1.0), borderaxespad=0.0,
+                  fontsize=LEGEND_FONTSIZE, **kw)
+
+
+def _readable_log_ticks(axis, values: np.ndarray) -> None:
+    """Label a log axis at the given data values only (e.g. the time steps used).
+
+    matplotlib labels minor ticks when the range spans less than a decade or two, which
+    gives overlapping ``3x10^-5 4x10^-5`` labels; ticks at the data values are what a
+    reader wants to read off.
+    """
+    v = np.unique(values[np.isfinite(values) & (values > 0)])
+    if v.size == 0:
+        return
+    axis.set_major_locator(mticker.FixedLocator(v))
+    axis.set_major_formatter(mticker.FixedFormatter([f"{x:.3g}" if 1e-3 <= x < 1e4 else f"{x:.2e}"
+                                                     for x in v]))
+    axis.set_minor_formatter(mticker.NullFormatter())
+
+
 def _shade_bands(ax, bands: list[tuple[float, float]], label: str | None = "unstable band") -> None:
     for i, (lo, hi) in enumerate(bands):
         if hi == lo:
@@ -192,19 +241,17 @@ def plot_multipliers(stab: Mapping[str, Any]) -> Figure:
         if out.any():
             a.plot(mu[out].real, mu[out].imag, "o", color=COLOR_UNSTABLE, mew=1.5,
                    label=r"$|\mu| > 1$")
-        a.set_xlabel(r"Re $\mu$")
-        a.set_ylabel(r"Im $\mu$")
-        a.grid(True, lw=0.4, alpha=0.5)
+        _style_axes(a, xlabel=r"Re $\mu$", ylabel=r"Im $\mu$")
 
     r = max(1.05, float(np.max(mod[finite])) * 1.05 if finite.any() else 1.05)
     ax.set_xlim(-r, r)
     ax.set_ylim(-r, r)
     ax.set_aspect("equal", adjustable="box")
-    ax.legend(loc="upper right", fontsize=8)
+    ax.legend(loc="upper right", fontsize=LEGEND_FONTSIZE)
     state = "" if stable is None else (" (stable)" if stable else " (UNSTABLE)")
-    head = f"{method} multipliers" if method else "Multipliers"
-    ax.set_title(f"{head} at {_fmt(speed, '.1f')} rpm\nmax |mu| = {_fmt(mmax, '.6f')}{state}",
-                 fontsize=10)
+    head = f"{method[:1].upper()}{method[1:]} multipliers" if method else "Multipliers"
+    ax.set_title(f"{head} at {_fmt(speed, '.1f')} rpm\nmax |\u03bc| = {_fmt(mmax, '.6f')}{state}",
+                 fontsize=TITLE_FONTSIZE)
 
     # zoom near the unit circle around the largest multiplier
     if finite.any():
@@ -216,11 +263,11 @@ def plot_multipliers(stab: Mapping[str, Any]) -> Figure:
         cz = 0.5 * (centre + zc)
         axz.set_xlim(cz.real - half, cz.real + half)
         axz.set_ylim(cz.imag - half, cz.imag + half)
-        axz.annotate(f"|mu| = {abs(zc):.7f}\n|mu| - 1 = {abs(zc) - 1.0:+.2e}", (zc.real, zc.imag),
-                     xytext=(6, 6),
-                     textcoords="offset points", fontsize=8)
+        axz.annotate(f"|\u03bc| = {abs(zc):.7f}\n|\u03bc| \u2212 1 = {abs(zc) - 1.0:+.2e}",
+                     (zc.real, zc.imag), xytext=(6, 6), textcoords="offset points",
+                     fontsize=LEGEND_FONTSIZE)
     axz.set_aspect("equal", adjustable="box")
-    axz.set_title("zoom on the largest multiplier", fontsize=10)
+    axz.set_title("zoom on the largest multiplier", fontsize=TITLE_FONTSIZE)
     return fig
 
 
@@ -232,8 +279,42 @@ def _damping_label(z: float) -> str:
     return f"D = {_fmt(100.0 * z, '.3g')} %"
 
 
+def _map_norm(data: np.ndarray) -> mcolors.TwoSlopeNorm:
+    """Diverging colour scale centred at 0 over the finite values of ``data``."""
+    fin = data[np.isfinite(data)]
+    lo = float(fin.min()) if fin.size else -_EMPTY_MAP_HALF_RANGE_1_S
+    hi = float(fin.max()) if fin.size else _EMPTY_MAP_HALF_RANGE_1_S
+    span = max(abs(lo), abs(hi), 1e-12)
+    return mcolors.TwoSlopeNorm(vcenter=0.0, vmin=min(lo, -1e-6 * span), vmax=max(hi, 1e-6 * span))
+
+
+def _outline_map_bands(ax, per_a: Any, row_of: Sequence[int], speeds_sorted: np.ndarray,
+                       x_edges: np.ndarray) -> None:
+    """Black outline around each unstable band, on the row of its asymmetry factor."""
+    if not isinstance(per_a, Sequence):
+        return
+    for a_idx, row in enumerate(row_of):
+        if a_idx >= len(per_a):
+            continue
+        for blo, bhi in _bands(per_a[a_idx]):
+            w = max(bhi - blo, 0.0)
+            if w == 0.0:  # single point: one cell wide
+                j = int(np.argmin(np.abs(speeds_sorted - blo)))
+                blo, w = x_edges[j], x_edges[j + 1] - x_edges[j]
+            ax.add_patch(Rectangle((blo, row - 0.5), w, 1.0, fill=False, edgecolor="black",
+                                   lw=1.4, zorder=3))
+
+
+def _hatch_failed(ax, bad: np.ndarray, x_edges: np.ndarray) -> None:
+    """Grey hatched cell under every failed (NaN) map point (row index = y position)."""
+    for row, s_idx in zip(*np.nonzero(bad)):
+        ax.add_patch(Rectangle((x_edges[s_idx], row - 0.5), x_edges[s_idx + 1] - x_edges[s_idx], 1.0,
+                               facecolor=COLOR_FAILED, edgecolor="0.3", hatch="xx", lw=0, zorder=0.5))
+
+
 def plot_stability_map(m: Mapping[str, Any]) -> Figure:
-    """Stability map: max Re(rho) over speed x log10(f_dJ), one panel per damping ratio.
+    """Stability map: max Re(rho) over speed, one row per asymmetry factor f_dJ, one panel per
+    damping ratio.
 
     Parameters
     ----------
@@ -247,9 +328,12 @@ def plot_stability_map(m: Mapping[str, Any]) -> Figure:
     -------
     Figure
         ``D`` map panels (``axes[:D]``, in the order of ``damping_ratios``) sharing one
-        diverging colour scale centred at 0 (``axes[-1]`` is the colour bar). Positive
+        diverging colour scale centred at 0 (``axes[-1]`` is the colour bar). Each factor
+        is one row of equal height at y = 0, 1, ... (ascending f_dJ), its tick labelled with
+        the factor itself: the factors are a handful of chosen values, not a continuum, so
+        drawing them at log10 positions gave rows of unequal, clipped heights. Positive
         (unstable) values are dark red, unstable bands are outlined in black, failed points
-        are grey and hatched. The y axis is log10(f_dJ) when every factor is > 0, else f_dJ.
+        are grey and hatched.
     """
     where = "plot_stability_map"
     speeds = _floats(_require(m, "speeds_rpm", where), "speeds_rpm", where)
@@ -268,60 +352,36 @@ def plot_stability_map(m: Mapping[str, Any]) -> Figure:
                         f"expected (D, A, S) = {(n_d, n_a, n_s)}")
     bands_all = m.get("unstable_bands_rpm")
 
-    use_log = bool(np.all(factors > 0))
-    yvals = np.log10(factors) if use_log else factors
-    ylabel = r"$\log_{10}(f_{dJ})$" if use_log else r"$f_{dJ}$"
     s_order = np.argsort(speeds)
-    y_order = np.argsort(yvals)
+    a_order = np.argsort(factors, kind="stable")
+    row_of = np.empty(n_a, dtype=int)
+    row_of[a_order] = np.arange(n_a)
     x_edges = _cell_edges(speeds[s_order])
-    y_edges = _cell_edges(yvals[y_order])
-
-    fin = data[np.isfinite(data)]
-    lo = float(fin.min()) if fin.size else -_EMPTY_MAP_HALF_RANGE_1_S
-    hi = float(fin.max()) if fin.size else _EMPTY_MAP_HALF_RANGE_1_S
-    span = max(abs(lo), abs(hi), 1e-12)
-    norm = mcolors.TwoSlopeNorm(vcenter=0.0, vmin=min(lo, -1e-6 * span), vmax=max(hi, 1e-6 * span))
+    y_edges = np.arange(n_a + 1) - 0.5
+    norm = _map_norm(data)
     # failed points are transparent so the hatched grey patches underneath show through
     cmap = matplotlib.colormaps[MAP_CMAP].with_extremes(bad=(0.0, 0.0, 0.0, 0.0))
 
-    fig = _new_figure((4.2 * n_d + 1.2, 3.8))
+    fig = _new_figure((4.2 * n_d + 1.2, 1.6 + 0.55 * max(n_a, 3)))
     axes = fig.subplots(1, n_d, sharey=True, squeeze=False)[0]
     mesh = None
     for i, ax in enumerate(axes):
-        z = data[i][np.ix_(y_order, s_order)]
+        z = data[i][np.ix_(a_order, s_order)]
         mesh = ax.pcolormesh(x_edges, y_edges, np.ma.masked_invalid(z), cmap=cmap, norm=norm,
                              shading="flat", zorder=1)
         bad = ~np.isfinite(z)
-        for a_idx, s_idx in zip(*np.nonzero(bad)):
-            ax.add_patch(Rectangle((x_edges[s_idx], y_edges[a_idx]),
-                                   x_edges[s_idx + 1] - x_edges[s_idx],
-                                   y_edges[a_idx + 1] - y_edges[a_idx],
-                                   facecolor=COLOR_FAILED, edgecolor="0.3", hatch="xx", lw=0,
-                                   zorder=0.5))
+        _hatch_failed(ax, bad, x_edges)
         ax.set_facecolor("white")
-        # unstable bands: outline per asymmetry row
         if isinstance(bands_all, Sequence) and i < len(bands_all):
-            per_a = bands_all[i]
-            if isinstance(per_a, Sequence):
-                for a_pos, a_idx in enumerate(y_order):
-                    if a_idx >= len(per_a):
-                        continue
-                    for blo, bhi in _bands(per_a[a_idx]):
-                        w = max(bhi - blo, 0.0)
-                        if w == 0.0:  # single point: one cell wide
-                            j = int(np.argmin(np.abs(speeds[s_order] - blo)))
-                            blo, w = x_edges[j], x_edges[j + 1] - x_edges[j]
-                        ax.add_patch(Rectangle((blo, y_edges[a_pos]), w,
-                                               y_edges[a_pos + 1] - y_edges[a_pos],
-                                               fill=False, edgecolor="black", lw=1.4, zorder=3))
+            _outline_map_bands(ax, bands_all[i], row_of, speeds[s_order], x_edges)
         n_bad = int(bad.sum())
-        extra = f" ({n_bad} failed)" if n_bad else ""
-        ax.set_title(_damping_label(damping[i]) + extra, fontsize=10)
-        ax.set_xlabel("speed [rpm]")
+        _style_axes(ax, xlabel=SPEED_LABEL,
+                    title=_damping_label(damping[i]) + (f" ({n_bad} failed)" if n_bad else ""))
+        ax.grid(False)
         ax.set_xlim(x_edges[0], x_edges[-1])
         ax.set_ylim(y_edges[0], y_edges[-1])
-        ax.set_yticks(yvals[y_order])
-    axes[0].set_ylabel(ylabel)
+        ax.set_yticks(np.arange(n_a), [f"{f:g}" for f in factors[a_order]])
+    axes[0].set_ylabel(r"inertia asymmetry factor $f_{dJ}$")
     cb = fig.colorbar(mesh, ax=list(axes), shrink=0.9)
     cb.set_label(r"max Re $\rho$ [1/s]")
     cb.ax.axhline(0.0, color="black", lw=1.0)
@@ -337,9 +397,181 @@ _CRIT_STYLE = {
     "forward_2x": ("s", 2.0),
     "backward_2x": ("D", 2.0),
 }
+#: Legend text of the critical-speed markers.
+_CRIT_LABEL = {
+    "forward_1x": "1\u00d7 forward critical",
+    "backward_1x": "1\u00d7 backward critical",
+    "forward_2x": "2\u00d7 forward critical",
+    "backward_2x": "2\u00d7 backward critical",
+}
+#: Excitation orders drawn as lines (the two-blade rotor excites at 1x and 2x running speed).
+CAMPBELL_ORDERS = (1, 2)
+#: Default view: up to this multiple of the highest 1x/2x crossing frequency, so the
+#: crossings sit in the lower ~3/4 of the axes with the whirl curves around them in view.
+CAMPBELL_HEADROOM = 1.35
+#: Kinds of band origin (issue 10's vocabulary).
+BAND_ORIGIN_KINDS = ("forward-critical", "backward-critical", "sum-combination",
+                     "difference-combination", "unexplained")
 
 
-def plot_campbell(c: Mapping[str, Any]) -> Figure:
+def _campbell_curves(c: Mapping[str, Any], n_speeds: int, where: str) -> list[tuple[int, str, np.ndarray]]:
+    """``[(mode index 0-based, "forward" | "backward", freq_hz[S]), ...]`` from the dict."""
+    out = []
+    for name, whirl in (("forward_hz", "forward"), ("backward_hz", "backward")):
+        curves = _require(c, name, where)
+        if not isinstance(curves, Sequence) or isinstance(curves, (str, bytes)):
+            raise PlotError(f"{where}: key {name!r} must be a list [mode][S]")
+        for k, curve in enumerate(curves):
+            y = _floats(curve, name, where)
+            if y.size != n_speeds:
+                raise PlotError(f"{where}: key {name!r} mode {k} has {y.size} values, "
+                                f"expected {n_speeds}")
+            out.append((k, whirl, y))
+    return out
+
+
+def excitation_crossings(speeds_rpm: np.ndarray, curves: Sequence[tuple[int, str, np.ndarray]],
+                         orders: Sequence[int] = CAMPBELL_ORDERS) -> list[tuple[float, float]]:
+    """Where the ``order x`` excitation lines cross the whirl curves inside the speed range.
+
+    A crossing is a sign change of ``f(s) - order * s / 60`` between two neighbouring speeds,
+    located by linear interpolation. Returns ``[(speed_rpm, freq_hz), ...]``.
+    """
+    s = np.asarray(speeds_rpm, dtype=float)
+    order_idx = np.argsort(s)
+    s = s[order_idx]
+    out = []
+    for _, _, y in curves:
+        y = np.asarray(y, dtype=float)[order_idx]
+        for k in orders:
+            g = y - k * s / 60.0
+            ok = np.isfinite(g[:-1]) & np.isfinite(g[1:])
+            for j in np.flatnonzero(ok & (np.sign(g[:-1]) * np.sign(g[1:]) <= 0) & (g[:-1] != g[1:])):
+                x = s[j] - g[j] * (s[j + 1] - s[j]) / (g[j + 1] - g[j])
+                out.append((float(x), k * float(x) / 60.0))
+    return out
+
+
+def _campbell_top_hz(crossings_hz: Sequence[float], curves: Sequence[tuple[int, str, np.ndarray]],
+                     s_hi: float, full_range: bool) -> float:
+    """Upper frequency limit: all modes (``full_range``) or the crossings that matter."""
+    finite = [y[np.isfinite(y)] for _, _, y in curves]
+    f_all = max((float(v.max()) for v in finite if v.size), default=0.0)
+    full = 1.05 * max(f_all, max(CAMPBELL_ORDERS) * s_hi / 60.0)
+    if full_range:
+        return full
+    if crossings_hz:
+        return min(full, CAMPBELL_HEADROOM * max(crossings_hz))
+    # no crossing in range: the excitation lines and the lowest mode (which lies above them)
+    f_low = min((float(v.min()) for v in finite if v.size), default=0.0)
+    return min(full, 1.1 * max(f_low, max(CAMPBELL_ORDERS) * s_hi / 60.0))
+
+
+def _band_origins(seq: Any, where: str) -> list[dict[str, Any]]:
+    """Validated band origins (issue 10's format); a malformed entry raises :class:`PlotError`."""
+    if seq is None:
+        return []
+    if not isinstance(seq, Sequence) or isinstance(seq, (str, bytes)):
+        raise PlotError(f"{where}: 'band_origins' must be a list of dicts")
+    out = []
+    for i, o in enumerate(seq):
+        at = f"{where}: band_origins[{i}]"
+        band = _bands([_require(o, "band_rpm", at)])
+        if not band:
+            raise PlotError(f"{at}: 'band_rpm' must be [lo, hi] in rpm, got {o['band_rpm']!r}")
+        kind = _require(o, "kind", at)
+        if kind not in BAND_ORIGIN_KINDS:
+            raise PlotError(f"{at}: 'kind' is {kind!r}, expected one of {', '.join(BAND_ORIGIN_KINDS)}")
+        modes = o.get("modes") or []
+        if not isinstance(modes, Sequence) or isinstance(modes, (str, bytes)):
+            raise PlotError(f"{at}: 'modes' must be a list of 1-based mode numbers, got {modes!r}")
+        out.append({"band": band[0], "kind": kind, "modes": [int(k) for k in modes],
+                    "order": _float(o.get("order")), "crossing_rpm": _float(o.get("crossing_rpm"))})
+    return out
+
+
+def _origin_label(o: Mapping[str, Any]) -> str:
+    modes = o["modes"]
+    joiner = {"sum-combination": "+", "difference-combination": "\u2212"}.get(o["kind"], ", ")
+    text = o["kind"]
+    if modes:
+        text += f", mode{'s' if len(modes) > 1 else ''} {joiner.join(str(k) for k in modes)}"
+    if math.isfinite(o["order"]):
+        text += f", {o['order']:g}\u00d7"
+    if math.isfinite(o["crossing_rpm"]):
+        text += f"\n{o['crossing_rpm']:.0f} rpm"
+    return text
+
+
+def _origin_point_hz(o: Mapping[str, Any], speeds: np.ndarray,
+                     curves: Sequence[tuple[int, str, np.ndarray]]) -> float:
+    """Frequency of a critical-speed crossing: the named whirl curve at ``crossing_rpm``
+    (independent of how ``order`` is counted), else ``order * rpm / 60``; NaN for others."""
+    x = o["crossing_rpm"]
+    if not math.isfinite(x) or o["kind"] not in ("forward-critical", "backward-critical"):
+        return math.nan
+    whirl = o["kind"].split("-")[0]
+    s_order = np.argsort(speeds)
+    for k, w, y in curves:
+        if o["modes"] and k == o["modes"][0] - 1 and w == whirl:
+            ys = y[s_order]
+            ok = np.isfinite(ys)
+            if ok.sum() >= 2:
+                return float(np.interp(x, speeds[s_order][ok], ys[ok]))
+    return o["order"] * x / 60.0 if math.isfinite(o["order"]) else math.nan
+
+
+def _mark_band_origins(ax, origins: Sequence[Mapping[str, Any]], speeds: np.ndarray,
+                       curves: Sequence[tuple[int, str, np.ndarray]], top_hz: float) -> None:
+    """Shade each band on the speed axis and mark (star) the crossing that explains it."""
+    _shade_bands(ax, [o["band"] for o in origins], label="unstable band")
+    for o in origins:
+        x = o["crossing_rpm"]
+        if not math.isfinite(x):
+            x = 0.5 * sum(o["band"])  # unexplained: label the band itself
+        f = _origin_point_hz(o, speeds, curves)
+        if math.isfinite(f):
+            ax.plot([x], [f], "*", color=COLOR_UNSTABLE, mec="black", ms=14, zorder=5)
+            xy, xytext = (x, f), (12, 18)
+        else:
+            if math.isfinite(o["crossing_rpm"]):
+                ax.axvline(x, color=COLOR_UNSTABLE, ls="--", lw=1.0, zorder=2)
+            xy, xytext = (x, 0.9 * top_hz), (6, 0)
+        ax.annotate(_origin_label(o), xy, xytext=xytext, textcoords="offset points",
+                    fontsize=ANNOTATION_FONTSIZE + 1, color="darkred", zorder=6,
+                    bbox={"boxstyle": "round,pad=0.2", "fc": "white", "ec": "darkred", "alpha": 0.9},
+                    arrowprops={"arrowstyle": "-", "color": "darkred", "lw": 0.8})
+
+
+def _critical_points(crit: Any) -> list[tuple[int, str, float, float]]:
+    """``[(mode index 0-based, style key, speed_rpm, freq_hz)]`` from ``critical_speeds_rpm``;
+    the frequency is on the excitation line crossed (order * rpm / 60)."""
+    out = []
+    for k, entry in enumerate(crit if isinstance(crit, Sequence) else []):
+        if not isinstance(entry, Mapping):
+            continue
+        for key, (_, order) in _CRIT_STYLE.items():
+            for r in (_float(x) for x in (entry.get(key) or [])):
+                if math.isfinite(r):
+                    out.append((k, key, r, order * r / 60.0))
+    return out
+
+
+def _mark_critical_speeds(ax, points: Sequence[tuple[int, str, float, float]],
+                          colour_of: Sequence[str]) -> None:
+    """Critical-speed markers (one legend entry per kind) annotated with their rpm."""
+    used: set[str] = set()
+    for k, key, r, f in points:
+        ax.plot([r], [f], _CRIT_STYLE[key][0], color=colour_of[k % len(colour_of)], mec="black",
+                ms=7, zorder=4, label=None if key in used else _CRIT_LABEL[key])
+        used.add(key)
+        ax.annotate(f"{r:.0f} rpm", (r, f), xytext=(5, -12 if "backward" in key else 5),
+                    textcoords="offset points", fontsize=ANNOTATION_FONTSIZE,
+                    bbox={"boxstyle": "square,pad=0.1", "fc": "white", "ec": "none", "alpha": 0.7})
+
+
+def plot_campbell(c: Mapping[str, Any], *, full_range: bool = False,
+                  band_origins: Sequence[Mapping[str, Any]] | None = None) -> Figure:
     """Campbell diagram: whirl frequencies over speed with 1x and 2x excitation lines.
 
     Parameters
@@ -347,60 +579,67 @@ def plot_campbell(c: Mapping[str, Any]) -> Figure:
     c : dict
         ``{"speeds_rpm": [S], "forward_hz": [mode][S], "backward_hz": [mode][S],
         "critical_speeds_rpm": [{"forward_1x": [rpm...], "backward_1x": [...],
-        "forward_2x": [...], "backward_2x": [...]} per mode] (optional)}``.
+        "forward_2x": [...], "backward_2x": [...]} per mode] (optional),
+        "band_origins": [...] (optional, used when the keyword is not given)}``.
+    full_range : bool
+        Show every mode (up to the highest frequency). By default the frequency axis ends
+        :data:`CAMPBELL_HEADROOM` times above the highest crossing of the 1x/2x lines with a
+        whirl curve inside the speed range, where the crossings that matter are readable;
+        modes above are left out and counted in the title.
+    band_origins : list of dict, optional
+        Issue 10's format ``{"band_rpm": [lo, hi], "kind": one of BAND_ORIGIN_KINDS,
+        "modes": [1-based], "order": k, "crossing_rpm": x, ...}``. Each band is shaded on
+        the speed axis; the crossing that explains it is starred (critical kinds, on the
+        named whirl curve at ``crossing_rpm``) or drawn as a dashed line (combinations),
+        and labelled with kind, mode(s), order and rpm.
 
     Returns
     -------
     Figure
-        One axes: forward whirl solid, backward whirl dashed (one colour per mode), the 1x
-        and 2x lines in black, critical speeds marked on the excitation line they cross
-        (frequency = order * rpm / 60) and annotated with their rpm.
+        One axes (``axes[0]``): forward whirl solid, backward whirl dashed (one colour per
+        mode), the 1x line black solid and 2x black dotted, critical speeds marked on the
+        line they cross (frequency = order * rpm / 60) and annotated with their rpm; legend
+        outside the axes.
     """
     where = "plot_campbell"
     speeds = _floats(_require(c, "speeds_rpm", where), "speeds_rpm", where)
-    fwd = _require(c, "forward_hz", where)
-    bwd = _require(c, "backward_hz", where)
-    crit = c.get("critical_speeds_rpm") or []
+    if speeds.size == 0 or not np.isfinite(speeds).any():
+        raise PlotError(f"{where}: key 'speeds_rpm' must hold at least one finite speed")
+    curves = _campbell_curves(c, speeds.size, where)
+    origins = _band_origins(band_origins if band_origins is not None else c.get("band_origins"), where)
+    s_lo, s_hi = float(np.nanmin(speeds)), float(np.nanmax(speeds))
 
-    fig = _new_figure((7.5, 5.0))
+    fig = _new_figure((8.5, 5.0))
     ax = fig.subplots()
-    cycle = [f"C{k}" for k in range(10)]
-    fmax = 0.0
-    for name, curves, ls in (("forward_hz", fwd, "-"), ("backward_hz", bwd, "--")):
-        if not isinstance(curves, Sequence):
-            raise PlotError(f"{where}: key {name!r} must be a list [mode][S]")
-        for k, curve in enumerate(curves):
-            y = _floats(curve, name, where)
-            if y.size != speeds.size:
-                raise PlotError(f"{where}: key {name!r} mode {k} has {y.size} values, "
-                                f"expected {speeds.size}")
-            lab = f"mode {k + 1} {'forward' if ls == '-' else 'backward'}"
-            ax.plot(speeds, y, ls, color=cycle[k % 10], lw=1.6, label=lab)
-            if np.isfinite(y).any():
-                fmax = max(fmax, float(np.nanmax(y)))
-    s_hi = float(np.nanmax(speeds)) if speeds.size else 1.0
-    s_line = np.array([0.0, s_hi])
-    ax.plot(s_line, s_line / 60.0, "-", color="black", lw=0.9, label="1x")
-    ax.plot(s_line, 2.0 * s_line / 60.0, ":", color="black", lw=1.1, label="2x")
+    colour_of = [f"C{k}" for k in range(10)]
+    crit = _critical_points(c.get("critical_speeds_rpm"))
+    cross_hz = [f for _, f in excitation_crossings(speeds, curves)] + [p[3] for p in crit]
+    cross_hz += [f for f in (_origin_point_hz(o, speeds, curves) for o in origins) if math.isfinite(f)]
+    top = _campbell_top_hz(cross_hz, curves, s_hi, full_range)
 
-    for k, entry in enumerate(crit if isinstance(crit, Sequence) else []):
-        if not isinstance(entry, Mapping):
+    shown: set[int] = set()
+    for k, whirl, y in curves:
+        if not (np.isfinite(y).any() and float(np.nanmin(y)) < top):
             continue
-        for key, (marker, order) in _CRIT_STYLE.items():
-            rpms = [r for r in (_float(x) for x in (entry.get(key) or [])) if math.isfinite(r)]
-            for r in rpms:
-                f = order * r / 60.0
-                ax.plot([r], [f], marker, color=cycle[k % 10], mec="black", ms=7, zorder=4)
-                ax.annotate(f"{r:.0f} rpm", (r, f), xytext=(4, -12 if "backward" in key else 5),
-                            textcoords="offset points", fontsize=7)
-    ax.set_xlim(float(np.nanmin(speeds)) if speeds.size else 0.0, s_hi)
-    ax.set_ylim(0.0, 1.1 * max(fmax, 2.0 * s_hi / 60.0 if fmax == 0.0 else fmax))
-    ax.set_xlabel("speed [rpm]")
-    ax.set_ylabel("frequency [Hz]")
-    ax.set_title("Campbell diagram (^/v: 1x forward/backward, s/D: 2x forward/backward)",
-                 fontsize=10)
-    ax.grid(True, lw=0.4, alpha=0.5)
-    ax.legend(fontsize=8, loc="upper left")
+        ax.plot(speeds, y, "-" if whirl == "forward" else "--", color=colour_of[k % 10], lw=1.6,
+                label=None if k in shown else f"mode {k + 1}")
+        shown.add(k)
+    hidden = {k for k, _, _ in curves} - shown
+    s_line = np.array([0.0, s_hi])
+    ax.plot(s_line, s_line / 60.0, "-", color="black", lw=0.9, label="1\u00d7 running speed")
+    ax.plot(s_line, 2.0 * s_line / 60.0, ":", color="black", lw=1.1, label="2\u00d7 running speed")
+    ax.plot([], [], "-", color="0.5", label="forward whirl")
+    ax.plot([], [], "--", color="0.5", label="backward whirl")
+    _mark_critical_speeds(ax, crit, colour_of)
+    _mark_band_origins(ax, origins, speeds, curves, top)
+    ax.set_xlim(s_lo, s_hi)
+    ax.set_ylim(0.0, top)
+    title = "Campbell diagram"
+    if hidden:
+        title += (f"\n({len(hidden)} higher mode{'s' if len(hidden) > 1 else ''} above "
+                  f"{top:.0f} Hz not shown)")
+    _style_axes(ax, xlabel=SPEED_LABEL, ylabel="whirl frequency [Hz]", title=title)
+    _legend_outside(ax)
     return fig
 
 
@@ -455,7 +694,7 @@ def plot_exponents_vs_speed(v: Mapping[str, Any]) -> Figure:
         rows.append((sp, e))
     rows.sort(key=lambda r: r[0])
 
-    fig = _new_figure((8.5, 6.5))
+    fig = _new_figure((10.0, 6.5))
     ax, axd = fig.subplots(2, 1, sharex=True, height_ratios=[2.2, 1.0])
     _shade_bands(ax, _bands(v.get("unstable_bands_rpm")))
     ax.axhline(0.0, color="black", lw=0.9)
@@ -503,21 +742,18 @@ def plot_exponents_vs_speed(v: Mapping[str, Any]) -> Figure:
         ylim = ax.get_ylim()
         ax.axhline(window, color="0.5", lw=0.8, ls=":", label=f"comparison window {window:g} 1/s")
         ax.set_ylim(ylim)
-    ax.set_ylabel(r"Re $\rho$ [1/s]")
-    ax.set_title("Characteristic exponents: prediction vs identification", fontsize=10)
-    ax.grid(True, lw=0.4, alpha=0.5)
-    ax.legend(fontsize=8, loc="best")
+    _style_axes(ax, ylabel=r"Re $\rho$ [1/s]",
+                title="Characteristic exponents: prediction vs identification")
+    _legend_outside(ax)
 
     _shade_bands(axd, _bands(v.get("unstable_bands_rpm")), label=None)
     if math.isfinite(tol_lead):
         axd.axhspan(-tol_lead, tol_lead, color="tab:green", alpha=0.15, lw=0,
-                    label=f"tolerance +-{tol_lead:g} 1/s")
+                    label=f"tolerance \u00b1{tol_lead:g} 1/s")
     axd.axhline(0.0, color="black", lw=0.8)
     axd.plot(sp_arr, delta, "o-", color="black", ms=4, lw=1.0, label="identified - Floquet")
-    axd.set_xlabel("speed [rpm]")
-    axd.set_ylabel(r"$\Delta$ Re $\rho_{lead}$ [1/s]")
-    axd.grid(True, lw=0.4, alpha=0.5)
-    axd.legend(fontsize=8, loc="best")
+    _style_axes(axd, xlabel=SPEED_LABEL, ylabel=r"$\Delta$ Re $\rho_{lead}$ [1/s]")
+    _legend_outside(axd)
     return fig
 
 
@@ -557,21 +793,21 @@ def plot_time_history(h: Mapping[str, Any]) -> Figure:
     if et is not None and ev is not None and et.size != ev.size:
         et = ev = None
 
-    fig = _new_figure((8.5, 6.0))
+    fig = _new_figure((10.0, 6.0))
     ax, axl = fig.subplots(2, 1, sharex=True)
-    ax.plot(t, y, "-", color="tab:blue", lw=0.7, label=label)
-    env_lab = "identified envelope" + (f" (sigma = {sigma:.4g} 1/s)" if math.isfinite(sigma) else "")
+    name, unit = _split_unit(label)
+    ax.plot(t, y, "-", color="tab:blue", lw=0.7, label=name)
+    env_lab = "identified envelope" + (f" (\u03c3 = {sigma:.4g} 1/s)" if math.isfinite(sigma) else "")
     if et is not None:
         ax.plot(et, ev, "-", color=COLOR_UNSTABLE, lw=1.3, label=env_lab)
         ax.plot(et, -ev, "-", color=COLOR_UNSTABLE, lw=1.3)
-    ax.set_ylabel(label)
-    ax.set_title(f"Time history at {_fmt(speed, '.1f')} rpm", fontsize=10)
-    ax.grid(True, lw=0.4, alpha=0.5)
-    ax.legend(fontsize=8, loc="best")
+    unit_txt = f" [{unit}]" if unit else ""
+    _style_axes(ax, ylabel="response" + unit_txt, title=f"Time history at {_fmt(speed, '.1f')} rpm: {name}")
+    _legend_outside(ax)
 
     ay = np.abs(y)
     ay = np.where(ay > 0, ay, np.nan)
-    axl.plot(t, ay, "-", color="tab:blue", lw=0.6, label=f"|{label}|")
+    axl.plot(t, ay, "-", color="tab:blue", lw=0.6, label=f"|{name}|")
     if et is not None:
         ev_pos = np.where(np.abs(ev) > 0, np.abs(ev), np.nan)
         axl.plot(et, ev_pos, "-", color=COLOR_UNSTABLE, lw=1.3, label=env_lab)
@@ -584,11 +820,17 @@ def plot_time_history(h: Mapping[str, Any]) -> Figure:
             tops.append(np.nanmax(ev_pos))
             lows.append(np.nanmin(ev_pos))
         axl.set_ylim(bottom=_TIME_HISTORY_LOG_DECADES_BELOW * min(lows), top=2.0 * max(tops))
-    axl.set_xlabel("t [s]")
-    axl.set_ylabel(f"|{label}|")
-    axl.grid(True, which="both", lw=0.4, alpha=0.5)
-    axl.legend(fontsize=8, loc="lower left")
+    _style_axes(axl, xlabel="time t [s]", ylabel="|response|" + unit_txt + ", log scale")
+    _legend_outside(axl)
     return fig
+
+
+def _split_unit(label: str) -> tuple[str, str]:
+    """``"tip displacement w [m]"`` -> ``("tip displacement w", "m")``; no unit -> ``(label, "")``."""
+    head, sep, tail = label.rpartition(" [")
+    if sep and tail.endswith("]") and head:
+        return head, tail[:-1]
+    return label, ""
 
 
 # ---------------------------------------------------------------------------------------
@@ -621,16 +863,17 @@ def plot_step_convergence(s: Mapping[str, Any]) -> Figure:
     ext = _float(s.get("extrapolated_1_s"))
     ref = _float(s.get("reference_1_s"))
 
-    fig = _new_figure((6.5, 4.8))
+    fig = _new_figure((8.0, 4.8))
     ax = fig.subplots()
     anchor = None
-    for target, name, style in ((ref, "Floquet reference", "o-"), (ext, "Richardson extrapolation", "s--")):
+    for target, name, style in ((ref, "Floquet", "o-"), (ext, "Richardson", "s--")):
         if not math.isfinite(target):
             continue
         err = np.abs(val - target)
         ok = np.isfinite(err) & (err > 0) & np.isfinite(h) & (h > 0)
         if ok.any():
-            ax.loglog(h[ok], err[ok], style, ms=5, label=f"|rho_h - {name}|")
+            ax.loglog(h[ok], err[ok], style, ms=5,
+                      label=rf"$|\rho_h - \rho_{{\mathrm{{{name}}}}}|$")
             if anchor is None:
                 j = np.flatnonzero(ok)[np.argmin(h[ok])]
                 anchor = (h[j], err[j])
@@ -639,18 +882,18 @@ def plot_step_convergence(s: Mapping[str, Any]) -> Figure:
         hg = np.array([hp.min(), hp.max()])
         ax.loglog(hg, anchor[1] * (hg / anchor[0]) ** 2, ":", color="black", label="slope 2")
     elif hp.size:  # nothing to compare with: show the raw values
-        ax.semilogx(hp, val[np.isfinite(h) & (h > 0)], "o-", label="leading Re rho")
-    ax.set_xlabel("time step h [s]")
-    ax.set_ylabel("error of leading Re rho [1/s]")
+        ax.semilogx(hp, val[np.isfinite(h) & (h > 0)], "o-", label=r"leading Re $\rho_h$")
+    if hp.size:
+        _readable_log_ticks(ax.xaxis, hp)
     sub = []
     if math.isfinite(ref):
         sub.append(f"Floquet {ref:.6g}")
     if math.isfinite(ext):
         sub.append(f"extrapolated {ext:.6g}")
-    ax.set_title(f"Step convergence at {_fmt(speed, '.1f')} rpm" + (f"\n{', '.join(sub)} 1/s" if sub else ""),
-                 fontsize=10)
-    ax.grid(True, which="both", lw=0.4, alpha=0.5)
-    ax.legend(fontsize=8, loc="best")
+    _style_axes(ax, xlabel="time step h [s]", ylabel=r"error of leading Re $\rho$ [1/s]",
+                title=f"Step convergence at {_fmt(speed, '.1f')} rpm"
+                + (f"\n{', '.join(sub)} 1/s" if sub else ""), log_grid=True)
+    _legend_outside(ax)
     return fig
 
 
@@ -688,9 +931,7 @@ def plot_convergence_table(c: Mapping[str, Any]) -> Figure:
     if np.any(np.isfinite(err) & (err != 0)):
         ax.set_xscale("log")
         ax.set_yscale("log")
-    ax.set_xlabel("elements per span")
-    ax.set_ylabel("relative frequency error")
-    ax.set_title("Mesh convergence", fontsize=10)
-    ax.grid(True, which="both", lw=0.4, alpha=0.5)
-    ax.legend(fontsize=8)
+    _style_axes(ax, xlabel="elements per span", ylabel="relative frequency error [-]",
+                title="Mesh convergence", log_grid=True)
+    _legend_outside(ax)
     return fig

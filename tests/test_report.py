@@ -158,8 +158,8 @@ def test_stability_map_one_panel_per_damping_ratio_with_centred_norm():
     # failed point hatched in panel 1, unstable band outlined in panel 0
     assert any(p.get_hatch() for p in panels[1].patches), "failed point must be hatched"
     assert any(not p.get_fill() for p in panels[0].patches), "unstable band outline missing"
-    np.testing.assert_allclose(panels[0].get_yticks(), np.log10([0.1, 0.5, 1.0, 2.0]),
-                               err_msg="y axis must be log10(f_dJ)")
+    assert [t.get_text() for t in panels[0].get_yticklabels()] == ["0.1", "0.5", "1", "2"], \
+        "one row per asymmetry factor, labelled with the factor"
 
 
 def test_stability_map_shape_mismatch_raises():
@@ -172,7 +172,7 @@ def test_stability_map_shape_mismatch_raises():
 def test_campbell_lines_and_critical_markers():
     fig = plotting.plot_campbell(campbell_dict())
     ax = fig.axes[0]
-    styles = [ln.get_linestyle() for ln in ax.lines]
+    styles = [ln.get_linestyle() for ln in ax.lines if len(ln.get_xdata())]  # not legend keys
     assert styles.count("-") >= 2 + 1, "two forward curves + the 1x line"
     assert styles.count("--") == 2, "two backward curves dashed"
     assert styles.count(":") == 1, "one 2x line"
