@@ -24,6 +24,7 @@ import re
 import warnings
 from collections.abc import Iterable, Mapping, Sequence
 from dataclasses import dataclass
+from functools import partial
 from pathlib import Path
 from typing import Any
 
@@ -56,9 +57,9 @@ SAVE_DPI = 150
 
 #: Known figure keys in report order, with their captions. Other keys follow alphabetically.
 FIGURE_ORDER: dict[str, str] = {
-    "stability_map": "Stability map: max Re(rho) over speed and log10(f_dJ), one panel per "
-    "damping ratio (cf. paper Fig. 6). Dark red = unstable; black outlines = unstable bands; "
-    "grey hatched = failed points.",
+    "stability_map": "Stability map: max Re \u03c1 over speed, one row per inertia asymmetry "
+    "factor f_dJ, one panel per damping ratio (cf. paper Fig. 6). Dark red = unstable; black "
+    "outlines = unstable bands; grey hatched = failed points.",
     "multipliers_1125": "Characteristic multipliers at 1125 rpm with the unit circle "
     "(cf. paper Fig. 7, one multiplier reported barely above 1).",
     "multipliers_2500": "Characteristic multipliers at 2500 rpm with the unit circle "
@@ -66,8 +67,10 @@ FIGURE_ORDER: dict[str, str] = {
     "exponents_vs_speed": "Real parts of the characteristic exponents: Hill and Floquet "
     "prediction against identification from the Exudyn time response; lower panel: leading "
     "difference with the tolerance band.",
-    "campbell": "Campbell diagram: forward (solid) and backward (dashed) whirl with 1x and 2x "
-    "excitation; markers are critical speeds.",
+    "campbell": "Campbell diagram: forward (solid) and backward (dashed) whirl with 1\u00d7 and "
+    "2\u00d7 excitation; markers are critical speeds, shown up to just above the highest crossing "
+    "(higher modes are counted in the title); a shaded band with a star is an unstable band and "
+    "the crossing that explains it.",
     "time_history": "Exudyn time response with the identified exponential envelope.",
     "step_convergence": "Convergence of the identified leading exponent with the time step "
     "(slope-2 guide).",
@@ -103,6 +106,9 @@ class Table:
         Optional CSS class per row: ``"good"``, ``"bad"``, ``"failed"`` or ``""``.
     collapsed : bool
         Render inside a closed ``<details>`` element (for long tables).
+    align_numbers : bool
+        Right-align cells that read as numbers (columns of numbers); off for key/value
+        tables, whose value column mixes numbers and text.
     """
 
     columns: tuple[str, ...]
@@ -110,6 +116,7 @@ class Table:
     caption: str = ""
     row_classes: tuple[str, ...] = ()
     collapsed: bool = False
+    align_numbers: bool = True
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "columns", tuple(str(c) for c in self.columns))
@@ -186,9 +193,7 @@ def _fmt(x: Any, spec: str = ".6g") -> str:
         return "\u2014" if math.isnan(x) else format(x, spec)
     if isinstance(x, int):
         return str(x)
-    if isinstance(x, (list, tuple)):
-        if len(x) == 2 and all(isinstance(v, (int, float)) and not isinstance(v, bool) for v in x):
-            return _fmt_complex(x)
+    if isinstance(x, (list, tuple)):  # complex [re, im] pairs are formatted by _fmt_complex only
         return ", ".join(_fmt(v, spec) for v in x)
     return str(x)
 
@@ -234,7 +239,8 @@ def _kv_table(d: Any, caption: str) -> Table | None:
     rows = _flatten(d)
     if not rows:
         return None
-    return Table(("key", "value"), [(k, _fmt_setting(v)) for k, v in rows], caption=caption)
+    return Table(("key", "value"), [(k, _fmt_setting(v)) for k, v in rows], caption=caption,
+                 align_numbers=False)
 
 
 def _safe_name(name: str) -> str:
@@ -297,6 +303,41 @@ def _ordered_figure_names(figures: Mapping[str, Any]) -> list[str]:
 # ---------------------------------------------------------------------------------------
 # figures from results
 # ---------------------------------------------------------------------------------------
+#: Asymmetry factor of the description itself (the map's f_dJ multiplies the described ΔJ).
+_OWN_ASYMMETRY_FACTOR = 1.0
+
+
+def _campbell_band_origins(results: Mapping[str, Any]) -> list | None:
+    """Band origins (issue 10) for the Campbell figure of the described rotor.
+
+    A flat ``results["band_origins"]`` list is used as is. Otherwise the map's nested
+    ``band_origins[damping][factor]`` is read at the description's own cell: its modal
+    damping ratio and f_dJ = 1 (or the only cell of a one-cell map). None when neither exists.
+    """
+    flat = results.get("band_origins")
+    if isinstance(flat, Sequence) and not isinstance(flat, str):
+        return list(flat)
+    m = results.get("map")
+    nested = m.get("band_origins") if isinstance(m, Mapping) else None
+    if not isinstance(nested, Sequence) or isinstance(nested, str):
+        return None
+    zetas = [_num(z) for z in m.get("damping_ratios") or []]
+    factors = [_num(f) for f in m.get("asymmetry_factors") or []]
+    cfg = results.get("config") if isinstance(results.get("config"), Mapping) else {}
+    damping = cfg.get("damping") if isinstance(cfg.get("damping"), Mapping) else {}
+    own = _num(damping.get("modal_damping_ratio"))
+    iz = next((i for i, z in enumerate(zetas) if math.isclose(z, own, rel_tol=1e-9)),
+              0 if len(zetas) == 1 else None)
+    ia = next((i for i, f in enumerate(factors) if math.isclose(f, _OWN_ASYMMETRY_FACTOR)),
+              0 if len(factors) == 1 else None)
+    row = nested[iz] if iz is not None and iz < len(nested) else None
+    if ia is None or not isinstance(row, Sequence) or ia >= len(row):
+        warnings.warn("map band_origins has no cell for the described damping ratio and f_dJ = 1; "
+                      "the Campbell figure shows no band origins", stacklevel=3)
+        return None
+    return row[ia]
+
+
 def build_validation_figures(results: Mapping[str, Any]) -> dict[str, Figure]:
     """Every figure that can be rebuilt from a ``rotorstab.validate/1`` results dict.
 
@@ -321,8 +362,10 @@ def build_validation_figures(results: Mapping[str, Any]) -> dict[str, Figure]:
             jobs.append((f"multipliers_{_safe_name(key)}", plotting.plot_multipliers, stab))
     if results.get("speeds"):
         jobs.append(("exponents_vs_speed", plotting.plot_exponents_vs_speed, results))
-    for key, fn in (("campbell", plotting.plot_campbell),
-                    ("time_history", plotting.plot_time_history),
+    if results.get("campbell") is not None:
+        jobs.append(("campbell", partial(plotting.plot_campbell, band_origins=_campbell_band_origins(results)),
+                     results["campbell"]))
+    for key, fn in (("time_history", plotting.plot_time_history),
                     ("step_convergence", plotting.plot_step_convergence)):
         if results.get(key) is not None:
             jobs.append((key, fn, results[key]))
@@ -374,8 +417,8 @@ def _verdict_section(results: Mapping[str, Any]) -> Section:
 
 
 def _speed_table(speeds: Sequence[Any]) -> tuple[Table, Table | None]:
-    cols = ("speed [rpm]", "Hill max Re rho [1/s]", "Floquet max Re rho [1/s]", "max |mu|",
-            "identified max Re rho [1/s]", "id. error est. [1/s]", "delta lead (id - Floquet) [1/s]",
+    cols = ("speed [rpm]", "Hill max Re \u03c1 [1/s]", "Floquet max Re \u03c1 [1/s]", "max |\u03bc|",
+            "identified max Re \u03c1 [1/s]", "id. error est. [1/s]", "\u0394 lead (id \u2212 Floquet) [1/s]",
             "predicted stable", "identified stable", "verdict", "message")
     rows, classes, matched_rows = [], [], []
     entries = sorted((e for e in speeds if isinstance(e, Mapping)),
@@ -409,8 +452,8 @@ def _speed_table(speeds: Sequence[Any]) -> tuple[Table, Table | None]:
     main = Table(cols, rows, caption="Leading characteristic exponent per speed", row_classes=classes)
     matched = None
     if matched_rows:
-        matched = Table(("speed [rpm]", "predicted rho [1/s]", "identified rho [1/s]",
-                         "delta Re [1/s]"), matched_rows,
+        matched = Table(("speed [rpm]", "predicted \u03c1 [1/s]", "identified \u03c1 [1/s]",
+                         "\u0394 Re \u03c1 [1/s]"), matched_rows,
                         caption="Matched exponents (predicted Floquet vs identified)", collapsed=True)
     return main, matched
 
@@ -443,10 +486,10 @@ def _method_section(tol: Mapping[str, Any], settings: Mapping[str, Any]) -> Sect
         f"{_esc(steps[1])} steps per period; the monodromy is identified from stroboscopic samples "
         "(full-state DMD) and the O(h^2) step error removed by Richardson extrapolation.",
         f"A speed agrees when the leading exponent is within {_fmt(tol.get('leading_exponent_1_s'))} 1/s of "
-        f"Floquet, every exponent with Re rho > {_fmt(tol.get('exponent_window_1_s'))} 1/s is within "
+        f"Floquet, every exponent with Re \u03c1 > {_fmt(tol.get('exponent_window_1_s'))} 1/s is within "
         f"{_fmt(tol.get('exponent_1_s'))} 1/s, the matched Floquet mode shapes have MAC >= "
         f"{_fmt(tol.get('mode_mac_min'))}, and the stable/unstable verdicts are identical (a predicted "
-        f"|Re rho| < {_fmt(tol.get('marginal_1_s'))} 1/s counts as marginal).",
+        f"|Re \u03c1| < {_fmt(tol.get('marginal_1_s'))} 1/s counts as marginal).",
     )
     return Section("What is compared", paragraphs=paras)
 
@@ -570,14 +613,27 @@ nav ul { columns: 2; }
 .facts { font-size: 1.1em; } .meta { color: #666; font-size: .9em; }
 table { border-collapse: collapse; margin: .6em 0 1.2em 0; font-size: .88em; }
 caption { caption-side: top; text-align: left; font-weight: bold; padding: .3em 0; }
-th, td { border: 1px solid #ccc; padding: .25em .5em; text-align: right; vertical-align: top; }
-th { background: #eee; } td:last-child { text-align: left; }
+th, td { border: 1px solid #ccc; padding: .25em .5em; text-align: left; vertical-align: top; }
+th { background: #eee; text-align: center; }
+td.num { text-align: right; font-variant-numeric: tabular-nums; white-space: nowrap; }
 tr.good td { background: #e8f5e9; } tr.bad td { background: #ffebee; }
 tr.failed td { background: #eeeeee; color: #555; font-style: italic; }
+.table-wrap { overflow-x: auto; max-width: 100%; }
+nav ul ul { columns: 1; font-size: .92em; } nav > ul > li { break-inside: avoid; }
 figure { margin: 1em 0 2em 0; } figure img { max-width: 100%; height: auto; border: 1px solid #ddd; }
 figcaption { font-size: .9em; color: #444; max-width: 900px; }
 details summary { cursor: pointer; font-weight: bold; }
 """
+
+
+#: A cell that reads as a number (or the em dash for "none") is right-aligned.
+_NUMERIC_CELL = re.compile(r"^\s*(\u2014|[-+\u2212]?(\d[\d,]*\.?\d*|\.\d+)([eE][-+]?\d+)?(\s*[-+]\s*\S+j)?)\s*$")
+
+
+def _cell(v: Any, align_numbers: bool) -> str:
+    text = _fmt(v)
+    cls = ' class="num"' if align_numbers and _NUMERIC_CELL.match(text) else ""
+    return f"<td{cls}>{_esc(text)}</td>"
 
 
 def _render_table(t: Table) -> str:
@@ -586,18 +642,44 @@ def _render_table(t: Table) -> str:
     for i, row in enumerate(t.rows):
         cls = t.row_classes[i] if i < len(t.row_classes) and t.row_classes[i] else ""
         attr = f' class="{_esc(cls)}"' if cls else ""
-        body.append(f"<tr{attr}>" + "".join(f"<td>{_esc(_fmt(v))}</td>" for v in row) + "</tr>")
+        body.append(f"<tr{attr}>" + "".join(_cell(v, t.align_numbers) for v in row) + "</tr>")
     cap = f"<caption>{_esc(t.caption)}</caption>" if t.caption and not t.collapsed else ""
-    html = f"<table>{cap}<thead><tr>{head}</tr></thead><tbody>{''.join(body)}</tbody></table>"
+    html = (f'<div class="table-wrap"><table>{cap}<thead><tr>{head}</tr></thead>'
+            f"<tbody>{''.join(body)}</tbody></table></div>")
     if t.collapsed:
-        html = f"<details><summary>{_esc(t.caption or 'table')} ({len(t.rows)} rows)</summary>{html}</details>"
+        n = len(t.rows)
+        html = (f"<details><summary>{_esc(t.caption or 'table')} ({n} row{'' if n == 1 else 's'})"
+                f"</summary>{html}</details>")
     return html
 
 
+def _figure_anchor(f: EmbeddedFigure) -> str:
+    return f"fig-{_safe_name(f.name)}"
+
+
 def _render_figure(f: EmbeddedFigure) -> str:
-    return (f'<figure id="fig-{_esc(_safe_name(f.name))}"><img alt="{_esc(f.name)}" '
+    return (f'<figure id="{_esc(_figure_anchor(f))}"><img alt="{_esc(f.caption or f.name)}" '
             f'src="data:image/png;base64,{f.png_base64}"/>'
             f"<figcaption><b>{_esc(f.name)}</b>: {_esc(f.caption)}</figcaption></figure>")
+
+
+def _section_anchor(title: str, used: set[str]) -> str:
+    """Readable, unique id from a section title (``"Mutation tests"`` -> ``mutation-tests``)."""
+    base = re.sub(r"[^a-z0-9]+", "-", title.lower()).strip("-") or "section"
+    anchor, n = base, 2
+    while anchor in used:
+        anchor, n = f"{base}-{n}", n + 1
+    used.add(anchor)
+    return anchor
+
+
+def _toc_entry(s: Section, anchor: str) -> str:
+    """Table-of-contents line; a section with figures lists them, so a reader can jump to one."""
+    sub = ""
+    if s.figures:
+        sub = "<ul>" + "".join(f'<li><a href="#{_esc(_figure_anchor(f))}">{_esc(f.name.replace("_", " "))}'
+                               "</a></li>" for f in s.figures) + "</ul>"
+    return f'<li><a href="#{_esc(anchor)}">{_esc(s.title)}</a>{sub}</li>'
 
 
 def render_html(sections: Sequence[Section], title: str = "rotorstab validation report") -> str:
@@ -616,12 +698,13 @@ def render_html(sections: Sequence[Section], title: str = "rotorstab validation 
     """
     parts = []
     toc = []
+    used: set[str] = set()
     for i, s in enumerate(sections):
         if not isinstance(s, Section):
             raise ReportError(f"sections[{i}] is a {type(s).__name__}, not a Section")
-        anchor = f"sec-{i}"
-        toc.append(f'<li><a href="#{anchor}">{_esc(s.title)}</a></li>')
-        body = [f'<section id="{anchor}"><h2>{_esc(s.title)}</h2>']
+        anchor = _section_anchor(s.title, used)
+        toc.append(_toc_entry(s, anchor))
+        body = [f'<section id="{_esc(anchor)}"><h2>{_esc(s.title)}</h2>']
         if s.html_body:
             body.append(s.html_body)
         body.extend(f"<p>{_esc(p)}</p>" for p in s.paragraphs)
@@ -633,6 +716,7 @@ def render_html(sections: Sequence[Section], title: str = "rotorstab validation 
         parts.append("\n".join(body))
     return (
         "<!DOCTYPE html>\n<html lang=\"en\">\n<head>\n<meta charset=\"utf-8\"/>\n"
+        '<meta name="viewport" content="width=device-width, initial-scale=1"/>\n'
         f"<title>{_esc(title)}</title>\n<style>{_CSS}</style>\n</head>\n<body>\n"
         f"<h1>{_esc(title)}</h1>\n<nav><ul>{''.join(toc)}</ul></nav>\n"
         + "\n".join(parts)

@@ -317,3 +317,22 @@ def test_beam_check_section_rendered_from_stored_dict():
     html = render_html(build_validation_report({"summary": {"verdict": "confirmed"}, "beam_check": beam}, {}))
     assert "Second tube: Exudyn beam elements" in html
     assert "-1.619036" in html and "1274.90-1314.40" in html
+
+
+def test_two_number_setting_is_a_list_not_a_complex_number():
+    # steps_per_period = [200, 400] was shown as "200 + 400j": only matched exponents are complex
+    html = report.render_html(report.build_validation_report(
+        {"summary": {"verdict": "confirmed"}, "settings": {"steps_per_period": [200, 400]}}, {}))
+    assert "200, 400" in html and "400j" not in html
+
+
+def test_section_ids_are_readable_unique_and_figures_are_in_the_contents():
+    res = json.loads(json.dumps(results_dict()))
+    figs = {"campbell": plotting.plot_campbell(campbell_dict())}
+    sections = report.build_validation_report(res, figs) + [report.Section("Summary")]
+    html = report.render_html(sections)
+    ids = re.findall(r'\sid="([^"]+)"', html)
+    assert len(ids) == len(set(ids)), "duplicate element ids"
+    assert {"summary", "summary-2", "figures", "fig-campbell"} <= set(ids)
+    assert set(re.findall(r'href="#([^"]+)"', html)) <= set(ids), "a contents link points nowhere"
+    assert 'href="#fig-campbell"' in html
