@@ -1,0 +1,248 @@
+"""Figures a reviewer reads: what the axes show, checked as structure (no pixels).
+
+The Campbell inputs are straight whirl lines f = f0 +- a * s, whose crossings with the
+excitation lines f = k s / 60 are known in closed form, s = f0 / (k / 60 -+ a); the
+other inputs are small synthetic dicts in the documented JSON shapes.
+"""
+
+from __future__ import annotations
+
+import math
+import re
+
+import numpy as np
+import pytest
+
+from comparisons import plotting, report
+from comparisons.plotting import PlotError
+
+#: Crossings of straight lines located by linear interpolation are exact up to round-off
+#: of the interpolation formula (values ~1e3 rpm).
+CROSSING_ATOL_RPM = 1e-9
+#: "Round" unit circle: equal extents in display pixels, up to the pixel snapping of the
+#: axes box (about one pixel at 100 dpi).
+ROUND_CIRCLE_ATOL_PX = 1.5
+#: Whirl line of mode 1 (Hz at rest, Hz per rpm) and a second mode far above the 2x line.
+F0_HZ, SLOPE_HZ_PER_RPM = 19.75, 0.0015
+F_HIGH_HZ = 460.0
+SPEEDS_RPM = np.linspace(0.0, 2500.0, 51)
+
+
+def _campbell(f_high=F_HIGH_HZ, **extra):
+    s = SPEEDS_RPM
+    return {"speeds_rpm": s.tolist(),
+            "forward_hz": [(F0_HZ + SLOPE_HZ_PER_RPM * s).tolist(), (f_high + 0.0 * s).tolist()],
+            "backward_hz": [(F0_HZ - SLOPE_HZ_PER_RPM * s).tolist(), (f_high - 1.0 + 0.0 * s).tolist()],
+            **extra}
+
+
+def _closed_form_crossings():
+    """(rpm, Hz) where f0 +- a s = k s / 60, for k = 1, 2, inside the speed range."""
+    out = []
+    for sign in (1.0, -1.0):
+        for k in (1, 2):
+            s = F0_HZ / (k / 60.0 - sign * SLOPE_HZ_PER_RPM)
+            if SPEEDS_RPM[0] <= s <= SPEEDS_RPM[-1]:
+                out.append((s, k * s / 60.0))
+    return sorted(out)
+
+
+def _origin(**kw):
+    base = {"band_rpm": [1220.0, 1250.0], "kind": "forward-critical", "modes": [1], "order": 1,
+            "crossing_rpm": 1234.0, "exponent_imag_over_half_omega_p": 0.0}
+    return {**base, **kw}
+
+
+def _legend_outside_axes(ax) -> bool:
+    fig = ax.figure
+    fig.canvas.draw()
+    leg = ax.get_legend()
+    return leg is not None and leg.get_window_extent().x0 >= ax.get_window_extent().x1
+
+
+# ---------------------------------------------------------------------------------------
+# Campbell
+# ---------------------------------------------------------------------------------------
+def test_excitation_crossings_match_the_closed_form():
+    fig_data = _campbell()
+    curves = [(0, "forward", np.array(fig_data["forward_hz"][0])),
+              (0, "backward", np.array(fig_data["backward_hz"][0]))]
+    got = sorted(plotting.excitation_crossings(SPEEDS_RPM, curves))
+    want = _closed_form_crossings()
+    assert len(got) == len(want) == 4
+    np.testing.assert_allclose(np.array(got), np.array(want), rtol=0, atol=CROSSING_ATOL_RPM,
+                               err_msg="1x/2x crossings of straight whirl lines")
+
+
+def test_campbell_default_view_holds_the_crossings_not_the_high_modes():
+    ax = plotting.plot_campbell(_campbell()).axes[0]
+    (x0, x1), (y0, y1) = ax.get_xlim(), ax.get_ylim()
+    for s, f in _closed_form_crossings():
+        assert x0 <= s <= x1 and y0 <= f < y1, f"crossing at {s:.0f} rpm, {f:.1f} Hz outside the view"
+    assert y1 < 0.2 * F_HIGH_HZ, "the view must zoom on the crossings, not show the 460 Hz mode"
+    assert "1 higher mode" in ax.get_title(), "a mode left out of the view must be counted"
+    labels = ax.get_legend_handles_labels()[1]
+    assert "mode 1" in labels and "mode 2" not in labels
+
+
+def test_campbell_full_range_shows_every_mode():
+    ax = plotting.plot_campbell(_campbell(), full_range=True).axes[0]
+    assert ax.get_ylim()[1] >= F_HIGH_HZ
+    assert "mode 2" in ax.get_legend_handles_labels()[1]
+    assert "not shown" not in ax.get_title()
+
+
+def test_campbell_without_crossings_still_shows_the_lines_and_the_lowest_mode():
+    s = SPEEDS_RPM
+    c = {"speeds_rpm": s.tolist(), "forward_hz": [(200.0 + 0 * s).tolist()],
+         "backward_hz": [(199.0 + 0 * s).tolist()]}
+    ax = plotting.plot_campbell(c).axes[0]
+    assert ax.get_ylim()[1] > 200.0 > 2 * s[-1] / 60.0
+
+
+def test_campbell_band_origin_is_shaded_and_its_crossing_starred_on_the_whirl_curve():
+    o = _origin()
+    ax = plotting.plot_campbell(_campbell(), band_origins=[o]).axes[0]
+    spans = [p for p in ax.patches if p.get_label() == "unstable band"]
+    assert len(spans) == 1
+    x0 = spans[0].get_x()  # axvspan: a Rectangle in (data x, axes y)
+    np.testing.assert_allclose([x0, x0 + spans[0].get_width()], o["band_rpm"], rtol=0, atol=CROSSING_ATOL_RPM,
+                               err_msg="band shaded over band_rpm")
+    stars = [ln for ln in ax.lines if ln.get_marker() == "*"]
+    assert len(stars) == 1
+    f_expected = F0_HZ + SLOPE_HZ_PER_RPM * o["crossing_rpm"]  # forward whirl of mode 1 there
+    np.testing.assert_allclose([stars[0].get_xdata()[0], stars[0].get_ydata()[0]],
+                               [o["crossing_rpm"], f_expected], rtol=1e-12,
+                               err_msg="star on the forward whirl of mode 1 at crossing_rpm")
+    assert ax.get_ylim()[1] > f_expected
+    texts = [t.get_text() for t in ax.texts]
+    assert any("forward-critical" in t and "mode 1" in t and "1234 rpm" in t for t in texts), texts
+
+
+def test_campbell_combination_origin_is_a_dashed_line_and_origins_may_come_in_the_dict():
+    o = _origin(kind="sum-combination", modes=[1, 2], crossing_rpm=1500.0, band_rpm=[1490, 1510])
+    ax = plotting.plot_campbell(_campbell(band_origins=[o])).axes[0]
+    dashed = [ln for ln in ax.lines if ln.get_linestyle() == "--" and len(ln.get_xdata()) == 2
+              and np.allclose(ln.get_xdata(), 1500.0)]
+    assert dashed, "combination crossing drawn as a vertical dashed line"
+    assert any("sum-combination" in t.get_text() and "1+2" in t.get_text() for t in ax.texts)
+
+
+@pytest.mark.parametrize(("bad", "field"), [
+    ({"kind": "resonance"}, "'kind' is 'resonance'"),
+    ({"band_rpm": None}, "'band_rpm'"),
+    ({"band_rpm": [1.0, "x"]}, "'band_rpm' must be [lo, hi]"),
+    ({"modes": "1"}, "'modes'"),
+])
+def test_campbell_bad_band_origin_names_the_field(bad, field):
+    with pytest.raises(PlotError, match=r"band_origins\[0\].*" + re.escape(field)):
+        plotting.plot_campbell(_campbell(), band_origins=[_origin(**bad)])
+
+
+def test_campbell_legend_outside_the_data():
+    assert _legend_outside_axes(plotting.plot_campbell(_campbell()).axes[0])
+
+
+# ---------------------------------------------------------------------------------------
+# stability map
+# ---------------------------------------------------------------------------------------
+def _map(factors, n_s=8):
+    speeds = np.linspace(300.0, 2500.0, n_s)
+    data = np.array([[[-1.0 - 0.1 * a + 0.0 * s for s in speeds] for a in range(len(factors))]])
+    data[0, 0, 3] = 0.5  # unstable cell on the row of the FIRST factor given
+    bands = [[[[float(speeds[3]), float(speeds[3])]]] + [[] for _ in factors[1:]]]
+    return {"speeds_rpm": speeds.tolist(), "damping_ratios": [0.02], "asymmetry_factors": list(factors),
+            "max_real_exponent": data.tolist(), "unstable_bands_rpm": bands}
+
+
+def test_stability_map_one_equal_row_per_factor_labelled_with_the_factor():
+    factors = [2.0, 0.1, 1.0, 0.5]  # unsorted on purpose
+    ax = plotting.plot_stability_map(_map(factors)).axes[0]
+    n = len(factors)
+    np.testing.assert_array_equal(ax.get_yticks(), np.arange(n), err_msg="one tick per row")
+    assert [t.get_text() for t in ax.get_yticklabels()] == ["0.1", "0.5", "1", "2"]
+    assert ax.get_ylim() == (-0.5, n - 0.5), "every row fully inside the axes (no clipped rows)"
+    z = ax.collections[0].get_array()
+    assert z.shape == (n, 8), "one mesh row per factor"
+    # the data of factor 2.0 (given first) must sit in the top row (ascending order)
+    assert z[n - 1, 3] == 0.5 and np.all(z[:n - 1, 3] < 0)
+    outlines = [p for p in ax.patches if not p.get_fill()]
+    assert len(outlines) == 1 and outlines[0].get_y() == n - 1 - 0.5 and outlines[0].get_height() == 1.0
+
+
+def test_stability_map_accepts_a_zero_factor():
+    ax = plotting.plot_stability_map(_map([0.0, 1.0])).axes[0]
+    assert [t.get_text() for t in ax.get_yticklabels()] == ["0", "1"]
+
+
+# ---------------------------------------------------------------------------------------
+# multipliers, exponents, time history, step convergence
+# ---------------------------------------------------------------------------------------
+def test_multiplier_axes_equal_aspect_and_the_unit_circle_is_round_on_screen():
+    mu = [[0.5, 0.5], [0.5, -0.5], [-0.9, 0.1], [-0.9, -0.1]]
+    fig = plotting.plot_multipliers({"speed_rpm": 1125.0, "multipliers": mu})
+    fig.canvas.draw()
+    for ax in fig.axes:
+        assert ax.get_aspect() == 1.0
+    ax = fig.axes[0]
+    circle = next(ln for ln in ax.lines if ln.get_label() == "unit circle")
+    px = ax.transData.transform(np.column_stack([circle.get_xdata(), circle.get_ydata()]))
+    width, height = np.ptp(px[:, 0]), np.ptp(px[:, 1])
+    assert abs(width - height) <= ROUND_CIRCLE_ATOL_PX, f"circle {width:.1f} x {height:.1f} px"
+
+
+def _speed(sp, lead):
+    ex = [[lead, 120.0], [lead, -120.0]]
+    return {"speed_rpm": sp, "status": "ok", "hill": {"exponents": ex}, "floquet": {"exponents": ex},
+            "identified": {"exponents": ex, "error_estimate": 1e-4}}
+
+
+def test_exponent_legends_outside_and_units_on_both_axes():
+    fig = plotting.plot_exponents_vs_speed({"speeds": [_speed(600.0, -1.0), _speed(1200.0, -0.5)],
+                                            "tolerances": {"leading_exponent_1_s": 1e-3}})
+    for ax in fig.axes:
+        assert _legend_outside_axes(ax)
+        assert "[1/s]" in ax.get_ylabel()
+    assert fig.axes[1].get_xlabel() == "speed [rpm]"
+    assert any("\u00b1" in str(p.get_label()) for p in fig.axes[1].patches), "tolerance shown as +-"
+
+
+def test_time_history_units_outside_the_absolute_value_bars():
+    t = np.linspace(0.0, 1.0, 200)
+    fig = plotting.plot_time_history({"speed_rpm": 1125.0, "t_s": t.tolist(),
+                                      "signal": (np.exp(-t) * np.cos(60 * t)).tolist(),
+                                      "signal_label": "tip displacement w [m]",
+                                      "envelope_t_s": t.tolist(), "envelope": np.exp(-t).tolist()})
+    top, low = fig.axes
+    assert top.get_ylabel() == "response [m]" and low.get_ylabel().startswith("|response| [m]")
+    assert "tip displacement w" in top.get_title()
+    assert all(_legend_outside_axes(ax) for ax in fig.axes)
+
+
+def test_step_convergence_ticks_at_the_steps_used():
+    h = [4.6e-4, 2.3e-4, 1.15e-4, 5.8e-5]
+    fig = plotting.plot_step_convergence({"speed_rpm": 1300.0, "step_s": h,
+                                          "leading_real_exponent_1_s": [0.1 + 50 * x**2 for x in h],
+                                          "reference_1_s": 0.1})
+    ax = fig.axes[0]
+    np.testing.assert_allclose(sorted(ax.get_xticks()), sorted(h), rtol=1e-12,
+                               err_msg="major ticks exactly at the time steps")
+    fig.canvas.draw()
+    minor = [t.get_text() for t in ax.xaxis.get_minorticklabels() if t.get_text()]
+    assert minor == [], f"minor tick labels crowd the axis: {minor}"
+
+
+# ---------------------------------------------------------------------------------------
+# the report passes the described cell's band origins to the Campbell figure
+# ---------------------------------------------------------------------------------------
+def test_report_campbell_uses_the_band_origins_of_the_described_cell():
+    o = _origin()
+    other = _origin(crossing_rpm=900.0, band_rpm=[890.0, 910.0])
+    results = {"campbell": _campbell(), "config": {"damping": {"modal_damping_ratio": 0.02}},
+               "map": {"damping_ratios": [0.005, 0.02], "asymmetry_factors": [1.0, 2.0],
+                       "band_origins": [[[other], [other]], [[o], [other]]]}}
+    with pytest.warns(UserWarning, match="stability_map"):  # the map dict has no data: skipped
+        figs = report.build_validation_figures(results)
+    stars = [ln for ln in figs["campbell"].axes[0].lines if ln.get_marker() == "*"]
+    assert [ln.get_xdata()[0] for ln in stars] == [o["crossing_rpm"]], "cell (2 %, f_dJ 1) expected"
+    assert math.isfinite(stars[0].get_ydata()[0])
