@@ -37,6 +37,7 @@ __all__ = [
     "plot_exponents_vs_speed",
     "plot_time_history",
     "plot_step_convergence",
+    "plot_mutations",
     "plot_convergence_table",
 ]
 
@@ -893,6 +894,86 @@ def plot_step_convergence(s: Mapping[str, Any]) -> Figure:
     _style_axes(ax, xlabel="time step h [s]", ylabel=r"error of leading Re $\rho$ [1/s]",
                 title=f"Step convergence at {_fmt(speed, '.1f')} rpm"
                 + (f"\n{', '.join(sub)} 1/s" if sub else ""), log_grid=True)
+    _legend_outside(ax)
+    return fig
+
+
+# ---------------------------------------------------------------------------------------
+# mutation tests
+# ---------------------------------------------------------------------------------------
+#: Colours of a mutation row: flagged (the harness caught the broken model) or missed.
+COLOR_FLAGGED = "tab:green"
+COLOR_MISSED = COLOR_UNSTABLE
+#: Margin around the bands on the speed axis, as a fraction of their span (at least
+#: :data:`_MUTATION_MIN_PAD_RPM`): the bands are a few rpm wide in a sweep of thousands.
+_MUTATION_PAD_FRACTION = 0.15
+_MUTATION_MIN_PAD_RPM = 20.0
+
+
+def _mutation_rows(v: Mapping[str, Any], where: str) -> list[tuple[str, list[tuple[float, float]], Any, list[float]]]:
+    entries = _require(v, "mutations", where)
+    if not isinstance(entries, Sequence) or isinstance(entries, (str, bytes)):
+        raise PlotError(f"{where}: key 'mutations' must be a list of dicts")
+    rows = []
+    for i, e in enumerate(entries):
+        at = f"{where}: mutations[{i}]"
+        name = str(_require(e, "name", at))
+        flagged_at = [x for x in (_float(r) for r in (e.get("flagged_at_rpm") or [])) if math.isfinite(x)]
+        rows.append((name, _bands(e.get("band_rpm")), e.get("flagged"), flagged_at))
+    return rows
+
+
+def plot_mutations(v: Mapping[str, Any]) -> Figure:
+    """Unstable bands of each deliberately broken model next to the model as described.
+
+    Parameters
+    ----------
+    v : dict
+        ``{"mutations": [{"name": str, "flagged": bool, "band_rpm": [[lo, hi], ...],
+        "flagged_at_rpm": [...] (optional)}], "unstable_bands_rpm": [[lo, hi]] (optional,
+        the described model), "speeds": [{"speed_rpm"}, ...] (optional, the compared
+        speeds)}``; the ``results.json`` of ``rotorstab validate`` has this shape.
+
+    Returns
+    -------
+    Figure
+        One axes: a row per mutation (green = flagged, red = missed) with its predicted
+        band(s) as bars, the described model's band in the top row and shaded behind, the
+        compared speeds as dotted vertical lines (crosses where a mutation was flagged).
+        The speed axis spans the bands with a margin.
+    """
+    where = "plot_mutations"
+    rows = _mutation_rows(v, where)
+    nominal = _bands(v.get("unstable_bands_rpm"))
+    compared = [_float(e.get("speed_rpm")) for e in (v.get("speeds") or []) if isinstance(e, Mapping)]
+    labels = ["as described"] + [r[0] for r in rows]
+    fig = _new_figure((9.0, 1.6 + 0.45 * len(labels)))
+    ax = fig.subplots()
+    _shade_bands(ax, nominal, label="described band")
+    ax.broken_barh([(lo, max(hi - lo, 0.5)) for lo, hi in nominal], (-0.3, 0.6), color="0.3")
+    edges = [x for b in nominal for x in b]
+    for y, (_, bands, flagged, flagged_at) in enumerate(rows, start=1):
+        colour = COLOR_FLAGGED if flagged else COLOR_MISSED
+        ax.broken_barh([(lo, max(hi - lo, 0.5)) for lo, hi in bands], (y - 0.3, 0.6), color=colour)
+        if not bands:
+            ax.text(0.01, y, "no unstable band", transform=ax.get_yaxis_transform(), va="center",
+                    fontsize=ANNOTATION_FONTSIZE + 1, color="0.3")
+        ax.plot(flagged_at, [y] * len(flagged_at), "x", color="black", ms=7, mew=1.5)
+        edges += [x for b in bands for x in b]
+    if edges:
+        lo, hi = min(edges), max(edges)
+        pad = max(_MUTATION_MIN_PAD_RPM, _MUTATION_PAD_FRACTION * (hi - lo))
+        ax.set_xlim(lo - pad, hi + pad)
+        x0, x1 = ax.get_xlim()
+        for i, sp in enumerate(s for s in compared if math.isfinite(s) and x0 <= s <= x1):
+            ax.axvline(sp, color="0.4", ls=":", lw=0.9, zorder=0, label="compared speed" if i == 0 else None)
+    ax.plot([], [], "s", color=COLOR_FLAGGED, label="flagged by the comparison")
+    ax.plot([], [], "s", color=COLOR_MISSED, label="missed (not flagged)")
+    ax.set_yticks(range(len(labels)), labels)
+    ax.set_ylim(len(labels) - 0.5, -0.5)
+    _style_axes(ax, xlabel=SPEED_LABEL, title="Mutation tests: predicted unstable bands of broken models")
+    ax.grid(True, axis="x", lw=0.4, alpha=0.5)
+    ax.grid(False, axis="y")
     _legend_outside(ax)
     return fig
 

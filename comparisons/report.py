@@ -74,6 +74,9 @@ FIGURE_ORDER: dict[str, str] = {
     "time_history": "Exudyn time response with the identified exponential envelope.",
     "step_convergence": "Convergence of the identified leading exponent with the time step "
     "(slope-2 guide).",
+    "mutations": "Mutation tests: predicted unstable band of each deliberately broken linear model "
+    "(green = the comparison with the multibody model flagged it, red = missed) against the band of "
+    "the model as described (grey); dotted lines are the compared speeds.",
     "convergence_table": "Mesh convergence of the natural frequencies.",
 }
 
@@ -369,6 +372,8 @@ def build_validation_figures(results: Mapping[str, Any]) -> dict[str, Figure]:
                     ("step_convergence", plotting.plot_step_convergence)):
         if results.get(key) is not None:
             jobs.append((key, fn, results[key]))
+    if results.get("mutations"):
+        jobs.append(("mutations", plotting.plot_mutations, results))
     conv = results.get("convergence_table", results.get("mesh_convergence"))
     if conv is not None:
         jobs.append(("convergence_table", plotting.plot_convergence_table, conv))

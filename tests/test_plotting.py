@@ -12,6 +12,7 @@ import re
 
 import numpy as np
 import pytest
+from matplotlib import colors as mcolors
 
 from comparisons import plotting, report
 from comparisons.plotting import PlotError
@@ -246,3 +247,34 @@ def test_report_campbell_uses_the_band_origins_of_the_described_cell():
     stars = [ln for ln in figs["campbell"].axes[0].lines if ln.get_marker() == "*"]
     assert [ln.get_xdata()[0] for ln in stars] == [o["crossing_rpm"]], "cell (2 %, f_dJ 1) expected"
     assert math.isfinite(stars[0].get_ydata()[0])
+
+
+# ---------------------------------------------------------------------------------------
+# mutation tests
+# ---------------------------------------------------------------------------------------
+def test_mutations_one_row_each_coloured_by_flagged_and_bands_in_view():
+    v = {"unstable_bands_rpm": [[1291.6, 1306.9]],
+         "speeds": [{"speed_rpm": 1125.0}, {"speed_rpm": 1299.0}],
+         "mutations": [{"name": "flipped_gyroscopic", "flagged": True, "band_rpm": [[1087.4, 1093.9]],
+                        "flagged_at_rpm": [1125.0]},
+                       {"name": "harmless", "flagged": False, "band_rpm": [[1291.6, 1306.9]]},
+                       {"name": "no_band", "flagged": True, "band_rpm": []}]}
+    ax = plotting.plot_mutations(v).axes[0]
+    assert [t.get_text() for t in ax.get_yticklabels()] == ["as described", "flipped_gyroscopic",
+                                                            "harmless", "no_band"]
+    x0, x1 = ax.get_xlim()
+    assert x0 < 1087.4 and 1306.9 < x1, "every band inside the speed axis"
+    bars = ax.collections  # broken_barh: described, then one per mutation
+    assert len(bars) == 4
+    colours = [mcolors.to_hex(b.get_facecolor()[0]) for b in bars[1:3]]
+    assert colours == [mcolors.to_hex(plotting.COLOR_FLAGGED), mcolors.to_hex(plotting.COLOR_MISSED)], \
+        "flagged row green, missed row red"
+    assert any(t.get_text() == "no unstable band" for t in ax.texts)
+    crosses = [ln for ln in ax.lines if ln.get_marker() == "x"]
+    assert [(c.get_xdata()[0], c.get_ydata()[0]) for c in crosses if len(c.get_xdata())] == [(1125.0, 1)]
+    assert _legend_outside_axes(ax)
+
+
+def test_mutations_without_a_name_names_the_entry():
+    with pytest.raises(PlotError, match=r"mutations\[0\].*'name'"):
+        plotting.plot_mutations({"mutations": [{"flagged": True}]})
