@@ -166,6 +166,14 @@ def _legend_outside(ax, **kw: Any) -> None:
                   fontsize=LEGEND_FONTSIZE, **kw)
 
 
+def _legend_below(ax, ncol: int = 3) -> None:
+    """Legend under the axes (for square, equal-aspect panels where the side is taken)."""
+    handles, labels = ax.get_legend_handles_labels()
+    if handles:
+        ax.legend(handles, labels, loc="upper center", bbox_to_anchor=(0.5, -0.12), ncol=ncol,
+                  fontsize=LEGEND_FONTSIZE, borderaxespad=0.0)
+
+
 def _readable_log_ticks(axis, values: np.ndarray) -> None:
     """Label a log axis at the given data values only (e.g. the time steps used).
 
@@ -248,7 +256,7 @@ def plot_multipliers(stab: Mapping[str, Any]) -> Figure:
     ax.set_xlim(-r, r)
     ax.set_ylim(-r, r)
     ax.set_aspect("equal", adjustable="box")
-    ax.legend(loc="upper right", fontsize=LEGEND_FONTSIZE)
+    _legend_below(ax)
     state = "" if stable is None else (" (stable)" if stable else " (UNSTABLE)")
     head = f"{method[:1].upper()}{method[1:]} multipliers" if method else "Multipliers"
     ax.set_title(f"{head} at {_fmt(speed, '.1f')} rpm\nmax |\u03bc| = {_fmt(mmax, '.6f')}{state}",
@@ -264,9 +272,13 @@ def plot_multipliers(stab: Mapping[str, Any]) -> Figure:
         cz = 0.5 * (centre + zc)
         axz.set_xlim(cz.real - half, cz.real + half)
         axz.set_ylim(cz.imag - half, cz.imag + half)
-        axz.annotate(f"|\u03bc| = {abs(zc):.7f}\n|\u03bc| \u2212 1 = {abs(zc) - 1.0:+.2e}",
-                     (zc.real, zc.imag), xytext=(6, 6), textcoords="offset points",
-                     fontsize=LEGEND_FONTSIZE)
+        # in the corner: the window is centred between multiplier and circle, so text there
+        # covers neither
+        axz.text(0.03, 0.97, f"|\u03bc| = {abs(zc):.7f}\n|\u03bc| \u2212 1 = {abs(zc) - 1.0:+.2e}",
+                 transform=axz.transAxes, va="top", ha="left", fontsize=LEGEND_FONTSIZE,
+                 bbox={"boxstyle": "round,pad=0.3", "fc": "white", "ec": "0.7", "alpha": 0.9})
+    for axis in (axz.xaxis, axz.yaxis):  # zoom ticks are long decimals: few of them
+        axis.set_major_locator(mticker.MaxNLocator(4))
     axz.set_aspect("equal", adjustable="box")
     axz.set_title("zoom on the largest multiplier", fontsize=TITLE_FONTSIZE)
     return fig

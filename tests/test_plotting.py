@@ -55,10 +55,13 @@ def _origin(**kw):
 
 
 def _legend_outside_axes(ax) -> bool:
-    fig = ax.figure
-    fig.canvas.draw()
+    """The legend box lies beside or below the axes box, so it covers no data."""
+    ax.figure.canvas.draw()
     leg = ax.get_legend()
-    return leg is not None and leg.get_window_extent().x0 >= ax.get_window_extent().x1
+    if leg is None:
+        return False
+    box, frame = leg.get_window_extent(), ax.get_window_extent()
+    return box.x0 >= frame.x1 or box.y1 <= frame.y0
 
 
 # ---------------------------------------------------------------------------------------
@@ -190,6 +193,7 @@ def test_multiplier_axes_equal_aspect_and_the_unit_circle_is_round_on_screen():
     px = ax.transData.transform(np.column_stack([circle.get_xdata(), circle.get_ydata()]))
     width, height = np.ptp(px[:, 0]), np.ptp(px[:, 1])
     assert abs(width - height) <= ROUND_CIRCLE_ATOL_PX, f"circle {width:.1f} x {height:.1f} px"
+    assert _legend_outside_axes(ax), "legend must not cover multipliers near the circle"
 
 
 def _speed(sp, lead):
