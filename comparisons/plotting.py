@@ -706,51 +706,65 @@ def plot_exponents_vs_speed(v: Mapping[str, Any]) -> Figure:
         sp = _float(_require(e, "speed_rpm", f"{where}: speeds[{i}]"))
         rows.append((sp, e))
     rows.sort(key=lambda r: r[0])
+    series = _exponent_series(rows, where)
+    bands = _bands(v.get("unstable_bands_rpm"))
 
     fig = _new_figure((10.0, 6.5))
     ax, axd = fig.subplots(2, 1, sharex=True, height_ratios=[2.2, 1.0])
-    _shade_bands(ax, _bands(v.get("unstable_bands_rpm")))
-    ax.axhline(0.0, color="black", lw=0.9)
+    _draw_exponents(ax, series, bands, window)
+    _draw_leading_delta(axd, series, bands, tol_lead)
+    return fig
 
-    lead = {"hill": [], "floquet": [], "identified": []}
-    pts = {"hill": ([], []), "floquet": ([], [])}
-    idp = ([], [], [])
+
+def _exponent_series(rows: Sequence[tuple[float, Mapping[str, Any]]], where: str) -> dict[str, Any]:
+    """Per-speed leading values, all real parts and failed speeds of sorted ``(speed, entry)``."""
+    lead: dict[str, list[float]] = {"hill": [], "floquet": [], "identified": []}
+    pts: dict[str, tuple[list[float], list[float]]] = {"hill": ([], []), "floquet": ([], [])}
+    idp: tuple[list[float], list[float], list[float]] = ([], [], [])
     failed, delta = [], []
     for sp, e in rows:
-        status = str(e.get("status", "ok"))
+        ok = str(e.get("status", "ok")) != "failed"
         for name in ("hill", "floquet"):
             blk = e.get(name)
             lead[name].append(_leading(blk))
             if isinstance(blk, Mapping):
-                for re in _complex(blk.get("exponents"), "exponents", where).real:
+                for re_part in _complex(blk.get("exponents"), "exponents", where).real:
                     pts[name][0].append(sp)
-                    pts[name][1].append(re)
+                    pts[name][1].append(re_part)
         blk = e.get("identified")
-        lead["identified"].append(_leading(blk) if status != "failed" else math.nan)
-        if isinstance(blk, Mapping) and status != "failed":
+        lead["identified"].append(_leading(blk) if ok else math.nan)
+        if isinstance(blk, Mapping) and ok:
             err = _float(blk.get("error_estimate"))
-            for re in _complex(blk.get("exponents"), "exponents", where).real:
+            for re_part in _complex(blk.get("exponents"), "exponents", where).real:
                 idp[0].append(sp)
-                idp[1].append(re)
+                idp[1].append(re_part)
                 idp[2].append(err if math.isfinite(err) else 0.0)
-        if status == "failed":
+        if not ok:
             failed.append(sp)
         d = _float(e.get("leading_delta_re_1_s"))
-        if not math.isfinite(d) and status != "failed":
+        if not math.isfinite(d) and ok:
             d = lead["identified"][-1] - lead["floquet"][-1]
-        delta.append(d if status != "failed" else math.nan)
+        delta.append(d if ok else math.nan)
+    return {"speeds": np.array([r[0] for r in rows], dtype=float), "lead": lead, "points": pts,
+            "identified": idp, "failed": failed, "delta": delta}
 
-    sp_arr = np.array([r[0] for r in rows], dtype=float)
-    ax.plot(pts["hill"][0], pts["hill"][1], ".", color=COLOR_HILL, ms=3, alpha=0.5)
-    ax.plot(pts["floquet"][0], pts["floquet"][1], "x", color=COLOR_FLOQUET, ms=3, alpha=0.5)
-    ax.plot(sp_arr, lead["hill"], "-", color=COLOR_HILL, lw=1.5, label="Hill (leading)")
-    ax.plot(sp_arr, lead["floquet"], "--", color=COLOR_FLOQUET, lw=1.5, label="Floquet (leading)")
+
+def _draw_exponents(ax, series: Mapping[str, Any], bands: list[tuple[float, float]],
+                    window: float) -> None:
+    _shade_bands(ax, bands)
+    ax.axhline(0.0, color="black", lw=0.9)
+    pts, lead, idp, sp = series["points"], series["lead"], series["identified"], series["speeds"]
+    ax.plot(pts["hill"][0], pts["hill"][1], ".", color=COLOR_HILL, ms=3, alpha=0.5, label="Hill (all)")
+    ax.plot(pts["floquet"][0], pts["floquet"][1], "x", color=COLOR_FLOQUET, ms=3, alpha=0.5,
+            label="Floquet (all)")
+    ax.plot(sp, lead["hill"], "-", color=COLOR_HILL, lw=1.5, label="Hill (leading)")
+    ax.plot(sp, lead["floquet"], "--", color=COLOR_FLOQUET, lw=1.5, label="Floquet (leading)")
     if idp[0]:
         ax.errorbar(idp[0], idp[1], yerr=idp[2], fmt="s", color=COLOR_IDENTIFIED, ms=4,
                     mfc="none", capsize=2, lw=0.8, label="identified (Exudyn)")
-    if failed:
-        ax.plot(failed, np.zeros(len(failed)), "x", color=COLOR_FAILED, ms=8, mew=2,
-                label="failed speed")
+    if series["failed"]:
+        ax.plot(series["failed"], np.zeros(len(series["failed"])), "x", color=COLOR_FAILED, ms=8,
+                mew=2, label="failed speed")
     if math.isfinite(window):  # drawn only if inside the data range; never rescales the axes
         ylim = ax.get_ylim()
         ax.axhline(window, color="0.5", lw=0.8, ls=":", label=f"comparison window {window:g} 1/s")
@@ -759,15 +773,18 @@ def plot_exponents_vs_speed(v: Mapping[str, Any]) -> Figure:
                 title="Characteristic exponents: prediction vs identification")
     _legend_outside(ax)
 
-    _shade_bands(axd, _bands(v.get("unstable_bands_rpm")), label=None)
+
+def _draw_leading_delta(axd, series: Mapping[str, Any], bands: list[tuple[float, float]],
+                        tol_lead: float) -> None:
+    _shade_bands(axd, bands, label=None)
     if math.isfinite(tol_lead):
         axd.axhspan(-tol_lead, tol_lead, color="tab:green", alpha=0.15, lw=0,
                     label=f"tolerance \u00b1{tol_lead:g} 1/s")
     axd.axhline(0.0, color="black", lw=0.8)
-    axd.plot(sp_arr, delta, "o-", color="black", ms=4, lw=1.0, label="identified - Floquet")
+    axd.plot(series["speeds"], series["delta"], "o-", color="black", ms=4, lw=1.0,
+             label="identified - Floquet")
     _style_axes(axd, xlabel=SPEED_LABEL, ylabel=r"$\Delta$ Re $\rho_{lead}$ [1/s]")
     _legend_outside(axd)
-    return fig
 
 
 # ---------------------------------------------------------------------------------------
