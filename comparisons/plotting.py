@@ -38,6 +38,7 @@ __all__ = [
     "plot_time_history",
     "plot_step_convergence",
     "plot_mutations",
+    "speed_bands",
     "plot_convergence_table",
 ]
 
@@ -102,8 +103,12 @@ def _complex(seq: Any, key: str, where: str) -> np.ndarray:
     return np.array(out, dtype=complex)
 
 
-def _bands(seq: Any) -> list[tuple[float, float]]:
-    """List of finite (lo, hi) speed bands; malformed entries are ignored."""
+def speed_bands(seq: Any) -> list[tuple[float, float]]:
+    """Finite ``(lo, hi)`` speed bands (sorted ends) from a stored ``[[lo, hi], ...]`` list.
+
+    Malformed entries are ignored: a figure or report line drawn from stored JSON shows the
+    bands it can read (the results schema check is where a malformed file is rejected).
+    """
     out: list[tuple[float, float]] = []
     if not isinstance(seq, Sequence) or isinstance(seq, (str, bytes)):
         return out
@@ -309,7 +314,7 @@ def _outline_map_bands(ax, per_a: Any, row_of: Sequence[int], speeds_sorted: np.
     for a_idx, row in enumerate(row_of):
         if a_idx >= len(per_a):
             continue
-        for blo, bhi in _bands(per_a[a_idx]):
+        for blo, bhi in speed_bands(per_a[a_idx]):
             w = max(bhi - blo, 0.0)
             if w == 0.0:  # single point: one cell wide
                 j = int(np.argmin(np.abs(speeds_sorted - blo)))
@@ -489,7 +494,7 @@ def _band_origins(seq: Any, where: str) -> list[dict[str, Any]]:
     out = []
     for i, o in enumerate(seq):
         at = f"{where}: band_origins[{i}]"
-        band = _bands([_require(o, "band_rpm", at)])
+        band = speed_bands([_require(o, "band_rpm", at)])
         if not band:
             raise PlotError(f"{at}: 'band_rpm' must be [lo, hi] in rpm, got {o['band_rpm']!r}")
         kind = _require(o, "kind", at)
@@ -707,7 +712,7 @@ def plot_exponents_vs_speed(v: Mapping[str, Any]) -> Figure:
         rows.append((sp, e))
     rows.sort(key=lambda r: r[0])
     series = _exponent_series(rows, where)
-    bands = _bands(v.get("unstable_bands_rpm"))
+    bands = speed_bands(v.get("unstable_bands_rpm"))
 
     fig = _new_figure((10.0, 6.5))
     ax, axd = fig.subplots(2, 1, sharex=True, height_ratios=[2.2, 1.0])
@@ -948,7 +953,7 @@ def _mutation_rows(v: Mapping[str, Any], where: str) -> list[tuple[str, list[tup
         at = f"{where}: mutations[{i}]"
         name = str(_require(e, "name", at))
         flagged_at = [x for x in (_float(r) for r in (e.get("flagged_at_rpm") or [])) if math.isfinite(x)]
-        rows.append((name, _bands(e.get("band_rpm")), e.get("flagged"), flagged_at))
+        rows.append((name, speed_bands(e.get("band_rpm")), e.get("flagged"), flagged_at))
     return rows
 
 
@@ -973,7 +978,7 @@ def plot_mutations(v: Mapping[str, Any]) -> Figure:
     """
     where = "plot_mutations"
     rows = _mutation_rows(v, where)
-    nominal = _bands(v.get("unstable_bands_rpm"))
+    nominal = speed_bands(v.get("unstable_bands_rpm"))
     compared = [_float(e.get("speed_rpm")) for e in (v.get("speeds") or []) if isinstance(e, Mapping)]
     labels = ["as described"] + [r[0] for r in rows]
     fig = _new_figure((9.0, 1.6 + 0.45 * len(labels)))

@@ -412,7 +412,7 @@ def _verdict_section(results: Mapping[str, Any]) -> Section:
         + (f'<p class="facts">{" &middot; ".join(facts)}</p>' if facts else "")
         + (f'<p class="meta">created {_esc(created)} (UTC)</p>' if created else "")
     )
-    bands = plotting._bands(results.get("unstable_bands_rpm"))
+    bands = plotting.speed_bands(results.get("unstable_bands_rpm"))
     paragraphs = []
     if results.get("unstable_bands_rpm") is not None:
         paragraphs.append("Predicted unstable speed bands: "
@@ -468,7 +468,7 @@ def _mutation_table(mutations: Sequence[Any]) -> Table:
     for mt in mutations:
         if not isinstance(mt, Mapping):
             continue
-        bands = plotting._bands(mt.get("band_rpm"))
+        bands = plotting.speed_bands(mt.get("band_rpm"))
         flagged = mt.get("flagged")
         rows.append((str(mt.get("name", "")), _fmt(flagged),
                      ", ".join(f"{lo:.0f}-{hi:.0f}" for lo, hi in bands) or "\u2014",
