@@ -81,6 +81,10 @@ FIGURE_ORDER: dict[str, str] = {
 }
 
 
+#: Figures shown in their own section (next to the table they illustrate), not in "Figures".
+_SECTION_FIGURES = ("mutations",)
+
+
 class ReportError(ValueError):
     """Report input (results dict, sections, output directory) is unusable."""
 
@@ -558,9 +562,14 @@ def build_validation_report(results: Mapping[str, Any], figures: Mapping[str, Fi
         sections.append(Section("Prediction vs identification per speed",
                                 tables=(main,) + ((matched,) if matched else ())))
 
-    if figures:
-        embedded = [embed_figure(figures[k], k, _figure_caption(k))
-                    for k in _ordered_figure_names(figures)]
+    mutations = results.get("mutations")
+    has_mutations = isinstance(mutations, Sequence) and not isinstance(mutations, str) and bool(mutations)
+    # the mutation figure sits with its table; every other figure in "Figures"
+    own = {k: embed_figure(figures[k], k, _figure_caption(k)) for k in _SECTION_FIGURES
+           if k in figures and has_mutations}
+    embedded = [embed_figure(figures[k], k, _figure_caption(k))
+                for k in _ordered_figure_names(figures) if k not in own]
+    if embedded:
         sections.append(Section("Figures", figures=embedded))
 
     findings = results.get("findings")
@@ -568,9 +577,9 @@ def build_validation_report(results: Mapping[str, Any], figures: Mapping[str, Fi
         sections.append(Section("Findings (comparison with the paper)",
                                 bullets=[str(f) for f in findings]))
 
-    mutations = results.get("mutations")
-    if isinstance(mutations, Sequence) and not isinstance(mutations, str) and mutations:
-        sections.append(Section("Mutation tests", tables=(_mutation_table(mutations),)))
+    if has_mutations:
+        sections.append(Section("Mutation tests", tables=(_mutation_table(mutations),),
+                                figures=tuple(own.values())))
 
     beam = results.get("beam_check")
     if isinstance(beam, Mapping) and beam.get("speeds"):

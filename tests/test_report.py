@@ -336,3 +336,12 @@ def test_section_ids_are_readable_unique_and_figures_are_in_the_contents():
     assert {"summary", "summary-2", "figures", "fig-campbell"} <= set(ids)
     assert set(re.findall(r'href="#([^"]+)"', html)) <= set(ids), "a contents link points nowhere"
     assert 'href="#fig-campbell"' in html
+
+
+def test_mutation_figure_sits_with_the_mutation_table():
+    res = json.loads(json.dumps(results_dict()))
+    figs = report.build_validation_figures(res)
+    assert "mutations" in figs
+    sections = {s.title: s for s in report.build_validation_report(res, figs)}
+    assert [f.name for f in sections["Mutation tests"].figures] == ["mutations"]
+    assert "mutations" not in [f.name for f in sections["Figures"].figures]
