@@ -71,7 +71,10 @@ FIGURE_ORDER: dict[str, str] = {
     "2\u00d7 excitation; markers are critical speeds, shown up to just above the highest crossing "
     "(higher modes are counted in the title); a shaded band with a star is an unstable band and "
     "the crossing that explains it.",
-    "time_history": "Exudyn time response with the identified exponential envelope.",
+    "time_history": "Exudyn time response with the envelope a exp(\u03c3 t) of the leading exponent "
+    "identified from the multibody response, anchored on the last third of the record where the "
+    "leading mode dominates (the early transient is the faster-decaying modes); lower panel on a "
+    "log scale, where a single exponential is a straight line.",
     "step_convergence": "Convergence of the identified leading exponent with the time step "
     "(slope-2 guide).",
     "mutations": "Mutation tests: predicted unstable band of each deliberately broken linear model "
