@@ -330,7 +330,7 @@ def _hatch_failed(ax, bad: np.ndarray, x_edges: np.ndarray) -> None:
                                facecolor=COLOR_FAILED, edgecolor="0.3", hatch="xx", lw=0, zorder=0.5))
 
 
-def plot_stability_map(m: Mapping[str, Any]) -> Figure:
+def plot_stability_map(m: Mapping[str, Any], *, zoom: bool = True) -> Figure:
     """Stability map: max Re(rho) over speed, one row per asymmetry factor f_dJ, one panel per
     damping ratio.
 
@@ -341,12 +341,17 @@ def plot_stability_map(m: Mapping[str, Any]) -> Figure:
         "asymmetry_factors": [A] (f_dJ), "max_real_exponent": [D][A][S] in 1/s
         (NaN/None = failed point), "unstable_bands_rpm": [D][A] -> [[lo, hi], ...]
         (optional)}``.
+    zoom : bool
+        Add a second row of the same panels zoomed on the unstable bands when they are
+        narrow (see :data:`MAP_ZOOM_MAX_FRACTION`); those axes are labelled
+        :data:`MAP_ZOOM_LABEL`.
 
     Returns
     -------
     Figure
-        ``D`` map panels (``axes[:D]``, in the order of ``damping_ratios``) sharing one
-        diverging colour scale centred at 0 (``axes[-1]`` is the colour bar). Each factor
+        ``D`` map panels (``axes[:D]``, in the order of ``damping_ratios``), then ``D`` zoom
+        panels if any, all sharing one diverging colour scale centred at 0 (``axes[-1]`` is
+        the colour bar). Each factor
         is one row of equal height at y = 0, 1, ... (ascending f_dJ), its tick labelled with
         the factor itself: the factors are a handful of chosen values, not a continuum, so
         drawing them at log10 positions gave rows of unequal, clipped heights. Positive
@@ -380,30 +385,63 @@ def plot_stability_map(m: Mapping[str, Any]) -> Figure:
     # failed points are transparent so the hatched grey patches underneath show through
     cmap = matplotlib.colormaps[MAP_CMAP].with_extremes(bad=(0.0, 0.0, 0.0, 0.0))
 
-    fig = _new_figure((4.2 * n_d + 1.2, 1.6 + 0.55 * max(n_a, 3)))
-    axes = fig.subplots(1, n_d, sharey=True, squeeze=False)[0]
+    window = _map_zoom_window(bands_all, x_edges) if zoom else None
+    n_rows = 2 if window is not None else 1
+    fig = _new_figure((4.2 * n_d + 1.2, n_rows * (1.6 + 0.55 * max(n_a, 3))))
+    grid = fig.subplots(n_rows, n_d, sharey=True, squeeze=False)
     mesh = None
-    for i, ax in enumerate(axes):
-        z = data[i][np.ix_(a_order, s_order)]
-        mesh = ax.pcolormesh(x_edges, y_edges, np.ma.masked_invalid(z), cmap=cmap, norm=norm,
-                             shading="flat", zorder=1)
-        bad = ~np.isfinite(z)
-        _hatch_failed(ax, bad, x_edges)
-        ax.set_facecolor("white")
-        if isinstance(bands_all, Sequence) and i < len(bands_all):
-            _outline_map_bands(ax, bands_all[i], row_of, speeds[s_order], x_edges)
-        n_bad = int(bad.sum())
-        _style_axes(ax, xlabel=SPEED_LABEL,
-                    title=_damping_label(damping[i]) + (f" ({n_bad} failed)" if n_bad else ""))
-        ax.grid(False)
-        ax.set_xlim(x_edges[0], x_edges[-1])
-        ax.set_ylim(y_edges[0], y_edges[-1])
-        ax.set_yticks(np.arange(n_a), [f"{f:g}" for f in factors[a_order]])
-    axes[0].set_ylabel(r"inertia asymmetry factor $f_{dJ}$")
-    cb = fig.colorbar(mesh, ax=list(axes), shrink=0.9)
+    for r, row_axes in enumerate(grid):
+        for i, ax in enumerate(row_axes):
+            z = data[i][np.ix_(a_order, s_order)]
+            mesh = ax.pcolormesh(x_edges, y_edges, np.ma.masked_invalid(z), cmap=cmap, norm=norm,
+                                 shading="flat", zorder=1)
+            bad = ~np.isfinite(z)
+            _hatch_failed(ax, bad, x_edges)
+            ax.set_facecolor("white")
+            if isinstance(bands_all, Sequence) and i < len(bands_all):
+                _outline_map_bands(ax, bands_all[i], row_of, speeds[s_order], x_edges)
+            n_bad = int(bad.sum())
+            title = _damping_label(damping[i]) + (f" ({n_bad} failed)" if n_bad else "")
+            if r == 1:
+                title += ", zoom on the unstable bands"
+                ax.set_label(MAP_ZOOM_LABEL)
+            _style_axes(ax, xlabel=SPEED_LABEL, title=title)
+            ax.grid(False)
+            ax.set_xlim(*(window if r == 1 else (x_edges[0], x_edges[-1])))
+            ax.set_ylim(y_edges[0], y_edges[-1])
+            ax.set_yticks(np.arange(n_a), [f"{f:g}" for f in factors[a_order]])
+        row_axes[0].set_ylabel(r"inertia asymmetry factor $f_{dJ}$")
+    cb = fig.colorbar(mesh, ax=list(grid.ravel()), shrink=0.9)
     cb.set_label(r"max Re $\rho$ [1/s]")
     cb.ax.axhline(0.0, color="black", lw=1.0)
     return fig
+
+
+#: Axes label of the zoomed map panels (``fig.axes`` order: full panels, zoom panels, colour bar).
+MAP_ZOOM_LABEL = "zoom"
+#: The map gets a zoom row when all unstable bands (with margin) span less than this
+#: fraction of the speed range: a 15 rpm band in a 2200 rpm sweep is a 3-pixel sliver.
+MAP_ZOOM_MAX_FRACTION = 0.3
+#: Margin of the zoom window on each side: this many map cells, or this fraction of the
+#: bands' span, whichever is larger.
+_MAP_ZOOM_PAD_CELLS = 4
+_MAP_ZOOM_PAD_FRACTION = 0.25
+
+
+def _map_zoom_window(bands_all: Any, x_edges: np.ndarray) -> tuple[float, float] | None:
+    """Speed window around every unstable band of the map, or None if no zoom is needed."""
+    ends = [x for per_a in (bands_all if isinstance(bands_all, Sequence) else [])
+            if isinstance(per_a, Sequence)
+            for cell in per_a for b in speed_bands(cell) for x in b]
+    if not ends:
+        return None
+    lo, hi = min(ends), max(ends)
+    cell = float(np.median(np.diff(x_edges)))
+    pad = max(_MAP_ZOOM_PAD_CELLS * cell, _MAP_ZOOM_PAD_FRACTION * (hi - lo))
+    lo, hi = max(lo - pad, x_edges[0]), min(hi + pad, x_edges[-1])
+    if hi - lo >= MAP_ZOOM_MAX_FRACTION * (x_edges[-1] - x_edges[0]):
+        return None
+    return lo, hi
 
 
 # ---------------------------------------------------------------------------------------

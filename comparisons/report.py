@@ -58,8 +58,9 @@ SAVE_DPI = 150
 #: Known figure keys in report order, with their captions. Other keys follow alphabetically.
 FIGURE_ORDER: dict[str, str] = {
     "stability_map": "Stability map: max Re \u03c1 over speed, one row per inertia asymmetry "
-    "factor f_dJ, one panel per damping ratio (cf. paper Fig. 6). Dark red = unstable; black "
-    "outlines = unstable bands; grey hatched = failed points.",
+    "factor f_dJ, one panel per damping ratio (cf. paper Fig. 6); narrow bands get a second row "
+    "zoomed on them. Dark red = unstable; black outlines = unstable bands; grey hatched = failed "
+    "points.",
     "multipliers_1125": "Characteristic multipliers at 1125 rpm with the unit circle "
     "(cf. paper Fig. 7, one multiplier reported barely above 1).",
     "multipliers_2500": "Characteristic multipliers at 2500 rpm with the unit circle "

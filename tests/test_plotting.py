@@ -282,3 +282,15 @@ def test_mutations_one_row_each_coloured_by_flagged_and_bands_in_view():
 def test_mutations_without_a_name_names_the_entry():
     with pytest.raises(PlotError, match=r"mutations\[0\].*'name'"):
         plotting.plot_mutations({"mutations": [{"flagged": True}]})
+
+
+def test_stability_map_zooms_on_narrow_bands_and_the_window_holds_them():
+    m = _map([0.5, 1.0, 2.0], n_s=221)  # 10 rpm cells; the band is one cell
+    m["unstable_bands_rpm"] = [[[], [[1291.6, 1306.9]], [[1250.0, 1352.0]]]]
+    fig = plotting.plot_stability_map(m)
+    zoomed = [ax for ax in fig.axes if ax.get_label() == plotting.MAP_ZOOM_LABEL]
+    assert len(zoomed) == 1 and len(fig.axes) == 3, "full panel, zoom panel, colour bar"
+    x0, x1 = zoomed[0].get_xlim()
+    assert x0 < 1250.0 and 1352.0 < x1, "zoom window must hold every band"
+    assert x1 - x0 < plotting.MAP_ZOOM_MAX_FRACTION * (2500.0 - 300.0)
+    assert len(plotting.plot_stability_map(m, zoom=False).axes) == 2, "zoom=False: no zoom row"
