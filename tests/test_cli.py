@@ -46,10 +46,10 @@ def test_stability_json_keys(capsys):
     rc, out, _ = _run(capsys, "stability", "--speed-rpm", "1300", "--json")
     d = json.loads(out)
     assert rc == 0
-    for k in ("speed_rpm", "method", "exponents", "multipliers", "max_real_exponent", "max_multiplier_modulus", "stable"):
+    for k in ("speed_rpm", "method", "exponents_1_s", "multipliers", "max_real_exponent", "max_multiplier_modulus", "stable"):
         assert k in d, k
     assert d["stable"] is False and d["max_multiplier_modulus"] > 1.0
-    assert len(d["exponents"]) == 20 and all(len(z) == 2 for z in d["exponents"])
+    assert len(d["exponents_1_s"]) == 20 and all(len(z) == 2 for z in d["exponents_1_s"])
     rc, out, _ = _run(capsys, "stability", "--speed-rpm", "1300", "--fail-on-unstable")
     assert rc == 1
 
@@ -123,8 +123,8 @@ def test_stability_reports_modal_reduction(capsys):
     [
         (["stability", "--speed-rpm", "1300", "--method", "hill", "--harmonics", "0"], "harmonics"),
         (["map", "--harmonics", "-2", "--speeds-rpm", "1250:1350:5"], "harmonics"),
-        (["stability", "--speed-rpm", "1e-9"], "speed_rpm"),
-        (["campbell", "--modes", "0"], "mode"),
+        (["stability", "--speed-rpm", "1e-9"], "--speed-rpm"),
+        (["campbell", "--n-modes", "0"], "--n-modes"),
         (["init", "/proc/no/such/dir/x.toml"], "/proc/no/such/dir/x.toml"),
         (["model", "--meshes", "1.5"], "--meshes"),
         (["map", "--speeds-rpm", "300:2500:1"], "--speeds-rpm"),
