@@ -28,6 +28,8 @@ from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.figure import Figure
 from matplotlib.patches import Rectangle
 
+from linear_models.stability import Stability, classify
+
 __all__ = [
     "PlotError",
     "plot_multipliers",
@@ -213,6 +215,21 @@ _ZOOM_GAP_FACTOR = 4.0
 _ZOOM_MIN_HALF_WIDTH = 1e-4
 
 
+def _multiplier_verdict(word: Any, max_modulus: float) -> Stability | None:
+    """The stored stability word, else the one rule of :mod:`linear_models.stability` applied
+    to ``max |mu|`` (its growth per period is ``ln max|mu|``, i.e. exponent ``ln max|mu|`` over a
+    period of 1); None when neither is available."""
+    if word is not None:
+        try:
+            return Stability(word)
+        except ValueError as exc:
+            raise PlotError(f"plot_multipliers: key 'stability' is {word!r}, expected one of "
+                            f"{', '.join(s.value for s in Stability)}") from exc
+    if math.isfinite(max_modulus) and max_modulus > 0.0:
+        return classify(math.log(max_modulus), 1.0)
+    return None
+
+
 def plot_multipliers(stab: Mapping[str, Any]) -> Figure:
     """Characteristic (Floquet) multipliers in the complex plane with the unit circle.
 
@@ -221,7 +238,8 @@ def plot_multipliers(stab: Mapping[str, Any]) -> Figure:
     stab : dict
         ``{"speed_rpm": float, "multipliers": [[re, im], ...], "method": str (optional),
         "max_multiplier_modulus": float (optional, computed if absent),
-        "stable": bool (optional)}``.
+        "stability": "stable" | "marginal" | "unstable" (optional, else decided from
+        max |mu| by :func:`linear_models.stability.classify`)}``.
 
     Returns
     -------
@@ -238,9 +256,7 @@ def plot_multipliers(stab: Mapping[str, Any]) -> Figure:
     mmax = _float(stab.get("max_multiplier_modulus"))
     if not math.isfinite(mmax):
         mmax = float(np.max(mod[finite])) if finite.any() else math.nan
-    stable = stab.get("stable")
-    if stable is None and math.isfinite(mmax):
-        stable = bool(mmax < 1.0)
+    verdict = _multiplier_verdict(stab.get("stability"), mmax)
 
     fig = _new_figure((10.0, 4.8))
     ax, axz = fig.subplots(1, 2)
@@ -262,7 +278,7 @@ def plot_multipliers(stab: Mapping[str, Any]) -> Figure:
     ax.set_ylim(-r, r)
     ax.set_aspect("equal", adjustable="box")
     _legend_below(ax)
-    state = "" if stable is None else (" (stable)" if stable else " (UNSTABLE)")
+    state = "" if verdict is None else f" ({verdict.upper() if verdict.is_unstable else verdict.value})"
     head = f"{method[:1].upper()}{method[1:]} multipliers" if method else "Multipliers"
     ax.set_title(f"{head} at {_fmt(speed, '.1f')} rpm\nmax |\u03bc| = {_fmt(mmax, '.6f')}{state}",
                  fontsize=TITLE_FONTSIZE)
@@ -702,13 +718,23 @@ def plot_campbell(c: Mapping[str, Any], *, full_range: bool = False,
 # ---------------------------------------------------------------------------------------
 # exponents over speed (validation)
 # ---------------------------------------------------------------------------------------
+#: Names of the exponent list in a per-speed block: the results schema's one name first,
+#: then the name the validate payload's speed blocks still carry.
+EXPONENT_KEYS = ("exponents_1_s", "exponents")
+
+
+def _exponents(block: Mapping[str, Any], where: str) -> np.ndarray:
+    key = next((k for k in EXPONENT_KEYS if block.get(k) is not None), EXPONENT_KEYS[0])
+    return _complex(block.get(key), key, where)
+
+
 def _leading(block: Any) -> float:
     if not isinstance(block, Mapping):
         return math.nan
     v = _float(block.get("max_real_exponent"))
     if math.isfinite(v):
         return v
-    z = _complex(block.get("exponents"), "exponents", "plot_exponents_vs_speed")
+    z = _exponents(block, "plot_exponents_vs_speed")
     re = z.real[np.isfinite(z.real)]
     return float(re.max()) if re.size else math.nan
 
@@ -719,8 +745,8 @@ def plot_exponents_vs_speed(v: Mapping[str, Any]) -> Figure:
     Parameters
     ----------
     v : dict
-        ``{"speeds": [{"speed_rpm", "status", "hill": {"exponents"}, "floquet":
-        {"exponents"}, "identified": {"exponents", "error_estimate"}} ...],
+        ``{"speeds": [{"speed_rpm", "status", "hill": {"exponents_1_s"}, "floquet":
+        {"exponents_1_s"}, "identified": {"exponents_1_s", "error_estimate"}} ...],
         "unstable_bands_rpm": [[lo, hi]] (optional), "tolerances":
         {"leading_exponent_1_s", "exponent_window_1_s"} (optional)}``. The full
         ``results.json`` of ``rotorstab validate`` has this shape and can be passed directly.
@@ -771,14 +797,14 @@ def _exponent_series(rows: Sequence[tuple[float, Mapping[str, Any]]], where: str
             blk = e.get(name)
             lead[name].append(_leading(blk))
             if isinstance(blk, Mapping):
-                for re_part in _complex(blk.get("exponents"), "exponents", where).real:
+                for re_part in _exponents(blk, where).real:
                     pts[name][0].append(sp)
                     pts[name][1].append(re_part)
         blk = e.get("identified")
         lead["identified"].append(_leading(blk) if ok else math.nan)
         if isinstance(blk, Mapping) and ok:
             err = _float(blk.get("error_estimate"))
-            for re_part in _complex(blk.get("exponents"), "exponents", where).real:
+            for re_part in _exponents(blk, where).real:
                 idp[0].append(sp)
                 idp[1].append(re_part)
                 idp[2].append(err if math.isfinite(err) else 0.0)

@@ -8,7 +8,7 @@ Workflow used by the CLI (``rotorstab validate`` / ``rotorstab report DIR``)::
     save_figures(figures, out_dir)                       # writes <name>.png and <name>.svg
     write_report(out_dir, html)                          # writes report.html
 
-``results`` is the ``rotorstab.validate/1`` dict stored in ``results.json``. Only
+``results`` is the ``validate`` payload (schema :data:`comparisons.schema.SCHEMA`) stored in ``results.json``. Only
 :func:`save_figures` and :func:`write_report` touch the file system. All text coming from
 ``results`` (findings, messages, config values, ...) is HTML-escaped; figures are embedded as
 base64 PNG ``<img>`` so the page has no external resources.
@@ -32,6 +32,7 @@ from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.figure import Figure
 
 from . import plotting
+from .schema import SCHEMA
 
 __all__ = [
     "ReportError",
@@ -44,12 +45,12 @@ __all__ = [
     "render_html",
     "save_figures",
     "write_report",
-    "VALIDATE_SCHEMA",
+    "VALIDATE_KIND",
     "FIGURE_ORDER",
 ]
 
-#: Schema tag of the results dict this module understands.
-VALIDATE_SCHEMA = "rotorstab.validate/1"
+#: ``kind`` of the results payload this module renders (its ``schema`` is :data:`SCHEMA`).
+VALIDATE_KIND = "validate"
 #: Resolution of the PNGs embedded in the HTML page (small page, still readable).
 EMBED_DPI = 110
 #: Resolution of the PNG files written by :func:`save_figures`.
@@ -350,7 +351,7 @@ def _campbell_band_origins(results: Mapping[str, Any]) -> list | None:
 
 
 def build_validation_figures(results: Mapping[str, Any]) -> dict[str, Figure]:
-    """Every figure that can be rebuilt from a ``rotorstab.validate/1`` results dict.
+    """Every figure that can be rebuilt from a ``validate`` results dict.
 
     Missing optional sections are skipped; a section that fails to plot (``PlotError``) is
     skipped with a warning so that one bad entry does not lose the whole report.
@@ -537,7 +538,7 @@ def build_validation_report(results: Mapping[str, Any], figures: Mapping[str, Fi
     Parameters
     ----------
     results : dict
-        ``rotorstab.validate/1`` results (see ``results.json``). Every top-level key except
+        ``validate`` results (see ``results.json``). Every top-level key except
         being a dict is optional; missing parts are skipped.
     figures : dict[str, Figure]
         Usually :func:`build_validation_figures` ``(results)``. Known keys (see
@@ -552,8 +553,10 @@ def build_validation_report(results: Mapping[str, Any], figures: Mapping[str, Fi
     if not isinstance(results, Mapping):
         raise ReportError(f"results must be a dict, got {type(results).__name__}")
     schema = results.get("schema")
-    if schema is not None and schema != VALIDATE_SCHEMA:
-        warnings.warn(f"results schema {schema!r} is not {VALIDATE_SCHEMA!r}; rendering anyway",
+    kind = results.get("kind")
+    if (schema is not None and schema != SCHEMA) or (kind is not None and kind != VALIDATE_KIND):
+        warnings.warn(f"results (schema, kind) = ({schema!r}, {kind!r}) is not ({SCHEMA!r}, "
+                      f"{VALIDATE_KIND!r}); rendering anyway",
                       stacklevel=2)
     sections = [_verdict_section(results)]
     tol = results.get("tolerances")

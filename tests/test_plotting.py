@@ -294,3 +294,25 @@ def test_stability_map_zooms_on_narrow_bands_and_the_window_holds_them():
     assert x0 < 1250.0 and 1352.0 < x1, "zoom window must hold every band"
     assert x1 - x0 < plotting.MAP_ZOOM_MAX_FRACTION * (2500.0 - 300.0)
     assert len(plotting.plot_stability_map(m, zoom=False).axes) == 2, "zoom=False: no zoom row"
+
+
+def test_multiplier_title_carries_the_stored_word_or_the_one_rule():
+    mu = [[1.0, 0.0], [0.5, 0.0]]
+    title = plotting.plot_multipliers({"speed_rpm": 900.0, "multipliers": mu,
+                                       "stability": "marginal"}).axes[0].get_title()
+    assert "(marginal)" in title
+    # |mu| = 1 exactly: growth per period ln 1 = 0 is marginal by the one rule, not "stable"
+    title = plotting.plot_multipliers({"speed_rpm": 900.0, "multipliers": mu}).axes[0].get_title()
+    assert "(marginal)" in title
+    with pytest.raises(PlotError, match="'stability' is 'ok'"):
+        plotting.plot_multipliers({"speed_rpm": 900.0, "multipliers": mu, "stability": "ok"})
+
+
+def test_exponents_read_under_the_schema_name():
+    ex = [[-0.4, 120.0], [-0.4, -120.0], [-2.0, 300.0]]
+    entry = {"speed_rpm": 800.0, "status": "ok", "hill": {"exponents_1_s": ex},
+             "floquet": {"exponents_1_s": ex}, "identified": {"exponents_1_s": ex, "error_estimate": 1e-4}}
+    ax = plotting.plot_exponents_vs_speed({"speeds": [entry]}).axes[0]
+    assert ax.containers, "identified exponents (exponents_1_s) drawn with error bars"
+    lead = next(ln for ln in ax.lines if ln.get_label() == "Floquet (leading)")
+    assert lead.get_ydata()[0] == -0.4

@@ -18,6 +18,7 @@ import pytest
 from matplotlib.figure import Figure
 
 from comparisons import plotting, report
+from comparisons.schema import SCHEMA
 from comparisons.plotting import PlotError
 
 #: Distance tolerance for "this line is the unit circle" (the circle is drawn with 721
@@ -37,7 +38,8 @@ def _c(z):
 def stab_dict(speed=1125.0, mmax=1.0004):
     mu = np.array([mmax * np.exp(0.3j), mmax * np.exp(-0.3j), 0.9 * np.exp(2.0j), 0.9 * np.exp(-2.0j)])
     return {"speed_rpm": speed, "method": "floquet", "multipliers": _c(mu),
-            "max_multiplier_modulus": float(np.max(np.abs(mu))), "stable": bool(mmax < 1)}
+            "max_multiplier_modulus": float(np.max(np.abs(mu))),
+            "stability": "stable" if mmax < 1 else "unstable"}
 
 
 def map_dict(n_d=3, n_a=4, n_s=12):
@@ -100,7 +102,7 @@ def step_dict():
 def results_dict():
     speeds = [speed_entry(sp) for sp in (600.0, 1125.0, 2500.0)] + [speed_entry(1800.0, "failed")]
     return {
-        "schema": report.VALIDATE_SCHEMA, "created_utc": "2024-01-01T00:00:00Z",
+        "schema": SCHEMA, "kind": report.VALIDATE_KIND, "created_utc": "2024-01-01T00:00:00Z",
         "software": {"rotorstab": "0.1.0", "numpy": np.__version__, "scipy": "x", "exudyn": "1.13.6",
                      "python": "3.11"},
         "config": {"tube": {"length_m": 3.5}, "rotor": {"delta_j_kg_m2": 0.066},
@@ -234,7 +236,7 @@ def test_missing_required_key_raises_plot_error(fn, data, key):
 
 def test_optional_keys_may_be_missing():
     s = stab_dict()
-    for k in ("method", "max_multiplier_modulus", "stable"):
+    for k in ("method", "max_multiplier_modulus", "stability"):
         del s[k]
     assert isinstance(plotting.plot_multipliers(s), Figure)
     m = map_dict()

@@ -31,12 +31,13 @@ import os
 import shutil
 import subprocess
 import sys
+import warnings
 from pathlib import Path
 
 import pytest
 from playwright.sync_api import sync_playwright
 
-from comparisons import report
+from comparisons import report, schema
 
 #: The stored payload (see the module docstring for how it was made).
 FIXTURE = Path(__file__).parent / "data" / "validate_quick_1299rpm.results.json.xz"
@@ -70,9 +71,13 @@ needs_chromium = pytest.mark.skipif(
 
 
 def _build_report(results: dict, out: Path) -> Path:
-    figures = report.build_validation_figures(results)
-    html = report.render_html(report.build_validation_report(results, figures),
-                              title="rotorstab validation")
+    """report.html as the pipeline writes it; any warning (a figure skipped, a schema
+    mismatch) fails: every figure of a real run must render."""
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        figures = report.build_validation_figures(results)
+        html = report.render_html(report.build_validation_report(results, figures),
+                                  title="rotorstab validation")
     return report.write_report(out, html)
 
 
@@ -145,6 +150,10 @@ def _check(facts: dict, results: dict) -> None:
 @needs_chromium
 def test_stored_pipeline_report_in_chromium(tmp_path):
     results = json.loads(lzma.decompress(FIXTURE.read_bytes()))
+    # full schema.check is not asserted: main's validate still writes per-speed "exponents"
+    # (reported); the stamp catches a payload older than the current schema version
+    assert (results["schema"], results["kind"]) == (schema.SCHEMA, report.VALIDATE_KIND), \
+        f"{FIXTURE.name} predates the results schema: regenerate it (see the module docstring)"
     page = _build_report(results, tmp_path)
     shot = tmp_path / "report_browser.png"
     facts = _inspect(page, shot)
