@@ -339,11 +339,33 @@ def _outline_map_bands(ax, per_a: Any, row_of: Sequence[int], speeds_sorted: np.
                                    lw=1.4, zorder=3))
 
 
-def _hatch_failed(ax, bad: np.ndarray, x_edges: np.ndarray) -> None:
-    """Grey hatched cell under every failed (NaN) map point (row index = y position)."""
+def _hatch_failed(ax, bad: np.ndarray, x_edges: np.ndarray) -> int:
+    """Grey hatched cell under every failed (NaN) map point (row index = y position); returns
+    their number. The axes face stays white so only failed cells are grey."""
+    ax.set_facecolor("white")
     for row, s_idx in zip(*np.nonzero(bad)):
         ax.add_patch(Rectangle((x_edges[s_idx], row - 0.5), x_edges[s_idx + 1] - x_edges[s_idx], 1.0,
                                facecolor=COLOR_FAILED, edgecolor="0.3", hatch="xx", lw=0, zorder=0.5))
+    return int(bad.sum())
+
+
+def _map_arrays(m: Mapping[str, Any], where: str) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """Speeds [S], damping ratios [D], factors [A] and max Re rho [D, A, S] of a map dict."""
+    speeds = _floats(_require(m, "speeds_rpm", where), "speeds_rpm", where)
+    damping = _floats(_require(m, "damping_ratios", where), "damping_ratios", where)
+    factors = _floats(_require(m, "asymmetry_factors", where), "asymmetry_factors", where)
+    raw = _require(m, "max_real_exponent", where)
+    n_s, n_d, n_a = speeds.size, damping.size, factors.size
+    if n_s == 0 or n_d == 0 or n_a == 0:
+        raise PlotError(f"{where}: speeds_rpm, damping_ratios and asymmetry_factors must be non-empty")
+    try:
+        data = np.array([[[_float(x) for x in row] for row in plane] for plane in raw], dtype=float)
+    except (TypeError, ValueError) as exc:  # not nested, or ragged (numpy: inhomogeneous shape)
+        raise PlotError(f"{where}: key 'max_real_exponent' must be nested [D][A][S]") from exc
+    if data.shape != (n_d, n_a, n_s):
+        raise PlotError(f"{where}: key 'max_real_exponent' has shape {data.shape}, "
+                        f"expected (D, A, S) = {(n_d, n_a, n_s)}")
+    return speeds, damping, factors, data
 
 
 def plot_stability_map(m: Mapping[str, Any], *, zoom: bool = True) -> Figure:
@@ -375,20 +397,8 @@ def plot_stability_map(m: Mapping[str, Any], *, zoom: bool = True) -> Figure:
         are grey and hatched.
     """
     where = "plot_stability_map"
-    speeds = _floats(_require(m, "speeds_rpm", where), "speeds_rpm", where)
-    damping = _floats(_require(m, "damping_ratios", where), "damping_ratios", where)
-    factors = _floats(_require(m, "asymmetry_factors", where), "asymmetry_factors", where)
-    raw = _require(m, "max_real_exponent", where)
-    n_s, n_d, n_a = speeds.size, damping.size, factors.size
-    if n_s == 0 or n_d == 0 or n_a == 0:
-        raise PlotError(f"{where}: speeds_rpm, damping_ratios and asymmetry_factors must be non-empty")
-    try:
-        data = np.array([[[_float(x) for x in row] for row in plane] for plane in raw], dtype=float)
-    except TypeError as exc:
-        raise PlotError(f"{where}: key 'max_real_exponent' must be nested [D][A][S]") from exc
-    if data.shape != (n_d, n_a, n_s):
-        raise PlotError(f"{where}: key 'max_real_exponent' has shape {data.shape}, "
-                        f"expected (D, A, S) = {(n_d, n_a, n_s)}")
+    speeds, damping, factors, data = _map_arrays(m, where)
+    n_d, n_a = damping.size, factors.size
     bands_all = m.get("unstable_bands_rpm")
 
     s_order = np.argsort(speeds)
@@ -411,12 +421,9 @@ def plot_stability_map(m: Mapping[str, Any], *, zoom: bool = True) -> Figure:
             z = data[i][np.ix_(a_order, s_order)]
             mesh = ax.pcolormesh(x_edges, y_edges, np.ma.masked_invalid(z), cmap=cmap, norm=norm,
                                  shading="flat", zorder=1)
-            bad = ~np.isfinite(z)
-            _hatch_failed(ax, bad, x_edges)
-            ax.set_facecolor("white")
             if isinstance(bands_all, Sequence) and i < len(bands_all):
                 _outline_map_bands(ax, bands_all[i], row_of, speeds[s_order], x_edges)
-            n_bad = int(bad.sum())
+            n_bad = _hatch_failed(ax, ~np.isfinite(z), x_edges)
             title = _damping_label(damping[i]) + (f" ({n_bad} failed)" if n_bad else "")
             if r == 1:
                 title += ", zoom on the unstable bands"

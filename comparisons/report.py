@@ -532,6 +532,31 @@ def _beam_section(beam: Mapping[str, Any]) -> Section:
     return Section("Second tube: Exudyn beam elements", paragraphs=(para,), tables=tuple(tables))
 
 
+def _settings_section(results: Mapping[str, Any], speeds: Any) -> Section | None:
+    """Tolerances, settings, software, configuration and the per-speed integration settings."""
+    tables = [t for t in (
+        _kv_table(results.get("tolerances"), "Tolerances"),
+        _kv_table(results.get("settings"), "Settings"),
+        _kv_table(results.get("software"), "Software versions"),
+        _kv_table(results.get("config"), "Configuration"),
+    ) if t is not None]
+    per_speed_settings = []
+    if isinstance(speeds, Sequence):
+        for e in speeds:
+            st = e.get("settings") if isinstance(e, Mapping) else None
+            if isinstance(st, Mapping):
+                per_speed_settings.append((_fmt(_num(e.get("speed_rpm")), ".1f"),
+                                           _fmt(_num(st.get("step_s")), ".3g"),
+                                           _fmt(_num(st.get("duration_s")), ".4g"),
+                                           _fmt(_num(st.get("amplitude_m")), ".3g"),
+                                           _fmt(st.get("periods"))))
+    if per_speed_settings:
+        tables.append(Table(("speed [rpm]", "step [s]", "duration [s]", "amplitude [m]", "periods"),
+                            per_speed_settings, caption="Time-integration settings per speed",
+                            collapsed=True))
+    return Section("Settings, tolerances and software", tables=tables) if tables else None
+
+
 def build_validation_report(results: Mapping[str, Any], figures: Mapping[str, Figure]) -> list[Section]:
     """Sections of the validation report (no file I/O; figures are embedded as PNG data).
 
@@ -592,28 +617,9 @@ def build_validation_report(results: Mapping[str, Any], figures: Mapping[str, Fi
     if isinstance(beam, Mapping) and beam.get("speeds"):
         sections.append(_beam_section(beam))
 
-    tables = [t for t in (
-        _kv_table(results.get("tolerances"), "Tolerances"),
-        _kv_table(results.get("settings"), "Settings"),
-        _kv_table(results.get("software"), "Software versions"),
-        _kv_table(results.get("config"), "Configuration"),
-    ) if t is not None]
-    per_speed_settings = []
-    if isinstance(speeds, Sequence):
-        for e in speeds:
-            st = e.get("settings") if isinstance(e, Mapping) else None
-            if isinstance(st, Mapping):
-                per_speed_settings.append((_fmt(_num(e.get("speed_rpm")), ".1f"),
-                                           _fmt(_num(st.get("step_s")), ".3g"),
-                                           _fmt(_num(st.get("duration_s")), ".4g"),
-                                           _fmt(_num(st.get("amplitude_m")), ".3g"),
-                                           _fmt(st.get("periods"))))
-    if per_speed_settings:
-        tables.append(Table(("speed [rpm]", "step [s]", "duration [s]", "amplitude [m]", "periods"),
-                            per_speed_settings, caption="Time-integration settings per speed",
-                            collapsed=True))
-    if tables:
-        sections.append(Section("Settings, tolerances and software", tables=tables))
+    settings = _settings_section(results, speeds)
+    if settings is not None:
+        sections.append(settings)
     return sections
 
 
