@@ -488,6 +488,9 @@ CAMPBELL_ORDERS = (1, 2)
 #: Default view: up to this multiple of the highest 1x/2x crossing frequency, so the
 #: crossings sit in the lower ~3/4 of the axes with the whirl curves around them in view.
 CAMPBELL_HEADROOM = 1.35
+#: A critical speed this close to a labelled band-origin crossing (fraction of the speed
+#: axis, about a marker's width) gets no second rpm label.
+_CRIT_LABEL_MERGE_FRACTION = 0.01
 #: Kinds of band origin (issue 10's vocabulary).
 BAND_ORIGIN_KINDS = ("forward-critical", "backward-critical", "sum-combination",
                      "difference-combination", "unexplained")
@@ -637,13 +640,18 @@ def _critical_points(crit: Any) -> list[tuple[int, str, float, float]]:
 
 
 def _mark_critical_speeds(ax, points: Sequence[tuple[int, str, float, float]],
-                          colour_of: Sequence[str]) -> None:
-    """Critical-speed markers (one legend entry per kind) annotated with their rpm."""
+                          colour_of: Sequence[str], labelled_rpm: Sequence[float] = ()) -> None:
+    """Critical-speed markers (one legend entry per kind) annotated with their rpm, except
+    where a band-origin label already gives it (``labelled_rpm``, within a marker's width)."""
     used: set[str] = set()
+    x0, x1 = ax.get_xlim()
+    near = _CRIT_LABEL_MERGE_FRACTION * abs(x1 - x0)
     for k, key, r, f in points:
         ax.plot([r], [f], _CRIT_STYLE[key][0], color=colour_of[k % len(colour_of)], mec="black",
                 ms=7, zorder=4, label=None if key in used else _CRIT_LABEL[key])
         used.add(key)
+        if any(abs(r - x) < near for x in labelled_rpm):
+            continue
         ax.annotate(f"{r:.0f} rpm", (r, f), xytext=(5, -12 if "backward" in key else 5),
                     textcoords="offset points", fontsize=ANNOTATION_FONTSIZE,
                     bbox={"boxstyle": "square,pad=0.1", "fc": "white", "ec": "none", "alpha": 0.7})
@@ -709,9 +717,9 @@ def plot_campbell(c: Mapping[str, Any], *, full_range: bool = False,
     ax.plot(s_line, 2.0 * s_line / 60.0, ":", color="black", lw=1.1, label="2\u00d7 running speed")
     ax.plot([], [], "-", color="0.5", label="forward whirl")
     ax.plot([], [], "--", color="0.5", label="backward whirl")
-    _mark_critical_speeds(ax, crit, colour_of)
-    _mark_band_origins(ax, origins, speeds, curves, top)
     ax.set_xlim(s_lo, s_hi)
+    _mark_critical_speeds(ax, crit, colour_of, [o["crossing_rpm"] for o in origins])
+    _mark_band_origins(ax, origins, speeds, curves, top)
     ax.set_ylim(0.0, top)
     title = "Campbell diagram"
     if hidden:

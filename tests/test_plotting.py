@@ -316,3 +316,11 @@ def test_exponents_read_under_the_schema_name():
     assert ax.containers, "identified exponents (exponents_1_s) drawn with error bars"
     lead = next(ln for ln in ax.lines if ln.get_label() == "Floquet (leading)")
     assert lead.get_ydata()[0] == -0.4
+
+
+def test_campbell_critical_speed_explaining_a_band_is_labelled_once():
+    crit = [{"forward_1x": [1234.0], "backward_1x": [1100.0]}]
+    ax = plotting.plot_campbell(_campbell(critical_speeds_rpm=crit), band_origins=[_origin()]).axes[0]
+    texts = [t.get_text() for t in ax.texts]
+    assert sum("1234 rpm" in t for t in texts) == 1, texts
+    assert "1100 rpm" in texts, "other critical speeds keep their label"
