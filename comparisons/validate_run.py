@@ -134,6 +134,7 @@ def _mutations(desc: Description, points: list[dict], tol: Tolerances, harmonics
                           harmonics=harmonics, system_builder=builder)
         band = [list(b) for b in m.unstable_bands_rpm[0][0]]
         out.append({"name": name, "flagged": bool(flagged_at), "n_speeds_flagged": len(flagged_at),
+                    "flagged_at_rpm": flagged_at,
                     "band_rpm": band, "note": f"flagged at {len(flagged_at)} of {len(ok)} speeds; predicted "
                     f"band {', '.join(f'{a:.1f}-{b:.1f}' for a, b in band) or 'none'} rpm"})
     return out

@@ -321,10 +321,16 @@ def cmd_campbell(args: argparse.Namespace) -> int:
         parts = [f"{k}: " + (", ".join(f"{x:.2f}" for x in v) or "-") for k, v in cs.items()]
         lines.append(f"  mode {i + 1}: " + "; ".join(parts))
     lines += [f"warning: {w}" for w in payload["warnings"]]
+    if args.bands:
+        from linear_models.band_origin import band_origin
+        from linear_models.stability_map import stability_map
+
+        own = stability_map(d, [d.damping.modal_damping_ratio], [1.0], sp[sp > 0])
+        payload["band_origins"] = [band_origin(d, b).to_dict() for b in own.unstable_bands_rpm[0][0]]
     if args.out:
         from ..plotting import plot_campbell
 
-        save_figures(args, {"campbell": plot_campbell(payload)})
+        save_figures(args, {"campbell": plot_campbell(payload, full_range=args.full_range)})
     emit(args, payload, "\n".join(lines))
     return 0
 
@@ -397,4 +403,9 @@ def register(sub) -> None:
     s.add_argument("--speeds-rpm", default=defaults.CAMPBELL_SPEEDS_SPEC, help="speeds, LO:HI:N or a list, rpm")
     s.add_argument("--n-modes", type=count("--n-modes", 1, LIMITS["modes"]), default=None,
                    help="number of bending modes to follow (default: all)")
+    s.add_argument("--full-range", action="store_true",
+                   help="figure up to the highest mode (default: up to the crossings with the 1x/2x lines)")
+    s.add_argument("--bands", action="store_true",
+                   help="also compute the unstable bands at the description's damping and their origins "
+                        "(band_origins), shaded in the figure")
     s.set_defaults(func=cmd_campbell)
