@@ -44,20 +44,19 @@ from typing import Any, Sequence
 
 import numpy as np
 from scipy import linalg
-from scipy.optimize import brentq
 
 from physical_description import Description
 
 from .jsonio import cplx
-from .validation import align_imag
+from .validation import extrapolate_exponents, judge_leading_exponent
 
 __all__ = [
     "BeamCheckError",
     "DEFAULT_DASHPOT_N_S_M",
     "DEFAULT_STABLE_SPEED_RPM",
     "BeamCheckTolerances",
-    "ConvergenceRow",
-    "ConvergenceTable",
+    "BeamElementConvergenceRow",
+    "BeamElementConvergence",
     "UnstableBand",
     "SpeedCheck",
     "BeamCheckResult",
@@ -86,10 +85,9 @@ DEFAULT_BAND_SEARCH_RPM = (1200.0, 1400.0)
 #: Grid points of the bracketing scan in the search window (10 rpm spacing; the band of the
 #: 24-element tube with 6 N s/m is ~45 rpm wide).
 DEFAULT_BAND_GRID_POINTS = 21
-#: Floquet steps per period for the band search: levels 32/64/128, multiplier error
-#: estimate ~6e-6 on the 24-element tube (exponent ~3e-4 1/s), enough to place an edge;
-#: 1.6 s per system instead of 6 s.
-BAND_FLOQUET_STEPS = 128
+#: Hill harmonics of the band search (the stability map's robust selection); 2 agrees with
+#: a converged Floquet exponent to 1e-8 1/s at 1300 rpm on the 24-element tube (see UnstableBand).
+BAND_HILL_HARMONICS = 2
 #: Floquet steps per period of the reported prediction: levels 128/256/512, measured
 #: multiplier error estimate 7e-11 at 1300 rpm on the 24-element tube (kappa = rho(A) T
 #: ~ 2700 from the 18.6 kHz shear modes), leading exponent unchanged to 1e-8 vs 1024.
@@ -178,14 +176,17 @@ def _rest_modes(lin) -> tuple[np.ndarray, np.ndarray]:
 def first_mode_damping_ratio(desc: Description, n_elements: int = 24,
                              dashpot: float = DEFAULT_DASHPOT_N_S_M) -> float:
     """Modal damping ratio phi_1^T D phi_1 / (2 omega_1) of the first mode at rest (no rotor spin)."""
-    lin = _linearization(desc, n_elements, dashpot)
+    return _first_mode_zeta(_linearization(desc, n_elements, dashpot))
+
+
+def _first_mode_zeta(lin) -> float:
     f, phi = _rest_modes(lin)
     return float(phi[:, 0] @ lin.damping @ phi[:, 0] / (2 * 2 * np.pi * f[0]))
 
 
 # --------------------------------------------------------------------------- convergence
 @dataclass(frozen=True)
-class ConvergenceRow:
+class BeamElementConvergenceRow:
     """First two bending frequencies (horizontal plane) of the beam-element tube at rest, Hz."""
 
     n_elements: int
@@ -198,7 +199,7 @@ class ConvergenceRow:
 
 
 @dataclass(frozen=True)
-class ConvergenceTable:
+class BeamElementConvergence:
     """f1, f2 of the beam-element tube vs n_elements, with the converged Euler-Bernoulli values.
 
     rows : ascending n_elements.
@@ -207,7 +208,7 @@ class ConvergenceTable:
     extrapolated_f1_hz : Richardson (h^2) limit from the two finest meshes.
     """
 
-    rows: tuple[ConvergenceRow, ...]
+    rows: tuple[BeamElementConvergenceRow, ...]
     euler_bernoulli_elements_per_span: int
     euler_bernoulli_f1_hz: float
     euler_bernoulli_f2_hz: float
@@ -230,9 +231,10 @@ def _horizontal_frequencies(lin) -> np.ndarray:
 
 
 def beam_convergence(desc: Description, n_elements: Sequence[int] = (6, 12, 24, 48), *,
-                     euler_bernoulli_elements_per_span: int = 16) -> ConvergenceTable:
+                     euler_bernoulli_elements_per_span: int = 16) -> BeamElementConvergence:
     """Mesh convergence of f1, f2 of the beam-element tube (rotor locked, dJ = 0, undamped)."""
     from linear_models.fem import modes_at_rest
+    from mbs_models.identification import richardson
 
     ns = sorted(int(n) for n in n_elements)
     if len(ns) < 2:
@@ -241,13 +243,12 @@ def beam_convergence(desc: Description, n_elements: Sequence[int] = (6, 12, 24, 
     for n in ns:
         lin = _linearization(desc, n, 0.0)
         f = _horizontal_frequencies(lin)
-        rows.append(ConvergenceRow(n_elements=n, n_dof=lin.n_dof, f1_hz=float(f[0]), f2_hz=float(f[1])))
+        rows.append(BeamElementConvergenceRow(n_elements=n, n_dof=lin.n_dof, f1_hz=float(f[0]), f2_hz=float(f[1])))
     eb = modes_at_rest(desc.with_tube(elements_per_span=int(euler_bernoulli_elements_per_span)))
     f_eb = np.asarray(eb.natural_frequencies_hz)[np.asarray(eb.planes) == 0]
     a, b = rows[-2], rows[-1]
-    ratio = (b.n_elements / a.n_elements) ** 2
-    ext = b.f1_hz + (b.f1_hz - a.f1_hz) / (ratio - 1.0)
-    return ConvergenceTable(rows=tuple(rows), euler_bernoulli_elements_per_span=int(euler_bernoulli_elements_per_span),
+    ext = richardson(a.f1_hz, b.f1_hz, 1.0 / a.n_elements, 1.0 / b.n_elements, order=2)
+    return BeamElementConvergence(rows=tuple(rows), euler_bernoulli_elements_per_span=int(euler_bernoulli_elements_per_span),
                             euler_bernoulli_f1_hz=float(f_eb[0]), euler_bernoulli_f2_hz=float(f_eb[1]),
                             extrapolated_f1_hz=float(ext))
 
@@ -255,15 +256,21 @@ def beam_convergence(desc: Description, n_elements: Sequence[int] = (6, 12, 24, 
 # --------------------------------------------------------------------------- band search
 @dataclass(frozen=True)
 class UnstableBand:
-    """Unstable band of the same-mesh linear model (max Re rho > threshold), rpm."""
+    """Unstable band of the same-mesh linear model, rpm (edges where the map's max Re rho crosses its threshold).
+
+    method, harmonics : the stability-map method used for grid and edges (Hill with the
+        map's robust selection; measured on the 24-element tube with 6 N s/m at 1300 rpm:
+        Hill (2 harmonics) 0.69675094 1/s vs Floquet at 5120 steps 0.69675094 1/s, in 0.6 s
+        instead of 150 s; Floquet at 128 steps, used before, gave 0.69674115).
+    """
 
     lower_rpm: float
     upper_rpm: float
     centre_rpm: float
-    threshold_1_s: float
     search_rpm: tuple[float, float]
-    floquet_steps: int
-    evaluations: int
+    grid_points: int
+    method: str
+    harmonics: int
     wall_time_s: float
 
     def to_dict(self) -> dict:
@@ -272,45 +279,51 @@ class UnstableBand:
         return d
 
 
+@dataclass(frozen=True)
+class _SameMeshBuilder:
+    """``system_builder`` for :mod:`linear_models.stability_map`: the same-mesh model at a speed (picklable)."""
+
+    lin: Any
+
+    def __call__(self, desc: Description, speed_rpm: float, **_: Any):
+        return _system_from_lin(desc, self.lin, speed_rpm)
+
+
 def unstable_band(desc: Description, n_elements: int = 24, dashpot: float = DEFAULT_DASHPOT_N_S_M, *,
                   search_rpm: tuple[float, float] = DEFAULT_BAND_SEARCH_RPM,
-                  grid_points: int = DEFAULT_BAND_GRID_POINTS, threshold_1_s: float | None = None,
-                  floquet_steps: int = BAND_FLOQUET_STEPS, xtol_rpm: float = 0.05) -> UnstableBand:
-    """Locate the first unstable band in ``search_rpm`` by a Floquet grid scan and brentq on each edge.
+                  grid_points: int = DEFAULT_BAND_GRID_POINTS, xtol_rpm: float = 0.05,
+                  harmonics: int = BAND_HILL_HARMONICS) -> UnstableBand:
+    """The first unstable band in ``search_rpm``, by :func:`linear_models.stability_map.stability_map`.
 
-    ``threshold_1_s`` defaults to 0 with dashpots; without damping the stable side is
-    marginal (Re rho = 0 up to round-off), so it defaults to 1e-3 1/s there.
+    One map row (the description's own zeta and dJ) on a grid of ``grid_points`` speeds with
+    the same-mesh model as ``system_builder``; edges refined by the map (Brent, ``xtol_rpm``).
+    Needs dashpots: without damping the stable side is marginal (Re rho = 0 up to round-off)
+    and the map's threshold cannot place an edge.
     """
-    from linear_models.floquet import floquet, floquet_many
+    from linear_models.stability_map import stability_map
 
     t0 = time.perf_counter()
-    lin = _linearization(desc, n_elements, dashpot)
-    thr = (0.0 if dashpot > 0 else 1e-3) if threshold_1_s is None else float(threshold_1_s)
-    lo, hi = map(float, search_rpm)
+    if not dashpot > 0:
+        raise BeamCheckError(f"dashpot = {dashpot!r} N s/m: the band search needs dashpots > 0 (an undamped "
+                             "model is marginal outside the band)")
+    lo, hi = (float(x) for x in search_rpm)
     if not (0 < lo < hi) or grid_points < 3:
         raise BeamCheckError(f"search_rpm = {search_rpm!r}, grid_points = {grid_points!r}: need 0 < lo < hi, >= 3 points")
+    lin = _linearization(desc, n_elements, dashpot)
     grid = np.linspace(lo, hi, int(grid_points))
-    res = floquet_many([_system_from_lin(desc, lin, v) for v in grid], steps_per_period=floquet_steps)
-    vals = np.array([r.max_real_exponent for r in res]) - thr
-    count = [len(grid)]
-    unstable = np.flatnonzero(vals > 0)
-    if unstable.size == 0:
-        raise BeamCheckError(f"no unstable band (max Re rho > {thr:g} 1/s) found in {search_rpm} rpm")
-    i0 = int(unstable[0])
-    i1 = i0
-    while i1 + 1 < len(grid) and vals[i1 + 1] > 0:
-        i1 += 1
-    if i0 == 0 or i1 == len(grid) - 1:
+    smap = stability_map(desc, damping_ratios=[desc.damping.modal_damping_ratio], asymmetry_factors=[1.0],
+                         speeds_rpm=grid, method="hill", harmonics=int(harmonics), refine_edges=True,
+                         edge_tol_rpm=float(xtol_rpm), system_builder=_SameMeshBuilder(lin))
+    if smap.failures:
+        raise BeamCheckError(f"band search failed: {smap.failures[0].to_dict()}")
+    bands = smap.unstable_bands_rpm[0][0]
+    if not bands:
+        raise BeamCheckError(f"no unstable band found in {search_rpm} rpm")
+    a, b = bands[0]
+    if a <= lo or b >= hi:
         raise BeamCheckError(f"unstable band reaches the edge of the search window {search_rpm} rpm; widen it")
-
-    def f(v: float) -> float:
-        count[0] += 1
-        return floquet(_system_from_lin(desc, lin, v), steps_per_period=floquet_steps).max_real_exponent - thr
-
-    a = brentq(f, grid[i0 - 1], grid[i0], xtol=xtol_rpm)
-    b = brentq(f, grid[i1], grid[i1 + 1], xtol=xtol_rpm)
-    return UnstableBand(lower_rpm=float(a), upper_rpm=float(b), centre_rpm=0.5 * (a + b), threshold_1_s=thr,
-                        search_rpm=(lo, hi), floquet_steps=int(floquet_steps), evaluations=count[0],
+    return UnstableBand(lower_rpm=float(a), upper_rpm=float(b), centre_rpm=0.5 * (a + b), search_rpm=(lo, hi),
+                        grid_points=int(grid_points), method="hill", harmonics=int(harmonics),
                         wall_time_s=time.perf_counter() - t0)
 
 
@@ -396,101 +409,126 @@ def _initial_state(lin, vectors: np.ndarray, low: np.ndarray, amplitude_m: float
     coupling makes every low motion carry a quasi-static high-mode part, and a start in
     rest modes would set the shear modes ringing (measured: no singular-value gap in ERA).
     """
+    from mbs_models.coordinate_map import DOF_DISPLACEMENT
+
     rng = np.random.default_rng(seed)
     k = int(np.sum(low))
     c = rng.uniform(-1.0, 1.0, k) + 1j * rng.uniform(-1.0, 1.0, k)
     x0 = np.real(vectors[:, low] @ c)
     n = lin.n_dof
-    disp = np.array(["'" not in lab for lab in lin.labels])
+    disp = np.array([k == DOF_DISPLACEMENT for k in lin.dof_kinds])
     x0 = x0 * (amplitude_m / float(np.max(np.abs(x0[:n][disp]))))
     return x0[:n], x0[n:]
 
 
-def _check_speed(desc: Description, lin, speed_rpm: float, role: str, *, dashpot: float, n_elements: int,
-                 periods: int, steps_per_period: tuple[int, int], amplitude_m: float, seed: int,
-                 judged_band_hz: float, tol: BeamCheckTolerances) -> SpeedCheck:
-    from linear_models.floquet import floquet
-    from mbs_models.exudyn_model import TUBE_BEAM_ELEMENTS, simulate
-    from mbs_models.identification import identify_from_outputs, match_exponents, richardson
+@dataclass(frozen=True)
+class _SameMeshPrediction:
+    """Floquet exponents of the same-mesh model at one speed and which of them are judged."""
 
-    t_start = time.perf_counter()
-    # linear prediction
+    floquet: Any
+    exponents: np.ndarray
+    vectors: np.ndarray
+    low: np.ndarray
+    wall_time_s: float
+
+    @property
+    def leading_1_s(self) -> float:
+        return float(np.max(self.exponents.real[self.low]))
+
+
+def _same_mesh_prediction(desc: Description, lin, speed_rpm: float, judged_band_hz: float) -> _SameMeshPrediction:
+    from linear_models.floquet import floquet
+
     t0 = time.perf_counter()
     fl = floquet(_system_from_lin(desc, lin, speed_rpm), steps_per_period=PREDICTION_FLOQUET_STEPS)
     w, v = np.linalg.eig(np.asarray(fl.monodromy))
-    tp = fl.period_s
-    rho_pr = np.log(w.astype(complex)) / tp
     low = _low_mode_mask(lin, v, judged_band_hz)
     if not np.any(low):
         raise BeamCheckError(f"no Floquet mode in the bending modes below {judged_band_hz} Hz")
-    wall_fl = time.perf_counter() - t0
-    lead_pred = float(np.max(rho_pr.real[low]))
+    return _SameMeshPrediction(floquet=fl, exponents=np.log(w.astype(complex)) / fl.period_s, vectors=v, low=low,
+                               wall_time_s=time.perf_counter() - t0)
 
-    # multibody side at two steps
-    t0 = time.perf_counter()
-    init = _initial_state(lin, v, low, amplitude_m, seed)
-    n_low = int(np.sum(low))
+
+def _identify_beam_runs(desc: Description, speed_rpm: float, init, n_low: int, period_s: float, *, dashpot: float,
+                        n_elements: int, periods: int, steps_per_period: tuple[int, int]):
+    """Beam-element runs at the two steps, ERA of order ``n_low`` on the lateral fem-node channels."""
+    from mbs_models.exudyn_model import TUBE_BEAM_ELEMENTS, simulate
+    from mbs_models.identification import identify_from_outputs
+
     ids, steps, amp = [], [], 0.0
     for n in steps_per_period:
-        r = simulate(desc, speed_rpm, duration_s=periods * tp, steps_per_period=int(n), initial_beam_state=init,
-                     tube=TUBE_BEAM_ELEMENTS, n_elements=n_elements, lateral_dashpot_n_s_m=dashpot,
-                     tip_sensors=False)
+        r = simulate(desc, speed_rpm, duration_s=periods * period_s, steps_per_period=int(n),
+                     initial_beam_state=init, tube=TUBE_BEAM_ELEMENTS, n_elements=n_elements,
+                     lateral_dashpot_n_s_m=dashpot, tip_sensors=False)
         ids.append(identify_from_outputs(r.displacements, r.parameter_period_s, order=n_low))
         steps.append(r.step_s)
         amp = max(amp, r.max_amplitude)
-    wall_mbs = time.perf_counter() - t0
-    id1, id2 = ids
-    m12 = match_exponents(id1.exponents, id2.exponents, tp, max_multiplier_distance=MATCH_MAX_MULTIPLIER_DISTANCE)
-    e1 = np.array([id1.exponents[i] for i, _ in m12.pairs], dtype=complex)
-    e2 = np.array([id2.exponents[j] for _, j in m12.pairs], dtype=complex)
-    e1 = align_imag(e1, e2, tp)
-    ext = np.asarray(richardson(e1, e2, steps[0], steps[1], order=2), dtype=complex).reshape(-1)
-    order = np.argsort(-ext.real)
-    ext, e1, e2 = ext[order], e1[order], e2[order]
+    return ids, (float(steps[0]), float(steps[1])), float(amp)
 
-    # match to the prediction
-    reasons: list[str] = []
-    m = match_exponents(ext, rho_pr, tp, max_multiplier_distance=MATCH_MAX_MULTIPLIER_DISTANCE)
+
+def _match_judged(ext: np.ndarray, e2: np.ndarray, pred: _SameMeshPrediction) -> dict[str, Any]:
+    """Identified vs judged (low-mode) predicted exponents: leading values, differences, reasons."""
+    rho_pr, low = pred.exponents, pred.low
+    m = _match_to_prediction(ext, rho_pr, pred.floquet.period_s)
     judged = [(i, j) for i, j in m.pairs if low[j]]
-    if judged:
-        id_lead_idx = max(judged, key=lambda ij: ext[ij[0]].real)
-        id_lead = float(ext[id_lead_idx[0]].real)
-        diffs = np.array([ext[i].real - rho_pr[j].real for i, j in judged])
-        max_diff = float(np.max(np.abs(diffs)))
-        matched_pred = np.array([rho_pr[j] for _, j in judged])
-        lead_j = int(np.flatnonzero(low)[np.argmax(rho_pr.real[low])])
-        if lead_j not in {j for _, j in judged}:
-            reasons.append("the predicted leading exponent has no identified partner")
-        corr = float(abs(ext[id_lead_idx[0]].real - e2[id_lead_idx[0]].real))
-    else:
-        id_lead, max_diff, matched_pred, corr = float("nan"), float("nan"), np.zeros(0, complex), float("nan")
-        reasons.append("no identified exponent matches a judged Floquet exponent")
-    lead_diff = id_lead - lead_pred
-    if not abs(lead_diff) <= tol.leading_exponent_1_s:
-        reasons.append(f"leading exponent differs by {lead_diff:+.3e} 1/s (> {tol.leading_exponent_1_s:g})")
-    pred_stable = None if abs(lead_pred) <= tol.marginal_1_s else bool(lead_pred < 0)
-    id_stable = bool(id_lead < 0)
-    if pred_stable is not None and pred_stable != id_stable:
-        reasons.append("stability verdicts differ")
+    if not judged:
+        return {"identified_leading": float("nan"), "max_diff": float("nan"), "matched": np.zeros(0, complex),
+                "correction": float("nan"), "reasons": ["no identified exponent matches a judged Floquet exponent"]}
+    i_lead = max(judged, key=lambda ij: ext[ij[0]].real)[0]
+    lead_j = int(np.flatnonzero(low)[np.argmax(rho_pr.real[low])])
+    reasons = [] if lead_j in {j for _, j in judged} else ["the predicted leading exponent has no identified partner"]
+    return {"identified_leading": float(ext[i_lead].real),
+            "max_diff": float(np.max(np.abs([ext[i].real - rho_pr[j].real for i, j in judged]))),
+            "matched": np.array([rho_pr[j] for _, j in judged]),
+            "correction": float(abs(ext[i_lead].real - e2[i_lead].real)), "reasons": reasons}
+
+
+def _match_to_prediction(identified: np.ndarray, predicted: np.ndarray, period_s: float):
+    """:func:`mbs_models.identification.match_exponents` with this check's multiplier-distance cut."""
+    from mbs_models.identification import match_exponents
+
+    return match_exponents(identified, predicted, period_s, max_multiplier_distance=MATCH_MAX_MULTIPLIER_DISTANCE)
+
+
+def _speed_check(desc: Description, lin, speed_rpm: float, role: str, *, dashpot: float, n_elements: int,
+                 periods: int, steps_per_period: tuple[int, int], amplitude_m: float, seed: int,
+                 judged_band_hz: float, tol: BeamCheckTolerances) -> SpeedCheck:
+    """Same-mesh Floquet vs extrapolated identified exponents of the beam-element model at one speed."""
+    t_start = time.perf_counter()
+    pred = _same_mesh_prediction(desc, lin, speed_rpm, judged_band_hz)
+    tp, rho_pr, low = pred.floquet.period_s, pred.exponents, pred.low
+    t0 = time.perf_counter()
+    n_low = int(np.sum(low))
+    init = _initial_state(lin, pred.vectors, low, amplitude_m, seed)
+    (id1, id2), steps, amp = _identify_beam_runs(desc, speed_rpm, init, n_low, tp, dashpot=dashpot,
+                                                 n_elements=n_elements, periods=periods,
+                                                 steps_per_period=steps_per_period)
+    wall_mbs = time.perf_counter() - t0
+    ex = extrapolate_exponents(id1, id2, steps, tp, max_multiplier_distance=MATCH_MAX_MULTIPLIER_DISTANCE)
+    mj = _match_judged(ex.exponents, ex.exponents_h2, pred)
+    verdict = judge_leading_exponent(pred.leading_1_s, mj["identified_leading"],
+                                     tolerance_1_s=tol.leading_exponent_1_s, marginal_1_s=tol.marginal_1_s)
+    reasons = tuple(mj["reasons"]) + verdict.reasons
     return SpeedCheck(
         speed_rpm=float(speed_rpm), role=role, period_s=float(tp),
         predicted_exponents=rho_pr[low][np.argsort(-rho_pr.real[low])],
-        predicted_leading_1_s=lead_pred, predicted_max_real_all_1_s=float(np.max(rho_pr.real)),
-        floquet_error_estimate=float(fl.error_estimate), floquet_steps=int(fl.steps),
-        identified_exponents=ext, identified_exponents_h1=e1, identified_exponents_h2=e2,
-        matched_predicted=matched_pred, identified_leading_1_s=id_lead,
-        identified_max_real_all_1_s=float(np.max(ext.real)) if ext.size else float("nan"),
-        leading_difference_1_s=float(lead_diff), max_matched_difference_1_s=max_diff,
-        richardson_correction_1_s=corr, predicted_stable=pred_stable, identified_stable=id_stable,
-        agree=not reasons, reasons=tuple(reasons),
-        steps_per_period=(int(steps_per_period[0]), int(steps_per_period[1])),
-        step_s=(float(steps[0]), float(steps[1])), periods=int(periods), amplitude_m=float(amplitude_m),
-        model_order=(int(id1.model_order), int(id2.model_order)),
+        predicted_leading_1_s=pred.leading_1_s, predicted_max_real_all_1_s=float(np.max(rho_pr.real)),
+        floquet_error_estimate=float(pred.floquet.error_estimate), floquet_steps=int(pred.floquet.steps),
+        identified_exponents=ex.exponents, identified_exponents_h1=ex.exponents_h1,
+        identified_exponents_h2=ex.exponents_h2, matched_predicted=mj["matched"],
+        identified_leading_1_s=mj["identified_leading"],
+        identified_max_real_all_1_s=float(np.max(ex.exponents.real)) if ex.exponents.size else float("nan"),
+        leading_difference_1_s=float(mj["identified_leading"] - pred.leading_1_s),
+        max_matched_difference_1_s=mj["max_diff"], richardson_correction_1_s=mj["correction"],
+        predicted_stable=verdict.predicted_stable, identified_stable=verdict.identified_stable,
+        agree=not reasons, reasons=reasons,
+        steps_per_period=(int(steps_per_period[0]), int(steps_per_period[1])), step_s=steps, periods=int(periods),
+        amplitude_m=float(amplitude_m), model_order=(int(id1.model_order), int(id2.model_order)),
         residual=(float(id1.residual), float(id2.residual)),
         hankel_gap=tuple(float(i.singular_values[n_low - 1] / i.singular_values[n_low])
                          if i.singular_values.size > n_low else float("inf") for i in (id1, id2)),
-        max_amplitude_m=float(amp),
-        wall_time_mbs_s=wall_mbs, wall_time_floquet_s=wall_fl, wall_time_s=time.perf_counter() - t_start,
+        max_amplitude_m=amp, wall_time_mbs_s=wall_mbs, wall_time_floquet_s=pred.wall_time_s,
+        wall_time_s=time.perf_counter() - t_start,
     )
 
 
@@ -505,7 +543,7 @@ class BeamCheckResult:
     judged_band_hz: float
     speeds: tuple[SpeedCheck, ...]
     band: UnstableBand | None
-    convergence: ConvergenceTable
+    convergence: BeamElementConvergence
     tolerances: BeamCheckTolerances
     all_agree: bool
     max_abs_leading_difference_1_s: float
@@ -564,8 +602,7 @@ def beam_element_check(desc: Description, speeds_rpm: Sequence[float] | None = N
     if int(periods) < 20:
         raise BeamCheckError(f"periods = {periods!r}: need >= 20 stroboscopic samples for ERA")
     lin = _linearization(desc, n_elements, dashpot_n_s_m)
-    f, phi = _rest_modes(lin)
-    zeta1 = float(phi[:, 0] @ lin.damping @ phi[:, 0] / (2 * 2 * np.pi * f[0]))
+    zeta1 = _first_mode_zeta(lin)
     band = None
     if speeds_rpm is None:
         band = unstable_band(desc, n_elements, dashpot_n_s_m)
@@ -575,7 +612,7 @@ def beam_element_check(desc: Description, speeds_rpm: Sequence[float] | None = N
         if not plan:
             raise BeamCheckError("speeds_rpm: empty")
     checks = tuple(
-        _check_speed(desc, lin, v, role, dashpot=dashpot_n_s_m, n_elements=n_elements, periods=int(periods),
+        _speed_check(desc, lin, v, role, dashpot=dashpot_n_s_m, n_elements=n_elements, periods=int(periods),
                      steps_per_period=(a, b), amplitude_m=amplitude_m, seed=seed, judged_band_hz=judged_band_hz,
                      tol=tol)
         for v, role in plan
