@@ -733,14 +733,9 @@ def plot_campbell(c: Mapping[str, Any], *, full_range: bool = False,
 # ---------------------------------------------------------------------------------------
 # exponents over speed (validation)
 # ---------------------------------------------------------------------------------------
-#: Names of the exponent list in a per-speed block: the results schema's one name first,
-#: then the name the validate payload's speed blocks still carry.
-EXPONENT_KEYS = ("exponents_1_s", "exponents")
-
-
 def _exponents(block: Mapping[str, Any], where: str) -> np.ndarray:
-    key = next((k for k in EXPONENT_KEYS if block.get(k) is not None), EXPONENT_KEYS[0])
-    return _complex(block.get(key), key, where)
+    """The exponent list of a per-speed block (the results schema's one name)."""
+    return _complex(block.get("exponents_1_s"), "exponents_1_s", where)
 
 
 def _leading(block: Any) -> float:

@@ -124,7 +124,7 @@ def _mutations(desc: Description, points: list[dict], tol: Tolerances, harmonics
         flagged_at = []
         for p in ok:
             pred = predict(desc, p["speed_rpm"], harmonics=harmonics, system_builder=builder)
-            ident = np.array(pairs_to_complex(p["identified"]["exponents"], field="identified.exponents"))
+            ident = np.array(pairs_to_complex(p["identified"]["exponents_1_s"], field="identified.exponents_1_s"))
             modes = p["identified"].get("modes")
             modes = np.array([[complex(*z) for z in col] for col in modes]).T if modes else None
             c = compare(pred, ident, tol, modes)

@@ -162,12 +162,12 @@ class Prediction:
     def to_dict(self) -> dict:
         return {
             "hill": {
-                "exponents": cplx(_by_real(self.hill_exponents)),
+                "exponents_1_s": cplx(_by_real(self.hill_exponents)),
                 "max_real_exponent": self.hill_max_real_exponent,
                 "max_edge_weight": self.hill_edge_weight,
             },
             "floquet": {
-                "exponents": cplx(_by_real(self.floquet_exponents)),
+                "exponents_1_s": cplx(_by_real(self.floquet_exponents)),
                 "multipliers": cplx(self.floquet_multipliers),
                 "max_real_exponent": self.floquet_max_real_exponent,
                 "max_multiplier_modulus": float(np.max(np.abs(self.floquet_multipliers))),
@@ -242,9 +242,9 @@ class Identified:
         i = int(np.argmax(self.exponents.real))
         return {
             "modes": [cplx(col) for col in np.asarray(self.modes).T] if self.modes is not None else None,
-            "exponents": cplx(self.exponents),
-            "exponents_h1": cplx(self.exponents_h1),
-            "exponents_h2": cplx(self.exponents_h2),
+            "exponents_1_s": cplx(self.exponents),
+            "exponents_h1_1_s": cplx(self.exponents_h1),
+            "exponents_h2_1_s": cplx(self.exponents_h2),
             "max_real_exponent": self.max_real_exponent,
             "error_estimate": float(self.error_estimate[i]),
             "error_estimates": [float(x) for x in self.error_estimate],
@@ -346,7 +346,7 @@ def _as_measured(runs, steps_per_period: int, period_s: float) -> dict:
     i = int(good[np.argmax(res.exponents.real[good])])
     return {"success": bool(res.success), "message": res.message, "channels": "tip u_y, u_z",
             "model_order": int(res.model_order), "max_real_exponent": float(res.exponents[i].real),
-            "error_estimate": float(res.exponent_errors[i]), "exponents": cplx(res.exponents)}
+            "error_estimate": float(res.exponent_errors[i]), "exponents_1_s": cplx(res.exponents)}
 
 
 def align_imag(e1: np.ndarray, e2: np.ndarray, tp: float) -> np.ndarray:

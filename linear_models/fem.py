@@ -30,6 +30,7 @@ from scipy import linalg
 from physical_description import Description
 
 __all__ = [
+    "hermite_shape_functions",
     "beam_element_matrices",
     "DofMap",
     "TubeMatrices",
@@ -293,3 +294,22 @@ def modes_at_rest(desc: Description) -> ModalResult:
         mode_shapes=phi,
         planes=planes,
     )
+
+
+def hermite_shape_functions(xi: float, length_m: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Cubic Hermite shape functions of the Euler-Bernoulli element and their x-derivatives.
+
+    The interpolation behind :func:`beam_element_matrices` (used by both sides to read a
+    displacement between nodes):
+    w(x) = N(xi) . (w1, w1', w2, w2'), xi = (x - x1) / l in [0, 1].
+
+    Returns
+    -------
+    (N, dN/dx, d2N/dx2) : three arrays of 4 entries (1, 1/m, 1/m^2 per unit DOF).
+    """
+    l = float(length_m)
+    x = float(xi)
+    n = np.array([1 - 3 * x**2 + 2 * x**3, l * (x - 2 * x**2 + x**3), 3 * x**2 - 2 * x**3, l * (-x**2 + x**3)])
+    dn = np.array([-6 * x + 6 * x**2, l * (1 - 4 * x + 3 * x**2), 6 * x - 6 * x**2, l * (-2 * x + 3 * x**2)]) / l
+    ddn = np.array([-6 + 12 * x, l * (-4 + 6 * x), 6 - 12 * x, l * (-2 + 6 * x)]) / l**2
+    return n, dn, ddn

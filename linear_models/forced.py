@@ -40,7 +40,7 @@ import numpy as np
 
 from physical_description import Description
 
-from .fem import PLANES, DofMap, structure_matrices
+from .fem import PLANES, DofMap, hermite_shape_functions, structure_matrices
 from .floquet import floquet
 from .hill import hill, hill_matrices
 from .periodic import PeriodicSystem
@@ -184,16 +184,6 @@ def order_amplitude(resp: HarmonicResponse, order: int) -> np.ndarray:
     return resp.component(m) + np.conj(resp.component(-m - 1))
 
 
-def hermite_shape(xi: float, length_m: float) -> np.ndarray:
-    """Cubic Hermite shape functions (N1..N4) on (w1, w1', w2, w2') at xi = s / l in [0, 1].
-
-    The interpolation of the Euler-Bernoulli element of :func:`linear_models.fem.beam_element_matrices`.
-    """
-    l = float(length_m)
-    return np.array([1 - 3 * xi**2 + 2 * xi**3, l * (xi - 2 * xi**2 + xi**3),
-                     3 * xi**2 - 2 * xi**3, l * (-xi**2 + xi**3)])
-
-
 def sensor_matrix(dofs: DofMap, positions_m: Sequence[float]) -> np.ndarray:
     """(n_sensors, 2, n_dof) map from the free DOF vector to (v, w) at each position.
 
@@ -207,7 +197,7 @@ def sensor_matrix(dofs: DofMap, positions_m: Sequence[float]) -> np.ndarray:
             raise ForcedResponseError(f"sensor position {x!r} m: outside the tube [{xs[0]}, {xs[-1]}] m")
         e = int(min(np.searchsorted(xs, x, side="right") - 1, xs.size - 2))
         le = xs[e + 1] - xs[e]
-        nvec = hermite_shape((x - xs[e]) / le, le)
+        nvec = hermite_shape_functions((x - xs[e]) / le, le)[0]
         for p in range(2):
             for a, (node, kind) in enumerate(((e, 0), (e, 1), (e + 1, 0), (e + 1, 1))):
                 i = dofs.index(p, node, kind)

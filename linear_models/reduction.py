@@ -242,8 +242,8 @@ class ReductionEffect:
         return {
             "speed_rpm": float(self.speed_rpm),
             "n_modes_per_plane": int(self.n_modes_per_plane),
-            "full_exponents": complex_pairs(self.full_exponents),
-            "reduced_exponents": complex_pairs(self.reduced_exponents),
+            "full_exponents_1_s": complex_pairs(self.full_exponents),
+            "reduced_exponents_1_s": complex_pairs(self.reduced_exponents),
             "matched_full_index": [int(i) for i in self.matched_full_index],
             "delta_real_per_s": [float(x) for x in self.delta_real_per_s],
             "full_max_real_exponent": float(self.full_max_real_exponent),

@@ -74,7 +74,7 @@ class RotatingFrameResult:
     def to_dict(self) -> dict:
         return {
             "speed_rpm": self.speed_rpm,
-            "exponents": complex_pairs(self.exponents),
+            "exponents_1_s": complex_pairs(self.exponents),
             "multipliers": complex_pairs(self.multipliers),
             "max_real_exponent": self.max_real_exponent,
             "stability": self.stability.value,

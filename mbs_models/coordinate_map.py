@@ -25,7 +25,7 @@ from typing import Any, Sequence
 
 import numpy as np
 
-from linear_models.fem import build_dof_map
+from linear_models.fem import build_dof_map, hermite_shape_functions
 
 __all__ = [
     "DOF_DISPLACEMENT",
@@ -37,7 +37,6 @@ __all__ = [
     "node_coordinate",
     "fem_coordinate_map",
     "lateral_coordinate_map",
-    "hermite_shape_functions",
     "station_weights",
 ]
 
@@ -167,24 +166,6 @@ def fem_coordinate_map(desc: Any, tube_node_of_fem_node: Sequence[int]) -> Coord
 def lateral_coordinate_map(node_x_m: Sequence[float], sleeve_nodes: set[int]) -> CoordinateMap:
     """All lateral coordinates of every tube node (fem ordering), sleeve displacements removed."""
     return _coordinate_map(node_x_m, range(len(node_x_m)), set(sleeve_nodes), "{}@{:.3f}")
-
-
-def hermite_shape_functions(xi: float, length_m: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """Cubic Hermite shape functions of the Euler-Bernoulli element and their x-derivatives.
-
-    The interpolation behind :func:`linear_models.fem.beam_element_matrices`:
-    w(x) = N(xi) . (w1, w1', w2, w2'), xi = (x - x1) / l in [0, 1].
-
-    Returns
-    -------
-    (N, dN/dx, d2N/dx2) : three arrays of 4 entries (1, 1/m, 1/m^2 per unit DOF).
-    """
-    l = float(length_m)
-    x = float(xi)
-    n = np.array([1 - 3 * x**2 + 2 * x**3, l * (x - 2 * x**2 + x**3), 3 * x**2 - 2 * x**3, l * (-x**2 + x**3)])
-    dn = np.array([-6 * x + 6 * x**2, l * (1 - 4 * x + 3 * x**2), 6 * x - 6 * x**2, l * (-2 * x + 3 * x**2)]) / l
-    ddn = np.array([-6 + 12 * x, l * (-4 + 6 * x), 6 - 12 * x, l * (-2 + 6 * x)]) / l**2
-    return n, dn, ddn
 
 
 def station_weights(cmap: CoordinateMap, x_m: float, plane: int, *, derivative: int = 0) -> np.ndarray:

@@ -74,6 +74,8 @@ import numpy as np
 from scipy import linalg as sla
 from scipy.optimize import linear_sum_assignment
 
+from physical_description.results import complex_pairs
+
 __all__ = [
     "IdentificationError",
     "IdentificationResult",
@@ -113,13 +115,8 @@ _DEFAULT_HANKEL_SIZE = 80
 # --------------------------------------------------------------------------------------
 # Result types
 # --------------------------------------------------------------------------------------
-def _cplx_list(a: np.ndarray) -> list[list[float]]:
-    return [[float(z.real), float(z.imag)] for z in np.asarray(a, dtype=complex).ravel()]
-
-
 def _cplx_matrix(a: np.ndarray) -> list[list[list[float]]]:
-    a = np.asarray(a, dtype=complex)
-    return [_cplx_list(row) for row in a]
+    return [complex_pairs(row) for row in np.asarray(a, dtype=complex)]
 
 
 @dataclass(frozen=True)
@@ -186,8 +183,8 @@ class IdentificationResult:
         out = {
             "method": self.method,
             "period_s": float(self.period_s),
-            "multipliers": _cplx_list(self.multipliers),
-            "exponents": _cplx_list(self.exponents),
+            "multipliers": complex_pairs(self.multipliers),
+            "exponents_1_s": complex_pairs(self.exponents),
             "multiplier_errors": [float(v) for v in self.multiplier_errors],
             "exponent_errors": [float(v) for v in self.exponent_errors],
             "max_real_exponent": float(self.max_real_exponent),
@@ -244,8 +241,8 @@ class Matching:
         return {
             "period_s": float(self.period_s),
             "pairs": [[int(i), int(j)] for i, j in self.pairs],
-            "identified": _cplx_list(self.identified),
-            "predicted": _cplx_list(self.predicted),
+            "identified": complex_pairs(self.identified),
+            "predicted": complex_pairs(self.predicted),
             "real_differences": [float(v) for v in self.real_differences],
             "imag_differences": [float(v) for v in self.imag_differences],
             "multiplier_distances": [float(v) for v in self.multiplier_distances],

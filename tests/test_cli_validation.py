@@ -7,6 +7,7 @@ import pytest
 
 from comparisons.baseline import default_baseline_path, load_baseline
 from comparisons.cli import main
+from comparisons.schema import check
 from linear_models.rotating_frame import rotating_frame_exponents
 from physical_description import default_description, dumps_description
 
@@ -47,6 +48,7 @@ def test_validate_small_sweep_confirms_and_writes_report(validated):
     rc, out = validated
     assert rc == 0
     res = json.loads((out / "results.json").read_text())
+    check(res, "results.json")  # the one results schema
     assert res["summary"]["verdict"] == "confirmed"
     assert [p["speed_rpm"] for p in res["speeds"]] == [1125.0, 1299.0]
     for p in res["speeds"]:

@@ -532,7 +532,7 @@ def test_to_dict_is_json(system20):
                 identify_from_outputs([t @ h.T for t in trajs], T_P_FAST)):
         d = json.loads(json.dumps(res.to_dict(include_matrices=True), allow_nan=False))
         assert len(d["multipliers"]) == res.model_order == 20
-        np.testing.assert_allclose([complex(*z) for z in d["exponents"]], res.exponents, rtol=0,
+        np.testing.assert_allclose([complex(*z) for z in d["exponents_1_s"]], res.exponents, rtol=0,
                                    err_msg="complex exponents round-trip as [re, im]")
         assert d["success"] is True
     with pytest.raises(dataclasses.FrozenInstanceError):

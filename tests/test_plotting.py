@@ -198,8 +198,8 @@ def test_multiplier_axes_equal_aspect_and_the_unit_circle_is_round_on_screen():
 
 def _speed(sp, lead):
     ex = [[lead, 120.0], [lead, -120.0]]
-    return {"speed_rpm": sp, "status": "ok", "hill": {"exponents": ex}, "floquet": {"exponents": ex},
-            "identified": {"exponents": ex, "error_estimate": 1e-4}}
+    return {"speed_rpm": sp, "status": "ok", "hill": {"exponents_1_s": ex}, "floquet": {"exponents_1_s": ex},
+            "identified": {"exponents_1_s": ex, "error_estimate": 1e-4}}
 
 
 def test_exponent_legends_outside_and_units_on_both_axes():

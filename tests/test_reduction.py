@@ -50,7 +50,7 @@ def test_one_mode_per_plane(speed_rpm):
     np.testing.assert_allclose(np.sort(np.abs(e.full_exponents.imag[e.matched_full_index])), full_slow,
                                rtol=SAME_VALUES_RTOL,
                                err_msg="reduced exponents must be matched to the first bending pair")
-    assert set(e.to_dict()) >= {"full_exponents", "reduced_exponents", "delta_max_real_per_s"}
+    assert set(e.to_dict()) >= {"full_exponents_1_s", "reduced_exponents_1_s", "delta_max_real_per_s"}
 
 
 def test_reduced_matrices_are_modal():

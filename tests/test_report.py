@@ -69,9 +69,9 @@ def campbell_dict():
 def speed_entry(sp, status="ok", lead=-0.1):
     ex = _c([lead + 120j, lead - 120j, -0.5 + 300j])
     ent = {"speed_rpm": sp, "status": status, "message": "" if status == "ok" else "<b>diverged</b>",
-           "hill": {"exponents": ex, "max_real_exponent": lead},
-           "floquet": {"exponents": ex, "max_real_exponent": lead, "max_multiplier_modulus": 0.9999},
-           "identified": {"exponents": _c([lead + 2e-4 + 120j]), "max_real_exponent": lead + 2e-4,
+           "hill": {"exponents_1_s": ex, "max_real_exponent": lead},
+           "floquet": {"exponents_1_s": ex, "max_real_exponent": lead, "max_multiplier_modulus": 0.9999},
+           "identified": {"exponents_1_s": _c([lead + 2e-4 + 120j]), "max_real_exponent": lead + 2e-4,
                           "error_estimate": 1e-4, "model_order": 4},
            "matched": [{"predicted": ex[0], "identified": _c([lead + 2e-4 + 120j])[0],
                         "delta_re_1_s": 2e-4}],
@@ -79,7 +79,7 @@ def speed_entry(sp, status="ok", lead=-0.1):
            "verdict": "agree" if status == "ok" else "failed",
            "settings": {"step_s": 1e-4, "duration_s": 4.0, "amplitude_m": 1e-3, "periods": 40}}
     if status == "failed":
-        ent["identified"] = {"exponents": [], "max_real_exponent": None, "error_estimate": None,
+        ent["identified"] = {"exponents_1_s": [], "max_real_exponent": None, "error_estimate": None,
                              "model_order": None}
         ent["leading_delta_re_1_s"] = None
     return ent

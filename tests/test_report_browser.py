@@ -150,10 +150,9 @@ def _check(facts: dict, results: dict) -> None:
 @needs_chromium
 def test_stored_pipeline_report_in_chromium(tmp_path):
     results = json.loads(lzma.decompress(FIXTURE.read_bytes()))
-    # full schema.check is not asserted: main's validate still writes per-speed "exponents"
-    # (reported); the stamp catches a payload older than the current schema version
     assert (results["schema"], results["kind"]) == (schema.SCHEMA, report.VALIDATE_KIND), \
         f"{FIXTURE.name} predates the results schema: regenerate it (see the module docstring)"
+    schema.check(results, FIXTURE.name)
     page = _build_report(results, tmp_path)
     shot = tmp_path / "report_browser.png"
     facts = _inspect(page, shot)

@@ -111,11 +111,11 @@ def test_result_payloads_round_trip():
     assert fd["stability"] == "unstable"  # 1300 rpm: inside the glider's band (rotating-frame Re > 0.05 1/s)
     rf = rotating_frame_exponents(d, 1300.0)
     rd = rf.to_dict()
-    np.testing.assert_allclose(_back(rd, "exponents"), rf.exponents, rtol=EXACT, atol=EXACT,
+    np.testing.assert_allclose(_back(rd, "exponents_1_s"), rf.exponents, rtol=EXACT, atol=EXACT,
                                err_msg="RotatingFrameResult exponents round trip")
     assert rd["stability"] == fd["stability"], "exact solution and Floquet give the same word"
     ef = reduction_effect(d, 1300.0, 1)
     ed = ef.to_dict()
-    np.testing.assert_allclose(_back(ed, "reduced_exponents"), ef.reduced_exponents, rtol=EXACT, atol=EXACT,
+    np.testing.assert_allclose(_back(ed, "reduced_exponents_1_s"), ef.reduced_exponents, rtol=EXACT, atol=EXACT,
                                err_msg="ReductionEffect reduced_exponents round trip")
     assert ed["full_stability"] == fd["stability"]

@@ -46,7 +46,7 @@ def test_harness_flags_every_mutation(points, name):
     d = default_description()
     flagged = []
     for s, e in points.items():
-        ident = np.array([complex(*z) for z in e["identified"]["exponents"]])
+        ident = np.array([complex(*z) for z in e["identified"]["exponents_1_s"]])
         modes = np.array([[complex(*z) for z in col] for col in e["identified"]["modes"]]).T
         c = compare(predict(d, s, system_builder=MUTATIONS[name]), ident, TOL, modes)
         flagged.append(c.verdict == "disagree")
@@ -58,7 +58,7 @@ def test_no_delta_g_is_caught_by_mode_shapes_alone(points):
     # Floquet eigenvectors do not
     d = default_description()
     for s, e in points.items():
-        ident = np.array([complex(*z) for z in e["identified"]["exponents"]])
+        ident = np.array([complex(*z) for z in e["identified"]["exponents_1_s"]])
         modes = np.array([[complex(*z) for z in col] for col in e["identified"]["modes"]]).T
         c = compare(predict(d, s, system_builder=MUTATIONS["no_delta_g"]), ident, TOL, modes)
         assert abs(c.leading_delta_re_1_s) < TOL.leading_exponent_1_s

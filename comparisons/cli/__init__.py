@@ -61,6 +61,8 @@ INPUT_ERRORS = (
     ("linear_models.reduction", "ReductionError"),
     # a diverging or unidentifiable multibody run at the requested settings (names speed and time)
     ("mbs_models.exudyn_model", "SimulationError"),
+    ("mbs_models.exudyn_model", "ModelInputError"),
+    ("mbs_models.coordinate_map", "CoordinateMapError"),
     ("mbs_models.identification", "IdentificationError"),
 )
 
