@@ -1,0 +1,80 @@
+"""Design variants of a description by dotted key: ``{"tube.stiffness_factor_z": 1.1}``.
+
+A campaign varies a base description one key at a time or many at once. Keys are the
+TOML keys of the description, ``section.field`` (``damping.modal_damping_ratio``,
+``rotor.inertia_asymmetry_kg_m2``, ``tube.elements_per_span``, ...); one sleeve is
+addressed by its index, ``tube.sleeve_positions_m[1]``. Every variant goes through the
+same validation as a TOML file (:func:`physical_description.description_from_dict`), so a
+variant the loader would reject is rejected here with the key and the value::
+
+    >>> from physical_description import default_description
+    >>> d = apply_overrides(default_description(), {"damping.modal_damping_ratio": 0.05})
+    >>> d.damping.modal_damping_ratio
+    0.05
+    >>> apply_overrides(d, {"damping.modal_damping": 0.05})  # doctest: +ELLIPSIS
+    Traceback (most recent call last):
+    ...
+    physical_description.DescriptionError: variant key 'damping.modal_damping' = 0.05: unknown key ...
+"""
+
+from __future__ import annotations
+
+import re
+from typing import Any, Mapping
+
+from . import Description, DescriptionError, description_from_dict
+
+__all__ = ["apply_overrides", "known_keys"]
+
+_INDEXED = re.compile(r"^(?P<key>[a-z_0-9]+\.[a-z_0-9]+)\[(?P<index>\d+)\]$")
+
+
+def known_keys(desc: Description) -> tuple[str, ...]:
+    """Every dotted key a variant may set (``section.field``)."""
+    return tuple(f"{sec}.{name}" for sec, table in desc.to_dict().items() for name in table)
+
+
+def _set(data: dict[str, dict[str, Any]], key: str, value: Any, keys: tuple[str, ...]) -> None:
+    m = _INDEXED.match(key)
+    base = m.group("key") if m else key
+    if base not in keys:
+        raise DescriptionError(f"variant key {key!r} = {value!r}: unknown key; known keys: {', '.join(keys)}",
+                               key, value)
+    sec, name = base.split(".")
+    if m is None:
+        data[sec][name] = list(value) if isinstance(value, tuple) else value
+        return
+    seq = data[sec][name]
+    i = int(m.group("index"))
+    if not isinstance(seq, list):
+        raise DescriptionError(f"variant key {key!r} = {value!r}: {base} is not a list", key, value)
+    if i >= len(seq):
+        raise DescriptionError(f"variant key {key!r} = {value!r}: index {i} out of range ({base} has "
+                               f"{len(seq)} entries)", key, value)
+    seq[i] = value
+
+
+def apply_overrides(desc: Description, overrides: Mapping[str, Any], *, source: str = "variant") -> Description:
+    """Return ``desc`` with the dotted-key ``overrides`` applied, validated like a TOML file.
+
+    Parameters
+    ----------
+    desc : the base description.
+    overrides : ``{dotted key: value}``, values in the key's own unit.
+    source : names the variant in error messages (e.g. ``"variant 3"``).
+
+    Raises
+    ------
+    DescriptionError
+        For an unknown key, a bad index or a value the description rejects; the message
+        names ``source``, the key and the value.
+    """
+    data = desc.to_dict()
+    keys = known_keys(desc)
+    for key, value in overrides.items():
+        _set(data, str(key), value, keys)
+    try:
+        return description_from_dict(data, source=source)
+    except DescriptionError as exc:
+        key = exc.key if exc.key is not None else next(iter(overrides), None)
+        raise DescriptionError(f"{source}: {exc}", key, exc.value) from exc
