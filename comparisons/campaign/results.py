@@ -1,0 +1,156 @@
+"""From the store to ``results.json``, the campaign analysis and the flat export (pure, no I/O).
+
+``results.json`` (schema ``rotorstab.campaign/1``) has ``variants``: one entry per variant
+of the plan, ``{"id", "parameters", "unstable_bands_rpm", "max_real_exponent_peak",
+"mbs": [{"speed_rpm", "agree", "delta_leading_1_s"}, ...]}`` plus the map itself and the
+task status, and ``analysis``:
+
+* grid and samples: per varied parameter, band edges and peak growth per variant;
+* samples: the probability of instability versus speed (the fraction of variants with
+  max Re rho > 0 at each grid speed) with a Wilson score 95 % confidence band, and the
+  sensitivity of the band edges and of the peak growth to each parameter as Spearman
+  rank correlations (monotone, scale-free; a correlation needs >= 3 variants with a band).
+"""
+
+from __future__ import annotations
+
+import math
+from typing import Any, Iterable
+
+import numpy as np
+
+from linear_models.stability_map import UNSTABLE_THRESHOLD_1_S
+
+from .plan import CampaignPlan
+from .runner import CampaignOutcome
+from .store import CampaignStore, StoredTask
+from .tasks import MAP, MBS
+
+__all__ = ["CAMPAIGN_SCHEMA", "campaign_results", "instability_probability", "sensitivities", "export_rows",
+           "CONFIDENCE_LEVEL", "MIN_SENSITIVITY_SAMPLES"]
+
+CAMPAIGN_SCHEMA = "rotorstab.campaign/1"
+#: Two-sided level of the confidence band on the probability of instability.
+CONFIDENCE_LEVEL = 0.95
+#: Fewest variants with a value for a rank correlation to be reported (two points always correlate +-1).
+MIN_SENSITIVITY_SAMPLES = 3
+
+
+def _first_line(text: str | None) -> str | None:
+    return text.splitlines()[0] if text else None
+
+
+def _variant_entry(vid: str, params: dict, tasks: list[StoredTask]) -> dict:
+    maps = [t for t in tasks if t.kind == MAP]
+    m = maps[0] if maps else None
+    p = m.payload if m is not None and m.payload is not None else {}
+    mbs = [{"speed_rpm": t.speed_rpm, "status": t.status, "agree": (t.payload or {}).get("verdict") == "agree",
+            "delta_leading_1_s": (t.payload or {}).get("leading_delta_re_1_s"),
+            "error": _first_line(t.error) if t.status == "failed" else None}
+           for t in sorted((t for t in tasks if t.kind == MBS), key=lambda t: t.speed_rpm)]
+    return {"id": vid, "parameters": params, "map_status": m.status if m else "missing",
+            "unstable_bands_rpm": p.get("unstable_bands_rpm", []), "max_real_exponent_peak": p.get("max_real_exponent_peak"),
+            "peak_speed_rpm": p.get("peak_speed_rpm"), "speeds_rpm": p.get("speeds_rpm"),
+            "max_real_exponent": p.get("max_real_exponent"), "mbs": mbs}
+
+
+def instability_probability(variants: list[dict], level: float = CONFIDENCE_LEVEL) -> dict | None:
+    """Fraction of variants unstable at each map speed, with a Wilson score interval.
+
+    Variants are independent draws of the uncertain parameters, so the count of unstable
+    ones at a speed is binomial; the Wilson interval keeps its coverage near p = 0 and 1,
+    where the normal approximation collapses to zero width.
+    """
+    from scipy.stats import binomtest
+
+    rows = [v for v in variants if v.get("max_real_exponent") is not None]
+    if not rows:
+        return None
+    sp = rows[0]["speeds_rpm"]
+    rows = [v for v in rows if v["speeds_rpm"] == sp]
+    vals = np.array([[np.nan if x is None else x for x in v["max_real_exponent"]] for v in rows], dtype=float)
+    p, lo, hi, n_out = [], [], [], []
+    for j in range(len(sp)):
+        col = vals[:, j][np.isfinite(vals[:, j])]
+        k, n = int(np.sum(col > UNSTABLE_THRESHOLD_1_S)), int(col.size)
+        n_out.append(n)
+        if n == 0:
+            p.append(None), lo.append(None), hi.append(None)
+            continue
+        ci = binomtest(k, n).proportion_ci(confidence_level=level, method="wilson")
+        p.append(k / n), lo.append(float(ci.low)), hi.append(float(ci.high))
+    return {"speeds_rpm": list(sp), "probability": p, "low": lo, "high": hi, "n": n_out, "confidence_level": level}
+
+
+def _band_summary(v: dict) -> tuple[float, float]:
+    """Lowest lower edge and highest upper edge of a variant's bands (NaN without a band)."""
+    b = v["unstable_bands_rpm"]
+    return (min(x[0] for x in b), max(x[1] for x in b)) if b else (math.nan, math.nan)
+
+
+def sensitivities(variants: list[dict], parameters: Iterable[str]) -> list[dict]:
+    """Spearman rank correlation of band edges and peak growth with each varied parameter."""
+    from scipy.stats import spearmanr
+
+    out = []
+    targets = {"band_lower_edge_rpm": lambda v: _band_summary(v)[0],
+               "band_upper_edge_rpm": lambda v: _band_summary(v)[1],
+               "max_real_exponent_peak": lambda v: v["max_real_exponent_peak"]}
+    for key in parameters:
+        row: dict[str, Any] = {"parameter": key}
+        x = np.array([float(v["parameters"].get(key, math.nan)) for v in variants])
+        for name, f in targets.items():
+            y = np.array([math.nan if f(v) is None else float(f(v)) for v in variants])
+            ok = np.isfinite(x) & np.isfinite(y)
+            if ok.sum() < MIN_SENSITIVITY_SAMPLES or np.ptp(x[ok]) == 0 or np.ptp(y[ok]) == 0:
+                row[name] = None
+                continue
+            row[name] = float(spearmanr(x[ok], y[ok]).statistic)
+        out.append(row)
+    return out
+
+
+def campaign_results(plan: CampaignPlan, store: CampaignStore, outcome: CampaignOutcome | None = None) -> dict:
+    """The ``rotorstab.campaign/1`` dict of ``plan`` from what ``store`` holds."""
+    variants = [_variant_entry(v.id, dict(v.parameters), list(store.tasks(v.id))) for v in plan.variants]
+    runs = store.runs()
+    analysis: dict[str, Any] = {}
+    if plan.kind == "samples":
+        analysis["instability_probability"] = instability_probability(variants)
+        analysis["sensitivity"] = sensitivities(variants, plan.parameters)
+    n_mbs = [m for v in variants for m in v["mbs"] if m["status"] == "done"]
+    return {
+        "schema": CAMPAIGN_SCHEMA,
+        "plan": plan.to_dict(),
+        "summary": {**(outcome.to_dict() if outcome else {}),
+                    "variants_with_band": sum(1 for v in variants if v["unstable_bands_rpm"]),
+                    "mbs_checks": len(n_mbs), "mbs_agree": sum(1 for m in n_mbs if m["agree"])},
+        "software": store.versions(runs[-1]["id"]) if runs else {},
+        "runs": runs,
+        "variants": variants,
+        "analysis": analysis,
+    }
+
+
+def export_rows(store: CampaignStore, plan_id: int | None = None) -> list[dict]:
+    """One flat row per task of a plan (default: the newest): parameters, status, key numbers."""
+    rows = []
+    pv = store.plan_variants(plan_id)
+    keys = list(dict.fromkeys(k for _, p in pv for k in p))
+    for vid, params in pv:
+        for t in store.tasks(vid):
+            p = t.payload or {}
+            row = {"variant_id": vid, **{k: params.get(k) for k in keys}, "task_id": t.id, "kind": t.kind,
+                   "speed_rpm": t.speed_rpm, "status": t.status, "seconds": t.seconds, "worker": t.worker,
+                   "attempts": t.attempts, "error": _first_line(t.error)}
+            if t.kind == MAP:
+                b = p.get("unstable_bands_rpm") or []
+                row.update({"unstable_bands_rpm": "; ".join(f"{lo:.3f}-{hi:.3f}" for lo, hi in b),
+                            "max_real_exponent_peak": p.get("max_real_exponent_peak"),
+                            "peak_speed_rpm": p.get("peak_speed_rpm")})
+            else:
+                row.update({"verdict": p.get("verdict"), "delta_leading_1_s": p.get("leading_delta_re_1_s"),
+                            "floquet_max_real_exponent": (p.get("floquet") or {}).get("max_real_exponent"),
+                            "identified_max_real_exponent": (p.get("identified") or {}).get("max_real_exponent")})
+            rows.append(row)
+    return rows
