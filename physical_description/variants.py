@@ -14,7 +14,7 @@ variant the loader would reject is rejected here with the key and the value::
     >>> apply_overrides(d, {"damping.modal_damping": 0.05})  # doctest: +ELLIPSIS
     Traceback (most recent call last):
     ...
-    physical_description.DescriptionError: variant key 'damping.modal_damping' = 0.05: unknown key; known keys: ...
+    physical_description.DescriptionError: variant: key 'damping.modal_damping' = 0.05: unknown key; known keys: ...
 """
 
 from __future__ import annotations
@@ -34,11 +34,11 @@ def known_keys(desc: Description) -> tuple[str, ...]:
     return tuple(f"{sec}.{name}" for sec, table in desc.to_dict().items() for name in table)
 
 
-def _set(data: dict[str, dict[str, Any]], key: str, value: Any, keys: tuple[str, ...]) -> None:
+def _set(data: dict[str, dict[str, Any]], key: str, value: Any, keys: tuple[str, ...], source: str) -> None:
     m = _INDEXED.match(key)
     base = m.group("key") if m else key
     if base not in keys:
-        raise DescriptionError(f"variant key {key!r} = {value!r}: unknown key; known keys: {', '.join(keys)}",
+        raise DescriptionError(f"{source}: key {key!r} = {value!r}: unknown key; known keys: {', '.join(keys)}",
                                key, value)
     sec, name = base.split(".")
     if m is None:
@@ -47,9 +47,9 @@ def _set(data: dict[str, dict[str, Any]], key: str, value: Any, keys: tuple[str,
     seq = data[sec][name]
     i = int(m.group("index"))
     if not isinstance(seq, list):
-        raise DescriptionError(f"variant key {key!r} = {value!r}: {base} is not a list", key, value)
+        raise DescriptionError(f"{source}: key {key!r} = {value!r}: {base} is not a list", key, value)
     if i >= len(seq):
-        raise DescriptionError(f"variant key {key!r} = {value!r}: index {i} out of range ({base} has "
+        raise DescriptionError(f"{source}: key {key!r} = {value!r}: index {i} out of range ({base} has "
                                f"{len(seq)} entries)", key, value)
     seq[i] = value
 
@@ -72,7 +72,7 @@ def apply_overrides(desc: Description, overrides: Mapping[str, Any], *, source: 
     data = desc.to_dict()
     keys = known_keys(desc)
     for key, value in overrides.items():
-        _set(data, str(key), value, keys)
+        _set(data, str(key), value, keys, source)
     try:
         return description_from_dict(data, source=source)
     except DescriptionError as exc:

@@ -69,8 +69,10 @@ class _Run:
     """Book-keeping of one invocation (tasks known, futures in flight, counters)."""
 
     def __init__(self, plan: CampaignPlan, store: CampaignStore, executor: Executor,
-                 task_function: Callable[[Mapping[str, Any]], dict]):
+                 task_function: Callable[[Mapping[str, Any]], dict],
+                 progress: Callable[[CampaignProgress], None] | None):
         self.plan, self.store, self.executor, self.fn = plan, store, executor, task_function
+        self.on_progress = progress
         self.versions = software_versions()
         self.variants = {v.id: v for v in plan.variants}
         self.known: set[str] = set()
@@ -89,7 +91,11 @@ class _Run:
             self.followups(spec, stored.payload)
             return
         self.store.register(spec)
-        self.pending[self.executor.submit(self.fn, spec.to_dict())] = spec
+        fut = self.executor.submit(self.fn, spec.to_dict())
+        self.pending[fut] = spec
+        if fut.done():  # an in-process executor ran it already: record it now, not after the others
+            self.collect(fut)
+            self.notify()
 
     def followups(self, spec: TaskSpec, payload: Mapping[str, Any]) -> None:
         if spec.kind != MAP:
@@ -118,9 +124,10 @@ class _Run:
         else:
             self.failed += 1
 
-    def progress(self) -> CampaignProgress:
-        return CampaignProgress(total=len(self.known), done=self.done, failed=self.failed, running=len(self.pending),
-                                elapsed_s=time.perf_counter() - self.t0)
+    def notify(self) -> None:
+        if self.on_progress is not None:
+            self.on_progress(CampaignProgress(total=len(self.known), done=self.done, failed=self.failed,
+                                              running=len(self.pending), elapsed_s=time.perf_counter() - self.t0))
 
     def outcome(self, plan_id: int, run_id: int) -> CampaignOutcome:
         return CampaignOutcome(variants=len(self.plan.variants), tasks=len(self.known), done=self.done,
@@ -148,21 +155,19 @@ def run_campaign(plan: CampaignPlan, store: CampaignStore, executor: Executor, *
     CampaignInterrupted
         On Ctrl-C, after cancelling what is queued and marking the run interrupted.
     """
-    run = _Run(plan, store, executor, task_function)
+    run = _Run(plan, store, executor, task_function, progress)
     plan_id = store.add_plan(plan)
     run_id = store.begin_run(plan_id, scheduler, run.versions)
     status = "interrupted"
     try:
         for v in plan.variants:
             run.schedule(map_task(v, plan.run, run.versions))
-        if progress:
-            progress(run.progress())
+        run.notify()
         while run.pending:
             finished, _ = wait(list(run.pending), return_when=FIRST_COMPLETED)
             for fut in finished:
                 run.collect(fut)
-            if progress:
-                progress(run.progress())
+            run.notify()
         status = "complete" if run.failed == 0 else "failed"
     except KeyboardInterrupt as exc:
         for fut in run.pending:
