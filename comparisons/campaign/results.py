@@ -7,7 +7,7 @@ task status, and ``analysis``:
 
 * grid and samples: per varied parameter, band edges and peak growth per variant;
 * samples: the probability of instability versus speed (the fraction of variants with
-  max Re rho > 0 at each grid speed) with a Wilson score 95 % confidence band, and the
+  a band containing the speed) with a Wilson score 95 % confidence band, and the
   sensitivity of the band edges and of the peak growth to each parameter as Spearman
   rank correlations (monotone, scale-free; a correlation needs >= 3 variants with a band).
 """
@@ -18,8 +18,6 @@ import math
 from typing import Any, Iterable
 
 import numpy as np
-
-from linear_models.stability_map import UNSTABLE_THRESHOLD_1_S
 
 from .plan import CampaignPlan
 from .runner import CampaignOutcome
@@ -32,6 +30,8 @@ __all__ = ["CAMPAIGN_SCHEMA", "campaign_results", "instability_probability", "se
 CAMPAIGN_SCHEMA = "rotorstab.campaign/1"
 #: Two-sided level of the confidence band on the probability of instability.
 CONFIDENCE_LEVEL = 0.95
+#: Speeds at which the probability of instability is evaluated (plus every band edge).
+PROBABILITY_POINTS = 1001
 #: Fewest variants with a value for a rank correlation to be reported (two points always correlate +-1).
 MIN_SENSITIVITY_SAMPLES = 3
 
@@ -55,31 +55,31 @@ def _variant_entry(vid: str, params: dict, tasks: list[StoredTask]) -> dict:
 
 
 def instability_probability(variants: list[dict], level: float = CONFIDENCE_LEVEL) -> dict | None:
-    """Fraction of variants unstable at each map speed, with a Wilson score interval.
+    """Fraction of variants unstable at each speed, with a Wilson score interval.
 
-    Variants are independent draws of the uncertain parameters, so the count of unstable
-    ones at a speed is binomial; the Wilson interval keeps its coverage near p = 0 and 1,
-    where the normal approximation collapses to zero width.
+    A variant is unstable at a speed inside one of its (Brent-refined) bands, so the curve
+    resolves the edges to the map's edge tolerance, not to its grid; it is evaluated at
+    ``PROBABILITY_POINTS`` speeds over the map range plus every band edge. Variants are
+    independent draws of the uncertain parameters, so the count of unstable ones is
+    binomial; the Wilson interval keeps its coverage near p = 0 and 1, where the normal
+    approximation collapses to zero width. Variants whose map failed are left out (``n``).
     """
     from scipy.stats import binomtest
 
-    rows = [v for v in variants if v.get("max_real_exponent") is not None]
+    rows = [v for v in variants if v.get("map_status") == "done" and v.get("speeds_rpm")]
     if not rows:
         return None
-    sp = rows[0]["speeds_rpm"]
-    rows = [v for v in rows if v["speeds_rpm"] == sp]
-    vals = np.array([[np.nan if x is None else x for x in v["max_real_exponent"]] for v in rows], dtype=float)
-    p, lo, hi, n_out = [], [], [], []
-    for j in range(len(sp)):
-        col = vals[:, j][np.isfinite(vals[:, j])]
-        k, n = int(np.sum(col > UNSTABLE_THRESHOLD_1_S)), int(col.size)
-        n_out.append(n)
-        if n == 0:
-            p.append(None), lo.append(None), hi.append(None)
-            continue
+    lo_rpm = min(v["speeds_rpm"][0] for v in rows)
+    hi_rpm = max(v["speeds_rpm"][-1] for v in rows)
+    edges = [e for v in rows for b in v["unstable_bands_rpm"] for e in b]
+    sp = np.unique(np.concatenate([np.linspace(lo_rpm, hi_rpm, PROBABILITY_POINTS), edges]))
+    n = len(rows)
+    p, low, high = [], [], []
+    for s in sp:
+        k = sum(1 for v in rows if any(a <= s <= b for a, b in v["unstable_bands_rpm"]))
         ci = binomtest(k, n).proportion_ci(confidence_level=level, method="wilson")
-        p.append(k / n), lo.append(float(ci.low)), hi.append(float(ci.high))
-    return {"speeds_rpm": list(sp), "probability": p, "low": lo, "high": hi, "n": n_out, "confidence_level": level}
+        p.append(k / n), low.append(float(ci.low)), high.append(float(ci.high))
+    return {"speeds_rpm": sp.tolist(), "probability": p, "low": low, "high": high, "n": n, "confidence_level": level}
 
 
 def _band_summary(v: dict) -> tuple[float, float]:

@@ -20,6 +20,7 @@ from typing import Any, Mapping
 
 import numpy as np
 
+from ..sweep import EDGE_OFFSET_RPM
 from .plan import MBS_BAND_EDGES, MBS_NONE, RunSpec, Variant, content_hash
 
 __all__ = ["TaskSpec", "map_task", "mbs_task", "execute_task", "mbs_speeds_for", "software_versions",
@@ -86,7 +87,11 @@ def mbs_speeds_for(run: RunSpec, map_payload: Mapping[str, Any]) -> list[float]:
 
     ``"band-edges"``: both edges of every unstable band and its peak (the grid speed of the
     largest Re rho inside it); a variant without a band gets its least stable grid speed,
-    so that every variant is checked at least once.
+    so that every variant is checked at least once. The edge checks sit
+    ``EDGE_OFFSET_RPM`` inside the band (the centre of a band narrower than twice that),
+    as in ``validate``: exactly at an edge two multipliers coincide, the identification is
+    ill-conditioned (measured: a leading-exponent error of 2.8e-3 1/s at a Hill edge,
+    3x the tolerance, with 11-period runs) and the verdict would be marginal anyway.
     """
     if run.mbs_speeds == MBS_NONE:
         return []
@@ -97,7 +102,10 @@ def mbs_speeds_for(run: RunSpec, map_payload: Mapping[str, Any]) -> list[float]:
     out = set()
     for lo, hi in map_payload["unstable_bands_rpm"]:
         inside = np.isfinite(v) & (sp >= lo) & (sp <= hi)
-        out |= {lo, hi}
+        if hi - lo > 2 * EDGE_OFFSET_RPM:
+            out |= {lo + EDGE_OFFSET_RPM, hi - EDGE_OFFSET_RPM}
+        else:
+            out.add(0.5 * (lo + hi))
         if inside.any():
             out.add(float(sp[inside][np.argmax(v[inside])]))
     if not out and map_payload.get("peak_speed_rpm") is not None:
