@@ -34,6 +34,7 @@ from typing import Any, Mapping
 from physical_description import Description, DescriptionError, default_description, load_description
 from physical_description.variants import apply_overrides
 
+from ..defaults import MAP_SPEEDS_SPEC
 from ..validation import SimulationSettings, Tolerances
 
 if sys.version_info >= (3, 11):
@@ -46,8 +47,6 @@ __all__ = ["PlanError", "Variant", "RunSpec", "CampaignPlan", "load_plan", "plan
 
 MBS_BAND_EDGES = "band-edges"
 MBS_NONE = "none"
-#: Default linear-map grid per variant (the paper's range, as ``rotorstab map``).
-DEFAULT_SPEEDS = "300:2500:400"
 _TOP_KEYS = ("base", "grid", "samples", "run")
 _RUN_KEYS = ("speeds_rpm", "mbs_speeds", "method", "harmonics", "mbs")
 _MBS_KEYS = ("periods", "steps_per_period", "trajectories", "amplitude_m", "seed")
@@ -200,7 +199,7 @@ def _samples(table: Mapping[str, Any], base: Description) -> tuple[list[dict[str
 
 
 def _speeds(value: Any, key: str) -> tuple[float, ...]:
-    from ..cli import parse_speeds
+    from ..cli.options import parse_speeds
 
     if isinstance(value, list):
         value = ",".join(repr(float(v)) if isinstance(v, (int, float)) and not isinstance(v, bool) else str(v)
@@ -233,7 +232,7 @@ def _run(table: Mapping[str, Any]) -> RunSpec:
     for k in table:
         if k not in _RUN_KEYS:
             raise PlanError(f"plan [run] unknown key {k!r} = {table[k]!r}; known: {', '.join(_RUN_KEYS)}")
-    sp = _speeds(table.get("speeds_rpm", DEFAULT_SPEEDS), "speeds_rpm")
+    sp = _speeds(table.get("speeds_rpm", MAP_SPEEDS_SPEC), "speeds_rpm")
     mbs = table.get("mbs_speeds", MBS_BAND_EDGES)
     if isinstance(mbs, str):
         if mbs not in (MBS_BAND_EDGES, MBS_NONE):

@@ -35,6 +35,7 @@ class CampaignProgress:
     done: int
     failed: int
     running: int
+    reused: int
     elapsed_s: float
 
 
@@ -127,7 +128,8 @@ class _Run:
     def notify(self) -> None:
         if self.on_progress is not None:
             self.on_progress(CampaignProgress(total=len(self.known), done=self.done, failed=self.failed,
-                                              running=len(self.pending), elapsed_s=time.perf_counter() - self.t0))
+                                              running=len(self.pending), reused=self.reused,
+                                              elapsed_s=time.perf_counter() - self.t0))
 
     def outcome(self, plan_id: int, run_id: int) -> CampaignOutcome:
         return CampaignOutcome(variants=len(self.plan.variants), tasks=len(self.known), done=self.done,
