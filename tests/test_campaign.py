@@ -17,6 +17,7 @@ import textwrap
 import time
 from pathlib import Path
 
+import numpy as np
 import pytest
 
 from comparisons.campaign.plan import PlanError, TEMPLATE, load_plan, plan_from_dict
@@ -131,6 +132,21 @@ def test_grid_bands_match_the_exact_solution_and_a_rerun_reuses_everything(tmp_p
     assert all(r["damping.modal_damping_ratio"] in (0.01, 0.02) for r in rows)
 
 
+def test_a_changed_plan_computes_only_the_new_tasks(tmp_path):
+    small = _plan(grid={"damping.modal_damping_ratio": [0.01, 0.02]})
+    grown = _plan(grid={"damping.modal_damping_ratio": [0.02, 0.03, 0.01]})
+    regridded = plan_from_dict({"grid": {"damping.modal_damping_ratio": [0.02]},
+                                "run": {"speeds_rpm": "1000:1600:7", "mbs_speeds": "none"}})
+    with CampaignStore(tmp_path) as st, open_executor(None, workers=1) as ex:
+        run_campaign(small, st, ex)
+        out = run_campaign(grown, st, ex)
+        again = run_campaign(regridded, st, ex)  # another map grid: a different task
+        rows = export_rows(st)
+    assert (out.variants, out.reused, out.computed) == (3, 2, 1)
+    assert (again.reused, again.computed) == (0, 1)
+    assert len(rows) == 1  # the export follows the newest plan
+
+
 def test_same_plan_gives_identical_payloads_on_local_processes_and_on_dask(tmp_path, dask_address):
     # one variant, a map and one multibody check inside its band (1299 rpm)
     plan = _plan(grid={"damping.modal_damping_ratio": [0.02]}, mbs_speeds=[1299.0], mbs=CHEAP_MBS)
@@ -155,6 +171,21 @@ def test_a_worker_killed_mid_task_is_rerun_by_dask_and_recorded_once(tmp_path, d
     assert marker.exists(), "no worker was killed: the fault was not injected"
     assert (out.done, out.failed, out.computed) == (4, 0, 4)
     assert len(tasks) == 4 and all(t.status == "done" and t.attempts == 1 for t in tasks)
+
+
+def test_a_worker_killed_in_a_local_pool_fails_its_tasks_and_the_next_run_retries_them(tmp_path):
+    plan = _plan()
+    kill = functools.partial(kill_worker_once, marker=str(tmp_path / "killed"))
+    with CampaignStore(tmp_path / "out") as st:
+        with open_executor(None, workers=2) as ex:
+            first = run_campaign(plan, st, ex, task_function=kill)
+        assert first.failed >= 1 and first.done + first.failed == 4
+        assert all("BrokenProcessPool" in t.error for t in st.tasks() if t.status == "failed")
+        with open_executor(None, workers=1) as ex:
+            again = run_campaign(plan, st, ex, task_function=kill)
+        tasks = list(st.tasks())
+    assert (again.reused, again.computed, again.done) == (first.done, first.failed, 4)
+    assert all(t.status == "done" for t in tasks) and len(tasks) == 4
 
 
 def test_a_failing_task_is_recorded_with_its_message_and_the_rest_completes(tmp_path, dask_address):
@@ -224,3 +255,53 @@ def test_ctrl_c_stops_submitting_keeps_what_is_done_and_a_rerun_finishes(tmp_pat
             out = run_campaign(plan, st, ex)
     assert (out.reused, out.computed, out.done) == (kept, 4 - kept, 4)
     assert json.dumps(out.to_dict())  # the --json summary is JSON-able
+
+
+# -- analysis --------------------------------------------------------------------------------
+#: Closed-form Wilson bounds are evaluated to round-off; scipy's differ only in the last bits.
+WILSON_RTOL = 1e-12
+
+
+#: A perfect rank correlation is +-1 up to the round-off of scipy's Pearson-on-ranks.
+RANK_CORRELATION_ATOL = 1e-12
+
+
+def _synthetic(n_unstable: int, n: int) -> list[dict]:
+    return [{"map_status": "done", "speeds_rpm": [1000.0, 1600.0], "parameters": {"x": float(i)},
+             "unstable_bands_rpm": [[1290.0 - i, 1310.0 + i]] if i < n_unstable else [],
+             "max_real_exponent_peak": -float(i)} for i in range(n)]
+
+
+def _wilson(k: int, n: int, z: float) -> tuple[float, float]:
+    p = k / n
+    centre = (p + z * z / (2 * n)) / (1 + z * z / n)
+    half = z * np.sqrt(p * (1 - p) / n + z * z / (4 * n * n)) / (1 + z * z / n)
+    return centre - half, centre + half
+
+
+def test_instability_probability_is_the_unstable_fraction_with_the_wilson_interval():
+    from scipy.stats import norm
+
+    from comparisons.campaign.results import CONFIDENCE_LEVEL, instability_probability
+
+    p = instability_probability(_synthetic(3, 8))
+    z = float(norm.ppf(0.5 + CONFIDENCE_LEVEL / 2))
+    sp = np.asarray(p["speeds_rpm"])
+    for speed, k in ((1300.0, 3), (1289.5, 2), (1000.0, 0)):
+        j = int(np.argmin(abs(sp - speed)))
+        assert abs(sp[j] - speed) < 1.0
+        assert p["probability"][j] == k / 8, (speed, p["probability"][j])
+        np.testing.assert_allclose([p["low"][j], p["high"][j]], _wilson(k, 8, z), rtol=WILSON_RTOL, atol=1e-15,
+                                   err_msg=f"Wilson interval at {speed} rpm, {k} of 8 unstable")
+
+
+def test_sensitivity_of_monotone_trends_is_plus_or_minus_one():
+    from comparisons.campaign.results import sensitivities
+
+    (row,) = sensitivities(_synthetic(5, 6), ["x"])
+    # lower edge falls, upper edge rises, peak falls with x: rank correlations -1, +1, -1
+    got = [row["band_lower_edge_rpm"], row["band_upper_edge_rpm"], row["max_real_exponent_peak"]]
+    np.testing.assert_allclose(got, [-1.0, 1.0, -1.0], rtol=0, atol=RANK_CORRELATION_ATOL,
+                               err_msg="rank correlations of monotone trends")
+    (few,) = sensitivities(_synthetic(2, 6), ["x"])
+    assert few["band_lower_edge_rpm"] is None  # two variants with a band: no correlation reported

@@ -1,4 +1,4 @@
-"""From the store to ``results.json``, the campaign analysis and the flat export (pure, no I/O).
+"""From the store to ``results.json``, the campaign analysis and the flat export (reads the store, writes nothing).
 
 ``results.json`` (schema ``rotorstab.campaign/1``) has ``variants``: one entry per variant
 of the plan, ``{"id", "parameters", "unstable_bands_rpm", "max_real_exponent_peak",
@@ -112,7 +112,8 @@ def sensitivities(variants: list[dict], parameters: Iterable[str]) -> list[dict]
 
 def campaign_results(plan: CampaignPlan, store: CampaignStore, outcome: CampaignOutcome | None = None) -> dict:
     """The ``rotorstab.campaign/1`` dict of ``plan`` from what ``store`` holds."""
-    variants = [_variant_entry(v.id, dict(v.parameters), list(store.tasks(v.id))) for v in plan.variants]
+    pid = store.plan_id(plan)
+    variants = [_variant_entry(v.id, dict(v.parameters), list(store.tasks(v.id, pid))) for v in plan.variants]
     runs = store.runs()
     analysis: dict[str, Any] = {}
     if plan.kind == "samples":
@@ -135,10 +136,11 @@ def campaign_results(plan: CampaignPlan, store: CampaignStore, outcome: Campaign
 def export_rows(store: CampaignStore, plan_id: int | None = None) -> list[dict]:
     """One flat row per task of a plan (default: the newest): parameters, status, key numbers."""
     rows = []
+    plan_id = store.newest_plan_id() if plan_id is None else plan_id
     pv = store.plan_variants(plan_id)
     keys = list(dict.fromkeys(k for _, p in pv for k in p))
     for vid, params in pv:
-        for t in store.tasks(vid):
+        for t in store.tasks(vid, plan_id):
             p = t.payload or {}
             row = {"variant_id": vid, **{k: params.get(k) for k in keys}, "task_id": t.id, "kind": t.kind,
                    "speed_rpm": t.speed_rpm, "status": t.status, "seconds": t.seconds, "worker": t.worker,

@@ -6,7 +6,10 @@ id is already ``done`` in the store is reused, not recomputed -- re-running a pl
 resuming it, and a changed plan recomputes only the tasks whose inputs changed.
 
 Faults: a task that raises (or a Dask ``KilledWorker`` after too many worker deaths) is
-recorded as ``failed`` with its message and traceback, and the campaign goes on. On
+recorded as ``failed`` with its message and traceback, and the campaign goes on. A local
+process pool cannot replace a worker that died: every task in flight and every later one
+is recorded ``failed`` (``BrokenProcessPool``) and the next run retries them; Dask reruns
+such a task on another worker instead. On
 Ctrl-C (``KeyboardInterrupt`` in the client) nothing more is submitted, queued tasks are
 cancelled, the run is marked ``interrupted`` and :class:`CampaignInterrupted` is raised;
 everything finished is already committed.
@@ -16,7 +19,7 @@ from __future__ import annotations
 
 import time
 import traceback
-from concurrent.futures import FIRST_COMPLETED, Executor, Future, wait
+from concurrent.futures import FIRST_COMPLETED, BrokenExecutor, Executor, Future, wait
 from dataclasses import dataclass
 from typing import Any, Callable, Mapping
 
@@ -71,8 +74,9 @@ class _Run:
 
     def __init__(self, plan: CampaignPlan, store: CampaignStore, executor: Executor,
                  task_function: Callable[[Mapping[str, Any]], dict],
-                 progress: Callable[[CampaignProgress], None] | None):
+                 progress: Callable[[CampaignProgress], None] | None, plan_id: int):
         self.plan, self.store, self.executor, self.fn = plan, store, executor, task_function
+        self.plan_id = plan_id
         self.on_progress = progress
         self.versions = software_versions()
         self.variants = {v.id: v for v in plan.variants}
@@ -85,14 +89,19 @@ class _Run:
         if spec.id in self.known:  # two variants or speeds can collapse onto the same task
             return
         self.known.add(spec.id)
+        self.store.register(self.plan_id, spec)
         stored = self.store.task(spec.id)
         if stored is not None and stored.status == "done":
             self.reused += 1
             self.done += 1
             self.followups(spec, stored.payload)
             return
-        self.store.register(spec)
-        fut = self.executor.submit(self.fn, spec.to_dict())
+        try:
+            fut = self.executor.submit(self.fn, spec.to_dict())
+        except BrokenExecutor as exc:  # a local pool whose worker died takes no more work
+            self.store.record(spec, "failed", error=f"not submitted: {type(exc).__name__}: {exc}")
+            self.failed += 1
+            return
         self.pending[fut] = spec
         if fut.done():  # an in-process executor ran it already: record it now, not after the others
             self.collect(fut)
@@ -131,10 +140,10 @@ class _Run:
                                               running=len(self.pending), reused=self.reused,
                                               elapsed_s=time.perf_counter() - self.t0))
 
-    def outcome(self, plan_id: int, run_id: int) -> CampaignOutcome:
+    def outcome(self, run_id: int) -> CampaignOutcome:
         return CampaignOutcome(variants=len(self.plan.variants), tasks=len(self.known), done=self.done,
                                failed=self.failed, computed=self.computed, reused=self.reused,
-                               store=str(self.store.path), plan_id=plan_id, run_id=run_id)
+                               store=str(self.store.path), plan_id=self.plan_id, run_id=run_id)
 
 
 def run_campaign(plan: CampaignPlan, store: CampaignStore, executor: Executor, *, scheduler: str = "processes",
@@ -157,8 +166,8 @@ def run_campaign(plan: CampaignPlan, store: CampaignStore, executor: Executor, *
     CampaignInterrupted
         On Ctrl-C, after cancelling what is queued and marking the run interrupted.
     """
-    run = _Run(plan, store, executor, task_function, progress)
     plan_id = store.add_plan(plan)
+    run = _Run(plan, store, executor, task_function, progress, plan_id)
     run_id = store.begin_run(plan_id, scheduler, run.versions)
     status = "interrupted"
     try:
@@ -174,7 +183,7 @@ def run_campaign(plan: CampaignPlan, store: CampaignStore, executor: Executor, *
     except KeyboardInterrupt as exc:
         for fut in run.pending:
             fut.cancel()
-        raise CampaignInterrupted(run.outcome(plan_id, run_id)) from exc
+        raise CampaignInterrupted(run.outcome(run_id)) from exc
     finally:
         store.end_run(run_id, status, computed=run.computed, reused=run.reused, failed=run.failed)
-    return run.outcome(plan_id, run_id)
+    return run.outcome(run_id)

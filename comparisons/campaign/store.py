@@ -10,6 +10,7 @@ Tables
 ``plans``          every plan run against this directory (JSON, hash).
 ``variants``       designs by content hash: parameters (as first seen), description.
 ``plan_variants``  which variants (and with which parameters) a plan has, in order.
+``plan_tasks``     which tasks a plan uses (a task may serve several plans).
 ``tasks``          id (content hash of the inputs), variant, kind, speed, status
                    (``pending`` / ``done`` / ``failed``), payload (JSON), error, seconds,
                    worker, attempts, finished time.
@@ -51,6 +52,8 @@ CREATE TABLE IF NOT EXISTS tasks (id TEXT PRIMARY KEY, variant_id TEXT NOT NULL 
                                   error TEXT, seconds REAL, worker TEXT, attempts INTEGER NOT NULL DEFAULT 0,
                                   finished_utc TEXT);
 CREATE INDEX IF NOT EXISTS tasks_variant ON tasks (variant_id);
+CREATE TABLE IF NOT EXISTS plan_tasks (plan_id INTEGER NOT NULL REFERENCES plans(id),
+                                       task_id TEXT NOT NULL REFERENCES tasks(id), PRIMARY KEY (plan_id, task_id));
 CREATE TABLE IF NOT EXISTS runs (id INTEGER PRIMARY KEY, plan_id INTEGER NOT NULL REFERENCES plans(id),
                                  started_utc TEXT NOT NULL, finished_utc TEXT, status TEXT NOT NULL,
                                  scheduler TEXT, computed INTEGER, reused INTEGER, failed INTEGER);
@@ -129,8 +132,7 @@ class CampaignStore:
     def add_plan(self, plan: CampaignPlan) -> int:
         """Record the plan and its variants; returns the plan's row id (same plan, same id)."""
         text = json.dumps(finite_json(plan.to_dict()), sort_keys=True, default=str)
-        h = content_hash([plan.to_dict()["run"], [v.id for v in plan.variants], [dict(v.parameters)
-                                                                                 for v in plan.variants]])
+        h = _plan_hash(plan)
         stmts = [("INSERT OR IGNORE INTO plans (hash, created_utc, plan) VALUES (?, ?, ?)", (h, _now(), text))]
         for v in plan.variants:
             params = json.dumps(dict(v.parameters), sort_keys=True)
@@ -141,6 +143,13 @@ class CampaignStore:
         self._tx([("INSERT OR IGNORE INTO plan_variants VALUES (?, ?, ?, ?)",
                    (pid, v.index, v.id, json.dumps(dict(v.parameters), sort_keys=True))) for v in plan.variants])
         return pid
+
+    def plan_id(self, plan: CampaignPlan) -> int:
+        """Row id of a plan recorded earlier (:meth:`add_plan`)."""
+        row = self._db.execute("SELECT id FROM plans WHERE hash = ?", (_plan_hash(plan),)).fetchone()
+        if row is None:
+            raise StoreError(f"{self.path}: this plan has not run here")
+        return int(row[0])
 
     def begin_run(self, plan_id: int, scheduler: str, versions: Mapping[str, str]) -> int:
         cur = self._db.execute("INSERT INTO runs (plan_id, started_utc, status, scheduler) VALUES (?, ?, 'running', ?)",
@@ -153,10 +162,11 @@ class CampaignStore:
         self._db.execute("UPDATE runs SET finished_utc = ?, status = ?, computed = ?, reused = ?, failed = ? "
                          "WHERE id = ?", (_now(), status, computed, reused, failed, run_id))
 
-    def register(self, spec: TaskSpec) -> None:
-        """Make the task known (``pending``) unless it already is."""
-        self._db.execute("INSERT OR IGNORE INTO tasks (id, variant_id, kind, speed_rpm, status) "
-                         "VALUES (?, ?, ?, ?, 'pending')", (spec.id, spec.variant_id, spec.kind, spec.speed_rpm))
+    def register(self, plan_id: int, spec: TaskSpec) -> None:
+        """Make the task known (``pending`` unless it already has a state) and part of the plan."""
+        self._tx([("INSERT OR IGNORE INTO tasks (id, variant_id, kind, speed_rpm, status) VALUES (?, ?, ?, ?, "
+                   "'pending')", (spec.id, spec.variant_id, spec.kind, spec.speed_rpm)),
+                  ("INSERT OR IGNORE INTO plan_tasks VALUES (?, ?)", (plan_id, spec.id))])
 
     def record(self, spec: TaskSpec, status: str, *, payload: Any = None, error: str | None = None,
                seconds: float | None = None, worker: str | None = None) -> bool:
@@ -181,14 +191,25 @@ class CampaignStore:
         row = self._db.execute(f"SELECT {_COLS} FROM tasks WHERE id = ?", (task_id,)).fetchone()
         return _stored(row) if row else None
 
-    def tasks(self, variant_id: str | None = None) -> Iterator[StoredTask]:
-        """Every task (of one variant), by variant, kind, speed."""
-        sql = f"SELECT {_COLS} FROM tasks"
-        args: tuple = ()
+    def tasks(self, variant_id: str | None = None, plan_id: int | None = None) -> Iterator[StoredTask]:
+        """Every task (of one variant, of one plan), by variant, kind, speed."""
+        where, args = [], []
         if variant_id is not None:
-            sql, args = sql + " WHERE variant_id = ?", (variant_id,)
+            where.append("variant_id = ?")
+            args.append(variant_id)
+        if plan_id is not None:
+            where.append("id IN (SELECT task_id FROM plan_tasks WHERE plan_id = ?)")
+            args.append(plan_id)
+        sql = f"SELECT {_COLS} FROM tasks" + (" WHERE " + " AND ".join(where) if where else "")
         for row in self._db.execute(sql + " ORDER BY variant_id, kind, speed_rpm", args):
             yield _stored(row)
+
+    def newest_plan_id(self) -> int:
+        """The plan of the latest run."""
+        row = self._db.execute("SELECT plan_id FROM runs ORDER BY id DESC LIMIT 1").fetchone()
+        if row is None:
+            raise StoreError(f"{self.path}: no campaign has run here yet")
+        return int(row[0])
 
     def payload_texts(self) -> dict[str, str]:
         """``{task id: payload JSON text}`` of every done task (for bit-for-bit comparisons)."""
@@ -197,10 +218,7 @@ class CampaignStore:
     def plan_variants(self, plan_id: int | None = None) -> list[tuple[str, dict]]:
         """``[(variant id, parameters)]`` of a plan (default: the newest one), in plan order."""
         if plan_id is None:
-            row = self._db.execute("SELECT plan_id FROM runs ORDER BY id DESC LIMIT 1").fetchone()
-            if row is None:
-                raise StoreError(f"{self.path}: no campaign has run here yet")
-            plan_id = row[0]
+            plan_id = self.newest_plan_id()
         rows = self._db.execute("SELECT variant_id, parameters FROM plan_variants WHERE plan_id = ? "
                                 "ORDER BY position", (plan_id,))
         return [(vid, json.loads(p)) for vid, p in rows]
@@ -212,6 +230,12 @@ class CampaignStore:
 
     def versions(self, run_id: int) -> dict[str, str]:
         return dict(self._db.execute("SELECT package, version FROM software WHERE run_id = ?", (run_id,)))
+
+
+def _plan_hash(plan: CampaignPlan) -> str:
+    """Identity of a plan: its run settings and its variants with their parameters, in order."""
+    return content_hash([plan.to_dict()["run"], [v.id for v in plan.variants],
+                         [dict(v.parameters) for v in plan.variants]])
 
 
 _COLS = "id, variant_id, kind, speed_rpm, status, payload, error, seconds, worker, attempts"
