@@ -100,6 +100,13 @@ def build_campaign_report(results: Mapping[str, Any], figures: Mapping[str, Figu
     if failures:
         sections.append(Section("Failed tasks", bullets=tuple(failures),
                                 paragraphs=("Failed tasks are retried by the next run of the same plan.",)))
+    warned: dict[str, list[int]] = {}
+    for i, v in enumerate(results["variants"]):
+        for w in v.get("warnings", []):
+            warned.setdefault(w, []).append(i)
+    if warned:
+        sections.append(Section("Warnings of the linear maps", bullets=tuple(
+            f"{w} (variants {', '.join(map(str, ix))})" for w, ix in sorted(warned.items()))))
     sw = results.get("software") or {}
     sections.append(Section("Software", tables=(Table(columns=("package", "version"), rows=sorted(sw.items()),
                                                       caption="Versions of the last run"),)))

@@ -70,7 +70,7 @@ def campaign_registered(monkeypatch):
         monkeypatch.setattr(cli, "COMMAND_MODULES", (*cli.COMMAND_MODULES, "campaign"))
 
 
-def test_campaign_json_contract_outputs_export_and_rerun(tmp_path, capsys):
+def test_campaign_json_contract_outputs_export_and_rerun(tmp_path, capsys, monkeypatch):
     plan = tmp_path / "plan.toml"
     plan.write_text(PLAN, encoding="utf-8")
     out = tmp_path / "out"
@@ -84,9 +84,12 @@ def test_campaign_json_contract_outputs_export_and_rerun(tmp_path, capsys):
     assert all(set(m) >= MBS_KEYS and m["speed_rpm"] == 1299.0 for v in res["variants"] for m in v["mbs"])
     assert (out / "report.html").read_text().count("<img") >= 2
     assert (out / "figures" / "campaign_parameters.png").exists()
-    # a second run computes nothing
+    # a second run computes nothing; the progress bar (forced on: stderr is no terminal here) says so
+    monkeypatch.setenv("ROTORSTAB_PROGRESS", "1")
     assert cli.main(["campaign", str(plan), "--out", str(out), "--json", "--resume"]) == 0
-    again = json.loads(capsys.readouterr().out)
+    cap = capsys.readouterr()
+    again = json.loads(cap.out)
+    assert "4/4 done, 0 failed, 0 running" in cap.err, cap.err
     assert (again["computed"], again["reused"]) == (0, 4)
     assert cli.main(["campaign-export", str(out), "--csv", str(tmp_path / "flat.csv")]) == 0
     with (tmp_path / "flat.csv").open() as fh:

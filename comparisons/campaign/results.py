@@ -51,7 +51,7 @@ def _variant_entry(vid: str, params: dict, tasks: list[StoredTask]) -> dict:
     return {"id": vid, "parameters": params, "map_status": m.status if m else "missing",
             "unstable_bands_rpm": p.get("unstable_bands_rpm", []), "max_real_exponent_peak": p.get("max_real_exponent_peak"),
             "peak_speed_rpm": p.get("peak_speed_rpm"), "speeds_rpm": p.get("speeds_rpm"),
-            "max_real_exponent": p.get("max_real_exponent"), "mbs": mbs}
+            "max_real_exponent": p.get("max_real_exponent"), "warnings": p.get("warnings", []), "mbs": mbs}
 
 
 def instability_probability(variants: list[dict], level: float = CONFIDENCE_LEVEL) -> dict | None:

@@ -15,6 +15,7 @@ from __future__ import annotations
 
 import math
 import time
+import warnings
 from dataclasses import dataclass
 from typing import Any, Mapping
 
@@ -114,6 +115,16 @@ def mbs_speeds_for(run: RunSpec, map_payload: Mapping[str, Any]) -> list[float]:
 
 
 def _run_map(desc, settings: Mapping[str, Any]) -> dict:
+    """The map payload; warnings (e.g. Hill's edge-weight warning) travel in it, as in ``validate_speed``."""
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        payload = _map_payload(desc, settings)
+    if caught:
+        payload["warnings"] = sorted({f"{w.category.__name__}: {w.message}" for w in caught})
+    return payload
+
+
+def _map_payload(desc, settings: Mapping[str, Any]) -> dict:
     from linear_models.stability_map import stability_map
 
     m = stability_map(desc=desc, damping_ratios=[desc.damping.modal_damping_ratio], asymmetry_factors=[1.0],

@@ -15,7 +15,7 @@ BAR_WIDTH = 30
 
 def _progress_bar(args: argparse.Namespace):
     """``cb(CampaignProgress)`` drawing done / failed / running and an ETA on a terminal, else None."""
-    if getattr(args, "quiet", False) or getattr(args, "json", False):
+    if getattr(args, "quiet", False):
         return None
     if not sys.stderr.isatty() and os.environ.get("ROTORSTAB_PROGRESS") != "1":
         return None
