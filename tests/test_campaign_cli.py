@@ -14,6 +14,7 @@ from pathlib import Path
 import pytest
 
 import comparisons.cli as cli
+from comparisons.schema import check
 
 ROOT = Path(__file__).resolve().parents[1]
 #: Upper bound on waiting for the interrupted client's first stored result (s), generous
@@ -47,6 +48,7 @@ mbs_speeds = "none"
 LAUNCHER = """
 import sys
 import comparisons.cli as cli
+from comparisons.schema import check
 if "campaign" not in cli.COMMAND_MODULES:
     cli.COMMAND_MODULES = (*cli.COMMAND_MODULES, "campaign")
 sys.exit(cli.main(sys.argv[1:]))
@@ -76,10 +78,13 @@ def test_campaign_json_contract_outputs_export_and_rerun(tmp_path, capsys, monke
     out = tmp_path / "out"
     assert cli.main(["campaign", str(plan), "--out", str(out), "--json", "--workers", "1"]) == 0
     summary = json.loads(capsys.readouterr().out)
-    assert set(summary) == SUMMARY_KEYS
+    check(summary, "campaign --json")
+    assert set(summary) == SUMMARY_KEYS | {"schema", "kind"} and summary["kind"] == "campaign"
     assert (summary["variants"], summary["tasks"], summary["done"], summary["failed"]) == (2, 4, 4, 0)
     assert summary["store"] == str(out / "campaign.sqlite")
     res = json.loads((out / "results.json").read_text())
+    check(res, "campaign results.json")
+    assert res["kind"] == "campaign-results"
     assert all(set(v) >= VARIANT_KEYS for v in res["variants"])
     assert all(set(m) >= MBS_KEYS and m["speed_rpm"] == 1299.0 for v in res["variants"] for m in v["mbs"])
     assert (out / "report.html").read_text().count("<img") >= 2

@@ -1,6 +1,6 @@
 """From the store to ``results.json``, the campaign analysis and the flat export (reads the store, writes nothing).
 
-``results.json`` (schema ``rotorstab.campaign/1``) has ``variants``: one entry per variant
+``results.json`` (the results schema, kind ``campaign-results``) has ``variants``: one entry per variant
 of the plan, ``{"id", "parameters", "unstable_bands_rpm", "max_real_exponent_peak",
 "mbs": [{"speed_rpm", "agree", "delta_leading_1_s"}, ...]}`` plus the map itself and the
 task status, and ``analysis``:
@@ -19,15 +19,17 @@ from typing import Any, Iterable
 
 import numpy as np
 
+from ..schema import stamp
 from .plan import CampaignPlan
 from .runner import CampaignOutcome
 from .store import CampaignStore, StoredTask
 from .tasks import MAP, MBS
 
-__all__ = ["CAMPAIGN_SCHEMA", "campaign_results", "instability_probability", "sensitivities", "export_rows",
+__all__ = ["RESULTS_KIND", "campaign_results", "instability_probability", "sensitivities", "export_rows",
            "CONFIDENCE_LEVEL", "MIN_SENSITIVITY_SAMPLES"]
 
-CAMPAIGN_SCHEMA = "rotorstab.campaign/1"
+#: ``kind`` of ``results.json`` in the results schema (:mod:`comparisons.schema`).
+RESULTS_KIND = "campaign-results"
 #: Two-sided level of the confidence band on the probability of instability.
 CONFIDENCE_LEVEL = 0.95
 #: Speeds at which the probability of instability is evaluated (plus every band edge).
@@ -111,7 +113,7 @@ def sensitivities(variants: list[dict], parameters: Iterable[str]) -> list[dict]
 
 
 def campaign_results(plan: CampaignPlan, store: CampaignStore, outcome: CampaignOutcome | None = None) -> dict:
-    """The ``rotorstab.campaign/1`` dict of ``plan`` from what ``store`` holds."""
+    """The ``campaign-results`` dict of ``plan`` (stamped with the results schema) from what ``store`` holds."""
     pid = store.plan_id(plan)
     variants = [_variant_entry(v.id, dict(v.parameters), list(store.tasks(v.id, pid))) for v in plan.variants]
     runs = store.runs()
@@ -120,8 +122,7 @@ def campaign_results(plan: CampaignPlan, store: CampaignStore, outcome: Campaign
         analysis["instability_probability"] = instability_probability(variants)
         analysis["sensitivity"] = sensitivities(variants, plan.parameters)
     n_mbs = [m for v in variants for m in v["mbs"] if m["status"] == "done"]
-    return {
-        "schema": CAMPAIGN_SCHEMA,
+    return stamp({
         "plan": plan.to_dict(),
         "summary": {**(outcome.to_dict() if outcome else {}),
                     "variants_with_band": sum(1 for v in variants if v["unstable_bands_rpm"]),
@@ -130,7 +131,7 @@ def campaign_results(plan: CampaignPlan, store: CampaignStore, outcome: Campaign
         "runs": runs,
         "variants": variants,
         "analysis": analysis,
-    }
+    }, RESULTS_KIND)
 
 
 def export_rows(store: CampaignStore, plan_id: int | None = None) -> list[dict]:
