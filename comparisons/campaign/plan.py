@@ -186,7 +186,8 @@ def _samples(table: Mapping[str, Any], base: Description) -> tuple[list[dict[str
     if not keys:
         raise PlanError("plan [samples]: give at least one dotted key with a range or distribution")
     maps = [_inverse_cdf(k, table[k]) for k in keys]
-    u = qmc.Sobol(d=len(keys), scramble=True, rng=seed).random(n)
+    # ``seed=`` (not the newer ``rng=``, which draws other points) exists in every scipy >= 1.10
+    u = qmc.Sobol(d=len(keys), scramble=True, seed=seed).random(n)
     base_values = {f"{s}.{f}": v for s, t in base.to_dict().items() for f, v in t.items()}
     rows = []
     for i in range(n):
