@@ -20,11 +20,12 @@ and never care where it runs::
 BLAS is pinned to one thread per worker process everywhere: the matrices are small and a
 2-core machine oversubscribed by BLAS threads was measured up to 100x slower. Local
 processes set the variables before numpy is imported (spawn initializer + inherited
-environment); Dask's nanny sets ``distributed.nanny.pre-spawn-environ`` in the environment
-of every worker process it spawns (its documented mechanism, and also its default), which is
-set explicitly for a ``LocalCluster``. Workers of an existing cluster were spawned by their
-own nanny; they are checked on connection and a :class:`RuntimeWarning` names any that
-run with more BLAS threads.
+environment). Dask's nanny sets ``distributed.nanny.pre-spawn-environ`` (one BLAS thread by
+default) in the environment of every worker process it spawns, its documented mechanism;
+a variable already in the nanny's own environment overrides that config, so for a
+``LocalCluster`` the variables are set in this process while its nannies are created.
+Workers of an existing cluster were spawned by their own nanny; they are checked on
+connection and a :class:`RuntimeWarning` names any that run with more BLAS threads.
 
 A Dask worker that dies mid-task makes the scheduler rerun the task elsewhere (up to
 ``distributed.scheduler.allowed-failures`` times); the client's future completes once.
@@ -114,10 +115,13 @@ def _inherited_blas_env() -> Iterator[None]:
 
 @contextlib.contextmanager
 def _local_cluster(workers: int) -> Iterator[Executor]:
-    import dask
     from distributed import Client, LocalCluster
 
-    with dask.config.set({"distributed.nanny.pre-spawn-environ": _blas_env()}):
+    # Each nanny computes its pre-spawn environment once, when it is created, from
+    # ``distributed.nanny.pre-spawn-environ`` -- but a variable already in this process's
+    # environment wins over the config. So the variables are set here while the nannies
+    # are created (restarted workers reuse what their nanny computed).
+    with _inherited_blas_env():
         cluster = LocalCluster(n_workers=workers, threads_per_worker=1, processes=True, dashboard_address=None)
     try:
         with Client(cluster) as client:

@@ -100,6 +100,11 @@ def test_campaign_json_contract_outputs_export_and_rerun(tmp_path, capsys, monke
     with (tmp_path / "flat.csv").open() as fh:
         rows = list(csv.DictReader(fh))
     assert len(rows) == 4 and {r["kind"] for r in rows} == {"map", "mbs"}
+    try:
+        import pyarrow  # noqa: F401
+    except ImportError:  # without pyarrow, --parquet is a one-line input error naming the option
+        assert cli.main(["campaign-export", str(out), "--parquet", str(tmp_path / "flat.parquet")]) == 2
+        assert "--parquet" in capsys.readouterr().err
     assert {r["damping.modal_damping_ratio"] for r in rows} == {"0.01", "0.02"}
 
 

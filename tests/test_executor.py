@@ -65,17 +65,21 @@ def test_unreachable_scheduler_is_a_typed_error(monkeypatch):
             pass
 
 
-def test_dask_local_cluster_and_existing_scheduler_run_tasks_in_pinned_workers():
+def test_dask_local_cluster_pins_blas_and_an_unpinned_existing_cluster_is_named(monkeypatch):
     from distributed import LocalCluster
 
+    # this environment would give every nanny-spawned worker 4 BLAS threads
+    monkeypatch.setenv("OMP_NUM_THREADS", "4")
     with open_executor("local", workers=2) as ex:
         results = [f.result() for f in [ex.submit(_where) for _ in range(4)]]
         with pytest.raises(ArithmeticError, match="task 5"):
             ex.submit(_boom, 5).result()
     assert all(pid != os.getpid() for pid, _ in results)
     assert all(env == {v: "1" for v in BLAS_THREAD_VARIABLES} for _, env in results), results
-    # an existing cluster, reached by address (its nanny pins BLAS by default)
+    assert os.environ["OMP_NUM_THREADS"] == "4"
+    # an existing cluster started from this environment, reached by address
     with LocalCluster(n_workers=1, threads_per_worker=1, processes=True, dashboard_address=None) as cluster:
-        with open_executor(cluster.scheduler_address) as ex:
-            pid, env = ex.submit(_where).result()
-    assert pid != os.getpid() and env["OMP_NUM_THREADS"] == "1"
+        with pytest.warns(RuntimeWarning, match=r"1 Dask worker\(s\) run with more than one BLAS thread"):
+            with open_executor(cluster.scheduler_address) as ex:
+                pid, env = ex.submit(_where).result()
+    assert pid != os.getpid() and env["OMP_NUM_THREADS"] == "4"
