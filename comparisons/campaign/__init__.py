@@ -2,6 +2,6 @@
 
 ``plan`` (TOML plans, variants), ``tasks`` (what runs on a worker, task identity),
 ``store`` (the SQLite results database), ``runner`` (submit, collect, resume),
-``results`` (``results.json``, analysis and the flat export). The command line lives in
+``results`` (``results.json``, analysis, the flat rows), ``export`` (CSV / Parquet). The command line lives in
 ``comparisons.cli``; nothing here prints.
 """
