@@ -18,6 +18,7 @@ import pytest
 from matplotlib.figure import Figure
 
 from comparisons import plotting, report
+from comparisons.schema import SCHEMA
 from comparisons.plotting import PlotError
 
 #: Distance tolerance for "this line is the unit circle" (the circle is drawn with 721
@@ -37,7 +38,8 @@ def _c(z):
 def stab_dict(speed=1125.0, mmax=1.0004):
     mu = np.array([mmax * np.exp(0.3j), mmax * np.exp(-0.3j), 0.9 * np.exp(2.0j), 0.9 * np.exp(-2.0j)])
     return {"speed_rpm": speed, "method": "floquet", "multipliers": _c(mu),
-            "max_multiplier_modulus": float(np.max(np.abs(mu))), "stable": bool(mmax < 1)}
+            "max_multiplier_modulus": float(np.max(np.abs(mu))),
+            "stability": "stable" if mmax < 1 else "unstable"}
 
 
 def map_dict(n_d=3, n_a=4, n_s=12):
@@ -100,7 +102,7 @@ def step_dict():
 def results_dict():
     speeds = [speed_entry(sp) for sp in (600.0, 1125.0, 2500.0)] + [speed_entry(1800.0, "failed")]
     return {
-        "schema": report.VALIDATE_SCHEMA, "created_utc": "2024-01-01T00:00:00Z",
+        "schema": SCHEMA, "kind": report.VALIDATE_KIND, "created_utc": "2024-01-01T00:00:00Z",
         "software": {"rotorstab": "0.1.0", "numpy": np.__version__, "scipy": "x", "exudyn": "1.13.6",
                      "python": "3.11"},
         "config": {"tube": {"length_m": 3.5}, "rotor": {"delta_j_kg_m2": 0.066},
@@ -158,8 +160,8 @@ def test_stability_map_one_panel_per_damping_ratio_with_centred_norm():
     # failed point hatched in panel 1, unstable band outlined in panel 0
     assert any(p.get_hatch() for p in panels[1].patches), "failed point must be hatched"
     assert any(not p.get_fill() for p in panels[0].patches), "unstable band outline missing"
-    np.testing.assert_allclose(panels[0].get_yticks(), np.log10([0.1, 0.5, 1.0, 2.0]),
-                               err_msg="y axis must be log10(f_dJ)")
+    assert [t.get_text() for t in panels[0].get_yticklabels()] == ["0.1", "0.5", "1", "2"], \
+        "one row per asymmetry factor, labelled with the factor"
 
 
 def test_stability_map_shape_mismatch_raises():
@@ -172,7 +174,7 @@ def test_stability_map_shape_mismatch_raises():
 def test_campbell_lines_and_critical_markers():
     fig = plotting.plot_campbell(campbell_dict())
     ax = fig.axes[0]
-    styles = [ln.get_linestyle() for ln in ax.lines]
+    styles = [ln.get_linestyle() for ln in ax.lines if len(ln.get_xdata())]  # not legend keys
     assert styles.count("-") >= 2 + 1, "two forward curves + the 1x line"
     assert styles.count("--") == 2, "two backward curves dashed"
     assert styles.count(":") == 1, "one 2x line"
@@ -234,7 +236,7 @@ def test_missing_required_key_raises_plot_error(fn, data, key):
 
 def test_optional_keys_may_be_missing():
     s = stab_dict()
-    for k in ("method", "max_multiplier_modulus", "stable"):
+    for k in ("method", "max_multiplier_modulus", "stability"):
         del s[k]
     assert isinstance(plotting.plot_multipliers(s), Figure)
     m = map_dict()
@@ -317,3 +319,31 @@ def test_beam_check_section_rendered_from_stored_dict():
     html = render_html(build_validation_report({"summary": {"verdict": "confirmed"}, "beam_check": beam}, {}))
     assert "Second tube: Exudyn beam elements" in html
     assert "-1.619036" in html and "1274.90-1314.40" in html
+
+
+def test_two_number_setting_is_a_list_not_a_complex_number():
+    # steps_per_period = [200, 400] was shown as "200 + 400j": only matched exponents are complex
+    html = report.render_html(report.build_validation_report(
+        {"summary": {"verdict": "confirmed"}, "settings": {"steps_per_period": [200, 400]}}, {}))
+    assert "200, 400" in html and "400j" not in html
+
+
+def test_section_ids_are_readable_unique_and_figures_are_in_the_contents():
+    res = json.loads(json.dumps(results_dict()))
+    figs = {"campbell": plotting.plot_campbell(campbell_dict())}
+    sections = report.build_validation_report(res, figs) + [report.Section("Summary")]
+    html = report.render_html(sections)
+    ids = re.findall(r'\sid="([^"]+)"', html)
+    assert len(ids) == len(set(ids)), "duplicate element ids"
+    assert {"summary", "summary-2", "figures", "fig-campbell"} <= set(ids)
+    assert set(re.findall(r'href="#([^"]+)"', html)) <= set(ids), "a contents link points nowhere"
+    assert 'href="#fig-campbell"' in html
+
+
+def test_mutation_figure_sits_with_the_mutation_table():
+    res = json.loads(json.dumps(results_dict()))
+    figs = report.build_validation_figures(res)
+    assert "mutations" in figs
+    sections = {s.title: s for s in report.build_validation_report(res, figs)}
+    assert [f.name for f in sections["Mutation tests"].figures] == ["mutations"]
+    assert "mutations" not in [f.name for f in sections["Figures"].figures]
