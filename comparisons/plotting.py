@@ -1170,7 +1170,7 @@ def plot_campaign_parameter_effects(variants: Sequence[Mapping[str, Any]], param
         top, bottom = axes[0, j], axes[1, j]
         for v in variants:
             x = _campaign_value(v, key)
-            for lo, hi in _bands(v.get("unstable_bands_rpm")):
+            for lo, hi in speed_bands(v.get("unstable_bands_rpm")):
                 top.plot([x, x], [lo, hi], "-", color=COLOR_UNSTABLE, lw=3, alpha=0.5)
                 top.plot([x, x], [lo, hi], "_", color="k", ms=10)
             bottom.plot(x, _float(v.get("max_real_exponent_peak")), "o", color=COLOR_HILL, ms=4)
