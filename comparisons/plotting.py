@@ -42,6 +42,10 @@ __all__ = [
     "plot_mutations",
     "speed_bands",
     "plot_convergence_table",
+    "plot_campaign_parameter_effects",
+    "plot_campaign_mbs_agreement",
+    "plot_instability_probability",
+    "plot_campaign_sensitivity",
 ]
 
 #: Colours used consistently across figures.

@@ -11,7 +11,6 @@ import sys
 import time
 from pathlib import Path
 
-import pytest
 
 import comparisons.cli as cli
 from comparisons.schema import check
@@ -43,14 +42,10 @@ SLOW_PLAN = """
 speeds_rpm = "1000:1600:13"
 mbs_speeds = "none"
 """
-# Runs the CLI in a subprocess with the campaign commands registered (a no-op once the
-# integrator lists "campaign" in comparisons.cli.COMMAND_MODULES).
+# Runs the CLI in a subprocess (as a user would, so a real SIGINT / SIGKILL can reach it).
 LAUNCHER = """
 import sys
 import comparisons.cli as cli
-from comparisons.schema import check
-if "campaign" not in cli.COMMAND_MODULES:
-    cli.COMMAND_MODULES = (*cli.COMMAND_MODULES, "campaign")
 sys.exit(cli.main(sys.argv[1:]))
 """
 
@@ -64,12 +59,6 @@ def _done(db: Path) -> int:
             return c.execute("SELECT count(*) FROM tasks WHERE status = 'done'").fetchone()[0]
     except sqlite3.OperationalError:  # schema not created yet, or locked for a moment
         return 0
-
-
-@pytest.fixture(autouse=True)
-def campaign_registered(monkeypatch):
-    if "campaign" not in cli.COMMAND_MODULES:
-        monkeypatch.setattr(cli, "COMMAND_MODULES", (*cli.COMMAND_MODULES, "campaign"))
 
 
 def test_campaign_json_contract_outputs_export_and_rerun(tmp_path, capsys, monkeypatch):
@@ -101,10 +90,14 @@ def test_campaign_json_contract_outputs_export_and_rerun(tmp_path, capsys, monke
         rows = list(csv.DictReader(fh))
     assert len(rows) == 4 and {r["kind"] for r in rows} == {"map", "mbs"}
     try:
-        import pyarrow  # noqa: F401
+        import pyarrow.parquet as pq
     except ImportError:  # without pyarrow, --parquet is a one-line input error naming the option
         assert cli.main(["campaign-export", str(out), "--parquet", str(tmp_path / "flat.parquet")]) == 2
         assert "--parquet" in capsys.readouterr().err
+    else:  # the same flat table as the CSV, read back by pyarrow itself
+        assert cli.main(["campaign-export", str(out), "--parquet", str(tmp_path / "flat.parquet")]) == 0
+        table = pq.read_table(tmp_path / "flat.parquet").to_pylist()
+        assert len(table) == len(rows) and {r["kind"] for r in table} == {"map", "mbs"}
     assert {r["damping.modal_damping_ratio"] for r in rows} == {"0.01", "0.02"}
 
 

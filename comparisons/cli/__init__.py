@@ -34,7 +34,7 @@ from .options import Parser, UsageError, parse_speeds  # noqa: E402
 __all__ = ["main", "build_parser", "UsageError", "parse_speeds", "COMMAND_MODULES", "EXIT_INTERNAL_ERROR"]
 
 #: Command-group modules (``comparisons.cli.<name>``), each with ``register(subparsers)``.
-COMMAND_MODULES = ("linear", "multibody")
+COMMAND_MODULES = ("linear", "multibody", "campaign")
 
 #: Exit status of an internal error (a bug in rotorstab, not the user's input).
 EXIT_INTERNAL_ERROR = 3
@@ -46,6 +46,7 @@ INPUT_ERRORS = (
     ("physical_description", "DescriptionError"),
     ("physical_description.results", "ResultsError"),
     ("comparisons.schema", "SchemaError"),
+    ("comparisons.executor", "ExecutorError"),
     ("comparisons.cli.options", "UsageError"),
     ("comparisons.validate_run", "ResultsError"),
     ("comparisons.baseline", "BaselineError"),
