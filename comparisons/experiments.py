@@ -140,7 +140,10 @@ def _frf_block(est, plane: str, keep: np.ndarray) -> dict:
 def run_taptest(desc: Description, *, blade_angle_deg: float | None = None, hits: int = 5,
                 noise_ratio: float | None = None, seed: int = 0,
                 progress: Callable[[int, int], None] | None = None) -> TapTestRun:
-    """Simulated tap test: horizontal then vertical hit at the tip, ``hits`` averaged, H1, EMA."""
+    """Simulated tap test: horizontal then vertical hit at the tip, ``hits`` averaged, H1, EMA.
+
+    A KeyboardInterrupt during the second direction returns the first with ``"interrupted": true``.
+    """
     from linear_models.calibration import modes_at_blade_angle
     from mbs_models.experiments import simulate_hit
 
@@ -161,8 +164,13 @@ def run_taptest(desc: Description, *, blade_angle_deg: float | None = None, hits
     labels = _labels(sensors)
     modes, frfs, records = [], [], []
     hammer_node = len(sensors) + 1
+    interrupted = False
     for p, plane in enumerate(_planes()):
-        rec = simulate_hit(desc, p, blade_angle_rad=psi0)
+        try:
+            rec = simulate_hit(desc, p, blade_angle_rad=psi0)
+        except KeyboardInterrupt:  # keep the direction already done; the caller reports the interrupt
+            interrupted = True
+            break
         force, resp = _hits(rec.force_n, rec.acceleration_m_s2, int(hits), noise, rng)
         est = h1_estimate(force, resp, rec.sample_rate_hz, outputs=labels, input_label=f"tip/{plane}")
         in_plane = [i for i, lab in enumerate(labels) if lab.endswith("/" + plane)]
@@ -182,6 +190,7 @@ def run_taptest(desc: Description, *, blade_angle_deg: float | None = None, hits
         "noise_ratio": noise, "seed": int(seed), "source": "simulated (multibody, rotor at rest)",
         "modes": rows, "model_modes": model_rows, "comparison": _compare_modes(rows, model_rows),
         "search_bands_hz": [list(b) for b in bands], "frf_form": "accelerance", "frf": frfs,
+        "interrupted": interrupted,
     }
     return TapTestRun(payload=payload, uff_records=records)
 

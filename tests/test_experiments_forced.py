@@ -81,3 +81,22 @@ def test_bad_forced_input_is_one_line_exit_2(argv, needle, capsys):
     assert main(argv) == 2
     err = capsys.readouterr().err
     assert needle in err and err.count("\n") == 1, err
+
+
+def test_ctrl_c_keeps_the_speeds_done(tmp_path, capsys, monkeypatch):
+    import mbs_models.experiments as mx
+
+    real, calls = mx.simulate_steady, []
+
+    def interrupted_second(*a, **k):
+        calls.append(a)
+        if len(calls) == 2:
+            raise KeyboardInterrupt
+        return real(*a, **k)
+
+    monkeypatch.setattr(mx, "simulate_steady", interrupted_second)
+    assert main(["forced", "--speeds-rpm", "600,2200", "--mbs", "--out", str(tmp_path), "--json"]) == 130
+    p = json.loads((tmp_path / "forced.json").read_text())
+    check(p, "forced.json after Ctrl-C")
+    assert p["interrupted"] is True
+    assert p["mbs_amplitude_m"][0][0][0] is not None and p["mbs_amplitude_m"][0][0][1] is None

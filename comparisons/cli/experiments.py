@@ -144,6 +144,8 @@ def cmd_taptest(args: argparse.Namespace) -> int:
     if out is not None:
         lines.append(f"wrote {out}/results.json, frf.png, frf.svg" + (", frf.uff" if run.uff_records else ""))
     emit(args, payload, "\n".join(lines))
+    if payload.get("interrupted"):
+        raise KeyboardInterrupt  # what was done is written and printed; exit 130
     return 0
 
 
