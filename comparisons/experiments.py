@@ -37,6 +37,7 @@ from .testlab import (
     read_uff58,
     records_to_frf,
 )
+from .testlab.orders import DIRECTIONS
 from .testlab.uff import DIRECTION_CODES
 
 __all__ = [
@@ -77,14 +78,8 @@ class ExperimentError(ValueError):
     """Bad input to an experiment (the message names the option or file and the value)."""
 
 
-def _planes() -> tuple[str, str]:
-    from linear_models.fem import PLANES
-
-    return tuple(PLANES)
-
-
 def _labels(sensors: Sequence[dict]) -> list[str]:
-    return [f"{s['name']}/{d}" for s in sensors for d in _planes()]
+    return [f"{s['name']}/{d}" for s in sensors for d in DIRECTIONS]
 
 
 # --------------------------------------------------------------------------- tap test
@@ -165,7 +160,7 @@ def run_taptest(desc: Description, *, blade_angle_deg: float | None = None, hits
     modes, frfs, records = [], [], []
     hammer_node = len(sensors) + 1
     interrupted = False
-    for p, plane in enumerate(_planes()):
+    for p, plane in enumerate(DIRECTIONS):
         try:
             rec = simulate_hit(desc, p, blade_angle_rad=psi0)
         except KeyboardInterrupt:  # keep the direction already done; the caller reports the interrupt
@@ -178,7 +173,7 @@ def run_taptest(desc: Description, *, blade_angle_deg: float | None = None, hits
         modes += found
         keep = est.freq_hz <= FRF_STORED_MAX_HZ
         frfs.append(_frf_block(est, plane, keep))
-        outs = [(s + 1, d) for s in range(len(sensors)) for d in _planes()]
+        outs = [(s + 1, d) for s in range(len(sensors)) for d in DIRECTIONS]
         records += frf_to_records(est.freq_hz, est.h1, outputs=outs, reference=(hammer_node, plane))
         records += _time_records(rec, force[0], resp[0], outs, hammer_node, plane)
         if progress:
@@ -186,7 +181,7 @@ def run_taptest(desc: Description, *, blade_angle_deg: float | None = None, hits
     rows = _mode_rows(modes)
     model_rows = _mode_rows(model)
     payload = {
-        "sensors": list(sensors), "directions": list(_planes()), "blade_angle_deg": angle, "hits": int(hits),
+        "sensors": list(sensors), "directions": list(DIRECTIONS), "blade_angle_deg": angle, "hits": int(hits),
         "noise_ratio": noise, "seed": int(seed), "source": "simulated (multibody, rotor at rest)",
         "modes": rows, "model_modes": model_rows, "comparison": _compare_modes(rows, model_rows),
         "search_bands_hz": [list(b) for b in bands], "frf_form": "accelerance", "frf": frfs,
@@ -227,7 +222,7 @@ def taptest_from_uff(desc: Description, path: str | Path, *, blade_angle_deg: fl
         if plane is None:
             raise ExperimentError(f"--measured {str(path)!r}: reference direction code {ref_dir} is not 2 (y) or 3 (z)")
         sel = [i for i, (_, d) in enumerate(g["responses"]) if d == ref_dir] or list(range(len(g["responses"])))
-        p = _planes().index(plane)
+        p = DIRECTIONS.index(plane)
         modes += identify_modes(g["freq_hz"], g["frf"][sel], [bands[p]], frf_form=frf_form, planes=[plane])
         keep = g["freq_hz"] <= FRF_STORED_MAX_HZ
         h = g["frf"][:, keep]
@@ -235,7 +230,7 @@ def taptest_from_uff(desc: Description, path: str | Path, *, blade_angle_deg: fl
                      "h1_re": h.real.tolist(), "h1_im": h.imag.tolist(), "coherence": None, "n_averages": None})
     rows, model_rows = _mode_rows(modes), _mode_rows(model)
     payload = {
-        "sensors": list(desc.rig.sensors), "directions": list(_planes()), "blade_angle_deg": angle,
+        "sensors": list(desc.rig.sensors), "directions": list(DIRECTIONS), "blade_angle_deg": angle,
         "hits": None, "noise_ratio": None, "seed": None, "source": f"measured ({path})",
         "modes": rows, "model_modes": model_rows, "comparison": _compare_modes(rows, model_rows),
         "search_bands_hz": [list(b) for b in bands], "frf_form": frf_form, "frf": frfs,
@@ -277,7 +272,7 @@ def _ramp_records(rec, sensors) -> list[dict]:
     out = [{"kind": "time", "name": "tacho psi", "response_node": 0, "response_dir": 1, "x": t,
             "data": rec.tacho_rad, "unit": "rad"}]
     for s, sen in enumerate(sensors):
-        for d, dname in enumerate(_planes()):
+        for d, dname in enumerate(DIRECTIONS):
             out.append({"kind": "time", "name": f"acc {sen['name']}:{dname}", "response_node": s + 1,
                         "response_dir": DIRECTION_CODES[dname], "x": t, "data": rec.acceleration_m_s2[s, d],
                         "unit": "m/s^2"})
@@ -306,7 +301,7 @@ def run_runup(desc: Description, from_rpm: float, to_rpm: float, duration_s: flo
     lo, hi = min(from_rpm, to_rpm), max(from_rpm, to_rpm)
     u = desc.rig.unbalance_kg_m if unbalance_kg_m is None else float(unbalance_kg_m)
     payload = {
-        "sensors": sensors, "directions": list(_planes()), "from_rpm": float(from_rpm), "to_rpm": float(to_rpm),
+        "sensors": sensors, "directions": list(DIRECTIONS), "from_rpm": float(from_rpm), "to_rpm": float(to_rpm),
         "duration_s": float(duration_s), "sweep_rate_rpm_s": ad["sweep_rate_rpm_s"], "unbalance_kg_m": u,
         "two_per_rev_n": float(two_per_rev_n), "noise_ratio": noise, "seed": int(seed),
         "order1_peaks": [dict(p) for p in oa.order1_peaks], "critical_speeds_rpm": _critical(desc),
@@ -318,7 +313,7 @@ def run_runup(desc: Description, from_rpm: float, to_rpm: float, duration_s: flo
     fmax = WATERFALL_MAX_ORDER * hi / 60.0
     keep = oa.freq_hz <= fmax
     figure_data = {
-        "sensors": sensors, "directions": list(_planes()), "times_s": oa.times_s.tolist(),
+        "sensors": sensors, "directions": list(DIRECTIONS), "times_s": oa.times_s.tolist(),
         "speeds_rpm": oa.speeds_rpm.tolist(), "freq_hz": oa.freq_hz[keep].tolist(),
         "waterfall": oa.waterfall[:, :, keep, :].tolist(), "orders": list(oa.orders),
         "order_cuts": oa.order_cuts.tolist(), "window_s": oa.window_s,
