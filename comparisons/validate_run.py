@@ -262,24 +262,23 @@ def _add_time_history(results: dict, desc: Description, settings: SimulationSett
         results.setdefault("warnings", []).append(f"time history / step study at {show:g} rpm failed: {exc}")
 
 
-def _attach_beam_check(results: dict, out: Path) -> None:
-    """Add DIR/beam_check.json (written by ``rotorstab beam-check``) to the results, if present."""
-    p = out / "beam_check.json"
+def _attach_file(results: dict, p: Path, key: str) -> None:
+    """Add the JSON file ``p`` to the results under ``key``, if present (unreadable: a warning)."""
     if p.exists():
         try:
-            results["beam_check"] = json.loads(p.read_text(encoding="utf-8"))
+            results[key] = json.loads(p.read_text(encoding="utf-8"))
         except (OSError, json.JSONDecodeError) as exc:
             results.setdefault("warnings", []).append(f"{p} not readable: {exc}")
+
+
+def _attach_beam_check(results: dict, out: Path) -> None:
+    """Add DIR/beam_check.json (written by ``rotorstab beam-check``) to the results, if present."""
+    _attach_file(results, out / "beam_check.json", "beam_check")
 
 
 def _attach_forced(results: dict, out: Path) -> None:
     """Add DIR/forced.json (written by ``rotorstab forced --mbs --out DIR``) to the results, if present."""
-    p = out / "forced.json"
-    if p.exists():
-        try:
-            results["forced_response"] = json.loads(p.read_text(encoding="utf-8"))
-        except (OSError, json.JSONDecodeError) as exc:
-            results.setdefault("warnings", []).append(f"{p} not readable: {exc}")
+    _attach_file(results, out / "forced.json", "forced_response")
 
 
 def write_outputs(results: dict, out: Path) -> Path:
