@@ -32,29 +32,6 @@ def _progress_bar(args: argparse.Namespace):
     return cb
 
 
-def _input_errors() -> tuple[type, ...]:
-    """The campaign's typed bad-input errors (each names the option, key or value)."""
-    from ..campaign.export import ExportError
-    from ..campaign.plan import PlanError
-    from ..campaign.store import StoreError
-    from ..executor import ExecutorError
-
-    return (PlanError, StoreError, ExecutorError, ExportError)
-
-
-def _as_usage_errors(fn):
-    """Decorator: the campaign's typed input errors become :class:`UsageError` (one line, exit 2)."""
-
-    def wrapped(args: argparse.Namespace) -> int:
-        try:
-            return fn(args)
-        except _input_errors() as exc:
-            raise UsageError(str(exc)) from exc
-
-    wrapped.__doc__ = fn.__doc__
-    return wrapped
-
-
 def _write_template(args: argparse.Namespace) -> int:
     from ..campaign.plan import TEMPLATE
 
@@ -78,7 +55,6 @@ def _summary_text(summary: dict, page: Path) -> str:
     return "\n".join(lines)
 
 
-@_as_usage_errors
 def cmd_campaign(args: argparse.Namespace) -> int:
     """Run or resume a plan; exit 0 every task done, 1 some failed, 130 interrupted."""
     if args.template:
@@ -116,7 +92,6 @@ def cmd_campaign(args: argparse.Namespace) -> int:
     return 0 if outcome.failed == 0 else 1
 
 
-@_as_usage_errors
 def cmd_campaign_export(args: argparse.Namespace) -> int:
     """Flatten DIR/campaign.sqlite into one CSV or Parquet table."""
     from ..campaign.export import export_table

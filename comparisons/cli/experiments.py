@@ -7,10 +7,8 @@ this layer parses options, writes the files and prints.
 from __future__ import annotations
 
 import argparse
-import contextlib
 import math
 from pathlib import Path
-from typing import Iterator
 
 from ..jsonio import write_json
 from ..schema import stamp
@@ -36,29 +34,6 @@ MAX_HITS = 1000
 MAX_RAMP_S = 3600.0
 #: Largest multibody steady runs of one ``forced --mbs`` (each ~4 s).
 MAX_MBS_SPEEDS = 200
-
-
-@contextlib.contextmanager
-def _as_usage_errors() -> Iterator[None]:
-    """The typed input errors of the experiment modules as :class:`UsageError` (one line, exit 2).
-
-    Only classes that mean "the input was wrong" (each message names the option, key or file
-    and the value); any other exception stays a visible bug.
-    """
-    from linear_models.forced import ForcedResponseError
-    from linear_models.ramp import RampError
-    from mbs_models.exudyn_model import ModelInputError
-    from mbs_models.experiments import ExperimentInputError
-
-    from ..experiments import ExperimentError
-    from ..testlab import EmaError, FrfError, OrderError, UffError
-
-    typed = (ExperimentError, ExperimentInputError, ModelInputError, ForcedResponseError, RampError, EmaError,
-             FrfError, OrderError, UffError)
-    try:
-        yield
-    except typed as exc:
-        raise UsageError(str(exc)) from exc
 
 
 def _check_sensors(desc) -> None:
@@ -122,12 +97,11 @@ def cmd_taptest(args: argparse.Namespace) -> int:
     d = load(args)
     _check_sensors(d)
     out = writable_dir(args.out) if args.out else None
-    with _as_usage_errors():
-        if args.measured:
-            run = taptest_from_uff(d, args.measured, blade_angle_deg=args.blade_angle_deg)
-        else:
-            run = run_taptest(d, blade_angle_deg=args.blade_angle_deg, hits=args.hits, noise_ratio=args.noise_ratio,
-                              seed=args.seed, progress=progress("taptest", args))
+    if args.measured:
+        run = taptest_from_uff(d, args.measured, blade_angle_deg=args.blade_angle_deg)
+    else:
+        run = run_taptest(d, blade_angle_deg=args.blade_angle_deg, hits=args.hits, noise_ratio=args.noise_ratio,
+                          seed=args.seed, progress=progress("taptest", args))
     payload = run.payload
     if out is not None:
         write_json(out / "results.json", stamp(payload, "taptest"))
@@ -158,9 +132,8 @@ def cmd_runup(args: argparse.Namespace) -> int:
     d = load(args)
     _check_sensors(d)
     out = writable_dir(args.out) if args.out else None
-    with _as_usage_errors():
-        run = run_runup(d, args.from_rpm, args.to_rpm, args.duration_s, unbalance_kg_m=args.unbalance_kg_m,
-                        two_per_rev_n=args.two_per_rev_n, noise_ratio=args.noise_ratio, seed=args.seed)
+    run = run_runup(d, args.from_rpm, args.to_rpm, args.duration_s, unbalance_kg_m=args.unbalance_kg_m,
+                    two_per_rev_n=args.two_per_rev_n, noise_ratio=args.noise_ratio, seed=args.seed)
     payload = run.payload
     if out is not None:
         write_json(out / "results.json", stamp({**payload, "figure_data": run.figure_data}, "runup"))
@@ -192,9 +165,8 @@ def cmd_forced(args: argparse.Namespace) -> int:
         raise UsageError(f"--speeds-rpm: {speeds.size} speeds with --mbs, more than the limit {MAX_MBS_SPEEDS}")
     d = load(args)
     _check_sensors(d)
-    with _as_usage_errors():
-        payload = run_forced(d, speeds, unbalance_kg_m=args.unbalance_kg_m, mbs=args.mbs,
-                             progress=progress("forced --mbs", args) if args.mbs else None)
+    payload = run_forced(d, speeds, unbalance_kg_m=args.unbalance_kg_m, mbs=args.mbs,
+                         progress=progress("forced --mbs", args) if args.mbs else None)
     if args.out:
         # forced.json, not results.json: it may share a validate directory (the report attaches it)
         write_json(writable_dir(args.out) / "forced.json", stamp(payload, "forced"))
