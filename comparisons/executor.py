@@ -113,9 +113,20 @@ def _inherited_blas_env() -> Iterator[None]:
                 os.environ[v] = old
 
 
+def _distributed(scheduler: str):
+    """The ``distributed`` package, or an :class:`ExecutorError` saying how to install it."""
+    try:
+        import distributed
+    except ImportError as exc:
+        raise ExecutorError(f"--scheduler = {scheduler!r} needs Dask distributed, which is not installed "
+                            "(pip install \"rotorstab[dask]\")") from exc
+    return distributed
+
+
 @contextlib.contextmanager
 def _local_cluster(workers: int) -> Iterator[Executor]:
-    from distributed import Client, LocalCluster
+    dd = _distributed("local")
+    Client, LocalCluster = dd.Client, dd.LocalCluster
 
     # Each nanny computes its pre-spawn environment once, when it is created, from
     # ``distributed.nanny.pre-spawn-environ`` -- but a variable already in this process's
@@ -139,7 +150,7 @@ def _unpinned_workers(client: Any) -> dict[str, dict]:
 
 @contextlib.contextmanager
 def _remote_cluster(address: str) -> Iterator[Executor]:
-    from distributed import Client
+    Client = _distributed(address).Client
 
     try:
         client = Client(address, timeout=CONNECT_TIMEOUT_S)
