@@ -55,6 +55,7 @@ from scipy.sparse import linalg as sparse_linalg
 from physical_description import Description
 
 from .fem import StructureMatrices, structure_matrices
+from .mesh_modes import converged_modes
 from .rotor import rotor_terms, speed_rad_s
 
 __all__ = [
@@ -386,8 +387,6 @@ def _family_split(freq: np.ndarray, whirl: np.ndarray, speeds: np.ndarray) -> tu
 
 
 def _warn_unconverged(desc: Description, n_modes: int) -> None:
-    from .convergence import converged_modes  # local import: convergence imports this module
-
     n_ok = converged_modes(desc)
     if n_modes > n_ok:
         bad = list(range(n_ok, n_modes))
@@ -449,7 +448,7 @@ def campbell(desc: Description, speeds_rpm: Sequence[float], n_modes: int | None
         little between neighbours (tracking) and each crossing is bracketed.
     n_modes : number of whirl modes (forward/backward pairs) to return; None: all.
     warn_unconverged : emit :class:`NotConvergedWarning` if a returned mode is not
-        converged with the current mesh (see :func:`linear_models.convergence.converged_modes`).
+        converged with the current mesh (see :func:`linear_models.mesh_modes.converged_modes`).
 
     Returns
     -------

@@ -18,55 +18,11 @@ import numpy as np
 from physical_description import Description
 
 from .campbell import critical_speeds
+from .mesh_modes import DEFAULT_REL_TOL, REFERENCE_ELEMENTS_PER_SPAN, converged_modes, plane_frequencies_hz
 from .reduction import plane_modes
 
 __all__ = ["ConvergenceTable", "mesh_convergence", "converged_modes", "DEFAULT_REL_TOL",
            "REFERENCE_ELEMENTS_PER_SPAN"]
-
-# Default relative tolerance of a "converged" frequency: 0.1 %, well below the spread of
-# the measured frequencies (horizontal/vertical, propeller position) in the paper.
-DEFAULT_REL_TOL = 1e-3
-# Reference mesh for converged_modes: the cubic Hermite element converges as h^4, so at
-# 32 elements per span the first ten per-plane frequencies are converged to < 1e-7.
-REFERENCE_ELEMENTS_PER_SPAN = 32
-_MAX_ELEMENTS_PER_SPAN = 200  # validation limit of the description
-
-
-def _freqs(desc: Description, n_modes: int) -> np.ndarray:
-    """(2, n_modes) per-plane frequencies, NaN where the mesh has fewer modes."""
-    pm = plane_modes(desc)
-    out = np.full((2, n_modes), np.nan)
-    for p, f in enumerate(pm.frequencies_hz):
-        k = min(n_modes, f.size)
-        out[p, :k] = f[:k]
-    return out
-
-
-def converged_modes(desc: Description, rel_tol: float = DEFAULT_REL_TOL) -> int:
-    """How many leading per-plane modes of the current mesh are within ``rel_tol`` of convergence.
-
-    The reference is the same description at ``max(REFERENCE_ELEMENTS_PER_SPAN, 4 x current)``
-    elements per span (capped at 200). Mode i counts if both planes' i-th frequency is
-    within ``rel_tol``; counting stops at the first mode that is not.
-
-    Examples
-    --------
-    >>> from physical_description import default_description
-    >>> converged_modes(default_description())
-    1
-    """
-    e = desc.tube.elements_per_span
-    e_ref = min(_MAX_ELEMENTS_PER_SPAN, max(REFERENCE_ELEMENTS_PER_SPAN, 4 * e))
-    cur = plane_modes(desc).frequencies_hz
-    n = min(f.size for f in cur)
-    ref = _freqs(desc.with_tube(elements_per_span=e_ref), n)
-    count = 0
-    for i in range(n):
-        err = max(abs(cur[p][i] - ref[p, i]) / ref[p, i] for p in range(2))
-        if not err <= rel_tol:
-            break
-        count += 1
-    return count
 
 
 @dataclass(frozen=True)
@@ -133,7 +89,7 @@ def mesh_convergence(desc: Description, elements_per_span: Sequence[int] = (1, 2
     freqs, dofs, fw, bw, edges = [], [], [], [], []
     for e in meshes:
         d = desc.with_tube(elements_per_span=e)
-        freqs.append(_freqs(d, n_modes))
+        freqs.append(plane_frequencies_hz(d, n_modes))
         dofs.append(int(sum(sh.shape[1] for sh in plane_modes(d).shapes)))
         cs = critical_speeds(d, order=1, n_modes=critical_modes)
         fw.append([cs.first("forward", i) for i in range(critical_modes)])

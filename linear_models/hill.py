@@ -60,9 +60,8 @@ exponents only (the literal paper strategies, so that their failure modes are vi
 
 from __future__ import annotations
 
-import os
 import warnings
-from concurrent.futures import ProcessPoolExecutor
+from concurrent.futures import Executor
 from dataclasses import dataclass
 from typing import Sequence
 
@@ -601,7 +600,8 @@ def _time_invariant_eigenvalues(systems: Sequence[PeriodicSystem]) -> np.ndarray
 # public API
 # ---------------------------------------------------------------------------------
 def hill_many(systems: Sequence[PeriodicSystem], harmonics: int = 2, selection: str = "robust", *,
-              workers: int | None = 1, fast_path: bool = True, diagnostics: bool = True) -> list[HillResult]:
+              executor: Executor | None = None, fast_path: bool = True,
+              diagnostics: bool = True) -> list[HillResult]:
     """Hill's method for many systems of the same size (vectorised, optionally parallel).
 
     Parameters
@@ -609,10 +609,12 @@ def hill_many(systems: Sequence[PeriodicSystem], harmonics: int = 2, selection: 
     systems : sequence of :class:`PeriodicSystem`, all with the same ``n_dof``.
     harmonics : L >= 0, Fourier harmonics -L..L of the periodic eigenvector.
     selection : "robust" (default), "central" or "nearest" (see module docstring).
-    workers : number of worker processes (1: in-process; None: ``os.cpu_count()``).
-        Set ``OMP_NUM_THREADS=1`` / ``OPENBLAS_NUM_THREADS=1`` before importing numpy
-        when using several workers (and on small machines in general: threaded
-        OpenBLAS is many times slower on these 100x100 problems).
+    executor : ``concurrent.futures.Executor`` that runs the chunks of ``_CHUNK`` systems
+        (None: serially in this process). The chunks are submitted as a top-level function
+        with picklable arguments and collected in submission order, so the result is
+        bit-identical to the serial run. Give worker processes one BLAS thread
+        (``OMP_NUM_THREADS=1`` before numpy is imported): threaded OpenBLAS is many times
+        slower on these 100 x 100 problems.
     fast_path : ("robust" only) first solve with 1 harmonic and keep points whose
         selected solutions are certified exact (see ``HillResult.certified_exact``);
         the others are solved with ``harmonics``. Exact for e.g. an isotropic support,
@@ -627,7 +629,7 @@ def hill_many(systems: Sequence[PeriodicSystem], harmonics: int = 2, selection: 
     Raises
     ------
     HillError
-        On invalid harmonics / selection / systems / workers.
+        On invalid harmonics / selection / systems / executor.
     """
     L = _check_harmonics(harmonics)
     selection = _check_selection(selection)
@@ -637,18 +639,15 @@ def hill_many(systems: Sequence[PeriodicSystem], harmonics: int = 2, selection: 
         # sees nothing, so an unstable band would be reported stable (exact only for a
         # time-invariant system)
         raise HillError(f"harmonics = {L}: the robust selection needs harmonics >= 1 for a periodic system")
-    if workers is None:
-        workers = os.cpu_count() or 1
-    if isinstance(workers, bool) or not isinstance(workers, (int, np.integer)) or workers < 1:
-        raise HillError(f"workers = {workers!r}: must be an integer >= 1 or None")
+    if executor is not None and not isinstance(executor, Executor):
+        raise HillError(f"executor = {executor!r}: expected a concurrent.futures.Executor or None")
     chunks = [sys_list[i:i + _CHUNK] for i in range(0, len(sys_list), _CHUNK)]
     fast = bool(fast_path)
-    if workers == 1 or len(chunks) == 1:
+    if executor is None or len(chunks) == 1:
         parts = [_chunk(c, L, selection, fast, diagnostics) for c in chunks]
     else:
-        k = len(chunks)
-        with ProcessPoolExecutor(max_workers=min(int(workers), k)) as ex:
-            parts = list(ex.map(_chunk, chunks, [L] * k, [selection] * k, [fast] * k, [diagnostics] * k))
+        futures = [executor.submit(_chunk, c, L, selection, fast, diagnostics) for c in chunks]
+        parts = [f.result() for f in futures]
     res = [r for p in parts for r in p]
     worst = max(float(np.max(r.edge_weight)) for r in res)
     if L > 0 and worst > EDGE_WARN_TOL:

@@ -11,6 +11,7 @@ reason as NaN and the sweep goes on.
 
 from __future__ import annotations
 
+from concurrent.futures import Executor
 from dataclasses import dataclass, field
 from typing import Callable, Sequence
 
@@ -159,7 +160,8 @@ def stability_map(desc: Description, damping_ratios: Sequence[float], asymmetry_
                   speeds_rpm: Sequence[float], *, method: str = "hill", harmonics: int = 2,
                   refine_edges: bool = True, edge_tol_rpm: float = DEFAULT_EDGE_TOL_RPM,
                   progress: Callable[[int, int], None] | None = None,
-                  system_builder: SystemBuilder | None = None, workers: int | None = 1) -> StabilityMap:
+                  system_builder: SystemBuilder | None = None,
+                  executor: Executor | None = None) -> StabilityMap:
     """Compute the stability map; see the module docstring.
 
     Parameters
@@ -174,9 +176,11 @@ def stability_map(desc: Description, damping_ratios: Sequence[float], asymmetry_
     system_builder : ``f(desc, speed_rpm, structure=...) -> PeriodicSystem`` replacing
         :func:`~linear_models.rotor.glider_system` (e.g. a deliberately wrong model in the
         harness's self-tests).
-    workers : processes over the (zeta, f_dJ) rows (``None`` or 1: in this process). Each
-        worker should run with one BLAS thread (set ``OMP_NUM_THREADS=1`` before numpy is
-        imported, as the CLI does); the rows are independent.
+    executor : ``concurrent.futures.Executor`` that runs the (zeta, f_dJ) rows (None: serially
+        in this process). Rows are submitted as a top-level function with picklable
+        arguments (``system_builder`` must then be a top-level function too) and collected in
+        submission order, so the map is bit-identical to the serial run. Worker processes
+        should run with one BLAS thread (``OMP_NUM_THREADS=1`` before numpy is imported).
     """
     if method not in ("hill", "floquet"):
         raise MapError(f"method = {method!r}: expected 'hill' or 'floquet'")
@@ -202,25 +206,19 @@ def stability_map(desc: Description, damping_ratios: Sequence[float], asymmetry_
     args = [(desc, float(zs[iz]), float(fs[ia]), sp, method, harmonics, refine_edges, edge_tol_rpm, system_builder)
             for iz, ia in jobs]
     total = len(jobs)
-    if workers is None or workers <= 1 or total == 1:
-        results = map(lambda a: _row(*a), args)
+    if executor is not None and not isinstance(executor, Executor):
+        raise MapError(f"executor = {executor!r}: expected a concurrent.futures.Executor or None")
+    if executor is None or total == 1:
+        results = (_row(*a) for a in args)
     else:
-        import multiprocessing as mp
-        from concurrent.futures import ProcessPoolExecutor
-
-        # spawn, not fork: the parent may hold BLAS threads or an Exudyn module
-        pool = ProcessPoolExecutor(max_workers=workers, mp_context=mp.get_context("spawn"))
-        results = pool.map(_row, *zip(*args))
-    try:
-        for done, ((iz, ia), (vals, b, fails)) in enumerate(zip(jobs, results), start=1):
-            out[iz, ia] = vals
-            bands[iz][ia] = b
-            failures.extend(fails)
-            if progress is not None:
-                progress(done, total)
-    finally:
-        if workers is not None and workers > 1 and total > 1:
-            pool.shutdown()
+        futures = [executor.submit(_row, *a) for a in args]
+        results = (f.result() for f in futures)
+    for done, ((iz, ia), (vals, b, fails)) in enumerate(zip(jobs, results), start=1):
+        out[iz, ia] = vals
+        bands[iz][ia] = b
+        failures.extend(fails)
+        if progress is not None:
+            progress(done, total)
     return StabilityMap(
         speeds_rpm=sp, damping_ratios=zs, asymmetry_factors=fs, max_real_exponent=out,
         unstable_bands_rpm=tuple(tuple(tuple(r) for r in row) for row in bands), method=method,
