@@ -81,6 +81,8 @@ __all__ = [
     "SELECTIONS",
     "STABILITY_RTOL",
     "EDGE_RESOLVED_TOL",
+    "HARMONICS_LADDER",
+    "hill_auto",
 ]
 
 
@@ -123,6 +125,11 @@ EDGE_WARN_TOL = 0.1
 _FAST_L0 = 1
 CERTIFY_RTOL = 1e-9
 CERTIFY_COND_MAX = 1e8
+
+# Truncations tried by hill_auto (and the tracked map), smallest first. The isotropic glider
+# is exact at L = 1; the anisotropic tube (EI_z/EI_y = 0.95) needs L = 3-6 for every
+# selected edge weight to stay below EDGE_RESOLVED_TOL (measured, benchmarks/bench_hill.py).
+HARMONICS_LADDER = (1, 2, 3, 4, 6, 8)
 
 # Points per chunk in hill_many: bounds memory (a chunk holds chunk * (2L+1)^2 (2n)^2 complex).
 _CHUNK = 128
@@ -684,3 +691,38 @@ def hill(system: PeriodicSystem, harmonics: int = 2, selection: str = "robust", 
     if not isinstance(system, PeriodicSystem):
         raise HillError(f"system: expected a PeriodicSystem, got {type(system).__name__}")
     return hill_many([system], harmonics, selection, fast_path=fast_path)[0]
+
+
+def _resolved(r: HillResult) -> bool:
+    """Every selected exponent has edge weight <= EDGE_RESOLVED_TOL (the truncation criterion)."""
+    return bool(np.max(r.edge_weight) <= EDGE_RESOLVED_TOL) if r.edge_weight.size else True
+
+
+def hill_auto(system: PeriodicSystem, *, ladder: Sequence[int] = HARMONICS_LADDER,
+              diagnostics: bool = True) -> HillResult:
+    """Robust Hill with the truncation L chosen by the edge-weight criterion.
+
+    Tries the harmonics of ``ladder`` in ascending order and returns the first result whose
+    selected exponents all have edge weight <= :data:`EDGE_RESOLVED_TOL` (truncation error
+    of the exponents ~ weight^2, i.e. ~1e-4 relative); ``result.harmonics`` reports the L
+    used. If no L of the ladder resolves them, the largest is returned (its edge weights
+    say how far from resolved it is). No warning is issued: the choice is the method's.
+
+    Parameters
+    ----------
+    system : :class:`PeriodicSystem`.
+    ladder : ascending truncations >= 1 to try.
+    diagnostics : compute the Eq. (35) residual of the returned result.
+    """
+    if not isinstance(system, PeriodicSystem):
+        raise HillError(f"system: expected a PeriodicSystem, got {type(system).__name__}")
+    ls = [_check_harmonics(L) for L in ladder]
+    if not ls or min(ls) < 1 or ls != sorted(ls):
+        raise HillError(f"ladder = {tuple(ladder)!r}: need ascending harmonics >= 1")
+    for L in ls:
+        r = _chunk([system], L, "robust", True, diagnostics=False)[0]
+        if _resolved(r):
+            break
+    if diagnostics:
+        r = _chunk([system], r.harmonics, "robust", True, diagnostics=True)[0]
+    return r

@@ -2,11 +2,20 @@
 
 For every (zeta, f_dJ, speed) the glider system is built with
 ``desc.with_damping_ratio(zeta).with_asymmetry_factor(f_dJ)`` and its largest real
-exponent computed in one vectorised batch (Hill by default, or Floquet). Sign changes
-between neighbouring grid speeds are then refined with Brent's method on the same
-scalar function, so band edges are located to ``edge_tol_rpm`` rather than to the grid
-spacing. A point that fails (a singular system, a solver error) is recorded with its
-reason as NaN and the sweep goes on.
+exponent computed (Hill by default, or Floquet). Sign changes between neighbouring grid
+speeds are then refined with Brent's method on the same scalar function, so band edges
+are located to ``edge_tol_rpm`` rather than to the grid spacing. A point that fails (a
+singular system, a solver error) is recorded with its reason as NaN and the sweep goes on.
+
+Hill maps are swept along speed (:func:`linear_models.hill_tracking.hill_sweep`): the
+exponents are tracked from speed to speed by the reduced Newton solve and accepted only
+where its certificate holds (2n distinct, well-resolved, independent Floquet classes);
+elsewhere the dense robust solve runs. The truncation L is chosen per point by the
+edge-weight criterion (``harmonics=None``, the default) and reported in
+``StabilityMap.harmonics_used``. Measured on the anisotropic tube (EI_z/EI_y = 0.95, the
+3 x 4 x 400 grid): 99 % of the points tracked; see ``benchmarks/bench_map.py``.
+The glider's coefficients are affine in the speed, so a row's systems are interpolated
+from three built ones (checked) instead of building 400.
 """
 
 from __future__ import annotations
@@ -22,7 +31,7 @@ from physical_description import Description
 
 from .fem import structure_matrices
 from .periodic import PeriodicSystem
-from .rotor import glider_system
+from .rotor import MIN_SPEED_RPM, glider_system
 
 __all__ = ["StabilityMap", "PointFailure", "stability_map", "max_real_exponent_at", "unstable_bands", "MapError"]
 
@@ -32,6 +41,11 @@ DEFAULT_EDGE_TOL_RPM = 0.05
 # Re rho above this counts as unstable when locating bands (1/s). Zero would let round-off
 # of a marginal point flip the verdict; both methods are accurate far below this.
 UNSTABLE_THRESHOLD_1_S = 1e-9
+# Hill rows per executor task. Rows of a task are swept in lock-step (each numpy call
+# serves all of them), so larger tasks are cheaper per row; 6 gives two tasks for the
+# paper's 3 x 4 map, one per core of a 2-core machine. Fixed, so that the map does not
+# depend on whether or which executor runs it.
+HILL_ROWS_PER_TASK = 6
 
 
 class MapError(ValueError):
@@ -66,8 +80,12 @@ class StabilityMap:
     max_real_exponent : array [damping][asymmetry][speed], 1/s (NaN where failed).
     unstable_bands_rpm : nested lists [damping][asymmetry] -> list of (lo, hi) rpm.
         An edge at the grid's end means the band continues beyond it.
-    method, harmonics : how it was computed.
+    method, harmonics : how it was computed (harmonics None: chosen per point).
     failures : points that failed, with reasons.
+    harmonics_used : int array [damping][asymmetry][speed], the Hill truncation L of each
+        point (0 for Floquet and for failed points).
+    tracked : bool array [damping][asymmetry][speed], True where the certified tracked
+        solve gave the point (False: dense solve, Floquet, or failed).
     """
 
     speeds_rpm: np.ndarray
@@ -78,6 +96,8 @@ class StabilityMap:
     method: str
     harmonics: int | None
     failures: tuple[PointFailure, ...] = field(default=())
+    harmonics_used: np.ndarray | None = None
+    tracked: np.ndarray | None = None
 
     def to_dict(self) -> dict:
         mre = np.where(np.isfinite(self.max_real_exponent), self.max_real_exponent, np.nan)
@@ -90,6 +110,8 @@ class StabilityMap:
             "max_real_exponent": [[[None if np.isnan(x) else float(x) for x in row] for row in blk] for blk in mre],
             "unstable_bands_rpm": [[[list(b) for b in bands] for bands in row] for row in self.unstable_bands_rpm],
             "failures": [f.to_dict() for f in self.failures],
+            "harmonics_used": None if self.harmonics_used is None else self.harmonics_used.tolist(),
+            "tracked_points": None if self.tracked is None else int(np.sum(self.tracked)),
         }
 
 
@@ -110,15 +132,23 @@ def _batch_max_real(systems: list, method: str, harmonics: int) -> np.ndarray:
 SystemBuilder = Callable[..., PeriodicSystem]
 
 
-def max_real_exponent_at(desc: Description, speed_rpm: float, method: str = "hill", harmonics: int = 2,
+def max_real_exponent_at(desc: Description, speed_rpm: float, method: str = "hill", harmonics: int | None = None,
                          system_builder: SystemBuilder | None = None) -> float:
-    """Largest real exponent of the glider system (or ``system_builder(desc, speed_rpm)``) at one speed, 1/s."""
+    """Largest real exponent of the glider system (or ``system_builder(desc, speed_rpm)``) at one speed, 1/s.
+
+    For Hill, ``harmonics=None`` chooses L by the edge-weight criterion (:func:`~linear_models.hill.hill_auto`).
+    """
     build = system_builder or glider_system
-    return float(_batch_max_real([build(desc, speed_rpm)], method, harmonics)[0])
+    s = build(desc, speed_rpm)
+    if method == "hill" and harmonics is None:
+        from .hill import hill_auto
+
+        return float(hill_auto(s, diagnostics=False).max_real_exponent)
+    return float(_batch_max_real([s], method, harmonics)[0])
 
 
 def unstable_bands(desc: Description, speeds_rpm: np.ndarray, values: np.ndarray, *, method: str = "hill",
-                   harmonics: int = 2, edge_tol_rpm: float = DEFAULT_EDGE_TOL_RPM,
+                   harmonics: int | None = None, edge_tol_rpm: float = DEFAULT_EDGE_TOL_RPM,
                    system_builder: SystemBuilder | None = None) -> list[tuple[float, float]]:
     """Unstable speed intervals from grid values, edges refined by Brent's method.
 
@@ -127,17 +157,24 @@ def unstable_bands(desc: Description, speeds_rpm: np.ndarray, values: np.ndarray
     speeds_rpm : ascending grid, rpm.
     values : max Re rho on that grid, 1/s (NaN points are skipped).
     """
+    def f(rpm: float) -> float:
+        return max_real_exponent_at(desc, rpm, method, harmonics, system_builder)
+
+    return _bands(np.asarray(speeds_rpm, dtype=float), np.asarray(values, dtype=float), f, edge_tol_rpm)
+
+
+def _bands(speeds_rpm: np.ndarray, values: np.ndarray, max_re: Callable[[float], float],
+           edge_tol_rpm: float) -> list[tuple[float, float]]:
+    """Runs of unstable grid points, each inner edge refined by Brent's method on ``max_re``."""
     ok = np.isfinite(values)
-    s, v = np.asarray(speeds_rpm)[ok], np.asarray(values)[ok]
+    s, v = speeds_rpm[ok], values[ok]
     if len(s) == 0:
         return []
     unstable = v > UNSTABLE_THRESHOLD_1_S
 
-    def f(rpm: float) -> float:
-        return max_real_exponent_at(desc, rpm, method, harmonics, system_builder) - UNSTABLE_THRESHOLD_1_S
-
     def edge(a: float, b: float) -> float:
-        return float(optimize.brentq(f, a, b, xtol=edge_tol_rpm, rtol=1e-12))
+        return float(optimize.brentq(lambda rpm: max_re(rpm) - UNSTABLE_THRESHOLD_1_S, a, b,
+                                     xtol=edge_tol_rpm, rtol=1e-12))
 
     bands = []
     i = 0
@@ -157,7 +194,7 @@ def unstable_bands(desc: Description, speeds_rpm: np.ndarray, values: np.ndarray
 
 
 def stability_map(desc: Description, damping_ratios: Sequence[float], asymmetry_factors: Sequence[float],
-                  speeds_rpm: Sequence[float], *, method: str = "hill", harmonics: int = 2,
+                  speeds_rpm: Sequence[float], *, method: str = "hill", harmonics: int | None = None,
                   refine_edges: bool = True, edge_tol_rpm: float = DEFAULT_EDGE_TOL_RPM,
                   progress: Callable[[int, int], None] | None = None,
                   system_builder: SystemBuilder | None = None,
@@ -172,20 +209,23 @@ def stability_map(desc: Description, damping_ratios: Sequence[float], asymmetry_
     asymmetry_factors : f_dJ values.
     speeds_rpm : ascending speeds > 0, rpm.
     method : 'hill' (default) or 'floquet'.
+    harmonics : Hill truncation L (>= 1), or None (default) to choose it per point by the
+        edge-weight criterion (reported in ``harmonics_used``).
     progress : optional callback(done, total) after each (zeta, f_dJ) row.
     system_builder : ``f(desc, speed_rpm, structure=...) -> PeriodicSystem`` replacing
         :func:`~linear_models.rotor.glider_system` (e.g. a deliberately wrong model in the
         harness's self-tests).
-    executor : ``concurrent.futures.Executor`` that runs the (zeta, f_dJ) rows (None: serially
-        in this process). Rows are submitted as a top-level function with picklable
+    executor : ``concurrent.futures.Executor`` that runs the tasks (None: serially in this
+        process); a task is one damping ratio's rows for Hill (they are swept together), one
+        (zeta, f_dJ) row for Floquet. Tasks are submitted as a top-level function with picklable
         arguments (``system_builder`` must then be a top-level function too) and collected in
         submission order, so the map is bit-identical to the serial run. Worker processes
         should run with one BLAS thread (``OMP_NUM_THREADS=1`` before numpy is imported).
     """
     if method not in ("hill", "floquet"):
         raise MapError(f"method = {method!r}: expected 'hill' or 'floquet'")
-    if method == "hill" and (isinstance(harmonics, bool) or not isinstance(harmonics, (int, np.integer))
-                             or harmonics < 1):
+    if method == "hill" and harmonics is not None and (
+            isinstance(harmonics, bool) or not isinstance(harmonics, (int, np.integer)) or harmonics < 1):
         raise MapError(f"harmonics = {harmonics!r}: the map's robust Hill selection needs an integer >= 1")
     sp = np.asarray(speeds_rpm, dtype=float)
     zs = np.asarray(damping_ratios, dtype=float)
@@ -202,33 +242,56 @@ def stability_map(desc: Description, damping_ratios: Sequence[float], asymmetry_
     out = np.full((len(zs), len(fs), len(sp)), np.nan)
     bands: list[list[list[tuple[float, float]]]] = [[[] for _ in fs] for _ in zs]
     failures: list[PointFailure] = []
-    jobs = [(iz, ia) for iz in range(len(zs)) for ia in range(len(fs))]
-    args = [(desc, float(zs[iz]), float(fs[ia]), sp, method, harmonics, refine_edges, edge_tol_rpm, system_builder)
-            for iz, ia in jobs]
-    total = len(jobs)
+    lused = np.zeros(out.shape, dtype=int)
+    tracked = np.zeros(out.shape, dtype=bool)
     if executor is not None and not isinstance(executor, Executor):
         raise MapError(f"executor = {executor!r}: expected a concurrent.futures.Executor or None")
-    if executor is None or total == 1:
-        results = (_row(*a) for a in args)
+    if method == "hill":
+        keys = [(iz, ia) for iz in range(len(zs)) for ia in range(len(fs))]
+        jobs = [keys[i:i + HILL_ROWS_PER_TASK] for i in range(0, len(keys), HILL_ROWS_PER_TASK)]
+        args = [(desc, tuple((float(zs[iz]), float(fs[ia])) for iz, ia in job), sp, harmonics, refine_edges,
+                 edge_tol_rpm, system_builder) for job in jobs]
+        task = _hill_rows
     else:
-        futures = [executor.submit(_row, *a) for a in args]
+        jobs = [[(iz, ia)] for iz in range(len(zs)) for ia in range(len(fs))]
+        args = [(desc, float(zs[iz]), float(fs[ia]), sp, method, harmonics, refine_edges, edge_tol_rpm,
+                 system_builder) for ((iz, ia),) in jobs]
+        task = _row
+    total = len(zs) * len(fs)
+    if executor is None or len(args) == 1:
+        results = (task(*a) for a in args)
+    else:
+        futures = [executor.submit(task, *a) for a in args]
         results = (f.result() for f in futures)
-    for done, ((iz, ia), (vals, b, fails)) in enumerate(zip(jobs, results), start=1):
-        out[iz, ia] = vals
-        bands[iz][ia] = b
-        failures.extend(fails)
-        if progress is not None:
-            progress(done, total)
+    done = 0
+    for keys, res in zip(jobs, results):
+        for (iz, ia), row in zip(keys, res if method == "hill" else [res]):
+            out[iz, ia], bands[iz][ia] = row.values, row.bands
+            lused[iz, ia], tracked[iz, ia] = row.harmonics_used, row.tracked
+            failures.extend(row.failures)
+            done += 1
+            if progress is not None:
+                progress(done, total)
     return StabilityMap(
         speeds_rpm=sp, damping_ratios=zs, asymmetry_factors=fs, max_real_exponent=out,
         unstable_bands_rpm=tuple(tuple(tuple(r) for r in row) for row in bands), method=method,
         harmonics=harmonics if method == "hill" else None, failures=tuple(failures),
+        harmonics_used=lused, tracked=tracked,
     )
 
 
-def _row(desc: Description, z: float, fa: float, sp: np.ndarray, method: str, harmonics: int,
-         refine_edges: bool, edge_tol_rpm: float, system_builder):
-    """One (zeta, f_dJ) row of the map: values, bands, failures (runs in a worker)."""
+@dataclass(frozen=True)
+class _RowResult:
+    values: np.ndarray
+    bands: list
+    failures: list
+    harmonics_used: np.ndarray
+    tracked: np.ndarray
+
+
+def _row(desc: Description, z: float, fa: float, sp: np.ndarray, method: str, harmonics: int | None,
+         refine_edges: bool, edge_tol_rpm: float, system_builder) -> _RowResult:
+    """One (zeta, f_dJ) row of a Floquet map: values, bands, failures (runs in a worker)."""
     build = system_builder or glider_system
     d = desc.with_damping_ratio(z).with_asymmetry_factor(fa)
     st = structure_matrices(d)
@@ -250,15 +313,21 @@ def _row(desc: Description, z: float, fa: float, sp: np.ndarray, method: str, ha
                     vals[k] = _batch_max_real([sy], method, harmonics)[0]
                 except (ValueError, np.linalg.LinAlgError) as exc:
                     failures.append(PointFailure(z, fa, float(sp[k]), str(exc)))
+    b = _refined_bands(sp, vals, lambda rpm: max_real_exponent_at(d, rpm, method, harmonics, system_builder),
+                       refine_edges, edge_tol_rpm, z, fa, failures)
+    return _RowResult(vals, b, failures, np.zeros(len(sp), dtype=int), np.zeros(len(sp), dtype=bool))
+
+
+def _refined_bands(sp, vals, max_re, refine_edges, edge_tol_rpm, z, fa, failures):
+    """Grid bands, refined by Brent's method if asked; a failed refinement keeps the grid bands."""
     b = _grid_bands(sp, vals)
     if refine_edges:
         try:
-            b = unstable_bands(d, sp, vals, method=method, harmonics=harmonics, edge_tol_rpm=edge_tol_rpm,
-                               system_builder=system_builder)
+            b = _bands(sp, vals, max_re, edge_tol_rpm)
         except (ValueError, np.linalg.LinAlgError) as exc:
             # keep the grid-resolution bands and say why they were not refined
             failures.append(PointFailure(z, fa, float("nan"), f"band-edge refinement failed: {exc}"))
-    return vals, b, failures
+    return b
 
 
 def _grid_bands(sp: np.ndarray, v: np.ndarray) -> list[tuple[float, float]]:
@@ -276,3 +345,77 @@ def _grid_bands(sp: np.ndarray, v: np.ndarray) -> list[tuple[float, float]]:
         else:
             i += 1
     return bands
+
+
+def _family(d: Description, sp: np.ndarray, system_builder):
+    """A row's coefficient family: (family or None, valid speed indices, failures, at(rpm) -> family)."""
+    from .hill_tracking import CoefficientFamily
+
+    build = system_builder or glider_system
+    st = structure_matrices(d)
+    fails: list[tuple[float, str]] = []
+    ok = np.ones(len(sp), dtype=bool)
+    if system_builder is None:
+        ok = sp >= MIN_SPEED_RPM
+        for rpm in sp[~ok]:
+            try:
+                build(d, float(rpm), structure=st)
+            except ValueError as exc:
+                fails.append((float(rpm), str(exc)))
+        vs = sp[ok]
+        if len(vs) >= 3:
+            known = [float(vs[0]), float(vs[-1]), float(vs[len(vs) // 2])]
+            systems = [build(d, v, structure=st) for v in known]
+            fam = CoefficientFamily.affine(systems, known, vs)
+            if fam is not None:
+                return fam, np.nonzero(ok)[0], fails, lambda rpm: CoefficientFamily.affine(systems, known, [rpm])
+    systems, idx = [], []
+    for k, rpm in enumerate(sp):
+        if not ok[k]:
+            continue
+        try:
+            systems.append(build(d, float(rpm), structure=st))
+            idx.append(k)
+        except ValueError as exc:
+            fails.append((float(rpm), str(exc)))
+    fam = CoefficientFamily.from_systems(systems) if systems else None
+    return fam, np.array(idx, dtype=int), fails, lambda rpm: CoefficientFamily.from_systems(
+        [build(d, rpm, structure=st)])
+
+
+def _hill_rows(desc: Description, pairs: tuple[tuple[float, float], ...], sp: np.ndarray, harmonics: int | None,
+               refine_edges: bool, edge_tol_rpm: float, system_builder) -> list[_RowResult]:
+    """The (zeta, f_dJ) rows ``pairs``, swept together in lock-step (runs in a worker)."""
+    from .hill_tracking import hill_sweep, reducible, resolve_at
+
+    rows = []
+    for z, fa in pairs:
+        fam, idx, fails, at = _family(desc.with_damping_ratio(z).with_asymmetry_factor(fa), sp, system_builder)
+        rows.append((z, fa, fam, idx, [PointFailure(z, fa, r, m) for r, m in fails], at))
+    groups: dict[tuple, list[int]] = {}
+    for k, (_, _, fam, idx, _, _) in enumerate(rows):
+        if fam is not None:
+            groups.setdefault((tuple(idx), reducible(fam)), []).append(k)
+    swept = {}
+    for (idx, red), ks in groups.items():
+        for k, res in zip(ks, hill_sweep([rows[k][2] for k in ks], harmonics, reduced=red)):
+            swept[k] = res
+    out = []
+    for k, (z, fa, fam, idx, fails, at) in enumerate(rows):
+        vals = np.full(len(sp), np.nan)
+        lused = np.zeros(len(sp), dtype=int)
+        trk = np.zeros(len(sp), dtype=bool)
+        if k in swept:
+            res = swept[k]
+            vals[idx], lused[idx], trk[idx] = res.max_real_exponent, res.harmonics, res.tracked
+            fails += [PointFailure(z, fa, float(sp[idx[j]]), m) for j, m in res.failures]
+
+            def max_re(rpm, res=res, idx=idx, at=at):
+                j = int(np.argmin(np.abs(sp[idx] - rpm)))
+                return resolve_at(at(rpm), res.exponents[j], int(res.harmonics[j]), harmonics)
+
+            b = _refined_bands(sp, vals, max_re, refine_edges, edge_tol_rpm, z, fa, fails)
+        else:
+            b = []
+        out.append(_RowResult(vals, b, fails, lused, trk))
+    return out

@@ -1,0 +1,744 @@
+"""Hill exponents of a speed family by a reduced (Schur-complement) Newton solve.
+
+Why
+---
+The dense Hill solve costs O(((2L+1) 2n)^3) per speed (3 ms at L = 2 for the glider,
+~12 ms at L = 4, which the anisotropic tube needs); a 4800-point map cannot afford it at
+every point. In the glider (and in any system whose periodic terms act on a few DOFs
+only) the harmonics couple through the p = 2 tip slopes alone, so the Hill determinant
+collapses to a p (2L+1) square one.
+
+Derivation
+----------
+Let the k != 0 Fourier coefficients M_k, C_k, K_k (|k| <= K) vanish outside the index
+set P (p entries, Pi the selection). With s_m = rho + i m Omega, the Hill equations of
+:mod:`linear_models.hill` read, block n = -L..L,
+
+    P_0(s_n) v_n + Pi^T sum_{m != n} E_{n-m}(s_m) w_m = 0,   E_k(s) = s^2 M_k + s C_k + K_k (on P),
+
+with P_0(s) = s^2 M_0 + s C_0 + K_0 and w_m = Pi v_m. Where P_0(s_n) is regular,
+v_n = -P_0(s_n)^{-1} Pi^T sum_m E_{n-m}(s_m) w_m, and restricting to P,
+
+    S(rho) w = 0,   S_nn = I,   S_nm = R(s_n) E_{n-m}(s_m),   R(s) = Pi P_0(s)^{-1} Pi^T.
+
+This is exact (a Schur complement of the truncated Hill pencil): every root of det S is
+a Hill eigenvalue of the same truncation L and conversely (away from the poles). With
+the eigen-decomposition A_0 = V diag(lambda) V^{-1} of the time-invariant state matrix,
+P_0(s)^{-1} = sum_k V_{y,k} (V^{-1}_{k,y'} M_0^{-1}) / (s - lambda_k), so R and the full
+hyper-vector cost O(n p) per harmonic: the work is independent of the beam mesh apart
+from one 2n x 2n eigen-decomposition per speed.
+
+Roots are found by Newton on the log of the pole-free determinant
+det S(rho) prod_{n,k} (s_n - lambda_k) (proportional to the determinant of the Hill pencil),
+rho <- rho - 1 / (tr(S^{-1} S') + sum_{n,k} 1 / (s_n - lambda_k)), vectorised over every
+(speed, exponent); without the pole terms Newton fails whenever a root sits closer to a
+pole lambda_k + i n Omega than the seed error (measured: the weakly coupled mode-1 root
+of the anisotropic tube at 300 rpm, 0.08 1/s from its pole). Each Floquet exponent class is seeded at its time-invariant
+eigenvalue lambda_k plus the second-order shift from the neighbouring harmonics,
+
+    rho_k ~ lambda_k + b_k^T sum_{m != 0} E_{-m}(s_m) R(s_m) E_m(lambda_k) a_k,   s_m = lambda_k + i m Omega,
+
+or at the exponents of a neighbouring speed (continuation).
+
+Certificate (when the result replaces a dense solve)
+----------------------------------------------------
+A speed is accepted only if its 2n roots (i) converged, (ii) are pairwise distinct
+Floquet classes (no two differ by i m Omega, m = 0 included, within COPY_RTOL), (iii) are
+well resolved (edge weight <= EDGE_RESOLVED_TOL, so the truncation error is ~1e-4 of the
+weight^2 scale) and (iv) have independent periodic parts, cond U(0) < CERTIFY_COND_MAX.
+Then they are 2n independent approximate Floquet solutions: the monodromy is
+U(0) e^{diag(rho) T} U(0)^{-1} up to the truncation residual, so they are the complete
+set of exponents and max Re rho is theirs -- the same argument that certifies the exact
+L = 1 fast path of :mod:`linear_models.hill`. Anything else (a root running into a pole
+or another class near a parametric resonance, an unresolved edge, a tie) is reported as
+not certified and the caller falls back to the dense robust solve.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from .hill import CERTIFY_COND_MAX, COPY_RTOL, EDGE_RESOLVED_TOL
+
+__all__ = ["CoefficientFamily", "TrackedExponents", "SweepRow", "coupling_support", "tracked_exponents",
+           "hill_sweep", "resolve_at", "reducible", "LOWER_EDGE", "RETRY_LOWER_AFTER", "AFFINE_RTOL",
+           "NEWTON_RTOL", "NEWTON_ACCEPT_RTOL", "NEWTON_MAX_ITER", "REDUCED_MAX_FRACTION", "MODAL_COND_MAX"]
+
+# Affine-in-speed check of CoefficientFamily.affine: the interpolated coefficients must
+# match a directly built system to round-off of the two-point interpolation (~1e-15 of
+# the coefficient scale; 1e-12 leaves margin, a speed-dependent model fails it by O(1)).
+AFFINE_RTOL = 1e-12
+# Newton stops after a step |step| <= NEWTON_RTOL * max(Omega, |rho|); by quadratic
+# convergence the remaining error is ~ step^2 / d with d the distance to the nearest
+# other root or pole (>= 0.05 1/s measured on the glider maps), i.e. <= ~1e-12 1/s, far
+# below the 1e-6 1/s the map and the Floquet cross-check need.
+NEWTON_RTOL = 1e-9
+# Accept a root whose last step was below this (a root that stalls above it, e.g. at a
+# double root where convergence is only linear, is left to the dense solve).
+NEWTON_ACCEPT_RTOL = 1e-9
+# Quadratic convergence from the second-order seed takes 3-5 steps away from resonance
+# (measured); a root that needs more is treated as failed (dense fallback).
+NEWTON_MAX_ITER = 12
+# Use the reduced solve only if the coupled DOFs are at most this fraction of all DOFs
+# (otherwise the dense solve is as cheap).
+REDUCED_MAX_FRACTION = 0.5
+# The modal form of R(s) needs a well-conditioned eigenbasis of A_0; above this the
+# speed is left to the dense solve.
+MODAL_COND_MAX = 1e10
+
+
+@dataclass(frozen=True)
+class CoefficientFamily:
+    """Fourier coefficients of periodic systems at several speeds (stacked).
+
+    Attributes
+    ----------
+    parameter_frequency : (S,) Omega per speed, rad/s.
+    mass0, damping0, stiffness0 : (S, n, n) real mean coefficients.
+    harmonics : the k >= 1 present, ascending.
+    mass_k, damping_k, stiffness_k : (S, len(harmonics), p, p) complex coefficients on the
+        coupled DOFs ``support``.
+    support : (p,) indices of the DOFs where some k >= 1 coefficient is nonzero.
+    """
+
+    parameter_frequency: np.ndarray
+    mass0: np.ndarray
+    damping0: np.ndarray
+    stiffness0: np.ndarray
+    harmonics: tuple[int, ...]
+    mass_k: np.ndarray
+    damping_k: np.ndarray
+    stiffness_k: np.ndarray
+    support: np.ndarray
+
+    @property
+    def n_dof(self) -> int:
+        return self.mass0.shape[-1]
+
+    @classmethod
+    def from_systems(cls, systems) -> "CoefficientFamily":
+        """Stack equal-size :class:`~linear_models.periodic.PeriodicSystem` objects."""
+        ks = sorted({k for s in systems for c in (s.mass, s.damping, s.stiffness) for k in c if k > 0})
+        sup = np.unique(np.concatenate([coupling_support(s) for s in systems]))
+
+        def stack0(which):
+            return np.array([s.coefficient(which, 0).real for s in systems])
+
+        def stackk(which):
+            return np.array([[s.coefficient(which, k)[np.ix_(sup, sup)] for k in ks] for s in systems],
+                            dtype=complex).reshape(len(systems), len(ks), sup.size, sup.size)
+
+        return cls(np.array([s.parameter_frequency for s in systems]), stack0("mass"), stack0("damping"),
+                   stack0("stiffness"), tuple(ks), stackk("mass"), stackk("damping"), stackk("stiffness"), sup)
+
+    @classmethod
+    def concat(cls, fams) -> "CoefficientFamily":
+        """Speeds of several families (same size, harmonics and support) in one family."""
+        f0 = fams[0]
+        return cls(*(np.concatenate([getattr(f, k) for f in fams]) for k in
+                     ("parameter_frequency", "mass0", "damping0", "stiffness0")), f0.harmonics,
+                   *(np.concatenate([getattr(f, k) for f in fams]) for k in ("mass_k", "damping_k", "stiffness_k")),
+                   f0.support)
+
+    @classmethod
+    def affine(cls, systems, speeds_known, speeds) -> "CoefficientFamily | None":
+        """Family at ``speeds`` interpolated linearly from systems at three known speeds.
+
+        Every coefficient of the glider is affine in the speed (G and dG_1 proportional to
+        omega, the rest constant, Omega = 2 omega); building 400 systems costs more than a
+        tracked sweep, so the family is interpolated from the first two and checked at the
+        third. Returns None if the check fails (then build every system).
+        """
+        sa, sb, sc = (cls.from_systems([x]) for x in systems)
+        if not (sa.harmonics == sb.harmonics == sc.harmonics and np.array_equal(sa.support, sb.support)
+                and np.array_equal(sa.support, sc.support)):
+            return None
+        va, vb, vc = (float(v) for v in speeds_known)
+        keys = ("parameter_frequency", "mass0", "damping0", "stiffness0", "mass_k", "damping_k", "stiffness_k")
+
+        def interp(k, v):
+            xa, xb = getattr(sa, k), getattr(sb, k)
+            t = (np.asarray(v, dtype=float) - va) / (vb - va)
+            return xa + t.reshape((-1,) + (1,) * (xa.ndim - 1)) * (xb - xa)
+
+        for k in keys:
+            got, ref = interp(k, [vc]), getattr(sc, k)
+            scale = max(float(np.max(np.abs(ref))), 1e-300)
+            if not np.max(np.abs(got - ref)) <= AFFINE_RTOL * scale:
+                return None
+        vals = {k: interp(k, speeds) for k in keys}
+        for k in ("parameter_frequency", "mass0", "damping0", "stiffness0"):
+            vals[k] = vals[k].real
+        return cls(vals["parameter_frequency"], vals["mass0"], vals["damping0"], vals["stiffness0"], sa.harmonics,
+                   vals["mass_k"], vals["damping_k"], vals["stiffness_k"], sa.support)
+
+    def system(self, i: int):
+        """The :class:`~linear_models.periodic.PeriodicSystem` at speed index ``i``."""
+        from .periodic import PeriodicSystem
+
+        n, sup = self.n_dof, self.support
+        ix = np.ix_(sup, sup)
+
+        def full(x):
+            out = np.zeros((n, n), dtype=complex)
+            out[ix] = x
+            return out
+
+        co = {w: {0: getattr(self, w + "0")[i]} for w in ("mass", "damping", "stiffness")}
+        for j, k in enumerate(self.harmonics):
+            for w in ("mass", "damping", "stiffness"):
+                x = getattr(self, w + "_k")[i, j]
+                if np.any(x != 0):
+                    co[w][k] = full(x)
+        return PeriodicSystem(float(self.parameter_frequency[i]), co["mass"], co["damping"], co["stiffness"])
+
+    def take(self, idx) -> "CoefficientFamily":
+        """The sub-family at speed indices ``idx``."""
+        idx = np.asarray(idx, dtype=int)
+        return CoefficientFamily(self.parameter_frequency[idx], self.mass0[idx], self.damping0[idx],
+                                 self.stiffness0[idx], self.harmonics, self.mass_k[idx], self.damping_k[idx],
+                                 self.stiffness_k[idx], self.support)
+
+
+def coupling_support(system) -> np.ndarray:
+    """Indices of the DOFs touched by any k >= 1 Fourier coefficient of ``system``."""
+    n = system.n_dof
+    mask = np.zeros(n, dtype=bool)
+    for c in (system.mass, system.damping, system.stiffness):
+        for k, x in c.items():
+            if k > 0:
+                nz = np.abs(x) > 0
+                mask |= nz.any(axis=0) | nz.any(axis=1)
+    return np.nonzero(mask)[0]
+
+
+@dataclass(frozen=True)
+class TrackedExponents:
+    """Result of :func:`tracked_exponents` per speed.
+
+    Attributes
+    ----------
+    exponents : (S, 2n) complex roots, one per Floquet class, 1/s.
+    certified : (S,) all four certificate conditions hold (see module docstring).
+    max_edge_weight : (S,) max edge weight of the 2n hyper-vectors (inf where not converged).
+    max_real_exponent : (S,) max Re of ``exponents``, 1/s (meaningful where certified).
+    harmonics : L used.
+    """
+
+    exponents: np.ndarray
+    certified: np.ndarray
+    max_edge_weight: np.ndarray
+    max_real_exponent: np.ndarray
+    harmonics: int
+
+
+def _modal(fam: CoefficientFamily):
+    """Eigen-decomposition of A_0 per speed -> lam (S, 2n), a (S, 2n, p), b (S, 2n, p), vy (S, 2n, n), ok (S,)."""
+    n = fam.n_dof
+    m0inv = np.linalg.inv(fam.mass0)
+    a0 = np.zeros((len(fam.parameter_frequency), 2 * n, 2 * n))
+    a0[:, :n, n:] = np.eye(n)
+    a0[:, n:, :n] = -m0inv @ fam.stiffness0
+    a0[:, n:, n:] = -m0inv @ fam.damping0
+    lam, v = np.linalg.eig(a0)
+    cond = np.linalg.cond(v)
+    ok = np.isfinite(cond) & (cond < MODAL_COND_MAX)
+    v = np.where(ok[:, None, None], v, np.eye(2 * n))
+    w = np.linalg.inv(v)
+    sup = fam.support
+    vy = np.swapaxes(v[:, :n, :], 1, 2)  # (S, 2n modes, n)
+    a = vy[:, :, sup]
+    b = (w[:, :, n:] @ m0inv)[:, :, sup]
+    ab = a[:, :, :, None] * b[:, :, None, :]  # (S, 2n, p, p) residues of R(s)
+    return lam, a, b, ab, vy, ok
+
+
+def _coupling(fam: CoefficientFamily, s: np.ndarray, where: np.ndarray):
+    """E_k(s) and dE_k/ds for every harmonic k (+ and -): dict k -> (R, nb, p, p) pairs."""
+    out = {}
+    s4 = s[:, :, None, None]
+    for j, k in enumerate(fam.harmonics):
+        for sign in (1, -1):
+            mk, ck, kk = (x[where, j][:, None] for x in (fam.mass_k, fam.damping_k, fam.stiffness_k))
+            if sign < 0:
+                mk, ck, kk = np.conj(mk), np.conj(ck), np.conj(kk)
+            out[sign * k] = (s4 ** 2 * mk + s4 * ck + kk, 2.0 * s4 * mk + ck)
+    return out
+
+
+def _resolvent(lam, ab, s):
+    """R(s) and R'(s) on the support, (R, nb, p, p) each; lam (R, 2n), ab (R, 2n, p, p), s (R, nb)."""
+    nr, m, p, _ = ab.shape
+    with np.errstate(divide="ignore", invalid="ignore"):
+        inv = 1.0 / (s[:, :, None] - lam[:, None, :])
+    flat = ab.reshape(nr, m, p * p)
+    r = (inv @ flat).reshape(nr, -1, p, p)  # a root exactly on a pole gives inf/NaN: reported failed
+    dr = -((inv * inv) @ flat).reshape(nr, -1, p, p)
+    return r, dr, np.sum(inv, axis=(1, 2))
+
+
+def _inv_small(d):
+    """Inverse of a stack of p x p matrices (closed form for p = 2); NaN where singular."""
+    if d.shape[-1] == 2:
+        det = d[..., 0, 0] * d[..., 1, 1] - d[..., 0, 1] * d[..., 1, 0]
+        out = np.empty_like(d)
+        out[..., 0, 0], out[..., 1, 1] = d[..., 1, 1], d[..., 0, 0]
+        out[..., 0, 1], out[..., 1, 0] = -d[..., 0, 1], -d[..., 1, 0]
+        return out / det[..., None, None]
+    try:
+        return np.linalg.inv(d)
+    except np.linalg.LinAlgError:
+        return np.full_like(d, np.nan)
+
+
+def _mm(x, y):
+    """x @ y for stacks of tiny matrices (numpy's matmul loop is slow on 2 x 2; measured 4x)."""
+    if x.shape[-1] == 2:
+        return x[..., :, 0:1] * y[..., 0:1, :] + x[..., :, 1:2] * y[..., 1:2, :]
+    return np.sum(x[..., :, :, None] * y[..., None, :, :], axis=-2)
+
+
+def _s_matrix(fam, where, lam, ab, rho, L, with_derivative=True):
+    """S(rho) and S'(rho), (R, nb p, nb p); also s (R, nb) and the couplings E."""
+    nb = 2 * L + 1
+    p = fam.support.size
+    nr = rho.size
+    om = fam.parameter_frequency[where]
+    s = rho[:, None] + 1j * om[:, None] * np.arange(-L, L + 1)[None, :]
+    r, dr, pole_sum = _resolvent(lam, ab, s)
+    e = _coupling(fam, s, where)
+    big = np.zeros((nr, nb, p, nb, p), dtype=complex)
+    dbig = np.zeros_like(big) if with_derivative else None
+    for k, (ek, dek) in e.items():
+        n_idx = np.arange(max(0, k), min(nb, nb + k))
+        m_idx = n_idx - k
+        if n_idx.size == 0:
+            continue
+        rn, em = r[:, n_idx], ek[:, m_idx]
+        # advanced indices split by a slice put their axis first: (len, R, p, p)
+        big[:, n_idx, :, m_idx, :] = np.swapaxes(_mm(rn, em), 0, 1)
+        if with_derivative:
+            dbig[:, n_idx, :, m_idx, :] = np.swapaxes(_mm(dr[:, n_idx], em) + _mm(rn, dek[:, m_idx]), 0, 1)
+    sm = big.reshape(nr, nb * p, nb * p)
+    sm[:, np.arange(nb * p), np.arange(nb * p)] += 1.0
+    dsm = None if dbig is None else dbig.reshape(nr, nb * p, nb * p)
+    return sm, dsm, s, e, pole_sum
+
+
+def _second_order_seed(fam, where, lam, a, b, ab, k_idx):
+    """lambda_k + second-order shift for mode k_idx of speed ``where`` (see module doc)."""
+    rows = np.arange(lam.shape[0])
+    lk = lam[rows, k_idx]
+    om = fam.parameter_frequency[where]
+    ak, bk = a[rows, k_idx], b[rows, k_idx]  # (R, p)
+    shift = np.zeros(lk.shape, dtype=complex)
+    kmax = max(fam.harmonics)
+    e0 = _coupling(fam, lk[:, None], where)
+    for m in [m for m in range(-kmax, kmax + 1) if m != 0]:
+        sm = (lk + 1j * m * om)[:, None]
+        r, *_ = _resolvent(lam, ab, sm)
+        e_back = _coupling(fam, sm, where)[-m][0][:, 0]
+        x = e_back @ (r[:, 0] @ (e0[m][0][:, 0] @ ak[:, :, None]))
+        shift += np.einsum("rp,rp->r", bk, x[:, :, 0])
+    return lk + shift
+
+
+def _tridiagonal_log_derivative(fam, where, lam, ab, rho, L):
+    """d/drho log(det S prod_{n,k} (s_n - lambda_k)) for harmonics {1} only, by block LU.
+
+    S is then block tridiagonal: D_0 = I, D_n = I - B_n D_{n-1}^{-1} C_{n-1} with
+    B_n = S_{n,n-1}, C_n = S_{n,n+1}; log det S = sum_n log det D_n, differentiated term by
+    term. O((2L+1) p^3) per root instead of O(((2L+1) p)^3) for the dense solve (measured
+    6x faster at L = 4 for the glider). Returns the derivative and a mask of regular pivots.
+    """
+    nb = 2 * L + 1
+    p = fam.support.size
+    om = fam.parameter_frequency[where]
+    s = rho[:, None] + 1j * om[:, None] * np.arange(-L, L + 1)[None, :]
+    r, dr, pole_sum = _resolvent(lam, ab, s)
+    e = _coupling(fam, s, where)
+    (e_up, de_up), (e_dn, de_dn) = e[1], e[-1]  # E_1(s_{n-1}) feeds row n from n-1; E_{-1}(s_{n+1}) from n+1
+    # all off-diagonal blocks at once: C_n = S_{n,n+1}, B_n = S_{n,n-1}
+    c_all = _mm(r[:, :-1], e_dn[:, 1:])
+    dc_all = _mm(dr[:, :-1], e_dn[:, 1:]) + _mm(r[:, :-1], de_dn[:, 1:])
+    b_all = _mm(r[:, 1:], e_up[:, :-1])
+    db_all = _mm(dr[:, 1:], e_up[:, :-1]) + _mm(r[:, 1:], de_up[:, :-1])
+    eye = np.eye(p)
+    dinv = np.broadcast_to(eye, (rho.size, p, p))
+    dd = np.zeros((rho.size, p, p), dtype=complex)
+    total = np.zeros(rho.size, dtype=complex)
+    with np.errstate(all="ignore"):
+        for n in range(1, nb):
+            x = _mm(dinv, c_all[:, n - 1])
+            dx = _mm(dinv, dc_all[:, n - 1] - _mm(dd, x))
+            d = eye - _mm(b_all[:, n - 1], x)
+            dd = -_mm(db_all[:, n - 1], x) - _mm(b_all[:, n - 1], dx)
+            dinv = _inv_small(d)
+            total += np.einsum("rij,rji->r", dinv, dd)
+    total = total + pole_sum
+    return total, np.isfinite(total)
+
+
+def _newton(fam, where, lam, ab, rho, L):
+    """Newton on log det S for every root; returns rho and a converged mask."""
+    om = fam.parameter_frequency[where]
+    done = np.zeros(rho.size, dtype=bool)
+    last = np.full(rho.size, np.inf)
+    rho = rho.astype(complex).copy()
+    for _ in range(NEWTON_MAX_ITER):
+        act = np.nonzero(~done)[0]
+        if act.size == 0:
+            break
+        # d/drho log of det S * prod (s_n - lambda_k) = det(pencil) / const: no poles
+        if fam.harmonics == (1,):
+            deriv, regular = _tridiagonal_log_derivative(fam, where[act], lam[act], ab[act], rho[act], L)
+        else:
+            sm, dsm, _, _, pole_sum = _s_matrix(fam, where[act], lam[act], ab[act], rho[act], L)
+            deriv, regular = _batched_trace_solve(sm, dsm) + pole_sum, np.ones(act.size, dtype=bool)
+        with np.errstate(all="ignore"):
+            step = np.where(regular, 1.0 / deriv, np.nan)
+        bad = ~np.isfinite(step)
+        step[bad] = 0.0
+        scale = np.maximum(om[act], np.abs(rho[act]))
+        # a step larger than Omega / 2 jumps between harmonic copies: the seed was not in the basin
+        bad |= np.abs(step) > 0.5 * om[act]
+        rho[act] -= step
+        # quadratic convergence: the error after a step of relative size e is ~e^2 / (relative
+        # distance to the nearest other root or pole), so e <= NEWTON_RTOL ends the iteration
+        last[act] = np.abs(step) / scale
+        conv = last[act] <= NEWTON_RTOL
+        rho[act[bad]] = np.nan
+        done[act[conv | bad]] = True
+    ok = np.isfinite(rho) & (last <= NEWTON_ACCEPT_RTOL)
+    return rho, ok
+
+
+def _batched_trace_solve(sm, dsm):
+    """tr(S^{-1} S') per matrix; singular matrices give NaN (their root is handled as failed)."""
+    try:
+        return np.trace(np.linalg.solve(sm, dsm), axis1=1, axis2=2)
+    except np.linalg.LinAlgError:
+        out = np.full(sm.shape[0], np.nan, dtype=complex)
+        for j in range(sm.shape[0]):
+            try:
+                out[j] = np.trace(np.linalg.solve(sm[j], dsm[j]))
+            except np.linalg.LinAlgError:
+                continue  # exactly singular: stays NaN, the root is reported as not converged
+        return out
+
+
+def _hyper_vectors(fam, where, lam, b, ab, vy, rho, L):
+    """First-order blocks u (R, nb, 2n), unit norm, from the null vector of S."""
+    nb = 2 * L + 1
+    p = fam.support.size
+    sm, _, s, e, _ = _s_matrix(fam, where, lam, ab, rho, L, with_derivative=False)
+    rhs = np.ones((rho.size, nb * p, 1), dtype=complex)
+    with np.errstate(all="ignore"):
+        try:
+            w = np.linalg.solve(sm, rhs)[:, :, 0].reshape(rho.size, nb, p)
+        except np.linalg.LinAlgError:
+            w = np.full((rho.size, nb, p), np.nan, dtype=complex)
+    # f_n = sum_{m != n} E_{n-m}(s_m) w_m ;  v_n = -P_0(s_n)^{-1} Pi^T f_n
+    f = np.zeros((rho.size, nb, p), dtype=complex)
+    for k, (ek, _) in e.items():
+        n_idx = np.arange(max(0, k), min(nb, nb + k))
+        m_idx = n_idx - k
+        if n_idx.size:
+            f[:, n_idx] += (ek[:, m_idx] @ w[:, m_idx, :, None])[..., 0]
+    with np.errstate(all="ignore"):  # non-finite vectors fail the certificate
+        inv = 1.0 / (s[:, :, None] - lam[:, None, :])  # (R, nb, 2n)
+        coef = (f @ np.swapaxes(b, 1, 2)) * inv  # b_k . f_n / (s_n - lambda_k)
+        v = -(coef @ vy)
+        u = np.concatenate([v, s[:, :, None] * v], axis=-1)
+        nrm = np.sqrt(np.sum(np.abs(u) ** 2, axis=(1, 2)))
+        return u / nrm[:, None, None]
+
+
+def _certify(rho, u, om, edge_tol=EDGE_RESOLVED_TOL):
+    """Per speed: max edge weight and the certificate. rho (S, m), u (S, m, nb, 2n)."""
+    bw = np.sqrt(np.sum(np.abs(u) ** 2, axis=3))  # (S, m, nb)
+    edge = np.sqrt(bw[..., 0] ** 2 + bw[..., -1] ** 2)
+    max_edge = np.max(edge, axis=1)
+    scale = np.maximum(om, np.max(np.abs(rho), axis=1))
+    d = rho[:, None, :] - rho[:, :, None]
+    shift = np.rint(d.imag / om[:, None, None])
+    dist = np.abs(d - 1j * shift * om[:, None, None])
+    m = rho.shape[1]
+    dist[:, np.arange(m), np.arange(m)] = np.inf
+    distinct = np.all(dist > COPY_RTOL * scale[:, None, None], axis=(1, 2))
+    u0 = np.swapaxes(np.sum(u, axis=2), 1, 2)  # (S, 2n, modes)
+    with np.errstate(all="ignore"):
+        cond = np.linalg.cond(u0) if np.all(np.isfinite(u0)) else np.array(
+            [np.linalg.cond(x) if np.all(np.isfinite(x)) else np.inf for x in u0])
+    ok = distinct & (max_edge <= edge_tol) & np.isfinite(cond) & (cond < CERTIFY_COND_MAX)
+    return ok, max_edge
+
+
+def _solve_roots(fam, idx, modal, rho0, L):
+    """Newton + re-centering on the best-resolved copy for the speeds ``idx`` (each 2n roots)."""
+    lam, a, b, ab, vy, _ = modal
+    n2 = lam.shape[1]
+    where = np.repeat(idx, n2)
+    lam_r, b_r, ab_r, vy_r = lam[where], b[where], ab[where], vy[where]
+    rho, conv = _newton(fam, where, lam_r, ab_r, rho0, L)
+    u = np.full((rho.size, 2 * L + 1, n2), np.nan, dtype=complex)
+    good = np.nonzero(conv)[0]
+    if good.size:
+        ug = _hyper_vectors(fam, where[good], lam_r[good], b_r[good], ab_r[good], vy_r[good], rho[good], L)
+        # the copy rho + i m Omega has u'_l = u_{l+m}: move the heaviest block to the centre
+        m = np.argmax(np.sum(np.abs(ug) ** 2, axis=2), axis=1) - L
+        mv = np.nonzero(m != 0)[0]
+        if mv.size:
+            gi = good[mv]
+            r2, c2 = _newton(fam, where[gi], lam_r[gi], ab_r[gi],
+                             rho[gi] + 1j * m[mv] * fam.parameter_frequency[where[gi]], L)
+            rho[gi], conv[gi] = r2, c2
+            ok2 = np.nonzero(c2)[0]
+            if ok2.size:
+                ug[mv[ok2]] = _hyper_vectors(fam, where[gi[ok2]], lam_r[gi[ok2]], b_r[gi[ok2]], ab_r[gi[ok2]],
+                                             vy_r[gi[ok2]], r2[ok2], L)
+        u[good] = ug
+    return rho, conv, u
+
+
+def _empty(ns: int, n2: int, L: int) -> TrackedExponents:
+    return TrackedExponents(np.full((ns, n2), np.nan, dtype=complex), np.zeros(ns, dtype=bool),
+                            np.full(ns, np.inf), np.full(ns, np.nan), L)
+
+
+def tracked_exponents(fam: CoefficientFamily, harmonics: int, seeds: np.ndarray | None = None,
+                      modal=None, edge_tol: float = EDGE_RESOLVED_TOL) -> TrackedExponents:
+    """All 2n Floquet exponents per speed of ``fam`` by the reduced Newton solve.
+
+    Parameters
+    ----------
+    fam : the speeds (any order; they are solved independently).
+    harmonics : Hill truncation L >= 1.
+    seeds : optional (S, 2n) complex start values (continuation from a neighbouring speed);
+        default: time-invariant eigenvalues plus the second-order harmonic shift.
+    modal : internal cache of the modal factors of ``fam`` (from a previous call).
+    edge_tol : largest edge weight the certificate accepts.
+
+    Returns
+    -------
+    :class:`TrackedExponents`; ``certified`` False marks speeds the caller must solve densely.
+    """
+    L = int(harmonics)
+    ns = fam.parameter_frequency.size
+    n2 = 2 * fam.n_dof
+    modal = _modal(fam) if modal is None else modal
+    lam, a, b, ab, vy, ok_modal = modal
+    idx = np.nonzero(ok_modal)[0]
+    out = _empty(ns, n2, L)
+    if idx.size == 0:
+        return out
+    where = np.repeat(idx, n2)
+    if seeds is None:
+        rho0 = _second_order_seed(fam, where, lam[where], a[where], b[where], ab[where], np.tile(np.arange(n2), idx.size))
+    else:
+        rho0 = np.asarray(seeds, dtype=complex)[idx].reshape(-1)
+    rho, conv, u = _solve_roots(fam, idx, modal, rho0, L)
+    rho = rho.reshape(idx.size, n2)
+    conv = conv.reshape(idx.size, n2).all(axis=1)
+    u = u.reshape(idx.size, n2, 2 * L + 1, n2)
+    cert = np.zeros(idx.size, dtype=bool)
+    max_edge = np.full(idx.size, np.inf)
+    g = np.nonzero(conv)[0]
+    if g.size:
+        cert[g], max_edge[g] = _certify(rho[g], u[g], fam.parameter_frequency[idx[g]], edge_tol)
+    out.exponents[idx] = rho
+    out.certified[idx] = cert
+    out.max_edge_weight[idx] = max_edge
+    with np.errstate(invalid="ignore"):
+        out.max_real_exponent[idx] = np.where(conv, np.nanmax(np.where(np.isfinite(rho), rho.real, np.nan), axis=1),
+                                              np.nan)
+    return out
+
+
+# A certified point whose largest edge weight is below this tries the next smaller L at the
+# next speed (edge weights fall roughly geometrically with L, measured factor 10-100 per
+# step for the glider, so one step down stays below EDGE_RESOLVED_TOL).
+LOWER_EDGE = 1e-4
+# After a smaller L failed the edge criterion, it is not tried again for this many speeds
+# (the isotropic tube has edge weight 0 at L = 2 but needs L = 2: without the pause every
+# speed would be solved twice).
+RETRY_LOWER_AFTER = 32
+
+
+@dataclass(frozen=True)
+class SweepRow:
+    """Hill exponents along one ascending speed row (see :func:`hill_sweep`).
+
+    Attributes
+    ----------
+    max_real_exponent : (S,) max Re rho, 1/s.
+    harmonics : (S,) truncation L used at each speed.
+    tracked : (S,) True where the certified reduced solve was used, False where dense.
+    exponents : (S, 2n) complex exponents (one per Floquet class), 1/s.
+    failures : (speed index, message) of points whose dense solve raised (value NaN).
+    """
+
+    max_real_exponent: np.ndarray
+    harmonics: np.ndarray
+    tracked: np.ndarray
+    exponents: np.ndarray
+    failures: tuple = ()
+
+
+def _predict(h1, h2, om):
+    """Linear extrapolation of the exponents, the increment reduced modulo i Omega."""
+    if h2 is None:
+        return h1
+    d = h1 - h2
+    return h1 + d - 1j * om * np.rint(d.imag / om)
+
+
+def _modal_take(modal, idx):
+    return tuple(x[idx] for x in modal)
+
+
+class _Sweep:
+    """State of a lock-step sweep over rows (one speed at a time, all rows batched)."""
+
+    def __init__(self, fams, ladder, edge_tol, reduced):
+        self.ladder = tuple(ladder)
+        self.edge_tol, self.reduced = edge_tol, reduced
+        self.failures = [[] for _ in fams]
+        self.n_rows, self.n_speeds = len(fams), fams[0].parameter_frequency.size
+        self.big = CoefficientFamily.concat(fams)
+        self.modal = _modal(self.big) if reduced else None
+        n2 = 2 * self.big.n_dof
+        shape = (self.n_rows, self.n_speeds)
+        self.mre = np.full(shape, np.nan)
+        self.lused = np.zeros(shape, dtype=int)
+        self.tracked = np.zeros(shape, dtype=bool)
+        self.ex = np.full(shape + (n2,), np.nan, dtype=complex)
+        self.lcur = [self.ladder[0]] * self.n_rows
+        self.floor = [(self.ladder[0], 0)] * self.n_rows  # (lowest L worth trying, from speed index)
+        self.hist = [(None, None)] * self.n_rows
+
+    def dense(self, r, j, start_l):
+        from .hill import hill_auto
+
+        lad = tuple(L for L in self.ladder if L >= start_l) or self.ladder[-1:]
+        try:
+            res = hill_auto(self.big.system(r * self.n_speeds + j), ladder=lad, diagnostics=False)
+        except (ValueError, np.linalg.LinAlgError) as exc:  # a singular point: recorded, the sweep goes on
+            self.failures[r].append((j, str(exc)))
+            self.hist[r] = (None, None)
+            return
+        self._store(r, j, res.exponents, res.max_real_exponent, res.harmonics, False)
+        self.hist[r] = (res.exponents, None)
+
+    def _store(self, r, j, ex, mre, L, tracked):
+        self.ex[r, j], self.mre[r, j], self.lused[r, j], self.tracked[r, j] = ex, mre, L, tracked
+        self.lcur[r] = L
+
+    def step(self, j):
+        pending = {}
+        for r in range(self.n_rows):
+            if self.reduced and self.hist[r][0] is not None:
+                pending[r] = None
+            else:
+                self.dense(r, j, self.lcur[r])
+        om = self.big.parameter_frequency
+        while pending:
+            # one call per step at the largest L any pending row needs (fewer, larger numpy calls;
+            # a larger L than a row needs is still resolved, only slower)
+            L_step = max(self.lcur[r] for r in pending)
+            by_l = {L_step: list(pending.items())}
+            for r in pending:
+                self.lcur[r] = L_step
+            pending = {}
+            for L, items in by_l.items():
+                rows = [r for r, _ in items]
+                idx = np.array([r * self.n_speeds + j for r in rows])
+                seeds = np.array([sd if sd is not None else _predict(*self.hist[r], om[i])
+                                  for (r, sd), i in zip(items, idx)])
+                tr = tracked_exponents(self.big.take(idx), L, seeds=seeds, modal=_modal_take(self.modal, idx),
+                                       edge_tol=self.edge_tol)
+                for k, r in enumerate(rows):
+                    self._after(r, j, k, L, tr, pending)
+
+    def _after(self, r, j, k, L, tr, pending):
+        li = self.ladder.index(L) if L in self.ladder else 0
+        if tr.certified[k]:
+            self._store(r, j, tr.exponents[k], tr.max_real_exponent[k], L, True)
+            self.hist[r] = (tr.exponents[k], self.hist[r][0])
+            floor_l, since = self.floor[r]
+            if j - since >= RETRY_LOWER_AFTER:
+                floor_l = self.ladder[0]
+            if tr.max_edge_weight[k] < LOWER_EDGE and li > 0 and self.ladder[li - 1] >= floor_l:
+                self.lcur[r] = self.ladder[li - 1]
+        elif np.isfinite(tr.max_edge_weight[k]) and tr.max_edge_weight[k] > self.edge_tol \
+                and li + 1 < len(self.ladder):
+            self.lcur[r] = self.ladder[li + 1]
+            self.floor[r] = (self.ladder[li + 1], j)
+            pending[r] = tr.exponents[k]
+        else:
+            self.dense(r, j, L)
+
+
+def reducible(fam: CoefficientFamily) -> bool:
+    """True if the reduced solve applies: periodic terms on at most REDUCED_MAX_FRACTION of the DOFs."""
+    return bool(fam.harmonics) and 0 < fam.support.size <= REDUCED_MAX_FRACTION * fam.n_dof
+
+
+def _ladder(harmonics):
+    from .hill import EDGE_WARN_TOL, HARMONICS_LADDER
+
+    if harmonics is None:
+        return HARMONICS_LADDER, EDGE_RESOLVED_TOL
+    # a fixed L is the caller's choice: certify up to the edge weight hill_many warns at
+    return (int(harmonics),), EDGE_WARN_TOL
+
+
+def hill_sweep(fams, harmonics: int | None = None, *, reduced: bool = True) -> list[SweepRow]:
+    """Robust Hill max Re rho along ascending speed rows, tracked where certified.
+
+    Parameters
+    ----------
+    fams : sequence of :class:`CoefficientFamily`, one per row, all with the same number
+        of speeds (ascending) and the same size / harmonics / support.
+    harmonics : fixed truncation L, or None to choose it per point from the edge-weight
+        criterion (ladder :data:`linear_models.hill.HARMONICS_LADDER`).
+    reduced : False solves every point densely (for families that are not :func:`reducible`).
+
+    Notes
+    -----
+    The first speed of a row is solved densely (:func:`linear_models.hill.hill_auto`).
+    Each further speed starts Newton from the previous exponents extrapolated linearly,
+    re-centres every root on its best-resolved copy and accepts the speed only with the
+    certificate of :func:`tracked_exponents`; a root set that is resolved but has an edge
+    weight above EDGE_RESOLVED_TOL is retried with the next L, anything else (a
+    parametric-resonance tie, a failed Newton) is solved densely and re-seeds the
+    tracking. All rows advance together, so each numpy call serves every row.
+    """
+    ladder, edge_tol = _ladder(harmonics)
+    sw = _Sweep(list(fams), ladder, edge_tol, reduced)
+    for r in range(sw.n_rows):
+        sw.dense(r, 0, ladder[0])
+    for j in range(1, sw.n_speeds):
+        sw.step(j)
+    return [SweepRow(sw.mre[r], sw.lused[r], sw.tracked[r], sw.ex[r], tuple(sw.failures[r]))
+            for r in range(sw.n_rows)]
+
+
+def resolve_at(fam: CoefficientFamily, seeds: np.ndarray, harmonics_seed: int, harmonics: int | None) -> float:
+    """max Re rho of a one-speed family: tracked from ``seeds`` if certified, else dense.
+
+    Used for the band-edge refinement next to a swept grid point (``seeds`` are its
+    exponents, ``harmonics_seed`` its L).
+    """
+    from .hill import hill_auto
+
+    ladder, edge_tol = _ladder(harmonics)
+    start = max(harmonics_seed, ladder[0])
+    if reducible(fam) and np.all(np.isfinite(seeds)):
+        tr = tracked_exponents(fam, start, seeds=np.asarray(seeds)[None, :], edge_tol=edge_tol)
+        if tr.certified[0]:
+            return float(tr.max_real_exponent[0])
+    lad = tuple(L for L in ladder if L >= start) or ladder[-1:]
+    return float(hill_auto(fam.system(0), ladder=lad, diagnostics=False).max_real_exponent)
