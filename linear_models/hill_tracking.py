@@ -742,3 +742,43 @@ def resolve_at(fam: CoefficientFamily, seeds: np.ndarray, harmonics_seed: int, h
             return float(tr.max_real_exponent[0])
     lad = tuple(L for L in ladder if L >= start) or ladder[-1:]
     return float(hill_auto(fam.system(0), ladder=lad, diagnostics=False).max_real_exponent)
+
+
+# Homotopy steps in the periodic part (k >= 1 coefficients scaled by t = 1/H .. 1) when no
+# neighbouring speed gives seeds: each step moves the roots by ~1/H of the full parametric
+# shift, inside Newton's basin for the glider meshes up to 32 elements per span (measured).
+HOMOTOPY_STEPS = 6
+
+
+def _scaled(fam: CoefficientFamily, t: float) -> CoefficientFamily:
+    return CoefficientFamily(fam.parameter_frequency, fam.mass0, fam.damping0, fam.stiffness0, fam.harmonics,
+                             t * fam.mass_k, t * fam.damping_k, t * fam.stiffness_k, fam.support)
+
+
+def exponents_by_homotopy(fam: CoefficientFamily, harmonics: int | None = None,
+                          seeds: np.ndarray | None = None) -> TrackedExponents:
+    """All exponents of a one-speed family, certified, without a dense solve.
+
+    With ``seeds`` (exponents at a nearby speed, same model) Newton starts from them; else
+    the periodic part is switched on in HOMOTOPY_STEPS steps from the second-order seeds
+    (A_0 does not change, so one eigen-decomposition serves every step). L is the first
+    entry of the ladder (or ``harmonics``) whose certificate holds. ``certified`` False:
+    the caller must fall back to the dense solve.
+    """
+    ladder, edge_tol = _ladder(harmonics)
+    modal = _modal(fam)
+    if seeds is None:
+        cur = None
+        for t in np.arange(1, HOMOTOPY_STEPS + 1) / HOMOTOPY_STEPS:
+            tr = tracked_exponents(_scaled(fam, float(t)), ladder[0], seeds=cur, modal=modal, edge_tol=np.inf)
+            if not np.all(np.isfinite(tr.exponents)):
+                return tr
+            cur = tr.exponents
+    else:
+        cur = np.asarray(seeds, dtype=complex).reshape(1, -1)
+    for L in ladder:
+        tr = tracked_exponents(fam, L, seeds=cur, modal=modal, edge_tol=edge_tol)
+        if tr.certified[0] or not np.isfinite(tr.max_edge_weight[0]) or tr.max_edge_weight[0] <= edge_tol:
+            return tr
+        cur = tr.exponents
+    return tr
