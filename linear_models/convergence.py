@@ -18,11 +18,13 @@ import numpy as np
 from physical_description import Description
 
 from .campbell import critical_speeds
+from .fem import structure_matrices
 from .mesh_modes import DEFAULT_REL_TOL, REFERENCE_ELEMENTS_PER_SPAN, converged_modes, plane_frequencies_hz
 from .reduction import plane_modes
 
-__all__ = ["ConvergenceTable", "mesh_convergence", "converged_modes", "DEFAULT_REL_TOL",
-           "REFERENCE_ELEMENTS_PER_SPAN"]
+__all__ = ["ConvergenceTable", "mesh_convergence", "converged_modes", "band_edge_hook", "DEFAULT_REL_TOL",
+           "REFERENCE_ELEMENTS_PER_SPAN", "BAND_EDGE_TOL_RPM", "EDGE_WINDOW_RPM", "EDGE_WINDOW_MAX_RPM",
+           "EDGE_MODES_PER_PLANE", "BAND_SEARCH_RPM"]
 
 
 @dataclass(frozen=True)
@@ -108,3 +110,116 @@ def mesh_convergence(desc: Description, elements_per_span: Sequence[int] = (1, 2
         backward_1x_rpm=np.array(bw),
         band_edges=tuple(edges) if band_edges is not None else None,
     )
+
+
+# Band edges of the convergence table are refined to this, rpm (the table prints 0.01 rpm).
+BAND_EDGE_TOL_RPM = 0.01
+# A finer mesh looks for each edge first within +-EDGE_WINDOW_RPM of the previous mesh's
+# edge (measured shifts with refinement: 0.13 rpm from 1 to 2 elements per span, then
+# < 0.01 rpm), widening by 4x up to EDGE_WINDOW_MAX_RPM (the old hook's 25 rpm window).
+EDGE_WINDOW_RPM = 1.0
+EDGE_WINDOW_MAX_RPM = 25.0
+# Modes per plane of the reduced model whose Hill exponents locate an anisotropic tube's
+# band edges on meshes finer than the coarsest: the modal error in max Re rho is ~1e-4
+# 1/s at 8 modes (linear_models.fine_mesh), i.e. < 0.01 rpm of edge shift for the
+# glider's band slopes (~0.03 1/s per rpm).
+EDGE_MODES_PER_PLANE = 8
+# Coarsest-mesh band search grid, rpm (the map's default range).
+BAND_SEARCH_RPM = (300.0, 2500.0, 400)
+
+
+def _max_re_function(d: Description):
+    """rpm -> max Re rho of mesh ``d``: exact rotor frame if isotropic, else reduced robust Hill."""
+    from .hill import HARMONICS_LADDER, hill_auto
+    from .reduction import reduce_periodic_system
+    from .rotating_frame import NotIsotropicError, rotating_frame_exponents
+    from .rotor import glider_system
+
+    st = structure_matrices(d)
+    try:
+        rotating_frame_exponents(d, 1000.0, structure=st)
+    except NotIsotropicError:
+        pm = plane_modes(d, structure=st)
+        m = min(EDGE_MODES_PER_PLANE, *(f.size for f in pm.frequencies_hz))
+        basis = np.hstack([pm.shapes[0][:, :m], pm.shapes[1][:, :m]])
+
+        ladder = list(HARMONICS_LADDER)
+
+        def f(rpm: float) -> float:
+            s = glider_system(d, rpm, structure=st)
+            if basis.shape[1] < s.n_dof:
+                s = reduce_periodic_system(s, basis)
+            r = hill_auto(s, ladder=ladder, diagnostics=False)
+            # nearby speeds need the same L: start the next evaluation there (and keep f smooth)
+            ladder[:] = [L for L in HARMONICS_LADDER if L >= r.harmonics]
+            return float(r.max_real_exponent)
+
+        return f
+    return lambda rpm: float(rotating_frame_exponents(d, rpm, structure=st).max_real_exponent)
+
+
+def _edge_near(f: Callable[[float], float], x_rpm: float, lower: bool, lo_rpm: float, hi_rpm: float) -> float | None:
+    """Band edge of f - threshold next to x_rpm, searched on the side the sign at x_rpm says.
+
+    ``lower``: the band lies above the edge. The bracket starts EDGE_WINDOW_RPM wide on
+    the stable side of x_rpm (inside: towards the edge) and widens 4x up to
+    EDGE_WINDOW_MAX_RPM; None if no sign change is found (the band vanished).
+    """
+    from scipy.optimize import brentq
+
+    from .stability_map import UNSTABLE_THRESHOLD_1_S
+
+    def g(rpm: float) -> float:
+        return f(rpm) - UNSTABLE_THRESHOLD_1_S
+
+    gx = g(x_rpm)
+    # inside the band: the edge is below a lower edge's x, above an upper edge's x
+    direction = (-1.0 if lower else 1.0) * (1.0 if gx > 0 else -1.0)
+    w = EDGE_WINDOW_RPM
+    while w <= EDGE_WINDOW_MAX_RPM:
+        y = min(hi_rpm, max(lo_rpm, x_rpm + direction * w))
+        gy = g(y)
+        if gx * gy < 0:
+            a, b = sorted((x_rpm, y))
+            return float(brentq(g, a, b, xtol=BAND_EDGE_TOL_RPM))
+        if y in (lo_rpm, hi_rpm):
+            break
+        x_rpm, gx = y, gy
+        w *= 4.0
+    return None
+
+
+def band_edge_hook(desc: Description) -> Callable[[Description], list[tuple[float, float]]]:
+    """Band edges per mesh for :func:`mesh_convergence` (``band_edges=band_edge_hook(desc)``).
+
+    Unstable bands at the description's damping ratio and asymmetry. The first (coarsest)
+    mesh is searched over BAND_SEARCH_RPM with the tracked stability map; every finer mesh
+    only refines each previous edge in a window around it (root-finding on a few speeds:
+    no 400-speed map per mesh, memory bounded by one reduced or rotor-frame eigenproblem).
+    Isotropic tubes use the exact rotor-frame exponents, others robust Hill on the first
+    EDGE_MODES_PER_PLANE bending modes per plane. A band edge at the search range's end is
+    kept there. The hook must be called for the meshes in ascending order.
+    """
+    from .stability_map import stability_map
+
+    lo, hi, n = BAND_SEARCH_RPM
+    previous: list[list[tuple[float, float]]] = []
+
+    def hook(d: Description) -> list[tuple[float, float]]:
+        f = _max_re_function(d)
+        if not previous:
+            m = stability_map(d, [d.damping.modal_damping_ratio], [1.0], np.linspace(lo, hi, int(n)),
+                              refine_edges=False)
+            guess = list(m.unstable_bands_rpm[0][0])
+        else:
+            guess = previous[-1]
+        bands = []
+        for a, b in guess:
+            ea = a if a <= lo else _edge_near(f, a, True, lo, hi)
+            eb = b if b >= hi else _edge_near(f, b, False, lo, hi)
+            if ea is not None and eb is not None and eb > ea:
+                bands.append((ea, eb))
+        previous.append(bands)
+        return bands
+
+    return hook

@@ -719,10 +719,13 @@ def hill_auto(system: PeriodicSystem, *, ladder: Sequence[int] = HARMONICS_LADDE
     ls = [_check_harmonics(L) for L in ladder]
     if not ls or min(ls) < 1 or ls != sorted(ls):
         raise HillError(f"ladder = {tuple(ladder)!r}: need ascending harmonics >= 1")
+    fast = True
     for L in ls:
-        r = _chunk([system], L, "robust", True, diagnostics=False)[0]
+        r = _chunk([system], L, "robust", fast, diagnostics=False)[0]
         if _resolved(r):
             break
+        # the certified L = 1 shortcut failed once: it fails for every larger L too
+        fast = fast and r.certified_exact
     if diagnostics:
-        r = _chunk([system], r.harmonics, "robust", True, diagnostics=True)[0]
+        r = _chunk([system], r.harmonics, "robust", fast, diagnostics=True)[0]
     return r
