@@ -1,8 +1,14 @@
 """Benchmark of Hill's method: paper map, per-point loop, growth with L and with DOF.
 
-Run: ``python benchmarks/bench_hill.py [--workers 2] [--quick]``. Prints tables; both
-wall time and CPU time of this process are given (wall time is unreliable on a
-shared machine; with workers > 1 the CPU column covers the parent only).
+Run: ``python benchmarks/bench_hill.py [--workers 2] [--quick] [--skip-dense-32]``. Prints
+tables; both wall time and CPU time of this process are given (wall time is unreliable on
+a shared machine; with workers > 1 the CPU column covers the parent only).
+
+Besides the dense solve it measures the two fast paths and how each scales:
+the tracked sweep (:mod:`linear_models.hill_tracking`, cost per point versus L and versus
+DOF) and the modal reduction for fine meshes (:mod:`linear_models.fine_mesh`, the
+``stability --method hill`` row at 32 elements per span, 382 DOF, against the dense solve
+in the same run).
 """
 
 import os
@@ -51,6 +57,7 @@ def main(argv=None):
     p = argparse.ArgumentParser()
     p.add_argument("--workers", type=int, default=2)
     p.add_argument("--quick", action="store_true", help="100 speeds instead of 400")
+    p.add_argument("--skip-dense-32", action="store_true", help="skip the ~1 min dense baseline at 382 DOF")
     args = p.parse_args(argv)
     warnings.simplefilter("ignore", RuntimeWarning)
     desc = default_description()
@@ -72,10 +79,15 @@ def main(argv=None):
     res, tw, tc = timed(H.hill_many, systems)
     rows.append(("hill_many, default (certified fast path), 1 proc", tw, tc, tw / npts))
     if args.workers > 1:
-        res, tw, tc = timed(H.hill_many, systems, workers=args.workers)
-        rows.append((f"hill_many, default, {args.workers} processes", tw, tc, tw / npts))
-        _, tw, tc = timed(H.hill_many, systems, workers=args.workers, fast_path=False)
-        rows.append((f"hill_many, full L=2 solve, {args.workers} processes", tw, tc, tw / npts))
+        import multiprocessing
+        from concurrent.futures import ProcessPoolExecutor
+
+        with ProcessPoolExecutor(args.workers, mp_context=multiprocessing.get_context("spawn")) as ex:
+            H.hill_many(systems[:1], executor=ex)  # start the workers outside the timing
+            res, tw, tc = timed(H.hill_many, systems, executor=ex)
+            rows.append((f"hill_many, default, {args.workers} processes", tw, tc, tw / npts))
+            _, tw, tc = timed(H.hill_many, systems, executor=ex, fast_path=False)
+            rows.append((f"hill_many, full L=2 solve, {args.workers} processes", tw, tc, tw / npts))
     for name, tw, tc, per in rows:
         print(f"{name:48s} {tw:8.2f} {tc:8.2f} {per * 1e3:7.2f} {base / per:6.2f}")
     ncert = sum(r.certified_exact for r in res)
@@ -106,10 +118,54 @@ def main(argv=None):
         reps = 3 if e <= 8 else 1
         _, tw, _ = timed(lambda: [H.hill(s, fast_path=False) for _ in range(reps)])
         print(f"{e:7d} {s.n_dof:5d} {10 * s.n_dof:5d} {tw / reps * 1e3:9.1f}")
+    tracked_scaling(desc)
+    fine_mesh_rows(desc, not args.skip_dense_32)
     print("\nDense eig is O(((2L+1) 2n)^3). Beyond a hyper-matrix of ~2000 (n ~ 200 at L = 2, i.e."
           " elements_per_span >~ 16) a point costs seconds; then use a sparse shift-invert solve"
           " (scipy.sparse.linalg.eigs(H, k, sigma=i*omega_target)) for the few exponents near the"
           " imaginary axis in one strip |Im rho| <= Omega/2, or reduce the model modally first.")
+
+
+def tracked_scaling(desc):
+    """Tracked sweep: ms per point versus L (fixed) and versus DOF, one 400-speed row."""
+    T = importlib.import_module("linear_models.hill_tracking")
+    sp = np.linspace(300.0, 2500.0, 400)
+
+    def fam(d):
+        st = structure_matrices(d)
+        return T.CoefficientFamily.from_systems([glider_system(d, v, structure=st) for v in sp])
+
+    aniso = desc.with_tube(stiffness_factor_z=0.95)
+    print("\n== tracked sweep (anisotropic row, zeta 2 %, f_dJ 1, 400 speeds): cost per point vs L ==")
+    print(f"{'L':>3s} {'ms/pt':>8s} {'tracked':>8s}   (dense robust Hill per point at the same L)")
+    f0 = fam(aniso)
+    for L in (2, 3, 4, 6, 8):
+        (row,), tw, _ = timed(T.hill_sweep, [f0], L)
+        _, td, _ = timed(lambda: [H.hill(f0.system(i), harmonics=L, fast_path=False) for i in range(0, 400, 40)])
+        print(f"{L:3d} {tw / 400 * 1e3:8.2f} {row.tracked.mean():8.2f}   {td / 10 * 1e3:8.2f}")
+    print("\n== tracked sweep: cost per point vs DOF (same row, L chosen per point) ==")
+    print(f"{'el/span':>7s} {'n_dof':>5s} {'ms/pt':>8s} {'tracked':>8s}")
+    for e in (1, 2, 4, 8):
+        fe = fam(aniso.with_tube(elements_per_span=e))
+        (row,), tw, _ = timed(T.hill_sweep, [fe])
+        print(f"{e:7d} {fe.n_dof:5d} {tw / 400 * 1e3:8.2f} {row.tracked.mean():8.2f}")
+
+
+def fine_mesh_rows(desc, dense_32: bool):
+    """`stability --method hill` on fine meshes: modal reduction vs the dense solve."""
+    F = importlib.import_module("linear_models.fine_mesh")
+    print("\n== one speed (1299 rpm) on fine meshes: reduced (a-posteriori checked) vs dense ==")
+    print(f"{'tube':>10s} {'el/span':>7s} {'n_dof':>5s} {'method':>28s} {'s':>8s} {'max Re rho':>14s} {'est. err':>9s}")
+    for z in (1.0, 0.95):
+        for e in (4, 8, 16, 32):
+            d = desc.with_tube(stiffness_factor_z=z, elements_per_span=e)
+            r, tw, _ = timed(F.leading_exponent, d, 1299.0)
+            print(f"{z:10.2f} {e:7d} {r.full_n_dof:5d} {'reduced m=' + str(r.modes_per_plane) + ' L=' + str(r.hill.harmonics):>28s}"
+                  f" {tw:8.2f} {r.max_real_exponent:14.9f} {r.error_estimate_per_s:9.1e}")
+            if e <= 8 or (e == 32 and dense_32 and z == 1.0) or (e == 16 and z == 1.0):
+                s = glider_system(d, 1299.0)
+                rd, tw, _ = timed(H.hill, s, 2)
+                print(f"{z:10.2f} {e:7d} {s.n_dof:5d} {'dense L=2 (previous)':>28s} {tw:8.2f} {rd.max_real_exponent:14.9f}")
 
 
 if __name__ == "__main__":

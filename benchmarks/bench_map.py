@@ -1,10 +1,20 @@
-"""Full default stability map: Hill (default) and Floquet vs a per-point solve_ivp loop.
+"""Stability map (3 x 4 x 400, robust Hill, edges refined): tracked map vs its baselines, in one run.
 
-Run:  python benchmarks/bench_map.py [--ivp-points 4] [--workers 2]
+Run:  python benchmarks/bench_map.py [--ivp-points 12] [--skip-floquet]
 
-Prints a table of wall times and speed-up ratios measured side by side in this run,
-the Hill-vs-Floquet and Floquet-vs-exact (rotating-frame) agreement over the whole grid,
-and the wall time of the ``rotorstab map`` command itself.
+For the anisotropic tube (EI_z/EI_y = 0.95, the case that counts) and the isotropic default
+it prints, measured side by side in this process:
+
+* the map as ``stability_map`` computes it now (tracked along speed, L per point);
+* the previous method: dense robust Hill at every point (``hill_many``, L = 2, the
+  certified L = 1 shortcut where it holds) plus the same edge refinement;
+* a per-point DOP853 monodromy loop (``--ivp-points`` stratified points, scaled to the grid);
+* the map end to end in a fresh interpreter (start-up, imports, map, JSON), i.e. what
+  ``rotorstab map`` costs apart from argument parsing;
+
+and the agreement with Floquet over the whole grid (max |dRe rho|, false stable / unstable).
+Wall times on a shared machine are noisy: the CPU column and the ratios are the numbers
+to compare.
 """
 
 import os
@@ -16,18 +26,43 @@ import argparse  # noqa: E402
 import subprocess  # noqa: E402
 import sys  # noqa: E402
 import time  # noqa: E402
+import warnings  # noqa: E402
+from pathlib import Path  # noqa: E402
 
 import numpy as np  # noqa: E402
 from scipy.integrate import solve_ivp  # noqa: E402
 
-from linear_models.rotating_frame import rotating_frame_exponents  # noqa: E402
+sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
+
+from linear_models.fem import structure_matrices  # noqa: E402
+from linear_models.hill import hill_many  # noqa: E402
 from linear_models.rotor import glider_system  # noqa: E402
-from linear_models.stability_map import stability_map  # noqa: E402
+from linear_models.stability_map import _bands, max_real_exponent_at, stability_map  # noqa: E402
 from physical_description import default_description  # noqa: E402
 
 ZETAS = (0.005, 0.02, 0.05)
 FACTORS = (0.1, 0.5, 1.0, 2.0)
 SPEEDS = np.linspace(300.0, 2500.0, 400)
+ANISO = 0.95
+
+END_TO_END = """
+import os, sys, json
+for v in ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS"):
+    os.environ[v] = "1"
+sys.path.insert(0, {root!r})
+import numpy as np
+from physical_description import default_description
+from linear_models.stability_map import stability_map
+d = default_description().with_tube(stiffness_factor_z={z})
+m = stability_map(d, {zetas}, {factors}, np.linspace(300.0, 2500.0, 400))
+json.dumps(m.to_dict())
+"""
+
+
+def timed(fn, *a, **k):
+    t, c = time.perf_counter(), time.process_time()
+    r = fn(*a, **k)
+    return r, time.perf_counter() - t, time.process_time() - c
 
 
 def ivp_max_real(desc, rpm):
@@ -42,59 +77,72 @@ def ivp_max_real(desc, rpm):
     return float(np.max(np.log(np.abs(mu))) / s.period_s)
 
 
+def dense_map(d):
+    """The previous method: dense robust Hill (L = 2) at every grid point, edges refined likewise."""
+    out = np.zeros((len(ZETAS), len(FACTORS), len(SPEEDS)))
+    bands = []
+    for iz, z in enumerate(ZETAS):
+        for ia, f in enumerate(FACTORS):
+            dd = d.with_damping_ratio(z).with_asymmetry_factor(f)
+            st = structure_matrices(dd)
+            res = hill_many([glider_system(dd, v, structure=st) for v in SPEEDS], harmonics=2, diagnostics=False)
+            out[iz, ia] = [r.max_real_exponent for r in res]
+            bands.append(_bands(SPEEDS, out[iz, ia], lambda rpm, dd=dd: max_real_exponent_at(dd, rpm, "hill", 2),
+                                0.05))
+    return out, bands
+
+
+def run(z: float, ivp_points: int, skip_floquet: bool) -> None:
+    d = default_description().with_tube(stiffness_factor_z=z)
+    n = len(ZETAS) * len(FACTORS) * len(SPEEDS)
+    rows = []
+    with warnings.catch_warnings(record=True) as w_new:
+        warnings.simplefilter("always")
+        m, tw, tc = timed(stability_map, d, ZETAS, FACTORS, SPEEDS)
+    rows.append(("tracked map (stability_map), L per point, 1 process", tw, tc, len(w_new)))
+    with warnings.catch_warnings(record=True) as w_old:
+        warnings.simplefilter("always")
+        (old, _), tw, tc = timed(dense_map, d)
+    rows.append(("previous: dense robust Hill L=2 per point, 1 process", tw, tc, len(w_old)))
+    idx = np.linspace(0, len(SPEEDS) - 1, ivp_points).round().astype(int)
+    pick = [(ZETAS[k % len(ZETAS)], FACTORS[k % len(FACTORS)], SPEEDS[i]) for k, i in enumerate(idx)]
+    _, tw, tc = timed(lambda: [ivp_max_real(d.with_damping_ratio(a).with_asymmetry_factor(b), s) for a, b, s in pick])
+    rows.append((f"DOP853 per-point loop ({len(pick)} pts, scaled)", tw / len(pick) * n, tc / len(pick) * n, 0))
+    code = END_TO_END.format(root=str(Path(__file__).resolve().parents[1]), z=z, zetas=list(ZETAS),
+                             factors=list(FACTORS))
+    t = time.perf_counter()
+    subprocess.run([sys.executable, "-c", code], check=True)
+    rows.append(("map end to end in a fresh interpreter (+ JSON)", time.perf_counter() - t, float("nan"), 0))
+    base_w, base_c = rows[2][1], rows[2][2]
+    print(f"\n== EI_z/EI_y = {z}: {n} points ==")
+    print(f"{'method':56s} {'wall s':>8s} {'cpu s':>8s} {'x ivp (wall)':>12s} {'x ivp (cpu)':>11s} {'warnings':>8s}")
+    for name, tw, tc, nw in rows:
+        print(f"{name:56s} {tw:8.2f} {tc:8.2f} {base_w / tw:12.1f} {base_c / tc if tc == tc else float('nan'):11.1f} {nw:8d}")
+    print(f"tracked points {int(m.tracked.sum())}/{n}; L used: "
+          + ", ".join(f"L={L}: {c}" for L, c in enumerate(np.bincount(m.harmonics_used.ravel())) if c))
+    print(f"tracked map vs previous method: max |dRe rho| = {np.nanmax(np.abs(m.max_real_exponent - old)):.2e} 1/s")
+    if not skip_floquet:
+        from linear_models.floquet import floquet_many
+
+        systems = []
+        for a in ZETAS:
+            for b in FACTORS:
+                dd = d.with_damping_ratio(a).with_asymmetry_factor(b)
+                st = structure_matrices(dd)
+                systems += [glider_system(dd, v, structure=st) for v in SPEEDS]
+        mf = np.array([r.max_real_exponent for r in floquet_many(systems)]).reshape(m.max_real_exponent.shape)
+        mh = m.max_real_exponent
+        print(f"tracked map vs Floquet: max |dRe rho| = {np.nanmax(np.abs(mh - mf)):.2e} 1/s; "
+              f"false stable {int(np.sum((mf > 1e-6) & ~(mh > 1e-9)))}, false unstable {int(np.sum((mf < -1e-6) & (mh > 1e-9)))}")
+
+
 def main() -> None:
     ap = argparse.ArgumentParser()
     ap.add_argument("--ivp-points", type=int, default=12)
-    ap.add_argument("--workers", type=int, default=2)
+    ap.add_argument("--skip-floquet", action="store_true", help="skip the whole-grid Floquet agreement check")
     args = ap.parse_args()
-    d = default_description()
-    n = len(ZETAS) * len(FACTORS) * len(SPEEDS)
-    rows = []
-
-    t = time.perf_counter()
-    hill_map = stability_map(d, ZETAS, FACTORS, SPEEDS, method="hill", workers=args.workers)
-    rows.append(("Hill L=2 robust (default), edges refined", n, time.perf_counter() - t))
-
-    t = time.perf_counter()
-    flo_map = stability_map(d, ZETAS, FACTORS, SPEEDS, method="floquet", workers=args.workers)
-    rows.append(("Floquet (batched Magnus-6), edges refined", n, time.perf_counter() - t))
-
-    # stratified over the speed range (the cost of an explicit integration over T_P = pi/omega
-    # grows as the speed falls), cycling through the damping / asymmetry values
-    idx = np.linspace(0, len(SPEEDS) - 1, args.ivp_points).round().astype(int)
-    pick = [(ZETAS[k % len(ZETAS)], FACTORS[k % len(FACTORS)], SPEEDS[i]) for k, i in enumerate(idx)]
-    t = time.perf_counter()
-    ivp_vals = [ivp_max_real(d.with_damping_ratio(z).with_asymmetry_factor(f), s) for z, f, s in pick]
-    t_ivp = (time.perf_counter() - t) / len(pick) * n
-    rows.append((f"solve_ivp DOP853 rtol 1e-10 per point ({len(pick)} pts, scaled)", n, t_ivp))
-
-    t = time.perf_counter()
-    subprocess.run([sys.executable, "-m", "comparisons", "map", "--json"], check=True, capture_output=True)
-    rows.append(("`rotorstab map` command end to end", n, time.perf_counter() - t))
-
-    print(f"{'method':58s} {'points':>6s} {'wall [s]':>10s} {'ms/point':>9s} {'speed-up vs ivp':>16s}")
-    for name, pts, w in rows:
-        print(f"{name:58s} {pts:6d} {w:10.2f} {1e3 * w / pts:9.3f} {t_ivp / w:16.1f}")
-
-    dh = np.nanmax(np.abs(hill_map.max_real_exponent - flo_map.max_real_exponent))
-    exact = np.array([[[rotating_frame_exponents(d.with_damping_ratio(z).with_asymmetry_factor(f), s).max_real_exponent
-                        for s in SPEEDS] for f in FACTORS] for z in ZETAS])
-    de = np.nanmax(np.abs(flo_map.max_real_exponent - exact))
-    di = max(abs(v - flo_map.max_real_exponent[ZETAS.index(z), FACTORS.index(f), list(SPEEDS).index(s)])
-             for v, (z, f, s) in zip(ivp_vals, pick))
-    hs = (hill_map.max_real_exponent > 0) & ~(flo_map.max_real_exponent > 0)
-    print()
-    print(f"max |Re rho_Hill - Re rho_Floquet| over the grid      : {dh:.2e} 1/s")
-    print(f"max |Re rho_Floquet - Re rho_exact(rotating frame)|   : {de:.2e} 1/s")
-    print(f"max |Re rho_Floquet - Re rho_solve_ivp| (subsample)    : {di:.2e} 1/s")
-    print(f"Hill stable where Floquet unstable                      : {int(np.sum(~(hill_map.max_real_exponent > 0) & (flo_map.max_real_exponent > 0)))} points")
-    print(f"Hill unstable where Floquet stable                      : {int(np.sum(hs))} points")
-    diffs = [abs(a - b) for rh, rf in zip(hill_map.unstable_bands_rpm, flo_map.unstable_bands_rpm)
-             for bh, bf in zip(rh, rf) if len(bh) == len(bf) for x, y in zip(bh, bf) for a, b in zip(x, y)]
-    counts = [len(bh) == len(bf) for rh, rf in zip(hill_map.unstable_bands_rpm, flo_map.unstable_bands_rpm)
-              for bh, bf in zip(rh, rf)]
-    print(f"same number of bands in every panel row                : {all(counts)}")
-    print(f"max band-edge difference Hill vs Floquet               : {max(diffs, default=0.0):.3f} rpm")
+    for z in (ANISO, 1.0):
+        run(z, args.ivp_points, args.skip_floquet)
 
 
 if __name__ == "__main__":

@@ -44,8 +44,8 @@ Certificate (when the result replaces a dense solve)
 ----------------------------------------------------
 A speed is accepted only if its 2n roots (i) converged, (ii) are pairwise distinct
 Floquet classes (no two differ by i m Omega, m = 0 included, within COPY_RTOL), (iii) are
-well resolved (edge weight <= EDGE_RESOLVED_TOL, so the truncation error is ~1e-4 of the
-weight^2 scale) and (iv) have independent periodic parts, cond U(0) < CERTIFY_COND_MAX.
+well resolved (edge weight <= EDGE_RESOLVED_TOL for every exponent within
+DECISIVE_MARGIN_PER_S of the leading one, <= EDGE_WARN_TOL for the others) and (iv) have independent periodic parts, cond U(0) < CERTIFY_COND_MAX.
 Then they are 2n independent approximate Floquet solutions: the monodromy is
 U(0) e^{diag(rho) T} U(0)^{-1} up to the truncation residual, so they are the complete
 set of exponents and max Re rho is theirs -- the same argument that certifies the exact
@@ -60,12 +60,19 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .hill import CERTIFY_COND_MAX, COPY_RTOL, EDGE_RESOLVED_TOL
+from .hill import CERTIFY_COND_MAX, COPY_RTOL, EDGE_RESOLVED_TOL, EDGE_WARN_TOL
 
 __all__ = ["CoefficientFamily", "TrackedExponents", "SweepRow", "coupling_support", "tracked_exponents",
            "hill_sweep", "resolve_at", "reducible", "LOWER_EDGE", "RETRY_LOWER_AFTER", "AFFINE_RTOL",
            "NEWTON_RTOL", "NEWTON_ACCEPT_RTOL", "NEWTON_MAX_ITER", "REDUCED_MAX_FRACTION", "MODAL_COND_MAX"]
 
+# Exponents more than this below the leading one cannot decide max Re rho: for them the
+# certificate asks edge weight <= EDGE_WARN_TOL (0.1) instead of EDGE_RESOLVED_TOL. The
+# truncation error of an exponent grows like ~10 1/s x weight^2 (measured on the
+# anisotropic tube: 0.44 1/s at weight 0.2, 3e-3 1/s at 0.03), i.e. <= 0.1 1/s at 0.1,
+# ten times below this margin. Without it the heavily damped high modes (Re rho ~ -58 1/s)
+# force L = 6-8 at low speeds although max Re rho is converged at L = 3-4.
+DECISIVE_MARGIN_PER_S = 1.0
 # Affine-in-speed check of CoefficientFamily.affine: the interpolated coefficients must
 # match a directly built system to round-off of the two-point interpolation (~1e-15 of
 # the coefficient scale; 1e-12 leaves margin, a speed-dependent model fails it by O(1)).
@@ -222,7 +229,9 @@ class TrackedExponents:
     ----------
     exponents : (S, 2n) complex roots, one per Floquet class, 1/s.
     certified : (S,) all four certificate conditions hold (see module docstring).
-    max_edge_weight : (S,) max edge weight of the 2n hyper-vectors (inf where not converged).
+    max_edge_weight : (S,) max edge weight of the 2n hyper-vectors, those more than
+        DECISIVE_MARGIN_PER_S below the leading exponent counted at EDGE_RESOLVED_TOL /
+        EDGE_WARN_TOL of theirs (inf where not converged).
     max_real_exponent : (S,) max Re of ``exponents``, 1/s (meaningful where certified).
     harmonics : L used.
     """
@@ -460,7 +469,10 @@ def _certify(rho, u, om, edge_tol=EDGE_RESOLVED_TOL):
     """Per speed: max edge weight and the certificate. rho (S, m), u (S, m, nb, 2n)."""
     bw = np.sqrt(np.sum(np.abs(u) ** 2, axis=3))  # (S, m, nb)
     edge = np.sqrt(bw[..., 0] ** 2 + bw[..., -1] ** 2)
-    max_edge = np.max(edge, axis=1)
+    # exponents that cannot decide max Re rho need only EDGE_WARN_TOL: count them scaled down
+    lead = np.max(rho.real, axis=1, keepdims=True)
+    far = rho.real < lead - DECISIVE_MARGIN_PER_S
+    max_edge = np.max(np.where(far, edge * (EDGE_RESOLVED_TOL / EDGE_WARN_TOL), edge), axis=1)
     scale = np.maximum(om, np.max(np.abs(rho), axis=1))
     d = rho[:, None, :] - rho[:, :, None]
     shift = np.rint(d.imag / om[:, None, None])
@@ -587,12 +599,31 @@ class SweepRow:
     failures: tuple = ()
 
 
-def _predict(h1, h2, om):
-    """Linear extrapolation of the exponents, the increment reduced modulo i Omega."""
-    if h2 is None:
-        return h1
-    d = h1 - h2
-    return h1 + d - 1j * om * np.rint(d.imag / om)
+def _predict(hist, om):
+    """Lagrange extrapolation in Omega of the last exponents to Omega = ``om`` (linear for two).
+
+    ``hist`` holds (exponents, Omega) of the last speeds, newest first (None where absent).
+    The increments are taken modulo i Omega first (re-centring may have moved a root by a
+    whole copy), so the extrapolation follows each class smoothly. The sweep keeps two
+    speeds: quadratic extrapolation measured worse on the anisotropic map (11 % more Newton
+    steps, 2.6x more dense fallbacks), as the classes bend sharply near resonances.
+    """
+    h = [x for x in hist if x is not None]
+    if len(h) == 1:
+        return h[0][0]
+    base = h[0][0]
+    pts = [(np.zeros_like(base), h[0][1])]
+    for ex, w in h[1:]:
+        d = ex - base
+        pts.append((d - 1j * om * np.rint(d.imag / om), w))
+    out = np.zeros_like(base)
+    for i, (yi, wi) in enumerate(pts):
+        li = 1.0
+        for j, (_, wj) in enumerate(pts):
+            if j != i:
+                li *= (om - wj) / (wi - wj)
+        out = out + li * yi
+    return base + out
 
 
 def _modal_take(modal, idx):
@@ -630,7 +661,7 @@ class _Sweep:
             self.hist[r] = (None, None)
             return
         self._store(r, j, res.exponents, res.max_real_exponent, res.harmonics, False)
-        self.hist[r] = (res.exponents, None)
+        self.hist[r] = ((res.exponents, float(self.big.parameter_frequency[r * self.n_speeds + j])), None)
 
     def _store(self, r, j, ex, mre, L, tracked):
         self.ex[r, j], self.mre[r, j], self.lused[r, j], self.tracked[r, j] = ex, mre, L, tracked
@@ -655,7 +686,7 @@ class _Sweep:
             for L, items in by_l.items():
                 rows = [r for r, _ in items]
                 idx = np.array([r * self.n_speeds + j for r in rows])
-                seeds = np.array([sd if sd is not None else _predict(*self.hist[r], om[i])
+                seeds = np.array([sd if sd is not None else _predict(self.hist[r], om[i])
                                   for (r, sd), i in zip(items, idx)])
                 tr = tracked_exponents(self.big.take(idx), L, seeds=seeds, modal=_modal_take(self.modal, idx),
                                        edge_tol=self.edge_tol)
@@ -666,7 +697,8 @@ class _Sweep:
         li = self.ladder.index(L) if L in self.ladder else 0
         if tr.certified[k]:
             self._store(r, j, tr.exponents[k], tr.max_real_exponent[k], L, True)
-            self.hist[r] = (tr.exponents[k], self.hist[r][0])
+            self.hist[r] = ((tr.exponents[k], float(self.big.parameter_frequency[r * self.n_speeds + j])),
+                            self.hist[r][0])
             floor_l, since = self.floor[r]
             if j - since >= RETRY_LOWER_AFTER:
                 floor_l = self.ladder[0]
