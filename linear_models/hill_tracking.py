@@ -60,7 +60,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .hill import CERTIFY_COND_MAX, COPY_RTOL, EDGE_RESOLVED_TOL, EDGE_WARN_TOL
+from .hill import CERTIFY_COND_MAX, CERTIFY_RTOL, COPY_RTOL, EDGE_RESOLVED_TOL, EDGE_WARN_TOL
 
 __all__ = ["CoefficientFamily", "TrackedExponents", "SweepRow", "coupling_support", "tracked_exponents",
            "hill_sweep", "resolve_at", "reducible", "LOWER_EDGE", "RETRY_LOWER_AFTER", "AFFINE_RTOL",
@@ -439,7 +439,12 @@ def _batched_trace_solve(sm, dsm):
 
 
 def _hyper_vectors(fam, where, lam, b, ab, vy, rho, L):
-    """First-order blocks u (R, nb, 2n), unit norm, from the null vector of S."""
+    """First-order blocks u (R, nb, 2n), unit norm, from the null vector of S; and the spill.
+
+    The spill is |sum of couplings into the blocks |n| > L| / |couplings inside|: zero means
+    the truncated vector solves the untruncated Hill equations, i.e. it is an exact Floquet
+    solution (the isotropic tube at L = 1) and its edge weight does not matter.
+    """
     nb = 2 * L + 1
     p = fam.support.size
     sm, _, s, e, _ = _s_matrix(fam, where, lam, ab, rho, L, with_derivative=False)
@@ -456,19 +461,28 @@ def _hyper_vectors(fam, where, lam, b, ab, vy, rho, L):
         m_idx = n_idx - k
         if n_idx.size:
             f[:, n_idx] += (ek[:, m_idx] @ w[:, m_idx, :, None])[..., 0]
+    spill2 = np.zeros(rho.size)
+    for k, (ek, _) in e.items():
+        m_out = np.array([m for m in range(nb) if not 0 <= m + k < nb], dtype=int)
+        if m_out.size:
+            spill2 += np.sum(np.abs(ek[:, m_out] @ w[:, m_out, :, None]) ** 2, axis=(1, 2, 3))
     with np.errstate(all="ignore"):  # non-finite vectors fail the certificate
+        inside = np.sqrt(np.sum(np.abs(f) ** 2, axis=(1, 2)))
+        spill = np.where(inside > 0, np.sqrt(spill2) / inside, 0.0)
         inv = 1.0 / (s[:, :, None] - lam[:, None, :])  # (R, nb, 2n)
         coef = (f @ np.swapaxes(b, 1, 2)) * inv  # b_k . f_n / (s_n - lambda_k)
         v = -(coef @ vy)
         u = np.concatenate([v, s[:, :, None] * v], axis=-1)
         nrm = np.sqrt(np.sum(np.abs(u) ** 2, axis=(1, 2)))
-        return u / nrm[:, None, None]
+        return u / nrm[:, None, None], spill
 
 
-def _certify(rho, u, om, edge_tol=EDGE_RESOLVED_TOL):
-    """Per speed: max edge weight and the certificate. rho (S, m), u (S, m, nb, 2n)."""
+def _certify(rho, u, om, edge_tol=EDGE_RESOLVED_TOL, spill=None):
+    """Per speed: max edge weight and the certificate. rho (S, m), u (S, m, nb, 2n), spill (S, m)."""
     bw = np.sqrt(np.sum(np.abs(u) ** 2, axis=3))  # (S, m, nb)
     edge = np.sqrt(bw[..., 0] ** 2 + bw[..., -1] ** 2)
+    if spill is not None:  # exact solutions (no spill beyond the truncation) are resolved at any L
+        edge = np.where(spill <= CERTIFY_RTOL, 0.0, edge)
     # exponents that cannot decide max Re rho need only EDGE_WARN_TOL: count them scaled down
     lead = np.max(rho.real, axis=1, keepdims=True)
     far = rho.real < lead - DECISIVE_MARGIN_PER_S
@@ -496,9 +510,10 @@ def _solve_roots(fam, idx, modal, rho0, L):
     lam_r, b_r, ab_r, vy_r = lam[where], b[where], ab[where], vy[where]
     rho, conv = _newton(fam, where, lam_r, ab_r, rho0, L)
     u = np.full((rho.size, 2 * L + 1, n2), np.nan, dtype=complex)
+    spill = np.full(rho.size, np.inf)
     good = np.nonzero(conv)[0]
     if good.size:
-        ug = _hyper_vectors(fam, where[good], lam_r[good], b_r[good], ab_r[good], vy_r[good], rho[good], L)
+        ug, sg = _hyper_vectors(fam, where[good], lam_r[good], b_r[good], ab_r[good], vy_r[good], rho[good], L)
         # the copy rho + i m Omega has u'_l = u_{l+m}: move the heaviest block to the centre
         m = np.argmax(np.sum(np.abs(ug) ** 2, axis=2), axis=1) - L
         mv = np.nonzero(m != 0)[0]
@@ -509,10 +524,10 @@ def _solve_roots(fam, idx, modal, rho0, L):
             rho[gi], conv[gi] = r2, c2
             ok2 = np.nonzero(c2)[0]
             if ok2.size:
-                ug[mv[ok2]] = _hyper_vectors(fam, where[gi[ok2]], lam_r[gi[ok2]], b_r[gi[ok2]], ab_r[gi[ok2]],
-                                             vy_r[gi[ok2]], r2[ok2], L)
-        u[good] = ug
-    return rho, conv, u
+                ug[mv[ok2]], sg[mv[ok2]] = _hyper_vectors(fam, where[gi[ok2]], lam_r[gi[ok2]], b_r[gi[ok2]],
+                                                          ab_r[gi[ok2]], vy_r[gi[ok2]], r2[ok2], L)
+        u[good], spill[good] = ug, sg
+    return rho, conv, u, spill
 
 
 def _empty(ns: int, n2: int, L: int) -> TrackedExponents:
@@ -551,7 +566,8 @@ def tracked_exponents(fam: CoefficientFamily, harmonics: int, seeds: np.ndarray 
         rho0 = _second_order_seed(fam, where, lam[where], a[where], b[where], ab[where], np.tile(np.arange(n2), idx.size))
     else:
         rho0 = np.asarray(seeds, dtype=complex)[idx].reshape(-1)
-    rho, conv, u = _solve_roots(fam, idx, modal, rho0, L)
+    rho, conv, u, spill = _solve_roots(fam, idx, modal, rho0, L)
+    spill = spill.reshape(idx.size, n2)
     rho = rho.reshape(idx.size, n2)
     conv = conv.reshape(idx.size, n2).all(axis=1)
     u = u.reshape(idx.size, n2, 2 * L + 1, n2)
@@ -559,7 +575,7 @@ def tracked_exponents(fam: CoefficientFamily, harmonics: int, seeds: np.ndarray 
     max_edge = np.full(idx.size, np.inf)
     g = np.nonzero(conv)[0]
     if g.size:
-        cert[g], max_edge[g] = _certify(rho[g], u[g], fam.parameter_frequency[idx[g]], edge_tol)
+        cert[g], max_edge[g] = _certify(rho[g], u[g], fam.parameter_frequency[idx[g]], edge_tol, spill[g])
     out.exponents[idx] = rho
     out.certified[idx] = cert
     out.max_edge_weight[idx] = max_edge
