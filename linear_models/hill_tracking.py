@@ -45,7 +45,9 @@ Certificate (when the result replaces a dense solve)
 A speed is accepted only if its 2n roots (i) converged, (ii) are pairwise distinct
 Floquet classes (no two differ by i m Omega, m = 0 included, within COPY_RTOL), (iii) are
 well resolved (edge weight <= EDGE_RESOLVED_TOL for every exponent within
-DECISIVE_MARGIN_PER_S of the leading one, <= EDGE_WARN_TOL for the others) and (iv) have independent periodic parts, cond U(0) < CERTIFY_COND_MAX.
+DECISIVE_MARGIN_PER_S of the leading one, <= EDGE_WARN_TOL for the others, any weight
+for an exact solution with no spill beyond the truncation) and (iv) have independent
+periodic parts, cond U(0) < CERTIFY_COND_MAX.
 Then they are 2n independent approximate Floquet solutions: the monodromy is
 U(0) e^{diag(rho) T} U(0)^{-1} up to the truncation residual, so they are the complete
 set of exponents and max Re rho is theirs -- the same argument that certifies the exact
@@ -563,7 +565,8 @@ def tracked_exponents(fam: CoefficientFamily, harmonics: int, seeds: np.ndarray 
         return out
     where = np.repeat(idx, n2)
     if seeds is None:
-        rho0 = _second_order_seed(fam, where, lam[where], a[where], b[where], ab[where], np.tile(np.arange(n2), idx.size))
+        rho0 = _second_order_seed(fam, where, lam[where], a[where], b[where], ab[where],
+                                  np.tile(np.arange(n2), idx.size))
     else:
         rho0 = np.asarray(seeds, dtype=complex)[idx].reshape(-1)
     rho, conv, u, spill = _solve_roots(fam, idx, modal, rho0, L)

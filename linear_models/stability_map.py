@@ -227,18 +227,7 @@ def stability_map(desc: Description, damping_ratios: Sequence[float], asymmetry_
     if method == "hill" and harmonics is not None and (
             isinstance(harmonics, bool) or not isinstance(harmonics, (int, np.integer)) or harmonics < 1):
         raise MapError(f"harmonics = {harmonics!r}: the map's robust Hill selection needs an integer >= 1")
-    sp = np.asarray(speeds_rpm, dtype=float)
-    zs = np.asarray(damping_ratios, dtype=float)
-    fs = np.asarray(asymmetry_factors, dtype=float)
-    for name, a in (("speeds_rpm", sp), ("damping_ratios", zs), ("asymmetry_factors", fs)):
-        if a.ndim != 1 or a.size == 0:
-            raise MapError(f"{name}: need a non-empty list, got {a.tolist()!r}")
-        if not np.all(np.isfinite(a)):
-            raise MapError(f"{name}: non-finite entry in {a.tolist()!r}")
-    if np.any(sp <= 0):
-        raise MapError(f"speeds_rpm: every speed must be > 0, got {sp[sp <= 0][0]!r}")
-    if np.any(np.diff(sp) <= 0):
-        raise MapError("speeds_rpm: must be strictly increasing")
+    sp, zs, fs = _check_grid(speeds_rpm, damping_ratios, asymmetry_factors)
     out = np.full((len(zs), len(fs), len(sp)), np.nan)
     bands: list[list[list[tuple[float, float]]]] = [[[] for _ in fs] for _ in zs]
     failures: list[PointFailure] = []
@@ -278,6 +267,23 @@ def stability_map(desc: Description, damping_ratios: Sequence[float], asymmetry_
         harmonics=harmonics if method == "hill" else None, failures=tuple(failures),
         harmonics_used=lused, tracked=tracked,
     )
+
+
+def _check_grid(speeds_rpm, damping_ratios, asymmetry_factors):
+    """The three grid axes as float arrays, or MapError naming the bad one."""
+    sp = np.asarray(speeds_rpm, dtype=float)
+    zs = np.asarray(damping_ratios, dtype=float)
+    fs = np.asarray(asymmetry_factors, dtype=float)
+    for name, a in (("speeds_rpm", sp), ("damping_ratios", zs), ("asymmetry_factors", fs)):
+        if a.ndim != 1 or a.size == 0:
+            raise MapError(f"{name}: need a non-empty list, got {a.tolist()!r}")
+        if not np.all(np.isfinite(a)):
+            raise MapError(f"{name}: non-finite entry in {a.tolist()!r}")
+    if np.any(sp <= 0):
+        raise MapError(f"speeds_rpm: every speed must be > 0, got {sp[sp <= 0][0]!r}")
+    if np.any(np.diff(sp) <= 0):
+        raise MapError("speeds_rpm: must be strictly increasing")
+    return sp, zs, fs
 
 
 @dataclass(frozen=True)

@@ -45,6 +45,9 @@ ANISO = 0.95
 # Band edges of the convergence table vs an independent exact scan: both refined to
 # 0.01 rpm, so they agree within two tolerances.
 EDGE_AGREE_RPM = 0.02
+# Affine interpolation of the glider coefficients vs building the system: two-point linear
+# interpolation of exactly affine data, round-off ~1e-15 of the coefficient scale.
+AFFINE_RTOL = 1e-12
 # Tracked sweep over the default anisotropic row: at least this fraction must be tracked
 # (measured 99 %), otherwise the tracking has silently become a dense solve.
 MIN_TRACKED_FRACTION = 0.9
@@ -82,7 +85,8 @@ def test_affine_family_equals_built_systems(aniso):
     fam = tracking.CoefficientFamily.affine([glider_system(aniso, v, structure=st) for v in known], known, speeds)
     ref = _row_family(aniso, speeds)
     for k in ("parameter_frequency", "mass0", "damping0", "stiffness0", "mass_k", "damping_k"):
-        np.testing.assert_allclose(getattr(fam, k), getattr(ref, k), rtol=1e-12, atol=1e-12 * np.max(np.abs(getattr(ref, k))),
+        np.testing.assert_allclose(getattr(fam, k), getattr(ref, k), rtol=AFFINE_RTOL,
+                                   atol=AFFINE_RTOL * np.max(np.abs(getattr(ref, k))),
                                    err_msg=f"affine interpolation of {k}")
 
 
@@ -176,7 +180,8 @@ def test_fine_mesh_reduction_vs_exact(speed_rpm):
     r = fine_mesh.leading_exponent(d, speed_rpm)
     exact = rotating_frame_exponents(d, speed_rpm).max_real_exponent
     assert r.full_n_dof == 190 and r.modes_per_plane < 95
-    assert abs(r.max_real_exponent - exact) <= r.error_estimate_per_s, (r.max_real_exponent, exact, r.error_estimate_per_s)
+    assert abs(r.max_real_exponent - exact) <= r.error_estimate_per_s, (r.max_real_exponent, exact,
+                                                                        r.error_estimate_per_s)
     assert r.error_estimate_per_s <= fine_mesh.DEFAULT_ABS_TOL_PER_S
     with pytest.raises(fine_mesh.FineMeshError):
         fine_mesh.leading_exponent(d, speed_rpm, abs_tol_per_s=0.0)
