@@ -119,43 +119,41 @@ BAND_EDGE_TOL_RPM = 0.01
 # < 0.01 rpm), widening by 4x up to EDGE_WINDOW_MAX_RPM (the old hook's 25 rpm window).
 EDGE_WINDOW_RPM = 1.0
 EDGE_WINDOW_MAX_RPM = 25.0
-# Modes per plane of the reduced model whose Hill exponents locate an anisotropic tube's
-# band edges on meshes finer than the coarsest: the modal error in max Re rho is ~1e-4
-# 1/s at 8 modes (linear_models.fine_mesh), i.e. < 0.01 rpm of edge shift for the
-# glider's band slopes (~0.03 1/s per rpm).
+# Modes per plane of the reduced model whose Hill exponents locate the band edges: the
+# modal error in max Re rho is <~1e-4 1/s at 8 modes (linear_models.fine_mesh), i.e.
+# < 0.01 rpm of edge shift for the glider's band slopes (~0.03 1/s per rpm).
 EDGE_MODES_PER_PLANE = 8
 # Coarsest-mesh band search grid, rpm (the map's default range).
 BAND_SEARCH_RPM = (300.0, 2500.0, 400)
 
 
 def _max_re_function(d: Description):
-    """rpm -> max Re rho of mesh ``d``: exact rotor frame if isotropic, else reduced robust Hill."""
+    """rpm -> max Re rho of mesh ``d`` by robust Hill on its first EDGE_MODES_PER_PLANE modes per plane.
+
+    One reduced model serves isotropic and anisotropic tubes alike (the exact rotor-frame
+    solution of the isotropic tube costs a full 2n x 2n eigen-solve per speed, 86 ms at 16
+    elements per span against ~5 ms here, for an edge difference below BAND_EDGE_TOL_RPM).
+    """
     from .hill import HARMONICS_LADDER, hill_auto
     from .reduction import reduce_periodic_system
-    from .rotating_frame import NotIsotropicError, rotating_frame_exponents
     from .rotor import glider_system
 
     st = structure_matrices(d)
-    try:
-        rotating_frame_exponents(d, 1000.0, structure=st)
-    except NotIsotropicError:
-        pm = plane_modes(d, structure=st)
-        m = min(EDGE_MODES_PER_PLANE, *(f.size for f in pm.frequencies_hz))
-        basis = np.hstack([pm.shapes[0][:, :m], pm.shapes[1][:, :m]])
+    pm = plane_modes(d, structure=st)
+    m = min(EDGE_MODES_PER_PLANE, *(f.size for f in pm.frequencies_hz))
+    basis = np.hstack([pm.shapes[0][:, :m], pm.shapes[1][:, :m]])
+    ladder = list(HARMONICS_LADDER)
 
-        ladder = list(HARMONICS_LADDER)
+    def f(rpm: float) -> float:
+        s = glider_system(d, rpm, structure=st)
+        if basis.shape[1] < s.n_dof:
+            s = reduce_periodic_system(s, basis)
+        r = hill_auto(s, ladder=ladder, diagnostics=False)
+        # nearby speeds need the same L: start the next evaluation there (and keep f smooth)
+        ladder[:] = [L for L in HARMONICS_LADDER if L >= r.harmonics]
+        return float(r.max_real_exponent)
 
-        def f(rpm: float) -> float:
-            s = glider_system(d, rpm, structure=st)
-            if basis.shape[1] < s.n_dof:
-                s = reduce_periodic_system(s, basis)
-            r = hill_auto(s, ladder=ladder, diagnostics=False)
-            # nearby speeds need the same L: start the next evaluation there (and keep f smooth)
-            ladder[:] = [L for L in HARMONICS_LADDER if L >= r.harmonics]
-            return float(r.max_real_exponent)
-
-        return f
-    return lambda rpm: float(rotating_frame_exponents(d, rpm, structure=st).max_real_exponent)
+    return f
 
 
 def _edge_near(f: Callable[[float], float], x_rpm: float, lower: bool, lo_rpm: float, hi_rpm: float) -> float | None:
@@ -195,9 +193,8 @@ def band_edge_hook(desc: Description) -> Callable[[Description], list[tuple[floa
     Unstable bands at the description's damping ratio and asymmetry. The first (coarsest)
     mesh is searched over BAND_SEARCH_RPM with the tracked stability map; every finer mesh
     only refines each previous edge in a window around it (root-finding on a few speeds:
-    no 400-speed map per mesh, memory bounded by one reduced or rotor-frame eigenproblem).
-    Isotropic tubes use the exact rotor-frame exponents, others robust Hill on the first
-    EDGE_MODES_PER_PLANE bending modes per plane. A band edge at the search range's end is
+    no 400-speed map per mesh, memory bounded by one reduced eigenproblem), with robust
+    Hill on the first EDGE_MODES_PER_PLANE bending modes per plane. A band edge at the search range's end is
     kept there. The hook must be called for the meshes in ascending order.
     """
     from .stability_map import stability_map
