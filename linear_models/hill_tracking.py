@@ -165,23 +165,26 @@ class CoefficientFamily:
                 and np.array_equal(sa.support, sc.support)):
             return None
         va, vb, vc = (float(v) for v in speeds_known)
-        keys = ("parameter_frequency", "mass0", "damping0", "stiffness0", "mass_k", "damping_k", "stiffness_k")
-
-        def interp(k, v):
-            xa, xb = getattr(sa, k), getattr(sb, k)
-            t = (np.asarray(v, dtype=float) - va) / (vb - va)
-            return xa + t.reshape((-1,) + (1,) * (xa.ndim - 1)) * (xb - xa)
-
-        for k in keys:
-            got, ref = interp(k, [vc]), getattr(sc, k)
+        got = cls.interpolate(sa, sb, va, vb, [vc])
+        for k in _FIELDS:
+            ref = getattr(sc, k)
             scale = max(float(np.max(np.abs(ref))), 1e-300)
-            if not np.max(np.abs(got - ref)) <= AFFINE_RTOL * scale:
+            if not np.max(np.abs(getattr(got, k) - ref)) <= AFFINE_RTOL * scale:
                 return None
-        vals = {k: interp(k, speeds) for k in keys}
-        for k in ("parameter_frequency", "mass0", "damping0", "stiffness0"):
-            vals[k] = vals[k].real
-        return cls(vals["parameter_frequency"], vals["mass0"], vals["damping0"], vals["stiffness0"], sa.harmonics,
-                   vals["mass_k"], vals["damping_k"], vals["stiffness_k"], sa.support)
+        return cls.interpolate(sa, sb, va, vb, speeds)
+
+    @classmethod
+    def interpolate(cls, fa: "CoefficientFamily", fb: "CoefficientFamily", va: float, vb: float,
+                    speeds) -> "CoefficientFamily":
+        """Linear interpolation in the speed between the one-speed families ``fa`` (at va) and ``fb`` (at vb)."""
+        t = (np.asarray(speeds, dtype=float) - va) / (vb - va)
+        vals = {}
+        for k in _FIELDS:
+            xa, xb = getattr(fa, k), getattr(fb, k)
+            v = xa + t.reshape((-1,) + (1,) * (xa.ndim - 1)) * (xb - xa)
+            vals[k] = v.real if k in ("parameter_frequency", "mass0", "damping0", "stiffness0") else v
+        return cls(vals["parameter_frequency"], vals["mass0"], vals["damping0"], vals["stiffness0"], fa.harmonics,
+                   vals["mass_k"], vals["damping_k"], vals["stiffness_k"], fa.support)
 
     def system(self, i: int):
         """The :class:`~linear_models.periodic.PeriodicSystem` at speed index ``i``."""
@@ -209,6 +212,9 @@ class CoefficientFamily:
         return CoefficientFamily(self.parameter_frequency[idx], self.mass0[idx], self.damping0[idx],
                                  self.stiffness0[idx], self.harmonics, self.mass_k[idx], self.damping_k[idx],
                                  self.stiffness_k[idx], self.support)
+
+
+_FIELDS = ("parameter_frequency", "mass0", "damping0", "stiffness0", "mass_k", "damping_k", "stiffness_k")
 
 
 def coupling_support(system) -> np.ndarray:

@@ -374,7 +374,10 @@ def _family(d: Description, sp: np.ndarray, system_builder):
             systems = [build(d, v, structure=st) for v in known]
             fam = CoefficientFamily.affine(systems, known, vs)
             if fam is not None:
-                return fam, np.nonzero(ok)[0], fails, lambda rpm: CoefficientFamily.affine(systems, known, [rpm])
+                ends = fam.take([0, len(vs) - 1])
+                fa, fb = ends.take([0]), ends.take([1])
+                return fam, np.nonzero(ok)[0], fails, lambda rpm: CoefficientFamily.interpolate(
+                    fa, fb, known[0], known[1], [rpm])
     systems, idx = [], []
     for k, rpm in enumerate(sp):
         if not ok[k]:
