@@ -105,7 +105,7 @@ def main(argv=None):
     s1 = glider_system(desc.with_tube(stiffness_factor_z=1.3), 1500.0)  # anisotropic: no fast path
     print("\n== growth with L (one anisotropic glider point, n = 10, full solve) ==")
     print(f"{'L':>3s} {'size':>5s} {'ms':>8s} {'max edge w':>11s} {'max Re rho':>12s}")
-    for L in range(0, 7):
+    for L in range(1, 7):  # robust Hill needs L >= 1 for a periodic system
         reps = 5
         _, tw, _ = timed(lambda: [H.hill(s1, harmonics=L, fast_path=False) for _ in range(reps)])
         rr = H.hill(s1, harmonics=L, fast_path=False)
