@@ -538,11 +538,6 @@ def _solve_roots(fam, idx, modal, rho0, L):
     return rho, conv, u, spill
 
 
-def _empty(ns: int, n2: int, L: int) -> TrackedExponents:
-    return TrackedExponents(np.full((ns, n2), np.nan, dtype=complex), np.zeros(ns, dtype=bool),
-                            np.full(ns, np.inf), np.full(ns, np.nan), L)
-
-
 def tracked_exponents(fam: CoefficientFamily, harmonics: int, seeds: np.ndarray | None = None,
                       modal=None, edge_tol: float = EDGE_RESOLVED_TOL) -> TrackedExponents:
     """All 2n Floquet exponents per speed of ``fam`` by the reduced Newton solve.
@@ -566,9 +561,10 @@ def tracked_exponents(fam: CoefficientFamily, harmonics: int, seeds: np.ndarray 
     modal = _modal(fam) if modal is None else modal
     lam, a, b, ab, vy, ok_modal = modal
     idx = np.nonzero(ok_modal)[0]
-    out = _empty(ns, n2, L)
+    ex_all = np.full((ns, n2), np.nan, dtype=complex)
+    cert_all, edge_all, mre_all = np.zeros(ns, dtype=bool), np.full(ns, np.inf), np.full(ns, np.nan)
     if idx.size == 0:
-        return out
+        return TrackedExponents(ex_all, cert_all, edge_all, mre_all, L)
     where = np.repeat(idx, n2)
     if seeds is None:
         rho0 = _second_order_seed(fam, where, lam[where], a[where], b[where], ab[where],
@@ -585,13 +581,10 @@ def tracked_exponents(fam: CoefficientFamily, harmonics: int, seeds: np.ndarray 
     g = np.nonzero(conv)[0]
     if g.size:
         cert[g], max_edge[g] = _certify(rho[g], u[g], fam.parameter_frequency[idx[g]], edge_tol, spill[g])
-    out.exponents[idx] = rho
-    out.certified[idx] = cert
-    out.max_edge_weight[idx] = max_edge
+    ex_all[idx], cert_all[idx], edge_all[idx] = rho, cert, max_edge
     with np.errstate(invalid="ignore"):
-        out.max_real_exponent[idx] = np.where(conv, np.nanmax(np.where(np.isfinite(rho), rho.real, np.nan), axis=1),
-                                              np.nan)
-    return out
+        mre_all[idx] = np.where(conv, np.nanmax(np.where(np.isfinite(rho), rho.real, np.nan), axis=1), np.nan)
+    return TrackedExponents(ex_all, cert_all, edge_all, mre_all, L)
 
 
 # A certified point whose largest edge weight is below this tries the next smaller L at the
