@@ -168,8 +168,8 @@ class CoefficientFamily:
         got = cls.interpolate(sa, sb, va, vb, [vc])
         for k in _FIELDS:
             ref = getattr(sc, k)
-            scale = max(float(np.max(np.abs(ref))), 1e-300)
-            if not np.max(np.abs(getattr(got, k) - ref)) <= AFFINE_RTOL * scale:
+            scale = float(np.max(np.abs(ref), initial=0.0))
+            if not np.max(np.abs(getattr(got, k) - ref), initial=0.0) <= AFFINE_RTOL * scale:
                 return None
         return cls.interpolate(sa, sb, va, vb, speeds)
 

@@ -207,3 +207,19 @@ def test_no_import_cycle_between_campbell_and_convergence():
     tree = ast.parse((root / "campbell.py").read_text())
     names = {n.module for n in ast.walk(tree) if isinstance(n, ast.ImportFrom) and n.module}
     assert "convergence" not in names, "campbell must not import convergence (cycle)"
+
+
+def test_map_time_invariant_row_and_invalid_speed():
+    """f_dJ = 0 makes the system time invariant (no reduced solve): max Re of the constant state matrix."""
+    d = default_description()
+    sp = [0.5, 900.0, 1300.0]
+    m = smap.stability_map(d, [0.02], [0.0], sp)
+    assert np.isnan(m.max_real_exponent[0, 0, 0]) and "speed_rpm" in m.failures[0].message
+    for k, v in enumerate(sp[1:], start=1):
+        s = glider_system(d.with_asymmetry_factor(0.0), v)
+        n = s.n_dof
+        a = np.zeros((2 * n, 2 * n))
+        a[:n, n:] = np.eye(n)
+        a[n:] = -np.linalg.solve(s.mass[0].real, np.hstack([s.stiffness[0].real, s.damping[0].real]))
+        np.testing.assert_allclose(m.max_real_exponent[0, 0, k], np.max(np.linalg.eigvals(a).real), rtol=0,
+                                   atol=EXACT_ABS, err_msg=f"time-invariant row at {v} rpm")
