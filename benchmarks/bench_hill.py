@@ -58,9 +58,13 @@ def main(argv=None):
     p.add_argument("--workers", type=int, default=2)
     p.add_argument("--quick", action="store_true", help="100 speeds instead of 400")
     p.add_argument("--skip-dense-32", action="store_true", help="skip the ~1 min dense baseline at 382 DOF")
+    p.add_argument("--fine-only", action="store_true", help="only the fine-mesh rows")
     args = p.parse_args(argv)
     warnings.simplefilter("ignore", RuntimeWarning)
     desc = default_description()
+    if args.fine_only:
+        fine_mesh_rows(desc, not args.skip_dense_32)
+        return
     speeds = np.linspace(300.0, 2500.0, 100 if args.quick else 400)
     systems = grid(desc, speeds)
     npts = len(systems)
@@ -143,9 +147,12 @@ def tracked_scaling(desc):
         (row,), tw, _ = timed(T.hill_sweep, [f0], L)
         _, td, _ = timed(lambda: [H.hill(f0.system(i), harmonics=L, fast_path=False) for i in range(0, 400, 40)])
         print(f"{L:3d} {tw / 400 * 1e3:8.2f} {row.tracked.mean():8.2f}   {td / 10 * 1e3:8.2f}")
+    # beyond the paper's mesh the certificate fails more often (measured 62 % tracked at 46
+    # DOF, 587 ms per point under load) and the dense fallbacks dominate: fine meshes go
+    # through linear_models.fine_mesh instead
     print("\n== tracked sweep: cost per point vs DOF (same row, L chosen per point) ==")
     print(f"{'el/span':>7s} {'n_dof':>5s} {'ms/pt':>8s} {'tracked':>8s}")
-    for e in (1, 2, 4, 8):
+    for e in (1, 2, 4):
         fe = fam(aniso.with_tube(elements_per_span=e))
         (row,), tw, _ = timed(T.hill_sweep, [fe])
         print(f"{e:7d} {fe.n_dof:5d} {tw / 400 * 1e3:8.2f} {row.tracked.mean():8.2f}")
@@ -162,7 +169,7 @@ def fine_mesh_rows(desc, dense_32: bool):
             r, tw, _ = timed(F.leading_exponent, d, 1299.0)
             print(f"{z:10.2f} {e:7d} {r.full_n_dof:5d} {'reduced m=' + str(r.modes_per_plane) + ' L=' + str(r.hill.harmonics):>28s}"
                   f" {tw:8.2f} {r.max_real_exponent:14.9f} {r.error_estimate_per_s:9.1e}")
-            if e <= 8 or (e == 32 and dense_32 and z == 1.0) or (e == 16 and z == 1.0):
+            if e <= 4 or (e == 32 and dense_32 and z == 1.0):
                 s = glider_system(d, 1299.0)
                 rd, tw, _ = timed(H.hill, s, 2)
                 print(f"{z:10.2f} {e:7d} {s.n_dof:5d} {'dense L=2 (previous)':>28s} {tw:8.2f} {rd.max_real_exponent:14.9f}")
