@@ -18,55 +18,13 @@ import numpy as np
 from physical_description import Description
 
 from .campbell import critical_speeds
+from .fem import structure_matrices
+from .mesh_modes import DEFAULT_REL_TOL, REFERENCE_ELEMENTS_PER_SPAN, converged_modes, plane_frequencies_hz
 from .reduction import plane_modes
 
-__all__ = ["ConvergenceTable", "mesh_convergence", "converged_modes", "DEFAULT_REL_TOL",
-           "REFERENCE_ELEMENTS_PER_SPAN"]
-
-# Default relative tolerance of a "converged" frequency: 0.1 %, well below the spread of
-# the measured frequencies (horizontal/vertical, propeller position) in the paper.
-DEFAULT_REL_TOL = 1e-3
-# Reference mesh for converged_modes: the cubic Hermite element converges as h^4, so at
-# 32 elements per span the first ten per-plane frequencies are converged to < 1e-7.
-REFERENCE_ELEMENTS_PER_SPAN = 32
-_MAX_ELEMENTS_PER_SPAN = 200  # validation limit of the description
-
-
-def _freqs(desc: Description, n_modes: int) -> np.ndarray:
-    """(2, n_modes) per-plane frequencies, NaN where the mesh has fewer modes."""
-    pm = plane_modes(desc)
-    out = np.full((2, n_modes), np.nan)
-    for p, f in enumerate(pm.frequencies_hz):
-        k = min(n_modes, f.size)
-        out[p, :k] = f[:k]
-    return out
-
-
-def converged_modes(desc: Description, rel_tol: float = DEFAULT_REL_TOL) -> int:
-    """How many leading per-plane modes of the current mesh are within ``rel_tol`` of convergence.
-
-    The reference is the same description at ``max(REFERENCE_ELEMENTS_PER_SPAN, 4 x current)``
-    elements per span (capped at 200). Mode i counts if both planes' i-th frequency is
-    within ``rel_tol``; counting stops at the first mode that is not.
-
-    Examples
-    --------
-    >>> from physical_description import default_description
-    >>> converged_modes(default_description())
-    1
-    """
-    e = desc.tube.elements_per_span
-    e_ref = min(_MAX_ELEMENTS_PER_SPAN, max(REFERENCE_ELEMENTS_PER_SPAN, 4 * e))
-    cur = plane_modes(desc).frequencies_hz
-    n = min(f.size for f in cur)
-    ref = _freqs(desc.with_tube(elements_per_span=e_ref), n)
-    count = 0
-    for i in range(n):
-        err = max(abs(cur[p][i] - ref[p, i]) / ref[p, i] for p in range(2))
-        if not err <= rel_tol:
-            break
-        count += 1
-    return count
+__all__ = ["ConvergenceTable", "mesh_convergence", "converged_modes", "band_edge_hook", "DEFAULT_REL_TOL",
+           "REFERENCE_ELEMENTS_PER_SPAN", "BAND_EDGE_TOL_RPM", "EDGE_WINDOW_RPM", "EDGE_WINDOW_MAX_RPM",
+           "EDGE_MODES_PER_PLANE", "BAND_SEARCH_RPM"]
 
 
 @dataclass(frozen=True)
@@ -133,7 +91,7 @@ def mesh_convergence(desc: Description, elements_per_span: Sequence[int] = (1, 2
     freqs, dofs, fw, bw, edges = [], [], [], [], []
     for e in meshes:
         d = desc.with_tube(elements_per_span=e)
-        freqs.append(_freqs(d, n_modes))
+        freqs.append(plane_frequencies_hz(d, n_modes))
         dofs.append(int(sum(sh.shape[1] for sh in plane_modes(d).shapes)))
         cs = critical_speeds(d, order=1, n_modes=critical_modes)
         fw.append([cs.first("forward", i) for i in range(critical_modes)])
@@ -152,3 +110,113 @@ def mesh_convergence(desc: Description, elements_per_span: Sequence[int] = (1, 2
         backward_1x_rpm=np.array(bw),
         band_edges=tuple(edges) if band_edges is not None else None,
     )
+
+
+# Band edges of the convergence table are refined to this, rpm (the table prints 0.01 rpm).
+BAND_EDGE_TOL_RPM = 0.01
+# A finer mesh looks for each edge first within +-EDGE_WINDOW_RPM of the previous mesh's
+# edge (measured shifts with refinement: 0.13 rpm from 1 to 2 elements per span, then
+# < 0.01 rpm), widening by 4x up to EDGE_WINDOW_MAX_RPM (the old hook's 25 rpm window).
+EDGE_WINDOW_RPM = 1.0
+EDGE_WINDOW_MAX_RPM = 25.0
+# Modes per plane of the reduced model whose Hill exponents locate the band edges: the
+# modal error in max Re rho is <~1e-4 1/s at 8 modes (linear_models.fine_mesh), i.e.
+# < 0.01 rpm of edge shift for the glider's band slopes (~0.03 1/s per rpm).
+EDGE_MODES_PER_PLANE = 8
+# Coarsest-mesh band search grid, rpm (the map's default range).
+BAND_SEARCH_RPM = (300.0, 2500.0, 400)
+
+
+def _max_re_function(d: Description):
+    """rpm -> max Re rho of mesh ``d`` by robust Hill on its first EDGE_MODES_PER_PLANE modes per plane.
+
+    One reduced model serves isotropic and anisotropic tubes alike (the exact rotor-frame
+    solution of the isotropic tube costs a full 2n x 2n eigen-solve per speed, 86 ms at 16
+    elements per span against ~5 ms here, for an edge difference below BAND_EDGE_TOL_RPM).
+    """
+    from .hill import HARMONICS_LADDER, hill_auto
+    from .reduction import reduce_periodic_system
+    from .rotor import glider_system
+
+    st = structure_matrices(d)
+    pm = plane_modes(d, structure=st)
+    m = min(EDGE_MODES_PER_PLANE, *(f.size for f in pm.frequencies_hz))
+    basis = np.hstack([pm.shapes[0][:, :m], pm.shapes[1][:, :m]])
+    ladder = list(HARMONICS_LADDER)
+
+    def f(rpm: float) -> float:
+        s = glider_system(d, rpm, structure=st)
+        if basis.shape[1] < s.n_dof:
+            s = reduce_periodic_system(s, basis)
+        r = hill_auto(s, ladder=ladder, diagnostics=False)
+        # nearby speeds need the same L: start the next evaluation there (and keep f smooth)
+        ladder[:] = [L for L in HARMONICS_LADDER if L >= r.harmonics]
+        return float(r.max_real_exponent)
+
+    return f
+
+
+def _edge_near(f: Callable[[float], float], x_rpm: float, lower: bool, lo_rpm: float, hi_rpm: float) -> float | None:
+    """Band edge of f - threshold next to x_rpm, searched on the side the sign at x_rpm says.
+
+    ``lower``: the band lies above the edge. The bracket starts EDGE_WINDOW_RPM wide on
+    the stable side of x_rpm (inside: towards the edge) and widens 4x up to
+    EDGE_WINDOW_MAX_RPM; None if no sign change is found (the band vanished).
+    """
+    from scipy.optimize import brentq
+
+    from .stability_map import UNSTABLE_THRESHOLD_1_S
+
+    def g(rpm: float) -> float:
+        return f(rpm) - UNSTABLE_THRESHOLD_1_S
+
+    gx = g(x_rpm)
+    # inside the band: the edge is below a lower edge's x, above an upper edge's x
+    direction = (-1.0 if lower else 1.0) * (1.0 if gx > 0 else -1.0)
+    w = EDGE_WINDOW_RPM
+    while w <= EDGE_WINDOW_MAX_RPM:
+        y = min(hi_rpm, max(lo_rpm, x_rpm + direction * w))
+        gy = g(y)
+        if gx * gy < 0:
+            a, b = sorted((x_rpm, y))
+            return float(brentq(g, a, b, xtol=BAND_EDGE_TOL_RPM))
+        if y in (lo_rpm, hi_rpm):
+            break
+        x_rpm, gx = y, gy
+        w *= 4.0
+    return None
+
+
+def band_edge_hook(desc: Description) -> Callable[[Description], list[tuple[float, float]]]:
+    """Band edges per mesh for :func:`mesh_convergence` (``band_edges=band_edge_hook(desc)``).
+
+    Unstable bands at the description's damping ratio and asymmetry. The first (coarsest)
+    mesh is searched over BAND_SEARCH_RPM with the tracked stability map; every finer mesh
+    only refines each previous edge in a window around it (root-finding on a few speeds:
+    no 400-speed map per mesh, memory bounded by one reduced eigenproblem), with robust
+    Hill on the first EDGE_MODES_PER_PLANE bending modes per plane. A band edge at the search range's end is
+    kept there. The hook must be called for the meshes in ascending order.
+    """
+    from .stability_map import stability_map
+
+    lo, hi, n = BAND_SEARCH_RPM
+    previous: list[list[tuple[float, float]]] = []
+
+    def hook(d: Description) -> list[tuple[float, float]]:
+        f = _max_re_function(d)
+        if not previous:
+            m = stability_map(d, [d.damping.modal_damping_ratio], [1.0], np.linspace(lo, hi, int(n)),
+                              refine_edges=False)
+            guess = list(m.unstable_bands_rpm[0][0])
+        else:
+            guess = previous[-1]
+        bands = []
+        for a, b in guess:
+            ea = a if a <= lo else _edge_near(f, a, True, lo, hi)
+            eb = b if b >= hi else _edge_near(f, b, False, lo, hi)
+            if ea is not None and eb is not None and eb > ea:
+                bands.append((ea, eb))
+        previous.append(bands)
+        return bands
+
+    return hook
