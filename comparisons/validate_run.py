@@ -27,18 +27,12 @@ from .schema import SCHEMA, SchemaError, check
 from .sweep import run_sweep, validation_speeds
 from .validation import SimulationSettings, Tolerances, compare, identify_mbs, n_trajectories, predict
 
-__all__ = ["ResultsError", "run_validation", "write_outputs", "load_results", "rebuild_report",
-           "parameter_period_s"]
+__all__ = ["ResultsError", "run_validation", "write_outputs", "load_results", "rebuild_report"]
 
 
 
 class ResultsError(ValueError):
     """A stored results directory cannot be read back (the message names the file)."""
-
-
-def parameter_period_s(speed_rpm: float) -> float:
-    """Period of the parametric excitation T_P = pi / omega, s (two blades: twice per revolution)."""
-    return 60.0 / (2.0 * float(speed_rpm))
 
 
 # Speed at which the step-size convergence study and the time history are shown when the
@@ -99,7 +93,9 @@ def _step_convergence(desc: Description, speed: float, st: SimulationSettings, r
     from mbs_models.exudyn_model import default_perturbation, simulate
     from mbs_models.identification import identify_from_states, richardson
 
-    tp = parameter_period_s(speed)
+    from linear_models.rotor import parameter_period_s
+
+    tp = float(parameter_period_s(speed))
     h, lead = [], []
     for n in CONVERGENCE_STEPS:
         runs = [simulate(desc, speed, duration_s=st.periods * tp, steps_per_period=n,
@@ -205,8 +201,7 @@ def _add_extras(results: dict, desc: Description, own, settings: SimulationSetti
 
     t0 = time.perf_counter()
     mp = stability_map(desc, list(defaults.PAPER_DAMPING_RATIOS), list(defaults.PAPER_ASYMMETRY_FACTORS),
-                       defaults.map_speeds_rpm(), method="hill", harmonics=harmonics,
-                       workers=workers) if full_map else own
+                       defaults.map_speeds_rpm(), method="hill", harmonics=harmonics) if full_map else own
     timings["paper_grid_map_s"] = time.perf_counter() - t0
     results["map"] = mp.to_dict()
     with warnings.catch_warnings(record=True) as caught:

@@ -86,7 +86,7 @@ from .floquet import floquet
 from .periodic import PeriodicSystem
 from .rotor import MIN_SPEED_RPM, glider_system, speed_rad_s
 from .stability import Stability, classify
-from .stability_map import UNSTABLE_THRESHOLD_1_S, StabilityMap, max_real_exponent_at, unstable_bands
+from .stability_map import StabilityMap, max_real_exponent_at, unstable_bands, unstable_margin_at
 
 __all__ = [
     "BandOriginError",
@@ -495,7 +495,7 @@ def _analyse(desc: Description, band: tuple[float, float], speed_rpm: float | No
     build = system_builder or glider_system
     samples = np.linspace(lo, hi, N_SAMPLES)
     peak_rpm, peak_re = _peak(desc, lo, hi, samples, method, harmonics, system_builder)
-    if peak_re <= UNSTABLE_THRESHOLD_1_S:
+    if unstable_margin_at(peak_re, peak_rpm) <= 0:
         raise BandOriginError(f"band_rpm = [{lo:g}, {hi:g}]: no unstable speed inside (max Re rho = "
                               f"{peak_re:.3g} 1/s at {peak_rpm:.2f} rpm)")
     at = peak_rpm if speed_rpm is None else float(speed_rpm)
@@ -557,7 +557,7 @@ def _band_around(desc, speed_rpm, method, harmonics, builder) -> tuple[float, fl
             s = speed_rpm + sign * step
             s = max(s, limit) if sign < 0 else min(s, limit)
             pts[s] = f(s)
-            if pts[s] <= UNSTABLE_THRESHOLD_1_S or s == limit:
+            if unstable_margin_at(pts[s], s) <= 0 or s == limit:
                 break
             step *= 2.0
     sp = np.array(sorted(pts))

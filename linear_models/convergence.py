@@ -165,10 +165,10 @@ def _edge_near(f: Callable[[float], float], x_rpm: float, lower: bool, lo_rpm: f
     """
     from scipy.optimize import brentq
 
-    from .stability_map import UNSTABLE_THRESHOLD_1_S
+    from .stability_map import unstable_margin_at
 
     def g(rpm: float) -> float:
-        return f(rpm) - UNSTABLE_THRESHOLD_1_S
+        return float(unstable_margin_at(f(rpm), rpm))
 
     gx = g(x_rpm)
     # inside the band: the edge is below a lower edge's x, above an upper edge's x

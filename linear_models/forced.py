@@ -45,7 +45,7 @@ from .floquet import floquet
 from .hill import hill, hill_matrices
 from .periodic import PeriodicSystem
 from .rotor import glider_system, speed_rad_s, unbalance_force
-from .stability_map import UNSTABLE_THRESHOLD_1_S
+from .stability import classify
 
 __all__ = [
     "ForcedResponseError",
@@ -161,7 +161,7 @@ def harmonic_response(system: PeriodicSystem, forcing_frequency_rad_s: float, fo
     L = int(harmonics)
     om = system.parameter_frequency
     freqs = w + om * np.arange(-L, L + 1)
-    unstable = bool(mre > UNSTABLE_THRESHOLD_1_S)
+    unstable = classify(mre, system.period_s).is_unstable
     if unstable:
         coeffs = np.full((2 * L + 1, n), np.nan + 0j)
     else:

@@ -68,7 +68,10 @@ from typing import Sequence
 import numpy as np
 from scipy.optimize import linear_sum_assignment
 
+from physical_description.results import complex_pairs
+
 from .periodic import PeriodicSystem, check_batch
+from .stability import MARGINAL_TOL, Stability, classify
 
 __all__ = [
     "HillError",
@@ -79,7 +82,6 @@ __all__ = [
     "hill_many",
     "hill_matrices",
     "SELECTIONS",
-    "STABILITY_RTOL",
     "EDGE_RESOLVED_TOL",
     "HARMONICS_LADDER",
     "hill_auto",
@@ -92,11 +94,6 @@ class HillError(ValueError):
 
 SELECTIONS = ("robust", "central", "nearest")
 
-# Stability verdict: |Re rho| <= STABILITY_RTOL * scale counts as marginal, scale =
-# max(Omega, max |rho_selected|) in rad/s. Round-off of a well-conditioned dense
-# eigensolve is ~1e-13 relative; 1e-9 leaves margin for moderately non-normal H
-# while staying far below the physical growth rates of interest (>~1e-6 relative).
-STABILITY_RTOL = 1e-9
 
 # A hyper-eigenvector whose |l| = L blocks carry less than this fraction of its norm
 # is "well resolved" (its eigenvalue is a converged copy of a Floquet exponent) and
@@ -140,9 +137,6 @@ _FLIP_ALPHA = 0.5 + 0.5j
 # ---------------------------------------------------------------------------------
 # results
 # ---------------------------------------------------------------------------------
-def _c2l(z) -> list:
-    z = np.asarray(z, dtype=complex)
-    return np.stack([z.real, z.imag], axis=-1).tolist()
 
 
 @dataclass(frozen=True)
@@ -181,10 +175,10 @@ class HillResult:
     exponents : (2n,) complex, selected characteristic exponents rho, 1/s, sorted by Im.
     max_real_exponent : largest growth rate, 1/s (for "robust" including the guard, see module doc).
     multipliers : (2n,) complex, exp(rho T).
-    stable : ``max_real_exponent <= stability_tol_per_s`` (marginal counts as stable).
-    stability : "stable" (asymptotically), "marginal" or "unstable" (band +- stability_tol_per_s),
-        the same words as :class:`~linear_models.floquet.FloquetResult`.
-    stability_tol_per_s : the tolerance used, STABILITY_RTOL * max(Omega, max |rho|), 1/s.
+    stable : not unstable (marginal counts as stable).
+    stability : the one verdict of :func:`linear_models.stability.classify` on
+        ``max_real_exponent`` and the period (the same rule as Floquet).
+    stability_tol_per_s : the half-width of the marginal band in 1/s, MARGINAL_TOL / T.
     harmonics : L.
     selection : "robust", "central" or "nearest".
     edge_weight : (2n,) norm of the |l| = L blocks / norm of the hyper-vector, per exponent
@@ -206,7 +200,7 @@ class HillResult:
     max_real_exponent: float
     multipliers: np.ndarray
     stable: bool
-    stability: str
+    stability: Stability
     stability_tol_per_s: float
     harmonics: int
     selection: str
@@ -223,11 +217,11 @@ class HillResult:
     def to_dict(self) -> dict:
         """JSON-able plain data (complex numbers as [re, im])."""
         return {
-            "exponents_per_s": _c2l(self.exponents),
+            "exponents_per_s": complex_pairs(self.exponents),
             "max_real_exponent_per_s": float(self.max_real_exponent),
-            "multipliers": _c2l(self.multipliers),
+            "multipliers": complex_pairs(self.multipliers),
             "stable": bool(self.stable),
-            "stability": self.stability,
+            "stability": self.stability.value,
             "stability_tol_per_s": float(self.stability_tol_per_s),
             "harmonics": int(self.harmonics),
             "selection": self.selection,
@@ -235,7 +229,7 @@ class HillResult:
             "central_weight": [float(x) for x in self.central_weight],
             "residual_eq35": None if self.residual_eq35 is None else self.residual_eq35.to_dict(),
             "max_real_resolved_per_s": float(self.max_real_resolved) if np.isfinite(self.max_real_resolved) else None,
-            "hyper_eigenvalues_per_s": _c2l(self.hyper_eigenvalues),
+            "hyper_eigenvalues_per_s": complex_pairs(self.hyper_eigenvalues),
             "parameter_frequency_rad_s": float(self.parameter_frequency),
             "period_s": float(self.period_s),
             "harmonics_solved": int(self.harmonics_solved),
@@ -464,14 +458,6 @@ def _residual(system: PeriodicSystem, rho: np.ndarray, u: np.ndarray, L: int) ->
     return Eq35Residual(ratio, dev, nt)
 
 
-def _stability(max_re: float, tol: float) -> str:
-    if max_re > tol:
-        return "unstable"
-    if max_re < -tol:
-        return "stable"
-    return "marginal"
-
-
 def _solve(systems: list[PeriodicSystem], L: int, selection: str):
     """Dense Hill solve + selection: per point (rho_all, u_all, central, edge, sel)."""
     n = systems[0].n_dof
@@ -545,14 +531,14 @@ def _build(s: PeriodicSystem, L: int, selection: str, rho, u, central, edge, sel
     max_re = float(np.max(ex.real))
     if selection == "robust":
         max_re = max(max_re, max_res)
-    tol = STABILITY_RTOL * max(om, float(np.max(np.abs(ex))))
+    verdict = classify(max_re, s.period_s)
     return HillResult(
         exponents=ex,
         max_real_exponent=max_re,
         multipliers=np.exp(ex * s.period_s),
-        stable=bool(max_re <= tol),
-        stability=_stability(max_re, tol),
-        stability_tol_per_s=tol,
+        stable=not verdict.is_unstable,
+        stability=verdict,
+        stability_tol_per_s=MARGINAL_TOL / s.period_s,
         harmonics=L,
         selection=selection,
         edge_weight=ee,
@@ -685,7 +671,7 @@ def hill(system: PeriodicSystem, harmonics: int = 2, selection: str = "robust", 
     >>> from linear_models import PeriodicSystem
     >>> s = PeriodicSystem(2.0, {0: np.eye(1)}, {}, {0: [[1.0]], 1: [[-0.1]]})  # Mathieu a=1, q=0.1
     >>> r = hill(s, harmonics=6)
-    >>> r.stability
+    >>> r.stability.value
     'unstable'
     """
     if not isinstance(system, PeriodicSystem):

@@ -64,6 +64,14 @@ def speed_rad_s(speed_rpm: float) -> float:
     return float(speed_rpm) * 2.0 * np.pi / 60.0
 
 
+def parameter_period_s(speed_rpm):
+    """Period of the parametric excitation of the two-blade rotor, T_P = pi / omega = 30 / rpm, s.
+
+    Vectorised over arrays of speeds (the tilt inertia repeats twice per revolution).
+    """
+    return np.pi / (np.asarray(speed_rpm, dtype=float) * 2.0 * np.pi / 60.0)
+
+
 @dataclass(frozen=True)
 class RotorTerms:
     """Rotor contributions on the tip-slope block (v', w') of the full DOF vector.

@@ -31,16 +31,15 @@ from physical_description import Description
 
 from .fem import structure_matrices
 from .periodic import PeriodicSystem
-from .rotor import MIN_SPEED_RPM, glider_system
+from .rotor import MIN_SPEED_RPM, glider_system, parameter_period_s
+from .stability import MARGINAL_TOL
 
-__all__ = ["StabilityMap", "PointFailure", "stability_map", "max_real_exponent_at", "unstable_bands", "MapError"]
+__all__ = ["StabilityMap", "PointFailure", "stability_map", "max_real_exponent_at", "unstable_bands", "MapError",
+           "unstable_margin_at"]
 
 # Band edges are refined until the bracketing interval is below this (rpm); the issue
 # asks for better than 1 rpm.
 DEFAULT_EDGE_TOL_RPM = 0.05
-# Re rho above this counts as unstable when locating bands (1/s). Zero would let round-off
-# of a marginal point flip the verdict; both methods are accurate far below this.
-UNSTABLE_THRESHOLD_1_S = 1e-9
 # Hill rows per executor task. Rows of a task are swept in lock-step (each numpy call
 # serves all of them), so larger tasks are cheaper per row; 6 gives two tasks for the
 # paper's 3 x 4 map, one per core of a 2-core machine. Fixed, so that the map does not
@@ -132,6 +131,13 @@ def _batch_max_real(systems: list, method: str, harmonics: int) -> np.ndarray:
 SystemBuilder = Callable[..., PeriodicSystem]
 
 
+def unstable_margin_at(max_real_exponent, speed_rpm):
+    """The one verdict rule on map values: > 0 exactly where :func:`linear_models.stability.classify`
+    says "unstable" for max Re rho at that speed (T_P = 30 / rpm). Vectorised; used to place
+    band edges, so a map's bands and every point's verdict agree."""
+    return np.asarray(max_real_exponent, dtype=float) * parameter_period_s(speed_rpm) - MARGINAL_TOL
+
+
 def max_real_exponent_at(desc: Description, speed_rpm: float, method: str = "hill", harmonics: int | None = None,
                          system_builder: SystemBuilder | None = None) -> float:
     """Largest real exponent of the glider system (or ``system_builder(desc, speed_rpm)``) at one speed, 1/s.
@@ -170,10 +176,10 @@ def _bands(speeds_rpm: np.ndarray, values: np.ndarray, max_re: Callable[[float],
     s, v = speeds_rpm[ok], values[ok]
     if len(s) == 0:
         return []
-    unstable = v > UNSTABLE_THRESHOLD_1_S
+    unstable = unstable_margin_at(v, s) > 0
 
     def edge(a: float, b: float) -> float:
-        return float(optimize.brentq(lambda rpm: max_re(rpm) - UNSTABLE_THRESHOLD_1_S, a, b,
+        return float(optimize.brentq(lambda rpm: float(unstable_margin_at(max_re(rpm), rpm)), a, b,
                                      xtol=edge_tol_rpm, rtol=1e-12))
 
     bands = []
@@ -339,7 +345,7 @@ def _refined_bands(sp, vals, max_re, refine_edges, edge_tol_rpm, z, fa, failures
 def _grid_bands(sp: np.ndarray, v: np.ndarray) -> list[tuple[float, float]]:
     """Bands as runs of unstable grid points (no refinement)."""
     bands = []
-    unstable = np.isfinite(v) & (v > UNSTABLE_THRESHOLD_1_S)
+    unstable = np.isfinite(v) & (unstable_margin_at(np.where(np.isfinite(v), v, 0.0), sp) > 0)
     i = 0
     while i < len(sp):
         if unstable[i]:

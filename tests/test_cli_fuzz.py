@@ -136,6 +136,10 @@ def test_validate_arguments_refused_before_running(tmp_path, capsys, periods, st
 @pytest.mark.parametrize("argv, needle", [
     (["map", "--speeds-rpm", "300:2500:1000000000"], "--speeds-rpm"),
     (["map", "--speeds-rpm", "300:2500:100000", "--damping-ratios", "0.01,0.02,0.03"], "limit"),
+    (["stability", "--speed-rpm", "1e12"], "--speed-rpm"),
+    (["forced", "--speeds-rpm", "1e12"], "--speeds-rpm"),
+    (["runup", "--duration-s", "1e9"], "--duration-s"),
+    (["taptest", "--hits", "1000000000"], "--hits"),
     (["stability", "--speed-rpm", "1000", "--method", "hill", "--harmonics", "100000"], "--harmonics"),
     (["campbell", "--speeds-rpm", "0:2500:99999999999"], "--speeds-rpm"),
     (["model", "--meshes", "1,100000"], "--meshes"),
@@ -145,14 +149,19 @@ def test_validate_arguments_refused_before_running(tmp_path, capsys, periods, st
 ])
 def test_sizes_that_would_exhaust_the_machine_are_refused_at_once(capsys, argv, needle):
     t0 = time.perf_counter()
-    assert _check(capsys, argv) == 2
+    rc, err = _run(capsys, argv)
+    assert rc == 2 and needle in err, err
+    assert any(ch.isdigit() for ch in err.split(":", 2)[-1]), f"the limit is not named: {err}"
     assert time.perf_counter() - t0 < REFUSAL_WALL_S
 
 
 def test_fine_mesh_hill_refused_with_the_memory_limit(tmp_path, capsys):
     p = tmp_path / "fine.toml"
     p.write_text(dumps_description(default_description().with_tube(elements_per_span=200)))
-    rc = main(["stability", "--speed-rpm", "1000", "--method", "hill", "--config", str(p)])
+    # a map solves the dense Hill problem at every speed (one speed goes through the modal
+    # reduction instead, see test_cli.py)
+    rc = main(["map", "--speeds-rpm", "1000,1100", "--damping-ratios", "0.02", "--asymmetry-factors", "1",
+               "--config", str(p)])
     _, err = capsys.readouterr()
     assert rc == 2 and "GiB" in err and "tube.elements_per_span" in err, err
     rc = main(["stability", "--speed-rpm", "1000", "--method", "floquet", "--config", str(p)])
@@ -165,3 +174,37 @@ def test_unwritable_output_directory(capsys, target):
     rc = _check(capsys, ["map", "--speeds-rpm", "1000,1100", "--damping-ratios", "0.02", "--asymmetry-factors",
                          "1", "--out", target])
     assert rc == 2
+
+
+@FUZZ
+@given(hits=number_text, noise=number_text, angle=number_text, seed=number_text)
+def test_taptest_arguments(tmp_path, capsys, hits, noise, angle, seed):
+    """Every malformed tap-test option is refused before the simulation (valid draws are skipped)."""
+    argv = ["taptest", "--hits", hits, "--noise-ratio", noise, "--blade-angle-deg", angle, "--seed", seed]
+    rc, err = _run_if_refused(capsys, argv)
+    if rc is not None:
+        assert rc == 2, err
+
+
+@FUZZ
+@given(lo=number_text, hi=number_text, duration=number_text, unbalance=number_text)
+def test_runup_and_forced_arguments(capsys, lo, hi, duration, unbalance):
+    for argv in (["runup", "--from-rpm", lo, "--to-rpm", hi, "--duration-s", duration, "--unbalance-kg-m", unbalance],
+                 ["forced", "--speeds-rpm", f"{lo}:{hi}:3", "--unbalance-kg-m", unbalance]):
+        rc, err = _run_if_refused(capsys, argv)
+        if rc is not None:
+            assert rc == 2, err
+
+
+def _run_if_refused(capsys, argv):
+    """Parse only: a command whose options are all valid is not run (it would simulate for
+    seconds); one with an invalid option must be refused by the parser with one line."""
+    from comparisons.cli import build_parser
+
+    try:
+        build_parser().parse_args(argv)
+    except SystemExit:
+        rc, err = _run(capsys, argv)  # refused: main() must say so in one line, exit 2
+        return rc, err
+    capsys.readouterr()
+    return None, ""

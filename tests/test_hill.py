@@ -367,7 +367,7 @@ def test_whole_paper_grid_vs_floquet(desc, stiffness_factor_z):
 def test_whole_grid_tracked_map_no_false_stable(desc, stiffness_factor_z):
     """The map as the CLI computes it (tracked, L per point) never calls a Floquet-unstable point stable."""
     floquet_mod = pytest.importorskip("linear_models.floquet")
-    from linear_models.stability_map import UNSTABLE_THRESHOLD_1_S, stability_map
+    from linear_models.stability_map import stability_map, unstable_margin_at
 
     d = desc.with_tube(stiffness_factor_z=stiffness_factor_z)
     speeds = np.linspace(300.0, 2500.0, 400)
@@ -375,9 +375,9 @@ def test_whole_grid_tracked_map_no_false_stable(desc, stiffness_factor_z):
     systems, keys = _grid_systems(d, speeds)
     mf = np.array([r.max_real_exponent for r in floquet_mod.floquet_many(systems)])
     mh = m.max_real_exponent.reshape(-1)
-    false_stable = [keys[i] for i in range(len(keys)) if mf[i] > VERDICT_MARGIN and not mh[i] > UNSTABLE_THRESHOLD_1_S]
+    false_stable = [keys[i] for i in range(len(keys)) if mf[i] > VERDICT_MARGIN and not unstable_margin_at(mh[i], keys[i][-1]) > 0]
     assert not false_stable, f"tracked map says stable where Floquet says unstable: {false_stable[:5]}"
-    false_unstable = [keys[i] for i in range(len(keys)) if mf[i] < -VERDICT_MARGIN and mh[i] > UNSTABLE_THRESHOLD_1_S]
+    false_unstable = [keys[i] for i in range(len(keys)) if mf[i] < -VERDICT_MARGIN and unstable_margin_at(mh[i], keys[i][-1]) > 0]
     assert not false_unstable, f"tracked map says unstable where Floquet says stable: {false_unstable[:5]}"
     print(f"\ntracked map vs Floquet, EI_z/EI_y = {stiffness_factor_z}: max |dRe rho| = {np.max(np.abs(mh - mf)):.3e} 1/s, "
           f"tracked {int(m.tracked.sum())}/{mh.size}")

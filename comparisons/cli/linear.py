@@ -11,6 +11,7 @@ import numpy as np
 from physical_description import default_toml_text, dumps_description
 
 from .. import defaults
+from ..executor import open_executor
 from ..jsonio import cplx, write_json
 from ..schema import stamp
 from .options import (
@@ -18,6 +19,7 @@ from .options import (
     MIN_PERIODIC_SPEED_RPM,
     UsageError,
     add_common,
+    add_executor_options,
     add_speed_option,
     check_floquet_size,
     check_hill_size,
@@ -65,10 +67,10 @@ def cmd_model(args: argparse.Namespace) -> int:
     for i, (f, pl) in enumerate(zip(m.natural_frequencies_hz, payload["planes"])):
         lines.append(f"  mode {i + 1:2d}: {f:10.4f} Hz  ({pl})")
     if not args.no_convergence:
-        from linear_models.convergence import converged_modes, mesh_convergence
+        from linear_models.convergence import band_edge_hook, converged_modes, mesh_convergence
 
         meshes = _meshes(args.meshes)
-        conv = mesh_convergence(d, meshes, critical_modes=2, band_edges=_band_hook(d))
+        conv = mesh_convergence(d, meshes, critical_modes=2, band_edges=band_edge_hook(d))
         payload["convergence"] = conv.to_dict()
         payload["converged_modes"] = converged_modes(d)
         lines += ["", *format_convergence(conv.to_dict())]
@@ -92,33 +94,6 @@ def _meshes(text: str) -> list[int]:
     if any(not 1 <= v <= MAX_CONVERGENCE_ELEMENTS_PER_SPAN for v in meshes):
         raise UsageError(f"--meshes = {text!r}: elements per span must be in 1..{MAX_CONVERGENCE_ELEMENTS_PER_SPAN}")
     return meshes
-
-
-def _band_hook(desc):
-    """Band edges per mesh: exact rotor-frame solution for an isotropic tube, else Hill."""
-    from linear_models.rotating_frame import NotIsotropicError, exact_unstable_bands, rotating_frame_exponents
-    from linear_models.stability_map import stability_map
-
-    # The coarsest mesh is scanned over the whole range; finer meshes only within
-    # WINDOW_RPM of the previous mesh's bands (band edges move < 1 rpm with refinement).
-    window_rpm = 25.0
-    previous: list = []
-
-    def hook(d):
-        try:
-            rotating_frame_exponents(d, 1000.0)
-        except NotIsotropicError:
-            m = stability_map(d, [d.damping.modal_damping_ratio], [1.0], defaults.map_speeds_rpm())
-            return list(m.unstable_bands_rpm[0][0])
-        if not previous:
-            bands = exact_unstable_bands(d)
-        else:
-            bands = [b for lo, hi in previous[-1]
-                     for b in exact_unstable_bands(d, lo - window_rpm, hi + window_rpm, step_rpm=1.0)]
-        previous.append(bands)
-        return bands
-
-    return hook
 
 
 def format_convergence(c: dict) -> list[str]:
@@ -200,15 +175,11 @@ def cmd_stability(args: argparse.Namespace) -> int:
         r = floquet(sys_)
         mult = np.asarray(r.multipliers)
     else:
-        from linear_models.hill import hill
-
-        check_hill_size(d, args.harmonics)
-        sys_ = glider_system(d, args.speed_rpm)
-        r = hill(sys_, harmonics=args.harmonics)
-        mult = np.exp(np.asarray(r.exponents) * sys_.period_s)
+        r, reduced = _hill_at(d, args)
+        mult = np.exp(np.asarray(r.exponents) * r.period_s)
     exps = np.asarray(r.exponents)
     order = np.argsort(-exps.real)
-    verdict = classify(float(r.max_real_exponent), sys_.period_s)
+    verdict = classify(float(r.max_real_exponent), r.period_s)
     payload = {
         "speed_rpm": float(args.speed_rpm),
         "method": args.method,
@@ -223,12 +194,17 @@ def cmd_stability(args: argparse.Namespace) -> int:
         "stability": verdict.value,  # the one rule of linear_models.stability
     }
     if args.method == "hill":
+        payload["harmonics"] = int(r.harmonics)
+        payload["harmonics_chosen"] = args.harmonics is None
+        if reduced is not None:
+            payload["fine_mesh_reduction"] = {"modes_per_plane": reduced.modes_per_plane,
+                                              "error_estimate_1_s": reduced.error_estimate_per_s}
         payload["max_edge_weight"] = float(np.max(r.edge_weight)) if np.size(r.edge_weight) else 0.0
         payload["residual_eq35"] = r.residual_eq35.to_dict() if r.residual_eq35 is not None else None
         payload["certified_exact"] = bool(r.certified_exact)
     text = [
         f"{args.method} at {args.speed_rpm:g} rpm: max Re rho = {payload['max_real_exponent']:.6g} 1/s, "
-        f"max |mu| = {payload['max_multiplier_modulus']:.9f} -> {'stable' if payload['stable'] else 'UNSTABLE'}"
+        f"max |mu| = {payload['max_multiplier_modulus']:.9f} -> {verdict.value.upper()}"
     ]
     if args.modes_per_plane is not None:
         text.append(_reduction(d, args, payload))
@@ -237,7 +213,7 @@ def cmd_stability(args: argparse.Namespace) -> int:
         text.append(_origin_line(d, args, payload))
     if args.method == "hill":
         res35 = payload["residual_eq35"] or {}
-        text.append(f"truncation L = {args.harmonics}: max edge-block weight {payload['max_edge_weight']:.2e}; "
+        text.append(f"truncation L = {r.harmonics}{' (chosen by the edge-weight criterion)' if args.harmonics is None else ''}: max edge-block weight {payload['max_edge_weight']:.2e}; "
                     f"Eq. (35) off-diagonal ratio {res35.get('offdiag_ratio', float('nan')):.2e}")
     if args.out:
         from ..plotting import plot_multipliers
@@ -258,6 +234,28 @@ def _origin_line(d, args: argparse.Namespace, payload: dict) -> str:
     if o is None:
         return "origin: the leading exponent is within the band search's stability threshold"
     return f"origin (band {o.band_rpm[0]:.2f}-{o.band_rpm[1]:.2f} rpm, {o.kind}): {origin_clause(o)}"
+
+
+#: Above this many DOF the leading exponent at one speed comes from the modal reduction with
+#: its a-posteriori check (``linear_models.fine_mesh``): the dense Hill problem of 382 DOF took
+#: 42 s (255 s under load), the reduction 1.0-1.7 s with the same max Re rho to 1e-4 1/s.
+FINE_MESH_DOF = 60
+
+
+def _hill_at(d, args: argparse.Namespace):
+    """(Hill result, fine-mesh reduction or None) at ``--speed-rpm``."""
+    from linear_models.fem import build_dof_map
+    from linear_models.hill import hill, hill_auto
+    from linear_models.rotor import glider_system
+
+    if build_dof_map(d).n_dof > FINE_MESH_DOF:
+        from linear_models.fine_mesh import leading_exponent
+
+        red = leading_exponent(d, args.speed_rpm)
+        return red.hill, red
+    check_hill_size(d, args.harmonics)
+    sys_ = glider_system(d, args.speed_rpm)
+    return (hill_auto(sys_) if args.harmonics is None else hill(sys_, harmonics=args.harmonics)), None
 
 
 def _reduction(d, args: argparse.Namespace, payload: dict) -> str:
@@ -287,8 +285,9 @@ def cmd_map(args: argparse.Namespace) -> int:
     else:
         check_floquet_size(d)
     out = writable_dir(args.out) if args.out else None
-    m = stability_map(d, zs, fs, sp, method=args.method, harmonics=args.harmonics,
-                      progress=progress("map", args), workers=args.workers)
+    with open_executor(args.scheduler, args.workers) as ex:
+        m = stability_map(d, zs, fs, sp, method=args.method, harmonics=args.harmonics,
+                          progress=progress("map", args), executor=ex)
     from linear_models.band_origin import map_band_origins
 
     from ..findings import origin_clause
@@ -296,7 +295,10 @@ def cmd_map(args: argparse.Namespace) -> int:
     origins = map_band_origins(d, m)
     payload = m.to_dict()
     payload["band_origins"] = origins.to_dict()["band_origins"]
-    lines = [f"stability map ({args.method}), {len(zs)} x {len(fs)} x {len(sp)} points"]
+    lines = [f"stability map ({args.method}), {len(zs)} x {len(fs)} x {len(sp)} points"
+             + (f", L per point {sorted(set(payload['harmonics_used']))} (edge-weight criterion)"
+                if payload.get("harmonics_used") else "")
+             + (f", {payload['tracked_points']} tracked" if payload.get("tracked_points") is not None else "")]
     any_unstable = False
     for iz, z in enumerate(zs):
         for ia, f in enumerate(fs):
@@ -394,8 +396,8 @@ def register(sub) -> None:
     s.add_argument("--asymmetry-factor", type=finite_float("--asymmetry-factor"),
                    help="scale the inertia asymmetry dJ by this factor f_dJ (default: 1)")
     s.add_argument("--method", choices=["floquet", "hill"], default="floquet", help="stability method")
-    s.add_argument("--harmonics", type=count("--harmonics", 1, LIMITS["harmonics"]), default=2,
-                   help="Hill truncation L (harmonics -L..L)")
+    s.add_argument("--harmonics", type=count("--harmonics", 1, LIMITS["harmonics"]), default=None,
+                   help="Hill truncation L (harmonics -L..L; default: chosen by the edge-weight criterion)")
     s.add_argument("--fail-on-unstable", action="store_true", help="exit 1 if unstable")
     s.add_argument("--modes-per-plane", type=count("--modes-per-plane", 1, LIMITS["modes"]), default=None,
                    help="also report a modal reduction to N bending modes per plane (paper App. B)")
@@ -410,11 +412,10 @@ def register(sub) -> None:
                    help="factors f_dJ on the inertia asymmetry, comma-separated")
     s.add_argument("--speeds-rpm", default=defaults.MAP_SPEEDS_SPEC, help="speeds, LO:HI:N or a comma list, rpm")
     s.add_argument("--method", choices=["hill", "floquet"], default="hill", help="stability method")
-    s.add_argument("--harmonics", type=count("--harmonics", 1, LIMITS["harmonics"]), default=2,
-                   help="Hill truncation L")
+    s.add_argument("--harmonics", type=count("--harmonics", 1, LIMITS["harmonics"]), default=None,
+                   help="Hill truncation L (default: chosen per point by the edge-weight criterion)")
     s.add_argument("--fail-on-unstable", action="store_true", help="exit 1 if any point is unstable")
-    s.add_argument("--workers", type=count("--workers", 1, LIMITS["workers"]), default=2,
-                   help="worker processes")
+    add_executor_options(s)
     s.set_defaults(func=cmd_map)
 
     s = sub.add_parser("campbell", help="whirl frequencies over speed and critical speeds",

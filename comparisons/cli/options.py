@@ -32,6 +32,8 @@ __all__ = [
     "SPEED_REASON",
     "add_common",
     "add_speed_option",
+    "add_executor_options",
+    "MAX_SPEED_RPM",
     "count",
     "finite_float",
     "positive_float",
@@ -48,8 +50,12 @@ __all__ = [
 ]
 
 
-class UsageError(ValueError):
-    """Bad command-line value (the message names the option and the value)."""
+class UsageError(argparse.ArgumentTypeError, ValueError):
+    """Bad command-line value (the message names the option and the value).
+
+    An ``argparse.ArgumentTypeError`` too, so that argparse shows the message (with the reason
+    and the limit) when an option's ``type=`` parser raises it, instead of "invalid value".
+    """
 
 
 class HelpFormatter(argparse.HelpFormatter):
@@ -100,6 +106,9 @@ LIMITS = {
 }
 
 
+#: Highest speed any command accepts, rpm: 40x the paper's operating range. Far above it the
+#: model (rigid rotor, no centrifugal stiffening, a T_P of 0.3 ms) describes nothing real.
+MAX_SPEED_RPM = 100_000.0
 #: The periodic model needs omega > 0; below 1 rpm its period exceeds half a minute and the
 #: cost of one period's integration is unbounded (``linear_models.rotor`` refuses it too).
 MIN_PERIODIC_SPEED_RPM = 1.0
@@ -122,13 +131,15 @@ def finite_float(option: str) -> Callable[[str], float]:
 
 
 def positive_float(option: str, *, allow_zero: bool = False, minimum: float | None = None,
-                   reason: str = "") -> Callable[[str], float]:
+                   reason: str = "", maximum: float | None = None) -> Callable[[str], float]:
     """argparse ``type=``: a finite float > 0 (or >= 0, or >= ``minimum`` with the ``reason``)."""
 
     def parse(text: str) -> float:
         v = _finite(text, option)
         if minimum is not None and v < minimum:
             raise UsageError(f"{option} = {text!r}: must be >= {minimum:g}{reason}")
+        if maximum is not None and v > maximum:
+            raise UsageError(f"{option} = {text!r}: must be <= {maximum:g}")
         if v < 0 or (v == 0 and not allow_zero):
             raise UsageError(f"{option} = {text!r}: must be {'>= 0' if allow_zero else '> 0'}")
         return v
@@ -172,9 +183,12 @@ def parse_speeds(text: str, option: str = "--speeds-rpm") -> np.ndarray:
         n = count(option, 1, LIMITS["speeds"])(parts[2].strip())
         if hi < lo or (n == 1 and hi != lo):
             raise UsageError(f"{option} = {text!r}: need LO <= HI, and N >= 2 unless LO = HI")
-        return np.linspace(lo, hi, n)
-    vals = parse_floats(text, option)
-    return np.array(vals)
+        sp = np.linspace(lo, hi, n)
+    else:
+        sp = np.array(parse_floats(text, option))
+    if np.any(np.abs(sp) > MAX_SPEED_RPM):
+        raise UsageError(f"{option} = {text!r}: speeds must be <= {MAX_SPEED_RPM:g} rpm")
+    return sp
 
 
 def positive_speeds(sp: np.ndarray, option: str, minimum_rpm: float = 0.0) -> np.ndarray:
@@ -186,10 +200,16 @@ def positive_speeds(sp: np.ndarray, option: str, minimum_rpm: float = 0.0) -> np
     return sp
 
 
-def check_hill_size(desc: Description, harmonics: int, option: str = "--harmonics") -> None:
-    """Refuse a dense Hill problem that would not fit in ``LIMITS['hill_bytes']``."""
-    from linear_models.fem import build_dof_map
+def check_hill_size(desc: Description, harmonics: int | None, option: str = "--harmonics") -> None:
+    """Refuse a dense Hill problem that would not fit in ``LIMITS['hill_bytes']``.
 
+    ``harmonics=None`` (chosen per point) is checked at the largest L the criterion may pick.
+    """
+    from linear_models.fem import build_dof_map
+    from linear_models.hill import HARMONICS_LADDER
+
+    if harmonics is None:
+        harmonics = max(HARMONICS_LADDER)
     n = build_dof_map(desc).n_dof
     size = (2 * harmonics + 1) * 2 * n
     need = 3 * 16 * size * size
@@ -223,10 +243,19 @@ def add_common(sp: argparse.ArgumentParser, *, config: bool = True, out: str | N
         sp.add_argument("--out", metavar="DIR", default=out_default, help=f"write {out} to DIR")
 
 
+def add_executor_options(sp: argparse.ArgumentParser) -> None:
+    """``--workers`` and ``--scheduler`` (see :func:`comparisons.executor.open_executor`)."""
+    sp.add_argument("--workers", type=count("--workers", 1, LIMITS["workers"]), default=2,
+                    help="worker processes (1: in this process)")
+    sp.add_argument("--scheduler", default=None, metavar="ADDRESS",
+                    help="run on Dask: 'local' (a LocalCluster started for the run) or tcp://HOST:8786 "
+                         "(an existing cluster); default: local processes")
+
+
 def add_speed_option(sp: argparse.ArgumentParser) -> None:
     """``--speed-rpm`` (required), at least ``MIN_PERIODIC_SPEED_RPM``."""
     sp.add_argument("--speed-rpm", type=positive_float("--speed-rpm", minimum=MIN_PERIODIC_SPEED_RPM,
-                                                       reason=SPEED_REASON),
+                                                       reason=SPEED_REASON, maximum=MAX_SPEED_RPM),
                     required=True, help="rotor speed, rpm")
 
 
