@@ -3,6 +3,11 @@
 Each finished speed is written at once to ``DIR/points/<rpm>.json`` (atomically), so an
 interrupted sweep loses nothing finished and ``--resume`` continues it. Workers are
 separate processes with one BLAS thread each (2-core machines oversubscribe badly).
+
+The same pool also runs the job's *side jobs* (``side_jobs``: the paper-grid map, the time
+history, the step study, the mutated predictions), submitted before the points because
+they are the longest tasks: the job's serial tail after the sweep was ~20 s of one busy
+core while the other idled (``results["timings_s"]`` of a run).
 """
 
 from __future__ import annotations
@@ -11,10 +16,10 @@ import hashlib
 import json
 import os
 from concurrent.futures import ProcessPoolExecutor, as_completed
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from multiprocessing import get_context
 from pathlib import Path
-from typing import Callable, Iterable, Sequence
+from typing import Any, Callable, Iterable, Mapping, Sequence
 
 import numpy as np
 
@@ -24,7 +29,8 @@ from . import defaults
 from .jsonio import write_json
 from .validation import SimulationSettings, Tolerances, validate_speed
 
-__all__ = ["validation_speeds", "run_sweep", "description_hash", "point_path", "load_points", "write_json"]
+__all__ = ["validation_speeds", "run_sweep", "description_hash", "point_path", "load_points", "write_json",
+           "SideJob", "SideResult", "SweepOutcome"]
 
 #: Edge points sit this far outside / inside each predicted band edge (rpm): far enough
 #: that |Re rho| there (about 0.03 1/s per rpm for the glider) is well above the marginal
@@ -102,20 +108,52 @@ def _run_one(desc: Description, speed: float, settings: SimulationSettings, tol:
 
 
 @dataclass(frozen=True)
+class SideJob:
+    """A task that runs on the sweep's pool: ``function(*args)`` (picklable, module level)."""
+
+    function: Callable[..., Any]
+    args: tuple = ()
+
+
+@dataclass(frozen=True)
+class SideResult:
+    """What a side job returned, or the exception it raised (re-raised by :meth:`get`, never dropped)."""
+
+    value: Any = None
+    error: BaseException | None = None
+
+    def get(self) -> Any:
+        if self.error is not None:
+            raise self.error
+        return self.value
+
+
+@dataclass(frozen=True)
 class SweepOutcome:
     points: tuple[dict, ...]
     reused: int
+    side: Mapping[str, SideResult] = field(default_factory=dict)
+
+
+def _run_side(job: SideJob) -> SideResult:
+    try:
+        return SideResult(value=job.function(*job.args))
+    except Exception as exc:  # noqa: BLE001 - kept and re-raised by SideResult.get in the caller
+        return SideResult(error=exc)
 
 
 def run_sweep(desc: Description, speeds_rpm: Iterable[float], directory: Path | None, *,
               settings: SimulationSettings, tolerances: Tolerances, harmonics: int = 2, workers: int = 2,
-              resume: bool = False, progress: Callable[[int, int], None] | None = None) -> SweepOutcome:
+              resume: bool = False, progress: Callable[[int, int], None] | None = None,
+              side_jobs: Mapping[str, SideJob] | None = None) -> SweepOutcome:
     """Validate every speed; write each finished point under ``directory`` (if given).
 
-    Returns the per-speed entries sorted by speed. A failing point is recorded with its
+    Returns the per-speed entries sorted by speed and the outcome of every side job
+    (:class:`SideResult`, keyed as ``side_jobs``). A failing point is recorded with its
     message (``status = "failed"``) and the sweep goes on.
     """
     speeds = [float(s) for s in speeds_rpm]
+    side_jobs = dict(side_jobs or {})
     run_hash = description_hash(desc, settings, tolerances, harmonics)
     done: dict[float, dict] = {}
     if directory is not None and resume:
@@ -134,23 +172,39 @@ def run_sweep(desc: Description, speeds_rpm: Iterable[float], directory: Path | 
         if progress:
             progress(len(done), total)
 
-    if workers <= 1 or len(todo) <= 1:
+    if workers <= 1 or len(todo) + len(side_jobs) <= 1:
         for s in todo:
             finish(_run_one(desc, s, settings, tolerances, harmonics))
+        side = {name: _run_side(job) for name, job in side_jobs.items()}
     else:
-        ctx = get_context("spawn")
-        pool = ProcessPoolExecutor(max_workers=workers, mp_context=ctx, initializer=_worker_init)
-        try:
-            futs = {pool.submit(_run_one, desc, s, settings, tolerances, harmonics): s for s in todo}
-            for fut in as_completed(futs):
+        side = _run_pool(workers, side_jobs, [(s, (desc, s, settings, tolerances, harmonics)) for s in todo], finish)
+    return SweepOutcome(points=tuple(done[s] for s in sorted(done)), reused=reused, side=side)
+
+
+def _run_pool(workers: int, side_jobs: Mapping[str, SideJob], points: list[tuple[float, tuple]],
+              finish: Callable[[dict], None]) -> dict[str, SideResult]:
+    """Side jobs first (the longest tasks), then the points, on one spawn pool; returns the side results."""
+    pool = ProcessPoolExecutor(max_workers=workers, mp_context=get_context("spawn"), initializer=_worker_init)
+    side: dict[str, SideResult] = {}
+    try:
+        futs = {pool.submit(_run_side, job): ("side", name) for name, job in side_jobs.items()}
+        futs.update({pool.submit(_run_one, *args): ("point", s) for s, args in points})
+        for fut in as_completed(futs):
+            kind, key = futs[fut]
+            if kind == "side":
                 try:
-                    finish(fut.result())
-                except Exception as exc:  # noqa: BLE001 - a crashed worker is a failed point, not a lost sweep
-                    finish({"speed_rpm": futs[fut], "status": "failed", "verdict": "failed",
-                            "message": f"worker crashed: {type(exc).__name__}: {exc}"})
-        except BaseException:
-            # interrupted (Ctrl-C): drop the queued speeds at once; finished ones are on disk
-            pool.shutdown(wait=False, cancel_futures=True)
-            raise
-        pool.shutdown(wait=True)
-    return SweepOutcome(points=tuple(done[s] for s in sorted(done)), reused=reused)
+                    side[key] = fut.result()
+                except Exception as exc:  # noqa: BLE001 - a crashed worker: kept, re-raised by SideResult.get
+                    side[key] = SideResult(error=exc)
+                continue
+            try:
+                finish(fut.result())
+            except Exception as exc:  # noqa: BLE001 - a crashed worker is a failed point, not a lost sweep
+                finish({"speed_rpm": key, "status": "failed", "verdict": "failed",
+                        "message": f"worker crashed: {type(exc).__name__}: {exc}"})
+    except BaseException:
+        # interrupted (Ctrl-C): drop the queued speeds at once; finished ones are on disk
+        pool.shutdown(wait=False, cancel_futures=True)
+        raise
+    pool.shutdown(wait=True)
+    return side

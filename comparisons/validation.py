@@ -85,6 +85,16 @@ class Tolerances:
 STATES_PER_TRAJECTORY = 4
 #: Snapshot pairs required per identified state (a least-squares fit, over-determined).
 MIN_PAIRS_PER_STATE = 2
+#: Step screening (1/s). Measured on the glider, 42 sweep speeds, 5 runs x 15 periods, vs
+#: Floquet: Richardson from (T_P/100, T_P/200) gives the leading exponent within 1.2e-5 1/s
+#: (every window exponent within 6.6e-5) wherever the leading Re rho is below -2 1/s, but
+#: 0.6-1.5e-4 at and next to the band (1286-1308 rpm, Re rho from -0.2 to +0.1), where
+#: (T_P/200, T_P/400) gives <= 3.2e-5. The error there is not a smooth h^4 remainder: it
+#: changes with the set of initial states (constraint drift of the index-2 solution makes
+#: the data not exactly a 20-state map), so only finer steps help. A margin of 1 1/s
+#: refines every speed near a stability boundary; a lightly damped tube (all |Re rho| < 1)
+#: is refined everywhere (costs 100/600 more than the unscreened pair, never less accurate).
+SCREEN_MARGIN_1_S = 1.0
 
 @dataclass(frozen=True)
 class SimulationSettings:
@@ -97,6 +107,10 @@ class SimulationSettings:
         least 2), and at least ``MIN_PAIRS_PER_STATE`` snapshot pairs per state.
     amplitude_m : size of the initial perturbation (keeps the rigid-body kinematics linear).
     seed : base seed of the perturbations.
+    screen_margin_1_s : the step pair is chosen per speed (:func:`identify_mbs`): first the
+        half-step pair (n1/2, n1); only if its leading exponent is within this of zero (1/s)
+        -- close to a stability boundary -- is n2 run and (n1, n2) used. None: always (n1, n2).
+        See :data:`SCREEN_MARGIN_1_S`.
     """
 
     periods: int = 15
@@ -104,6 +118,7 @@ class SimulationSettings:
     trajectories: int | None = None
     amplitude_m: float = 1e-6
     seed: int = 1
+    screen_margin_1_s: float | None = SCREEN_MARGIN_1_S
 
     def __post_init__(self) -> None:
         if isinstance(self.periods, bool) or not isinstance(self.periods, int) or self.periods < 3:
@@ -115,6 +130,18 @@ class SimulationSettings:
             raise ValueError(f"trajectories = {self.trajectories!r}: must be >= 1 (or None for automatic)")
         if not (0 < self.amplitude_m < 1e-2):
             raise ValueError(f"amplitude_m = {self.amplitude_m!r}: need 0 < amplitude_m < 1e-2 m")
+        if self.screen_margin_1_s is not None and not (self.screen_margin_1_s >= 0 and
+                                                       math.isfinite(self.screen_margin_1_s)):
+            raise ValueError(f"screen_margin_1_s = {self.screen_margin_1_s!r}: need a finite number >= 0 (1/s) "
+                             "or None")
+
+    @property
+    def screen_pair(self) -> tuple[int, int] | None:
+        """The half-step pair (n1/2, n1) tried first, or None (no screening: n1 odd or < 2, or disabled)."""
+        n1 = self.steps_per_period[0]
+        if self.screen_margin_1_s is None or n1 % 2 or n1 < 2:
+            return None
+        return (n1 // 2, n1)
 
     def n_trajectories(self, n_states: int) -> int:
         """Runs per step size for a fit of ``n_states`` states (see the class docstring).
@@ -217,6 +244,10 @@ class Identified:
     exponents : Richardson-extrapolated exponents (1/s), one per identified multiplier.
     exponents_h1, exponents_h2 : identified at the coarse and fine step.
     error_estimate : per exponent, |extrapolated - fine| + the fit's one-sigma error (1/s).
+    steps_per_period : the (n1, n2) pair per T_P that was extrapolated (screened: see
+        :func:`identify_mbs`).
+    leading_by_steps_1_s : identified (not extrapolated) leading Re rho at every step count
+        run, 1/s (steps per T_P -> value; the step study reuses them).
     """
 
     speed_rpm: float
@@ -233,6 +264,8 @@ class Identified:
     max_amplitude_m: float
     modes: np.ndarray | None = None
     as_measured: dict | None = None
+    steps_per_period: tuple[int, int] | None = None
+    leading_by_steps_1_s: dict[int, float] | None = None
 
     @property
     def max_real_exponent(self) -> float:
@@ -251,6 +284,9 @@ class Identified:
             "model_order": self.model_order,
             "residual": self.residual,
             "as_measured": self.as_measured,
+            "steps_per_period": list(self.steps_per_period) if self.steps_per_period else None,
+            "leading_by_steps_1_s": ({str(k): v for k, v in self.leading_by_steps_1_s.items()}
+                                     if self.leading_by_steps_1_s else None),
         }
 
 
@@ -274,39 +310,58 @@ def _trajectories(desc: Description, speed_rpm: float, steps: int, settings: Sim
     return runs
 
 
+def _fit_at(desc: Description, speed_rpm: float, steps: int, st: SimulationSettings, **sim_kw):
+    """Runs at ``steps`` per T_P and their full-state identification: (identification, runs)."""
+    from mbs_models.identification import identify_from_states
+
+    runs = _trajectories(desc, speed_rpm, steps, st, **sim_kw)
+    return identify_from_states([r.states for r in runs], runs[0].parameter_period_s), runs
+
+
 def identify_mbs(desc: Description, speed_rpm: float, settings: SimulationSettings | None = None,
                  **sim_kw) -> Identified:
     """Simulate at two step sizes, identify, extrapolate (see module docstring).
+
+    With ``settings.screen_pair`` (the default) the half-step pair (n1/2, n1) is run first;
+    if its extrapolated leading exponent is within ``screen_margin_1_s`` of zero, n2 is run
+    as well and (n1, n2) is used (:data:`SCREEN_MARGIN_1_S` gives the measured reason).
 
     Raises
     ------
     mbs_models.exudyn_model.SimulationError
         If a simulation diverges or the solver fails.
     """
-    from mbs_models.identification import identify_from_states
-
     st = settings or SimulationSettings()
     t0 = time.perf_counter()
-    ids, steps_s, amp = [], [], 0.0
-    for n in st.steps_per_period:
-        runs = _trajectories(desc, speed_rpm, n, st, **sim_kw)
-        ids.append(identify_from_states([r.states for r in runs], runs[0].parameter_period_s))
-        steps_s.append(runs[0].step_s)
-        amp = max(amp, max(r.max_amplitude for r in runs))
-    id1, id2 = ids
-    as_measured = _as_measured(runs, st.steps_per_period[1], id2.period_s)
+    fits: dict[int, tuple[Any, list]] = {}
+    pair = st.screen_pair or st.steps_per_period
+    for n in pair:
+        fits[n] = _fit_at(desc, speed_rpm, n, st, **sim_kw)
+    ex = _extrapolate_pair(fits, pair)
+    if st.screen_pair is not None and abs(float(ex.exponents.real[0])) < st.screen_margin_1_s:
+        pair = st.steps_per_period
+        fits[pair[1]] = _fit_at(desc, speed_rpm, pair[1], st, **sim_kw)
+        ex = _extrapolate_pair(fits, pair)
+    id2, runs = fits[pair[1]]
     tp = id2.period_s
-    ex = extrapolate_exponents(id1, id2, (steps_s[0], steps_s[1]), tp)
     j2 = [j for _, j in ex.pairs]
     err = np.abs(np.real(ex.exponents - ex.exponents_h2)) + np.asarray(id2.exponent_errors)[j2]
     return Identified(
-        as_measured=as_measured,
+        as_measured=_as_measured(runs, pair[1], tp),
         modes=np.asarray(id2.modes)[:, j2],
         speed_rpm=float(speed_rpm), period_s=tp, exponents=ex.exponents, exponents_h1=ex.exponents_h1,
         exponents_h2=ex.exponents_h2, error_estimate=err, model_order=int(id2.model_order),
-        residual=float(id2.residual), settings=st, step_s=(steps_s[0], steps_s[1]),
-        wall_time_s=time.perf_counter() - t0, max_amplitude_m=amp,
+        residual=float(id2.residual), settings=st, step_s=(tp / pair[0], tp / pair[1]),
+        wall_time_s=time.perf_counter() - t0,
+        max_amplitude_m=max(r.max_amplitude for _, rs in fits.values() for r in rs),
+        steps_per_period=(int(pair[0]), int(pair[1])),
+        leading_by_steps_1_s={int(n): float(f.max_real_exponent) for n, (f, _) in sorted(fits.items())},
     )
+
+
+def _extrapolate_pair(fits: dict, pair: tuple[int, int]) -> "StepExtrapolation":
+    (id1, r1), (id2, r2) = fits[pair[0]], fits[pair[1]]
+    return extrapolate_exponents(id1, id2, (r1[0].step_s, r2[0].step_s), id2.period_s)
 
 
 #: "As measured" exponents whose one-sigma error estimate exceeds this (1/s) are treated as
@@ -547,7 +602,7 @@ def _validate_into(entry: dict, desc: Description, speed_rpm: float, st: Simulat
         if am.get("max_real_exponent") is not None:
             entry["as_measured_delta_re_1_s"] = am["max_real_exponent"] - pred.floquet_max_real_exponent
         entry["settings"] = {
-            "step_s": list(ident.step_s), "periods": st.periods, "duration_s": st.periods * ident.period_s,
+            "step_s": list(ident.step_s), "steps_per_period": list(ident.steps_per_period), "periods": st.periods, "duration_s": st.periods * ident.period_s,
             "amplitude_m": st.amplitude_m, "trajectories": n_trajectories(desc, st),
             "max_amplitude_m": ident.max_amplitude_m, "richardson_order": 2,
             "wall_time_s": ident.wall_time_s,
