@@ -15,6 +15,7 @@ from __future__ import annotations
 import hashlib
 import json
 import os
+import time
 from concurrent.futures import ProcessPoolExecutor, as_completed
 from dataclasses import dataclass, field
 from multiprocessing import get_context
@@ -121,6 +122,7 @@ class SideResult:
 
     value: Any = None
     error: BaseException | None = None
+    wall_time_s: float = 0.0
 
     def get(self) -> Any:
         if self.error is not None:
@@ -136,10 +138,11 @@ class SweepOutcome:
 
 
 def _run_side(job: SideJob) -> SideResult:
+    t0 = time.perf_counter()
     try:
-        return SideResult(value=job.function(*job.args))
+        return SideResult(value=job.function(*job.args), wall_time_s=time.perf_counter() - t0)
     except Exception as exc:  # noqa: BLE001 - kept and re-raised by SideResult.get in the caller
-        return SideResult(error=exc)
+        return SideResult(error=exc, wall_time_s=time.perf_counter() - t0)
 
 
 def run_sweep(desc: Description, speeds_rpm: Iterable[float], directory: Path | None, *,

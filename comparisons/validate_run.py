@@ -24,8 +24,8 @@ from physical_description.results import pairs_to_complex
 from . import defaults
 from .jsonio import cplx, write_json
 from .schema import SCHEMA, SchemaError, check
-from .sweep import run_sweep, validation_speeds
-from .validation import SimulationSettings, Tolerances, compare, identify_mbs, n_trajectories, predict
+from .sweep import SideJob, SideResult, run_sweep, validation_speeds
+from .validation import SimulationSettings, Tolerances, compare, fit_at_steps, identify_mbs, predict
 
 __all__ = ["ResultsError", "run_validation", "write_outputs", "load_results", "rebuild_report",
            "parameter_period_s"]
@@ -48,6 +48,8 @@ FALLBACK_SHOW_SPEED_RPM = defaults.PAPER_SPEEDS_RPM[0]
 TIME_HISTORY_S, TIME_HISTORY_STEPS = 8.0, 100
 #: Step counts per T_P of the convergence study (each doubling quarters an O(h^2) error).
 CONVERGENCE_STEPS = (50, 100, 200, 400, 800)
+#: A sweep point this close to the shown speed (rpm) is the shown speed (its runs are reused).
+SAME_SPEED_RPM = 0.01
 
 
 def _versions() -> dict:
@@ -76,16 +78,20 @@ def _stab_payload(desc: Description, speed_rpm: float) -> dict:
             "stable": not r.stability.is_unstable, "stability": r.stability.value}
 
 
-def _time_history(desc: Description, speed: float, st: SimulationSettings, sigma: float) -> dict:
+def _time_history_run(desc: Description, speed: float, st: SimulationSettings) -> tuple[np.ndarray, np.ndarray]:
+    """The time-history simulation (a side job of the sweep): tip times and horizontal displacement."""
     from mbs_models.exudyn_model import default_perturbation, simulate
 
     # Long enough for the damped modes (Re rho ~ -2 1/s) to die out so that the leading
     # mode's envelope is visible; the figure needs no Richardson accuracy, so a coarser step.
     r = simulate(desc, speed, duration_s=TIME_HISTORY_S, steps_per_period=TIME_HISTORY_STEPS,
                  initial_beam_state=default_perturbation(desc, st.amplitude_m, seed=st.seed),
-                 sample="every_step", tip_sensors=True)
-    t = r.tip_times_s
-    sig = r.tip_displacement_m[:, 0]
+                 sample="stroboscopic", tip_sensors=True)
+    return r.tip_times_s, r.tip_displacement_m[:, 0]
+
+
+def _time_history(speed: float, t: np.ndarray, sig: np.ndarray, sigma: float) -> dict:
+    """The time-history payload: the signal and the envelope of the identified leading exponent."""
     # envelope a exp(sigma t) anchored on the last third of the record (leading mode dominant)
     k0 = 2 * len(t) // 3
     a = float(np.max(np.abs(sig[k0:]) * np.exp(-sigma * t[k0:]))) if len(t) else 0.0
@@ -95,44 +101,51 @@ def _time_history(desc: Description, speed: float, st: SimulationSettings, sigma
             "envelope": (a * np.exp(sigma * t[::stride])).tolist(), "identified_exponent_1_s": sigma}
 
 
-def _step_convergence(desc: Description, speed: float, st: SimulationSettings, reference: float) -> dict:
-    from mbs_models.exudyn_model import default_perturbation, simulate
-    from mbs_models.identification import identify_from_states, richardson
+def _step_study_run(desc: Description, speed: float, st: SimulationSettings, steps: int) -> tuple[float, float]:
+    """One step count of the step study (a side job): (step s, identified leading Re rho 1/s)."""
+    idn, runs = fit_at_steps(desc, speed, steps, st)
+    return runs[0].step_s, float(idn.max_real_exponent)
 
-    tp = parameter_period_s(speed)
-    h, lead = [], []
-    for n in CONVERGENCE_STEPS:
-        runs = [simulate(desc, speed, duration_s=st.periods * tp, steps_per_period=n,
-                         initial_beam_state=default_perturbation(desc, st.amplitude_m, seed=st.seed + k),
-                         tip_sensors=False) for k in range(n_trajectories(desc, st))]
-        idn = identify_from_states([r.states for r in runs], runs[0].parameter_period_s)
-        h.append(runs[0].step_s)
-        lead.append(float(idn.max_real_exponent))
+
+def _step_convergence(speed: float, by_steps: dict[int, tuple[float, float]], reference: float) -> dict:
+    """Step study payload from (step, leading exponent) per step count (CONVERGENCE_STEPS, all present)."""
+    from mbs_models.identification import richardson
+
+    h = [by_steps[n][0] for n in CONVERGENCE_STEPS]
+    lead = [by_steps[n][1] for n in CONVERGENCE_STEPS]
     ext = float(richardson(lead[-2], lead[-1], h[-2], h[-1], order=2))
     return {"speed_rpm": speed, "step_s": h, "steps_per_period": list(CONVERGENCE_STEPS),
             "leading_real_exponent_1_s": lead, "extrapolated_1_s": ext, "reference_1_s": reference}
 
 
-def _mutations(desc: Description, points: list[dict], tol: Tolerances, harmonics: int, speeds_grid) -> list[dict]:
+def _mutation_predictions(desc: Description, name: str, speeds: list[float], harmonics: int,
+                          speeds_grid: np.ndarray) -> tuple[list, list]:
+    """A side job: the mutated model's predictions at the sweep speeds and its band map."""
     from linear_models.stability_map import stability_map
 
     from .mutations import MUTATIONS
 
+    builder = MUTATIONS[name]
+    preds = [predict(desc, s, harmonics=harmonics, system_builder=builder) for s in speeds]
+    m = stability_map(desc, [desc.damping.modal_damping_ratio], [1.0], speeds_grid, method="hill",
+                      harmonics=harmonics, system_builder=builder)
+    return preds, [list(b) for b in m.unstable_bands_rpm[0][0]]
+
+
+def _mutations(points: list[dict], tol: Tolerances, computed: dict[str, tuple[list, list]]) -> list[dict]:
+    """Judge every ok point against each mutated model (``computed``: name -> predictions, bands)."""
     out = []
     ok = [p for p in points if p.get("status") == "ok"]
-    for name, builder in MUTATIONS.items():
+    for name, (preds, band) in computed.items():
+        by_speed = {round(pr.speed_rpm, 6): pr for pr in preds}
         flagged_at = []
         for p in ok:
-            pred = predict(desc, p["speed_rpm"], harmonics=harmonics, system_builder=builder)
+            pred = by_speed[round(float(p["speed_rpm"]), 6)]
             ident = np.array(pairs_to_complex(p["identified"]["exponents_1_s"], field="identified.exponents_1_s"))
             modes = p["identified"].get("modes")
             modes = np.array([[complex(*z) for z in col] for col in modes]).T if modes else None
-            c = compare(pred, ident, tol, modes)
-            if c.verdict != "agree":
+            if compare(pred, ident, tol, modes).verdict != "agree":
                 flagged_at.append(p["speed_rpm"])
-        m = stability_map(desc, [desc.damping.modal_damping_ratio], [1.0], speeds_grid, method="hill",
-                          harmonics=harmonics, system_builder=builder)
-        band = [list(b) for b in m.unstable_bands_rpm[0][0]]
         out.append({"name": name, "flagged": bool(flagged_at), "n_speeds_flagged": len(flagged_at),
                     "flagged_at_rpm": flagged_at,
                     "band_rpm": band, "note": f"flagged at {len(flagged_at)} of {len(ok)} speeds; predicted "
@@ -148,6 +161,8 @@ def run_validation(desc: Description, out: Path | None, *, settings: SimulationS
     Steps: the linear band map at the description's own damping (which places the sweep
     speeds), the multibody sweep, then (``extras``) the paper-grid map, Campbell diagram,
     multipliers at the paper's speeds, time history, step study, mutations and findings.
+    The long extras run as side jobs on the sweep's pool (:func:`_side_jobs`), the step
+    study reuses the sweep's own runs at the shown speed.
     """
     from linear_models.stability_map import stability_map
 
@@ -158,17 +173,61 @@ def run_validation(desc: Description, out: Path | None, *, settings: SimulationS
     bands = [list(b) for b in own.unstable_bands_rpm[0][0]]
     sp = np.asarray(speeds, dtype=float) if speeds is not None else validation_speeds(bands)
     timings["linear_band_map_s"] = time.perf_counter() - t_start
+    show = _show_speed(bands)
+    side = _side_jobs(desc, [float(x) for x in sp], show, settings, harmonics, full_map) if extras else {}
     t0 = time.perf_counter()
     sweep = run_sweep(desc, sp, out, settings=settings, tolerances=tol, harmonics=harmonics,
-                      workers=workers, resume=resume, progress=progress)
-    timings["sweep_s"] = time.perf_counter() - t0
+                      workers=workers, resume=resume, progress=progress, side_jobs=side)
+    timings["sweep_and_side_jobs_s"] = time.perf_counter() - t0
+    timings.update({f"side_{k}_cpu_s": v.wall_time_s for k, v in sweep.side.items()})
     results = _sweep_results(desc, sweep, settings, tol, harmonics, workers)
     results["unstable_bands_rpm"] = bands
     if extras:
-        _add_extras(results, desc, own, settings, tol, harmonics, workers, full_map, timings)
+        _add_extras(results, desc, own, sweep.side, show, settings, tol, harmonics, timings)
     results["timings_s"] = timings
     results["wall_time_s"] = time.perf_counter() - t_start
     return results
+
+
+def _show_speed(bands: list) -> float:
+    """Where the time history and step study are shown: the first band's centre, else the paper's speed."""
+    return 0.5 * (bands[0][0] + bands[0][1]) if bands else FALLBACK_SHOW_SPEED_RPM
+
+
+def _paper_grid_map(desc: Description, harmonics: int):
+    """The paper's Figure 6 grid (a side job: one process, the pool is already busy)."""
+    from linear_models.stability_map import stability_map
+
+    return stability_map(desc, list(defaults.PAPER_DAMPING_RATIOS), list(defaults.PAPER_ASYMMETRY_FACTORS),
+                         defaults.map_speeds_rpm(), method="hill", harmonics=harmonics, workers=1)
+
+
+def _reused_steps(show: float, speeds: list[float], st: SimulationSettings, likely_refined: bool) -> set[int]:
+    """Step counts of the step study that the sweep's point at ``show`` computes anyway."""
+    if not any(abs(s - show) < SAME_SPEED_RPM for s in speeds):
+        return set()
+    pair = st.screen_pair or st.steps_per_period
+    return set(pair) | ({st.steps_per_period[1]} if likely_refined and st.screen_pair else set())
+
+
+def _side_jobs(desc: Description, speeds: list[float], show: float, st: SimulationSettings, harmonics: int,
+               full_map: bool) -> dict[str, SideJob]:
+    """The extras that run on the sweep's pool, longest first (paper map, fine steps, time history, mutations)."""
+    from .mutations import MUTATIONS
+
+    ref = predict(desc, show, harmonics=harmonics).floquet_max_real_exponent
+    margin = st.screen_margin_1_s if st.screen_margin_1_s is not None else -1.0
+    reused = _reused_steps(show, speeds, st, abs(ref) < margin)
+    jobs: dict[str, SideJob] = {}
+    if full_map:
+        jobs["paper_grid_map"] = SideJob(_paper_grid_map, (desc, harmonics))
+    for n in sorted(set(CONVERGENCE_STEPS) - reused, reverse=True):
+        jobs[f"step_study_{n}"] = SideJob(_step_study_run, (desc, show, st, n))
+    jobs["time_history"] = SideJob(_time_history_run, (desc, show, st))
+    grid = defaults.map_speeds_rpm()
+    for name in MUTATIONS:
+        jobs[f"mutation_{name}"] = SideJob(_mutation_predictions, (desc, name, speeds, harmonics, grid))
+    return jobs
 
 
 def _sweep_results(desc: Description, sweep, settings: SimulationSettings, tol: Tolerances, harmonics: int,
@@ -198,29 +257,27 @@ def _sweep_results(desc: Description, sweep, settings: SimulationSettings, tol: 
     }
 
 
-def _add_extras(results: dict, desc: Description, own, settings: SimulationSettings, tol: Tolerances,
-                harmonics: int, workers: int, full_map: bool, timings: dict) -> None:
+def _add_extras(results: dict, desc: Description, own, side: dict[str, SideResult], show: float,
+                settings: SimulationSettings, tol: Tolerances, harmonics: int, timings: dict) -> None:
     from linear_models.campbell import campbell
-    from linear_models.stability_map import stability_map
 
-    t0 = time.perf_counter()
-    mp = stability_map(desc, list(defaults.PAPER_DAMPING_RATIOS), list(defaults.PAPER_ASYMMETRY_FACTORS),
-                       defaults.map_speeds_rpm(), method="hill", harmonics=harmonics,
-                       workers=workers) if full_map else own
-    timings["paper_grid_map_s"] = time.perf_counter() - t0
+    from .mutations import MUTATIONS
+
+    mp = side["paper_grid_map"].get() if "paper_grid_map" in side else own
     results["map"] = mp.to_dict()
+    t0 = time.perf_counter()
     with warnings.catch_warnings(record=True) as caught:
         warnings.simplefilter("always")
         results["campbell"] = campbell(desc, np.linspace(0.0, defaults.OPERATING_RANGE_RPM[1], 251)).to_dict()
     results.setdefault("warnings", []).extend(str(w.message) for w in caught)
     s1125, s2500 = (_stab_payload(desc, s) for s in defaults.PAPER_SPEEDS_RPM)
     results["multipliers"] = {f"{s:g}": p for s, p in zip(defaults.PAPER_SPEEDS_RPM, (s1125, s2500))}
+    timings["campbell_and_multipliers_s"] = time.perf_counter() - t0
     t0 = time.perf_counter()
-    _add_time_history(results, desc, settings, harmonics)
-    timings["time_history_and_step_study_s"] = time.perf_counter() - t0
-    t0 = time.perf_counter()
-    results["mutations"] = _mutations(desc, results["speeds"], tol, harmonics, defaults.map_speeds_rpm())
-    timings["mutations_s"] = time.perf_counter() - t0
+    _add_time_history(results, desc, side, show, settings, harmonics)
+    timings["time_history_and_step_study_tail_s"] = time.perf_counter() - t0
+    computed = {name: side[f"mutation_{name}"].get() for name in MUTATIONS}
+    results["mutations"] = _mutations(results["speeds"], tol, computed)
     _add_findings(results, desc, mp, s1125, s2500, harmonics)
 
 
@@ -239,25 +296,36 @@ def _add_findings(results: dict, desc: Description, mp, s1125: dict, s2500: dict
     results["findings_evidence"] = [f.to_dict() for f in found]
 
 
-def _add_time_history(results: dict, desc: Description, settings: SimulationSettings, harmonics: int) -> None:
-    """Time history and step study at the band centre (or the paper's speed when there is no band)."""
+def _add_time_history(results: dict, desc: Description, side: dict[str, SideResult], show: float,
+                      settings: SimulationSettings, harmonics: int) -> None:
+    """Time history and step study at the band centre (or the paper's speed when there is no band).
+
+    The runs were side jobs of the sweep; step counts the sweep's point at ``show`` computed
+    are taken from it (the same runs: same speed, settings and seeds), any still missing
+    are run here.
+    """
     from mbs_models.exudyn_model import SimulationError
     from mbs_models.identification import IdentificationError
 
-    bands = results["unstable_bands_rpm"]
     ok = [p for p in results["speeds"] if p.get("status") == "ok"]
-    show = 0.5 * (bands[0][0] + bands[0][1]) if bands else FALLBACK_SHOW_SPEED_RPM
     ref = predict(desc, show, harmonics=harmonics)
+    near = min(ok, key=lambda p: abs(p["speed_rpm"] - show)) if ok else None
+    here = near if near is not None and abs(near["speed_rpm"] - show) < SAME_SPEED_RPM else None
     try:
         # the envelope uses the exponent identified from the multibody response at (or
         # nearest to) the shown speed, not the prediction
-        near = min(ok, key=lambda p: abs(p["speed_rpm"] - show)) if ok else None
-        if near is not None and abs(near["speed_rpm"] - show) < 0.01:
-            sigma = float(near["identified"]["max_real_exponent"])
+        if here is not None:
+            sigma = float(here["identified"]["max_real_exponent"])
         else:
             sigma = identify_mbs(desc, show, settings).max_real_exponent
-        results["time_history"] = _time_history(desc, show, settings, sigma)
-        results["step_convergence"] = _step_convergence(desc, show, settings, ref.floquet_max_real_exponent)
+        results["time_history"] = _time_history(show, *side["time_history"].get(), sigma)
+        by_steps = {int(k.rsplit("_", 1)[1]): v.get() for k, v in side.items() if k.startswith("step_study_")}
+        tp = parameter_period_s(show)
+        for n, lead in ((here or {}).get("identified", {}).get("leading_by_steps_1_s") or {}).items():
+            by_steps[int(n)] = (tp / int(n), float(lead))
+        for n in set(CONVERGENCE_STEPS) - set(by_steps):
+            by_steps[n] = _step_study_run(desc, show, settings, n)
+        results["step_convergence"] = _step_convergence(show, by_steps, ref.floquet_max_real_exponent)
     except (SimulationError, IdentificationError) as exc:  # a diverging run at the shown speed must not lose the sweep
         results.setdefault("warnings", []).append(f"time history / step study at {show:g} rpm failed: {exc}")
 

@@ -40,6 +40,7 @@ __all__ = [
     "StabilityJudgement",
     "judge_leading_exponent",
     "n_trajectories",
+    "fit_at_steps",
 ]
 
 SystemBuilder = Callable[[Description, float], Any]
@@ -310,7 +311,7 @@ def _trajectories(desc: Description, speed_rpm: float, steps: int, settings: Sim
     return runs
 
 
-def _fit_at(desc: Description, speed_rpm: float, steps: int, st: SimulationSettings, **sim_kw):
+def fit_at_steps(desc: Description, speed_rpm: float, steps: int, st: SimulationSettings, **sim_kw):
     """Runs at ``steps`` per T_P and their full-state identification: (identification, runs)."""
     from mbs_models.identification import identify_from_states
 
@@ -336,11 +337,11 @@ def identify_mbs(desc: Description, speed_rpm: float, settings: SimulationSettin
     fits: dict[int, tuple[Any, list]] = {}
     pair = st.screen_pair or st.steps_per_period
     for n in pair:
-        fits[n] = _fit_at(desc, speed_rpm, n, st, **sim_kw)
+        fits[n] = fit_at_steps(desc, speed_rpm, n, st, **sim_kw)
     ex = _extrapolate_pair(fits, pair)
     if st.screen_pair is not None and abs(float(ex.exponents.real[0])) < st.screen_margin_1_s:
         pair = st.steps_per_period
-        fits[pair[1]] = _fit_at(desc, speed_rpm, pair[1], st, **sim_kw)
+        fits[pair[1]] = fit_at_steps(desc, speed_rpm, pair[1], st, **sim_kw)
         ex = _extrapolate_pair(fits, pair)
     id2, runs = fits[pair[1]]
     tp = id2.period_s

@@ -90,3 +90,53 @@ def test_sweep_records_failures_and_resumes(tmp_path):
     st2 = SimulationSettings(periods=26, steps_per_period=(40, 80), trajectories=2)
     assert load_points(tmp_path, "0" * 16) == {}
     assert run_sweep(d, [2500.0], tmp_path, settings=st2, tolerances=TOL, workers=1, resume=True).reused == 0
+
+
+# The issue's accuracy target for the leading exponent (issue 8): the screened step pair
+# must keep it, tighter than the harness's acceptance tolerance TOL.leading_exponent_1_s.
+ISSUE_LEADING_1_S = 1e-4
+
+
+def test_screened_step_pair_keeps_the_issue_accuracy(points):
+    # reference: the exact rotating-frame solution (isotropic tube), independent of both sides
+    d = default_description()
+    st = SimulationSettings()
+    for s, e in points.items():
+        exact = rotating_frame_exponents(d, s).max_real_exponent
+        near_boundary = abs(exact) < st.screen_margin_1_s
+        want = list(st.steps_per_period) if near_boundary else list(st.screen_pair)
+        assert e["identified"]["steps_per_period"] == want, (s, exact)
+        assert abs(e["identified"]["max_real_exponent"] - exact) < ISSUE_LEADING_1_S, s
+
+
+def test_step_study_reuses_the_same_computation_as_the_sweep_point(points):
+    # the job takes the step study's values at the shown speed from the sweep point: that
+    # is only right if a fresh run at the same steps is the same computation, bit for bit
+    from comparisons.validate_run import _step_study_run
+
+    d = default_description()
+    by = points[STABLE_RPM]["identified"]["leading_by_steps_1_s"]
+    n = SimulationSettings().screen_pair[1]
+    assert _step_study_run(d, STABLE_RPM, SimulationSettings(), n)[1] == by[str(n)]
+
+
+def test_screen_pair_only_for_even_coarse_counts():
+    assert SimulationSettings(steps_per_period=(200, 400)).screen_pair == (100, 200)
+    assert SimulationSettings(steps_per_period=(201, 400)).screen_pair is None
+    assert SimulationSettings(screen_margin_1_s=None).screen_pair is None
+    with pytest.raises(ValueError, match="screen_margin_1_s"):
+        SimulationSettings(screen_margin_1_s=-1.0)
+
+
+@pytest.mark.parametrize("workers", [1, 2])
+def test_side_jobs_return_values_and_keep_their_errors(workers):
+    import math
+
+    from comparisons.sweep import SideJob
+
+    d = default_description()
+    out = run_sweep(d, [], None, settings=SimulationSettings(), tolerances=TOL, workers=workers,
+                    side_jobs={"ok": SideJob(math.hypot, (3.0, 4.0)), "bad": SideJob(math.sqrt, (-1.0,))})
+    assert out.points == () and out.side["ok"].get() == 5.0
+    with pytest.raises(ValueError, match="math domain"):
+        out.side["bad"].get()
