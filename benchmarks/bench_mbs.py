@@ -10,7 +10,11 @@ Run ``python benchmarks/bench_mbs.py`` (about a minute). Prints tables; asserts 
 4. leading Floquet exponent of the parametric system (dJ != 0) from a least-squares
    stroboscopic map (a crude stand-in for mbs_models.identification) at two steps;
 5. k trajectories: k separate systems vs k copies in ONE system (``build_copies``, one
-   solver loop), the same steps (what issue 8 would use to speed up ``validate``).
+   solver loop), the same steps (what issue 8 would use to speed up ``validate``);
+6. step screening of ``comparisons.validation.identify_mbs``: the fixed (T_P/200, T_P/400)
+   pair (baseline) vs the screened default ((T_P/100, T_P/200), T_P/400 added only near a
+   stability boundary), wall time and |Re rho_lead - Floquet| at a speed far from the band
+   and one inside it (``python benchmarks/bench_mbs.py screen``).
 """
 
 from __future__ import annotations
@@ -161,12 +165,35 @@ def bench_copies() -> None:
            ["k", "k systems [s]", "one, dense [s]", "one, sparse [s]", "dense ratio", "sparse ratio"], rows)
 
 
+def bench_screen() -> None:
+    from comparisons.validation import SimulationSettings, identify_mbs, predict
+
+    desc = default_description()
+    rows = []
+    for rpm in (1125.0, 1299.0, 2500.0):
+        ref = predict(desc, rpm).floquet_max_real_exponent
+        out = {}
+        for label, st in (("fixed", SimulationSettings(screen_margin_1_s=None)), ("screened", SimulationSettings())):
+            idn = identify_mbs(desc, rpm, st)
+            out[label] = (idn.wall_time_s, abs(idn.max_real_exponent - ref), idn.steps_per_period)
+        (wf, ef, _), (ws, es, ps) = out["fixed"], out["screened"]
+        rows.append([f"{rpm:g}", f"{ref:+.5f}", f"{wf:.2f}", f"{ef:.1e}", f"{ws:.2f}", f"{es:.1e}", f"{ps[0]}/{ps[1]}",
+                     f"{wf / ws:.2f}"])
+    _table("6. step screening of identify_mbs (5 runs x 15 periods; baseline: fixed T_P/200, T_P/400)",
+           ["rpm", "Floquet lead", "fixed [s]", "fixed err", "screened [s]", "screened err", "pair used",
+            "speed-up"], rows)
+
+
 if __name__ == "__main__":
     if sys.argv[1:] == ["copies"]:
         bench_copies()
+        sys.exit(0)
+    if sys.argv[1:] == ["screen"]:
+        bench_screen()
         sys.exit(0)
     bench_speed()
     bench_energy()
     bench_step_error()
     bench_floquet()
     bench_copies()
+    bench_screen()

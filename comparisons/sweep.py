@@ -2,7 +2,8 @@
 
 Each finished speed is written at once to ``DIR/points/<rpm>.json`` (atomically), so an
 interrupted sweep loses nothing finished and ``--resume`` continues it. Workers are
-separate processes with one BLAS thread each (2-core machines oversubscribe badly).
+separate processes with one BLAS thread each (2-core machines oversubscribe badly), from
+the common executor (:mod:`comparisons.executor`).
 
 The same pool also runs the job's *side jobs* (``side_jobs``: the paper-grid map, the time
 history, the step study, the mutated predictions), submitted before the points because
@@ -14,11 +15,9 @@ from __future__ import annotations
 
 import hashlib
 import json
-import os
 import time
-from concurrent.futures import ProcessPoolExecutor, as_completed
+from concurrent.futures import as_completed
 from dataclasses import dataclass, field
-from multiprocessing import get_context
 from pathlib import Path
 from typing import Any, Callable, Iterable, Mapping, Sequence
 
@@ -99,11 +98,6 @@ def load_points(directory: Path, run_hash: str) -> dict[float, dict]:
     return out
 
 
-def _worker_init() -> None:
-    for v in ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS"):
-        os.environ[v] = "1"
-
-
 def _run_one(desc: Description, speed: float, settings: SimulationSettings, tol: Tolerances, harmonics: int) -> dict:
     return validate_speed(desc, speed, settings, tol, harmonics)
 
@@ -148,12 +142,14 @@ def _run_side(job: SideJob) -> SideResult:
 def run_sweep(desc: Description, speeds_rpm: Iterable[float], directory: Path | None, *,
               settings: SimulationSettings, tolerances: Tolerances, harmonics: int = 2, workers: int = 2,
               resume: bool = False, progress: Callable[[int, int], None] | None = None,
-              side_jobs: Mapping[str, SideJob] | None = None) -> SweepOutcome:
+              side_jobs: Mapping[str, SideJob] | None = None, scheduler: str | None = None) -> SweepOutcome:
     """Validate every speed; write each finished point under ``directory`` (if given).
 
     Returns the per-speed entries sorted by speed and the outcome of every side job
     (:class:`SideResult`, keyed as ``side_jobs``). A failing point is recorded with its
-    message (``status = "failed"``) and the sweep goes on.
+    message (``status = "failed"``) and the sweep goes on. ``scheduler`` selects the executor
+    of :func:`comparisons.executor.open_executor` (None: local processes); with
+    ``workers <= 1`` everything runs here, one point after the other, each written at once.
     """
     speeds = [float(s) for s in speeds_rpm]
     side_jobs = dict(side_jobs or {})
@@ -180,16 +176,23 @@ def run_sweep(desc: Description, speeds_rpm: Iterable[float], directory: Path | 
             finish(_run_one(desc, s, settings, tolerances, harmonics))
         side = {name: _run_side(job) for name, job in side_jobs.items()}
     else:
-        side = _run_pool(workers, side_jobs, [(s, (desc, s, settings, tolerances, harmonics)) for s in todo], finish)
+        side = _run_pool(workers, side_jobs, [(s, (desc, s, settings, tolerances, harmonics)) for s in todo], finish,
+                         scheduler)
     return SweepOutcome(points=tuple(done[s] for s in sorted(done)), reused=reused, side=side)
 
 
 def _run_pool(workers: int, side_jobs: Mapping[str, SideJob], points: list[tuple[float, tuple]],
-              finish: Callable[[dict], None]) -> dict[str, SideResult]:
-    """Side jobs first (the longest tasks), then the points, on one spawn pool; returns the side results."""
-    pool = ProcessPoolExecutor(max_workers=workers, mp_context=get_context("spawn"), initializer=_worker_init)
+              finish: Callable[[dict], None], scheduler: str | None = None) -> dict[str, SideResult]:
+    """Side jobs first (the longest tasks), then the points, on one executor; returns the side results.
+
+    The executor is :func:`comparisons.executor.open_executor` (local spawn processes with one
+    BLAS thread each by default, or Dask); an interrupt drops the queued tasks at once
+    (finished points are on disk).
+    """
+    from .executor import open_executor
+
     side: dict[str, SideResult] = {}
-    try:
+    with open_executor(scheduler, workers) as pool:
         futs = {pool.submit(_run_side, job): ("side", name) for name, job in side_jobs.items()}
         futs.update({pool.submit(_run_one, *args): ("point", s) for s, args in points})
         for fut in as_completed(futs):
@@ -205,9 +208,4 @@ def _run_pool(workers: int, side_jobs: Mapping[str, SideJob], points: list[tuple
             except Exception as exc:  # noqa: BLE001 - a crashed worker is a failed point, not a lost sweep
                 finish({"speed_rpm": key, "status": "failed", "verdict": "failed",
                         "message": f"worker crashed: {type(exc).__name__}: {exc}"})
-    except BaseException:
-        # interrupted (Ctrl-C): drop the queued speeds at once; finished ones are on disk
-        pool.shutdown(wait=False, cancel_futures=True)
-        raise
-    pool.shutdown(wait=True)
     return side
