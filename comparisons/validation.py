@@ -87,14 +87,15 @@ STATES_PER_TRAJECTORY = 4
 #: Snapshot pairs required per identified state (a least-squares fit, over-determined).
 MIN_PAIRS_PER_STATE = 2
 #: Step screening (1/s). Measured on the glider, 42 sweep speeds, 5 runs x 15 periods, vs
-#: Floquet: Richardson from (T_P/100, T_P/200) gives the leading exponent within 1.2e-5 1/s
-#: (every window exponent within 6.6e-5) wherever the leading Re rho is below -2 1/s, but
-#: 0.6-1.5e-4 at and next to the band (1286-1308 rpm, Re rho from -0.2 to +0.1), where
+#: Floquet: Richardson from (T_P/100, T_P/200) gives the leading exponent within 2.7e-5 1/s
+#: (every window exponent within 1.3e-4) wherever the leading Re rho is below -2 1/s, but
+#: 1e-5 to 1.5e-4 at and next to the band (1286-1308 rpm, Re rho from -0.2 to +0.1), where
 #: (T_P/200, T_P/400) gives <= 3.2e-5. The error there is not a smooth h^4 remainder: it
-#: changes with the set of initial states (constraint drift of the index-2 solution makes
-#: the data not exactly a 20-state map), so only finer steps help. A margin of 1 1/s
-#: refines every speed near a stability boundary; a lightly damped tube (all |Re rho| < 1)
-#: is refined everywhere (costs 100/600 more than the unscreened pair, never less accurate).
+#: changes with the set of initial states (3 x 20 and 4 x 14 runs gave -2.8e-4 and -5e-4
+#: at 1290 rpm, 5 x 15 gave +6.8e-5) and not with a 1000x tighter Newton tolerance, so
+#: only finer steps help. A margin of 1 1/s refines every speed near a stability boundary
+#: (12 of the 42 default speeds); a lightly damped tube (all |Re rho| < 1) is refined
+#: everywhere (100/600 more steps than the fixed pair, never less accurate).
 SCREEN_MARGIN_1_S = 1.0
 
 @dataclass(frozen=True)
