@@ -155,14 +155,15 @@ def _mutations(points: list[dict], tol: Tolerances, computed: dict[str, tuple[li
 
 def run_validation(desc: Description, out: Path | None, *, settings: SimulationSettings, tol: Tolerances,
                    harmonics: int = 2, workers: int = 2, speeds=None, resume: bool = False, progress=None,
-                   extras: bool = True, full_map: bool = True) -> dict:
+                   extras: bool = True, full_map: bool = True, scheduler: str | None = None) -> dict:
     """The whole validation job; returns the results dict (points written to ``out`` as they finish).
 
     Steps: the linear band map at the description's own damping (which places the sweep
     speeds), the multibody sweep, then (``extras``) the paper-grid map, Campbell diagram,
     multipliers at the paper's speeds, time history, step study, mutations and findings.
     The long extras run as side jobs on the sweep's pool (:func:`_side_jobs`), the step
-    study reuses the sweep's own runs at the shown speed.
+    study reuses the sweep's own runs at the shown speed. ``scheduler`` picks the executor
+    (:func:`comparisons.executor.open_executor`; None: local processes).
     """
     from linear_models.stability_map import stability_map
 
@@ -177,7 +178,7 @@ def run_validation(desc: Description, out: Path | None, *, settings: SimulationS
     side = _side_jobs(desc, [float(x) for x in sp], show, settings, harmonics, full_map) if extras else {}
     t0 = time.perf_counter()
     sweep = run_sweep(desc, sp, out, settings=settings, tolerances=tol, harmonics=harmonics,
-                      workers=workers, resume=resume, progress=progress, side_jobs=side)
+                      workers=workers, resume=resume, progress=progress, side_jobs=side, scheduler=scheduler)
     timings["sweep_and_side_jobs_s"] = time.perf_counter() - t0
     timings.update({f"side_{k}_cpu_s": v.wall_time_s for k, v in sweep.side.items()})
     results = _sweep_results(desc, sweep, settings, tol, harmonics, workers)
