@@ -488,6 +488,17 @@ def _mutation_table(mutations: Sequence[Any]) -> Table:
                  row_classes=classes)
 
 
+def _step_text(steps, settings: Mapping[str, Any]) -> str:
+    """Which step pair each speed used (screened runs start with the half steps)."""
+    margin = settings.get("screen_margin_1_s")
+    if margin is None or "?" in steps:
+        return f"{_esc(steps[0])} and {_esc(steps[1])} steps per period"
+    n1, n2 = steps
+    return (f"{_esc(n1 // 2)} and {_esc(n1)} steps per period, and {_esc(n1)} and {_esc(n2)} where the identified "
+            f"leading |Re \u03c1| is below {_fmt(margin)} 1/s (near a stability boundary; each speed's "
+            "steps are in its row of results.json)")
+
+
 def _method_section(tol: Mapping[str, Any], settings: Mapping[str, Any]) -> Section:
     """What is compared, and the acceptance limits (from results['tolerances'])."""
     steps = settings.get("steps_per_period") or ["?", "?"]
@@ -496,8 +507,8 @@ def _method_section(tol: Mapping[str, Any], settings: Mapping[str, Any]) -> Sect
         "with an independent Exudyn multibody model of the same tube and rigid two-blade rotor, whose "
         "gyroscopic and parametric terms come from rigid-body kinematics alone. The multibody model is "
         f"integrated at constant speed from {_esc(settings.get('trajectories') or 'several')} tiny random initial "
-        f"states over {_esc(settings.get('periods', '?'))} parameter periods at {_esc(steps[0])} and "
-        f"{_esc(steps[1])} steps per period; the monodromy is identified from stroboscopic samples "
+        f"states over {_esc(settings.get('periods', '?'))} parameter periods at {_step_text(steps, settings)}; "
+        "the monodromy is identified from stroboscopic samples "
         "(full-state DMD) and the O(h^2) step error removed by Richardson extrapolation.",
         f"A speed agrees when the leading exponent is within {_fmt(tol.get('leading_exponent_1_s'))} 1/s of "
         f"Floquet, every exponent with Re \u03c1 > {_fmt(tol.get('exponent_window_1_s'))} 1/s is within "

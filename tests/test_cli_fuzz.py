@@ -204,6 +204,7 @@ def _run_if_refused(capsys, argv):
     try:
         build_parser().parse_args(argv)
     except SystemExit:
+        capsys.readouterr()  # the parser's own complaint; main() must say it again, alone
         rc, err = _run(capsys, argv)  # refused: main() must say so in one line, exit 2
         return rc, err
     capsys.readouterr()

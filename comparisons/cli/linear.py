@@ -296,8 +296,8 @@ def cmd_map(args: argparse.Namespace) -> int:
     payload = m.to_dict()
     payload["band_origins"] = origins.to_dict()["band_origins"]
     lines = [f"stability map ({args.method}), {len(zs)} x {len(fs)} x {len(sp)} points"
-             + (f", L per point {sorted(set(payload['harmonics_used']))} (edge-weight criterion)"
-                if payload.get("harmonics_used") else "")
+             + (f", L per point {sorted(set(np.ravel(payload['harmonics_used']).tolist()))} (edge-weight criterion)"
+                if payload.get("harmonics_used") is not None else "")
              + (f", {payload['tracked_points']} tracked" if payload.get("tracked_points") is not None else "")]
     any_unstable = False
     for iz, z in enumerate(zs):

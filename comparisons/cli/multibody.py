@@ -15,6 +15,7 @@ from .options import (
     MIN_PERIODIC_SPEED_RPM,
     UsageError,
     add_common,
+    add_executor_options,
     add_speed_option,
     count,
     emit,
@@ -81,6 +82,7 @@ def cmd_validate(args: argparse.Namespace) -> int:
     out = writable_dir(args.out)
     res = run_validation(d, out, settings=st, tol=Tolerances(), harmonics=args.harmonics, workers=args.workers,
                          speeds=speeds, resume=args.resume, progress=progress("validate", args),
+                         scheduler=args.scheduler,
                          full_map=not args.quick)
     page = write_outputs(res, out)
     s = res["summary"]
@@ -179,8 +181,7 @@ def register(sub) -> None:
     add_common(s, out="report.html, results.json, figures/ and points/", out_default="rotorstab-out")
     s.add_argument("--speeds-rpm", default=None,
                    help="override the sweep speeds (LO:HI:N or list; default: uniform + dense in every band)")
-    s.add_argument("--workers", type=count("--workers", 1, LIMITS["workers"]), default=2,
-                   help="parallel worker processes")
+    add_executor_options(s)
     s.add_argument("--harmonics", type=count("--harmonics", 1, LIMITS["harmonics"]), default=2,
                    help="Hill truncation L")
     s.add_argument("--resume", action="store_true", help="reuse finished points of an interrupted run in DIR")

@@ -13,6 +13,7 @@ import argparse
 import json
 import math
 import os
+import re
 import sys
 from pathlib import Path
 from typing import Any, Callable
@@ -77,6 +78,10 @@ class Parser(argparse.ArgumentParser):
         super().__init__(*args, **kwargs)
 
     def error(self, message: str):  # noqa: D401 - argparse's hook
+        # "argument --x: --x = 'v': reason" (our parsers name the option themselves) -> "--x = 'v': reason"
+        m = re.match(r"argument ([^:]+): (.*)$", message, re.S)
+        if m and any(m.group(2).startswith(o) for o in m.group(1).split("/")):
+            message = m.group(2)
         sys.stderr.write(f"{self.prog}: error: {message} (see '{self.prog} --help')\n")
         raise SystemExit(2)
 
