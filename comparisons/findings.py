@@ -86,9 +86,15 @@ def _same(a: Any, b: Any) -> bool:
     return a == b
 
 
+#: The parts of a description that make it the paper's glider (the ``[rig]`` table only
+#: describes how it is measured, not what it is).
+PAPER_SECTIONS = ("tube", "rotor", "damping")
+
+
 def is_paper_glider(desc: Description) -> bool:
-    """True if ``desc`` matches the embedded glider (every number within MATCH_RTOL)."""
-    return _same(desc.to_dict(), default_description().to_dict())
+    """True if ``desc``'s structure matches the embedded glider (every number within MATCH_RTOL)."""
+    a, b = desc.to_dict(), default_description().to_dict()
+    return all(_same(a[s], b[s]) for s in PAPER_SECTIONS)
 
 
 # ---------------------------------------------------------------------------------

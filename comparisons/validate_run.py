@@ -28,11 +28,11 @@ from .schema import SCHEMA, SchemaError, check
 from .sweep import SideJob, SideResult, run_sweep, validation_speeds
 from .validation import SimulationSettings, Tolerances, compare, fit_at_steps, identify_mbs, predict
 
-__all__ = ["ResultsError", "run_validation", "write_outputs", "load_results", "rebuild_report"]
+__all__ = ["StoredResultsError", "run_validation", "write_outputs", "load_results", "rebuild_report"]
 
 
 
-class ResultsError(ValueError):
+class StoredResultsError(ValueError):
     """A stored results directory cannot be read back (the message names the file)."""
 
 
@@ -364,22 +364,22 @@ def _render(results: dict, out: Path) -> Path:
 
 
 def load_results(directory: str | Path) -> dict:
-    """Read ``DIR/results.json`` written by :func:`write_outputs`; :class:`ResultsError` if it is not one."""
+    """Read ``DIR/results.json`` written by :func:`write_outputs`; :class:`StoredResultsError` if it is not one."""
     d = Path(directory)
     p = d / "results.json"
     try:
         res = json.loads(p.read_text(encoding="utf-8"))
     except OSError as exc:
-        raise ResultsError(f"DIR = {str(d)!r}: cannot read {p.name} ({exc.strerror or exc})") from exc
+        raise StoredResultsError(f"DIR = {str(d)!r}: cannot read {p.name} ({exc.strerror or exc})") from exc
     except (json.JSONDecodeError, UnicodeDecodeError) as exc:
-        raise ResultsError(f"{p}: not valid JSON ({exc})") from exc
+        raise StoredResultsError(f"{p}: not valid JSON ({exc})") from exc
     if not isinstance(res, dict) or res.get("schema") != SCHEMA or res.get("kind") != "validate":
         got = (res.get("schema"), res.get("kind")) if isinstance(res, dict) else type(res).__name__
-        raise ResultsError(f"{p}: (schema, kind) = {got!r}, expected ({SCHEMA!r}, 'validate')")
+        raise StoredResultsError(f"{p}: (schema, kind) = {got!r}, expected ({SCHEMA!r}, 'validate')")
     try:
         check(res, str(p))
     except SchemaError as exc:
-        raise ResultsError(str(exc)) from exc
+        raise StoredResultsError(str(exc)) from exc
     return res
 
 

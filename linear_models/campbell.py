@@ -389,9 +389,9 @@ def _family_split(freq: np.ndarray, whirl: np.ndarray, speeds: np.ndarray) -> tu
 def _warn_unconverged(desc: Description, n_modes: int) -> None:
     n_ok = converged_modes(desc)
     if n_modes > n_ok:
-        bad = list(range(n_ok, n_modes))
+        bad = list(range(n_ok + 1, n_modes + 1))
         warnings.warn(
-            f"mode indices {bad} (0-based) are not converged with elements_per_span = "
+            f"modes {bad} (numbered from 1) are not converged with elements_per_span = "
             f"{desc.tube.elements_per_span} (only the first {n_ok} within the convergence tolerance); "
             "refine tube.elements_per_span",
             NotConvergedWarning,

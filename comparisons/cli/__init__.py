@@ -58,15 +58,14 @@ INPUT_ERRORS = (
     ("linear_models.forced", "ForcedResponseError"),
     ("linear_models.ramp", "RampError"),
     ("comparisons.cli.options", "UsageError"),
-    ("comparisons.validate_run", "ResultsError"),
+    ("comparisons.validate_run", "StoredResultsError"),
     ("comparisons.baseline", "BaselineError"),
     ("comparisons.beam_check", "BeamCheckError"),
     ("comparisons.plotting", "PlotError"),
     ("comparisons.report", "ReportError"),
-    ("linear_models.periodic", "PeriodicSystemError"),
-    ("linear_models.floquet", "FloquetError"),
-    ("linear_models.hill", "HillError"),
-    ("linear_models.stability_map", "MapError"),
+    # raised on a value the user chose that only the numerics can judge (modes beyond the
+    # mesh, an unreachable calibration target); the numerics' other argument errors would
+    # mean the CLI passed something it did not check: a bug, exit 3
     ("linear_models.campbell", "CampbellError"),
     ("linear_models.calibration", "CalibrationError"),
     ("linear_models.reduction", "ReductionError"),
@@ -75,7 +74,6 @@ INPUT_ERRORS = (
     ("mbs_models.exudyn_model", "ModelInputError"),
     ("mbs_models.coordinate_map", "CoordinateMapError"),
     ("mbs_models.experiments", "ExperimentInputError"),
-    ("mbs_models.identification", "IdentificationError"),
 )
 
 
