@@ -72,6 +72,11 @@ WHIRL_LINE_MODES = 1
 #: Order-analysis window, s: 1 Hz resolution, and the speed changes by ~37 rpm inside it
 #: at the paper's 36.7 rpm/s (the 1x line moves by 0.6 Hz: within the main lobe).
 RUNUP_WINDOW_S = 1.0
+#: Overlap of neighbouring order-analysis windows (the test lab's default).
+RUNUP_OVERLAP = 0.75
+#: Shortest ramp, s: one analysis window plus one hop, so the record holds two whole windows
+#: (the order analysis needs a complete window; a peak needs more than one speed).
+MIN_RUNUP_DURATION_S = RUNUP_WINDOW_S * (2.0 - RUNUP_OVERLAP)
 
 
 class ExperimentError(ValueError):
@@ -289,13 +294,18 @@ def run_runup(desc: Description, from_rpm: float, to_rpm: float, duration_s: flo
     noise = desc.rig.noise_ratio if noise_ratio is None else float(noise_ratio)
     if not (math.isfinite(noise) and noise >= 0):
         raise ExperimentError(f"--noise-ratio = {noise_ratio!r}: must be >= 0")
+    min_s = window_s * (2.0 - RUNUP_OVERLAP)
+    if not duration_s >= min_s:  # refused before the (long) simulation, not after it
+        raise ExperimentError(f"--duration-s = {duration_s!r}: shorter than {min_s:g} s, one order-analysis "
+                              f"window of {window_s:g} s plus one hop; the waterfall needs two whole windows")
     times, speeds = linear_ramp(from_rpm, to_rpm, duration_s)
     rec = simulate_ramp(desc, from_rpm, to_rpm, duration_s, unbalance_kg_m=unbalance_kg_m,
                         two_per_rev_n=two_per_rev_n)
     rng = np.random.default_rng(seed)
     disp = add_measurement_noise(rec.displacement_m, noise, rng)
     sensors = list(rec.sensors)
-    oa = order_analysis(disp, rec.tacho_rad, rec.sample_rate_hz, sensors=sensors, window_s=window_s)
+    oa = order_analysis(disp, rec.tacho_rad, rec.sample_rate_hz, sensors=sensors, window_s=window_s,
+                        overlap=RUNUP_OVERLAP)
     amp = band_amplification(desc, times, speeds, grid_step_rpm=band_grid_step_rpm or DEFAULT_GRID_STEP_RPM)
     ad = amp.to_dict()
     lo, hi = min(from_rpm, to_rpm), max(from_rpm, to_rpm)

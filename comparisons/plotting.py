@@ -1348,10 +1348,15 @@ def plot_waterfall(w: Mapping[str, Any], sensor: int = 0, direction: int = 0) ->
     f, sp, a = _waterfall_channel(w, sensor, direction)
     fig = _new_figure((8.0, 5.5))
     ax = fig.add_subplot(1, 1, 1)
-    floor = max(float(np.nanmax(a)) * 1e-4, 1e-300)
+    top = float(np.nanmax(a)) if np.any(np.isfinite(a)) else 0.0
+    # a log colour scale needs a positive maximum; an all-zero record (nothing excited) is drawn flat
+    norm = (mcolors.LogNorm(vmin=max(top * 1e-4, 1e-300), vmax=top) if top > 0
+            else mcolors.Normalize(vmin=0.0, vmax=1.0))
     order = np.argsort(sp)
-    mesh = ax.pcolormesh(_cell_edges(sp[order]), _cell_edges(f), a[:, order], shading="flat",
-                         norm=mcolors.LogNorm(vmin=floor, vmax=float(np.nanmax(a))), cmap="viridis")
+    mesh = ax.pcolormesh(_cell_edges(sp[order]), _cell_edges(f), a[:, order], shading="flat", norm=norm,
+                         cmap="viridis")
+    if not top > 0:
+        ax.text(0.5, 0.5, "no response (all amplitudes zero)", transform=ax.transAxes, ha="center", color="w")
     fig.colorbar(mesh, ax=ax, label="amplitude (m)")
     s_line = np.array([sp.min(), sp.max()])
     for k in w.get("orders", (1, 2)):
@@ -1377,7 +1382,8 @@ def plot_waterfall(w: Mapping[str, Any], sensor: int = 0, direction: int = 0) ->
     ax.set_ylabel("frequency (Hz)")
     sen = w["sensors"][sensor]["name"]
     ax.set_title(f"Waterfall, {sen} {w['directions'][direction]} (window {_float(w.get('window_s')):g} s)", fontsize=9)
-    ax.legend(fontsize=7, loc="upper left")
+    if ax.get_legend_handles_labels()[0]:
+        ax.legend(fontsize=7, loc="upper left")
     return fig
 
 

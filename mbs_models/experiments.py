@@ -13,9 +13,14 @@ as everywhere on the multibody side.
 
 Sampling
 --------
-The model is integrated with the trapezoidal rule (no numerical damping: decay rates and
-damping ratios are not polluted) at ``oversampling`` steps per sample. The records are then
-low-pass filtered and decimated with a zero-phase FIR (:func:`scipy.signal.decimate`): the
+The tap test (rotor locked at rest) is integrated with the default trapezoidal rule (no
+numerical damping: its identified damping ratios are not polluted); the rotating runs (ramp,
+steady unbalance) use generalized alpha, index 3, spectral radius 0.9 (:data:`OPERATION_SOLVER`,
+which says why). Its algorithmic damping is O((omega h)^3): ~2.5e-8 as a damping ratio at
+omega h = 0.07, the first modes at the ramp's step, far below the structure's zeta = 0.02 --
+and no decay rate or damping ratio is measured from those runs (they give 1x amplitudes and
+phases). Records are taken at ``oversampling`` steps per sample. The tap test's records are
+then low-pass filtered and decimated with a zero-phase FIR (:func:`scipy.signal.decimate`): the
 anti-aliasing of a test-lab ADC. Force and responses go through the same filter, so their
 ratio (the FRF) is unchanged in the pass band. A hammer record gets a pre-trigger of
 :data:`PRETRIGGER_S` of zeros (the model is at rest before the blow), which keeps the
@@ -315,9 +320,9 @@ def simulate_ramp(desc: Description, from_rpm: float, to_rpm: float, duration_s:
     two_per_rev_n : amplitude of a tip force rotating at 2 psi (blade passing), N; 0 = none.
     oversampling : steps per sample (2: h = 1 / 4096 s at the default rate; 1e5 steps for 60 s).
     """
-    lo, hi = em.check_speed_rpm(from_rpm), em.check_speed_rpm(to_rpm)
-    if lo == hi:
-        raise ExperimentInputError(f"from_rpm = to_rpm = {lo:g}: a ramp needs two different speeds")
+    start, end = em.check_speed_rpm(from_rpm), em.check_speed_rpm(to_rpm)
+    if start == end:
+        raise ExperimentInputError(f"from_rpm = to_rpm = {start:g}: a ramp needs two different speeds")
     dur = _positive("duration_s", duration_s)
     u = desc.rig.unbalance_kg_m if unbalance_kg_m is None else float(unbalance_kg_m)
     if not math.isfinite(u) or u < 0:
@@ -327,10 +332,10 @@ def simulate_ramp(desc: Description, from_rpm: float, to_rpm: float, duration_s:
     ov = _whole("oversampling", oversampling)
     fs = _positive("rig.sample_rate_hz", desc.rig.sample_rate_hz)
     h = 1.0 / (fs * ov)
-    drive = em.Drive(em.DRIVE_SPEED_RAMP, em.speed_rad_s(lo), float(blade_angle_rad),
-                     final_speed_rad_s=em.speed_rad_s(hi), ramp_s=dur)
+    drive = em.Drive(em.DRIVE_SPEED_RAMP, em.speed_rad_s(start), float(blade_angle_rad),
+                     final_speed_rad_s=em.speed_rad_s(end), ramp_s=dur)
     n = int(round(dur / h))
-    what = f"{'run-up' if hi > lo else 'run-down'} {lo:g} -> {hi:g} rpm in {dur:g} s"
+    what = f"{'run-up' if end > start else 'run-down'} {start:g} -> {end:g} rpm in {dur:g} s"
     return _operating_record(desc, drive, n, h, ov, _sensors(desc, sensors), u, two_per_rev_n, what, fs)
 
 

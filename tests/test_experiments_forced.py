@@ -100,3 +100,17 @@ def test_ctrl_c_keeps_the_speeds_done(tmp_path, capsys, monkeypatch):
     check(p, "forced.json after Ctrl-C")
     assert p["interrupted"] is True
     assert p["mbs_amplitude_m"][0][0][0] is not None and p["mbs_amplitude_m"][0][0][1] is None
+
+
+def test_forced_out_is_checked_before_the_runs(monkeypatch, tmp_path, capsys):
+    """An unwritable --out must be refused before the (long) runs, not after them."""
+    import comparisons.experiments as ex
+
+    def no_run(*a, **k):
+        raise AssertionError("run_forced called before --out was checked")
+
+    monkeypatch.setattr(ex, "run_forced", no_run)
+    blocker = tmp_path / "file"
+    blocker.write_text("")
+    assert main(["forced", "--out", str(blocker / "sub")]) == 2
+    assert "--out" in capsys.readouterr().err

@@ -79,6 +79,12 @@ def test_two_per_rev_force_shows_on_the_2x_order():
     (["runup", "--from-rpm", "900", "--to-rpm", "900"], "--from-rpm"),
     (["runup", "--duration-s", "-1"], "--duration-s"),
     (["runup", "--noise-ratio", "-1"], "--noise-ratio"),
+    # refused before the simulation (each used to simulate and then fail, or fail inside the solver)
+    (["runup", "--unbalance-kg-m", "0"], "--unbalance-kg-m"),
+    (["runup", "--unbalance-kg-m", "1e30"], "--unbalance-kg-m"),
+    (["runup", "--duration-s", "0.3"], "--duration-s"),
+    (["runup", "--duration-s", "601"], "--duration-s"),
+    (["forced", "--unbalance-kg-m", "1e30"], "--unbalance-kg-m"),
 ])
 def test_bad_runup_input_is_one_line_exit_2(argv, needle, capsys):
     assert main(argv) == 2
@@ -110,3 +116,14 @@ def test_slower_ramps_move_the_peak_to_where_the_ramp_leaves_the_band():
         assert amps[0] < amps[1] < amps[2], (frm, to, peaks)
         side = np.sign(to - frm)
         assert all(side * (p["speed_rpm"] - exit_edge) > 0 for p in peaks), "peaks lie beyond the exit edge"
+
+
+def test_waterfall_of_an_all_zero_record_is_drawn():
+    """A record with no response (U = 0 and no 2/rev force, through the library) must plot, not fail
+    on a log colour scale with vmin > vmax."""
+    from comparisons.plotting import plot_waterfall
+
+    w = {"freq_hz": [0.0, 1.0, 2.0], "speeds_rpm": [600.0, 650.0], "waterfall": np.zeros((1, 2, 3, 2)).tolist(),
+         "sensors": [{"name": "tip", "x_m": 1.0}], "directions": ["horizontal", "vertical"], "window_s": 1.0}
+    fig = plot_waterfall(w)
+    assert any("no response" in t.get_text() for t in fig.axes[0].texts)

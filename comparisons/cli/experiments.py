@@ -7,9 +7,9 @@ this layer parses options, writes the files and prints.
 from __future__ import annotations
 
 import argparse
-import math
 from pathlib import Path
 
+from ..defaults import OPERATING_RANGE_RPM
 from ..jsonio import write_json
 from ..schema import stamp
 from .options import (
@@ -30,20 +30,28 @@ from .options import (
 
 #: Hammer hits one tap test may average (each costs a noise draw; 1000 is far beyond practice).
 MAX_HITS = 1000
-#: Longest simulated ramp, s (a 60 s ramp is ~2.5e5 steps, ~1 min; 1 h would take an hour).
-MAX_RAMP_S = 3600.0
+#: Longest simulated ramp, s, set by memory: the run keeps every step of every station in
+#: RAM (Exudyn's sensor storage, then the records), measured ~5 MB RSS per simulated second
+#: at the default 2 steps per sample, so 600 s needs ~3 GB (3600 s would need ~19 GB).
+MAX_RAMP_S = 600.0
+#: Default speeds of ``forced``: the operating range, 12 points (each a multibody run with --mbs).
+_FORCED_SPEEDS_SPEC = f"{OPERATING_RANGE_RPM[0]:g}:{OPERATING_RANGE_RPM[1]:g}:12"
 #: Largest multibody steady runs of one ``forced --mbs`` (each ~4 s).
 MAX_MBS_SPEEDS = 200
 
 
-def _check_sensors(desc) -> None:
-    """Refuse a sensor outside the tube or at a sleeve (the description validates it too)."""
-    t = desc.tube
-    for s in desc.rig.sensors:
-        x = s["x_m"]
-        if not 0.0 <= x <= t.length_m or any(math.isclose(x, p, abs_tol=1e-9) for p in t.sleeve_positions_m):
-            raise UsageError(f"rig.sensor_positions_m: sensor {s['name']!r} at {x!r} m is outside the tube "
-                             f"[0, {t.length_m}] m or at a sleeve {list(t.sleeve_positions_m)}")
+def _with_unbalance(desc, unbalance_kg_m: float | None):
+    """``desc`` with ``--unbalance-kg-m`` as its ``rig.unbalance_kg_m``, validated by the description
+    (its plausibility bound), so an implausible U is refused before any run."""
+    if unbalance_kg_m is None:
+        return desc
+    from physical_description import DescriptionError
+    from physical_description.variants import apply_overrides
+
+    try:
+        return apply_overrides(desc, {"rig.unbalance_kg_m": float(unbalance_kg_m)}, source="--unbalance-kg-m")
+    except DescriptionError as exc:
+        raise UsageError(f"--unbalance-kg-m = {unbalance_kg_m!r}: {exc}") from exc
 
 
 def _write_uff(path: Path, records: list) -> None:
@@ -95,7 +103,6 @@ def cmd_taptest(args: argparse.Namespace) -> int:
     from ..experiments import run_taptest, taptest_from_uff
     from ..plotting import plot_taptest_frf
     d = load(args)
-    _check_sensors(d)
     out = writable_dir(args.out) if args.out else None
     if args.measured:
         run = taptest_from_uff(d, args.measured, blade_angle_deg=args.blade_angle_deg)
@@ -129,11 +136,13 @@ def cmd_runup(args: argparse.Namespace) -> int:
     from ..plotting import plot_order_cuts, plot_waterfall
     if args.from_rpm == args.to_rpm:
         raise UsageError(f"--from-rpm = --to-rpm = {args.from_rpm:g}: a ramp needs two different speeds")
-    d = load(args)
-    _check_sensors(d)
+    d = _with_unbalance(load(args), args.unbalance_kg_m)
+    if d.rig.unbalance_kg_m == 0 and args.two_per_rev_n == 0:
+        raise UsageError("--unbalance-kg-m = 0 (or rig.unbalance_kg_m = 0) with --two-per-rev-n = 0: nothing "
+                         "excites the ramp, every record would be zero; give a U > 0 or a 2/rev force")
     out = writable_dir(args.out) if args.out else None
-    run = run_runup(d, args.from_rpm, args.to_rpm, args.duration_s, unbalance_kg_m=args.unbalance_kg_m,
-                    two_per_rev_n=args.two_per_rev_n, noise_ratio=args.noise_ratio, seed=args.seed)
+    run = run_runup(d, args.from_rpm, args.to_rpm, args.duration_s, two_per_rev_n=args.two_per_rev_n,
+                    noise_ratio=args.noise_ratio, seed=args.seed)
     payload = run.payload
     if out is not None:
         write_json(out / "results.json", stamp({**payload, "figure_data": run.figure_data}, "runup"))
@@ -163,13 +172,12 @@ def cmd_forced(args: argparse.Namespace) -> int:
     speeds = positive_speeds(parse_speeds(args.speeds_rpm), "--speeds-rpm", MIN_PERIODIC_SPEED_RPM)
     if args.mbs and speeds.size > MAX_MBS_SPEEDS:
         raise UsageError(f"--speeds-rpm: {speeds.size} speeds with --mbs, more than the limit {MAX_MBS_SPEEDS}")
-    d = load(args)
-    _check_sensors(d)
-    payload = run_forced(d, speeds, unbalance_kg_m=args.unbalance_kg_m, mbs=args.mbs,
-                         progress=progress("forced --mbs", args) if args.mbs else None)
-    if args.out:
+    d = _with_unbalance(load(args), args.unbalance_kg_m)
+    out = writable_dir(args.out) if args.out else None  # before the (long) runs
+    payload = run_forced(d, speeds, mbs=args.mbs, progress=progress("forced --mbs", args) if args.mbs else None)
+    if out is not None:
         # forced.json, not results.json: it may share a validate directory (the report attaches it)
-        write_json(writable_dir(args.out) / "forced.json", stamp(payload, "forced"))
+        write_json(out / "forced.json", stamp(payload, "forced"))
     lines = [f"steady 1x unbalance response, U = {payload['unbalance_kg_m']:.3g} kg m "
              f"({len(payload['speeds_rpm'])} speeds, {sum(payload['unstable'])} inside unstable bands)"]
     amp = payload["amplitude_m"]
@@ -220,9 +228,9 @@ def register(sub) -> None:
                                    "linear critical speeds, linear amplification through the unstable bands.")
     add_common(s, out="results.json, waterfall.png|svg, order_cuts.png|svg, timeseries.uff")
     rpm = positive_float("--from-rpm", minimum=MIN_PERIODIC_SPEED_RPM, reason=SPEED_REASON)
-    s.add_argument("--from-rpm", type=rpm, default=300.0, help="start speed, rpm")
+    s.add_argument("--from-rpm", type=rpm, default=OPERATING_RANGE_RPM[0], help="start speed, rpm")
     s.add_argument("--to-rpm", type=positive_float("--to-rpm", minimum=MIN_PERIODIC_SPEED_RPM, reason=SPEED_REASON),
-                   default=2500.0, help="end speed, rpm (below --from-rpm: a run-down)")
+                   default=OPERATING_RANGE_RPM[1], help="end speed, rpm (below --from-rpm: a run-down)")
     s.add_argument("--duration-s", type=_duration, default=60.0, help="ramp duration, s")
     _unbalance_option(s)
     s.add_argument("--two-per-rev-n", type=positive_float("--two-per-rev-n", allow_zero=True), default=0.0,
@@ -235,7 +243,7 @@ def register(sub) -> None:
                                    "balance; null inside unstable bands. --mbs runs the multibody model at each "
                                    "stable speed to steady state and compares amplitude and phase.")
     add_common(s, out="forced.json (a validate DIR: its report gains a forced-response section)")
-    s.add_argument("--speeds-rpm", default="300:2500:12", help="LO:HI:N or a comma list, rpm")
+    s.add_argument("--speeds-rpm", default=_FORCED_SPEEDS_SPEC, help="LO:HI:N or a comma list, rpm")
     _unbalance_option(s)
     s.add_argument("--mbs", action="store_true", help="also run the multibody model to steady state at each speed")
     s.set_defaults(func=cmd_forced)
