@@ -122,6 +122,23 @@ def test_template_writes_a_plan_and_never_overwrites(tmp_path, capsys):
     assert "does not overwrite" in capsys.readouterr().err
 
 
+def test_template_json_is_one_object(tmp_path, capsys):
+    """--json always prints one JSON object: the template's text and where it was written (null: nowhere)."""
+    assert cli.main(["campaign", "--template", "--json"]) == 0
+    obj = json.loads(capsys.readouterr().out)
+    assert obj["written"] is None and '"damping.modal_damping_ratio"' in obj["template"]
+    p = tmp_path / "plan.toml"
+    assert cli.main(["campaign", str(p), "--template", "--json"]) == 0
+    obj = json.loads(capsys.readouterr().out)
+    assert obj["written"] == str(p) and obj["template"] == p.read_text()
+
+
+def test_binary_plan_is_refused_naming_the_file(capsys):
+    assert cli.main(["campaign", sys.executable, "--out", "/nonexistent-unused"]) == 2
+    err = capsys.readouterr().err
+    assert sys.executable in err and len(err.strip().splitlines()) == 1, err
+
+
 def test_ctrl_c_keeps_what_is_done_says_how_to_resume_and_the_rerun_finishes(tmp_path):
     plan = tmp_path / "plan.toml"
     plan.write_text(SLOW_PLAN, encoding="utf-8")

@@ -10,6 +10,7 @@ the boxcar window); each simulated direction costs ~1 s of solver time.
 from __future__ import annotations
 
 import json
+import sys
 
 import numpy as np
 import pytest
@@ -102,6 +103,7 @@ def test_calibration_recovers_an_anisotropic_tube_through_the_cli(tmp_path, caps
     (["taptest", "--noise-ratio", "-0.1"], "--noise-ratio"),
     (["taptest", "--hits", "0"], "--hits"),
     (["calibrate", "--from-taptest", "/nonexistent/results.json", "-o", "/tmp/x.toml"], "--from-taptest"),
+    (["calibrate", "--from-taptest", sys.executable, "-o", "/tmp/x.toml"], "--from-taptest"),  # binary
 ])
 def test_bad_taptest_input_is_one_line_exit_2(argv, needle, capsys):
     assert main(argv) == 2

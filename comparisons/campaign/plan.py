@@ -7,7 +7,8 @@ A plan is TOML (see :data:`TEMPLATE` and ``rotorstab campaign --template``)::
     "damping.modal_damping_ratio" = [0.01, 0.02]
     "rotor.inertia_asymmetry_kg_m2" = [0.066, 0.132]
     [run]
-    speeds_rpm = "300:2500:400"           # the linear map per variant (LO:HI:N or a list)
+    speeds_rpm = "LO:HI:N"                # the linear map per variant (or a list of rpm; default
+                                          # comparisons.defaults.MAP_SPEEDS_SPEC, the operating range)
     mbs_speeds = "band-edges"             # multibody check: "band-edges", a list of rpm, or "none"
 
 or, instead of ``[grid]``, ``[samples]`` with ``n``, ``seed`` and per key a range
@@ -125,6 +126,12 @@ def _table(data: Mapping[str, Any], key: str) -> Mapping[str, Any]:
     return t
 
 
+def _limit(name: str) -> int:
+    from ..cli.options import LIMITS
+
+    return LIMITS[name]
+
+
 def _grid(table: Mapping[str, Any]) -> list[dict[str, Any]]:
     if not table:
         raise PlanError("plan [grid]: give at least one dotted key with a list of values")
@@ -134,6 +141,9 @@ def _grid(table: Mapping[str, Any]) -> list[dict[str, Any]]:
         if not vals:
             raise PlanError(f"plan [grid] {key!r} = []: need at least one value")
         axes.append([(key, v) for v in vals])
+    size = math.prod(len(a) for a in axes)
+    if size > _limit("map_points"):  # every variant maps at least one speed
+        raise PlanError(f"plan [grid]: {size} variants, more than the limit of {_limit('map_points')} map points")
     return [dict(combo) for combo in itertools.product(*axes)]
 
 
@@ -178,8 +188,9 @@ def _samples(table: Mapping[str, Any], base: Description) -> tuple[list[dict[str
     from scipy.stats import qmc
 
     n, seed = table.get("n"), table.get("seed", 0)
-    if not _whole(n) or n < 1:
-        raise PlanError(f"plan [samples] n = {n!r}: expected a whole number >= 1")
+    if not _whole(n) or not 1 <= n <= _limit("map_points"):  # every variant maps at least one speed
+        raise PlanError(f"plan [samples] n = {n!r}: expected a whole number in [1, {_limit('map_points')}] "
+                        "(the limit of map points)")
     if not _whole(seed) or seed < 0:
         raise PlanError(f"plan [samples] seed = {seed!r}: expected a whole number >= 0")
     keys = [k for k in table if k not in ("n", "seed")]
@@ -200,7 +211,7 @@ def _samples(table: Mapping[str, Any], base: Description) -> tuple[list[dict[str
 
 
 def _speeds(value: Any, key: str) -> tuple[float, ...]:
-    from ..cli.options import parse_speeds
+    from ..cli.options import MIN_PERIODIC_SPEED_RPM, parse_speeds
 
     if isinstance(value, list):
         value = ",".join(repr(float(v)) if isinstance(v, (int, float)) and not isinstance(v, bool) else str(v)
@@ -211,8 +222,9 @@ def _speeds(value: Any, key: str) -> tuple[float, ...]:
         sp = parse_speeds(value, f"plan [run] {key}")
     except ValueError as exc:
         raise PlanError(str(exc)) from exc
-    if any(s <= 0 for s in sp) or any(b <= a for a, b in zip(sp, sp[1:])):
-        raise PlanError(f"plan [run] {key} = {value!r}: speeds must be > 0 and strictly increasing")
+    if any(s < MIN_PERIODIC_SPEED_RPM for s in sp) or any(b <= a for a, b in zip(sp, sp[1:])):
+        raise PlanError(f"plan [run] {key} = {value!r}: speeds must be >= {MIN_PERIODIC_SPEED_RPM:g} rpm (the "
+                        "periodic model needs a rotating rotor) and strictly increasing")
     return tuple(float(s) for s in sp)
 
 
@@ -244,8 +256,9 @@ def _run(table: Mapping[str, Any]) -> RunSpec:
     if method not in ("hill", "floquet"):
         raise PlanError(f"plan [run] method = {method!r}: expected 'hill' or 'floquet'")
     harmonics = table.get("harmonics", 2)
-    if not _whole(harmonics) or harmonics < 1:
-        raise PlanError(f"plan [run] harmonics = {harmonics!r}: expected a whole number >= 1")
+    if not _whole(harmonics) or not 1 <= harmonics <= _limit("harmonics"):
+        raise PlanError(f"plan [run] harmonics = {harmonics!r}: expected a whole number in [1, "
+                        f"{_limit('harmonics')}]")
     return RunSpec(speeds_rpm=sp, mbs_speeds=mbs, method=method, harmonics=harmonics,
                    simulation=_simulation(_table(table, "mbs")))
 
@@ -256,6 +269,19 @@ def _variant(i: int, params: dict[str, Any], base: Description) -> Variant:
     except DescriptionError as exc:
         raise PlanError(f"{exc} (parameters {params!r})") from exc
     return Variant(index=i, parameters=params, description=d, id=content_hash(d.to_dict()))
+
+
+def _check_size(v: Variant, run: RunSpec) -> None:
+    """Refuse a variant whose dense Hill problem would not fit in memory (the CLI's own check)."""
+    from ..cli.options import UsageError, check_floquet_size, check_hill_size
+
+    try:
+        if run.method == "hill":
+            check_hill_size(v.description, run.harmonics, option="plan [run] harmonics")
+        else:
+            check_floquet_size(v.description)
+    except UsageError as exc:
+        raise PlanError(f"variant {v.index} (parameters {dict(v.parameters)!r}): {exc}") from exc
 
 
 def plan_from_dict(data: Mapping[str, Any], base_dir: str | Path = ".") -> CampaignPlan:
@@ -284,7 +310,13 @@ def plan_from_dict(data: Mapping[str, Any], base_dir: str | Path = ".") -> Campa
         kind = "samples"
         rows, seed = _samples(_table(data, "samples"), base)
     run = _run(_table(data, "run"))
+    points = len(rows) * len(run.speeds_rpm)
+    if points > _limit("map_points"):
+        raise PlanError(f"plan: {len(rows)} variants x {len(run.speeds_rpm)} [run] speeds_rpm = {points} map points, "
+                        f"more than the limit {_limit('map_points')}")
     variants = tuple(_variant(i, r, base) for i, r in enumerate(rows))
+    for v in variants:
+        _check_size(v, run)
     params = tuple(dict.fromkeys(k for r in rows for k in r))
     return CampaignPlan(kind=kind, parameters=params, variants=variants, run=run, base=base_label, seed=seed,
                         source=dict(data))
@@ -297,6 +329,8 @@ def load_plan(path: str | Path) -> CampaignPlan:
         text = p.read_text(encoding="utf-8")
     except OSError as exc:
         raise PlanError(f"cannot read plan {str(p)!r}: {exc.strerror}") from exc
+    except UnicodeDecodeError as exc:
+        raise PlanError(f"plan {str(p)!r} is not a text file (not UTF-8 at byte {exc.start})") from exc
     try:
         data = tomllib.loads(text)
     except tomllib.TOMLDecodeError as exc:
@@ -325,7 +359,7 @@ TEMPLATE = '''\
 # "damping.modal_damping_ratio" = { dist = "normal", mean = 0.02, std = 0.003 }
 
 [run]
-speeds_rpm = "300:2500:400"               # linear stability map per variant: LO:HI:N or a list of rpm
+speeds_rpm = "@MAP_SPEEDS_SPEC@"               # linear stability map per variant: LO:HI:N or a list of rpm
 mbs_speeds = "band-edges"                 # multibody check: "band-edges" (edges and peak of every band),
                                           # a list of rpm, or "none"
 # method = "hill"                         # or "floquet"
@@ -335,4 +369,4 @@ mbs_speeds = "band-edges"                 # multibody check: "band-edges" (edges
 # periods = 15
 # steps_per_period = [200, 400]
 # seed = 1
-'''
+'''.replace('"@MAP_SPEEDS_SPEC@"', f'"{MAP_SPEEDS_SPEC}"')

@@ -46,7 +46,9 @@ def _variant_entry(vid: str, params: dict, tasks: list[StoredTask]) -> dict:
     maps = [t for t in tasks if t.kind == MAP]
     m = maps[0] if maps else None
     p = m.payload if m is not None and m.payload is not None else {}
-    mbs = [{"speed_rpm": t.speed_rpm, "status": t.status, "agree": (t.payload or {}).get("verdict") == "agree",
+    # agree: null unless the check ran to the end (a failed or pending check neither agrees nor disagrees)
+    mbs = [{"speed_rpm": t.speed_rpm, "status": t.status,
+            "agree": (t.payload or {}).get("verdict") == "agree" if t.status == "done" else None,
             "delta_leading_1_s": (t.payload or {}).get("leading_delta_re_1_s"),
             "error": _first_line(t.error) if t.status == "failed" else None}
            for t in sorted((t for t in tasks if t.kind == MBS), key=lambda t: t.speed_rpm)]

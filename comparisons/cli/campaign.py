@@ -36,13 +36,14 @@ def _write_template(args: argparse.Namespace) -> int:
     from ..campaign.plan import TEMPLATE
 
     if args.plan is None:
-        sys.stdout.write(TEMPLATE)
+        # --json: one object like every command (the text goes into it), not raw TOML on stdout
+        emit(args, {"template": TEMPLATE, "written": None}, TEMPLATE)
         return 0
     p = Path(args.plan)
     if p.exists():
         raise UsageError(f"PLAN = {str(p)!r}: exists; --template does not overwrite (remove it or pick another name)")
     p.write_text(TEMPLATE, encoding="utf-8")
-    emit(args, {"template": str(p)}, f"wrote {p}")
+    emit(args, {"template": TEMPLATE, "written": str(p)}, f"wrote {p}")
     return 0
 
 

@@ -86,6 +86,8 @@ def read_taptest_results(path: str) -> dict:
         res = json.loads(p.read_text(encoding="utf-8"))
     except OSError as exc:
         raise UsageError(f"--from-taptest = {path!r}: cannot read ({exc.strerror or exc})") from exc
+    except UnicodeDecodeError as exc:
+        raise UsageError(f"--from-taptest = {path!r}: not a text file (not UTF-8 at byte {exc.start})") from exc
     except json.JSONDecodeError as exc:
         raise UsageError(f"--from-taptest = {path!r}: not JSON ({exc})") from exc
     if not isinstance(res, dict) or res.get("kind") != "taptest":
