@@ -42,6 +42,8 @@ from .testlab.uff import DIRECTION_CODES
 
 __all__ = [
     "ExperimentError",
+    "check_planes_decoupled",
+    "PLANE_FRACTION_TOL",
     "TapTestRun",
     "run_taptest",
     "taptest_from_uff",
@@ -72,6 +74,9 @@ WHIRL_LINE_MODES = 1
 #: Order-analysis window, s: 1 Hz resolution, and the speed changes by ~37 rpm inside it
 #: at the paper's 36.7 rpm/s (the 1x line moves by 0.6 Hz: within the main lobe).
 RUNUP_WINDOW_S = 1.0
+#: Largest share of the other plane in a model mode at rest for a per-plane calibration from a
+#: tap test (blade angle within ~18 deg of 0 or 90 deg; see :func:`check_planes_decoupled`).
+PLANE_FRACTION_TOL = 0.1
 #: Overlap of neighbouring order-analysis windows (the test lab's default).
 RUNUP_OVERLAP = 0.75
 #: Shortest ramp, s: one analysis window plus one hop, so the record holds two whole windows
@@ -81,6 +86,29 @@ MIN_RUNUP_DURATION_S = RUNUP_WINDOW_S * (2.0 - RUNUP_OVERLAP)
 
 class ExperimentError(ValueError):
     """Bad input to an experiment (the message names the option or file and the value)."""
+
+
+def check_planes_decoupled(taptest: dict, source: str) -> None:
+    """Refuse a tap test whose model modes are not (near) single-plane, for per-plane calibration.
+
+    Away from blade angles 0 and 90 deg the first pair's mode shapes are diagonal, so the
+    modes identified per hit direction no longer belong to one plane each (measured at 45 deg:
+    -4.5e-4 / +2.2e-4 frequency errors against the model; at 30 deg, fractions 0.76 / 0.26,
+    none beyond the 0-deg -1.8e-5). Each model mode's ``horizontal_fraction`` must lie within
+    :data:`PLANE_FRACTION_TOL` of 0 or 1; a results file without it (older) is judged by the
+    blade angle, whose diagonal share is min(sin^2, cos^2) of it.
+    """
+    angle = float(taptest["blade_angle_deg"])
+    fr = [m.get("horizontal_fraction") for m in taptest.get("model_modes", [])]
+    if not fr or any(f is None for f in fr):
+        fr = [math.cos(math.radians(angle)) ** 2]
+    worst = max(min(f, 1.0 - f) for f in fr)
+    if worst > PLANE_FRACTION_TOL:
+        raise ExperimentError(
+            f"{source}: blade angle {angle:g} deg: the model's first modes are diagonal (a {worst:.0%} share in the "
+            f"other plane, above {PLANE_FRACTION_TOL:.0%}), so the modes identified per hit direction do not belong "
+            "to one plane each and a per-plane calibration would mislabel them; tap-test at a blade angle near 0 "
+            "or 90 deg")
 
 
 def _labels(sensors: Sequence[dict]) -> list[str]:
@@ -96,8 +124,14 @@ def _search_bands(model_modes) -> list[tuple[float, float]]:
 
 
 def _mode_rows(modes) -> list[dict]:
-    return [{"plane": m.plane, "frequency_hz": float(m.frequency_hz), "damping_ratio": float(m.damping_ratio)}
-            for m in modes]
+    """JSON rows of identified or model modes (a model mode also gives its ``horizontal_fraction``)."""
+    rows = []
+    for m in modes:
+        r = {"plane": m.plane, "frequency_hz": float(m.frequency_hz), "damping_ratio": float(m.damping_ratio)}
+        if getattr(m, "horizontal_fraction", None) is not None:
+            r["horizontal_fraction"] = float(m.horizontal_fraction)
+        rows.append(r)
+    return rows
 
 
 def _compare_modes(modes: list[dict], model: list[dict]) -> list[dict]:
@@ -226,7 +260,10 @@ def taptest_from_uff(desc: Description, path: str | Path, *, blade_angle_deg: fl
         plane = code_plane.get(ref_dir)
         if plane is None:
             raise ExperimentError(f"--measured {str(path)!r}: reference direction code {ref_dir} is not 2 (y) or 3 (z)")
-        sel = [i for i, (_, d) in enumerate(g["responses"]) if d == ref_dir] or list(range(len(g["responses"])))
+        sel = [i for i, (_, d) in enumerate(g["responses"]) if d == ref_dir]
+        if not sel:  # the other plane's responses would identify the other mode of the pair
+            raise ExperimentError(f"--measured {str(path)!r}: the {plane} hit (reference direction {ref_dir}) has "
+                                  f"no {plane} response (direction {ref_dir}); per-direction identification needs one")
         p = DIRECTIONS.index(plane)
         modes += identify_modes(g["freq_hz"], g["frf"][sel], [bands[p]], frf_form=frf_form, planes=[plane])
         keep = g["freq_hz"] <= FRF_STORED_MAX_HZ

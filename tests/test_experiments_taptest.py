@@ -117,3 +117,37 @@ def test_a_file_that_is_not_uff58_is_refused(tmp_path, capsys):
     assert main(["taptest", "--measured", str(bad)]) == 2
     err = capsys.readouterr().err
     assert str(bad) in err and err.count("\n") == 1, err
+
+
+def test_calibration_refuses_a_taptest_at_a_diagonal_blade_angle(default_run, tmp_path, capsys):
+    """At 45 deg the first pair is 50/50 in the planes (the model's own plane fractions): a
+    per-plane calibration from per-direction identification would mislabel the modes."""
+    from comparisons.schema import stamp
+
+    model45 = [m.to_dict() for m in modes_at_blade_angle(DESC, np.radians(45.0))]
+    assert all(0.4 < m["horizontal_fraction"] < 0.6 for m in model45)
+    res = stamp({**default_run, "blade_angle_deg": 45.0, "model_modes": model45}, "taptest")
+    p = tmp_path / "results.json"
+    p.write_text(json.dumps(res))
+    assert main(["calibrate", "--from-taptest", str(p), "-o", str(tmp_path / "c.toml")]) == 2
+    err = capsys.readouterr().err
+    assert "blade angle 45 deg" in err and err.count("\n") == 1, err
+
+
+def test_measured_file_without_a_response_in_the_hit_direction_is_refused(tmp_path):
+    from comparisons.experiments import ExperimentError, taptest_from_uff
+    from comparisons.testlab import write_uff58
+    from comparisons.testlab.uff import frf_to_records
+
+    f = np.arange(0.0, 64.0, 0.25)
+    h = np.array([1.0 / (1 - (f / 19.35) ** 2 + 0.04j * f / 19.35)])
+    recs = frf_to_records(f, h, outputs=[(1, "vertical")], reference=(3, "horizontal"))
+    p = write_uff58(tmp_path / "cross.uff", recs)
+    with pytest.raises(ExperimentError, match=r"cross\.uff.*horizontal hit.*no horizontal response"):
+        taptest_from_uff(DESC, p)
+
+
+def test_measured_directory_is_not_called_missing(tmp_path, capsys):
+    assert main(["taptest", "--measured", str(tmp_path)]) == 2
+    err = capsys.readouterr().err
+    assert "is a directory" in err and "not found" not in err, err

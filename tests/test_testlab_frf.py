@@ -127,3 +127,16 @@ def test_measurement_noise_is_relative_to_each_channel_rms_and_seeded():
     assert np.array_equal(y, add_measurement_noise(x, 0.05, np.random.default_rng(5)))
     with pytest.raises(FrfError, match="noise_ratio = -0.1"):
         add_measurement_noise(x, -0.1, np.random.default_rng(0))
+
+
+def test_identification_keeps_the_callers_matplotlib_backend():
+    """A library call must not switch the process's backend (sdypy is imported under the caller's)."""
+    import subprocess
+    import sys
+
+    code = ("import matplotlib; matplotlib.use('svg'); from comparisons.testlab.ema import _sdypy; _sdypy(); "
+            "import matplotlib.pyplot as plt; print(matplotlib.get_backend())")
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=120,
+                         cwd=__import__("pathlib").Path(__file__).resolve().parents[1])
+    assert out.returncode == 0, out.stderr
+    assert out.stdout.strip().lower() == "svg", out.stdout

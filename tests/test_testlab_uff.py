@@ -70,3 +70,37 @@ def test_frf_records_group_back_by_reference(tmp_path):
     assert groups[(1, 3)]["responses"] == [(1, 3), (2, 3)]
     with pytest.raises(UffError, match="t.uff: no FRF records"):
         records_to_frf([{"kind": "time"}], "t.uff")
+
+
+@pytest.mark.parametrize("unit, spec_type", [("m", 8), ("m/s^2", 12), ("N", 13)])
+def test_ordinate_data_type_follows_the_unit(tmp_path, unit, spec_type):
+    """UFF specific data type of the ordinate (the UFF 58 spec: 8 displacement, 12 acceleration,
+    13 excitation force), read back with pyuff itself."""
+    import pyuff
+
+    rec = _records()[1] | {"unit": unit}
+    p = write_uff58(tmp_path / "t.uff", [rec])
+    s = pyuff.UFF(str(p)).read_sets(0)
+    assert int(s["ordinate_spec_data_type"]) == spec_type and s["ordinate_axis_units_lab"].strip() == unit
+    with pytest.raises(UffError, match=r"records\[0\]\.unit = 'g'"):
+        write_uff58(tmp_path / "t.uff", [rec | {"unit": "g"}])
+
+
+def test_a_directory_is_not_reported_as_missing(tmp_path):
+    with pytest.raises(UffError, match="is a directory"):
+        read_uff58(tmp_path)
+
+
+def test_written_file_is_complete_on_return_and_leaks_no_handle(tmp_path):
+    """pyuff's binary writer leaves a handle holding the record's closing lines; write_uff58 must
+    leave no open handle of its file behind (checked as the process's open files)."""
+    import os
+
+    p = write_uff58(tmp_path / "c.uff", _records())
+    fd_dir = f"/proc/{os.getpid()}/fd"
+    if not os.path.isdir(fd_dir):
+        pytest.skip("no /proc: cannot list open files")
+    open_paths = {os.path.realpath(os.path.join(fd_dir, f)) for f in os.listdir(fd_dir)
+                  if os.path.exists(os.path.join(fd_dir, f))}
+    assert str(p.resolve()) not in open_paths
+    assert p.read_bytes().rstrip().endswith(b"-1")

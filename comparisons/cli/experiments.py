@@ -55,18 +55,9 @@ def _with_unbalance(desc, unbalance_kg_m: float | None):
 
 
 def _write_uff(path: Path, records: list) -> None:
-    """UFF 58 via pyuff; its writer leaves a file handle to the garbage collector (a ResourceWarning
-    per record, not ours to fix), silenced here only."""
-    import warnings
-
     from ..testlab import write_uff58
 
-    with warnings.catch_warnings():
-        warnings.simplefilter("ignore", ResourceWarning)
-        write_uff58(path, records)
-        import gc
-
-        gc.collect()
+    write_uff58(path, records)
 
 
 def _save(out: Path, figures: dict) -> list[Path]:
@@ -97,6 +88,12 @@ def read_taptest_results(path: str) -> dict:
         check(res, str(p))
     except SchemaError as exc:
         raise UsageError(f"--from-taptest: {exc}") from exc
+    from ..experiments import ExperimentError, check_planes_decoupled
+
+    try:
+        check_planes_decoupled(res, f"--from-taptest = {path!r}")
+    except ExperimentError as exc:
+        raise UsageError(str(exc)) from exc
     return res
 
 

@@ -84,10 +84,12 @@ class IdentifiedMode:
 
 
 def _sdypy():
-    """Import sdypy.EMA headless and quiet (it imports matplotlib and tqdm at import time)."""
-    import matplotlib
+    """Import sdypy.EMA quietly (it imports matplotlib.pyplot and tqdm at import time).
 
-    matplotlib.use("Agg")
+    The caller's matplotlib backend is left alone (the CLI sets ``MPLBACKEND=Agg``; without a
+    display matplotlib falls back to Agg by itself), and tqdm's bars are disabled only if the
+    caller has not said otherwise (``TQDM_DISABLE`` unset); the fits pass ``show_progress=False``.
+    """
     os.environ.setdefault("TQDM_DISABLE", "1")
     import sdypy.EMA as ema
 

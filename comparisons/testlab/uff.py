@@ -16,6 +16,9 @@ bit-exact. Readers of measured files get both forms (even and uneven, ASCII and 
 
 from __future__ import annotations
 
+import gc
+import re
+import warnings
 from pathlib import Path
 from typing import Iterable
 
@@ -33,6 +36,11 @@ class UffError(ValueError):
     """A UFF file cannot be written or read as dataset 58 records; the message names the file."""
 
 
+#: UFF "specific data type" and (length, force) unit exponents of each ordinate unit we write:
+#: 8 displacement, 11 velocity, 12 acceleration, 13 excitation force, 0 unknown (an angle).
+_ORDINATE_TYPES = {"m": (8, 1, 0), "m/s": (11, 1, 0), "m/s^2": (12, 1, 0), "N": (13, 0, 1), "rad": (0, 0, 0)}
+
+
 def _prepare(rec: dict, i: int):
     import pyuff
 
@@ -46,17 +54,21 @@ def _prepare(rec: dict, i: int):
     data = np.asarray(rec["data"], dtype=complex if kind == "frf" else float)
     if data.shape != x.shape:
         raise UffError(f"records[{i}].data: shape {data.shape} does not match x {x.shape}")
+    unit = str(rec.get("unit", "m"))
+    if unit not in _ORDINATE_TYPES:
+        raise UffError(f"records[{i}].unit = {unit!r}: expected one of {', '.join(_ORDINATE_TYPES)}")
+    spec, len_exp, force_exp = _ORDINATE_TYPES[unit]
     return pyuff.prepare_58(
         func_type=_FUNC[kind], id1=str(rec.get("name", f"record {i}"))[:80],
         rsp_node=int(rec.get("response_node", 1)), rsp_dir=int(rec.get("response_dir", 2)),
         ref_node=int(rec.get("reference_node", 0)), ref_dir=int(rec.get("reference_dir", 0)),
         binary=1, data=data, x=x, abscissa_spacing=0, abscissa_min=float(x[0]), abscissa_inc=float(dx[0]),
         ord_data_type=6 if kind == "frf" else 4, num_pts=int(x.size), load_case_id=0, ver_num=0,
-        # UFF specific data types: 17 time, 18 frequency, 8 displacement, 13 excitation force, 0 unknown
+        # UFF specific data types: 17 time, 18 frequency; the ordinate's follows its unit
         abscissa_spec_data_type=17 if kind == "time" else 18, abscissa_len_unit_exp=0, abscissa_force_unit_exp=0,
         abscissa_temp_unit_exp=0, abscissa_axis_units_lab="s" if kind == "time" else "Hz",
-        ordinate_spec_data_type=8, ordinate_len_unit_exp=1, ordinate_force_unit_exp=0, ordinate_temp_unit_exp=0,
-        ordinate_axis_units_lab=str(rec.get("unit", "m")),
+        ordinate_spec_data_type=spec, ordinate_len_unit_exp=len_exp, ordinate_force_unit_exp=force_exp,
+        ordinate_temp_unit_exp=0, ordinate_axis_units_lab=unit,
         orddenom_spec_data_type=13 if kind == "frf" else 0, orddenom_len_unit_exp=0,
         orddenom_force_unit_exp=1 if kind == "frf" else 0, orddenom_temp_unit_exp=0,
         orddenom_axis_units_lab="N" if kind == "frf" else "",
@@ -75,7 +87,15 @@ def write_uff58(path: str | Path, records: Iterable[dict]) -> Path:
         raise UffError(f"{p}: no records to write")
     if p.exists():
         p.unlink()
-    pyuff.UFF(str(p)).write_sets(sets, mode="add", force_double=True)
+    # pyuff 2.5's binary dataset 58 writer reopens the file for each record's closing lines and
+    # leaves that handle to the garbage collector (a ResourceWarning per record, and the lines
+    # reach the disk only when it is collected). Collect it here, before returning, so the file
+    # is complete; only the warnings about this file's handles are silenced.
+    with warnings.catch_warnings():
+        warnings.filterwarnings("ignore", category=ResourceWarning,
+                                message=rf"unclosed file <_io\.TextIOWrapper name={re.escape(repr(str(p)))}")
+        pyuff.UFF(str(p)).write_sets(sets, mode="add", force_double=True)
+        gc.collect()
     return p
 
 
@@ -90,8 +110,10 @@ def read_uff58(path: str | Path) -> list[dict]:
     import pyuff
 
     p = Path(path)
-    if not p.is_file():
+    if not p.exists():
         raise UffError(f"UFF file {str(p)!r}: not found")
+    if not p.is_file():
+        raise UffError(f"UFF file {str(p)!r}: is a directory or not a regular file; give the .uff file itself")
     try:
         uff = pyuff.UFF(str(p))
         types = [int(t) for t in uff.get_set_types()]
@@ -119,7 +141,7 @@ def read_uff58(path: str | Path) -> list[dict]:
 
 
 def frf_to_records(freq_hz, h1, *, outputs: Iterable[tuple[int, str]], reference: tuple[int, str],
-                   names: Iterable[str] | None = None) -> list[dict]:
+                   names: Iterable[str] | None = None, unit: str = "m/s^2") -> list[dict]:
     """FRF records (one per output) for :func:`write_uff58`.
 
     Parameters
@@ -130,6 +152,7 @@ def frf_to_records(freq_hz, h1, *, outputs: Iterable[tuple[int, str]], reference
         (node numbers: 1-based sensor index, the hammer point its own number).
     reference : ``(node, direction)`` of the input.
     names : optional record names (default ``"node:dir/ref_node:ref_dir"``).
+    unit : the response's unit, the FRF's numerator (default ``"m/s^2"``: accelerance per N).
     """
     outs = list(outputs)
     h = np.atleast_2d(np.asarray(h1))
@@ -138,7 +161,7 @@ def frf_to_records(freq_hz, h1, *, outputs: Iterable[tuple[int, str]], reference
     labels = list(names) if names is not None else [f"{n}:{d}/{reference[0]}:{reference[1]}" for n, d in outs]
     return [{"kind": "frf", "name": labels[i], "response_node": int(n), "response_dir": DIRECTION_CODES[d],
              "reference_node": int(reference[0]), "reference_dir": DIRECTION_CODES[reference[1]],
-             "x": np.asarray(freq_hz, dtype=float), "data": h[i]} for i, (n, d) in enumerate(outs)]
+             "x": np.asarray(freq_hz, dtype=float), "data": h[i], "unit": unit} for i, (n, d) in enumerate(outs)]
 
 
 def records_to_frf(records: Iterable[dict], source: str = "<records>") -> dict[tuple[int, int], dict]:
