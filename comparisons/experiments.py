@@ -27,6 +27,7 @@ import numpy as np
 
 from physical_description import Description
 
+from .jsonio import finite_json
 from .testlab import (
     add_measurement_noise,
     frf_to_records,
@@ -371,10 +372,6 @@ def run_runup(desc: Description, from_rpm: float, to_rpm: float, duration_s: flo
 
 
 # --------------------------------------------------------------------------- forced response
-def _nested(a: np.ndarray) -> list:
-    return [[[None if not np.isfinite(v) else float(v) for v in row] for row in blk] for blk in a]
-
-
 def run_forced(desc: Description, speeds_rpm: Sequence[float], *, unbalance_kg_m: float | None = None,
                mbs: bool = False, progress: Callable[[int, int], None] | None = None, **steady: Any) -> dict:
     """Linear steady 1x unbalance response versus speed; with ``mbs`` the multibody runs beside it.
@@ -386,7 +383,7 @@ def run_forced(desc: Description, speeds_rpm: Sequence[float], *, unbalance_kg_m
     from linear_models.forced import unbalance_response
 
     lin = unbalance_response(desc, speeds_rpm, unbalance_kg_m=unbalance_kg_m)
-    payload = lin.to_dict()
+    payload = finite_json(lin.to_dict())  # null at unstable speeds, as written
     payload["speeds_rpm"] = [float(s) for s in lin.speeds_rpm]
     if not mbs:
         return payload
@@ -410,8 +407,8 @@ def run_forced(desc: Description, speeds_rpm: Sequence[float], *, unbalance_kg_m
     rel = m_amp / lin.amplitude_m - 1.0
     dph = (m_ph - lin.phase_deg + 180.0) % 360.0 - 180.0
     payload.update({
-        "mbs_amplitude_m": _nested(m_amp), "mbs_phase_deg": _nested(m_ph),
-        "amplitude_rel_error": _nested(rel), "phase_error_deg": _nested(dph),
+        "mbs_amplitude_m": finite_json(m_amp), "mbs_phase_deg": finite_json(m_ph),
+        "amplitude_rel_error": finite_json(rel), "phase_error_deg": finite_json(dph),
         "max_amplitude_rel_error": float(np.nanmax(np.abs(rel))) if np.any(np.isfinite(rel)) else None,
         "max_phase_error_deg": float(np.nanmax(np.abs(dph))) if np.any(np.isfinite(dph)) else None,
         "mbs_wall_time_s": wall, "interrupted": interrupted,

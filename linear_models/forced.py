@@ -242,17 +242,16 @@ class UnbalanceResponse:
     harmonics: int = field(default=DEFAULT_HARMONICS)
 
     def to_dict(self) -> dict:
-        def nul(a):
-            return [[[None if not np.isfinite(v) else float(v) for v in row] for row in blk] for blk in a]
-
+        """Plain floats and lists; NaN (unstable speeds) stays NaN -- the JSON writers turn it
+        into null (:func:`comparisons.jsonio.finite_json`, the one place that does)."""
         return {
             "speeds_rpm": self.speeds_rpm.tolist(),
             "sensors": list(self.sensors),
             "directions": list(self.directions),
             "unbalance_kg_m": self.unbalance_kg_m,
-            "amplitude_m": nul(self.amplitude_m),
-            "phase_deg": nul(self.phase_deg),
-            "order3_amplitude_m": nul(self.order3_amplitude_m),
+            "amplitude_m": self.amplitude_m.tolist(),
+            "phase_deg": self.phase_deg.tolist(),
+            "order3_amplitude_m": self.order3_amplitude_m.tolist(),
             "unstable": [bool(u) for u in self.unstable],
             "max_real_exponent": self.max_real_exponent.tolist(),
             "harmonics": self.harmonics,
