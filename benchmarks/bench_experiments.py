@@ -1,16 +1,17 @@
-"""Cost of the simulated experiments: a 60 s run-up, the ramp drive vs constant speed, the tap test.
+"""Cost of the simulated experiments: the ramp drive (symbolic vs Python callback) vs constant speed.
 
 Run:  PYTHONPATH=. python benchmarks/bench_experiments.py [--duration-s 60]
 
-Rows (same model, sensors and integrator -- generalized alpha, index 3,
-:data:`mbs_models.experiments.OPERATION_SOLVER` -- and the same step h = 1/4096 s):
-  (a) constant speed 1400 rpm, unbalance, ``duration`` s (the baseline: built-in velocity constraint);
-  (b) the run-up 300 -> 2500 rpm in ``duration`` s: the drive's symbolic ``offsetUserFunction_t``;
-  (c) (b) with the 2/rev tip force (two more symbolic load functions);
-  (d) (a) on the default Newmark / index-2 settings (what the drift fix costs);
-  (e) one tap-test direction (rotor locked, 4 s at 8192 Hz, Newmark).
-Prints wall time, steps/s and each row's ratio of wall time to (a). The ramp's cost over
-constant speed is (b)/(a). Timings on a shared machine vary by 2x; compare ratios in one run.
+All rows in one run, same model, sensors, integrator (generalized alpha, index 3,
+:data:`mbs_models.experiments.OPERATION_SOLVER`) and step h = 1/4096 s:
+  (a) constant speed at the ramp's mean speed, unbalance (the baseline: built-in velocity constraint);
+  (b) the ramp 300 -> 2500 rpm in ``duration`` s, drive = symbolic ``offsetUserFunction_t``
+      (what :func:`mbs_models.experiments.simulate_ramp` uses);
+  (c) the same ramp, drive = a Python ``offsetUserFunction_t`` (a callback per evaluation);
+  (d) (b) with the 2/rev tip force (two more symbolic load functions);
+  (e) one tap-test direction (rotor locked, 4 s at 8192 Hz, trapezoidal), for scale.
+Prints steps, Newton iterations (Exudyn's count), wall time, steps/s and each row's ratio of
+wall time to (a). Timings on a shared machine vary by 2x; compare the ratios within one run.
 """
 
 from __future__ import annotations
@@ -27,16 +28,45 @@ from physical_description import default_description  # noqa: E402
 
 #: Integration step of the operating runs (oversampling 2 at 2048 Hz).
 STEP_S = 1.0 / 4096.0
-CONSTANT_RPM = 1400.0
+#: The ramp of the paper's run-up (its Sec. 2.3), rpm.
+FROM_RPM, TO_RPM = 300.0, 2500.0
 
 
-def _constant(desc, duration_s: float, solver) -> tuple[float, int]:
-    drive = em.Drive(em.DRIVE_CONSTANT_SPEED, em.speed_rad_s(CONSTANT_RPM), 0.0)
+def _drive_connector(mbs) -> int:
+    """Object number of the velocity-level spin constraint (the drive)."""
+    for i in range(mbs.systemData.NumberOfObjects()):
+        o = mbs.GetObject(i)
+        if o.get("objectType") == "ConnectorCoordinate" and o.get("velocityLevel"):
+            return i
+    raise RuntimeError("no velocity-level drive constraint in the model")
+
+
+def _python_ramp(drive: em.Drive):
+    w0, dw, tr = drive.speed_rad_s, drive.final_speed_rad_s - drive.speed_rad_s, drive.ramp_s
+
+    def offset_t(mbs, t, item_number, l_offset):  # called by the solver at every evaluation
+        return w0 + dw * min(t / tr, 1.0)
+
+    return offset_t
+
+
+def _run(desc, drive: em.Drive, duration_s: float, *, python_drive: bool = False, two_per_rev_n: float = 0.0):
+    """(wall s, steps, Newton iterations) of one operating run."""
     (h,) = em.build_copies(desc, drive, [None], accelerations=True, unbalance_kg_m=desc.rig.unbalance_kg_m)
+    keep = None
+    if python_drive:
+        keep = _python_ramp(drive)
+        h.mbs.SetObjectParameter(_drive_connector(h.mbs), "offsetUserFunction_t", keep)
+        h.mbs.Assemble()
+    if two_per_rev_n:
+        keep = ex._add_two_per_rev(h, drive, two_per_rev_n)
+        h.mbs.Assemble()
     n = int(round(duration_s / STEP_S))
-    run = em.solve(h, solver, n, STEP_S)
+    run = em.solve(h, ex.OPERATION_SOLVER, n, STEP_S)
     assert run.ok, run.message
-    return run.wall_time_s, n
+    del keep
+    newton = int(h.mbs.sys["dynamicSolver"].it.newtonStepsCount)
+    return run.wall_time_s, n, newton
 
 
 def main() -> None:
@@ -45,22 +75,24 @@ def main() -> None:
     args = ap.parse_args()
     d = default_description()
     dur = args.duration_s
-    rows = []
-    w, n = _constant(d, dur, ex.OPERATION_SOLVER)
-    rows.append(("(a) constant speed, gen. alpha idx 3", w, n))
-    r = ex.simulate_ramp(d, 300.0, 2500.0, dur)
-    rows.append(("(b) ramp 300->2500 rpm (symbolic drive)", r.wall_time_s, r.n_steps))
-    r = ex.simulate_ramp(d, 300.0, 2500.0, dur, two_per_rev_n=1.0)
-    rows.append(("(c) ramp + 2/rev force (symbolic loads)", r.wall_time_s, r.n_steps))
-    w, n = _constant(d, dur, em.SolverSettings())
-    rows.append(("(d) constant speed, Newmark idx 2 (drifts)", w, n))
+    mean_rpm = 0.5 * (FROM_RPM + TO_RPM)
+    ramp = em.Drive(em.DRIVE_SPEED_RAMP, em.speed_rad_s(FROM_RPM), 0.0, final_speed_rad_s=em.speed_rad_s(TO_RPM),
+                    ramp_s=dur)
+    rows = [
+        (f"(a) constant {mean_rpm:g} rpm (mean of the ramp)",
+         *_run(d, em.Drive(em.DRIVE_CONSTANT_SPEED, em.speed_rad_s(mean_rpm), 0.0), dur)),
+        ("(b) ramp, symbolic drive", *_run(d, ramp, dur)),
+        ("(c) ramp, Python offsetUserFunction_t drive", *_run(d, ramp, dur, python_drive=True)),
+        ("(d) ramp, symbolic drive + 2/rev force", *_run(d, ramp, dur, two_per_rev_n=1.0)),
+    ]
     r = ex.simulate_hit(d, 0)
-    rows.append(("(e) tap test, one direction (locked)", r.wall_time_s, r.n_steps))
+    rows.append(("(e) tap test, one direction (locked)", r.wall_time_s, r.n_steps, None))
     base = rows[0][1]
-    print(f"simulated duration {dur:g} s, step {STEP_S:.3g} s (tap test: 4 s at 1/8192 s)")
-    print(f"{'variant':<44} {'steps':>8} {'wall s':>8} {'steps/s':>9} {'ratio':>6}")
-    for name, wall, n in rows:
-        print(f"{name:<44} {n:>8d} {wall:>8.2f} {n / wall:>9.0f} {wall / base:>6.2f}")
+    print(f"ramp {FROM_RPM:g} -> {TO_RPM:g} rpm in {dur:g} s, step {STEP_S:.3g} s (tap test: 4 s at 1/8192 s)")
+    print(f"{'variant':<46} {'steps':>8} {'Newton':>8} {'wall s':>8} {'steps/s':>9} {'ratio':>6}")
+    for name, wall, n, newton in rows:
+        nt = "-" if newton is None else f"{newton:d}"
+        print(f"{name:<46} {n:>8d} {nt:>8} {wall:>8.2f} {n / wall:>9.0f} {wall / base:>6.2f}")
 
 
 if __name__ == "__main__":

@@ -30,6 +30,9 @@ FORWARD_1X_RPM = critical_speeds(DESC, 1, n_modes=1).first("forward", 0)
 WATERFALL_LINE_TOL_HZ = 1.0 + 100.0 * 1.0 / 60.0
 #: A 2/rev tip force of 1 N must lift the 2x order cut this far above the noise-only 2x cut.
 TWO_PER_REV_MIN_GAIN = 10.0
+#: The payload carries the Campbell critical speed itself (the same function, same input):
+#: equal up to float round-off of its JSON round trip.
+SAME_VALUE_RTOL = 1e-12
 
 
 def _runup(capsys, tmp_path, frm, to, out=None):
@@ -46,7 +49,7 @@ def test_runup_and_rundown_peaks_bracket_the_forward_critical_speed(capsys, tmp_
     up = _runup(capsys, tmp_path, 1000, 1600, out="up")
     down = _runup(capsys, tmp_path, 1600, 1000)
     assert up["sweep_rate_rpm_s"] > 0 > down["sweep_rate_rpm_s"]
-    np.testing.assert_allclose(up["critical_speeds_rpm"]["forward_1x"], FORWARD_1X_RPM, rtol=1e-12,
+    np.testing.assert_allclose(up["critical_speeds_rpm"]["forward_1x"], FORWARD_1X_RPM, rtol=SAME_VALUE_RTOL,
                                err_msg="the payload's forward critical is the Campbell one")
     for pu, pd in zip(up["order1_peaks"], down["order1_peaks"]):
         assert pd["speed_rpm"] < FORWARD_1X_RPM < pu["speed_rpm"], (pu, pd)

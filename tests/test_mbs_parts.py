@@ -103,6 +103,10 @@ def test_speed_ramp_follows_the_integral_of_omega():
 # higher modes; measured 1e-4 of the peak tip displacement. 1e-3 still catches a force
 # at the wrong station (3.8 instead of 3.41 m changes the response by ~20 %) or sign.
 HAMMER_TIP_ATOL_FRACTION = 1e-3
+#: Tolerances of the DOP853 reference itself: far below the compared HAMMER_TIP_ATOL_FRACTION
+#: of the peak tip displacement, so the reference error does not enter the comparison.
+REFERENCE_RTOL = 1e-11
+REFERENCE_ATOL_M = 1e-16
 
 
 def test_hammer_pulse_between_nodes_matches_an_independent_integration():
@@ -125,7 +129,7 @@ def test_hammer_pulse_between_nodes_matches_an_independent_integration():
         f = f0 * math.sin(math.pi * tt / tau) if tt < tau else 0.0
         return np.concatenate([z[nd:], m_inv @ (w * f - k @ z[:nd] - d @ z[nd:])])
 
-    ref = solve_ivp(rhs, (0, t_end), np.zeros(2 * nd), t_eval=t, rtol=1e-11, atol=1e-16, method="DOP853",
+    ref = solve_ivp(rhs, (0, t_end), np.zeros(2 * nd), t_eval=t, rtol=REFERENCE_RTOL, atol=REFERENCE_ATOL_M, method="DOP853",
                     max_step=tau / 20).y[:nd].T
     i = h.beam_map.tip_displacements[1]
     np.testing.assert_allclose(y[:, i], ref[:, i], rtol=0, atol=HAMMER_TIP_ATOL_FRACTION * np.max(np.abs(ref[:, i])),

@@ -23,6 +23,9 @@ CROSSING_ATOL_RPM = 1e-9
 #: "Round" unit circle: equal extents in display pixels, up to the pixel snapping of the
 #: axes box (about one pixel at 100 dpi).
 ROUND_CIRCLE_ATOL_PX = 1.5
+#: A value the figure draws from the data it was given (marker position, tick at a step):
+#: equal up to float round-off.
+SAME_VALUE_RTOL = 1e-12
 #: Whirl line of mode 1 (Hz at rest, Hz per rpm) and a second mode far above the 2x line.
 F0_HZ, SLOPE_HZ_PER_RPM = 19.75, 0.0015
 F_HIGH_HZ = 460.0
@@ -116,7 +119,7 @@ def test_campbell_band_origin_is_shaded_and_its_crossing_starred_on_the_whirl_cu
     assert len(stars) == 1
     f_expected = F0_HZ + SLOPE_HZ_PER_RPM * o["crossing_rpm"]  # forward whirl of mode 1 there
     np.testing.assert_allclose([stars[0].get_xdata()[0], stars[0].get_ydata()[0]],
-                               [o["crossing_rpm"], f_expected], rtol=1e-12,
+                               [o["crossing_rpm"], f_expected], rtol=SAME_VALUE_RTOL,
                                err_msg="star on the forward whirl of mode 1 at crossing_rpm")
     assert ax.get_ylim()[1] > f_expected
     texts = [t.get_text() for t in ax.texts]
@@ -230,7 +233,7 @@ def test_step_convergence_ticks_at_the_steps_used():
                                           "leading_real_exponent_1_s": [0.1 + 50 * x**2 for x in h],
                                           "reference_1_s": 0.1})
     ax = fig.axes[0]
-    np.testing.assert_allclose(sorted(ax.get_xticks()), sorted(h), rtol=1e-12,
+    np.testing.assert_allclose(sorted(ax.get_xticks()), sorted(h), rtol=SAME_VALUE_RTOL,
                                err_msg="major ticks exactly at the time steps")
     fig.canvas.draw()
     minor = [t.get_text() for t in ax.xaxis.get_minorticklabels() if t.get_text()]

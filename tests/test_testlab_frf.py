@@ -28,6 +28,9 @@ SDOF_RTOL = 1e-4
 # convolution): against the continuous FRF that adds a nearly constant offset ~ h'(0) / (2 fs^2),
 # measured 1.4e-5 of the peak |H|; compared relative to the peak, 1e-3 bounds it.
 H1_RTOL = 1e-3
+#: Without noise every hit is the same record scaled, so coherence is 1 up to round-off of the
+#: averaged cross and auto spectra (~1e-15 relative; 1e-9 leaves room for the FFT sums).
+NOISE_FREE_COHERENCE_ATOL = 1e-9
 
 
 def _hits(noise_ratio=NOISE_RATIO, seed=11):
@@ -61,7 +64,7 @@ def test_h1_matches_closed_form_and_coherence_is_one_without_noise():
     ref = _closed_form_frf(e.freq_hz[band])
     np.testing.assert_allclose(e.h1[:, band], ref, rtol=0, atol=H1_RTOL * np.max(np.abs(ref)),
                                err_msg="H1 vs closed-form receptance")
-    np.testing.assert_allclose(e.coherence[:, band], 1.0, atol=1e-9, err_msg="noise-free coherence")
+    np.testing.assert_allclose(e.coherence[:, band], 1.0, atol=NOISE_FREE_COHERENCE_ATOL, err_msg="noise-free coherence")
     assert e.n_averages == N_HITS and e.to_dict()["outputs"] == ["drive", "cross"]
 
 

@@ -23,6 +23,9 @@ LOG_FACTOR_RTOL = 0.01
 # Peak exponent on an 81-point grid over a ~15 rpm band vs a 801-point scan: the peak is
 # smooth (quadratic), grid error ~(0.19 rpm)^2 curvature: < 1e-3 relative.
 PEAK_RTOL = 1e-3
+#: The hold adds T max Re rho; the difference of two band integrals doubles the quadrature
+#: error of each and the peak exponent is known to PEAK_RTOL, so ten times that.
+HOLD_RTOL = 10 * PEAK_RTOL
 METHOD = "hill"  # the isotropic tube: Hill agrees with the exact exponents; 5x faster than Floquet
 
 
@@ -59,7 +62,7 @@ def test_dwell_at_the_peak_grows_as_predicted():
     hold = 5.0
     t = [0.0, (pk - 1200.0) / 10.0, (pk - 1200.0) / 10.0 + hold, 20.0 + hold]
     r1 = band_amplification(d, t, [1200.0, pk, pk, 1400.0], method=METHOD)
-    np.testing.assert_allclose(r1.bands[0].log_factor - r0.bands[0].log_factor, hold * peak, rtol=PEAK_RTOL * 10,
+    np.testing.assert_allclose(r1.bands[0].log_factor - r0.bands[0].log_factor, hold * peak, rtol=HOLD_RTOL,
                                err_msg="hold at the peak adds T max Re rho")
 
 
