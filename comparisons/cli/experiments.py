@@ -51,13 +51,7 @@ def _with_unbalance(desc, unbalance_kg_m: float | None):
     try:
         return apply_overrides(desc, {"rig.unbalance_kg_m": float(unbalance_kg_m)}, source="--unbalance-kg-m")
     except DescriptionError as exc:
-        raise UsageError(f"--unbalance-kg-m = {unbalance_kg_m!r}: {exc}") from exc
-
-
-def _write_uff(path: Path, records: list) -> None:
-    from ..testlab import write_uff58
-
-    write_uff58(path, records)
+        raise UsageError(str(exc)) from exc  # "--unbalance-kg-m: rig.unbalance_kg_m = <value>: <why>"
 
 
 def _save(out: Path, figures: dict) -> list[Path]:
@@ -101,6 +95,7 @@ def read_taptest_results(path: str) -> dict:
 def cmd_taptest(args: argparse.Namespace) -> int:
     from ..experiments import run_taptest, taptest_from_uff
     from ..plotting import plot_taptest_frf
+    from ..testlab import write_uff58
     d = load(args)
     out = writable_dir(args.out) if args.out else None
     if args.measured:
@@ -112,7 +107,7 @@ def cmd_taptest(args: argparse.Namespace) -> int:
     if out is not None:
         write_json(out / "results.json", stamp(payload, "taptest"))
         if run.uff_records:
-            _write_uff(out / "frf.uff", run.uff_records)
+            write_uff58(out / "frf.uff", run.uff_records)
         _save(out, {"frf": plot_taptest_frf(payload)})
     lines = [f"tap test at blade angle {payload['blade_angle_deg']:g} deg ({payload['source']}):"]
     model = {m["plane"]: m for m in payload["model_modes"]}
@@ -133,6 +128,7 @@ def cmd_taptest(args: argparse.Namespace) -> int:
 def cmd_runup(args: argparse.Namespace) -> int:
     from ..experiments import run_runup
     from ..plotting import plot_order_cuts, plot_waterfall
+    from ..testlab import write_uff58
     if args.from_rpm == args.to_rpm:
         raise UsageError(f"--from-rpm = --to-rpm = {args.from_rpm:g}: a ramp needs two different speeds")
     d = _with_unbalance(load(args), args.unbalance_kg_m)
@@ -145,7 +141,7 @@ def cmd_runup(args: argparse.Namespace) -> int:
     payload = run.payload
     if out is not None:
         write_json(out / "results.json", stamp({**payload, "figure_data": run.figure_data}, "runup"))
-        _write_uff(out / "timeseries.uff", run.uff_records)
+        write_uff58(out / "timeseries.uff", run.uff_records)
         _save(out, {"waterfall": plot_waterfall(run.figure_data), "order_cuts": plot_order_cuts(run.figure_data)})
     cs = payload["critical_speeds_rpm"]
     kind = "run-up" if args.to_rpm > args.from_rpm else "run-down"
