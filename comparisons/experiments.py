@@ -27,6 +27,7 @@ import numpy as np
 
 from physical_description import Description
 
+from .jsonio import finite_json
 from .testlab import (
     add_measurement_noise,
     frf_to_records,
@@ -42,6 +43,8 @@ from .testlab.uff import DIRECTION_CODES
 
 __all__ = [
     "ExperimentError",
+    "check_planes_decoupled",
+    "PLANE_FRACTION_TOL",
     "TapTestRun",
     "run_taptest",
     "taptest_from_uff",
@@ -72,10 +75,41 @@ WHIRL_LINE_MODES = 1
 #: Order-analysis window, s: 1 Hz resolution, and the speed changes by ~37 rpm inside it
 #: at the paper's 36.7 rpm/s (the 1x line moves by 0.6 Hz: within the main lobe).
 RUNUP_WINDOW_S = 1.0
+#: Largest share of the other plane in a model mode at rest for a per-plane calibration from a
+#: tap test (blade angle within ~18 deg of 0 or 90 deg; see :func:`check_planes_decoupled`).
+PLANE_FRACTION_TOL = 0.1
+#: Overlap of neighbouring order-analysis windows (the test lab's default).
+RUNUP_OVERLAP = 0.75
+#: Shortest ramp, s: one analysis window plus one hop, so the record holds two whole windows
+#: (the order analysis needs a complete window; a peak needs more than one speed).
+MIN_RUNUP_DURATION_S = RUNUP_WINDOW_S * (2.0 - RUNUP_OVERLAP)
 
 
 class ExperimentError(ValueError):
     """Bad input to an experiment (the message names the option or file and the value)."""
+
+
+def check_planes_decoupled(taptest: dict, source: str) -> None:
+    """Refuse a tap test whose model modes are not (near) single-plane, for per-plane calibration.
+
+    Away from blade angles 0 and 90 deg the first pair's mode shapes are diagonal, so the
+    modes identified per hit direction no longer belong to one plane each (measured at 45 deg:
+    -4.5e-4 / +2.2e-4 frequency errors against the model; at 30 deg, fractions 0.76 / 0.26,
+    none beyond the 0-deg -1.8e-5). Each model mode's ``horizontal_fraction`` must lie within
+    :data:`PLANE_FRACTION_TOL` of 0 or 1; a results file without it (older) is judged by the
+    blade angle, whose diagonal share is min(sin^2, cos^2) of it.
+    """
+    angle = float(taptest["blade_angle_deg"])
+    fr = [m.get("horizontal_fraction") for m in taptest.get("model_modes", [])]
+    if not fr or any(f is None for f in fr):
+        fr = [math.cos(math.radians(angle)) ** 2]
+    worst = max(min(f, 1.0 - f) for f in fr)
+    if worst > PLANE_FRACTION_TOL:
+        raise ExperimentError(
+            f"{source}: blade angle {angle:g} deg: the model's first modes are diagonal (a {worst:.0%} share in the "
+            f"other plane, above {PLANE_FRACTION_TOL:.0%}), so the modes identified per hit direction do not belong "
+            "to one plane each and a per-plane calibration would mislabel them; tap-test at a blade angle near 0 "
+            "or 90 deg")
 
 
 def _labels(sensors: Sequence[dict]) -> list[str]:
@@ -91,8 +125,14 @@ def _search_bands(model_modes) -> list[tuple[float, float]]:
 
 
 def _mode_rows(modes) -> list[dict]:
-    return [{"plane": m.plane, "frequency_hz": float(m.frequency_hz), "damping_ratio": float(m.damping_ratio)}
-            for m in modes]
+    """JSON rows of identified or model modes (a model mode also gives its ``horizontal_fraction``)."""
+    rows = []
+    for m in modes:
+        r = {"plane": m.plane, "frequency_hz": float(m.frequency_hz), "damping_ratio": float(m.damping_ratio)}
+        if getattr(m, "horizontal_fraction", None) is not None:
+            r["horizontal_fraction"] = float(m.horizontal_fraction)
+        rows.append(r)
+    return rows
 
 
 def _compare_modes(modes: list[dict], model: list[dict]) -> list[dict]:
@@ -221,7 +261,10 @@ def taptest_from_uff(desc: Description, path: str | Path, *, blade_angle_deg: fl
         plane = code_plane.get(ref_dir)
         if plane is None:
             raise ExperimentError(f"--measured {str(path)!r}: reference direction code {ref_dir} is not 2 (y) or 3 (z)")
-        sel = [i for i, (_, d) in enumerate(g["responses"]) if d == ref_dir] or list(range(len(g["responses"])))
+        sel = [i for i, (_, d) in enumerate(g["responses"]) if d == ref_dir]
+        if not sel:  # the other plane's responses would identify the other mode of the pair
+            raise ExperimentError(f"--measured {str(path)!r}: the {plane} hit (reference direction {ref_dir}) has "
+                                  f"no {plane} response (direction {ref_dir}); per-direction identification needs one")
         p = DIRECTIONS.index(plane)
         modes += identify_modes(g["freq_hz"], g["frf"][sel], [bands[p]], frf_form=frf_form, planes=[plane])
         keep = g["freq_hz"] <= FRF_STORED_MAX_HZ
@@ -289,13 +332,18 @@ def run_runup(desc: Description, from_rpm: float, to_rpm: float, duration_s: flo
     noise = desc.rig.noise_ratio if noise_ratio is None else float(noise_ratio)
     if not (math.isfinite(noise) and noise >= 0):
         raise ExperimentError(f"--noise-ratio = {noise_ratio!r}: must be >= 0")
+    min_s = window_s * (2.0 - RUNUP_OVERLAP)
+    if not duration_s >= min_s:  # refused before the (long) simulation, not after it
+        raise ExperimentError(f"--duration-s = {duration_s!r}: shorter than {min_s:g} s, one order-analysis "
+                              f"window of {window_s:g} s plus one hop; the waterfall needs two whole windows")
     times, speeds = linear_ramp(from_rpm, to_rpm, duration_s)
     rec = simulate_ramp(desc, from_rpm, to_rpm, duration_s, unbalance_kg_m=unbalance_kg_m,
                         two_per_rev_n=two_per_rev_n)
     rng = np.random.default_rng(seed)
     disp = add_measurement_noise(rec.displacement_m, noise, rng)
     sensors = list(rec.sensors)
-    oa = order_analysis(disp, rec.tacho_rad, rec.sample_rate_hz, sensors=sensors, window_s=window_s)
+    oa = order_analysis(disp, rec.tacho_rad, rec.sample_rate_hz, sensors=sensors, window_s=window_s,
+                        overlap=RUNUP_OVERLAP)
     amp = band_amplification(desc, times, speeds, grid_step_rpm=band_grid_step_rpm or DEFAULT_GRID_STEP_RPM)
     ad = amp.to_dict()
     lo, hi = min(from_rpm, to_rpm), max(from_rpm, to_rpm)
@@ -324,10 +372,6 @@ def run_runup(desc: Description, from_rpm: float, to_rpm: float, duration_s: flo
 
 
 # --------------------------------------------------------------------------- forced response
-def _nested(a: np.ndarray) -> list:
-    return [[[None if not np.isfinite(v) else float(v) for v in row] for row in blk] for blk in a]
-
-
 def run_forced(desc: Description, speeds_rpm: Sequence[float], *, unbalance_kg_m: float | None = None,
                mbs: bool = False, progress: Callable[[int, int], None] | None = None, **steady: Any) -> dict:
     """Linear steady 1x unbalance response versus speed; with ``mbs`` the multibody runs beside it.
@@ -339,7 +383,7 @@ def run_forced(desc: Description, speeds_rpm: Sequence[float], *, unbalance_kg_m
     from linear_models.forced import unbalance_response
 
     lin = unbalance_response(desc, speeds_rpm, unbalance_kg_m=unbalance_kg_m)
-    payload = lin.to_dict()
+    payload = finite_json(lin.to_dict())  # null at unstable speeds, as written
     payload["speeds_rpm"] = [float(s) for s in lin.speeds_rpm]
     if not mbs:
         return payload
@@ -363,8 +407,8 @@ def run_forced(desc: Description, speeds_rpm: Sequence[float], *, unbalance_kg_m
     rel = m_amp / lin.amplitude_m - 1.0
     dph = (m_ph - lin.phase_deg + 180.0) % 360.0 - 180.0
     payload.update({
-        "mbs_amplitude_m": _nested(m_amp), "mbs_phase_deg": _nested(m_ph),
-        "amplitude_rel_error": _nested(rel), "phase_error_deg": _nested(dph),
+        "mbs_amplitude_m": finite_json(m_amp), "mbs_phase_deg": finite_json(m_ph),
+        "amplitude_rel_error": finite_json(rel), "phase_error_deg": finite_json(dph),
         "max_amplitude_rel_error": float(np.nanmax(np.abs(rel))) if np.any(np.isfinite(rel)) else None,
         "max_phase_error_deg": float(np.nanmax(np.abs(dph))) if np.any(np.isfinite(dph)) else None,
         "mbs_wall_time_s": wall, "interrupted": interrupted,
