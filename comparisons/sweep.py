@@ -38,6 +38,15 @@ __all__ = ["validation_speeds", "run_sweep", "description_hash", "point_path", "
 EDGE_OFFSET_RPM = 1.5
 
 
+def band_edge_speeds(lo_rpm: float, hi_rpm: float, *, outside: bool = False) -> set[float]:
+    """Check speeds at a band's edges: ``EDGE_OFFSET_RPM`` inside each edge (and outside too, if
+    asked); a band narrower than twice the offset gets its centre (inside) instead."""
+    if hi_rpm - lo_rpm <= 2 * EDGE_OFFSET_RPM:
+        return {0.5 * (lo_rpm + hi_rpm)} | ({lo_rpm - EDGE_OFFSET_RPM, hi_rpm + EDGE_OFFSET_RPM} if outside else set())
+    out = {lo_rpm + EDGE_OFFSET_RPM, hi_rpm - EDGE_OFFSET_RPM}
+    return out | ({lo_rpm - EDGE_OFFSET_RPM, hi_rpm + EDGE_OFFSET_RPM} if outside else set())
+
+
 def validation_speeds(bands_rpm: Sequence[Sequence[float]], *, n_uniform: int = 30, n_inside: int = 7,
                       minimum: int = 40) -> np.ndarray:
     """Uniform speeds plus dense points inside and at the edges of every predicted band.
@@ -49,7 +58,7 @@ def validation_speeds(bands_rpm: Sequence[Sequence[float]], *, n_uniform: int = 
         sp = set(np.round(np.linspace(*defaults.OPERATING_RANGE_RPM, n), 3).tolist()) | set(defaults.PAPER_SPEEDS_RPM)
         for lo, hi in bands_rpm:
             if hi - lo > 2 * EDGE_OFFSET_RPM:
-                sp |= {lo - EDGE_OFFSET_RPM, lo + EDGE_OFFSET_RPM, hi - EDGE_OFFSET_RPM, hi + EDGE_OFFSET_RPM}
+                sp |= band_edge_speeds(lo, hi, outside=True)
             sp |= set(np.round(np.linspace(lo, hi, n_inside + 2)[1:-1], 3).tolist())
         arr = np.array(sorted(x for x in sp if x > 0))
         if len(arr) >= minimum:

@@ -7,6 +7,8 @@ periodic steady state (shooting over one forcing period), for isotropic and anis
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 import pytest
 from scipy import linalg
@@ -123,7 +125,8 @@ def test_unstable_band_gives_nan_and_flag():
     assert list(r.unstable) == [False, True, False]
     assert np.all(np.isnan(r.amplitude_m[:, :, 1])) and np.all(np.isfinite(r.amplitude_m[:, :, [0, 2]]))
     dd = r.to_dict()
-    assert dd["amplitude_m"][0][0][1] is None and dd["unstable"][1] is True
+    # to_dict keeps NaN (the JSON writers turn it into null once, comparisons.jsonio.finite_json)
+    assert math.isnan(dd["amplitude_m"][0][0][1]) and dd["unstable"][1] is True
     assert dd["sensors"] == list(d.rig.sensors) and dd["directions"] == ["horizontal", "vertical"]
 
 

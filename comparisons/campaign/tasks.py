@@ -21,7 +21,7 @@ from typing import Any, Mapping
 
 import numpy as np
 
-from ..sweep import EDGE_OFFSET_RPM
+from ..sweep import band_edge_speeds
 from .plan import MBS_BAND_EDGES, MBS_NONE, RunSpec, Variant, content_hash
 
 __all__ = ["TaskSpec", "map_task", "mbs_task", "execute_task", "mbs_speeds_for", "software_versions",
@@ -103,10 +103,7 @@ def mbs_speeds_for(run: RunSpec, map_payload: Mapping[str, Any]) -> list[float]:
     out = set()
     for lo, hi in map_payload["unstable_bands_rpm"]:
         inside = np.isfinite(v) & (sp >= lo) & (sp <= hi)
-        if hi - lo > 2 * EDGE_OFFSET_RPM:
-            out |= {lo + EDGE_OFFSET_RPM, hi - EDGE_OFFSET_RPM}
-        else:
-            out.add(0.5 * (lo + hi))
+        out |= band_edge_speeds(lo, hi)
         if inside.any():
             out.add(float(sp[inside][np.argmax(v[inside])]))
     if not out and map_payload.get("peak_speed_rpm") is not None:
