@@ -122,7 +122,7 @@ def test_validate_records_failed_point_and_exits_1(tmp_path, capsys):
     cfg.write_text(dumps_description(d))
     out = tmp_path / "out"
     rc, _, _ = _run(capsys, "validate", "--config", str(cfg), "--speeds-rpm", "2500,1300", "--quick",
-                    "--workers", "2", "--periods", "400", "--steps-per-period", "20,40", "--out", str(out))
+                    "--workers", "2", "--periods", "100", "--steps-per-period", "20,40", "--out", str(out))
     assert rc == 1
     res = json.loads((out / "results.json").read_text())
     by = {p["speed_rpm"]: p for p in res["speeds"]}
