@@ -8,6 +8,7 @@ the results dict (points are written under ``out`` as they finish, see
 
 from __future__ import annotations
 
+import dataclasses
 import json
 import platform
 import time
@@ -43,6 +44,10 @@ FALLBACK_SHOW_SPEED_RPM = defaults.PAPER_SPEEDS_RPM[0]
 TIME_HISTORY_S, TIME_HISTORY_STEPS = 8.0, 100
 #: Step counts per T_P of the convergence study (each doubling quarters an O(h^2) error).
 CONVERGENCE_STEPS = (50, 100, 200, 400, 800)
+#: The step study shows how the identified exponent converges with the step; it runs the
+#: default identification length, not a longer --periods of the sweep (400 periods at 800
+#: steps each cost 58 s of a 60 s test for a figure; the h^2 convergence is the same).
+STEP_STUDY_MAX_PERIODS = 15
 #: A sweep point this close to the shown speed (rpm) is the shown speed (its runs are reused).
 SAME_SPEED_RPM = 0.01
 
@@ -198,6 +203,13 @@ def _paper_grid_map(desc: Description, harmonics: int):
                          defaults.map_speeds_rpm(), method="hill", harmonics=harmonics)
 
 
+def _study_settings(st: SimulationSettings) -> SimulationSettings:
+    """The step study's settings: the sweep's, at most STEP_STUDY_MAX_PERIODS long."""
+    if st.periods <= STEP_STUDY_MAX_PERIODS:
+        return st
+    return dataclasses.replace(st, periods=STEP_STUDY_MAX_PERIODS, trajectories=None)
+
+
 def _reused_steps(show: float, speeds: list[float], st: SimulationSettings, likely_refined: bool) -> set[int]:
     """Step counts of the step study that the sweep's point at ``show`` computes anyway."""
     if not any(abs(s - show) < SAME_SPEED_RPM for s in speeds):
@@ -213,12 +225,12 @@ def _side_jobs(desc: Description, speeds: list[float], show: float, st: Simulati
 
     ref = predict(desc, show, harmonics=harmonics).floquet_max_real_exponent
     margin = st.screen_margin_1_s if st.screen_margin_1_s is not None else -1.0
-    reused = _reused_steps(show, speeds, st, abs(ref) < margin)
+    reused = _reused_steps(show, speeds, st, abs(ref) < margin) if _study_settings(st) is st else set()
     jobs: dict[str, SideJob] = {}
     if full_map:
         jobs["paper_grid_map"] = SideJob(_paper_grid_map, (desc, harmonics))
     for n in sorted(set(CONVERGENCE_STEPS) - reused, reverse=True):
-        jobs[f"step_study_{n}"] = SideJob(_step_study_run, (desc, show, st, n))
+        jobs[f"step_study_{n}"] = SideJob(_step_study_run, (desc, show, _study_settings(st), n))
     jobs["time_history"] = SideJob(_time_history_run, (desc, show, st))
     grid = defaults.map_speeds_rpm()
     for name in MUTATIONS:
@@ -319,10 +331,12 @@ def _add_time_history(results: dict, desc: Description, side: dict[str, SideResu
         results["time_history"] = _time_history(show, *side["time_history"].get(), sigma)
         by_steps = {int(k.rsplit("_", 1)[1]): v.get() for k, v in side.items() if k.startswith("step_study_")}
         tp = float(parameter_period_s(show))
-        for n, lead in ((here or {}).get("identified", {}).get("leading_by_steps_1_s") or {}).items():
+        study = _study_settings(settings)
+        reusable = here if study is settings else None  # sweep runs of the same length only
+        for n, lead in ((reusable or {}).get("identified", {}).get("leading_by_steps_1_s") or {}).items():
             by_steps[int(n)] = (tp / int(n), float(lead))
         for n in set(CONVERGENCE_STEPS) - set(by_steps):
-            by_steps[n] = _step_study_run(desc, show, settings, n)
+            by_steps[n] = _step_study_run(desc, show, study, n)
         results["step_convergence"] = _step_convergence(show, by_steps, ref.floquet_max_real_exponent)
     except (SimulationError, IdentificationError) as exc:  # a diverging run at the shown speed must not lose the sweep
         results.setdefault("warnings", []).append(f"time history / step study at {show:g} rpm failed: {exc}")

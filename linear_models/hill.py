@@ -217,7 +217,7 @@ class HillResult:
     def to_dict(self) -> dict:
         """JSON-able plain data (complex numbers as [re, im])."""
         return {
-            "exponents_per_s": complex_pairs(self.exponents),
+            "exponents_1_s": complex_pairs(self.exponents),
             "max_real_exponent_per_s": float(self.max_real_exponent),
             "multipliers": complex_pairs(self.multipliers),
             "stable": bool(self.stable),

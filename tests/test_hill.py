@@ -145,7 +145,7 @@ def test_result_is_frozen_and_json(desc):
     with pytest.raises(Exception):
         r.harmonics = 3  # frozen
     d = json.loads(json.dumps(r.to_dict()))
-    assert len(d["exponents_per_s"]) == 20 and len(d["exponents_per_s"][0]) == 2
+    assert len(d["exponents_1_s"]) == 20 and len(d["exponents_1_s"][0]) == 2
     np.testing.assert_allclose(r.multipliers, np.exp(r.exponents * r.period_s), rtol=EXP_ROUNDOFF_RTOL,
                                err_msg="multipliers must be exp(rho T)")
     assert r.stable == (r.max_real_exponent <= r.stability_tol_per_s)
