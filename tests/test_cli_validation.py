@@ -40,7 +40,7 @@ def test_simulate_bad_speed_exit_2(capsys):
 @pytest.fixture(scope="module")
 def validated(tmp_path_factory):
     out = tmp_path_factory.mktemp("val")
-    rc = main(["validate", "--speeds-rpm", "1125,1299", "--quick", "--workers", "1", "--out", str(out)])
+    rc = main(["validate", "--speeds-rpm", "1125,1299", "--quick", "--workers", "2", "--out", str(out)])
     return rc, out
 
 
