@@ -222,10 +222,10 @@ def register(sub) -> None:
                                    "Fig. 4): waterfall and order cuts from the tachometer, 1x peaks next to the "
                                    "linear critical speeds, linear amplification through the unstable bands.")
     add_common(s, out="results.json, waterfall.png|svg, order_cuts.png|svg, timeseries.uff")
-    rpm = positive_float("--from-rpm", minimum=MIN_PERIODIC_SPEED_RPM, reason=SPEED_REASON)
-    s.add_argument("--from-rpm", type=rpm, default=OPERATING_RANGE_RPM[0], help="start speed, rpm")
-    s.add_argument("--to-rpm", type=positive_float("--to-rpm", minimum=MIN_PERIODIC_SPEED_RPM, reason=SPEED_REASON),
-                   default=OPERATING_RANGE_RPM[1], help="end speed, rpm (below --from-rpm: a run-down)")
+    for option, default, text in (("--from-rpm", OPERATING_RANGE_RPM[0], "start speed, rpm"),
+                                  ("--to-rpm", OPERATING_RANGE_RPM[1], "end speed, rpm (below --from-rpm: a run-down)")):
+        s.add_argument(option, default=default, help=text,
+                       type=positive_float(option, minimum=MIN_PERIODIC_SPEED_RPM, reason=SPEED_REASON))
     s.add_argument("--duration-s", type=_duration, default=60.0, help="ramp duration, s")
     _unbalance_option(s)
     s.add_argument("--two-per-rev-n", type=positive_float("--two-per-rev-n", allow_zero=True), default=0.0,
