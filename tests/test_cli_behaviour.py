@@ -73,3 +73,14 @@ def test_syntax_errors_are_one_line(capsys, argv):
     rc = main(argv)
     err = capsys.readouterr().err
     assert rc == 2 and len(err.strip().splitlines()) == 1, err
+
+
+@pytest.mark.parametrize("speeds, named", [("500,400", "500.0 then 400.0"), ("2:2:2", "'2:2:2'"),
+                                           ("600,600", "600.0 then 600.0")])
+def test_map_speeds_that_are_not_increasing_are_bad_input(capsys, speeds, named):
+    """Found by the fuzz test: a repeated or descending speed list reached the map as an internal error."""
+    rc = main(["map", "--speeds-rpm", speeds, "--damping-ratios", "0.02", "--asymmetry-factors", "1",
+               "--workers", "1"])
+    err = capsys.readouterr().err
+    assert rc == 2 and len(err.strip().splitlines()) == 1, err
+    assert "--speeds-rpm" in err and named in err, err

@@ -21,6 +21,7 @@ from .options import (
     add_common,
     add_executor_options,
     add_speed_option,
+    ascending_speeds,
     check_floquet_size,
     check_hill_size,
     count,
@@ -275,7 +276,8 @@ def cmd_map(args: argparse.Namespace) -> int:
     d = load(args)
     zs = parse_floats(args.damping_ratios, "--damping-ratios")
     fs = parse_floats(args.asymmetry_factors, "--asymmetry-factors")
-    sp = positive_speeds(parse_speeds(args.speeds_rpm), "--speeds-rpm", MIN_PERIODIC_SPEED_RPM)
+    sp = ascending_speeds(positive_speeds(parse_speeds(args.speeds_rpm), "--speeds-rpm", MIN_PERIODIC_SPEED_RPM),
+                          "--speeds-rpm")
     points = len(zs) * len(fs) * len(sp)
     if points > LIMITS["map_points"]:
         raise UsageError(f"--damping-ratios x --asymmetry-factors x --speeds-rpm = {points} points, more than the "

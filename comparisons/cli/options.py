@@ -41,6 +41,7 @@ __all__ = [
     "parse_floats",
     "parse_speeds",
     "positive_speeds",
+    "ascending_speeds",
     "load",
     "emit",
     "save_figures",
@@ -186,8 +187,8 @@ def parse_speeds(text: str, option: str = "--speeds-rpm") -> np.ndarray:
             raise UsageError(f"{option} = {text!r}: expected LO:HI:N")
         lo, hi = _finite(parts[0], option), _finite(parts[1], option)
         n = count(option, 1, LIMITS["speeds"])(parts[2].strip())
-        if hi < lo or (n == 1 and hi != lo):
-            raise UsageError(f"{option} = {text!r}: need LO <= HI, and N >= 2 unless LO = HI")
+        if hi < lo or (n == 1) != (hi == lo):
+            raise UsageError(f"{option} = {text!r}: need LO < HI with N >= 2, or LO = HI with N = 1")
         sp = np.linspace(lo, hi, n)
     else:
         sp = np.array(parse_floats(text, option))
@@ -202,6 +203,16 @@ def positive_speeds(sp: np.ndarray, option: str, minimum_rpm: float = 0.0) -> np
     if bad.size:
         need = f">= {minimum_rpm:g}" if minimum_rpm > 0 else "> 0"
         raise UsageError(f"{option}: speed {float(bad[0])!r} rpm must be {need}")
+    return sp
+
+
+def ascending_speeds(sp: np.ndarray, option: str) -> np.ndarray:
+    """Reject a speed list that is not strictly increasing (a map and its bands need an ordered axis)."""
+    bad = np.nonzero(np.diff(sp) <= 0)[0]
+    if bad.size:
+        i = int(bad[0])
+        raise UsageError(f"{option}: speeds must be strictly increasing, got {float(sp[i])!r} then "
+                         f"{float(sp[i + 1])!r} rpm")
     return sp
 
 
