@@ -34,10 +34,13 @@ periods = 11
 trajectories = 4
 steps_per_period = [100, 200]
 """
-#: Six variants with no multibody checks: long enough to interrupt between two of them.
+#: Ten variants with no multibody checks: long enough to interrupt between two of them.
+# Ten ~0.2 s map tasks in one process: after the first is stored the test has ~2 s to send
+# SIGINT before the run completes (six tasks, ~1 s, lost that race once on a loaded machine).
+SLOW_PLAN_TASKS = 10
 SLOW_PLAN = """
 [grid]
-"damping.modal_damping_ratio" = [0.01, 0.012, 0.014, 0.016, 0.018, 0.02]
+"damping.modal_damping_ratio" = [0.010, 0.011, 0.012, 0.013, 0.014, 0.015, 0.016, 0.017, 0.018, 0.019]
 [run]
 speeds_rpm = "1000:1600:13"
 mbs_speeds = "none"
@@ -159,8 +162,8 @@ def test_ctrl_c_keeps_what_is_done_says_how_to_resume_and_the_rerun_finishes(tmp
     assert proc.returncode == 130, err
     assert "run the same command again" in err, err
     kept = _done(db)
-    assert 1 <= kept < 6
+    assert 1 <= kept < SLOW_PLAN_TASKS
     done = subprocess.run([*cmd, "--json"], cwd=ROOT, capture_output=True, text=True, timeout=120)
     assert done.returncode == 0, done.stderr
     s = json.loads(done.stdout)
-    assert (s["reused"], s["computed"], s["done"]) == (kept, 6 - kept, 6)
+    assert (s["reused"], s["computed"], s["done"]) == (kept, SLOW_PLAN_TASKS - kept, SLOW_PLAN_TASKS)
