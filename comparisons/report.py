@@ -399,6 +399,12 @@ def build_validation_figures(results: Mapping[str, Any]) -> dict[str, Figure]:
 # ---------------------------------------------------------------------------------------
 # sections
 # ---------------------------------------------------------------------------------------
+#: Keys only a full validation run writes (``rotorstab validate --sweep-only`` writes none).
+SWEEP_EXTRAS = ("map", "campbell", "multipliers", "time_history", "step_study", "findings", "mutations")
+SWEEP_ONLY_NOTE = ("Sweep only (rotorstab validate --sweep-only): the paper-grid map, Campbell diagram, "
+                   "multipliers, time history, step study, findings and mutation tests were not computed.")
+
+
 def _verdict_section(results: Mapping[str, Any]) -> Section:
     summary = results.get("summary") if isinstance(results.get("summary"), Mapping) else {}
     verdict = str(summary.get("verdict", "unknown"))
@@ -427,6 +433,8 @@ def _verdict_section(results: Mapping[str, Any]) -> Section:
         paragraphs.append("Predicted unstable speed bands: "
                           + (", ".join(f"{lo:.0f}-{hi:.0f} rpm" for lo, hi in bands) if bands else "none")
                           + ".")
+    if not any(k in results for k in SWEEP_EXTRAS):
+        paragraphs.append(SWEEP_ONLY_NOTE)
     return Section("Summary", paragraphs=paragraphs, html_body=body)
 
 

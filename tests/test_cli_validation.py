@@ -7,6 +7,7 @@ import pytest
 
 from comparisons.baseline import default_baseline_path, load_baseline
 from comparisons.cli import main
+from comparisons.report import SWEEP_EXTRAS, SWEEP_ONLY_NOTE
 from comparisons.schema import check
 from linear_models.rotating_frame import rotating_frame_exponents
 from physical_description import default_description, dumps_description
@@ -59,6 +60,7 @@ def test_validate_small_sweep_confirms_and_writes_report(validated):
     assert all(m["flagged"] for m in res["mutations"])
     html = (out / "report.html").read_text()
     assert "data:image/png;base64" in html and "src=\"http" not in html
+    assert SWEEP_ONLY_NOTE not in html
     for name in ("campbell", "stability_map", "multipliers_1125", "multipliers_2500", "exponents_vs_speed",
                  "time_history", "step_convergence"):
         assert (out / "figures" / f"{name}.png").exists(), name
@@ -121,11 +123,17 @@ def test_validate_records_failed_point_and_exits_1(tmp_path, capsys):
     cfg = tmp_path / "wild.toml"
     cfg.write_text(dumps_description(d))
     out = tmp_path / "out"
-    rc, _, _ = _run(capsys, "validate", "--config", str(cfg), "--speeds-rpm", "2500,1300", "--quick",
+    # --sweep-only: the failure handling is the sweep's; the extras (paper-grid map, step study,
+    # mutations) are covered by the fixture above and would triple this test's time
+    rc, _, _ = _run(capsys, "validate", "--config", str(cfg), "--speeds-rpm", "2500,1300", "--sweep-only",
                     "--workers", "2", "--periods", "100", "--steps-per-period", "20,40", "--out", str(out))
     assert rc == 1
     res = json.loads((out / "results.json").read_text())
+    check(res, "results.json")
     by = {p["speed_rpm"]: p for p in res["speeds"]}
     assert by[1300.0]["status"] == "failed" and "speed_rpm = 1300" in by[1300.0]["message"]
+    assert by[2500.0]["status"] != "failed", "the sweep goes on past a failed point"
     assert res["summary"]["verdict"] == "not confirmed" and res["summary"]["n_failed"] >= 1
-    assert (out / "report.html").exists()
+    assert not any(k in res for k in SWEEP_EXTRAS), "--sweep-only computed an extra"
+    html = (out / "report.html").read_text()
+    assert SWEEP_ONLY_NOTE in html, "the report must say what a sweep-only run left out"

@@ -82,7 +82,7 @@ def cmd_validate(args: argparse.Namespace) -> int:
     out = writable_dir(args.out)
     res = run_validation(d, out, settings=st, tol=Tolerances(), harmonics=args.harmonics, workers=args.workers,
                          speeds=speeds, resume=args.resume, progress=progress("validate", args),
-                         scheduler=args.scheduler,
+                         scheduler=args.scheduler, extras=not args.sweep_only,
                          full_map=not args.quick)
     page = write_outputs(res, out)
     s = res["summary"]
@@ -185,7 +185,11 @@ def register(sub) -> None:
     s.add_argument("--harmonics", type=count("--harmonics", 1, LIMITS["harmonics"]), default=2,
                    help="Hill truncation L")
     s.add_argument("--resume", action="store_true", help="reuse finished points of an interrupted run in DIR")
-    s.add_argument("--quick", action="store_true", help="skip the full paper-grid map (own damping only)")
+    scope = s.add_mutually_exclusive_group()
+    scope.add_argument("--quick", action="store_true", help="skip the full paper-grid map (own damping only)")
+    scope.add_argument("--sweep-only", action="store_true",
+                   help="the sweep and its verdict only: no paper-grid map, Campbell diagram, time history, step "
+                        "study or mutations (a quick re-check after a change to the description)")
     _simulation_options(s)
     s.set_defaults(func=cmd_validate)
 
