@@ -63,3 +63,26 @@ def test_old_name_is_found_at_any_depth():
 def test_schema_file_and_code_name_the_same_version():
     assert schema_document()["properties"]["schema"]["const"] == SCHEMA
     assert schema_document()["$id"].endswith(SCHEMA.split("/")[1])
+
+
+@pytest.mark.parametrize("payload", [
+    stamp({"speeds": [{"hill": {"exponents_per_s": []}}]}, "campaign"),
+    stamp({"a": [[{"b": {"identified_exponents": 1}}]]}, "campaign"),
+    stamp({"exponents": []}, "map"),
+])
+def test_check_and_the_shipped_schema_reject_the_same_old_names(payload):
+    """check() walks the keys in Python; the shipped document's own rule must say the same."""
+    import jsonschema
+
+    assert not jsonschema.Draft202012Validator(schema_document()).is_valid(payload)
+    with pytest.raises(SchemaError, match="old name"):
+        check(payload)
+
+
+def test_check_accepts_an_old_name_as_a_value_not_a_key():
+    """Only keys are names: a string value 'exponents' is data (the shipped schema agrees)."""
+    import jsonschema
+
+    payload = stamp({"note": "exponents", "list": ["exponents_per_s"]}, "campaign")
+    assert jsonschema.Draft202012Validator(schema_document()).is_valid(payload)
+    check(payload)
