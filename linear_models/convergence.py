@@ -125,50 +125,168 @@ EDGE_WINDOW_MAX_RPM = 25.0
 EDGE_MODES_PER_PLANE = 8
 # Coarsest-mesh band search grid, rpm (the map's default range).
 BAND_SEARCH_RPM = (300.0, 2500.0, 400)
+# Evaluations the secant edge search may spend before it hands over to the bracketing
+# search of _edge_near (measured: 2 per edge on meshes 4-16, 3-4 on meshes 1 and 2).
+EDGE_MAX_EVALUATIONS = 8
 
 
-def _max_re_function(d: Description):
+def _tip_basis(shapes: np.ndarray, support: np.ndarray) -> np.ndarray:
+    """A basis of span(``shapes``) in which only the first r columns touch the DOFs ``support``.
+
+    The plane's modes restricted to ``support`` (r independent rows) are rotated by the
+    right singular vectors of that restriction: the remaining m - r columns then vanish on
+    ``support`` up to round-off, which is set to exact zeros. The Galerkin projection on the
+    same subspace has the same eigenvalues, but its periodic (k >= 1) coefficients now live
+    on r coordinates per plane, so the reduced model keeps the few-coupled-DOF structure that
+    the reduced Newton solve of :mod:`linear_models.hill_tracking` needs.
+    """
+    rows = [int(i) for i in support if np.any(shapes[i] != 0.0)]
+    if not rows:
+        return shapes
+    t = shapes[rows]
+    _, sv, vt = np.linalg.svd(t)
+    r = int(np.sum(sv > sv[0] * 1e-12)) if sv.size else 0
+    out = shapes @ vt.T
+    out[np.ix_(rows, range(r, shapes.shape[1]))] = 0.0
+    return out
+
+
+class _ReducedMaxRe:
     """rpm -> max Re rho of mesh ``d`` by robust Hill on its first EDGE_MODES_PER_PLANE modes per plane.
 
     One reduced model serves isotropic and anisotropic tubes alike (the exact rotor-frame
     solution of the isotropic tube costs a full 2n x 2n eigen-solve per speed, 86 ms at 16
     elements per span against ~5 ms here, for an edge difference below BAND_EDGE_TOL_RPM).
+    The basis is rotated by :func:`_tip_basis` so that the periodic terms stay on the tip
+    slopes; then each evaluation first tries the reduced Newton solve
+    (:func:`linear_models.hill_tracking.tracked_exponents`) seeded with the exponents of the
+    previous evaluation (a nearby speed, or the same speed on the previous mesh through
+    :meth:`seed_from`) at its truncation L, accepted only with its certificate; otherwise
+    (first call, certificate refused) the dense robust solve :func:`hill_auto` gives the
+    value and re-seeds. Measured at 16 elements per span: ~10 ms against 65-100 ms dense,
+    max Re rho equal to 1e-9 1/s next to the band.
     """
-    from .hill import HARMONICS_LADDER, hill_auto
-    from .reduction import reduce_periodic_system
-    from .rotor import glider_system
 
-    st = structure_matrices(d)
-    pm = plane_modes(d, structure=st)
-    m = min(EDGE_MODES_PER_PLANE, *(f.size for f in pm.frequencies_hz))
-    basis = np.hstack([pm.shapes[0][:, :m], pm.shapes[1][:, :m]])
-    ladder = list(HARMONICS_LADDER)
+    def __init__(self, d: Description):
+        from .hill_tracking import coupling_support
+        from .rotor import glider_system
 
-    def f(rpm: float) -> float:
-        s = glider_system(d, rpm, structure=st)
-        if basis.shape[1] < s.n_dof:
-            s = reduce_periodic_system(s, basis)
+        self._desc = d
+        self._structure = st = structure_matrices(d)
+        pm = plane_modes(d, structure=st)
+        m = min(EDGE_MODES_PER_PLANE, *(f.size for f in pm.frequencies_hz))
+        sup = coupling_support(glider_system(d, BAND_SEARCH_RPM[0], structure=st))
+        self._basis = np.hstack([_tip_basis(pm.shapes[0][:, :m], sup), _tip_basis(pm.shapes[1][:, :m], sup)])
+        self._seeds: np.ndarray | None = None
+        self._harmonics: int | None = None
+
+    def seed_from(self, other: "_ReducedMaxRe") -> None:
+        """Start from another mesh's last exponents and L (used where the model sizes match)."""
+        self._seeds, self._harmonics = other._seeds, other._harmonics
+
+    def __call__(self, rpm: float) -> float:
+        from .hill import HARMONICS_LADDER, hill_auto
+        from .hill_tracking import CoefficientFamily, reducible, tracked_exponents
+        from .reduction import reduce_periodic_system
+        from .rotor import glider_system
+
+        s = glider_system(self._desc, rpm, structure=self._structure)
+        if self._basis.shape[1] < s.n_dof:
+            s = reduce_periodic_system(s, self._basis)
+        seeds, L = self._seeds, self._harmonics
+        if seeds is not None and seeds.size == 2 * s.n_dof:
+            fam = CoefficientFamily.from_systems([s])
+            if reducible(fam):
+                tr = tracked_exponents(fam, L, seeds=seeds[None, :])
+                if tr.certified[0]:
+                    self._seeds = tr.exponents[0]
+                    return float(tr.max_real_exponent[0])
+        # nearby speeds need the same L: start the ladder there (and keep f smooth)
+        ladder = [k for k in HARMONICS_LADDER if L is None or k >= L] or list(HARMONICS_LADDER[-1:])
         r = hill_auto(s, ladder=ladder, diagnostics=False)
-        # nearby speeds need the same L: start the next evaluation there (and keep f smooth)
-        ladder[:] = [L for L in HARMONICS_LADDER if L >= r.harmonics]
+        self._seeds, self._harmonics = np.asarray(r.exponents), int(r.harmonics)
         return float(r.max_real_exponent)
 
-    return f
 
-
-def _edge_near(f: Callable[[float], float], x_rpm: float, lower: bool, lo_rpm: float, hi_rpm: float) -> float | None:
-    """Band edge of f - threshold next to x_rpm, searched on the side the sign at x_rpm says.
-
-    ``lower``: the band lies above the edge. The bracket starts EDGE_WINDOW_RPM wide on
-    the stable side of x_rpm (inside: towards the edge) and widens 4x up to
-    EDGE_WINDOW_MAX_RPM; None if no sign change is found (the band vanished).
-    """
-    from scipy.optimize import brentq
-
+def _margin(f: Callable[[float], float]) -> Callable[[float], float]:
     from .stability_map import unstable_margin_at
 
     def g(rpm: float) -> float:
         return float(unstable_margin_at(f(rpm), rpm))
+
+    return g
+
+
+def _tightest_bracket(pts: list[tuple[float, float]], x0: float):
+    """Adjacent evaluated points with a sign change, the pair nearest x0 (None if none)."""
+    srt = sorted(pts)
+    best = None
+    for (xa, ga), (xb, gb) in zip(srt, srt[1:]):
+        if ga * gb <= 0.0 and (ga != 0.0 or gb != 0.0):
+            dist = min(abs(xa - x0), abs(xb - x0))
+            if best is None or dist < best[0]:
+                best = (dist, (xa, ga), (xb, gb))
+    return None if best is None else best[1:]
+
+
+def _secant_edge(g: Callable[[float], float], x0: float, slope: float, lo_rpm: float,
+                 hi_rpm: float) -> tuple[float, float] | None:
+    """Root of g next to x0 by secant steps that overshoot their estimate by BAND_EDGE_TOL_RPM / 2.
+
+    Each step aims at the secant (first: ``slope``) estimate r of the root and evaluates g at
+    r + BAND_EDGE_TOL_RPM / 2 beyond it, so once the estimate is good to half the tolerance
+    the root is bracketed by the last two points within BAND_EDGE_TOL_RPM; inside a bracket
+    the step goes half the tolerance from r to the side that leaves the narrower bracket. Returns (edge, slope of g over the final bracket) with the
+    edge interpolated linearly in a bracket no wider than BAND_EDGE_TOL_RPM, or None if no
+    bracket was found within EDGE_MAX_EVALUATIONS (the caller falls back to _edge_near).
+    """
+    from scipy.optimize import brentq
+
+    tol = BAND_EDGE_TOL_RPM
+    x, gx = float(x0), g(x0)
+    pts = [(x, gx)]
+    for _ in range(EDGE_MAX_EVALUATIONS):
+        br = _tightest_bracket(pts, x0)
+        if br is not None and br[1][0] - br[0][0] <= tol:
+            (xa, ga), (xb, gb) = br
+            return xa - ga * (xb - xa) / (gb - ga), (gb - ga) / (xb - xa)
+        if not (np.isfinite(slope) and slope != 0.0):
+            return None
+        r = x - gx / slope
+        d = 1.0 if r >= x else -1.0
+        if br is None:
+            y = min(hi_rpm, max(lo_rpm, min(x0 + EDGE_WINDOW_MAX_RPM, max(x0 - EDGE_WINDOW_MAX_RPM, r + d * tol / 2))))
+        else:
+            # the side of r that leaves the narrower bracket if the root is at r
+            (xa, _), (xb, _) = br
+            r = min(xb, max(xa, r))
+            y = r + tol / 2 if r + tol / 2 - xa < xb - (r - tol / 2) else r - tol / 2
+            inner = tol / 8.0
+            y = min(xb - inner, max(xa + inner, y))
+        if y == x:
+            return None
+        gy = g(y)
+        pts.append((y, gy))
+        slope = (gy - gx) / (y - x)
+        x, gx = y, gy
+    br = _tightest_bracket(pts, x0)
+    if br is None:
+        return None
+    (xa, ga), (xb, gb) = br
+    e = float(brentq(g, xa, xb, xtol=tol))
+    return e, (gb - ga) / (xb - xa)
+
+
+def _edge_near(g: Callable[[float], float], x_rpm: float, lower: bool, lo_rpm: float,
+               hi_rpm: float) -> tuple[float, float] | None:
+    """Band edge of the margin ``g`` next to x_rpm, searched on the side the sign at x_rpm says.
+
+    ``lower``: the band lies above the edge. The bracket starts EDGE_WINDOW_RPM wide on
+    the stable side of x_rpm (inside: towards the edge) and widens 4x up to
+    EDGE_WINDOW_MAX_RPM; None if no sign change is found (the band vanished). Returns
+    (edge, slope of g over the bracket) like :func:`_secant_edge`.
+    """
+    from scipy.optimize import brentq
 
     gx = g(x_rpm)
     # inside the band: the edge is below a lower edge's x, above an upper edge's x
@@ -179,7 +297,7 @@ def _edge_near(f: Callable[[float], float], x_rpm: float, lower: bool, lo_rpm: f
         gy = g(y)
         if gx * gy < 0:
             a, b = sorted((x_rpm, y))
-            return float(brentq(g, a, b, xtol=BAND_EDGE_TOL_RPM))
+            return float(brentq(g, a, b, xtol=BAND_EDGE_TOL_RPM)), (gy - gx) / (y - x_rpm)
         if y in (lo_rpm, hi_rpm):
             break
         x_rpm, gx = y, gy
@@ -187,36 +305,74 @@ def _edge_near(f: Callable[[float], float], x_rpm: float, lower: bool, lo_rpm: f
     return None
 
 
+def _map_edges(d: Description, lo: float, hi: float, n: int, g) -> list[tuple]:
+    """Coarsest mesh: the tracked map's bands, each inner edge seeded from its two grid neighbours.
+
+    Returns per band ``((lo_edge, lo_slope), (hi_edge, hi_slope))``; an edge at the search
+    range's end has slope None (kept there). The grid neighbours give the secant start of
+    :func:`_secant_edge` (the map's values are the same robust Hill values as ``g``'s).
+    """
+    from .stability_map import stability_map, unstable_margin_at
+
+    sp = np.linspace(lo, hi, int(n))
+    m = stability_map(d, [d.damping.modal_damping_ratio], [1.0], sp, refine_edges=False)
+    v = m.max_real_exponent[0, 0]
+    ok = np.isfinite(v)
+    s, gm = sp[ok], unstable_margin_at(v[ok], sp[ok])
+    out = []
+    for a, b in m.unstable_bands_rpm[0][0]:
+        ends = []
+        for x, inner in ((a, -1), (b, +1)):
+            i = int(np.searchsorted(s, x))
+            j = i + inner
+            if x <= lo or x >= hi or not 0 <= j < s.size:
+                ends.append((x, None))
+                continue
+            slope = (gm[j] - gm[i]) / (s[j] - s[i])
+            ends.append((float(s[i] - gm[i] / slope), float(slope)))
+        out.append(tuple(ends))
+    return out
+
+
+def _refine(g, x: float, slope: float | None, lower: bool, lo: float, hi: float):
+    """One edge on the current mesh: secant from (x, slope), else the window search."""
+    if slope is None:
+        return x, None
+    got = _secant_edge(g, x, slope, lo, hi)
+    return got if got is not None else _edge_near(g, x, lower, lo, hi)
+
+
 def band_edge_hook(desc: Description) -> Callable[[Description], list[tuple[float, float]]]:
     """Band edges per mesh for :func:`mesh_convergence` (``band_edges=band_edge_hook(desc)``).
 
     Unstable bands at the description's damping ratio and asymmetry. The first (coarsest)
     mesh is searched over BAND_SEARCH_RPM with the tracked stability map; every finer mesh
-    only refines each previous edge in a window around it (root-finding on a few speeds:
-    no 400-speed map per mesh, memory bounded by one reduced eigenproblem), with robust
-    Hill on the first EDGE_MODES_PER_PLANE bending modes per plane. A band edge at the search range's end is
-    kept there. The hook must be called for the meshes in ascending order.
+    only refines each previous edge next to it (secant steps from the previous mesh's edge
+    and slope, :func:`_secant_edge`: 2 evaluations per edge when it moved by less than
+    BAND_EDGE_TOL_RPM / 2; the windowed bracket search of :func:`_edge_near` if that finds
+    no bracket), with robust Hill on the first EDGE_MODES_PER_PLANE bending modes per plane,
+    seeded from the previous mesh's exponents. No 400-speed map per mesh: memory is
+    bounded by one reduced eigenproblem. A band edge at the search range's end is kept
+    there. The hook must be called for the meshes in ascending order.
     """
-    from .stability_map import stability_map
-
     lo, hi, n = BAND_SEARCH_RPM
-    previous: list[list[tuple[float, float]]] = []
+    previous: list[list[tuple]] = []
+    last_f: list = []
 
     def hook(d: Description) -> list[tuple[float, float]]:
-        f = _max_re_function(d)
-        if not previous:
-            m = stability_map(d, [d.damping.modal_damping_ratio], [1.0], np.linspace(lo, hi, int(n)),
-                              refine_edges=False)
-            guess = list(m.unstable_bands_rpm[0][0])
-        else:
-            guess = previous[-1]
-        bands = []
-        for a, b in guess:
-            ea = a if a <= lo else _edge_near(f, a, True, lo, hi)
-            eb = b if b >= hi else _edge_near(f, b, False, lo, hi)
-            if ea is not None and eb is not None and eb > ea:
-                bands.append((ea, eb))
-        previous.append(bands)
-        return bands
+        f = _ReducedMaxRe(d)
+        if last_f:
+            f.seed_from(last_f[-1])
+        g = _margin(f)
+        guess = _map_edges(d, lo, hi, n, g) if not previous else previous[-1]
+        found = []
+        for (a, sa), (b, sb) in guess:
+            ea = _refine(g, a, sa, True, lo, hi)
+            eb = _refine(g, b, sb, False, lo, hi)
+            if ea is not None and eb is not None and eb[0] > ea[0]:
+                found.append((ea, eb))
+        previous.append(found)
+        last_f[:] = [f]
+        return [(float(ea[0]), float(eb[0])) for ea, eb in found]
 
     return hook
