@@ -92,6 +92,21 @@ LOCAL_PAIRS = 4
 # critical_speeds skips crossings whose eigenvector is dominated by a mode at rest with
 # (joint, both-plane) index // 2 >= n_modes + this margin before the exact rank check.
 PREFILTER_MARGIN = 3
+# Newton on the damped crossing (critical_speeds): outer steps in the speed and inner
+# nonlinear inverse-iteration steps in the eigenvalue, both converge quadratically from the
+# undamped crossing (measured: 3-4 outer steps of 2-4 inner ones to CROSSING_RTOL);
+# beyond these counts the crossing is refined by brentq on the re-solved branch instead.
+CROSSING_MAX_NEWTON = 12
+CROSSING_MAX_INNER = 8
+# Relative step at which the eigenvalue and the speed iterations stop: the eigenvalue of the
+# quadratic pencil in physical coordinates stagnates at ~1e-11 relative at 190 DOF
+# (measured, backward mode 1 at 16 elements per span); 1e-10 of the speed is 1e-7 rpm,
+# far below CRITICAL_XTOL_RPM.
+CROSSING_RTOL = 1e-10
+# The converged damped eigenvector must keep this mass-weighted MAC with the undamped one it
+# started from (they differ by O(zeta) ~ 0.02, MAC ~ 1 - zeta^2); the forward and backward
+# whirl of the same mode, which a wrong convergence would pick, have MAC ~ 0.
+CROSSING_MAC_MIN = 0.9
 
 
 class CampbellError(ValueError):
@@ -492,6 +507,81 @@ def campbell(desc: Description, speeds_rpm: Sequence[float], n_modes: int | None
     )
 
 
+def _damped_crossing_brentq(sys: GyroscopicSystem, speed_rpm: float, vec: np.ndarray, r: float) -> float:
+    """Damped crossing next to the undamped one at ``speed_rpm`` by brentq on the re-solved branch."""
+    f_ref = r * speed_rpm / 60.0
+
+    def g(s):
+        return _branch_at(sys, vec, f_ref, s) - r * s / 60.0
+
+    lo, hi = speed_rpm * (1 - DAMPED_BRACKET_REL), speed_rpm * (1 + DAMPED_BRACKET_REL)
+    for _ in range(6):
+        if g(lo) * g(hi) < 0.0:
+            break
+        lo, hi = speed_rpm - 2 * (speed_rpm - lo), speed_rpm + 2 * (hi - speed_rpm)
+        lo = max(lo, 0.0)
+    return float(optimize.brentq(g, lo, hi, xtol=CRITICAL_XTOL_RPM, rtol=4 * np.finfo(float).eps))
+
+
+def _qep_eigenpair(sys: GyroscopicSystem, omega_rad_s: float, lam: complex, x: np.ndarray):
+    """Eigenpair of Q(lam) = lam^2 M + lam (B + omega G_1) + K next to (lam, x); None if not converged.
+
+    Nonlinear inverse iteration (Ruhe 1973): solve Q(lam_k) v = Q'(lam_k) x_k, then
+    lam_{k+1} = lam_k - x_k^H x_k / x_k^H v, x_{k+1} = v / |v| (quadratic convergence).
+    Returns (lam, x, lu), lu the factorisation of Q at the last iterate (nearly singular:
+    one solve with its adjoint gives the left eigenvector).
+    """
+    c = sys.damping + omega_rad_s * sys.gyroscopic_per_rad_s
+    x = x / np.linalg.norm(x)
+    for _ in range(CROSSING_MAX_INNER):
+        lu = linalg.lu_factor(lam * lam * sys.mass + lam * c + sys.stiffness, check_finite=False)
+        v = linalg.lu_solve(lu, (2.0 * lam * sys.mass + c) @ x, check_finite=False)
+        den = np.vdot(x, v)
+        if not (np.all(np.isfinite(v)) and den != 0.0):
+            return None
+        step = 1.0 / den
+        lam = lam - step
+        x = v / np.linalg.norm(v)
+        if abs(step) <= CROSSING_RTOL * abs(lam):
+            return lam, x, lu
+    return None
+
+
+def _damped_crossing(sys: GyroscopicSystem, speed_rpm: float, vec: np.ndarray, r: float) -> float | None:
+    """Speed where the damped branch through the undamped crossing (speed_rpm, vec) meets nu = r omega.
+
+    Newton on h(omega) = Im lambda(omega) - r omega with the eigenvalue derivative of the
+    quadratic pencil, d lambda / d omega = -w^H (lambda G_1) x / w^H Q'(lambda) x (w, x left and
+    right eigenvectors), each lambda(omega) by :func:`_qep_eigenpair` continued from the previous
+    step. None if it does not converge or ends on another branch (MAC with ``vec`` below
+    CROSSING_MAC_MIN); the caller then uses :func:`_damped_crossing_brentq`.
+    """
+    om = speed_rad_s(speed_rpm)
+    lam, x = 1j * r * om, vec.astype(complex)
+    for _ in range(CROSSING_MAX_NEWTON):
+        got = _qep_eigenpair(sys, om, lam, x)
+        if got is None:
+            return None
+        lam, x, lu = got
+        w = linalg.lu_solve(lu, x, trans=2, check_finite=False)
+        den = np.vdot(w, (2.0 * lam * sys.mass + sys.damping + om * sys.gyroscopic_per_rad_s) @ x)
+        if not (np.all(np.isfinite(w)) and den != 0.0):
+            return None
+        dlam = -np.vdot(w, lam * (sys.gyroscopic_per_rad_s @ x)) / den
+        dh = dlam.imag - r
+        if not dh != 0.0:
+            return None
+        step = -(lam.imag - r * om) / dh
+        om += step
+        if not (np.isfinite(om) and om > 0.0):
+            return None
+        if abs(step) <= CROSSING_RTOL * om:
+            y = _normalise(sys, x[:, None])
+            mac = float(_mac(sys, _normalise(sys, vec[:, None].astype(complex)), y)[0, 0])
+            return float(om * 60.0 / (2 * np.pi)) if mac >= CROSSING_MAC_MIN else None
+    return None
+
+
 @dataclass(frozen=True)
 class CriticalSpeeds:
     """Critical speeds from the Hermitian crossing problem, per whirl mode.
@@ -549,33 +639,23 @@ def critical_speeds(desc: Description, order: int = 1, n_modes: int | None = Non
     n = n_pairs if n_modes is None else int(n_modes)
     fwd: list[list[float]] = [[] for _ in range(n)]
     bwd: list[list[float]] = [[] for _ in range(n)]
-    for k in np.flatnonzero(sigma > 0.0):
+    pos = np.flatnonzero(sigma > 0.0)
+    vecs = _normalise(sys, y[:, pos])
+    senses = _whirl_ratio(sys, vecs)
+    # cheap pre-filter: the dominant mode at rest of a low whirl mode is a low one
+    dominants = np.argmax(np.abs(sys.modal_basis.T @ sys.mass @ vecs), axis=0) // 2
+    for j, k in enumerate(pos):
         om = 1.0 / np.sqrt(float(sigma[k]))
         speed = float(om * 60.0 / (2 * np.pi))
-        if speed > max_speed_rpm:
+        if speed > max_speed_rpm or dominants[j] >= n + PREFILTER_MARGIN:
             continue
-        vec = _normalise(sys, y[:, [k]])
-        sense = _whirl_ratio(sys, vec)[0]
-        forward = bool(sense > 0.0)
-        # cheap pre-filter: the dominant mode at rest of a low whirl mode is a low one
-        dominant = int(np.argmax(np.abs(sys.modal_basis.T @ sys.mass @ vec[:, 0]))) // 2
-        if dominant >= n + PREFILTER_MARGIN:
-            continue
+        vec = vecs[:, [j]]
+        forward = bool(senses[j] > 0.0)
         if _family_rank(sys, speed, r * speed / 60.0, forward, n) >= n:
             continue
         if damped:
-            f_ref = r * speed / 60.0
-
-            def g(s, vec=vec, f_ref=f_ref):
-                return _branch_at(sys, vec[:, 0], f_ref, s) - r * s / 60.0
-
-            lo, hi = speed * (1 - DAMPED_BRACKET_REL), speed * (1 + DAMPED_BRACKET_REL)
-            for _ in range(6):
-                if g(lo) * g(hi) < 0.0:
-                    break
-                lo, hi = speed - 2 * (speed - lo), speed + 2 * (hi - speed)
-                lo = max(lo, 0.0)
-            speed = float(optimize.brentq(g, lo, hi, xtol=CRITICAL_XTOL_RPM, rtol=4 * np.finfo(float).eps))
+            newton = _damped_crossing(sys, speed, vec[:, 0], r)
+            speed = newton if newton is not None else _damped_crossing_brentq(sys, speed, vec[:, 0], r)
         rank = _family_rank(sys, speed, r * speed / 60.0, forward, n)
         if rank < n:
             (fwd if forward else bwd)[rank].append(speed)
