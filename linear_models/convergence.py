@@ -305,12 +305,12 @@ def _edge_near(g: Callable[[float], float], x_rpm: float, lower: bool, lo_rpm: f
     return None
 
 
-def _map_edges(d: Description, lo: float, hi: float, n: int, g) -> list[tuple]:
+def _map_edges(d: Description, lo: float, hi: float, n: int) -> list[tuple]:
     """Coarsest mesh: the tracked map's bands, each inner edge seeded from its two grid neighbours.
 
     Returns per band ``((lo_edge, lo_slope), (hi_edge, hi_slope))``; an edge at the search
     range's end has slope None (kept there). The grid neighbours give the secant start of
-    :func:`_secant_edge` (the map's values are the same robust Hill values as ``g``'s).
+    :func:`_secant_edge` (the map's values are the same robust Hill values the refinement uses).
     """
     from .stability_map import stability_map, unstable_margin_at
 
@@ -364,7 +364,7 @@ def band_edge_hook(desc: Description) -> Callable[[Description], list[tuple[floa
         if last_f:
             f.seed_from(last_f[-1])
         g = _margin(f)
-        guess = _map_edges(d, lo, hi, n, g) if not previous else previous[-1]
+        guess = _map_edges(d, lo, hi, n) if not previous else previous[-1]
         found = []
         for (a, sa), (b, sb) in guess:
             ea = _refine(g, a, sa, True, lo, hi)
