@@ -160,8 +160,8 @@ class _ReducedMaxRe:
     The basis is rotated by :func:`_tip_basis` so that the periodic terms stay on the tip
     slopes; then each evaluation first tries the reduced Newton solve
     (:func:`linear_models.hill_tracking.tracked_exponents`) seeded with the exponents of the
-    previous evaluation (a nearby speed, or the same speed on the previous mesh through
-    :meth:`seed_from`) at its truncation L, accepted only with its certificate; otherwise
+    previous evaluation (a nearby speed, or the same edge on the previous mesh through
+    :attr:`seed`) at its truncation L, accepted only with its certificate; otherwise
     (first call, certificate refused) the dense robust solve :func:`hill_auto` gives the
     value and re-seeds. Measured at 16 elements per span: ~10 ms against 65-100 ms dense,
     max Re rho equal to 1e-9 1/s next to the band.
@@ -179,33 +179,75 @@ class _ReducedMaxRe:
         self._basis = np.hstack([_tip_basis(pm.shapes[0][:, :m], sup), _tip_basis(pm.shapes[1][:, :m], sup)])
         self._seeds: np.ndarray | None = None
         self._harmonics: int | None = None
+        # averaged eigenvalues of the model the seeds were solved on; set by the seed setter
+        # when they come from another mesh (then they are moved class by class, _transfer)
+        self._foreign: np.ndarray | None = None
+        self._last_system = None
 
-    def seed_from(self, other: "_ReducedMaxRe") -> None:
-        """Start from another mesh's last exponents and L (used where the model sizes match)."""
-        self._seeds, self._harmonics = other._seeds, other._harmonics
+    @property
+    def seed(self) -> tuple:
+        """The last evaluation's exponents, L and averaged eigenvalues: the start of the next one.
+
+        Assigned to another mesh's function, the exponents are moved to that mesh's model
+        (:func:`_transfer`) at its first evaluation.
+        """
+        from .reduction import _averaged_eigenvalues
+
+        lam = None if self._last_system is None else _averaged_eigenvalues(self._last_system)
+        return self._seeds, self._harmonics, lam
+
+    @seed.setter
+    def seed(self, value: tuple) -> None:
+        self._seeds, self._harmonics, self._foreign = value
 
     def __call__(self, rpm: float) -> float:
         from .hill import HARMONICS_LADDER, hill_auto
         from .hill_tracking import CoefficientFamily, reducible, tracked_exponents
-        from .reduction import reduce_periodic_system
+        from .reduction import _averaged_eigenvalues, reduce_periodic_system
         from .rotor import glider_system
 
         s = glider_system(self._desc, rpm, structure=self._structure)
         if self._basis.shape[1] < s.n_dof:
             s = reduce_periodic_system(s, self._basis)
         seeds, L = self._seeds, self._harmonics
+        self._last_system = s
         if seeds is not None and seeds.size == 2 * s.n_dof:
             fam = CoefficientFamily.from_systems([s])
             if reducible(fam):
+                if self._foreign is not None and self._foreign.size == seeds.size:
+                    seeds = _transfer(seeds, self._foreign, _averaged_eigenvalues(s), s.parameter_frequency)
+                self._foreign = None
                 tr = tracked_exponents(fam, L, seeds=seeds[None, :])
                 if tr.certified[0]:
                     self._seeds = tr.exponents[0]
                     return float(tr.max_real_exponent[0])
+        self._foreign = None
         # nearby speeds need the same L: start the ladder there (and keep f smooth)
         ladder = [k for k in HARMONICS_LADDER if L is None or k >= L] or list(HARMONICS_LADDER[-1:])
         r = hill_auto(s, ladder=ladder, diagnostics=False)
         self._seeds, self._harmonics = np.asarray(r.exponents), int(r.harmonics)
         return float(r.max_real_exponent)
+
+
+def _transfer(seeds: np.ndarray, lam_from: np.ndarray, lam_to: np.ndarray, omega_rad_s: float) -> np.ndarray:
+    """Exponents of one model moved to another of the same size at the same speed (another mesh).
+
+    Each exponent is labelled with its Floquet class, the averaged eigenvalue it is nearest to
+    modulo i Omega (a one-to-one assignment), and shifted by how far that averaged eigenvalue
+    moved between the models (averaged eigenvalues matched one to one by distance). The high
+    modes of a coarse mesh are several percent stiff, 100-200 1/s in lambda between 2 and 4
+    elements per span: unshifted seeds leave Newton there, shifted ones keep the parametric
+    part (the band pair's splitting) that the new model shares.
+    """
+    from scipy.optimize import linear_sum_assignment
+
+    d = seeds[:, None] - lam_from[None, :]
+    wrapped = d.real + 1j * ((d.imag + omega_rad_s / 2) % omega_rad_s - omega_rad_s / 2)
+    rows, cls = linear_sum_assignment(np.abs(wrapped))
+    cls = cls[np.argsort(rows)]
+    r2, to = linear_sum_assignment(np.abs(lam_from[:, None] - lam_to[None, :]))
+    to = to[np.argsort(r2)]
+    return seeds + lam_to[to[cls]] - lam_from[cls]
 
 
 def _margin(f: Callable[[float], float]) -> Callable[[float], float]:
@@ -351,28 +393,30 @@ def band_edge_hook(desc: Description) -> Callable[[Description], list[tuple[floa
     and slope, :func:`_secant_edge`: 2 evaluations per edge when it moved by less than
     BAND_EDGE_TOL_RPM / 2; the windowed bracket search of :func:`_edge_near` if that finds
     no bracket), with robust Hill on the first EDGE_MODES_PER_PLANE bending modes per plane,
-    seeded from the previous mesh's exponents. No 400-speed map per mesh: memory is
-    bounded by one reduced eigenproblem. A band edge at the search range's end is kept
-    there. The hook must be called for the meshes in ascending order.
+    each edge's solve seeded from the previous mesh's exponents at that edge. No 400-speed
+    map per mesh: memory is bounded by one reduced eigenproblem. A band edge at the search
+    range's end is kept there. The hook must be called for the meshes in ascending order.
     """
     lo, hi, n = BAND_SEARCH_RPM
+    # per band and side: (edge, slope of the margin, exponents and L there) of the last mesh
     previous: list[list[tuple]] = []
-    last_f: list = []
 
     def hook(d: Description) -> list[tuple[float, float]]:
         f = _ReducedMaxRe(d)
-        if last_f:
-            f.seed_from(last_f[-1])
         g = _margin(f)
-        guess = _map_edges(d, lo, hi, n) if not previous else previous[-1]
+        guess = [tuple((x, sl, (None, None)) for x, sl in band) for band in _map_edges(d, lo, hi, n)] \
+            if not previous else previous[-1]
         found = []
-        for (a, sa), (b, sb) in guess:
-            ea = _refine(g, a, sa, True, lo, hi)
-            eb = _refine(g, b, sb, False, lo, hi)
-            if ea is not None and eb is not None and eb[0] > ea[0]:
-                found.append((ea, eb))
+        for band in guess:
+            ends = []
+            for (x, slope, seed), lower in zip(band, (True, False)):
+                if seed[0] is not None:
+                    f.seed = seed
+                got = _refine(g, x, slope, lower, lo, hi)
+                ends.append(None if got is None else (*got, f.seed))
+            if None not in ends and ends[1][0] > ends[0][0]:
+                found.append(tuple(ends))
         previous.append(found)
-        last_f[:] = [f]
-        return [(float(ea[0]), float(eb[0])) for ea, eb in found]
+        return [(float(a[0]), float(b[0])) for a, b in found]
 
     return hook
