@@ -103,6 +103,11 @@ CROSSING_MAX_INNER = 8
 # (measured, backward mode 1 at 16 elements per span); 1e-10 of the speed is 1e-7 rpm,
 # far below CRITICAL_XTOL_RPM.
 CROSSING_RTOL = 1e-10
+# Finer meshes raise that floor (~ eps omega_max^2 / |lambda|^2; at 64 elements per span, 766
+# DOF, it is above CROSSING_RTOL): an iteration whose step has stopped halving is at its
+# round-off floor and is accepted if the step is below this (1e-8 of 1000 rpm is 1e-5 rpm,
+# CRITICAL_XTOL_RPM).
+CROSSING_FLOOR_RTOL = 1e-8
 # The converged damped eigenvector must keep this mass-weighted MAC with the undamped one it
 # started from (they differ by O(zeta) ~ 0.02, MAC ~ 1 - zeta^2); the forward and backward
 # whirl of the same mode, which a wrong convergence would pick, have MAC ~ 0.
@@ -212,13 +217,15 @@ def _whirl_ratio(sys: GyroscopicSystem, y: np.ndarray) -> np.ndarray:
     yh, yv = y[sys.horizontal], y[sys.vertical]
     mh = m[np.ix_(sys.horizontal, sys.horizontal)]
     mv = m[np.ix_(sys.vertical, sys.vertical)]
-    num = -2.0 * np.imag(np.einsum("im,ij,jm->m", yh.conj(), mh, yv))
-    den = np.real(np.einsum("im,ij,jm->m", yh.conj(), mh, yh) + np.einsum("im,ij,jm->m", yv.conj(), mv, yv))
+    # column-wise y^H M y through one matrix product each (a three-operand einsum loops in
+    # Python-free but unblocked C: 2.9 s for the 766 candidates of a 64-element mesh)
+    num = -2.0 * np.imag(np.sum(yh.conj() * (mh @ yv), axis=0))
+    den = np.real(np.sum(yh.conj() * (mh @ yh), axis=0) + np.sum(yv.conj() * (mv @ yv), axis=0))
     return num / den
 
 
 def _normalise(sys: GyroscopicSystem, y: np.ndarray) -> np.ndarray:
-    norms = np.sqrt(np.real(np.einsum("im,ij,jm->m", y.conj(), sys.mass, y)))
+    norms = np.sqrt(np.real(np.sum(y.conj() * (sys.mass @ y), axis=0)))
     return y / norms
 
 
@@ -533,6 +540,7 @@ def _qep_eigenpair(sys: GyroscopicSystem, omega_rad_s: float, lam: complex, x: n
     """
     c = sys.damping + omega_rad_s * sys.gyroscopic_per_rad_s
     x = x / np.linalg.norm(x)
+    prev = np.inf
     for _ in range(CROSSING_MAX_INNER):
         lu = linalg.lu_factor(lam * lam * sys.mass + lam * c + sys.stiffness, check_finite=False)
         v = linalg.lu_solve(lu, (2.0 * lam * sys.mass + c) @ x, check_finite=False)
@@ -542,9 +550,15 @@ def _qep_eigenpair(sys: GyroscopicSystem, omega_rad_s: float, lam: complex, x: n
         step = 1.0 / den
         lam = lam - step
         x = v / np.linalg.norm(v)
-        if abs(step) <= CROSSING_RTOL * abs(lam):
+        if _converged(abs(step), prev, abs(lam)):
             return lam, x, lu
+        prev = abs(step)
     return None
+
+
+def _converged(step: float, previous_step: float, scale: float) -> bool:
+    """Quadratically converging iteration done: step below CROSSING_RTOL, or stagnant below CROSSING_FLOOR_RTOL."""
+    return step <= CROSSING_RTOL * scale or (step <= CROSSING_FLOOR_RTOL * scale and step > 0.5 * previous_step)
 
 
 def _damped_crossing(sys: GyroscopicSystem, speed_rpm: float, vec: np.ndarray, r: float) -> float | None:
@@ -558,6 +572,7 @@ def _damped_crossing(sys: GyroscopicSystem, speed_rpm: float, vec: np.ndarray, r
     """
     om = speed_rad_s(speed_rpm)
     lam, x = 1j * r * om, vec.astype(complex)
+    prev = np.inf
     for _ in range(CROSSING_MAX_NEWTON):
         got = _qep_eigenpair(sys, om, lam, x)
         if got is None:
@@ -575,10 +590,11 @@ def _damped_crossing(sys: GyroscopicSystem, speed_rpm: float, vec: np.ndarray, r
         om += step
         if not (np.isfinite(om) and om > 0.0):
             return None
-        if abs(step) <= CROSSING_RTOL * om:
+        if _converged(abs(step), prev, om):
             y = _normalise(sys, x[:, None])
             mac = float(_mac(sys, _normalise(sys, vec[:, None].astype(complex)), y)[0, 0])
             return float(om * 60.0 / (2 * np.pi)) if mac >= CROSSING_MAC_MIN else None
+        prev = abs(step)
     return None
 
 
