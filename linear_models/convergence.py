@@ -168,15 +168,23 @@ class _ReducedMaxRe:
     """
 
     def __init__(self, d: Description):
-        from .hill_tracking import coupling_support
-        from .rotor import glider_system
+        from .hill_tracking import CoefficientFamily, coupling_support
 
         self._desc = d
         self._structure = st = structure_matrices(d)
         pm = plane_modes(d, structure=st)
         m = min(EDGE_MODES_PER_PLANE, *(f.size for f in pm.frequencies_hz))
-        sup = coupling_support(glider_system(d, BAND_SEARCH_RPM[0], structure=st))
+        lo, hi = BAND_SEARCH_RPM[0], BAND_SEARCH_RPM[1]
+        self._basis = None
+        first = self._system(lo)
+        sup = coupling_support(first)
         self._basis = np.hstack([_tip_basis(pm.shapes[0][:, :m], sup), _tip_basis(pm.shapes[1][:, :m], sup)])
+        # the glider's coefficients are affine in the speed: interpolate the reduced model
+        # between two speeds instead of building (and validating) the full one per evaluation
+        # (3 ms of 10 ms per evaluation at 16 elements per span); None if the check fails
+        known = (lo, hi, 0.5 * (lo + hi))
+        fam = CoefficientFamily.affine([self._system(v) for v in known], known, [lo, hi])
+        self._affine = None if fam is None else (fam.take([0]), fam.take([1]), lo, hi)
         self._seeds: np.ndarray | None = None
         self._harmonics: int | None = None
         # averaged eigenvalues of the model the seeds were solved on; set by the seed setter
@@ -200,19 +208,30 @@ class _ReducedMaxRe:
     def seed(self, value: tuple) -> None:
         self._seeds, self._harmonics, self._foreign = value
 
-    def __call__(self, rpm: float) -> float:
-        from .hill import HARMONICS_LADDER, hill_auto
-        from .hill_tracking import CoefficientFamily, reducible, tracked_exponents
-        from .reduction import _averaged_eigenvalues, reduce_periodic_system
+    def _system(self, rpm: float):
+        """The (reduced, once the basis is set) periodic system at ``rpm``, built directly."""
+        from .reduction import reduce_periodic_system
         from .rotor import glider_system
 
         s = glider_system(self._desc, rpm, structure=self._structure)
-        if self._basis.shape[1] < s.n_dof:
+        if self._basis is not None and self._basis.shape[1] < s.n_dof:
             s = reduce_periodic_system(s, self._basis)
+        return s
+
+    def __call__(self, rpm: float) -> float:
+        from .hill import HARMONICS_LADDER, hill_auto
+        from .hill_tracking import CoefficientFamily, reducible, tracked_exponents
+        from .reduction import _averaged_eigenvalues
+
+        if self._affine is None:
+            s = self._system(rpm)
+            fam = CoefficientFamily.from_systems([s])
+        else:
+            fam = CoefficientFamily.interpolate(*self._affine, [rpm])
+            s = fam.system(0)
         seeds, L = self._seeds, self._harmonics
         self._last_system = s
         if seeds is not None and seeds.size == 2 * s.n_dof:
-            fam = CoefficientFamily.from_systems([s])
             if reducible(fam):
                 if self._foreign is not None and self._foreign.size == seeds.size:
                     seeds = _transfer(seeds, self._foreign, _averaged_eigenvalues(s), s.parameter_frequency)
