@@ -26,7 +26,6 @@ import argparse  # noqa: E402
 import json  # noqa: E402
 import subprocess  # noqa: E402
 import sys  # noqa: E402
-import tarfile  # noqa: E402
 import tempfile  # noqa: E402
 import time  # noqa: E402
 from pathlib import Path  # noqa: E402
@@ -35,22 +34,13 @@ import numpy as np  # noqa: E402
 
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
+sys.path.insert(0, str(ROOT / "benchmarks"))
 
+from bench_validate import _export  # noqa: E402  (same baseline export as the validate benchmark)
 from physical_description import default_description, dumps_description  # noqa: E402
 
 ANISO = 0.95
 SCALING_MESHES = (1, 2, 4, 8, 16, 32)
-
-
-def _export(ref: str, into: Path) -> Path:
-    """The tree of ``ref`` under ``into`` (``git archive``; the repository is not modified)."""
-    blob = subprocess.run(["git", "-C", str(ROOT), "archive", "--format=tar", ref], check=True,
-                          capture_output=True).stdout
-    tar = into / "tree.tar"
-    tar.write_bytes(blob)
-    with tarfile.open(tar) as t:
-        t.extractall(into / "tree", filter="data")
-    return into / "tree"
 
 
 def run(tree: Path, config: Path | None) -> tuple[float, float, float, dict]:

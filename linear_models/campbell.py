@@ -39,7 +39,12 @@ Crossings of a tracked branch with the r-th engine order line f = r n / 60 (r = 
 bracketed on the grid and refined with :func:`scipy.optimize.brentq` on the branch
 re-evaluated at any speed (``CRITICAL_XTOL_RPM``). :func:`critical_speeds` finds the same
 crossings without a speed grid: for the undamped system the condition nu = r omega gives the
-Hermitian pencil K y = omega^2 (r^2 M - i r G_1) y; its roots then seed the damped brentq.
+Hermitian pencil K y = omega^2 (r^2 M - i r G_1) y; each root then seeds Newton on the damped
+crossing (:func:`_damped_crossing`: the speed updated with d lambda / d omega from the left
+and right eigenvectors of the quadratic pencil, each eigenvalue by nonlinear inverse
+iteration, O(n^3) per step with no Arnoldi solve), brentq on the Arnoldi-solved branch
+being the fallback. Measured on the 16-element anisotropic tube (190 DOF, 4 crossings):
+0.85 s -> 0.2 s, crossings equal to 2e-6 rpm.
 """
 
 from __future__ import annotations
