@@ -91,8 +91,9 @@ def mesh_convergence(desc: Description, elements_per_span: Sequence[int] = (1, 2
     freqs, dofs, fw, bw, edges = [], [], [], [], []
     for e in meshes:
         d = desc.with_tube(elements_per_span=e)
-        freqs.append(plane_frequencies_hz(d, n_modes))
-        dofs.append(int(sum(sh.shape[1] for sh in plane_modes(d).shapes)))
+        pm = plane_modes(d)
+        freqs.append(plane_frequencies_hz(d, n_modes, modes=pm))
+        dofs.append(int(sum(sh.shape[1] for sh in pm.shapes)))
         cs = critical_speeds(d, order=1, n_modes=critical_modes)
         fw.append([cs.first("forward", i) for i in range(critical_modes)])
         bw.append([cs.first("backward", i) for i in range(critical_modes)])

@@ -11,7 +11,7 @@ import numpy as np
 
 from physical_description import Description
 
-from .reduction import plane_modes
+from .reduction import PlaneModes, plane_modes
 
 __all__ = ["plane_frequencies_hz", "converged_modes", "DEFAULT_REL_TOL", "REFERENCE_ELEMENTS_PER_SPAN",
            "MAX_ELEMENTS_PER_SPAN"]
@@ -25,9 +25,12 @@ REFERENCE_ELEMENTS_PER_SPAN = 32
 MAX_ELEMENTS_PER_SPAN = 200  # validation limit of the description
 
 
-def plane_frequencies_hz(desc: Description, n_modes: int) -> np.ndarray:
-    """(2, n_modes) per-plane frequencies, NaN where the mesh has fewer modes."""
-    pm = plane_modes(desc)
+def plane_frequencies_hz(desc: Description, n_modes: int, modes: PlaneModes | None = None) -> np.ndarray:
+    """(2, n_modes) per-plane frequencies, NaN where the mesh has fewer modes.
+
+    ``modes``: the :func:`~linear_models.reduction.plane_modes` of ``desc`` if already computed.
+    """
+    pm = modes if modes is not None else plane_modes(desc)
     out = np.full((2, n_modes), np.nan)
     for p, f in enumerate(pm.frequencies_hz):
         k = min(n_modes, f.size)
