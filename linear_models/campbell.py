@@ -222,8 +222,8 @@ def _whirl_ratio(sys: GyroscopicSystem, y: np.ndarray) -> np.ndarray:
     yh, yv = y[sys.horizontal], y[sys.vertical]
     mh = m[np.ix_(sys.horizontal, sys.horizontal)]
     mv = m[np.ix_(sys.vertical, sys.vertical)]
-    # column-wise y^H M y through one matrix product each (a three-operand einsum loops in
-    # Python-free but unblocked C: 2.9 s for the 766 candidates of a 64-element mesh)
+    # column-wise y^H M y through one matrix product each (numpy's three-operand einsum runs
+    # an unblocked loop over all index triples: 2.9 s for the 766 candidates at 64 el/span)
     num = -2.0 * np.imag(np.sum(yh.conj() * (mh @ yv), axis=0))
     den = np.real(np.sum(yh.conj() * (mh @ yh), axis=0) + np.sum(yv.conj() * (mv @ yv), axis=0))
     return num / den
