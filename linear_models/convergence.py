@@ -219,6 +219,26 @@ class _ReducedMaxRe:
             s = reduce_periodic_system(s, self._basis)
         return s
 
+    @property
+    def reduces(self) -> bool:
+        """True if the basis is smaller than the mesh (the model is reduced)."""
+        return self._basis.shape[1] < self._structure.mass.shape[0]
+
+    def reduced_system(self, desc: Description, speed_rpm: float, structure=None):
+        """``system_builder`` for :func:`~linear_models.stability_map.stability_map`: the reduced model at a speed.
+
+        ``desc`` is this mesh's description as the map passes it (its own damping ratio and
+        dJ); anything else is built and projected directly.
+        """
+        from .hill_tracking import CoefficientFamily
+        from .reduction import reduce_periodic_system
+        from .rotor import glider_system
+
+        if desc == self._desc and self._affine is not None:
+            return CoefficientFamily.interpolate(*self._affine, [speed_rpm]).system(0)
+        s = glider_system(desc, speed_rpm, structure=structure)
+        return reduce_periodic_system(s, self._basis) if self._basis.shape[1] < s.n_dof else s
+
     def __call__(self, rpm: float) -> float:
         from .hill import HARMONICS_LADDER, hill_auto
         from .hill_tracking import CoefficientFamily, reducible, tracked_exponents
@@ -367,17 +387,18 @@ def _edge_near(g: Callable[[float], float], x_rpm: float, lower: bool, lo_rpm: f
     return None
 
 
-def _map_edges(d: Description, lo: float, hi: float, n: int) -> list[tuple]:
+def _map_edges(d: Description, lo: float, hi: float, n: int, builder=None) -> list[tuple]:
     """Coarsest mesh: the tracked map's bands, each inner edge seeded from its two grid neighbours.
 
     Returns per band ``((lo_edge, lo_slope), (hi_edge, hi_slope))``; an edge at the search
     range's end has slope None (kept there). The grid neighbours give the secant start of
     :func:`_secant_edge` (the map's values are the same robust Hill values the refinement uses).
+    ``builder``: the map's ``system_builder`` (the reduced model of a fine first mesh).
     """
     from .stability_map import stability_map, unstable_margin_at
 
     sp = np.linspace(lo, hi, int(n))
-    m = stability_map(d, [d.damping.modal_damping_ratio], [1.0], sp, refine_edges=False)
+    m = stability_map(d, [d.damping.modal_damping_ratio], [1.0], sp, refine_edges=False, system_builder=builder)
     v = m.max_real_exponent[0, 0]
     ok = np.isfinite(v)
     s, gm = sp[ok], unstable_margin_at(v[ok], sp[ok])
@@ -408,7 +429,8 @@ def band_edge_hook(desc: Description) -> Callable[[Description], list[tuple[floa
     """Band edges per mesh for :func:`mesh_convergence` (``band_edges=band_edge_hook(desc)``).
 
     Unstable bands at the description's damping ratio and asymmetry. The first (coarsest)
-    mesh is searched over BAND_SEARCH_RPM with the tracked stability map; every finer mesh
+    mesh is searched over BAND_SEARCH_RPM with the tracked stability map (on the reduced
+    model if that mesh has more DOFs than the basis); every finer mesh
     only refines each previous edge next to it (secant steps from the previous mesh's edge
     and slope, :func:`_secant_edge`: 2 evaluations per edge when it moved by less than
     BAND_EDGE_TOL_RPM / 2; the windowed bracket search of :func:`_edge_near` if that finds
@@ -424,8 +446,13 @@ def band_edge_hook(desc: Description) -> Callable[[Description], list[tuple[floa
     def hook(d: Description) -> list[tuple[float, float]]:
         f = _ReducedMaxRe(d)
         g = _margin(f)
-        guess = [tuple((x, sl, (None, None)) for x, sl in band) for band in _map_edges(d, lo, hi, n)] \
-            if not previous else previous[-1]
+        if previous:
+            guess = previous[-1]
+        else:
+            # a first mesh finer than the basis is mapped on its reduced model (the full 46-DOF
+            # mesh took 160 s for the map, the reduced one ~2 s; the same model refines the edges)
+            bands = _map_edges(d, lo, hi, n, f.reduced_system if f.reduces else None)
+            guess = [tuple((x, sl, (None, None, None)) for x, sl in band) for band in bands]
         found = []
         for band in guess:
             ends = []

@@ -177,3 +177,14 @@ def test_secant_edge_corrects_a_wrong_slope_and_hands_over_on_a_flat_margin():
     assert cv._refine(lambda x: -1.0 - 0.0 * x, root, 0.03, True, 300.0, 2500.0) is None
     # an edge at the search range's end is kept there
     assert cv._refine(g, 300.0, None, True, 300.0, 2500.0) == (300.0, None)
+
+
+def test_fine_first_mesh_is_searched_on_its_reduced_model():
+    """A table starting at 4 elements per span maps the reduced model (the full 46-DOF map took 160 s)."""
+    d = default_description().with_tube(stiffness_factor_z=ANISO, elements_per_span=4)
+    assert cv._ReducedMaxRe(d).reduces
+    got = cv.band_edge_hook(d)(d)
+    assert len(got) == 1, got
+    ref = [_ref_edge(_dense_unrotated(d), x) for x in got[0]]
+    np.testing.assert_allclose(got[0], ref, rtol=0, atol=DENSE_EDGE_ATOL_RPM,
+                               err_msg="band edges of a 4-element first mesh vs dense Hill")
