@@ -129,6 +129,9 @@ BAND_SEARCH_RPM = (300.0, 2500.0, 400)
 # Evaluations the secant edge search may spend before it hands over to the bracketing
 # search of _edge_near (measured: 2 per edge on meshes 4-16, 3-4 on meshes 1 and 2).
 EDGE_MAX_EVALUATIONS = 8
+# Singular values of the modes restricted to the coupled DOFs below this fraction of the
+# largest count as zero in _tip_basis (round-off of an orthonormal rotation is ~1e-16).
+TIP_RANK_RTOL = 1e-12
 
 
 def _tip_basis(shapes: np.ndarray, support: np.ndarray) -> np.ndarray:
@@ -146,7 +149,7 @@ def _tip_basis(shapes: np.ndarray, support: np.ndarray) -> np.ndarray:
         return shapes
     t = shapes[rows]
     _, sv, vt = np.linalg.svd(t)
-    r = int(np.sum(sv > sv[0] * 1e-12)) if sv.size else 0
+    r = int(np.sum(sv > sv[0] * TIP_RANK_RTOL)) if sv.size else 0
     out = shapes @ vt.T
     out[np.ix_(rows, range(r, shapes.shape[1]))] = 0.0
     return out
@@ -343,7 +346,7 @@ def _secant_edge(g: Callable[[float], float], x0: float, slope: float, lo_rpm: f
             (xa, _), (xb, _) = br
             r = min(xb, max(xa, r))
             y = r + tol / 2 if r + tol / 2 - xa < xb - (r - tol / 2) else r - tol / 2
-            inner = tol / 8.0
+            inner = tol / 8.0  # stay strictly inside: every step shrinks the bracket
             y = min(xb - inner, max(xa + inner, y))
         if y == x:
             return None

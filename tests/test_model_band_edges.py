@@ -37,6 +37,12 @@ ROTATION_ABS_PER_S = 1e-8
 # The stability map refines its edges to its own default tolerance (0.01 rpm), the hook to
 # BAND_EDGE_TOL_RPM: both brackets contain the same root.
 MAP_EDGE_ATOL_RPM = 2 * cv.BAND_EDGE_TOL_RPM
+# Rotated columns rebuilt from the plain ones by least squares: round-off of an orthogonal
+# rotation and of lstsq, relative to the largest entry.
+SPAN_RTOL = 1e-10
+# The secant slope over a final bracket <= 0.01 rpm wide of a function with slope 0.03 1/rpm
+# and curvature 4e-4: exact to ~1e-5; 1e-3 leaves margin.
+SLOPE_ATOL = 1e-3
 
 ANISO = 0.95
 
@@ -118,7 +124,7 @@ def test_tip_basis_keeps_the_span_and_moves_the_coupling_to_two_coordinates():
     rotated = np.hstack([cv._tip_basis(pm.shapes[p][:, :m], sup) for p in range(2)])
     # same span: projecting the rotated columns on the plain ones reproduces them
     coef, *_ = np.linalg.lstsq(plain, rotated, rcond=None)
-    np.testing.assert_allclose(plain @ coef, rotated, rtol=0, atol=1e-10 * np.abs(rotated).max(),
+    np.testing.assert_allclose(plain @ coef, rotated, rtol=0, atol=SPAN_RTOL * np.abs(rotated).max(),
                                err_msg="rotated basis leaves the span of the plane modes")
     red_plain, red_rot = reduce_periodic_system(s, plain), reduce_periodic_system(s, rotated)
     fam = CoefficientFamily.from_systems([red_rot])
@@ -146,7 +152,7 @@ def test_secant_edge_brackets_within_the_tolerance():
     # start within half the tolerance with a slope 20 % off: two evaluations
     e, slope = cv._secant_edge(g, root + 0.003, 0.024, 300.0, 2500.0)
     assert abs(e - root) <= cv.BAND_EDGE_TOL_RPM and len(calls) == 2, (e, calls)
-    assert abs(slope - 0.03) < 1e-3
+    assert abs(slope - 0.03) < SLOPE_ATOL, slope
     # 0.4 rpm away (the coarsest mesh's map estimate): still a bracket no wider than the tolerance
     g, calls = _counted(lambda x: np.tanh(0.03 * (x - root)) - 1e-3 * np.sin(x))
     ref = brentq(g, root - 2, root + 2, xtol=1e-12)
