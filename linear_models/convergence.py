@@ -203,9 +203,9 @@ class _ReducedMaxRe:
         Assigned to another mesh's function, the exponents are moved to that mesh's model
         (:func:`_transfer`) at its first evaluation.
         """
-        from .reduction import _averaged_eigenvalues
+        from .reduction import averaged_eigenvalues
 
-        lam = None if self._last_system is None else _averaged_eigenvalues(self._last_system)
+        lam = None if self._last_system is None else averaged_eigenvalues(self._last_system)
         return self._seeds, self._harmonics, lam
 
     @seed.setter
@@ -245,7 +245,7 @@ class _ReducedMaxRe:
     def __call__(self, rpm: float) -> float:
         from .hill import HARMONICS_LADDER, hill_auto
         from .hill_tracking import CoefficientFamily, reducible, tracked_exponents
-        from .reduction import _averaged_eigenvalues
+        from .reduction import averaged_eigenvalues
 
         if self._affine is None:
             s = self._system(rpm)
@@ -258,7 +258,7 @@ class _ReducedMaxRe:
         if seeds is not None and seeds.size == 2 * s.n_dof:
             if reducible(fam):
                 if self._foreign is not None and self._foreign.size == seeds.size:
-                    seeds = _transfer(seeds, self._foreign, _averaged_eigenvalues(s), s.parameter_frequency)
+                    seeds = _transfer(seeds, self._foreign, averaged_eigenvalues(s), s.parameter_frequency)
                 self._foreign = None
                 tr = tracked_exponents(fam, L, seeds=seeds[None, :])
                 if tr.certified[0]:

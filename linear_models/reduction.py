@@ -40,6 +40,7 @@ __all__ = [
     "reduce_periodic_system",
     "ReductionEffect",
     "reduction_effect",
+    "averaged_eigenvalues",
 ]
 
 # Off-plane blocks of M and K below this (relative to the largest entry) count as zero,
@@ -176,7 +177,7 @@ def reduce_system(desc: Description, speed_rpm: float, n_modes_per_plane: int) -
     return ReducedModel(float(speed_rpm), m, phi, freqs, tuple([0] * m + [1] * m), red)
 
 
-def _averaged_eigenvalues(system: PeriodicSystem) -> np.ndarray:
+def averaged_eigenvalues(system: PeriodicSystem) -> np.ndarray:
     """Eigenvalues of the time-averaged system M_0 y'' + C_0 y' + K_0 y = 0 (un-aliased), 1/s."""
     n = system.n_dof
     m0, c0, k0 = (system.coefficient(w, 0).real for w in ("mass", "damping", "stiffness"))
@@ -193,7 +194,7 @@ def _unwrap(system: PeriodicSystem, mu: np.ndarray) -> tuple[np.ndarray, np.ndar
     assignment on |mu - exp(lambda_avg T)|, the exponent log(mu)/T + i k Omega with k the
     integer that brings its imaginary part nearest Im(lambda_avg).
     """
-    lam = _averaged_eigenvalues(system)
+    lam = averaged_eigenvalues(system)
     t = system.period_s
     rows, cols = optimize.linear_sum_assignment(np.abs(mu[:, None] - np.exp(lam[None, :] * t)))
     lab = lam[cols[np.argsort(rows)]]
