@@ -942,14 +942,17 @@ class SimulationResult:
     displacements : (n_samples, n_dof) beam displacements/slopes y (m, rad).
     velocities : (n_samples, n_dof) y' (m/s, rad/s).
     labels : beam DOF names.
-    tip_times_s, tip_displacement_m, tip_acceleration_m_s2 : every step, (n, 2) (y, z)
-        of the tip node (empty if no tip sensors).
+    tip_times_s, tip_displacement_m, tip_acceleration_m_s2 : every stored step, (n, 2) (y, z)
+        of the tip node (empty if no tip sensors): every step, or only t = k T_P when
+        ``stored_every_step`` is False.
     spin_angle_error_rad : max |psi(t) - psi_0 - omega t| over the run.
     initial_amplitude : max |y0| over the displacement-type beam DOFs (m).
-    max_amplitude : max |y| over the run (displacement DOFs, m).
+    max_amplitude : max |y| over the stored samples (displacement DOFs, m).
     solver : the settings used.
     success, message : solver status.
     wall_time_s : solver wall time; steps_per_second = n_steps / wall_time_s.
+    stored_every_step : False if the sensors were written at t = k T_P only
+        (``simulate(..., store_every_step=False)``).
     """
 
     speed_rpm: float
@@ -975,6 +978,12 @@ class SimulationResult:
     success: bool
     message: str
     wall_time_s: float
+    stored_every_step: bool = True
+
+    @property
+    def tip_stroboscopic_m(self) -> np.ndarray:
+        """(n_samples, 2) tip displacement (y, z) at t = k T_P, however the run was stored."""
+        return self.tip_displacement_m if not self.stored_every_step else self.tip_displacement_m[::self.steps_per_period]
 
     @property
     def steps_per_second(self) -> float:
@@ -1030,8 +1039,24 @@ class RunStatus:
     cause: BaseException | None = None
 
 
-def solve(handle: ModelHandle, solver: SolverSettings, n_steps: int, h: float) -> RunStatus:
-    """Run ``SolveDynamic`` for ``n_steps`` steps of ``h``, sensors stored every step."""
+#: Sensors written once per T_P get the write period T_P (1 - this). Exudyn schedules the
+#: next write at the previous *scheduled* time plus the period and writes at the first step
+#: at or after it, so a period of exactly T_P skips a step now and then by round-off, and
+#: T_P - h/2 drifts by h/2 per write (measured: sample 2 at 1.995 T_P). T_P (1 - 1e-9) wrote
+#: exactly at every k T_P (to 3e-14 T_P) for 15-200 periods of 50-400 steps; it stays
+#: exact while periods * steps_per_period < 1e9.
+STROBOSCOPIC_WRITE_SHORTFALL = 1e-9
+
+
+def solve(handle: ModelHandle, solver: SolverSettings, n_steps: int, h: float, *,
+          write_period_s: float | None = None) -> RunStatus:
+    """Run ``SolveDynamic`` for ``n_steps`` steps of ``h``.
+
+    Sensors are stored every step, or every ``write_period_s`` (the first step at or after
+    each scheduled write; see :data:`STROBOSCOPIC_WRITE_SHORTFALL`) -- storing the eleven
+    node sensors every step cost ~22 % of a GenericODE2 run (measured, 3000 steps:
+    0.238 s every step, 0.185 s once per T_P, 0.184 s without sensors).
+    """
     ss = _quiet_settings(solver)
     ti = ss.timeIntegration
     ti.numberOfSteps = n_steps
@@ -1039,7 +1064,8 @@ def solve(handle: ModelHandle, solver: SolverSettings, n_steps: int, h: float) -
     ti.startTime = 0.0
     ti.initialStepSize = h
     ti.minimumStepSize = h * 1e-3
-    ss.solution.sensors.writePeriod = h * 0.5  # every step (Exudyn writes at most once per step)
+    # h / 2: every step (Exudyn writes at most once per step)
+    ss.solution.sensors.writePeriod = h * 0.5 if write_period_s is None else float(write_period_s)
     mbs = handle.mbs
     t0 = time.perf_counter()
     try:
@@ -1105,13 +1131,17 @@ def station_response(handle: ModelHandle, x_m: float, plane: int) -> StationResp
 
 
 def _judge_run(run: RunStatus, times: np.ndarray, disp: np.ndarray, vel: np.ndarray, disp_idx: np.ndarray,
-               amp0: float, growth_limit: float, n_steps: int, h: float) -> tuple[RunStatus, float]:
-    """Turn a finished run into its verdict: record length, finiteness, growth bound. Returns (run, max amplitude)."""
+               amp0: float, growth_limit: float, n_steps: int, h: float, stride: int = 1) -> tuple[RunStatus, float]:
+    """Turn a finished run into its verdict: record length, finiteness, growth bound. Returns (run, max amplitude).
+
+    ``stride`` : steps between stored rows (1: every step; steps per T_P: once per period).
+    """
     n_rows = times.shape[0]
     ok, message, t_reached = run.ok, run.message, run.t_reached_s
-    if ok and (n_rows != n_steps + 1 or np.max(np.abs(times - h * np.arange(n_rows))) > 1e-6 * h):
+    n_expected = n_steps // stride + 1
+    if ok and (n_rows != n_expected or np.max(np.abs(times - stride * h * np.arange(n_rows))) > 1e-6 * h):
         ok = False
-        message = (f"sensor record has {n_rows} rows, expected one per step ({n_steps + 1}); "
+        message = (f"sensor record has {n_rows} rows, expected one every {stride} step(s) ({n_expected}); "
                    "cannot sample stroboscopically")
     finite = np.all(np.isfinite(disp), axis=1) & np.all(np.isfinite(vel), axis=1)
     if ok and not np.all(finite):
@@ -1159,7 +1189,7 @@ def simulate(desc: Description, speed_rpm: float, *, duration_s: float, step_s: 
              n_elements: int = DEFAULT_BEAM_ELEMENTS, include_damping: bool = True,
              lateral_dashpot_n_s_m: float = 0.0, solver: SolverSettings | None = None,
              growth_limit: float = DEFAULT_GROWTH_LIMIT, tip_sensors: bool = True,
-             raise_on_failure: bool = True) -> SimulationResult:
+             raise_on_failure: bool = True, store_every_step: bool = True) -> SimulationResult:
     """Time-integrate the multibody model at constant speed.
 
     Parameters
@@ -1181,6 +1211,10 @@ def simulate(desc: Description, speed_rpm: float, *, duration_s: float, step_s: 
     growth_limit : a run whose displacement exceeds ``growth_limit`` times the initial
         amplitude is a divergence.
     raise_on_failure : raise :class:`SimulationError` on failure (else return success=False).
+    store_every_step : False writes the sensors at t = k T_P only (``sample`` must be
+        ``"stroboscopic"``): what identification uses, ~22 % faster (:func:`solve`). The
+        divergence checks then see the samples only (a NaN or a growing response persists,
+        so it is still caught, at the next sample), and the tip arrays are stroboscopic.
 
     Raises
     ------
@@ -1190,9 +1224,15 @@ def simulate(desc: Description, speed_rpm: float, *, duration_s: float, step_s: 
         Newton failure, NaN or amplitude growth beyond the bound (names speed and time).
     """
     v = _check_simulate_options(speed_rpm, sample, growth_limit)
+    if not store_every_step and sample != "stroboscopic":
+        raise ModelInputError(f"store_every_step = False with sample = {sample!r}: only stroboscopic samples "
+                              "are stored then; use sample = 'stroboscopic'")
     omega = speed_rad_s(v)
     period = math.pi / omega
     n_per, n_steps = _resolve_steps(period, duration_s, step_s, steps_per_period)
+    if not store_every_step and n_steps % n_per:
+        raise ModelInputError(f"duration_s = {duration_s!r} with store_every_step = False: must be a whole "
+                              f"number of parameter periods T_P = {period:.6g} s")
     h = period / n_per
     if solver is None:
         solver = BEAM_ELEMENT_SOLVER if tube == TUBE_BEAM_ELEMENTS else SolverSettings()
@@ -1205,25 +1245,30 @@ def simulate(desc: Description, speed_rpm: float, *, duration_s: float, step_s: 
     y0, _ = handle.beam_state()  # initial state in the 10 beam coordinates
     disp_idx = handle.beam_map.displacement_dofs
     amp0 = float(np.max(np.abs(y0[disp_idx]))) if disp_idx.size else 0.0
-    run = solve(handle, solver, n_steps, h)
+    write = None if store_every_step else period * (1.0 - STROBOSCOPIC_WRITE_SHORTFALL)
+    run = solve(handle, solver, n_steps, h, write_period_s=write)
     times, disp, vel = beam_history(handle)
-    run, max_amp = _judge_run(run, times, disp, vel, disp_idx, amp0, growth_limit, n_steps, h)
+    run, max_amp = _judge_run(run, times, disp, vel, disp_idx, amp0, growth_limit, n_steps, h,
+                              stride=1 if store_every_step else n_per)
     if not run.ok and raise_on_failure:
         raise SimulationError(
             f"multibody simulation at speed_rpm = {v:g} ({tube}, step {h:.4g} s) failed at "
             f"t = {run.t_reached_s:.6g} s of {n_steps * h:.6g} s: {run.message}"
         ) from run.cause
-    sel = np.arange(0, times.shape[0], n_per) if sample == "stroboscopic" else np.arange(times.shape[0])
+    every = store_every_step and sample == "stroboscopic"  # stored every step, sampled once per T_P
+    sel = np.arange(0, times.shape[0], n_per) if every else np.arange(times.shape[0])
     tip_t, tip_d, tip_a = _tip_history(handle)
     return SimulationResult(
         speed_rpm=v, omega_rad_s=omega, tube=tube, parameter_period_s=period, step_s=h, steps_per_period=n_per,
         n_steps=n_steps, duration_s=n_steps * h, sample=sample,
-        times_s=(sel * h).astype(float) if run.ok else times[sel],
+        times_s=(np.round(times[sel] / h) * h).astype(float) if run.ok else times[sel],
         displacements=disp[sel], velocities=vel[sel], labels=handle.beam_map.labels,
         tip_times_s=tip_t, tip_displacement_m=tip_d, tip_acceleration_m_s2=tip_a,
         spin_angle_error_rad=_spin_angle_error(handle), initial_amplitude=amp0, max_amplitude=max_amp,
         solver=solver, success=run.ok, message=run.message, wall_time_s=run.wall_time_s,
+        stored_every_step=bool(store_every_step),
     )
+
 
 
 # --------------------------------------------------------------------------- linearisation
