@@ -27,7 +27,8 @@ from . import defaults
 from .jsonio import cplx, write_json
 from .schema import SCHEMA, SchemaError, check
 from .sweep import SideJob, SideResult, run_sweep, validation_speeds
-from .validation import SimulationSettings, Tolerances, compare, fit_at_steps, identify_mbs, predict
+from .validation import (SimulationSettings, Tolerances, compare, fit_at_steps, identify_mbs, predict,
+                         predicted_near_boundary)
 
 __all__ = ["StoredResultsError", "run_validation", "write_outputs", "load_results", "rebuild_report"]
 
@@ -177,7 +178,7 @@ def run_validation(desc: Description, out: Path | None, *, settings: SimulationS
     show = _show_speed(bands)
     side = _side_jobs(desc, [float(x) for x in sp], show, settings, harmonics, full_map) if extras else {}
     t0 = time.perf_counter()
-    sweep = run_sweep(desc, sp, out, settings=settings, tolerances=tol, harmonics=harmonics,
+    sweep = run_sweep(desc, _submission_order(sp, bands), out, settings=settings, tolerances=tol, harmonics=harmonics,
                       workers=workers, resume=resume, progress=progress, side_jobs=side, scheduler=scheduler)
     timings["sweep_and_side_jobs_s"] = time.perf_counter() - t0
     timings.update({f"side_{k}_cpu_s": v.wall_time_s for k, v in sweep.side.items()})
@@ -188,6 +189,19 @@ def run_validation(desc: Description, out: Path | None, *, settings: SimulationS
     results["timings_s"] = timings
     results["wall_time_s"] = time.perf_counter() - t_start
     return results
+
+
+def _submission_order(speeds, bands: list) -> list[float]:
+    """The sweep speeds, nearest a predicted band edge first.
+
+    Points near a stability boundary are refined to (n1, n2) (:func:`comparisons.validation.
+    predicted_near_boundary`): twice the steps of a screened point. Submitted after the side
+    jobs and before the short points, they cannot be the last tasks that keep one of the
+    workers busy while the other idles (the points come back sorted by speed).
+    """
+    edges = [float(e) for b in bands for e in b]
+    sp = [float(s) for s in speeds]
+    return sorted(sp, key=lambda s: min(abs(s - e) for e in edges)) if edges else sp
 
 
 def _show_speed(bands: list) -> float:
@@ -210,12 +224,15 @@ def _study_settings(st: SimulationSettings) -> SimulationSettings:
     return dataclasses.replace(st, periods=STEP_STUDY_MAX_PERIODS, trajectories=None)
 
 
-def _reused_steps(show: float, speeds: list[float], st: SimulationSettings, likely_refined: bool) -> set[int]:
-    """Step counts of the step study that the sweep's point at ``show`` computes anyway."""
+def _reused_steps(show: float, speeds: list[float], st: SimulationSettings, near_boundary: bool) -> set[int]:
+    """Step counts of the step study that the sweep's point at ``show`` computes anyway.
+
+    A point predicted near a stability boundary runs (n1, n2) without the screen
+    (:func:`comparisons.validation.identify_mbs` ``refine``), any other the screen pair.
+    """
     if not any(abs(s - show) < SAME_SPEED_RPM for s in speeds):
         return set()
-    pair = st.screen_pair or st.steps_per_period
-    return set(pair) | ({st.steps_per_period[1]} if likely_refined and st.screen_pair else set())
+    return set(st.steps_per_period if near_boundary or st.screen_pair is None else st.screen_pair)
 
 
 def _side_jobs(desc: Description, speeds: list[float], show: float, st: SimulationSettings, harmonics: int,
@@ -223,9 +240,8 @@ def _side_jobs(desc: Description, speeds: list[float], show: float, st: Simulati
     """The extras that run on the sweep's pool, longest first (paper map, fine steps, time history, mutations)."""
     from .mutations import MUTATIONS
 
-    ref = predict(desc, show, harmonics=harmonics).floquet_max_real_exponent
-    margin = st.screen_margin_1_s if st.screen_margin_1_s is not None else -1.0
-    reused = _reused_steps(show, speeds, st, abs(ref) < margin) if _study_settings(st) is st else set()
+    near = predicted_near_boundary(predict(desc, show, harmonics=harmonics), st)
+    reused = _reused_steps(show, speeds, st, near) if _study_settings(st) is st else set()
     jobs: dict[str, SideJob] = {}
     if full_map:
         jobs["paper_grid_map"] = SideJob(_paper_grid_map, (desc, harmonics))

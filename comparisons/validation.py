@@ -41,6 +41,7 @@ __all__ = [
     "judge_leading_exponent",
     "n_trajectories",
     "fit_at_steps",
+    "predicted_near_boundary",
 ]
 
 SystemBuilder = Callable[[Description, float], Any]
@@ -321,13 +322,23 @@ def fit_at_steps(desc: Description, speed_rpm: float, steps: int, st: Simulation
     return identify_from_states([r.states for r in runs], runs[0].parameter_period_s), runs
 
 
-def identify_mbs(desc: Description, speed_rpm: float, settings: SimulationSettings | None = None,
-                 **sim_kw) -> Identified:
+def predicted_near_boundary(pred: Prediction, st: SimulationSettings) -> bool:
+    """True if the linear prediction puts the speed within ``st.screen_margin_1_s`` of a stability
+    boundary, where the step screen would refine anyway (:func:`identify_mbs` ``refine``)."""
+    return st.screen_margin_1_s is not None and abs(pred.floquet_max_real_exponent) < st.screen_margin_1_s
+
+
+def identify_mbs(desc: Description, speed_rpm: float, settings: SimulationSettings | None = None, *,
+                 refine: bool = False, **sim_kw) -> Identified:
     """Simulate at two step sizes, identify, extrapolate (see module docstring).
 
     With ``settings.screen_pair`` (the default) the half-step pair (n1/2, n1) is run first;
     if its extrapolated leading exponent is within ``screen_margin_1_s`` of zero, n2 is run
     as well and (n1, n2) is used (:data:`SCREEN_MARGIN_1_S` gives the measured reason).
+    ``refine=True`` skips the screen and runs (n1, n2) at once: for a speed the caller
+    already knows to be near a stability boundary, where the screen's n1/2 runs (1/7 of
+    the point's steps) would only be thrown away. It only ever adds accuracy: a point not
+    flagged is still screened and refined on its own identified exponent.
 
     Raises
     ------
@@ -337,11 +348,11 @@ def identify_mbs(desc: Description, speed_rpm: float, settings: SimulationSettin
     st = settings or SimulationSettings()
     t0 = time.perf_counter()
     fits: dict[int, tuple[Any, list]] = {}
-    pair = st.screen_pair or st.steps_per_period
+    pair = st.screen_pair if st.screen_pair is not None and not refine else st.steps_per_period
     for n in pair:
         fits[n] = fit_at_steps(desc, speed_rpm, n, st, **sim_kw)
     ex = _extrapolate_pair(fits, pair)
-    if st.screen_pair is not None and abs(float(ex.exponents.real[0])) < st.screen_margin_1_s:
+    if pair == st.screen_pair and abs(float(ex.exponents.real[0])) < st.screen_margin_1_s:
         pair = st.steps_per_period
         fits[pair[1]] = fit_at_steps(desc, speed_rpm, pair[1], st, **sim_kw)
         ex = _extrapolate_pair(fits, pair)
@@ -597,7 +608,7 @@ def _validate_into(entry: dict, desc: Description, speed_rpm: float, st: Simulat
     try:
         pred = predict(desc, speed_rpm, harmonics=harmonics)
         entry.update(pred.to_dict())
-        ident = identify_mbs(desc, speed_rpm, st)
+        ident = identify_mbs(desc, speed_rpm, st, refine=predicted_near_boundary(pred, st))
         entry["identified"] = ident.to_dict()
         cmp_ = compare(pred, ident.exponents, tolerances, ident.modes)
         entry.update(cmp_.to_dict())
