@@ -308,7 +308,7 @@ def _trajectories(desc: Description, speed_rpm: float, steps: int, settings: Sim
     runs = []
     for k in range(n_trajectories(desc, settings)):
         y0 = default_perturbation(desc, settings.amplitude_m, seed=settings.seed + k)
-        # identification reads x(k T_P) only: sensors written once per period (~22 % faster)
+        # identification reads x(k T_P) only: sensors written once per period (~3 % faster)
         runs.append(simulate(desc, speed_rpm, duration_s=settings.periods * tp, steps_per_period=steps,
                              initial_beam_state=y0, tip_sensors=True, store_every_step=False, **sim_kw))
     return runs

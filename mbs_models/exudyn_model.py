@@ -1053,9 +1053,10 @@ def solve(handle: ModelHandle, solver: SolverSettings, n_steps: int, h: float, *
     """Run ``SolveDynamic`` for ``n_steps`` steps of ``h``.
 
     Sensors are stored every step, or every ``write_period_s`` (the first step at or after
-    each scheduled write; see :data:`STROBOSCOPIC_WRITE_SHORTFALL`) -- storing the eleven
-    node sensors every step cost ~22 % of a GenericODE2 run (measured, 3000 steps:
-    0.238 s every step, 0.185 s once per T_P, 0.184 s without sensors).
+    each scheduled write; see :data:`STROBOSCOPIC_WRITE_SHORTFALL`). Storing the eleven
+    sensors every step costs little: 3000 steps at 1290 rpm, CPU time, min of 4 interleaved
+    runs on a shared machine: 0.206 s every step, 0.199 s once per T_P, 0.200 s without
+    sensors (a first, non-interleaved measurement that suggested 22 % was load noise).
     """
     ss = _quiet_settings(solver)
     ti = ss.timeIntegration
@@ -1212,7 +1213,8 @@ def simulate(desc: Description, speed_rpm: float, *, duration_s: float, step_s: 
         amplitude is a divergence.
     raise_on_failure : raise :class:`SimulationError` on failure (else return success=False).
     store_every_step : False writes the sensors at t = k T_P only (``sample`` must be
-        ``"stroboscopic"``): what identification uses, ~22 % faster (:func:`solve`). The
+        ``"stroboscopic"``): what identification uses; ~3 % faster, and no per-step
+        history is kept in memory (:func:`solve`). The
         divergence checks then see the samples only (a NaN or a growing response persists,
         so it is still caught, at the next sample), and the tip arrays are stroboscopic.
 
