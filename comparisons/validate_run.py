@@ -270,8 +270,9 @@ def _sweep_results(desc: Description, sweep, settings: SimulationSettings, tol: 
                      "integrator": "Exudyn generalized-alpha in Newmark mode (trapezoidal, no numerical damping), "
                                    "index-2 constraints, modified Newton",
                      "identification": "full-state DMD on stroboscopic samples x(k T_P), Richardson h^2 extrapolation "
-                                       "from (n1/2, n1) steps per T_P, from (n1, n2) where the leading |Re rho| < "
-                                       "screen_margin_1_s (each point's identified.steps_per_period)",
+                                       "from (n1/2, n1) steps per T_P, from (n1, n2) where the predicted or the "
+                                       "screened leading |Re rho| < screen_margin_1_s (each point's "
+                                       "identified.steps_per_period)",
                      "reused_points": sweep.reused},
         "tolerances": tol.to_dict(),
         "summary": {

@@ -96,7 +96,10 @@ MIN_PAIRS_PER_STATE = 2
 #: at 1290 rpm, 5 x 15 gave +6.8e-5) and not with a 1000x tighter Newton tolerance, so
 #: only finer steps help. A margin of 1 1/s refines every speed near a stability boundary
 #: (12 of the 42 default speeds); a lightly damped tube (all |Re rho| < 1) is refined
-#: everywhere (100/600 more steps than the fixed pair, never less accurate).
+#: everywhere (100/600 more steps than the fixed pair, never less accurate). A speed whose
+#: *predicted* leading |Re rho| is below the margin skips the screen and runs (n1, n2) at
+#: once (:func:`predicted_near_boundary`): the same 12 speeds, the same results, 1/7 fewer
+#: of their steps.
 SCREEN_MARGIN_1_S = 1.0
 
 @dataclass(frozen=True)
