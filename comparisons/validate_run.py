@@ -386,34 +386,12 @@ def write_outputs(results: dict, out: Path) -> Path:
     return _render(results, out)
 
 
-def _save_figure_files(results: dict, directory: Path, names: tuple[str, ...]) -> None:
-    """Build the figures of ``results`` and write those named (a task of :func:`_render`'s pool)."""
-    from .report import build_validation_figures, save_figures
-
-    figs = build_validation_figures(results)
-    save_figures({k: figs[k] for k in names}, directory)
-
-
 def _render(results: dict, out: Path) -> Path:
-    """Figure files and report.html. The job's serial tail after the sweep: writing every
-    figure as PNG + SVG took 5.9 s and the report (which renders its PNGs again) 3.0 s
-    (shared machine), so with ``settings.workers`` >= 2 the files are written by two local
-    processes, half of the figures each, while this one builds the report."""
-    from .executor import open_executor
     from .report import build_validation_figures, build_validation_report, render_html, save_figures, write_report
 
     figs = build_validation_figures(results)
-    workers = int((results.get("settings") or {}).get("workers") or 1)
-    if workers < 2 or len(figs) < 2:
-        save_figures(figs, out / "figures")
-        return write_report(out, render_html(build_validation_report(results, figs), "rotorstab validation report"))
-    names = sorted(figs)
-    with open_executor(None, 2) as pool:
-        futs = [pool.submit(_save_figure_files, results, out / "figures", tuple(names[i::2])) for i in (0, 1)]
-        html = render_html(build_validation_report(results, figs), "rotorstab validation report")
-        for f in futs:
-            f.result()  # a failed figure file is an error of the job, raised here
-    return write_report(out, html)
+    save_figures(figs, out / "figures")
+    return write_report(out, render_html(build_validation_report(results, figs), "rotorstab validation report"))
 
 
 def load_results(directory: str | Path) -> dict:
