@@ -106,7 +106,12 @@ SCREEN_MARGIN_1_S = 1.0
 class SimulationSettings:
     """How the multibody response is produced and identified.
 
-    periods : simulated parameter periods T_P per trajectory.
+    periods : simulated parameter periods T_P per trajectory. Measured over the 42 default
+        validate speeds (5 runs each, Richardson as screened), max |leading delta| / max
+        window delta vs Floquet: 15 periods 3.2e-5 / 1.3e-4, 11 periods 4.5e-5 / 2.7e-4,
+        9 periods 6.7e-5 / 4.3e-4 1/s (all 42 agree); 9 is the fewest that keeps 5 runs at
+        MIN_PAIRS_PER_STATE and cut the job's CPU time from 126 to 95 s (same invocation of
+        ``benchmarks/bench_validate.py --tree-args "--periods 9"``, shared machine).
     steps_per_period : the two step counts per T_P for Richardson extrapolation (h^2).
     trajectories : independent random initial states per step size; None chooses
         ``n_trajectories(n_states)``: one run per ``STATES_PER_TRAJECTORY`` states (at
