@@ -41,6 +41,7 @@ __all__ = [
     "judge_leading_exponent",
     "n_trajectories",
     "fit_at_steps",
+    "predicted_near_boundary",
 ]
 
 SystemBuilder = Callable[[Description, float], Any]
@@ -95,14 +96,22 @@ MIN_PAIRS_PER_STATE = 2
 #: at 1290 rpm, 5 x 15 gave +6.8e-5) and not with a 1000x tighter Newton tolerance, so
 #: only finer steps help. A margin of 1 1/s refines every speed near a stability boundary
 #: (12 of the 42 default speeds); a lightly damped tube (all |Re rho| < 1) is refined
-#: everywhere (100/600 more steps than the fixed pair, never less accurate).
+#: everywhere (100/600 more steps than the fixed pair, never less accurate). A speed whose
+#: *predicted* leading |Re rho| is below the margin skips the screen and runs (n1, n2) at
+#: once (:func:`predicted_near_boundary`): the same 12 speeds, the same results, 1/7 fewer
+#: of their steps.
 SCREEN_MARGIN_1_S = 1.0
 
 @dataclass(frozen=True)
 class SimulationSettings:
     """How the multibody response is produced and identified.
 
-    periods : simulated parameter periods T_P per trajectory.
+    periods : simulated parameter periods T_P per trajectory. Measured over the 42 default
+        validate speeds (5 runs each, Richardson as screened), max |leading delta| / max
+        window delta vs Floquet: 15 periods 3.2e-5 / 1.3e-4, 11 periods 4.5e-5 / 2.7e-4,
+        9 periods 6.7e-5 / 4.3e-4 1/s (all 42 agree); 9 is the fewest that keeps 5 runs at
+        MIN_PAIRS_PER_STATE and cut the job's CPU time from 126 to 95 s (same invocation of
+        ``benchmarks/bench_validate.py --tree-args "--periods 9"``, shared machine).
     steps_per_period : the two step counts per T_P for Richardson extrapolation (h^2).
     trajectories : independent random initial states per step size; None chooses
         ``n_trajectories(n_states)``: one run per ``STATES_PER_TRAJECTORY`` states (at
@@ -307,8 +316,9 @@ def _trajectories(desc: Description, speed_rpm: float, steps: int, settings: Sim
     runs = []
     for k in range(n_trajectories(desc, settings)):
         y0 = default_perturbation(desc, settings.amplitude_m, seed=settings.seed + k)
+        # identification reads x(k T_P) only: sensors written once per period (~3 % faster)
         runs.append(simulate(desc, speed_rpm, duration_s=settings.periods * tp, steps_per_period=steps,
-                             initial_beam_state=y0, tip_sensors=True, **sim_kw))
+                             initial_beam_state=y0, tip_sensors=True, store_every_step=False, **sim_kw))
     return runs
 
 
@@ -320,13 +330,23 @@ def fit_at_steps(desc: Description, speed_rpm: float, steps: int, st: Simulation
     return identify_from_states([r.states for r in runs], runs[0].parameter_period_s), runs
 
 
-def identify_mbs(desc: Description, speed_rpm: float, settings: SimulationSettings | None = None,
-                 **sim_kw) -> Identified:
+def predicted_near_boundary(pred: Prediction, st: SimulationSettings) -> bool:
+    """True if the linear prediction puts the speed within ``st.screen_margin_1_s`` of a stability
+    boundary, where the step screen would refine anyway (:func:`identify_mbs` ``refine``)."""
+    return st.screen_margin_1_s is not None and abs(pred.floquet_max_real_exponent) < st.screen_margin_1_s
+
+
+def identify_mbs(desc: Description, speed_rpm: float, settings: SimulationSettings | None = None, *,
+                 refine: bool = False, **sim_kw) -> Identified:
     """Simulate at two step sizes, identify, extrapolate (see module docstring).
 
     With ``settings.screen_pair`` (the default) the half-step pair (n1/2, n1) is run first;
     if its extrapolated leading exponent is within ``screen_margin_1_s`` of zero, n2 is run
     as well and (n1, n2) is used (:data:`SCREEN_MARGIN_1_S` gives the measured reason).
+    ``refine=True`` skips the screen and runs (n1, n2) at once: for a speed the caller
+    already knows to be near a stability boundary, where the screen's n1/2 runs (1/7 of
+    the point's steps) would only be thrown away. It only ever adds accuracy: a point not
+    flagged is still screened and refined on its own identified exponent.
 
     Raises
     ------
@@ -336,11 +356,11 @@ def identify_mbs(desc: Description, speed_rpm: float, settings: SimulationSettin
     st = settings or SimulationSettings()
     t0 = time.perf_counter()
     fits: dict[int, tuple[Any, list]] = {}
-    pair = st.screen_pair or st.steps_per_period
+    pair = st.screen_pair if st.screen_pair is not None and not refine else st.steps_per_period
     for n in pair:
         fits[n] = fit_at_steps(desc, speed_rpm, n, st, **sim_kw)
     ex = _extrapolate_pair(fits, pair)
-    if st.screen_pair is not None and abs(float(ex.exponents.real[0])) < st.screen_margin_1_s:
+    if pair == st.screen_pair and abs(float(ex.exponents.real[0])) < st.screen_margin_1_s:
         pair = st.steps_per_period
         fits[pair[1]] = fit_at_steps(desc, speed_rpm, pair[1], st, **sim_kw)
         ex = _extrapolate_pair(fits, pair)
@@ -349,7 +369,7 @@ def identify_mbs(desc: Description, speed_rpm: float, settings: SimulationSettin
     j2 = [j for _, j in ex.pairs]
     err = np.abs(np.real(ex.exponents - ex.exponents_h2)) + np.asarray(id2.exponent_errors)[j2]
     return Identified(
-        as_measured=_as_measured(runs, pair[1], tp),
+        as_measured=_as_measured(runs, tp),
         modes=np.asarray(id2.modes)[:, j2],
         speed_rpm=float(speed_rpm), period_s=tp, exponents=ex.exponents, exponents_h1=ex.exponents_h1,
         exponents_h2=ex.exponents_h2, error_estimate=err, model_order=int(id2.model_order),
@@ -380,7 +400,7 @@ AS_MEASURED_SIGMA_MAX_1_S = 0.1
 REVOLUTION_LOCKED_TOL = 1e-6
 
 
-def _as_measured(runs, steps_per_period: int, period_s: float) -> dict:
+def _as_measured(runs, period_s: float) -> dict:
     """Leading exponent from tip sensors only, by ERA (the paper's accelerometers' view).
 
     Two channels -- the tip displacements in y and z -- sampled at t = k T_P from the
@@ -390,7 +410,7 @@ def _as_measured(runs, steps_per_period: int, period_s: float) -> dict:
     """
     from mbs_models.identification import IdentificationError, identify_from_outputs
 
-    sig = [r.tip_displacement_m[::steps_per_period] for r in runs]
+    sig = [r.tip_stroboscopic_m for r in runs]
     try:
         res = identify_from_outputs(sig, runs[0].parameter_period_s)
     except IdentificationError as exc:
@@ -596,7 +616,7 @@ def _validate_into(entry: dict, desc: Description, speed_rpm: float, st: Simulat
     try:
         pred = predict(desc, speed_rpm, harmonics=harmonics)
         entry.update(pred.to_dict())
-        ident = identify_mbs(desc, speed_rpm, st)
+        ident = identify_mbs(desc, speed_rpm, st, refine=predicted_near_boundary(pred, st))
         entry["identified"] = ident.to_dict()
         cmp_ = compare(pred, ident.exponents, tolerances, ident.modes)
         entry.update(cmp_.to_dict())
