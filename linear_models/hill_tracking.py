@@ -648,8 +648,18 @@ def _modal_take(modal, idx):
     return tuple(x[idx] for x in modal)
 
 
+# Speeds a row advances per lock-step call, at most. A row's block doubles after each fully
+# certified block (1, 2, 4, ... MAX_BLOCK) and drops to 1 at the first uncertified speed,
+# which is then retried from its certified predecessor: far from resonances one call
+# serves MAX_BLOCK speeds of every row (numpy call overhead, not arithmetic, dominated the
+# one-speed steps: 12 rows x 20 roots per call), near them the sweep is the one-speed
+# continuation. Linear extrapolation over 8 speeds of the 400-speed grid (44 rpm) still
+# lands in Newton's basin away from resonances (measured on the anisotropic map).
+MAX_BLOCK = 8
+
+
 class _Sweep:
-    """State of a lock-step sweep over rows (one speed at a time, all rows batched)."""
+    """State of a lock-step sweep over rows (all rows batched, each advancing by adaptive blocks)."""
 
     def __init__(self, fams, ladder, edge_tol, reduced):
         self.ladder = tuple(ladder)
@@ -667,6 +677,9 @@ class _Sweep:
         self.lcur = [self.ladder[0]] * self.n_rows
         self.floor = [(self.ladder[0], 0)] * self.n_rows  # (lowest L worth trying, from speed index)
         self.hist = [(None, None)] * self.n_rows
+        self.pos = [1] * self.n_rows  # next speed index of each row
+        self.block = [1] * self.n_rows
+        self.retry = [None] * self.n_rows  # seeds for re-solving speed pos at a higher L
 
     def dense(self, r, j, start_l):
         from .hill import hill_auto
@@ -685,35 +698,45 @@ class _Sweep:
         self.ex[r, j], self.mre[r, j], self.lused[r, j], self.tracked[r, j] = ex, mre, L, tracked
         self.lcur[r] = L
 
-    def step(self, j):
-        pending = {}
-        for r in range(self.n_rows):
-            if self.reduced and self.hist[r][0] is not None:
-                pending[r] = None
-            else:
-                self.dense(r, j, self.lcur[r])
-        om = self.big.parameter_frequency
-        while pending:
-            # one call per step at the largest L any pending row needs (fewer, larger numpy calls;
-            # a larger L than a row needs is still resolved, only slower)
-            L_step = max(self.lcur[r] for r in pending)
-            by_l = {L_step: list(pending.items())}
-            for r in pending:
-                self.lcur[r] = L_step
-            pending = {}
-            for L, items in by_l.items():
-                rows = [r for r, _ in items]
-                idx = np.array([r * self.n_speeds + j for r in rows])
-                seeds = np.array([sd if sd is not None else _predict(self.hist[r], om[i])
-                                  for (r, sd), i in zip(items, idx)])
-                tr = tracked_exponents(self.big.take(idx), L, seeds=seeds, modal=_modal_take(self.modal, idx),
-                                       edge_tol=self.edge_tol)
-                for k, r in enumerate(rows):
-                    self._after(r, j, k, L, tr, pending)
+    def _dense_at_pos(self, r):
+        self.dense(r, self.pos[r], self.lcur[r])
+        self.pos[r] += 1
+        self.block[r], self.retry[r] = 1, None
 
-    def _after(self, r, j, k, L, tr, pending):
+    def step(self):
+        """One lock-step round: every unfinished row advances by its block (one call per L)."""
+        om = self.big.parameter_frequency
+        by_l: dict[int, list] = {}
+        for r in range(self.n_rows):
+            if self.pos[r] >= self.n_speeds:
+                continue
+            if not self.reduced or self.hist[r][0] is None:
+                self._dense_at_pos(r)
+                continue
+            if self.retry[r] is not None:
+                js, sd = [self.pos[r]], [self.retry[r]]
+            else:
+                js = list(range(self.pos[r], min(self.pos[r] + self.block[r], self.n_speeds)))
+                sd = [_predict(self.hist[r], om[r * self.n_speeds + j]) for j in js]
+            by_l.setdefault(self.lcur[r], []).append((r, js, sd))
+        for L, items in by_l.items():
+            idx = np.array([r * self.n_speeds + j for r, js, _ in items for j in js])
+            seeds = np.array([x for _, _, sd in items for x in sd])
+            tr = tracked_exponents(self.big.take(idx), L, seeds=seeds, modal=_modal_take(self.modal, idx),
+                                   edge_tol=self.edge_tol)
+            k0 = 0
+            for r, js, _ in items:
+                self._after(r, js, L, tr, k0)
+                k0 += len(js)
+
+    def _after(self, r, js, L, tr, k0):
+        """Accept the certified leading speeds of row r's block; decide how the row continues."""
         li = self.ladder.index(L) if L in self.ladder else 0
-        if tr.certified[k]:
+        self.retry[r] = None
+        for n, j in enumerate(js):
+            k = k0 + n
+            if not tr.certified[k]:
+                break
             self._store(r, j, tr.exponents[k], tr.max_real_exponent[k], L, True)
             self.hist[r] = ((tr.exponents[k], float(self.big.parameter_frequency[r * self.n_speeds + j])),
                             self.hist[r][0])
@@ -722,13 +745,25 @@ class _Sweep:
                 floor_l = self.ladder[0]
             if tr.max_edge_weight[k] < LOWER_EDGE and li > 0 and self.ladder[li - 1] >= floor_l:
                 self.lcur[r] = self.ladder[li - 1]
-        elif np.isfinite(tr.max_edge_weight[k]) and tr.max_edge_weight[k] > self.edge_tol \
-                and li + 1 < len(self.ladder):
+        else:
+            self.pos[r] = js[-1] + 1
+            self.block[r] = min(2 * self.block[r], MAX_BLOCK)
+            return
+        self.pos[r], self.block[r] = j, 1
+        if np.isfinite(tr.max_edge_weight[k]) and tr.max_edge_weight[k] > self.edge_tol and li + 1 < len(self.ladder):
+            # resolved roots, edge weight too large: the same speed at the next L from these roots
             self.lcur[r] = self.ladder[li + 1]
             self.floor[r] = (self.ladder[li + 1], j)
-            pending[r] = tr.exponents[k]
-        else:
-            self.dense(r, j, L)
+            self.retry[r] = tr.exponents[k]
+        elif n == 0:
+            self._dense_at_pos(r)
+        # else: retried next round from its certified predecessor (a one-speed step)
+
+    def run(self):
+        for r in range(self.n_rows):
+            self.dense(r, 0, self.ladder[0])
+        while any(p < self.n_speeds for p in self.pos):
+            self.step()
 
 
 def reducible(fam: CoefficientFamily) -> bool:
@@ -768,10 +803,7 @@ def hill_sweep(fams, harmonics: int | None = None, *, reduced: bool = True) -> l
     """
     ladder, edge_tol = _ladder(harmonics)
     sw = _Sweep(list(fams), ladder, edge_tol, reduced)
-    for r in range(sw.n_rows):
-        sw.dense(r, 0, ladder[0])
-    for j in range(1, sw.n_speeds):
-        sw.step(j)
+    sw.run()
     return [SweepRow(sw.mre[r], sw.lused[r], sw.tracked[r], sw.ex[r], tuple(sw.failures[r]))
             for r in range(sw.n_rows)]
 

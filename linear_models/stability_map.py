@@ -41,10 +41,11 @@ __all__ = ["StabilityMap", "PointFailure", "stability_map", "max_real_exponent_a
 # asks for better than 1 rpm.
 DEFAULT_EDGE_TOL_RPM = 0.05
 # Hill rows per executor task. Rows of a task are swept in lock-step (each numpy call
-# serves all of them), so larger tasks are cheaper per row; 6 gives two tasks for the
-# paper's 3 x 4 map, one per core of a 2-core machine. Fixed, so that the map does not
-# depend on whether or which executor runs it.
-HILL_ROWS_PER_TASK = 6
+# serves all of them), so larger tasks are cheaper per row: the paper's 3 x 4 map is one
+# task (measured in-process on the anisotropic map: 7.9 s CPU as two tasks of 6 rows,
+# 6.9 s as one of 12). Fixed, so that the map does not depend on whether or which
+# executor runs it.
+HILL_ROWS_PER_TASK = 12
 
 
 class MapError(ValueError):
