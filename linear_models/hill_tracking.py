@@ -65,7 +65,7 @@ import numpy as np
 from .hill import CERTIFY_COND_MAX, CERTIFY_RTOL, COPY_RTOL, EDGE_RESOLVED_TOL, EDGE_WARN_TOL
 
 __all__ = ["CoefficientFamily", "TrackedExponents", "SweepRow", "coupling_support", "tracked_exponents",
-           "hill_sweep", "resolve_at", "reducible", "LOWER_EDGE", "RETRY_LOWER_AFTER", "AFFINE_RTOL",
+           "hill_sweep", "resolve_at", "resolve_many", "reducible", "LOWER_EDGE", "RETRY_LOWER_AFTER", "AFFINE_RTOL",
            "NEWTON_RTOL", "NEWTON_ACCEPT_RTOL", "NEWTON_MAX_ITER", "REDUCED_MAX_FRACTION", "MODAL_COND_MAX"]
 
 # Exponents more than this below the leading one cannot decide max Re rho: for them the
@@ -510,11 +510,10 @@ def _certify(rho, u, om, edge_tol=EDGE_RESOLVED_TOL, spill=None):
     return ok, max_edge
 
 
-def _solve_roots(fam, idx, modal, rho0, L):
-    """Newton + re-centering on the best-resolved copy for the speeds ``idx`` (each 2n roots)."""
+def _solve_roots(fam, where, modal, rho0, L):
+    """Newton + re-centering on the best-resolved copy for the roots seeded at ``rho0`` (speed index ``where``)."""
     lam, a, b, ab, vy, _ = modal
     n2 = lam.shape[1]
-    where = np.repeat(idx, n2)
     lam_r, b_r, ab_r, vy_r = lam[where], b[where], ab[where], vy[where]
     rho, conv = _newton(fam, where, lam_r, ab_r, rho0, L)
     u = np.full((rho.size, 2 * L + 1, n2), np.nan, dtype=complex)
@@ -536,6 +535,83 @@ def _solve_roots(fam, idx, modal, rho0, L):
                                                           ab_r[gi[ok2]], vy_r[gi[ok2]], r2[ok2], L)
         u[good], spill[good] = ug, sg
     return rho, conv, u, spill
+
+
+# A seed whose imaginary part, folded modulo Omega, lies within this fraction of Omega of
+# 0 or Omega / 2 may be a self-conjugate class (a real multiplier: principal resonance,
+# overdamped mode); a speed with such a seed is solved for all 2n roots. Exactly
+# self-conjugate roots sit there to round-off (~1e-12 Omega); 1e-6 leaves margin, and a
+# wrongly split speed only costs a fallback (its conjugate copies fail the distinct-class test).
+SELF_CONJUGATE_RTOL = 1e-6
+
+
+def _conjugate_pairs(rho0, om):
+    """Per speed, which seeds to solve and the conjugate partner of the others.
+
+    The truncated Hill problem of a real system is invariant under rho -> conj(rho) with
+    blocks u_n -> conj(u_{-n}) (s_n -> conj(s_{-n}), E_k -> E_{-k} = conj(E_k)), so the
+    roots come in conjugate classes and half of them give the rest. Returns ``solve``
+    (S, 2n) bool and ``partner`` (S, 2n) int: for an unsolved seed, the solved seed whose
+    conjugate it is (modulo i Omega). A speed whose seeds do not split into two halves
+    paired one to one (self-conjugate seeds, an odd split) is solved whole.
+    """
+    ns, n2 = rho0.shape
+    om = om[:, None]
+    f = rho0.imag - om * np.rint(rho0.imag / om)  # folded into [-Omega/2, Omega/2]
+    edge = np.minimum(np.abs(f), 0.5 * om - np.abs(f))
+    pos, neg = f > 0, f < 0
+    solve = np.ones((ns, n2), dtype=bool)
+    partner = np.full((ns, n2), -1)
+    split = np.all(edge > SELF_CONJUGATE_RTOL * om, axis=1) & (pos.sum(axis=1) == n2 // 2) & (n2 % 2 == 0)
+    for i in np.nonzero(split)[0]:
+        p_idx, q_idx = np.nonzero(pos[i])[0], np.nonzero(neg[i])[0]
+        d = rho0[i, q_idx][:, None] - np.conj(rho0[i, p_idx])[None, :]
+        d = np.abs(d - 1j * om[i, 0] * np.rint(d.imag / om[i, 0]))
+        best = np.argmin(d, axis=1)
+        if np.unique(best).size == best.size:
+            solve[i, q_idx] = False
+            partner[i, q_idx] = p_idx[best]
+    return solve, partner
+
+
+def _solve_conjugate_half(fam, idx, modal, rho0, L, halve=True):
+    """:func:`_solve_roots` for the speeds ``idx`` (seeds rho0 (S, 2n)), half of each speed by conjugation.
+
+    Also returns which speeds were split (``halve`` False: none).
+    """
+    ns, n2 = rho0.shape
+    if halve:
+        solve, partner = _conjugate_pairs(rho0, fam.parameter_frequency[idx])
+    else:
+        solve, partner = np.ones((ns, n2), dtype=bool), np.full((ns, n2), -1)
+    sel = solve.ravel()
+    r_s, c_s, u_s, sp_s = _solve_roots(fam, np.repeat(idx, n2)[sel], modal, rho0.ravel()[sel], L)
+    rho = np.full(ns * n2, np.nan, dtype=complex)
+    conv = np.zeros(ns * n2, dtype=bool)
+    u = np.full((ns * n2,) + u_s.shape[1:], np.nan, dtype=complex)
+    spill = np.full(ns * n2, np.inf)
+    rho[sel], conv[sel], u[sel], spill[sel] = r_s, c_s, u_s, sp_s
+    ri, ci = np.nonzero(~solve)
+    src, dst = ri * n2 + partner[ri, ci], ri * n2 + ci
+    rho[dst], conv[dst], spill[dst] = np.conj(rho[src]), conv[src], spill[src]
+    u[dst] = np.conj(u[src][:, ::-1, :])
+    return rho, conv, u, spill, ~np.all(solve, axis=1)
+
+
+def _solve_and_certify(fam, idx, modal, rho0, L, edge_tol, halve):
+    """Roots (S, 2n), converged (S,), certified (S,), max edge weight (S,) and split-by-conjugation (S,)."""
+    n2 = rho0.shape[1]
+    rho, conv, u, spill, split = _solve_conjugate_half(fam, idx, modal, rho0, L, halve)
+    spill = spill.reshape(idx.size, n2)
+    rho = rho.reshape(idx.size, n2)
+    conv = conv.reshape(idx.size, n2).all(axis=1)
+    u = u.reshape(idx.size, n2, 2 * L + 1, n2)
+    cert = np.zeros(idx.size, dtype=bool)
+    max_edge = np.full(idx.size, np.inf)
+    g = np.nonzero(conv)[0]
+    if g.size:
+        cert[g], max_edge[g] = _certify(rho[g], u[g], fam.parameter_frequency[idx[g]], edge_tol, spill[g])
+    return rho, conv, cert, max_edge, split
 
 
 def tracked_exponents(fam: CoefficientFamily, harmonics: int, seeds: np.ndarray | None = None,
@@ -571,16 +647,12 @@ def tracked_exponents(fam: CoefficientFamily, harmonics: int, seeds: np.ndarray 
                                   np.tile(np.arange(n2), idx.size))
     else:
         rho0 = np.asarray(seeds, dtype=complex)[idx].reshape(-1)
-    rho, conv, u, spill = _solve_roots(fam, idx, modal, rho0, L)
-    spill = spill.reshape(idx.size, n2)
-    rho = rho.reshape(idx.size, n2)
-    conv = conv.reshape(idx.size, n2).all(axis=1)
-    u = u.reshape(idx.size, n2, 2 * L + 1, n2)
-    cert = np.zeros(idx.size, dtype=bool)
-    max_edge = np.full(idx.size, np.inf)
-    g = np.nonzero(conv)[0]
-    if g.size:
-        cert[g], max_edge[g] = _certify(rho[g], u[g], fam.parameter_frequency[idx[g]], edge_tol, spill[g])
+    rho0 = rho0.reshape(idx.size, n2)
+    rho, conv, cert, max_edge, split = _solve_and_certify(fam, idx, modal, rho0, L, edge_tol, halve=True)
+    redo = np.nonzero(split & ~cert)[0]
+    if redo.size:  # a half whose conjugates are not distinct (e.g. a pair turned self-conjugate): all 2n roots
+        rho[redo], conv[redo], cert[redo], max_edge[redo], _ = _solve_and_certify(
+            fam, idx[redo], modal, rho0[redo], L, edge_tol, halve=False)
     ex_all[idx], cert_all[idx], edge_all[idx] = rho, cert, max_edge
     with np.errstate(invalid="ignore"):
         mre_all[idx] = np.where(conv, np.nanmax(np.where(np.isfinite(rho), rho.real, np.nan), axis=1), np.nan)
@@ -760,6 +832,9 @@ class _Sweep:
         # else: retried next round from its certified predecessor (a one-speed step)
 
     def run(self):
+        # the first speed of each row is dense: neither the second-order seeds nor a neighbouring
+        # row's exponents certify there (measured: the strongly coupled high modes land on copies
+        # of other classes)
         for r in range(self.n_rows):
             self.dense(r, 0, self.ladder[0])
         while any(p < self.n_speeds for p in self.pos):
@@ -812,15 +887,65 @@ def resolve_at(fam: CoefficientFamily, seeds: np.ndarray, harmonics_seed: int, h
     """max Re rho of a one-speed family: tracked from ``seeds`` if certified, else dense.
 
     Used for the band-edge refinement next to a swept grid point (``seeds`` are its
-    exponents, ``harmonics_seed`` its L).
+    exponents, ``harmonics_seed`` its L). See :func:`resolve_many`.
+    """
+    return float(resolve_many(fam, np.asarray(seeds)[None, :], [harmonics_seed], harmonics)[0])
+
+
+def resolve_many(fam: CoefficientFamily, seeds: np.ndarray, harmonics_seed, harmonics: int | None,
+                 alt_seeds: np.ndarray | None = None) -> np.ndarray:
+    """max Re rho (S,) of every speed of ``fam``: tracked if certified, else dense (:func:`~linear_models.hill.hill_auto`).
+
+    Parameters
+    ----------
+    seeds : (S, 2n) start exponents (e.g. of the nearest swept grid point).
+    harmonics_seed : (S,) the L of those exponents; the solve starts at max(L, ladder[0]).
+    harmonics : fixed L, or None for the edge-weight ladder.
+    alt_seeds : optional (S, 2n) second start (the other neighbouring grid point), tried
+        before the dense solve when the first is not certified for a reason other than its
+        edge weight (a pair of classes that merged or split between the grid point and here).
+
+    Notes
+    -----
+    A resolved root set whose edge weight exceeds the tolerance climbs the ladder from its
+    own roots, as in :func:`hill_sweep`. All speeds that need the same L share one call.
+    A dense solve that raises propagates (the caller decides what a failed point means).
     """
     from .hill import hill_auto
 
     ladder, edge_tol = _ladder(harmonics)
-    start = max(harmonics_seed, ladder[0])
-    if reducible(fam) and np.all(np.isfinite(seeds)):
-        tr = tracked_exponents(fam, start, seeds=np.asarray(seeds)[None, :], edge_tol=edge_tol)
-        if tr.certified[0]:
-            return float(tr.max_real_exponent[0])
-    lad = tuple(L for L in ladder if L >= start) or ladder[-1:]
-    return float(hill_auto(fam.system(0), ladder=lad, diagnostics=False).max_real_exponent)
+    ns = fam.parameter_frequency.size
+    out = np.full(ns, np.nan)
+    start = [max(int(h), ladder[0]) for h in np.broadcast_to(np.asarray(harmonics_seed), (ns,))]
+    attempts = [np.asarray(seeds, dtype=complex)] + ([] if alt_seeds is None else [np.asarray(alt_seeds, dtype=complex)])
+    dense = []
+    pending = []
+    for i in range(ns):
+        if reducible(fam) and np.all(np.isfinite(attempts[0][i])):
+            pending.append((i, start[i], attempts[0][i], 0))
+        else:
+            dense.append((i, start[i]))
+    modal = _modal(fam) if pending else None
+    while pending:
+        by_l: dict[int, list] = {}
+        for item in pending:
+            by_l.setdefault(item[1], []).append(item)
+        pending = []
+        for L, items in by_l.items():
+            ix = np.array([it[0] for it in items])
+            tr = tracked_exponents(fam.take(ix), L, seeds=np.array([it[2] for it in items]),
+                                   modal=_modal_take(modal, ix), edge_tol=edge_tol)
+            for k, (i, _, _, att) in enumerate(items):
+                li = ladder.index(L) if L in ladder else len(ladder) - 1
+                if tr.certified[k]:
+                    out[i] = tr.max_real_exponent[k]
+                elif np.isfinite(tr.max_edge_weight[k]) and tr.max_edge_weight[k] > edge_tol and li + 1 < len(ladder):
+                    pending.append((i, ladder[li + 1], tr.exponents[k], att))
+                elif att + 1 < len(attempts) and np.all(np.isfinite(attempts[att + 1][i])):
+                    pending.append((i, L, attempts[att + 1][i], att + 1))
+                else:
+                    dense.append((i, L))
+    for i, L in dense:
+        lad = tuple(x for x in ladder if x >= L) or ladder[-1:]
+        out[i] = hill_auto(fam.system(i), ladder=lad, diagnostics=False).max_real_exponent
+    return out

@@ -172,32 +172,86 @@ def unstable_bands(desc: Description, speeds_rpm: np.ndarray, values: np.ndarray
 
 def _bands(speeds_rpm: np.ndarray, values: np.ndarray, max_re: Callable[[float], float],
            edge_tol_rpm: float) -> list[tuple[float, float]]:
-    """Runs of unstable grid points, each inner edge refined by Brent's method on ``max_re``."""
-    ok = np.isfinite(values)
-    s, v = speeds_rpm[ok], values[ok]
-    if len(s) == 0:
-        return []
-    unstable = unstable_margin_at(v, s) > 0
+    """Runs of unstable grid points, each inner edge refined on ``max_re`` (see :func:`_bands_many`)."""
+    def margins(points):
+        return np.array([float(unstable_margin_at(max_re(rpm), rpm)) for _, rpm in points])
 
-    def edge(a: float, b: float) -> float:
-        return float(optimize.brentq(lambda rpm: float(unstable_margin_at(max_re(rpm), rpm)), a, b,
-                                     xtol=edge_tol_rpm, rtol=1e-12))
+    return _bands_many([(np.asarray(speeds_rpm, dtype=float), np.asarray(values, dtype=float))], margins,
+                       edge_tol_rpm)[0]
 
-    bands = []
-    i = 0
-    n = len(s)
-    while i < n:
-        if not unstable[i]:
-            i += 1
-            continue
-        j = i
-        while j + 1 < n and unstable[j + 1]:
-            j += 1
-        lo = float(s[0]) if i == 0 else edge(float(s[i - 1]), float(s[i]))
-        hi = float(s[-1]) if j == n - 1 else edge(float(s[j]), float(s[j + 1]))
-        bands.append((lo, hi))
-        i = j + 1
-    return bands
+
+# Bracketing steps of the band-edge refinement at most: a step that does not halve the
+# bracket is followed by a trisection, so 2 x log(grid spacing / tolerance) / log(2)
+# steps always suffice (~14 for 5.5 rpm -> 0.05 rpm); measured 2-3 on the glider maps.
+EDGE_MAX_STEPS = 40
+
+
+def _bands_many(rows, margins: Callable, edge_tol_rpm: float) -> list[list[tuple[float, float]]]:
+    """Bands of several rows (speeds_rpm, values), every inner edge refined at once.
+
+    Each step probes every open bracket [a, b] (stable / unstable grid neighbours) at the
+    regula-falsi point x of the margin (:func:`unstable_margin_at`) +- 0.4 ``edge_tol_rpm``,
+    or at its thirds after a step that did not halve it, and keeps the part where the
+    margin changes sign; ``margins(list of (row, rpm)) -> array`` evaluates all probes of
+    a step in one call. An edge is done when its bracket is below ``edge_tol_rpm``; it is
+    reported at the regula-falsi point of that bracket (within the tolerance of the true
+    edge, as Brent's method with ``xtol = edge_tol_rpm``). NaN grid values are skipped.
+    """
+    edges, plan = [], []
+    for r, (speeds, values) in enumerate(rows):
+        ok = np.isfinite(values)
+        s = speeds[ok]
+        m = unstable_margin_at(values[ok], s)
+        unstable = m > 0
+        i, n, cells = 0, len(s), []
+        while i < n:
+            if not unstable[i]:
+                i += 1
+                continue
+            j = i
+            while j + 1 < n and unstable[j + 1]:
+                j += 1
+            lo = float(s[0]) if i == 0 else len(edges)
+            if i > 0:
+                edges.append([r, float(s[i - 1]), float(s[i]), float(m[i - 1]), float(m[i])])
+            hi = float(s[-1]) if j == n - 1 else len(edges)
+            if j < n - 1:
+                edges.append([r, float(s[j]), float(s[j + 1]), float(m[j]), float(m[j + 1])])
+            cells.append((lo, hi))
+            i = j + 1
+        plan.append(cells)
+    x = _refine_brackets(edges, margins, edge_tol_rpm)
+    return [[tuple(float(x[e]) if isinstance(e, int) else e for e in cell) for cell in cells] for cells in plan]
+
+
+def _refine_brackets(edges, margins, tol):
+    """Sign-change brackets [row, a, b, m(a), m(b)] refined to width <= tol; returns the edges (rpm)."""
+    br = np.array([e[1:] for e in edges], dtype=float).reshape(-1, 4)
+    rows = [e[0] for e in edges]
+    slow = np.zeros(len(br), dtype=bool)
+    for _ in range(EDGE_MAX_STEPS):
+        act = np.nonzero(br[:, 1] - br[:, 0] > tol)[0]
+        if act.size == 0:
+            break
+        a, b, fa, fb = br[act].T
+        w = b - a
+        xs = a - fa * w / (fb - fa)
+        p1 = np.where(slow[act], a + w / 3.0, xs - 0.4 * tol)
+        p2 = np.where(slow[act], a + 2.0 * w / 3.0, xs + 0.4 * tol)
+        p1, p2 = (np.clip(p, a + 1e-3 * w, b - 1e-3 * w) for p in (p1, p2))
+        vals = margins([(rows[e], float(p)) for e, pair in zip(act, zip(p1, p2)) for p in pair]).reshape(-1, 2)
+        if not np.all(np.isfinite(vals)):
+            raise ValueError("band-edge refinement: max Re rho is not finite at a probed speed")
+        for k, e in enumerate(act):
+            pts = [(a[k], fa[k]), (p1[k], vals[k, 0]), (p2[k], vals[k, 1]), (b[k], fb[k])]
+            q = next(q for q in range(3) if (pts[q][1] > 0) != (pts[q + 1][1] > 0))
+            new = (pts[q][0], pts[q + 1][0], pts[q][1], pts[q + 1][1])
+            slow[e] = new[1] - new[0] > 0.5 * w[k]
+            br[e] = new
+    a, b, fa, fb = br.T
+    with np.errstate(invalid="ignore", divide="ignore"):
+        x = a - fa * (b - a) / (fb - fa)
+    return np.where(np.isfinite(x) & (x >= a) & (x <= b), x, 0.5 * (a + b))
 
 
 def stability_map(desc: Description, damping_ratios: Sequence[float], asymmetry_factors: Sequence[float],
@@ -361,7 +415,7 @@ def _grid_bands(sp: np.ndarray, v: np.ndarray) -> list[tuple[float, float]]:
 
 
 def _family(d: Description, sp: np.ndarray, system_builder):
-    """A row's coefficient family: (family or None, valid speed indices, failures, at(rpm) -> family)."""
+    """A row's coefficient family: (family or None, valid speed indices, failures, at(rpms) -> family)."""
     from .hill_tracking import CoefficientFamily
 
     build = system_builder or glider_system
@@ -383,8 +437,8 @@ def _family(d: Description, sp: np.ndarray, system_builder):
             if fam is not None:
                 ends = fam.take([0, len(vs) - 1])
                 fa, fb = ends.take([0]), ends.take([1])
-                return fam, np.nonzero(ok)[0], fails, lambda rpm: CoefficientFamily.interpolate(
-                    fa, fb, known[0], known[1], [rpm])
+                return fam, np.nonzero(ok)[0], fails, lambda rpms: CoefficientFamily.interpolate(
+                    fa, fb, known[0], known[1], rpms)
     systems, idx = [], []
     for k, rpm in enumerate(sp):
         if not ok[k]:
@@ -395,8 +449,8 @@ def _family(d: Description, sp: np.ndarray, system_builder):
         except ValueError as exc:
             fails.append((float(rpm), str(exc)))
     fam = CoefficientFamily.from_systems(systems) if systems else None
-    return fam, np.array(idx, dtype=int), fails, lambda rpm: CoefficientFamily.from_systems(
-        [build(d, rpm, structure=st)])
+    return fam, np.array(idx, dtype=int), fails, lambda rpms: CoefficientFamily.from_systems(
+        [build(d, float(rpm), structure=st) for rpm in rpms])
 
 
 def _hill_rows(desc: Description, pairs: tuple[tuple[float, float], ...], sp: np.ndarray, harmonics: int | None,
@@ -416,6 +470,7 @@ def _hill_rows(desc: Description, pairs: tuple[tuple[float, float], ...], sp: np
     for (idx, red), ks in groups.items():
         for k, res in zip(ks, hill_sweep([rows[k][2] for k in ks], harmonics, reduced=red)):
             swept[k] = res
+    refined = _hill_edges(sp, rows, swept, harmonics, edge_tol_rpm) if refine_edges else {}
     out = []
     for k, (z, fa, fam, idx, fails, at) in enumerate(rows):
         vals = np.full(len(sp), np.nan)
@@ -425,13 +480,58 @@ def _hill_rows(desc: Description, pairs: tuple[tuple[float, float], ...], sp: np
             res = swept[k]
             vals[idx], lused[idx], trk[idx] = res.max_real_exponent, res.harmonics, res.tracked
             fails += [PointFailure(z, fa, float(sp[idx[j]]), m) for j, m in res.failures]
+            if k in refined:
+                b = refined[k]
+            else:  # not refined, or its batch failed: this row alone, a failure recorded with its reason
 
-            def max_re(rpm, res=res, idx=idx, at=at):
-                j = int(np.argmin(np.abs(sp[idx] - rpm)))
-                return resolve_at(at(rpm), res.exponents[j], int(res.harmonics[j]), harmonics)
+                def max_re(rpm, res=res, idx=idx, at=at):
+                    j = int(np.argmin(np.abs(sp[idx] - rpm)))
+                    return resolve_at(at([rpm]), res.exponents[j], int(res.harmonics[j]), harmonics)
 
-            b = _refined_bands(sp, vals, max_re, refine_edges, edge_tol_rpm, z, fa, fails)
+                b = _refined_bands(sp, vals, max_re, refine_edges, edge_tol_rpm, z, fa, fails)
         else:
             b = []
         out.append(_RowResult(vals, b, fails, lused, trk))
+    return out
+
+
+def _hill_edges(sp, rows, swept, harmonics, edge_tol_rpm) -> dict:
+    """Refined bands of the swept rows, all edges of rows with alike families in one batch.
+
+    Every probe speed starts from the exponents (and L) of its nearest grid point, the
+    second nearest as the alternative (:func:`~linear_models.hill_tracking.resolve_many`).
+    A batch whose evaluation raises is left out (its rows are refined one by one).
+    """
+    from .hill_tracking import CoefficientFamily, resolve_many
+
+    groups: dict[tuple, list[int]] = {}
+    for k in swept:
+        fam = rows[k][2]
+        groups.setdefault((fam.harmonics, tuple(fam.support)), []).append(k)
+    out = {}
+    for ks in groups.values():
+        def margins(points, ks=ks):
+            fams, seeds, alts, ls = [], [], [], []
+            for q, rpm in points:
+                k = ks[q]
+                res, idx, at = swept[k], rows[k][3], rows[k][5]
+                j0, j1 = np.argsort(np.abs(sp[idx] - rpm), kind="stable")[:2] if len(idx) > 1 else (0, 0)
+                fams.append(at([rpm]))
+                seeds.append(res.exponents[j0])
+                alts.append(res.exponents[j1])
+                ls.append(int(res.harmonics[j0]))
+            mre = resolve_many(CoefficientFamily.concat(fams), np.array(seeds), np.array(ls), harmonics,
+                               alt_seeds=np.array(alts))
+            return unstable_margin_at(mre, np.array([rpm for _, rpm in points]))
+
+        data = []
+        for k in ks:
+            vals = np.full(len(sp), np.nan)
+            vals[rows[k][3]] = swept[k].max_real_exponent
+            data.append((sp, vals))
+        try:
+            bands = _bands_many(data, margins, edge_tol_rpm)
+        except (ValueError, np.linalg.LinAlgError):
+            continue
+        out.update(zip(ks, bands))
     return out
