@@ -86,7 +86,8 @@ from .floquet import floquet
 from .periodic import PeriodicSystem
 from .rotor import MIN_SPEED_RPM, glider_system, speed_rad_s
 from .stability import Stability, classify
-from .stability_map import StabilityMap, max_real_exponent_at, unstable_bands, unstable_margin_at
+from .stability_map import (StabilityMap, max_real_exponent_at, max_real_exponents_near, unstable_bands,
+                            unstable_margin_at)
 
 __all__ = [
     "BandOriginError",
@@ -490,11 +491,13 @@ def _leading(desc: Description, speed_rpm: float, build: SystemBuilder):
 
 
 def _analyse(desc: Description, band: tuple[float, float], speed_rpm: float | None, method: str,
-             harmonics: int, system_builder: SystemBuilder | None) -> BandOrigin:
+             harmonics: int, system_builder: SystemBuilder | None, peak=None) -> BandOrigin:
+    """``peak`` (rpm, max Re rho) if already located (:func:`map_band_origins`), else searched here."""
     lo, hi = band
     build = system_builder or glider_system
     samples = np.linspace(lo, hi, N_SAMPLES)
-    peak_rpm, peak_re = _peak(desc, lo, hi, samples, method, harmonics, system_builder)
+    peak_rpm, peak_re = peak if peak is not None else _peak(desc, lo, hi, samples, method, harmonics,
+                                                            system_builder)
     if unstable_margin_at(peak_re, peak_rpm) <= 0:
         raise BandOriginError(f"band_rpm = [{lo:g}, {hi:g}]: no unstable speed inside (max Re rho = "
                               f"{peak_re:.3g} 1/s at {peak_rpm:.2f} rpm)")
@@ -590,17 +593,58 @@ def map_band_origins(desc: Description, smap: StabilityMap, *,
     """Origins of every band of a stability map computed from ``desc`` (same builder).
 
     Each (zeta, f_dJ) cell uses ``desc.with_damping_ratio(zeta).with_asymmetry_factor(f_dJ)``
-    as :func:`~linear_models.stability_map.stability_map` does.
+    as :func:`~linear_models.stability_map.stability_map` does. The peaks of all bands are
+    searched together (:func:`_map_peaks`) with the map's own truncation: max Re rho by
+    :func:`~linear_models.stability_map.max_real_exponents_near`, L per point by the
+    edge-weight criterion for a map with ``harmonics=None`` (a fixed L = 2 there was
+    under-resolved on anisotropic tubes: edge weight 0.18).
     """
-    harmonics = smap.harmonics if smap.harmonics is not None else 2
-    rows = []
-    for iz, z in enumerate(smap.damping_ratios):
-        row = []
-        for ia, fa in enumerate(smap.asymmetry_factors):
-            d = desc.with_damping_ratio(float(z)).with_asymmetry_factor(float(fa))
-            row.append(tuple(band_origin(d, b, method=smap.method, harmonics=harmonics,
-                                         system_builder=system_builder)
-                             for b in smap.unstable_bands_rpm[iz][ia]))
-        rows.append(tuple(row))
+    cells = [(iz, ia, b) for iz in range(len(smap.damping_ratios)) for ia in range(len(smap.asymmetry_factors))
+             for b in smap.unstable_bands_rpm[iz][ia]]
+    peaks = _map_peaks(desc, smap, cells, system_builder)
+    found: dict = {}
+    for (iz, ia, b), pk in zip(cells, peaks):
+        d = desc.with_damping_ratio(float(smap.damping_ratios[iz])).with_asymmetry_factor(
+            float(smap.asymmetry_factors[ia]))
+        found.setdefault((iz, ia), []).append(_analyse(d, _check_band(b), None, smap.method, smap.harmonics,
+                                                       system_builder, peak=pk))
+    rows = tuple(tuple(tuple(found.get((iz, ia), ())) for ia in range(len(smap.asymmetry_factors)))
+                 for iz in range(len(smap.damping_ratios)))
     return MapBandOrigins(tuple(float(z) for z in smap.damping_ratios),
-                          tuple(float(f) for f in smap.asymmetry_factors), tuple(rows))
+                          tuple(float(f) for f in smap.asymmetry_factors), rows)
+
+
+# Interior points per band and zoom step of the map's peak search: the bracket around the
+# best point shrinks to 2 / (PEAK_ZOOM_POINTS + 1) of itself per step (5 steps from a
+# 100 rpm band to PEAK_XTOL_RPM); every band's points of a step are one batch.
+PEAK_ZOOM_POINTS = 7
+
+
+def _map_peaks(desc, smap, cells, builder) -> list[tuple[float, float]]:
+    """(peak rpm, max Re rho) of each band (iz, ia, (lo, hi)): N_SAMPLES across it, then zooming on the best."""
+    if not cells:
+        return []
+
+    def f(points):
+        return max_real_exponents_near(desc, smap, points, system_builder=builder)
+
+    grids = [np.linspace(lo, hi, N_SAMPLES) for _, _, (lo, hi) in cells]
+    vals = f([(iz, ia, x) for (iz, ia, _), g in zip(cells, grids) for x in g]).reshape(len(cells), N_SAMPLES)
+    best = [(float(g[int(np.argmax(v))]), float(np.max(v))) for g, v in zip(grids, vals)]
+    brackets = []
+    for g, v in zip(grids, vals):
+        i = int(np.argmax(v))
+        brackets.append((float(g[max(i - 1, 0)]), float(g[min(i + 1, len(g) - 1)])))
+    while True:
+        act = [c for c, (a, b) in enumerate(brackets) if b - a > PEAK_XTOL_RPM]
+        if not act:
+            return best
+        grids = {c: np.linspace(*brackets[c], PEAK_ZOOM_POINTS + 2) for c in act}
+        got = f([(cells[c][0], cells[c][1], x) for c in act for x in grids[c][1:-1]]).reshape(len(act), -1)
+        for c, v in zip(act, got):
+            g = grids[c][1:-1]
+            i = int(np.argmax(v))
+            if v[i] > best[c][1]:
+                best[c] = (float(g[i]), float(v[i]))
+            k = int(np.argmin(np.abs(grids[c] - best[c][0])))
+            brackets[c] = (float(grids[c][max(k - 1, 0)]), float(grids[c][min(k + 1, len(grids[c]) - 1)]))

@@ -35,7 +35,7 @@ from .rotor import MIN_SPEED_RPM, glider_system, parameter_period_s
 from .stability import MARGINAL_TOL
 
 __all__ = ["StabilityMap", "PointFailure", "stability_map", "max_real_exponent_at", "unstable_bands", "MapError",
-           "unstable_margin_at"]
+           "unstable_margin_at", "max_real_exponents_near"]
 
 # Band edges are refined until the bracketing interval is below this (rpm); the issue
 # asks for better than 1 rpm.
@@ -86,6 +86,9 @@ class StabilityMap:
         point (0 for Floquet and for failed points).
     tracked : bool array [damping][asymmetry][speed], True where the certified tracked
         solve gave the point (False: dense solve, Floquet, or failed).
+    exponents : complex array [damping][asymmetry][speed][2n] of a Hill map, one exponent
+        per Floquet class at each point (NaN where failed; None for Floquet or rows of
+        different sizes). Not part of ``to_dict``: they seed :func:`max_real_exponents_near`.
     """
 
     speeds_rpm: np.ndarray
@@ -98,6 +101,7 @@ class StabilityMap:
     failures: tuple[PointFailure, ...] = field(default=())
     harmonics_used: np.ndarray | None = None
     tracked: np.ndarray | None = None
+    exponents: np.ndarray | None = None
 
     def to_dict(self) -> dict:
         mre = np.where(np.isfinite(self.max_real_exponent), self.max_real_exponent, np.nan)
@@ -294,6 +298,7 @@ def stability_map(desc: Description, damping_ratios: Sequence[float], asymmetry_
     failures: list[PointFailure] = []
     lused = np.zeros(out.shape, dtype=int)
     tracked = np.zeros(out.shape, dtype=bool)
+    exps: dict = {}
     if executor is not None and not isinstance(executor, Executor):
         raise MapError(f"executor = {executor!r}: expected a concurrent.futures.Executor or None")
     if method == "hill":
@@ -318,6 +323,7 @@ def stability_map(desc: Description, damping_ratios: Sequence[float], asymmetry_
         for (iz, ia), row in zip(keys, res if method == "hill" else [res]):
             out[iz, ia], bands[iz][ia] = row.values, row.bands
             lused[iz, ia], tracked[iz, ia] = row.harmonics_used, row.tracked
+            exps[(iz, ia)] = row.exponents
             failures.extend(row.failures)
             done += 1
             if progress is not None:
@@ -326,8 +332,79 @@ def stability_map(desc: Description, damping_ratios: Sequence[float], asymmetry_
         speeds_rpm=sp, damping_ratios=zs, asymmetry_factors=fs, max_real_exponent=out,
         unstable_bands_rpm=tuple(tuple(tuple(r) for r in row) for row in bands), method=method,
         harmonics=harmonics if method == "hill" else None, failures=tuple(failures),
-        harmonics_used=lused, tracked=tracked,
+        harmonics_used=lused, tracked=tracked, exponents=_stack_exponents(exps, out.shape),
     )
+
+
+def _stack_exponents(exps: dict, shape) -> np.ndarray | None:
+    """The rows' exponents as one [damping][asymmetry][speed][2n] array (None unless all alike)."""
+    vals = list(exps.values())
+    if not vals or any(v is None for v in vals) or len({v.shape for v in vals}) != 1:
+        return None
+    out = np.full(tuple(shape) + vals[0].shape[1:], np.nan, dtype=complex)
+    for (iz, ia), v in exps.items():
+        out[iz, ia] = v
+    return out
+
+
+def max_real_exponents_near(desc: Description, smap: StabilityMap, points, *,
+                            system_builder: SystemBuilder | None = None) -> np.ndarray:
+    """max Re rho (1/s) at off-grid speeds of a Hill map's rows, the way its band edges were refined.
+
+    Parameters
+    ----------
+    desc : the map's base description; row (iz, ia) is
+        ``desc.with_damping_ratio(zeta_iz).with_asymmetry_factor(f_ia)``.
+    smap : a Hill map of ``stability_map`` (with ``exponents``).
+    points : sequence of (iz, ia, speed_rpm).
+
+    Each speed is solved by :func:`~linear_models.hill_tracking.resolve_many` from the
+    exponents and L of its nearest grid point of the same row (the second nearest as the
+    alternative), so the truncation is the map's: chosen per point by the edge-weight
+    criterion (or the map's fixed L), all points of alike rows in one batch. A map without
+    exponents (Floquet) is evaluated point by point with its own method.
+    """
+    pts = [(int(iz), int(ia), float(v)) for iz, ia, v in points]
+    if smap.exponents is None or smap.method != "hill":
+        return np.array([max_real_exponent_at(desc.with_damping_ratio(float(smap.damping_ratios[iz]))
+                                              .with_asymmetry_factor(float(smap.asymmetry_factors[ia])), v,
+                                              smap.method, smap.harmonics, system_builder) for iz, ia, v in pts])
+    rows = {}
+    for iz, ia, _ in pts:
+        if (iz, ia) not in rows:
+            d = desc.with_damping_ratio(float(smap.damping_ratios[iz])).with_asymmetry_factor(
+                float(smap.asymmetry_factors[ia]))
+            fam, idx, _, at = _family(d, smap.speeds_rpm, system_builder)
+            ok = idx[np.all(np.isfinite(smap.exponents[iz, ia, idx]), axis=1)] if fam is not None else idx
+            rows[(iz, ia)] = (fam, ok, at)
+    out = np.full(len(pts), np.nan)
+    groups: dict = {}
+    for q, (iz, ia, _) in enumerate(pts):
+        fam = rows[(iz, ia)][0]
+        groups.setdefault(None if fam is None else (fam.harmonics, tuple(fam.support)), []).append(q)
+    for key, qs in groups.items():
+        if key is None:
+            raise MapError("max_real_exponents_near: a row of the map has no valid speed")
+        out[qs] = _resolve_near(smap.speeds_rpm, [(rows[pts[q][:2]][1], smap.exponents[pts[q][0], pts[q][1]],
+                                                   smap.harmonics_used[pts[q][0], pts[q][1]], rows[pts[q][:2]][2])
+                                                  for q in qs], [pts[q][2] for q in qs], smap.harmonics)
+    return out
+
+
+def _resolve_near(sp, rows, speeds, harmonics) -> np.ndarray:
+    """max Re rho at ``speeds``; rows[q] = (valid grid indices, exponents [speed][2n], L [speed], at) of point q's row."""
+    from .hill_tracking import CoefficientFamily, resolve_many
+
+    fams, seeds, alts, ls = [], [], [], []
+    for (idx, ex, lused, at), rpm in zip(rows, speeds):
+        order = np.argsort(np.abs(sp[idx] - rpm), kind="stable")
+        j0, j1 = idx[order[0]], idx[order[min(1, len(order) - 1)]]
+        fams.append(at([rpm]))
+        seeds.append(ex[j0])
+        alts.append(ex[j1])
+        ls.append(int(lused[j0]))
+    return resolve_many(CoefficientFamily.concat(fams), np.array(seeds), np.array(ls), harmonics,
+                        alt_seeds=np.array(alts))
 
 
 def _check_grid(speeds_rpm, damping_ratios, asymmetry_factors):
@@ -354,6 +431,7 @@ class _RowResult:
     failures: list
     harmonics_used: np.ndarray
     tracked: np.ndarray
+    exponents: np.ndarray | None = None
 
 
 def _row(desc: Description, z: float, fa: float, sp: np.ndarray, method: str, harmonics: int | None,
@@ -476,9 +554,12 @@ def _hill_rows(desc: Description, pairs: tuple[tuple[float, float], ...], sp: np
         vals = np.full(len(sp), np.nan)
         lused = np.zeros(len(sp), dtype=int)
         trk = np.zeros(len(sp), dtype=bool)
+        exps = None
         if k in swept:
             res = swept[k]
             vals[idx], lused[idx], trk[idx] = res.max_real_exponent, res.harmonics, res.tracked
+            exps = np.full((len(sp), res.exponents.shape[1]), np.nan, dtype=complex)
+            exps[idx] = res.exponents
             fails += [PointFailure(z, fa, float(sp[idx[j]]), m) for j, m in res.failures]
             if k in refined:
                 b = refined[k]
@@ -491,7 +572,7 @@ def _hill_rows(desc: Description, pairs: tuple[tuple[float, float], ...], sp: np
                 b = _refined_bands(sp, vals, max_re, refine_edges, edge_tol_rpm, z, fa, fails)
         else:
             b = []
-        out.append(_RowResult(vals, b, fails, lused, trk))
+        out.append(_RowResult(vals, b, fails, lused, trk, exps))
     return out
 
 
@@ -499,29 +580,25 @@ def _hill_edges(sp, rows, swept, harmonics, edge_tol_rpm) -> dict:
     """Refined bands of the swept rows, all edges of rows with alike families in one batch.
 
     Every probe speed starts from the exponents (and L) of its nearest grid point, the
-    second nearest as the alternative (:func:`~linear_models.hill_tracking.resolve_many`).
-    A batch whose evaluation raises is left out (its rows are refined one by one).
+    second nearest as the alternative (:func:`_resolve_near`). A batch whose evaluation
+    raises is left out (its rows are refined one by one).
     """
-    from .hill_tracking import CoefficientFamily, resolve_many
-
     groups: dict[tuple, list[int]] = {}
     for k in swept:
         fam = rows[k][2]
         groups.setdefault((fam.harmonics, tuple(fam.support)), []).append(k)
     out = {}
     for ks in groups.values():
-        def margins(points, ks=ks):
-            fams, seeds, alts, ls = [], [], [], []
-            for q, rpm in points:
-                k = ks[q]
-                res, idx, at = swept[k], rows[k][3], rows[k][5]
-                j0, j1 = np.argsort(np.abs(sp[idx] - rpm), kind="stable")[:2] if len(idx) > 1 else (0, 0)
-                fams.append(at([rpm]))
-                seeds.append(res.exponents[j0])
-                alts.append(res.exponents[j1])
-                ls.append(int(res.harmonics[j0]))
-            mre = resolve_many(CoefficientFamily.concat(fams), np.array(seeds), np.array(ls), harmonics,
-                               alt_seeds=np.array(alts))
+        full = []
+        for k in ks:  # on the whole grid, as _resolve_near indexes them
+            idx, res = rows[k][3], swept[k]
+            ex = np.full((len(sp), res.exponents.shape[1]), np.nan, dtype=complex)
+            lu = np.zeros(len(sp), dtype=int)
+            ex[idx], lu[idx] = res.exponents, res.harmonics
+            full.append((idx, ex, lu, rows[k][5]))
+
+        def margins(points, full=full):
+            mre = _resolve_near(sp, [full[q] for q, _ in points], [rpm for _, rpm in points], harmonics)
             return unstable_margin_at(mre, np.array([rpm for _, rpm in points]))
 
         data = []
