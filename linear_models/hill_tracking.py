@@ -93,8 +93,8 @@ NEWTON_MAX_ITER = 12
 # Use the reduced solve only if the coupled DOFs are at most this fraction of all DOFs
 # (otherwise the dense solve is as cheap).
 REDUCED_MAX_FRACTION = 0.5
-# The modal form of R(s) needs a well-conditioned eigenbasis of A_0; above this the
-# speed is left to the dense solve.
+# The modal form of R(s) needs a well-conditioned eigenbasis of A_0; above this (1-norm
+# condition number, within a factor 2n of the 2-norm one) the speed is left to the dense solve.
 MODAL_COND_MAX = 1e10
 
 
@@ -260,10 +260,15 @@ def _modal(fam: CoefficientFamily):
     a0[:, n:, :n] = -m0inv @ fam.stiffness0
     a0[:, n:, n:] = -m0inv @ fam.damping0
     lam, v = np.linalg.eig(a0)
-    cond = np.linalg.cond(v)
+    eye = np.eye(2 * n)
+    try:  # 1-norm condition from the inverse needed anyway (an SVD per speed costs about as much as the eig)
+        w = np.linalg.inv(v)
+        cond = np.max(np.sum(np.abs(v), axis=1), axis=1) * np.max(np.sum(np.abs(w), axis=1), axis=1)
+    except np.linalg.LinAlgError:  # an exactly defective speed in the stack
+        cond, w = np.linalg.cond(v), None
     ok = np.isfinite(cond) & (cond < MODAL_COND_MAX)
-    v = np.where(ok[:, None, None], v, np.eye(2 * n))
-    w = np.linalg.inv(v)
+    v = np.where(ok[:, None, None], v, eye)
+    w = np.linalg.inv(v) if w is None else np.where(ok[:, None, None], w, eye)
     sup = fam.support
     vy = np.swapaxes(v[:, :n, :], 1, 2)  # (S, 2n modes, n)
     a = vy[:, :, sup]
