@@ -1,20 +1,24 @@
 """Stability map (3 x 4 x 400, robust Hill, edges refined): tracked map vs its baselines, in one run.
 
-Run:  python benchmarks/bench_map.py [--ivp-points 12] [--skip-floquet]
+Run:  python benchmarks/bench_map.py [--ivp-points 12] [--skip-floquet] [--skip-dense] [--scaling]
 
 For the anisotropic tube (EI_z/EI_y = 0.95, the case that counts) and the isotropic default
 it prints, measured side by side in this process:
 
-* the map as ``stability_map`` computes it now (tracked along speed, L per point);
+* the map as ``stability_map`` computes it now (tracked along speed in adaptive blocks,
+  conjugate halves, L per point, edges refined in lock-step), and its band origins
+  (``map_band_origins``, what ``rotorstab map`` adds);
 * the previous method: dense robust Hill at every point (``hill_many``, L = 2, the
-  certified L = 1 shortcut where it holds) plus the same edge refinement;
+  certified L = 1 shortcut where it holds) plus the same edge refinement (``--skip-dense``
+  leaves it out);
 * a per-point DOP853 monodromy loop (``--ivp-points`` stratified points, scaled to the grid);
-* the map end to end in a fresh interpreter (start-up, imports, map, JSON), i.e. what
-  ``rotorstab map`` costs apart from argument parsing;
+* ``rotorstab map --json`` end to end in a fresh interpreter, once with one process
+  (``--workers 1``) and once with the default two;
 
-and the agreement with Floquet over the whole grid (max |dRe rho|, false stable / unstable).
-Wall times on a shared machine are noisy: the CPU column and the ratios are the numbers
-to compare.
+with the warnings each raised, and the agreement with Floquet over the whole grid (max
+|dRe rho|, false stable / unstable). ``--scaling`` adds the cost of the tracked solve per
+point versus L. Wall times on a shared machine are noisy: the CPU column and the ratios
+(to the DOP853 loop of the same run) are the numbers to compare.
 """
 
 import os
@@ -45,18 +49,7 @@ FACTORS = (0.1, 0.5, 1.0, 2.0)
 SPEEDS = np.linspace(300.0, 2500.0, 400)
 ANISO = 0.95
 
-END_TO_END = """
-import os, sys, json
-for v in ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS"):
-    os.environ[v] = "1"
-sys.path.insert(0, {root!r})
-import numpy as np
-from physical_description import default_description
-from linear_models.stability_map import stability_map
-d = default_description().with_tube(stiffness_factor_z={z})
-m = stability_map(d, {zetas}, {factors}, np.linspace(300.0, 2500.0, 400))
-json.dumps(m.to_dict())
-"""
+ROOT = Path(__file__).resolve().parents[1]
 
 
 def timed(fn, *a, **k):
@@ -77,6 +70,29 @@ def ivp_max_real(desc, rpm):
     return float(np.max(np.log(np.abs(mu))) / s.period_s)
 
 
+def cli_map(z: float, workers: int, tmp: Path) -> tuple[float, float, int]:
+    """``rotorstab map --json`` (the default 3 x 4 x 400 grid) in a fresh interpreter: wall s, CPU s, warnings."""
+    cfg = tmp / f"tube_{z}.toml"
+    if not cfg.exists():
+        env = dict(os.environ, PYTHONPATH=str(ROOT))
+        subprocess.run([sys.executable, "-m", "comparisons", "init", str(cfg), "--force", "-q"], check=True, env=env,
+                       cwd=ROOT, stdout=subprocess.DEVNULL)
+        text = cfg.read_text()
+        key = "stiffness_factor_z = "
+        i = text.index(key)
+        j = text.index("\n", i)
+        cfg.write_text(text[:i] + f"{key}{z!r}" + text[j:])
+    env = dict(os.environ, PYTHONPATH=str(ROOT))
+    t = time.perf_counter()
+    before = os.times()
+    out = subprocess.run([sys.executable, "-m", "comparisons", "map", "--config", str(cfg), "--json",
+                          "--workers", str(workers)], check=True, env=env, cwd=ROOT, capture_output=True, text=True)
+    after = os.times()
+    wall = time.perf_counter() - t
+    cpu = (after.children_user - before.children_user) + (after.children_system - before.children_system)
+    return wall, cpu, sum(1 for line in out.stderr.splitlines() if "warning" in line.lower())
+
+
 def dense_map(d):
     """The previous method: dense robust Hill (L = 2) at every grid point, edges refined likewise."""
     out = np.zeros((len(ZETAS), len(FACTORS), len(SPEEDS)))
@@ -92,35 +108,42 @@ def dense_map(d):
     return out, bands
 
 
-def run(z: float, ivp_points: int, skip_floquet: bool) -> None:
+def run(z: float, ivp_points: int, skip_floquet: bool, skip_dense: bool, tmp: Path) -> None:
+    from linear_models.band_origin import map_band_origins
+
     d = default_description().with_tube(stiffness_factor_z=z)
     n = len(ZETAS) * len(FACTORS) * len(SPEEDS)
     rows = []
     with warnings.catch_warnings(record=True) as w_new:
         warnings.simplefilter("always")
         m, tw, tc = timed(stability_map, d, ZETAS, FACTORS, SPEEDS)
-    rows.append(("tracked map (stability_map), L per point, 1 process", tw, tc, len(w_new)))
-    with warnings.catch_warnings(record=True) as w_old:
-        warnings.simplefilter("always")
-        (old, _), tw, tc = timed(dense_map, d)
-    rows.append(("previous: dense robust Hill L=2 per point, 1 process", tw, tc, len(w_old)))
+        rows.append(("tracked map (stability_map), L per point, 1 process", tw, tc, len(w_new)))
+        n_map = len(w_new)
+        _, tw, tc = timed(map_band_origins, d, m)
+        rows.append(("  + band origins (map_band_origins)", tw, tc, len(w_new) - n_map))
+    if not skip_dense:
+        with warnings.catch_warnings(record=True) as w_old:
+            warnings.simplefilter("always")
+            (old, _), tw, tc = timed(dense_map, d)
+        rows.append(("previous: dense robust Hill L=2 per point, 1 process", tw, tc, len(w_old)))
     idx = np.linspace(0, len(SPEEDS) - 1, ivp_points).round().astype(int)
     pick = [(ZETAS[k % len(ZETAS)], FACTORS[k % len(FACTORS)], SPEEDS[i]) for k, i in enumerate(idx)]
     _, tw, tc = timed(lambda: [ivp_max_real(d.with_damping_ratio(a).with_asymmetry_factor(b), s) for a, b, s in pick])
-    rows.append((f"DOP853 per-point loop ({len(pick)} pts, scaled)", tw / len(pick) * n, tc / len(pick) * n, 0))
-    code = END_TO_END.format(root=str(Path(__file__).resolve().parents[1]), z=z, zetas=list(ZETAS),
-                             factors=list(FACTORS))
-    t = time.perf_counter()
-    subprocess.run([sys.executable, "-c", code], check=True)
-    rows.append(("map end to end in a fresh interpreter (+ JSON)", time.perf_counter() - t, float("nan"), 0))
-    base_w, base_c = rows[2][1], rows[2][2]
+    ivp = (f"DOP853 per-point loop ({len(pick)} pts, scaled)", tw / len(pick) * n, tc / len(pick) * n, 0)
+    rows.append(ivp)
+    for workers in (1, 2):
+        tw, tc, nw = cli_map(z, workers, tmp)
+        rows.append((f"rotorstab map --json, fresh interpreter, --workers {workers}", tw, tc, nw))
+    base_w, base_c = ivp[1], ivp[2]
     print(f"\n== EI_z/EI_y = {z}: {n} points ==")
     print(f"{'method':56s} {'wall s':>8s} {'cpu s':>8s} {'x ivp (wall)':>12s} {'x ivp (cpu)':>11s} {'warnings':>8s}")
     for name, tw, tc, nw in rows:
-        print(f"{name:56s} {tw:8.2f} {tc:8.2f} {base_w / tw:12.1f} {base_c / tc if tc == tc else float('nan'):11.1f} {nw:8d}")
+        print(f"{name:56s} {tw:8.2f} {tc:8.2f} {base_w / tw:12.1f} {base_c / tc if tc > 0 else float('nan'):11.1f} "
+              f"{nw:8d}")
     print(f"tracked points {int(m.tracked.sum())}/{n}; L used: "
           + ", ".join(f"L={L}: {c}" for L, c in enumerate(np.bincount(m.harmonics_used.ravel())) if c))
-    print(f"tracked map vs previous method: max |dRe rho| = {np.nanmax(np.abs(m.max_real_exponent - old)):.2e} 1/s")
+    if not skip_dense:
+        print(f"tracked map vs previous method: max |dRe rho| = {np.nanmax(np.abs(m.max_real_exponent - old)):.2e} 1/s")
     if not skip_floquet:
         from linear_models.floquet import floquet_many
 
@@ -136,13 +159,47 @@ def run(z: float, ivp_points: int, skip_floquet: bool) -> None:
               f"false stable {int(np.sum((mf > 1e-6) & ~(mh > 1e-9)))}, false unstable {int(np.sum((mf < -1e-6) & (mh > 1e-9)))}")
 
 
+def scaling(z: float = ANISO, points: int = 100, repeats: int = 5) -> None:
+    """CPU per point of the tracked solve (all 2n exponents, certified) versus L, from good seeds."""
+    from linear_models.hill_tracking import CoefficientFamily, _modal, _modal_take, _predict, hill_sweep, \
+        tracked_exponents
+
+    d = default_description().with_tube(stiffness_factor_z=z).with_damping_ratio(0.02)
+    st = structure_matrices(d)
+    fam = CoefficientFamily.from_systems([glider_system(d, v, structure=st) for v in SPEEDS])
+    modal = _modal(fam)
+    idx = np.linspace(2, len(SPEEDS) - 1, points).round().astype(int)
+    print(f"\n== tracked solve vs L: EI_z/EI_y = {z}, {points} speeds per call, seeds extrapolated from the "
+          "two previous speeds ==")
+    print(f"{'L':>3s} {'ms / point (cpu)':>17s} {'certified':>10s}")
+    for L in (1, 2, 3, 4, 6, 8):
+        (row,) = hill_sweep([fam], L)
+        om = fam.parameter_frequency
+        seeds = np.array([_predict(((row.exponents[i - 1], om[i - 1]), (row.exponents[i - 2], om[i - 2])), om[i])
+                          for i in idx])
+        sub, mod = fam.take(idx), _modal_take(modal, idx)
+        best = np.inf
+        for _ in range(repeats):
+            c = time.process_time()
+            tr = tracked_exponents(sub, L, seeds=seeds, modal=mod)
+            best = min(best, time.process_time() - c)
+        print(f"{L:3d} {best / points * 1e3:17.2f} {int(tr.certified.sum()):6d}/{points}")
+
+
 def main() -> None:
+    import tempfile
+
     ap = argparse.ArgumentParser()
     ap.add_argument("--ivp-points", type=int, default=12)
     ap.add_argument("--skip-floquet", action="store_true", help="skip the whole-grid Floquet agreement check")
+    ap.add_argument("--skip-dense", action="store_true", help="skip the previous dense method")
+    ap.add_argument("--scaling", action="store_true", help="also the tracked solve's cost per point vs L")
     args = ap.parse_args()
-    for z in (ANISO, 1.0):
-        run(z, args.ivp_points, args.skip_floquet)
+    with tempfile.TemporaryDirectory() as tmp:
+        for z in (ANISO, 1.0):
+            run(z, args.ivp_points, args.skip_floquet, args.skip_dense, Path(tmp))
+    if args.scaling:
+        scaling()
 
 
 if __name__ == "__main__":

@@ -451,6 +451,35 @@ def _batched_trace_solve(sm, dsm):
         return out
 
 
+def _tridiagonal_solve_ones(r, e):
+    """w (R, nb, p) solving S w = 1 for the block-tridiagonal S of harmonics {1} (one inverse-iteration step).
+
+    Block Thomas elimination with the blocks of :func:`_tridiagonal_log_derivative`
+    (B_n = R(s_n) E_1(s_{n-1}), C_n = R(s_n) E_{-1}(s_{n+1})): at a root S is singular to
+    Newton tolerance and w is its null vector up to that; O(nb p^3) per root instead of the
+    dense O((nb p)^3) solve (measured: the dense build and solve were 60 % of the
+    hyper-vector cost). A pivot that is exactly singular gives NaN (not certified).
+    """
+    nr, nb, p, _ = r.shape
+    c_all = _mm(r[:, :-1], e[-1][0][:, 1:])
+    b_all = _mm(r[:, 1:], e[1][0][:, :-1])
+    eye = np.eye(p)
+    dinv = [np.broadcast_to(eye, (nr, p, p))]
+    y = [np.ones((nr, p, 1), dtype=complex)]
+    with np.errstate(all="ignore"):
+        for n in range(1, nb):
+            bn = b_all[:, n - 1]
+            dinv.append(_inv_small(eye - _mm(bn, _mm(dinv[-1], c_all[:, n - 1]))))
+            y.append(1.0 - _mm(bn, _mm(dinv[-2], y[-1])))
+        w = np.empty((nr, nb, p), dtype=complex)
+        nxt = _mm(dinv[-1], y[-1])
+        w[:, -1] = nxt[..., 0]
+        for n in range(nb - 2, -1, -1):
+            nxt = _mm(dinv[n], y[n] - _mm(c_all[:, n], nxt))
+            w[:, n] = nxt[..., 0]
+    return w
+
+
 def _hyper_vectors(fam, where, lam, b, ab, vy, rho, L):
     """First-order blocks u (R, nb, 2n), unit norm, from the null vector of S; and the spill.
 
@@ -460,13 +489,19 @@ def _hyper_vectors(fam, where, lam, b, ab, vy, rho, L):
     """
     nb = 2 * L + 1
     p = fam.support.size
-    sm, _, s, e, _ = _s_matrix(fam, where, lam, ab, rho, L, with_derivative=False)
-    rhs = np.ones((rho.size, nb * p, 1), dtype=complex)
-    with np.errstate(all="ignore"):
-        try:
-            w = np.linalg.solve(sm, rhs)[:, :, 0].reshape(rho.size, nb, p)
-        except np.linalg.LinAlgError:
-            w = np.full((rho.size, nb, p), np.nan, dtype=complex)
+    if fam.harmonics == (1,):
+        s = rho[:, None] + 1j * fam.parameter_frequency[where][:, None] * np.arange(-L, L + 1)[None, :]
+        r, _, _ = _resolvent(lam, ab, s)
+        e = _coupling(fam, s, where)
+        w = _tridiagonal_solve_ones(r, e)
+    else:
+        sm, _, s, e, _ = _s_matrix(fam, where, lam, ab, rho, L, with_derivative=False)
+        rhs = np.ones((rho.size, nb * p, 1), dtype=complex)
+        with np.errstate(all="ignore"):
+            try:
+                w = np.linalg.solve(sm, rhs)[:, :, 0].reshape(rho.size, nb, p)
+            except np.linalg.LinAlgError:
+                w = np.full((rho.size, nb, p), np.nan, dtype=complex)
     # f_n = sum_{m != n} E_{n-m}(s_m) w_m ;  v_n = -P_0(s_n)^{-1} Pi^T f_n
     f = np.zeros((rho.size, nb, p), dtype=complex)
     for k, (ek, _) in e.items():
