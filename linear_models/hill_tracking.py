@@ -732,6 +732,8 @@ class SweepRow:
 def _predict(hist, om):
     """Lagrange extrapolation in Omega of the last exponents to Omega = ``om`` (linear for two).
 
+    ``om`` may be a column (B, 1) of speeds: the result is then (B, 2n) (one row per speed).
+
     ``hist`` holds (exponents, Omega) of the last speeds, newest first (None where absent).
     The increments are taken modulo i Omega first (re-centring may have moved a root by a
     whole copy), so the extrapolation follows each class smoothly. The sweep keeps two
@@ -829,7 +831,8 @@ class _Sweep:
                 js, sd = [self.pos[r]], [self.retry[r]]
             else:
                 js = list(range(self.pos[r], min(self.pos[r] + self.block[r], self.n_speeds)))
-                sd = [_predict(self.hist[r], om[r * self.n_speeds + j]) for j in js]
+                oms = om[r * self.n_speeds + np.array(js)][:, None]
+                sd = list(np.broadcast_to(_predict(self.hist[r], oms), (len(js), self.ex.shape[-1])))
             by_l.setdefault(self.lcur[r], []).append((r, js, sd))
         for L, items in by_l.items():
             idx = np.array([r * self.n_speeds + j for r, js, _ in items for j in js])
