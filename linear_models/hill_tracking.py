@@ -40,6 +40,11 @@ eigenvalue lambda_k plus the second-order shift from the neighbouring harmonics,
 
 or at the exponents of a neighbouring speed (continuation).
 
+Only half of the roots of a speed are solved: the truncated problem of a real system is
+invariant under rho -> conj(rho), u_n -> conj(u_{-n}), so the other half are the
+conjugates (a speed whose seeds are self-conjugate, or whose conjugate half is not
+distinct, is solved whole; :func:`_conjugate_pairs`).
+
 Certificate (when the result replaces a dense solve)
 ----------------------------------------------------
 A speed is accepted only if its 2n roots (i) converged, (ii) are pairwise distinct
@@ -912,12 +917,15 @@ def hill_sweep(fams, harmonics: int | None = None, *, reduced: bool = True) -> l
     Notes
     -----
     The first speed of a row is solved densely (:func:`linear_models.hill.hill_auto`).
-    Each further speed starts Newton from the previous exponents extrapolated linearly,
-    re-centres every root on its best-resolved copy and accepts the speed only with the
-    certificate of :func:`tracked_exponents`; a root set that is resolved but has an edge
-    weight above EDGE_RESOLVED_TOL is retried with the next L, anything else (a
+    Each row then advances by blocks of up to MAX_BLOCK speeds: every speed of a block
+    starts Newton from the last two certified exponents extrapolated linearly, re-centres
+    every root on its best-resolved copy, and the block is accepted up to its first speed
+    without the certificate of :func:`tracked_exponents`. That speed is retried alone
+    from its certified predecessor; if it still fails, a root set that is resolved but has
+    an edge weight above the tolerance is retried with the next L, anything else (a
     parametric-resonance tie, a failed Newton) is solved densely and re-seeds the
-    tracking. All rows advance together, so each numpy call serves every row.
+    tracking. All rows advance together, one call per L in use, so each numpy call serves
+    every row; a row's results do not depend on the other rows of the sweep.
     """
     ladder, edge_tol = _ladder(harmonics)
     sw = _Sweep(list(fams), ladder, edge_tol, reduced)

@@ -13,7 +13,11 @@ where its certificate holds (2n distinct, well-resolved, independent Floquet cla
 elsewhere the dense robust solve runs. The truncation L is chosen per point by the
 edge-weight criterion (``harmonics=None``, the default) and reported in
 ``StabilityMap.harmonics_used``. Measured on the anisotropic tube (EI_z/EI_y = 0.95, the
-3 x 4 x 400 grid): 99 % of the points tracked; see ``benchmarks/bench_map.py``.
+3 x 4 x 400 grid): 99 % of the points tracked; see ``benchmarks/bench_map.py``. The band
+edges of all rows are refined together (:func:`_bands_many`: bracketing probes, one batch
+per step, each probe tracked from its nearest grid point), and the map keeps its
+exponents (``StabilityMap.exponents``) so that later off-grid evaluations
+(:func:`max_real_exponents_near`, e.g. the band origins' peak search) use its truncation.
 The glider's coefficients are affine in the speed, so a row's systems are interpolated
 from three built ones (checked) instead of building 400.
 """
