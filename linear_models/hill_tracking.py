@@ -945,7 +945,7 @@ def resolve_at(fam: CoefficientFamily, seeds: np.ndarray, harmonics_seed: int, h
 
 def resolve_many(fam: CoefficientFamily, seeds: np.ndarray, harmonics_seed, harmonics: int | None,
                  alt_seeds: np.ndarray | None = None) -> np.ndarray:
-    """max Re rho (S,) of every speed of ``fam``: tracked if certified, else dense (:func:`~linear_models.hill.hill_auto`).
+    """max Re rho (S,) of every speed of ``fam``: tracked if certified, else dense (``hill_auto``).
 
     Parameters
     ----------
@@ -968,7 +968,9 @@ def resolve_many(fam: CoefficientFamily, seeds: np.ndarray, harmonics_seed, harm
     ns = fam.parameter_frequency.size
     out = np.full(ns, np.nan)
     start = [max(int(h), ladder[0]) for h in np.broadcast_to(np.asarray(harmonics_seed), (ns,))]
-    attempts = [np.asarray(seeds, dtype=complex)] + ([] if alt_seeds is None else [np.asarray(alt_seeds, dtype=complex)])
+    attempts = [np.asarray(seeds, dtype=complex)]
+    if alt_seeds is not None:
+        attempts.append(np.asarray(alt_seeds, dtype=complex))
     dense = []
     pending = []
     for i in range(ns):

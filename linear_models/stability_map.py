@@ -29,7 +29,6 @@ from dataclasses import dataclass, field
 from typing import Callable, Sequence
 
 import numpy as np
-from scipy import optimize
 
 from physical_description import Description
 
@@ -396,7 +395,10 @@ def max_real_exponents_near(desc: Description, smap: StabilityMap, points, *,
 
 
 def _resolve_near(sp, rows, speeds, harmonics) -> np.ndarray:
-    """max Re rho at ``speeds``; rows[q] = (valid grid indices, exponents [speed][2n], L [speed], at) of point q's row."""
+    """max Re rho at ``speeds``.
+
+    rows[q] = (valid grid indices, exponents [speed][2n], L [speed], at) of point q's row.
+    """
     from .hill_tracking import CoefficientFamily, resolve_many
 
     fams, seeds, alts, ls = [], [], [], []

@@ -29,7 +29,7 @@ SPEEDS = np.linspace(300.0, 2500.0, 400)
 ANISO = 0.95
 # Map vs Floquet at every grid point: the map's truncation error at edge weight <= 1e-2 of
 # every decisive exponent is ~10 1/s x weight^2 <= 1e-3 1/s (hill_tracking module doc);
-# measured max over the whole grid: see the report of the run (<= 4e-5 1/s for both tubes),
+# measured max over the whole grid 8.2e-6 1/s (anisotropic, bench_map.py, this change),
 # so 1e-4 1/s keeps a margin and is still far below any decision (bands are ~0.1 1/s high).
 GRID_ABS_1_S = 1e-4
 # Hill at L per point vs hill_auto at the same speed (both pick the smallest resolved L from
