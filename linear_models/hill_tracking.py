@@ -607,15 +607,21 @@ def _conjugate_pairs(rho0, om):
     pos, neg = f > 0, f < 0
     solve = np.ones((ns, n2), dtype=bool)
     partner = np.full((ns, n2), -1)
-    split = np.all(edge > SELF_CONJUGATE_RTOL * om, axis=1) & (pos.sum(axis=1) == n2 // 2) & (n2 % 2 == 0)
-    for i in np.nonzero(split)[0]:
-        p_idx, q_idx = np.nonzero(pos[i])[0], np.nonzero(neg[i])[0]
-        d = rho0[i, q_idx][:, None] - np.conj(rho0[i, p_idx])[None, :]
-        d = np.abs(d - 1j * om[i, 0] * np.rint(d.imag / om[i, 0]))
-        best = np.argmin(d, axis=1)
-        if np.unique(best).size == best.size:
-            solve[i, q_idx] = False
-            partner[i, q_idx] = p_idx[best]
+    split = np.nonzero(np.all(edge > SELF_CONJUGATE_RTOL * om, axis=1) & (pos.sum(axis=1) == n2 // 2)
+                       & np.all(pos | neg, axis=1) & (n2 % 2 == 0))[0]
+    if split.size == 0:
+        return solve, partner
+    half = n2 // 2
+    order = np.argsort(~pos[split], axis=1, kind="stable")  # per speed: its positive seeds, then the negative
+    p_idx, q_idx = order[:, :half], order[:, half:]
+    rows = split[:, None]
+    d = rho0[rows, q_idx][:, :, None] - np.conj(rho0[rows, p_idx])[:, None, :]  # (S', n, n)
+    w = om[split][:, :, None]
+    best = np.argmin(np.abs(d - 1j * w * np.rint(d.imag / w)), axis=2)
+    one_to_one = np.all(np.sort(best, axis=1) == np.arange(half), axis=1)
+    ok, q_ok = split[one_to_one], q_idx[one_to_one]
+    solve[ok[:, None], q_ok] = False
+    partner[ok[:, None], q_ok] = np.take_along_axis(p_idx[one_to_one], best[one_to_one], axis=1)
     return solve, partner
 
 
