@@ -257,7 +257,23 @@ class TrackedExponents:
 
 
 def _modal(fam: CoefficientFamily):
-    """Eigen-decomposition of A_0 per speed -> lam (S, 2n), a (S, 2n, p), b (S, 2n, p), vy (S, 2n, n), ok (S,)."""
+    """Eigen-decomposition of A_0 per speed -> lam (S, 2n), a (S, 2n, p), b (S, 2n, p), vy (S, 2n, n), ok (S,).
+
+    Speeds with the same mean system (M_0, C_0, K_0) share one decomposition: the rows of a
+    map that differ only in their periodic terms (the asymmetry factor) have the same A_0
+    at each speed (measured: 1200 distinct of the 4800 of the paper's map; the eig was a
+    third of the isotropic sweep). Identical inputs, so identical factors.
+    """
+    ns = fam.parameter_frequency.size
+    key = np.concatenate([x.reshape(ns, -1) for x in (fam.mass0, fam.damping0, fam.stiffness0)], axis=1)
+    _, first, inverse = np.unique(key, axis=0, return_index=True, return_inverse=True)
+    if first.size < ns:
+        return tuple(x[inverse.ravel()] for x in _modal_distinct(fam.take(first)))
+    return _modal_distinct(fam)
+
+
+def _modal_distinct(fam: CoefficientFamily):
+    """:func:`_modal` without the sharing."""
     n = fam.n_dof
     m0inv = np.linalg.inv(fam.mass0)
     a0 = np.zeros((len(fam.parameter_frequency), 2 * n, 2 * n))
