@@ -387,8 +387,8 @@ class _BranchLost(Exception):
     """A (whirl, rank) label is absent at some speed: a nearly linear whirl changed sense (anisotropic tube)."""
 
 
-def _value(sys: GyroscopicSystem, s: float, a, b, op: str) -> float:
-    freqs = _labelled(sys, s)
+def _value(labelled, s: float, a, b, op: str) -> float:
+    freqs = labelled(s)
     if a not in freqs or b not in freqs:
         raise _BranchLost
     return _combination_value(freqs, a, b, op)
@@ -403,6 +403,13 @@ def _condition_roots(sys: GyroscopicSystem, samples: np.ndarray,
     of an anisotropic tube changing sense) cannot be followed there and is not reported.
     """
     table = [_labelled(sys, s) for s in samples]
+    known = dict(zip((float(s) for s in samples), table))
+
+    def labelled(s: float) -> dict:  # brentq starts at the sample ends: their spectra are known
+        if s not in known:
+            known[s] = _labelled(sys, s)
+        return known[s]
+
     labels = sorted(set(_labelled(sys, speed_rpm)).intersection(*table))
     combos = [(a, a, "principal") for a in labels]
     combos += [(a, b, op) for i, a in enumerate(labels) for b in labels[i + 1:] for op in ("sum", "difference")]
@@ -417,7 +424,7 @@ def _condition_roots(sys: GyroscopicSystem, samples: np.ndarray,
                 g0, g1 = (q[i] - k) * fp[i], (q[i + 1] - k) * fp[i + 1]
                 try:
                     x = s0 if g0 == 0.0 else s1 if g1 == 0.0 else float(optimize.brentq(
-                        lambda s: _value(sys, s, a, b, op) - k * s / 30.0, s0, s1, xtol=CONDITION_XTOL_RPM))
+                        lambda s: _value(labelled, s, a, b, op) - k * s / 30.0, s0, s1, xtol=CONDITION_XTOL_RPM))
                 except _BranchLost:
                     continue
                 if not any(r[:4] == (a, b, op, k) and abs(r[4] - x) < 1e-3 for r in roots):
