@@ -120,7 +120,8 @@ def run(z: float, ivp_points: int, skip_floquet: bool, skip_dense: bool, tmp: Pa
         rows.append(("tracked map (stability_map), L per point, 1 process", tw, tc, len(w_new)))
         n_map = len(w_new)
         _, tw, tc = timed(map_band_origins, d, m)
-        rows.append(("  + band origins (map_band_origins)", tw, tc, len(w_new) - n_map))
+        rows.append(("  band origins (map_band_origins)", tw, tc, len(w_new) - n_map))
+        rows.append(("  map + band origins, in-process", rows[0][1] + tw, rows[0][2] + tc, len(w_new)))
     if not skip_dense:
         with warnings.catch_warnings(record=True) as w_old:
             warnings.simplefilter("always")
