@@ -44,11 +44,14 @@ __all__ = ["StabilityMap", "PointFailure", "stability_map", "max_real_exponent_a
 # asks for better than 1 rpm.
 DEFAULT_EDGE_TOL_RPM = 0.05
 # Hill rows per executor task. Rows of a task are swept in lock-step (each numpy call
-# serves all of them), so larger tasks are cheaper per row: the paper's 3 x 4 map is one
-# task (measured in-process on the anisotropic map: 7.9 s CPU as two tasks of 6 rows,
-# 6.9 s as one of 12). Fixed, so that the map does not depend on whether or which
-# executor runs it.
-HILL_ROWS_PER_TASK = 12
+# serves all of them), so larger tasks are cheaper per row; 6 gives two tasks for the
+# paper's 3 x 4 map, one per core with the CLI's default two workers. Measured on the
+# anisotropic map, `rotorstab map --json`, shared 2-core machine at load ~1.1: two tasks on
+# 2 workers 4.4-5.4 s wall, one task of 12 rows 5.8-6.3 s; serially two tasks cost ~10 %
+# more CPU than one. (At load ~4 the pool lost: 14 s vs 10-11 s.) A row's result does not
+# depend on the other rows of its task, so the split does not change the map; it is fixed
+# all the same, so that the map does not depend on whether or which executor runs it.
+HILL_ROWS_PER_TASK = 6
 
 
 class MapError(ValueError):
