@@ -151,3 +151,20 @@ def test_map_band_origins_resolved_and_peak_matches_brent(recwarn):
     np.testing.assert_allclose(got.peak_real_exponent_1_s, ref_re, rtol=0, atol=PEAK_VALUE_ABS_1_S,
                                err_msg="batched peak search vs bounded Brent on hill_auto")
     assert got.kind == "forward-critical" and got.modes == (1,)
+
+
+def test_two_tasks_through_a_process_pool_are_bit_identical_to_serial():
+    """8 rows = two tasks of HILL_ROWS_PER_TASK: each runs in its own worker (the paper's map on 2 workers)."""
+    import multiprocessing
+    from concurrent.futures import ProcessPoolExecutor
+
+    d = default_description().with_tube(stiffness_factor_z=ANISO)
+    args = (d, [0.02, 0.05], [0.1, 0.5, 1.0, 2.0], np.linspace(1260.0, 1310.0, 12))
+    assert 2 * len(args[2]) > smap.HILL_ROWS_PER_TASK, "the grid must make more than one task"
+    serial = smap.stability_map(*args)
+    with ProcessPoolExecutor(max_workers=2, mp_context=multiprocessing.get_context("spawn")) as ex:
+        par = smap.stability_map(*args, executor=ex)
+    np.testing.assert_array_equal(par.max_real_exponent, serial.max_real_exponent,
+                                  err_msg="two tasks through a process pool vs serial")
+    np.testing.assert_array_equal(par.exponents, serial.exponents, err_msg="exponents kept by the map")
+    assert par.unstable_bands_rpm == serial.unstable_bands_rpm
