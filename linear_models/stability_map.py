@@ -44,13 +44,14 @@ __all__ = ["StabilityMap", "PointFailure", "stability_map", "max_real_exponent_a
 # asks for better than 1 rpm.
 DEFAULT_EDGE_TOL_RPM = 0.05
 # Hill rows per executor task. Rows of a task are swept in lock-step (each numpy call
-# serves all of them), so larger tasks are cheaper per row; 6 gives two tasks for the
-# paper's 3 x 4 map, one per core with the CLI's default two workers. Measured on the
-# anisotropic map, `rotorstab map --json`, shared 2-core machine at load ~1.1: two tasks on
-# 2 workers 4.4-5.4 s wall, one task of 12 rows 5.8-6.3 s; serially two tasks cost ~10 %
-# more CPU than one. (At load ~4 the pool lost: 14 s vs 10-11 s.) A row's result does not
-# depend on the other rows of its task, so the split does not change the map; it is fixed
-# all the same, so that the map does not depend on whether or which executor runs it.
+# serves all of them), so larger tasks are cheaper per row: without an executor all rows
+# are one task; with one, 6 rows per task gives two tasks for the paper's 3 x 4 map, one
+# per core with the CLI's default two workers. Measured on the anisotropic map
+# (`rotorstab map --json`, shared 2-core machine, load ~1.1): two tasks on 2 workers
+# 4.4-5.4 s wall, one 12-row task 5.8-6.3 s (at load ~4 the pool lost: 14 s vs 10-11 s);
+# serially one 12-row task 4.7 s CPU, two 6-row tasks 5.7 s. A row's result does not
+# depend on the other rows of its task, so the split does not change the map (tested
+# bit-identical through a process pool).
 HILL_ROWS_PER_TASK = 6
 
 
@@ -309,7 +310,8 @@ def stability_map(desc: Description, damping_ratios: Sequence[float], asymmetry_
         raise MapError(f"executor = {executor!r}: expected a concurrent.futures.Executor or None")
     if method == "hill":
         keys = [(iz, ia) for iz in range(len(zs)) for ia in range(len(fs))]
-        jobs = [keys[i:i + HILL_ROWS_PER_TASK] for i in range(0, len(keys), HILL_ROWS_PER_TASK)]
+        per = HILL_ROWS_PER_TASK if executor is not None else max(len(keys), 1)  # serial: one lock-step sweep
+        jobs = [keys[i:i + per] for i in range(0, len(keys), per)]
         args = [(desc, tuple((float(zs[iz]), float(fs[ia])) for iz, ia in job), sp, harmonics, refine_edges,
                  edge_tol_rpm, system_builder) for job in jobs]
         task = _hill_rows

@@ -272,6 +272,8 @@ def _reduction(d, args: argparse.Namespace, payload: dict) -> str:
 def cmd_map(args: argparse.Namespace) -> int:
     from linear_models.stability_map import stability_map
 
+    from ..executor import InlineExecutor
+
     d = load(args)
     zs = parse_floats(args.damping_ratios, "--damping-ratios")
     fs = parse_floats(args.asymmetry_factors, "--asymmetry-factors")
@@ -286,8 +288,9 @@ def cmd_map(args: argparse.Namespace) -> int:
         check_floquet_size(d)
     out = writable_dir(args.out) if args.out else None
     with open_executor(args.scheduler, args.workers) as ex:
+        # one process: no executor, so that all rows are swept as one task (stability_map.HILL_ROWS_PER_TASK)
         m = stability_map(d, zs, fs, sp, method=args.method, harmonics=args.harmonics,
-                          progress=progress("map", args), executor=ex)
+                          progress=progress("map", args), executor=None if isinstance(ex, InlineExecutor) else ex)
     from linear_models.band_origin import map_band_origins
 
     from ..findings import origin_clause
