@@ -40,6 +40,11 @@ eigenvalue lambda_k plus the second-order shift from the neighbouring harmonics,
 
 or at the exponents of a neighbouring speed (continuation).
 
+Only half of the roots of a speed are solved: the truncated problem of a real system is
+invariant under rho -> conj(rho), u_n -> conj(u_{-n}), so the other half are the
+conjugates (a speed whose seeds are self-conjugate, or whose conjugate half is not
+distinct, is solved whole; :func:`_conjugate_pairs`).
+
 Certificate (when the result replaces a dense solve)
 ----------------------------------------------------
 A speed is accepted only if its 2n roots (i) converged, (ii) are pairwise distinct
@@ -65,7 +70,7 @@ import numpy as np
 from .hill import CERTIFY_COND_MAX, CERTIFY_RTOL, COPY_RTOL, EDGE_RESOLVED_TOL, EDGE_WARN_TOL
 
 __all__ = ["CoefficientFamily", "TrackedExponents", "SweepRow", "coupling_support", "tracked_exponents",
-           "hill_sweep", "resolve_at", "reducible", "LOWER_EDGE", "RETRY_LOWER_AFTER", "AFFINE_RTOL",
+           "hill_sweep", "resolve_at", "resolve_many", "reducible", "LOWER_EDGE", "RETRY_LOWER_AFTER", "AFFINE_RTOL",
            "NEWTON_RTOL", "NEWTON_ACCEPT_RTOL", "NEWTON_MAX_ITER", "REDUCED_MAX_FRACTION", "MODAL_COND_MAX"]
 
 # Exponents more than this below the leading one cannot decide max Re rho: for them the
@@ -93,8 +98,8 @@ NEWTON_MAX_ITER = 12
 # Use the reduced solve only if the coupled DOFs are at most this fraction of all DOFs
 # (otherwise the dense solve is as cheap).
 REDUCED_MAX_FRACTION = 0.5
-# The modal form of R(s) needs a well-conditioned eigenbasis of A_0; above this the
-# speed is left to the dense solve.
+# The modal form of R(s) needs a well-conditioned eigenbasis of A_0; above this (1-norm
+# condition number, within a factor 2n of the 2-norm one) the speed is left to the dense solve.
 MODAL_COND_MAX = 1e10
 
 
@@ -252,7 +257,23 @@ class TrackedExponents:
 
 
 def _modal(fam: CoefficientFamily):
-    """Eigen-decomposition of A_0 per speed -> lam (S, 2n), a (S, 2n, p), b (S, 2n, p), vy (S, 2n, n), ok (S,)."""
+    """Eigen-decomposition of A_0 per speed -> lam (S, 2n), a (S, 2n, p), b (S, 2n, p), vy (S, 2n, n), ok (S,).
+
+    Speeds with the same mean system (M_0, C_0, K_0) share one decomposition: the rows of a
+    map that differ only in their periodic terms (the asymmetry factor) have the same A_0
+    at each speed (measured: 1200 distinct of the 4800 of the paper's map; the eig was a
+    third of the isotropic sweep). Identical inputs, so identical factors.
+    """
+    ns = fam.parameter_frequency.size
+    key = np.concatenate([x.reshape(ns, -1) for x in (fam.mass0, fam.damping0, fam.stiffness0)], axis=1)
+    _, first, inverse = np.unique(key, axis=0, return_index=True, return_inverse=True)
+    if first.size < ns:
+        return tuple(x[inverse.ravel()] for x in _modal_distinct(fam.take(first)))
+    return _modal_distinct(fam)
+
+
+def _modal_distinct(fam: CoefficientFamily):
+    """:func:`_modal` without the sharing."""
     n = fam.n_dof
     m0inv = np.linalg.inv(fam.mass0)
     a0 = np.zeros((len(fam.parameter_frequency), 2 * n, 2 * n))
@@ -260,10 +281,15 @@ def _modal(fam: CoefficientFamily):
     a0[:, n:, :n] = -m0inv @ fam.stiffness0
     a0[:, n:, n:] = -m0inv @ fam.damping0
     lam, v = np.linalg.eig(a0)
-    cond = np.linalg.cond(v)
+    eye = np.eye(2 * n)
+    try:  # 1-norm condition from the inverse needed anyway (an SVD per speed costs about as much as the eig)
+        w = np.linalg.inv(v)
+        cond = np.max(np.sum(np.abs(v), axis=1), axis=1) * np.max(np.sum(np.abs(w), axis=1), axis=1)
+    except np.linalg.LinAlgError:  # an exactly defective speed in the stack
+        cond, w = np.linalg.cond(v), None
     ok = np.isfinite(cond) & (cond < MODAL_COND_MAX)
-    v = np.where(ok[:, None, None], v, np.eye(2 * n))
-    w = np.linalg.inv(v)
+    v = np.where(ok[:, None, None], v, eye)
+    w = np.linalg.inv(v) if w is None else np.where(ok[:, None, None], w, eye)
     sup = fam.support
     vy = np.swapaxes(v[:, :n, :], 1, 2)  # (S, 2n modes, n)
     a = vy[:, :, sup]
@@ -446,6 +472,35 @@ def _batched_trace_solve(sm, dsm):
         return out
 
 
+def _tridiagonal_solve_ones(r, e):
+    """w (R, nb, p) solving S w = 1 for the block-tridiagonal S of harmonics {1} (one inverse-iteration step).
+
+    Block Thomas elimination with the blocks of :func:`_tridiagonal_log_derivative`
+    (B_n = R(s_n) E_1(s_{n-1}), C_n = R(s_n) E_{-1}(s_{n+1})): at a root S is singular to
+    Newton tolerance and w is its null vector up to that; O(nb p^3) per root instead of the
+    dense O((nb p)^3) solve (measured: the dense build and solve were 60 % of the
+    hyper-vector cost). A pivot that is exactly singular gives NaN (not certified).
+    """
+    nr, nb, p, _ = r.shape
+    c_all = _mm(r[:, :-1], e[-1][0][:, 1:])
+    b_all = _mm(r[:, 1:], e[1][0][:, :-1])
+    eye = np.eye(p)
+    dinv = [np.broadcast_to(eye, (nr, p, p))]
+    y = [np.ones((nr, p, 1), dtype=complex)]
+    with np.errstate(all="ignore"):
+        for n in range(1, nb):
+            bn = b_all[:, n - 1]
+            dinv.append(_inv_small(eye - _mm(bn, _mm(dinv[-1], c_all[:, n - 1]))))
+            y.append(1.0 - _mm(bn, _mm(dinv[-2], y[-1])))
+        w = np.empty((nr, nb, p), dtype=complex)
+        nxt = _mm(dinv[-1], y[-1])
+        w[:, -1] = nxt[..., 0]
+        for n in range(nb - 2, -1, -1):
+            nxt = _mm(dinv[n], y[n] - _mm(c_all[:, n], nxt))
+            w[:, n] = nxt[..., 0]
+    return w
+
+
 def _hyper_vectors(fam, where, lam, b, ab, vy, rho, L):
     """First-order blocks u (R, nb, 2n), unit norm, from the null vector of S; and the spill.
 
@@ -455,13 +510,19 @@ def _hyper_vectors(fam, where, lam, b, ab, vy, rho, L):
     """
     nb = 2 * L + 1
     p = fam.support.size
-    sm, _, s, e, _ = _s_matrix(fam, where, lam, ab, rho, L, with_derivative=False)
-    rhs = np.ones((rho.size, nb * p, 1), dtype=complex)
-    with np.errstate(all="ignore"):
-        try:
-            w = np.linalg.solve(sm, rhs)[:, :, 0].reshape(rho.size, nb, p)
-        except np.linalg.LinAlgError:
-            w = np.full((rho.size, nb, p), np.nan, dtype=complex)
+    if fam.harmonics == (1,):
+        s = rho[:, None] + 1j * fam.parameter_frequency[where][:, None] * np.arange(-L, L + 1)[None, :]
+        r, _, _ = _resolvent(lam, ab, s)
+        e = _coupling(fam, s, where)
+        w = _tridiagonal_solve_ones(r, e)
+    else:
+        sm, _, s, e, _ = _s_matrix(fam, where, lam, ab, rho, L, with_derivative=False)
+        rhs = np.ones((rho.size, nb * p, 1), dtype=complex)
+        with np.errstate(all="ignore"):
+            try:
+                w = np.linalg.solve(sm, rhs)[:, :, 0].reshape(rho.size, nb, p)
+            except np.linalg.LinAlgError:
+                w = np.full((rho.size, nb, p), np.nan, dtype=complex)
     # f_n = sum_{m != n} E_{n-m}(s_m) w_m ;  v_n = -P_0(s_n)^{-1} Pi^T f_n
     f = np.zeros((rho.size, nb, p), dtype=complex)
     for k, (ek, _) in e.items():
@@ -510,11 +571,10 @@ def _certify(rho, u, om, edge_tol=EDGE_RESOLVED_TOL, spill=None):
     return ok, max_edge
 
 
-def _solve_roots(fam, idx, modal, rho0, L):
-    """Newton + re-centering on the best-resolved copy for the speeds ``idx`` (each 2n roots)."""
+def _solve_roots(fam, where, modal, rho0, L):
+    """Newton + re-centering on the best-resolved copy for the roots seeded at ``rho0`` (speed index ``where``)."""
     lam, a, b, ab, vy, _ = modal
     n2 = lam.shape[1]
-    where = np.repeat(idx, n2)
     lam_r, b_r, ab_r, vy_r = lam[where], b[where], ab[where], vy[where]
     rho, conv = _newton(fam, where, lam_r, ab_r, rho0, L)
     u = np.full((rho.size, 2 * L + 1, n2), np.nan, dtype=complex)
@@ -536,6 +596,89 @@ def _solve_roots(fam, idx, modal, rho0, L):
                                                           ab_r[gi[ok2]], vy_r[gi[ok2]], r2[ok2], L)
         u[good], spill[good] = ug, sg
     return rho, conv, u, spill
+
+
+# A seed whose imaginary part, folded modulo Omega, lies within this fraction of Omega of
+# 0 or Omega / 2 may be a self-conjugate class (a real multiplier: principal resonance,
+# overdamped mode); a speed with such a seed is solved for all 2n roots. Exactly
+# self-conjugate roots sit there to round-off (~1e-12 Omega); 1e-6 leaves margin, and a
+# wrongly split speed only costs a fallback (its conjugate copies fail the distinct-class test).
+SELF_CONJUGATE_RTOL = 1e-6
+
+
+def _conjugate_pairs(rho0, om):
+    """Per speed, which seeds to solve and the conjugate partner of the others.
+
+    The truncated Hill problem of a real system is invariant under rho -> conj(rho) with
+    blocks u_n -> conj(u_{-n}) (s_n -> conj(s_{-n}), E_k -> E_{-k} = conj(E_k)), so the
+    roots come in conjugate classes and half of them give the rest. Returns ``solve``
+    (S, 2n) bool and ``partner`` (S, 2n) int: for an unsolved seed, the solved seed whose
+    conjugate it is (modulo i Omega). A speed whose seeds do not split into two halves
+    paired one to one (self-conjugate seeds, an odd split) is solved whole.
+    """
+    ns, n2 = rho0.shape
+    om = om[:, None]
+    f = rho0.imag - om * np.rint(rho0.imag / om)  # folded into [-Omega/2, Omega/2]
+    edge = np.minimum(np.abs(f), 0.5 * om - np.abs(f))
+    pos, neg = f > 0, f < 0
+    solve = np.ones((ns, n2), dtype=bool)
+    partner = np.full((ns, n2), -1)
+    split = np.nonzero(np.all(edge > SELF_CONJUGATE_RTOL * om, axis=1) & (pos.sum(axis=1) == n2 // 2)
+                       & np.all(pos | neg, axis=1) & (n2 % 2 == 0))[0]
+    if split.size == 0:
+        return solve, partner
+    half = n2 // 2
+    order = np.argsort(~pos[split], axis=1, kind="stable")  # per speed: its positive seeds, then the negative
+    p_idx, q_idx = order[:, :half], order[:, half:]
+    rows = split[:, None]
+    d = rho0[rows, q_idx][:, :, None] - np.conj(rho0[rows, p_idx])[:, None, :]  # (S', n, n)
+    w = om[split][:, :, None]
+    best = np.argmin(np.abs(d - 1j * w * np.rint(d.imag / w)), axis=2)
+    one_to_one = np.all(np.sort(best, axis=1) == np.arange(half), axis=1)
+    ok, q_ok = split[one_to_one], q_idx[one_to_one]
+    solve[ok[:, None], q_ok] = False
+    partner[ok[:, None], q_ok] = np.take_along_axis(p_idx[one_to_one], best[one_to_one], axis=1)
+    return solve, partner
+
+
+def _solve_conjugate_half(fam, idx, modal, rho0, L, halve=True):
+    """:func:`_solve_roots` for the speeds ``idx`` (seeds rho0 (S, 2n)), half of each speed by conjugation.
+
+    Also returns which speeds were split (``halve`` False: none).
+    """
+    ns, n2 = rho0.shape
+    if halve:
+        solve, partner = _conjugate_pairs(rho0, fam.parameter_frequency[idx])
+    else:
+        solve, partner = np.ones((ns, n2), dtype=bool), np.full((ns, n2), -1)
+    sel = solve.ravel()
+    r_s, c_s, u_s, sp_s = _solve_roots(fam, np.repeat(idx, n2)[sel], modal, rho0.ravel()[sel], L)
+    rho = np.full(ns * n2, np.nan, dtype=complex)
+    conv = np.zeros(ns * n2, dtype=bool)
+    u = np.full((ns * n2,) + u_s.shape[1:], np.nan, dtype=complex)
+    spill = np.full(ns * n2, np.inf)
+    rho[sel], conv[sel], u[sel], spill[sel] = r_s, c_s, u_s, sp_s
+    ri, ci = np.nonzero(~solve)
+    src, dst = ri * n2 + partner[ri, ci], ri * n2 + ci
+    rho[dst], conv[dst], spill[dst] = np.conj(rho[src]), conv[src], spill[src]
+    u[dst] = np.conj(u[src][:, ::-1, :])
+    return rho, conv, u, spill, ~np.all(solve, axis=1)
+
+
+def _solve_and_certify(fam, idx, modal, rho0, L, edge_tol, halve):
+    """Roots (S, 2n), converged (S,), certified (S,), max edge weight (S,) and split-by-conjugation (S,)."""
+    n2 = rho0.shape[1]
+    rho, conv, u, spill, split = _solve_conjugate_half(fam, idx, modal, rho0, L, halve)
+    spill = spill.reshape(idx.size, n2)
+    rho = rho.reshape(idx.size, n2)
+    conv = conv.reshape(idx.size, n2).all(axis=1)
+    u = u.reshape(idx.size, n2, 2 * L + 1, n2)
+    cert = np.zeros(idx.size, dtype=bool)
+    max_edge = np.full(idx.size, np.inf)
+    g = np.nonzero(conv)[0]
+    if g.size:
+        cert[g], max_edge[g] = _certify(rho[g], u[g], fam.parameter_frequency[idx[g]], edge_tol, spill[g])
+    return rho, conv, cert, max_edge, split
 
 
 def tracked_exponents(fam: CoefficientFamily, harmonics: int, seeds: np.ndarray | None = None,
@@ -571,16 +714,12 @@ def tracked_exponents(fam: CoefficientFamily, harmonics: int, seeds: np.ndarray 
                                   np.tile(np.arange(n2), idx.size))
     else:
         rho0 = np.asarray(seeds, dtype=complex)[idx].reshape(-1)
-    rho, conv, u, spill = _solve_roots(fam, idx, modal, rho0, L)
-    spill = spill.reshape(idx.size, n2)
-    rho = rho.reshape(idx.size, n2)
-    conv = conv.reshape(idx.size, n2).all(axis=1)
-    u = u.reshape(idx.size, n2, 2 * L + 1, n2)
-    cert = np.zeros(idx.size, dtype=bool)
-    max_edge = np.full(idx.size, np.inf)
-    g = np.nonzero(conv)[0]
-    if g.size:
-        cert[g], max_edge[g] = _certify(rho[g], u[g], fam.parameter_frequency[idx[g]], edge_tol, spill[g])
+    rho0 = rho0.reshape(idx.size, n2)
+    rho, conv, cert, max_edge, split = _solve_and_certify(fam, idx, modal, rho0, L, edge_tol, halve=True)
+    redo = np.nonzero(split & ~cert)[0]
+    if redo.size:  # a half whose conjugates are not distinct (e.g. a pair turned self-conjugate): all 2n roots
+        rho[redo], conv[redo], cert[redo], max_edge[redo], _ = _solve_and_certify(
+            fam, idx[redo], modal, rho0[redo], L, edge_tol, halve=False)
     ex_all[idx], cert_all[idx], edge_all[idx] = rho, cert, max_edge
     with np.errstate(invalid="ignore"):
         mre_all[idx] = np.where(conv, np.nanmax(np.where(np.isfinite(rho), rho.real, np.nan), axis=1), np.nan)
@@ -620,6 +759,8 @@ class SweepRow:
 def _predict(hist, om):
     """Lagrange extrapolation in Omega of the last exponents to Omega = ``om`` (linear for two).
 
+    ``om`` may be a column (B, 1) of speeds: the result is then (B, 2n) (one row per speed).
+
     ``hist`` holds (exponents, Omega) of the last speeds, newest first (None where absent).
     The increments are taken modulo i Omega first (re-centring may have moved a root by a
     whole copy), so the extrapolation follows each class smoothly. The sweep keeps two
@@ -648,8 +789,18 @@ def _modal_take(modal, idx):
     return tuple(x[idx] for x in modal)
 
 
+# Speeds a row advances per lock-step call, at most. A row's block doubles after each fully
+# certified block (1, 2, 4, ... MAX_BLOCK) and drops to 1 at the first uncertified speed,
+# which is then retried from its certified predecessor: far from resonances one call
+# serves MAX_BLOCK speeds of every row (numpy call overhead, not arithmetic, dominated the
+# one-speed steps: 12 rows x 20 roots per call), near them the sweep is the one-speed
+# continuation. Linear extrapolation over 8 speeds of the 400-speed grid (44 rpm) still
+# lands in Newton's basin away from resonances (measured on the anisotropic map).
+MAX_BLOCK = 8
+
+
 class _Sweep:
-    """State of a lock-step sweep over rows (one speed at a time, all rows batched)."""
+    """State of a lock-step sweep over rows (all rows batched, each advancing by adaptive blocks)."""
 
     def __init__(self, fams, ladder, edge_tol, reduced):
         self.ladder = tuple(ladder)
@@ -667,6 +818,9 @@ class _Sweep:
         self.lcur = [self.ladder[0]] * self.n_rows
         self.floor = [(self.ladder[0], 0)] * self.n_rows  # (lowest L worth trying, from speed index)
         self.hist = [(None, None)] * self.n_rows
+        self.pos = [1] * self.n_rows  # next speed index of each row
+        self.block = [1] * self.n_rows
+        self.retry = [None] * self.n_rows  # seeds for re-solving speed pos at a higher L
 
     def dense(self, r, j, start_l):
         from .hill import hill_auto
@@ -685,35 +839,46 @@ class _Sweep:
         self.ex[r, j], self.mre[r, j], self.lused[r, j], self.tracked[r, j] = ex, mre, L, tracked
         self.lcur[r] = L
 
-    def step(self, j):
-        pending = {}
-        for r in range(self.n_rows):
-            if self.reduced and self.hist[r][0] is not None:
-                pending[r] = None
-            else:
-                self.dense(r, j, self.lcur[r])
-        om = self.big.parameter_frequency
-        while pending:
-            # one call per step at the largest L any pending row needs (fewer, larger numpy calls;
-            # a larger L than a row needs is still resolved, only slower)
-            L_step = max(self.lcur[r] for r in pending)
-            by_l = {L_step: list(pending.items())}
-            for r in pending:
-                self.lcur[r] = L_step
-            pending = {}
-            for L, items in by_l.items():
-                rows = [r for r, _ in items]
-                idx = np.array([r * self.n_speeds + j for r in rows])
-                seeds = np.array([sd if sd is not None else _predict(self.hist[r], om[i])
-                                  for (r, sd), i in zip(items, idx)])
-                tr = tracked_exponents(self.big.take(idx), L, seeds=seeds, modal=_modal_take(self.modal, idx),
-                                       edge_tol=self.edge_tol)
-                for k, r in enumerate(rows):
-                    self._after(r, j, k, L, tr, pending)
+    def _dense_at_pos(self, r):
+        self.dense(r, self.pos[r], self.lcur[r])
+        self.pos[r] += 1
+        self.block[r], self.retry[r] = 1, None
 
-    def _after(self, r, j, k, L, tr, pending):
+    def step(self):
+        """One lock-step round: every unfinished row advances by its block (one call per L)."""
+        om = self.big.parameter_frequency
+        by_l: dict[int, list] = {}
+        for r in range(self.n_rows):
+            if self.pos[r] >= self.n_speeds:
+                continue
+            if not self.reduced or self.hist[r][0] is None:
+                self._dense_at_pos(r)
+                continue
+            if self.retry[r] is not None:
+                js, sd = [self.pos[r]], [self.retry[r]]
+            else:
+                js = list(range(self.pos[r], min(self.pos[r] + self.block[r], self.n_speeds)))
+                oms = om[r * self.n_speeds + np.array(js)][:, None]
+                sd = list(np.broadcast_to(_predict(self.hist[r], oms), (len(js), self.ex.shape[-1])))
+            by_l.setdefault(self.lcur[r], []).append((r, js, sd))
+        for L, items in by_l.items():
+            idx = np.array([r * self.n_speeds + j for r, js, _ in items for j in js])
+            seeds = np.array([x for _, _, sd in items for x in sd])
+            tr = tracked_exponents(self.big.take(idx), L, seeds=seeds, modal=_modal_take(self.modal, idx),
+                                   edge_tol=self.edge_tol)
+            k0 = 0
+            for r, js, _ in items:
+                self._after(r, js, L, tr, k0)
+                k0 += len(js)
+
+    def _after(self, r, js, L, tr, k0):
+        """Accept the certified leading speeds of row r's block; decide how the row continues."""
         li = self.ladder.index(L) if L in self.ladder else 0
-        if tr.certified[k]:
+        self.retry[r] = None
+        for n, j in enumerate(js):
+            k = k0 + n
+            if not tr.certified[k]:
+                break
             self._store(r, j, tr.exponents[k], tr.max_real_exponent[k], L, True)
             self.hist[r] = ((tr.exponents[k], float(self.big.parameter_frequency[r * self.n_speeds + j])),
                             self.hist[r][0])
@@ -722,13 +887,28 @@ class _Sweep:
                 floor_l = self.ladder[0]
             if tr.max_edge_weight[k] < LOWER_EDGE and li > 0 and self.ladder[li - 1] >= floor_l:
                 self.lcur[r] = self.ladder[li - 1]
-        elif np.isfinite(tr.max_edge_weight[k]) and tr.max_edge_weight[k] > self.edge_tol \
-                and li + 1 < len(self.ladder):
+        else:
+            self.pos[r] = js[-1] + 1
+            self.block[r] = min(2 * self.block[r], MAX_BLOCK)
+            return
+        self.pos[r], self.block[r] = j, 1
+        if np.isfinite(tr.max_edge_weight[k]) and tr.max_edge_weight[k] > self.edge_tol and li + 1 < len(self.ladder):
+            # resolved roots, edge weight too large: the same speed at the next L from these roots
             self.lcur[r] = self.ladder[li + 1]
             self.floor[r] = (self.ladder[li + 1], j)
-            pending[r] = tr.exponents[k]
-        else:
-            self.dense(r, j, L)
+            self.retry[r] = tr.exponents[k]
+        elif n == 0:
+            self._dense_at_pos(r)
+        # else: retried next round from its certified predecessor (a one-speed step)
+
+    def run(self):
+        # the first speed of each row is dense: neither the second-order seeds nor a neighbouring
+        # row's exponents certify there (measured: the strongly coupled high modes land on copies
+        # of other classes)
+        for r in range(self.n_rows):
+            self.dense(r, 0, self.ladder[0])
+        while any(p < self.n_speeds for p in self.pos):
+            self.step()
 
 
 def reducible(fam: CoefficientFamily) -> bool:
@@ -759,19 +939,19 @@ def hill_sweep(fams, harmonics: int | None = None, *, reduced: bool = True) -> l
     Notes
     -----
     The first speed of a row is solved densely (:func:`linear_models.hill.hill_auto`).
-    Each further speed starts Newton from the previous exponents extrapolated linearly,
-    re-centres every root on its best-resolved copy and accepts the speed only with the
-    certificate of :func:`tracked_exponents`; a root set that is resolved but has an edge
-    weight above EDGE_RESOLVED_TOL is retried with the next L, anything else (a
+    Each row then advances by blocks of up to MAX_BLOCK speeds: every speed of a block
+    starts Newton from the last two certified exponents extrapolated linearly, re-centres
+    every root on its best-resolved copy, and the block is accepted up to its first speed
+    without the certificate of :func:`tracked_exponents`. That speed is retried alone
+    from its certified predecessor; if it still fails, a root set that is resolved but has
+    an edge weight above the tolerance is retried with the next L, anything else (a
     parametric-resonance tie, a failed Newton) is solved densely and re-seeds the
-    tracking. All rows advance together, so each numpy call serves every row.
+    tracking. All rows advance together, one call per L in use, so each numpy call serves
+    every row; a row's results do not depend on the other rows of the sweep.
     """
     ladder, edge_tol = _ladder(harmonics)
     sw = _Sweep(list(fams), ladder, edge_tol, reduced)
-    for r in range(sw.n_rows):
-        sw.dense(r, 0, ladder[0])
-    for j in range(1, sw.n_speeds):
-        sw.step(j)
+    sw.run()
     return [SweepRow(sw.mre[r], sw.lused[r], sw.tracked[r], sw.ex[r], tuple(sw.failures[r]))
             for r in range(sw.n_rows)]
 
@@ -780,15 +960,67 @@ def resolve_at(fam: CoefficientFamily, seeds: np.ndarray, harmonics_seed: int, h
     """max Re rho of a one-speed family: tracked from ``seeds`` if certified, else dense.
 
     Used for the band-edge refinement next to a swept grid point (``seeds`` are its
-    exponents, ``harmonics_seed`` its L).
+    exponents, ``harmonics_seed`` its L). See :func:`resolve_many`.
+    """
+    return float(resolve_many(fam, np.asarray(seeds)[None, :], [harmonics_seed], harmonics)[0])
+
+
+def resolve_many(fam: CoefficientFamily, seeds: np.ndarray, harmonics_seed, harmonics: int | None,
+                 alt_seeds: np.ndarray | None = None) -> np.ndarray:
+    """max Re rho (S,) of every speed of ``fam``: tracked if certified, else dense (``hill_auto``).
+
+    Parameters
+    ----------
+    seeds : (S, 2n) start exponents (e.g. of the nearest swept grid point).
+    harmonics_seed : (S,) the L of those exponents; the solve starts at max(L, ladder[0]).
+    harmonics : fixed L, or None for the edge-weight ladder.
+    alt_seeds : optional (S, 2n) second start (the other neighbouring grid point), tried
+        before the dense solve when the first is not certified for a reason other than its
+        edge weight (a pair of classes that merged or split between the grid point and here).
+
+    Notes
+    -----
+    A resolved root set whose edge weight exceeds the tolerance climbs the ladder from its
+    own roots, as in :func:`hill_sweep`. All speeds that need the same L share one call.
+    A dense solve that raises propagates (the caller decides what a failed point means).
     """
     from .hill import hill_auto
 
     ladder, edge_tol = _ladder(harmonics)
-    start = max(harmonics_seed, ladder[0])
-    if reducible(fam) and np.all(np.isfinite(seeds)):
-        tr = tracked_exponents(fam, start, seeds=np.asarray(seeds)[None, :], edge_tol=edge_tol)
-        if tr.certified[0]:
-            return float(tr.max_real_exponent[0])
-    lad = tuple(L for L in ladder if L >= start) or ladder[-1:]
-    return float(hill_auto(fam.system(0), ladder=lad, diagnostics=False).max_real_exponent)
+    ns = fam.parameter_frequency.size
+    out = np.full(ns, np.nan)
+    start = [max(int(h), ladder[0]) for h in np.broadcast_to(np.asarray(harmonics_seed), (ns,))]
+    attempts = [np.asarray(seeds, dtype=complex)]
+    if alt_seeds is not None:
+        attempts.append(np.asarray(alt_seeds, dtype=complex))
+    dense = []
+    pending = []
+    for i in range(ns):
+        if reducible(fam) and np.all(np.isfinite(attempts[0][i])):
+            pending.append((i, start[i], attempts[0][i], 0))
+        else:
+            dense.append((i, start[i]))
+    modal = _modal(fam) if pending else None
+    while pending:
+        by_l: dict[int, list] = {}
+        for item in pending:
+            by_l.setdefault(item[1], []).append(item)
+        pending = []
+        for L, items in by_l.items():
+            ix = np.array([it[0] for it in items])
+            tr = tracked_exponents(fam.take(ix), L, seeds=np.array([it[2] for it in items]),
+                                   modal=_modal_take(modal, ix), edge_tol=edge_tol)
+            for k, (i, _, _, att) in enumerate(items):
+                li = ladder.index(L) if L in ladder else len(ladder) - 1
+                if tr.certified[k]:
+                    out[i] = tr.max_real_exponent[k]
+                elif np.isfinite(tr.max_edge_weight[k]) and tr.max_edge_weight[k] > edge_tol and li + 1 < len(ladder):
+                    pending.append((i, ladder[li + 1], tr.exponents[k], att))
+                elif att + 1 < len(attempts) and np.all(np.isfinite(attempts[att + 1][i])):
+                    pending.append((i, L, attempts[att + 1][i], att + 1))
+                else:
+                    dense.append((i, L))
+    for i, L in dense:
+        lad = tuple(x for x in ladder if x >= L) or ladder[-1:]
+        out[i] = hill_auto(fam.system(i), ladder=lad, diagnostics=False).max_real_exponent
+    return out

@@ -13,7 +13,11 @@ where its certificate holds (2n distinct, well-resolved, independent Floquet cla
 elsewhere the dense robust solve runs. The truncation L is chosen per point by the
 edge-weight criterion (``harmonics=None``, the default) and reported in
 ``StabilityMap.harmonics_used``. Measured on the anisotropic tube (EI_z/EI_y = 0.95, the
-3 x 4 x 400 grid): 99 % of the points tracked; see ``benchmarks/bench_map.py``.
+3 x 4 x 400 grid): 99 % of the points tracked; see ``benchmarks/bench_map.py``. The band
+edges of all rows are refined together (:func:`_bands_many`: bracketing probes, one batch
+per step, each probe tracked from its nearest grid point), and the map keeps its
+exponents (``StabilityMap.exponents``) so that later off-grid evaluations
+(:func:`max_real_exponents_near`, e.g. the band origins' peak search) use its truncation.
 The glider's coefficients are affine in the speed, so a row's systems are interpolated
 from three built ones (checked) instead of building 400.
 """
@@ -25,7 +29,6 @@ from dataclasses import dataclass, field
 from typing import Callable, Sequence
 
 import numpy as np
-from scipy import optimize
 
 from physical_description import Description
 
@@ -35,15 +38,20 @@ from .rotor import MIN_SPEED_RPM, glider_system, parameter_period_s
 from .stability import MARGINAL_TOL
 
 __all__ = ["StabilityMap", "PointFailure", "stability_map", "max_real_exponent_at", "unstable_bands", "MapError",
-           "unstable_margin_at"]
+           "unstable_margin_at", "max_real_exponents_near"]
 
 # Band edges are refined until the bracketing interval is below this (rpm); the issue
 # asks for better than 1 rpm.
 DEFAULT_EDGE_TOL_RPM = 0.05
 # Hill rows per executor task. Rows of a task are swept in lock-step (each numpy call
-# serves all of them), so larger tasks are cheaper per row; 6 gives two tasks for the
-# paper's 3 x 4 map, one per core of a 2-core machine. Fixed, so that the map does not
-# depend on whether or which executor runs it.
+# serves all of them), so larger tasks are cheaper per row: without an executor all rows
+# are one task; with one, 6 rows per task gives two tasks for the paper's 3 x 4 map, one
+# per core with the CLI's default two workers. Measured on the anisotropic map
+# (`rotorstab map --json`, shared 2-core machine, load ~1.1): two tasks on 2 workers
+# 4.4-5.4 s wall, one 12-row task 5.8-6.3 s (at load ~4 the pool lost: 14 s vs 10-11 s);
+# serially one 12-row task 4.7 s CPU, two 6-row tasks 5.7 s. A row's result does not
+# depend on the other rows of its task, so the split does not change the map (tested
+# bit-identical through a process pool).
 HILL_ROWS_PER_TASK = 6
 
 
@@ -85,6 +93,9 @@ class StabilityMap:
         point (0 for Floquet and for failed points).
     tracked : bool array [damping][asymmetry][speed], True where the certified tracked
         solve gave the point (False: dense solve, Floquet, or failed).
+    exponents : complex array [damping][asymmetry][speed][2n] of a Hill map, one exponent
+        per Floquet class at each point (NaN where failed; None for Floquet or rows of
+        different sizes). Not part of ``to_dict``: they seed :func:`max_real_exponents_near`.
     """
 
     speeds_rpm: np.ndarray
@@ -97,6 +108,7 @@ class StabilityMap:
     failures: tuple[PointFailure, ...] = field(default=())
     harmonics_used: np.ndarray | None = None
     tracked: np.ndarray | None = None
+    exponents: np.ndarray | None = None
 
     def to_dict(self) -> dict:
         mre = np.where(np.isfinite(self.max_real_exponent), self.max_real_exponent, np.nan)
@@ -171,32 +183,86 @@ def unstable_bands(desc: Description, speeds_rpm: np.ndarray, values: np.ndarray
 
 def _bands(speeds_rpm: np.ndarray, values: np.ndarray, max_re: Callable[[float], float],
            edge_tol_rpm: float) -> list[tuple[float, float]]:
-    """Runs of unstable grid points, each inner edge refined by Brent's method on ``max_re``."""
-    ok = np.isfinite(values)
-    s, v = speeds_rpm[ok], values[ok]
-    if len(s) == 0:
-        return []
-    unstable = unstable_margin_at(v, s) > 0
+    """Runs of unstable grid points, each inner edge refined on ``max_re`` (see :func:`_bands_many`)."""
+    def margins(points):
+        return np.array([float(unstable_margin_at(max_re(rpm), rpm)) for _, rpm in points])
 
-    def edge(a: float, b: float) -> float:
-        return float(optimize.brentq(lambda rpm: float(unstable_margin_at(max_re(rpm), rpm)), a, b,
-                                     xtol=edge_tol_rpm, rtol=1e-12))
+    return _bands_many([(np.asarray(speeds_rpm, dtype=float), np.asarray(values, dtype=float))], margins,
+                       edge_tol_rpm)[0]
 
-    bands = []
-    i = 0
-    n = len(s)
-    while i < n:
-        if not unstable[i]:
-            i += 1
-            continue
-        j = i
-        while j + 1 < n and unstable[j + 1]:
-            j += 1
-        lo = float(s[0]) if i == 0 else edge(float(s[i - 1]), float(s[i]))
-        hi = float(s[-1]) if j == n - 1 else edge(float(s[j]), float(s[j + 1]))
-        bands.append((lo, hi))
-        i = j + 1
-    return bands
+
+# Bracketing steps of the band-edge refinement at most: a step that does not halve the
+# bracket is followed by a trisection, so 2 x log(grid spacing / tolerance) / log(2)
+# steps always suffice (~14 for 5.5 rpm -> 0.05 rpm); measured 2-3 on the glider maps.
+EDGE_MAX_STEPS = 40
+
+
+def _bands_many(rows, margins: Callable, edge_tol_rpm: float) -> list[list[tuple[float, float]]]:
+    """Bands of several rows (speeds_rpm, values), every inner edge refined at once.
+
+    Each step probes every open bracket [a, b] (stable / unstable grid neighbours) at the
+    regula-falsi point x of the margin (:func:`unstable_margin_at`) +- 0.4 ``edge_tol_rpm``,
+    or at its thirds after a step that did not halve it, and keeps the part where the
+    margin changes sign; ``margins(list of (row, rpm)) -> array`` evaluates all probes of
+    a step in one call. An edge is done when its bracket is below ``edge_tol_rpm``; it is
+    reported at the regula-falsi point of that bracket (within the tolerance of the true
+    edge, as Brent's method with ``xtol = edge_tol_rpm``). NaN grid values are skipped.
+    """
+    edges, plan = [], []
+    for r, (speeds, values) in enumerate(rows):
+        ok = np.isfinite(values)
+        s = speeds[ok]
+        m = unstable_margin_at(values[ok], s)
+        unstable = m > 0
+        i, n, cells = 0, len(s), []
+        while i < n:
+            if not unstable[i]:
+                i += 1
+                continue
+            j = i
+            while j + 1 < n and unstable[j + 1]:
+                j += 1
+            lo = float(s[0]) if i == 0 else len(edges)
+            if i > 0:
+                edges.append([r, float(s[i - 1]), float(s[i]), float(m[i - 1]), float(m[i])])
+            hi = float(s[-1]) if j == n - 1 else len(edges)
+            if j < n - 1:
+                edges.append([r, float(s[j]), float(s[j + 1]), float(m[j]), float(m[j + 1])])
+            cells.append((lo, hi))
+            i = j + 1
+        plan.append(cells)
+    x = _refine_brackets(edges, margins, edge_tol_rpm)
+    return [[tuple(float(x[e]) if isinstance(e, int) else e for e in cell) for cell in cells] for cells in plan]
+
+
+def _refine_brackets(edges, margins, tol):
+    """Sign-change brackets [row, a, b, m(a), m(b)] refined to width <= tol; returns the edges (rpm)."""
+    br = np.array([e[1:] for e in edges], dtype=float).reshape(-1, 4)
+    rows = [e[0] for e in edges]
+    slow = np.zeros(len(br), dtype=bool)
+    for _ in range(EDGE_MAX_STEPS):
+        act = np.nonzero(br[:, 1] - br[:, 0] > tol)[0]
+        if act.size == 0:
+            break
+        a, b, fa, fb = br[act].T
+        w = b - a
+        xs = a - fa * w / (fb - fa)
+        p1 = np.where(slow[act], a + w / 3.0, xs - 0.4 * tol)
+        p2 = np.where(slow[act], a + 2.0 * w / 3.0, xs + 0.4 * tol)
+        p1, p2 = (np.clip(p, a + 1e-3 * w, b - 1e-3 * w) for p in (p1, p2))
+        vals = margins([(rows[e], float(p)) for e, pair in zip(act, zip(p1, p2)) for p in pair]).reshape(-1, 2)
+        if not np.all(np.isfinite(vals)):
+            raise ValueError("band-edge refinement: max Re rho is not finite at a probed speed")
+        for k, e in enumerate(act):
+            pts = [(a[k], fa[k]), (p1[k], vals[k, 0]), (p2[k], vals[k, 1]), (b[k], fb[k])]
+            q = next(q for q in range(3) if (pts[q][1] > 0) != (pts[q + 1][1] > 0))
+            new = (pts[q][0], pts[q + 1][0], pts[q][1], pts[q + 1][1])
+            slow[e] = new[1] - new[0] > 0.5 * w[k]
+            br[e] = new
+    a, b, fa, fb = br.T
+    with np.errstate(invalid="ignore", divide="ignore"):
+        x = a - fa * (b - a) / (fb - fa)
+    return np.where(np.isfinite(x) & (x >= a) & (x <= b), x, 0.5 * (a + b))
 
 
 def stability_map(desc: Description, damping_ratios: Sequence[float], asymmetry_factors: Sequence[float],
@@ -239,11 +305,13 @@ def stability_map(desc: Description, damping_ratios: Sequence[float], asymmetry_
     failures: list[PointFailure] = []
     lused = np.zeros(out.shape, dtype=int)
     tracked = np.zeros(out.shape, dtype=bool)
+    exps: dict = {}
     if executor is not None and not isinstance(executor, Executor):
         raise MapError(f"executor = {executor!r}: expected a concurrent.futures.Executor or None")
     if method == "hill":
         keys = [(iz, ia) for iz in range(len(zs)) for ia in range(len(fs))]
-        jobs = [keys[i:i + HILL_ROWS_PER_TASK] for i in range(0, len(keys), HILL_ROWS_PER_TASK)]
+        per = HILL_ROWS_PER_TASK if executor is not None else max(len(keys), 1)  # serial: one lock-step sweep
+        jobs = [keys[i:i + per] for i in range(0, len(keys), per)]
         args = [(desc, tuple((float(zs[iz]), float(fs[ia])) for iz, ia in job), sp, harmonics, refine_edges,
                  edge_tol_rpm, system_builder) for job in jobs]
         task = _hill_rows
@@ -263,6 +331,7 @@ def stability_map(desc: Description, damping_ratios: Sequence[float], asymmetry_
         for (iz, ia), row in zip(keys, res if method == "hill" else [res]):
             out[iz, ia], bands[iz][ia] = row.values, row.bands
             lused[iz, ia], tracked[iz, ia] = row.harmonics_used, row.tracked
+            exps[(iz, ia)] = row.exponents
             failures.extend(row.failures)
             done += 1
             if progress is not None:
@@ -271,8 +340,82 @@ def stability_map(desc: Description, damping_ratios: Sequence[float], asymmetry_
         speeds_rpm=sp, damping_ratios=zs, asymmetry_factors=fs, max_real_exponent=out,
         unstable_bands_rpm=tuple(tuple(tuple(r) for r in row) for row in bands), method=method,
         harmonics=harmonics if method == "hill" else None, failures=tuple(failures),
-        harmonics_used=lused, tracked=tracked,
+        harmonics_used=lused, tracked=tracked, exponents=_stack_exponents(exps, out.shape),
     )
+
+
+def _stack_exponents(exps: dict, shape) -> np.ndarray | None:
+    """The rows' exponents as one [damping][asymmetry][speed][2n] array (None unless all alike)."""
+    vals = list(exps.values())
+    if not vals or any(v is None for v in vals) or len({v.shape for v in vals}) != 1:
+        return None
+    out = np.full(tuple(shape) + vals[0].shape[1:], np.nan, dtype=complex)
+    for (iz, ia), v in exps.items():
+        out[iz, ia] = v
+    return out
+
+
+def max_real_exponents_near(desc: Description, smap: StabilityMap, points, *,
+                            system_builder: SystemBuilder | None = None) -> np.ndarray:
+    """max Re rho (1/s) at off-grid speeds of a Hill map's rows, the way its band edges were refined.
+
+    Parameters
+    ----------
+    desc : the map's base description; row (iz, ia) is
+        ``desc.with_damping_ratio(zeta_iz).with_asymmetry_factor(f_ia)``.
+    smap : a Hill map of ``stability_map`` (with ``exponents``).
+    points : sequence of (iz, ia, speed_rpm).
+
+    Each speed is solved by :func:`~linear_models.hill_tracking.resolve_many` from the
+    exponents and L of its nearest grid point of the same row (the second nearest as the
+    alternative), so the truncation is the map's: chosen per point by the edge-weight
+    criterion (or the map's fixed L), all points of alike rows in one batch. A map without
+    exponents (Floquet) is evaluated point by point with its own method.
+    """
+    pts = [(int(iz), int(ia), float(v)) for iz, ia, v in points]
+    if smap.exponents is None or smap.method != "hill":
+        return np.array([max_real_exponent_at(desc.with_damping_ratio(float(smap.damping_ratios[iz]))
+                                              .with_asymmetry_factor(float(smap.asymmetry_factors[ia])), v,
+                                              smap.method, smap.harmonics, system_builder) for iz, ia, v in pts])
+    rows = {}
+    for iz, ia, _ in pts:
+        if (iz, ia) not in rows:
+            d = desc.with_damping_ratio(float(smap.damping_ratios[iz])).with_asymmetry_factor(
+                float(smap.asymmetry_factors[ia]))
+            fam, idx, _, at = _family(d, smap.speeds_rpm, system_builder)
+            ok = idx[np.all(np.isfinite(smap.exponents[iz, ia, idx]), axis=1)] if fam is not None else idx
+            rows[(iz, ia)] = (fam, ok, at)
+    out = np.full(len(pts), np.nan)
+    groups: dict = {}
+    for q, (iz, ia, _) in enumerate(pts):
+        fam = rows[(iz, ia)][0]
+        groups.setdefault(None if fam is None else (fam.harmonics, tuple(fam.support)), []).append(q)
+    for key, qs in groups.items():
+        if key is None:
+            raise MapError("max_real_exponents_near: a row of the map has no valid speed")
+        out[qs] = _resolve_near(smap.speeds_rpm, [(rows[pts[q][:2]][1], smap.exponents[pts[q][0], pts[q][1]],
+                                                   smap.harmonics_used[pts[q][0], pts[q][1]], rows[pts[q][:2]][2])
+                                                  for q in qs], [pts[q][2] for q in qs], smap.harmonics)
+    return out
+
+
+def _resolve_near(sp, rows, speeds, harmonics) -> np.ndarray:
+    """max Re rho at ``speeds``.
+
+    rows[q] = (valid grid indices, exponents [speed][2n], L [speed], at) of point q's row.
+    """
+    from .hill_tracking import CoefficientFamily, resolve_many
+
+    fams, seeds, alts, ls = [], [], [], []
+    for (idx, ex, lused, at), rpm in zip(rows, speeds):
+        order = np.argsort(np.abs(sp[idx] - rpm), kind="stable")
+        j0, j1 = idx[order[0]], idx[order[min(1, len(order) - 1)]]
+        fams.append(at([rpm]))
+        seeds.append(ex[j0])
+        alts.append(ex[j1])
+        ls.append(int(lused[j0]))
+    return resolve_many(CoefficientFamily.concat(fams), np.array(seeds), np.array(ls), harmonics,
+                        alt_seeds=np.array(alts))
 
 
 def _check_grid(speeds_rpm, damping_ratios, asymmetry_factors):
@@ -299,6 +442,7 @@ class _RowResult:
     failures: list
     harmonics_used: np.ndarray
     tracked: np.ndarray
+    exponents: np.ndarray | None = None
 
 
 def _row(desc: Description, z: float, fa: float, sp: np.ndarray, method: str, harmonics: int | None,
@@ -360,7 +504,7 @@ def _grid_bands(sp: np.ndarray, v: np.ndarray) -> list[tuple[float, float]]:
 
 
 def _family(d: Description, sp: np.ndarray, system_builder):
-    """A row's coefficient family: (family or None, valid speed indices, failures, at(rpm) -> family)."""
+    """A row's coefficient family: (family or None, valid speed indices, failures, at(rpms) -> family)."""
     from .hill_tracking import CoefficientFamily
 
     build = system_builder or glider_system
@@ -382,8 +526,8 @@ def _family(d: Description, sp: np.ndarray, system_builder):
             if fam is not None:
                 ends = fam.take([0, len(vs) - 1])
                 fa, fb = ends.take([0]), ends.take([1])
-                return fam, np.nonzero(ok)[0], fails, lambda rpm: CoefficientFamily.interpolate(
-                    fa, fb, known[0], known[1], [rpm])
+                return fam, np.nonzero(ok)[0], fails, lambda rpms: CoefficientFamily.interpolate(
+                    fa, fb, known[0], known[1], rpms)
     systems, idx = [], []
     for k, rpm in enumerate(sp):
         if not ok[k]:
@@ -394,8 +538,8 @@ def _family(d: Description, sp: np.ndarray, system_builder):
         except ValueError as exc:
             fails.append((float(rpm), str(exc)))
     fam = CoefficientFamily.from_systems(systems) if systems else None
-    return fam, np.array(idx, dtype=int), fails, lambda rpm: CoefficientFamily.from_systems(
-        [build(d, rpm, structure=st)])
+    return fam, np.array(idx, dtype=int), fails, lambda rpms: CoefficientFamily.from_systems(
+        [build(d, float(rpm), structure=st) for rpm in rpms])
 
 
 def _hill_rows(desc: Description, pairs: tuple[tuple[float, float], ...], sp: np.ndarray, harmonics: int | None,
@@ -415,22 +559,67 @@ def _hill_rows(desc: Description, pairs: tuple[tuple[float, float], ...], sp: np
     for (idx, red), ks in groups.items():
         for k, res in zip(ks, hill_sweep([rows[k][2] for k in ks], harmonics, reduced=red)):
             swept[k] = res
+    refined = _hill_edges(sp, rows, swept, harmonics, edge_tol_rpm) if refine_edges else {}
     out = []
     for k, (z, fa, fam, idx, fails, at) in enumerate(rows):
         vals = np.full(len(sp), np.nan)
         lused = np.zeros(len(sp), dtype=int)
         trk = np.zeros(len(sp), dtype=bool)
+        exps = None
         if k in swept:
             res = swept[k]
             vals[idx], lused[idx], trk[idx] = res.max_real_exponent, res.harmonics, res.tracked
+            exps = np.full((len(sp), res.exponents.shape[1]), np.nan, dtype=complex)
+            exps[idx] = res.exponents
             fails += [PointFailure(z, fa, float(sp[idx[j]]), m) for j, m in res.failures]
+            if k in refined:
+                b = refined[k]
+            else:  # not refined, or its batch failed: this row alone, a failure recorded with its reason
 
-            def max_re(rpm, res=res, idx=idx, at=at):
-                j = int(np.argmin(np.abs(sp[idx] - rpm)))
-                return resolve_at(at(rpm), res.exponents[j], int(res.harmonics[j]), harmonics)
+                def max_re(rpm, res=res, idx=idx, at=at):
+                    j = int(np.argmin(np.abs(sp[idx] - rpm)))
+                    return resolve_at(at([rpm]), res.exponents[j], int(res.harmonics[j]), harmonics)
 
-            b = _refined_bands(sp, vals, max_re, refine_edges, edge_tol_rpm, z, fa, fails)
+                b = _refined_bands(sp, vals, max_re, refine_edges, edge_tol_rpm, z, fa, fails)
         else:
             b = []
-        out.append(_RowResult(vals, b, fails, lused, trk))
+        out.append(_RowResult(vals, b, fails, lused, trk, exps))
+    return out
+
+
+def _hill_edges(sp, rows, swept, harmonics, edge_tol_rpm) -> dict:
+    """Refined bands of the swept rows, all edges of rows with alike families in one batch.
+
+    Every probe speed starts from the exponents (and L) of its nearest grid point, the
+    second nearest as the alternative (:func:`_resolve_near`). A batch whose evaluation
+    raises is left out (its rows are refined one by one).
+    """
+    groups: dict[tuple, list[int]] = {}
+    for k in swept:
+        fam = rows[k][2]
+        groups.setdefault((fam.harmonics, tuple(fam.support)), []).append(k)
+    out = {}
+    for ks in groups.values():
+        full = []
+        for k in ks:  # on the whole grid, as _resolve_near indexes them
+            idx, res = rows[k][3], swept[k]
+            ex = np.full((len(sp), res.exponents.shape[1]), np.nan, dtype=complex)
+            lu = np.zeros(len(sp), dtype=int)
+            ex[idx], lu[idx] = res.exponents, res.harmonics
+            full.append((idx, ex, lu, rows[k][5]))
+
+        def margins(points, full=full):
+            mre = _resolve_near(sp, [full[q] for q, _ in points], [rpm for _, rpm in points], harmonics)
+            return unstable_margin_at(mre, np.array([rpm for _, rpm in points]))
+
+        data = []
+        for k in ks:
+            vals = np.full(len(sp), np.nan)
+            vals[rows[k][3]] = swept[k].max_real_exponent
+            data.append((sp, vals))
+        try:
+            bands = _bands_many(data, margins, edge_tol_rpm)
+        except (ValueError, np.linalg.LinAlgError):
+            continue
+        out.update(zip(ks, bands))
     return out
