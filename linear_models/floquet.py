@@ -71,7 +71,6 @@ from typing import Sequence
 
 import numpy as np
 from scipy import linalg
-from scipy.optimize import linear_sum_assignment
 
 from physical_description.results import complex_pairs
 
@@ -383,6 +382,8 @@ def _richardson(pa: np.ndarray, pb: np.ndarray, na: int, nb: int) -> np.ndarray:
 
 def _match_error(mu: np.ndarray, nu: np.ndarray) -> float:
     """max |mu_i - nu_p(i)| over the assignment p minimising the total distance."""
+    from scipy.optimize import linear_sum_assignment  # scipy.optimize: ~0.15 s of every start-up, needed rarely
+
     d = np.abs(mu[:, None] - nu[None, :])
     r, c = linear_sum_assignment(d)
     return float(np.max(d[r, c]))

@@ -66,7 +66,6 @@ from dataclasses import dataclass
 from typing import Sequence
 
 import numpy as np
-from scipy.optimize import linear_sum_assignment
 
 from physical_description.results import complex_pairs
 
@@ -414,6 +413,8 @@ def _select(selection: str, rho: np.ndarray, u: np.ndarray, om: float, L: int, n
         order = np.lexsort((-rho.real, -central))
         return order[:n2]
     if selection == "nearest":
+        from scipy.optimize import linear_sum_assignment  # scipy.optimize: ~0.15 s of every start-up, needed rarely
+
         cost = np.abs(ref.imag[:, None] - rho.imag[None, :])
         _, cols = linear_sum_assignment(cost)
         return cols
