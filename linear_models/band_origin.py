@@ -527,7 +527,7 @@ def _analyse(desc: Description, band: tuple[float, float], speed_rpm: float | No
         conditions=tuple(conds), campbell_crossings=_campbell_crossings(desc, lo, hi))
 
 
-def band_origin(desc: Description, band_rpm: Sequence[float], *, method: str = "hill", harmonics: int = 2,
+def band_origin(desc: Description, band_rpm: Sequence[float], *, method: str = "hill", harmonics: int | None = None,
                 system_builder: SystemBuilder | None = None) -> BandOrigin:
     """Origin of one unstable band of ``desc`` (see the module docstring).
 
@@ -535,7 +535,9 @@ def band_origin(desc: Description, band_rpm: Sequence[float], *, method: str = "
     ----------
     desc : the description whose band it is (its own zeta and dJ).
     band_rpm : (lo, hi), rpm, e.g. an entry of ``StabilityMap.unstable_bands_rpm``.
-    method, harmonics : how max Re rho is evaluated for the peak search (as in the map).
+    method, harmonics : how max Re rho is evaluated for the peak search (as in the map);
+        ``harmonics=None`` chooses L per point by the edge-weight criterion (a fixed L = 2 is
+        under-resolved on anisotropic tubes, which need L ~ 4).
     system_builder : replaces :func:`~linear_models.rotor.glider_system` (a mutated model).
 
     Examples
@@ -576,7 +578,7 @@ def _band_around(desc, speed_rpm, method, harmonics, builder) -> tuple[float, fl
     return next(b for b in bands if b[0] <= speed_rpm <= b[1])
 
 
-def exponent_origin(desc: Description, speed_rpm: float, *, method: str = "hill", harmonics: int = 2,
+def exponent_origin(desc: Description, speed_rpm: float, *, method: str = "hill", harmonics: int | None = None,
                     system_builder: SystemBuilder | None = None) -> BandOrigin | None:
     """Origin of the leading exponent at one speed if it is unstable, else None.
 
