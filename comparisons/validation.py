@@ -102,6 +102,10 @@ MIN_PAIRS_PER_STATE = 2
 #: of their steps.
 SCREEN_MARGIN_1_S = 1.0
 
+#: Default simulated parameter periods per trajectory (see :class:`SimulationSettings`).
+DEFAULT_PERIODS = 11
+
+
 @dataclass(frozen=True)
 class SimulationSettings:
     """How the multibody response is produced and identified.
@@ -109,9 +113,11 @@ class SimulationSettings:
     periods : simulated parameter periods T_P per trajectory. Measured over the 42 default
         validate speeds (5 runs each, Richardson as screened), max |leading delta| / max
         window delta vs Floquet: 15 periods 3.2e-5 / 1.3e-4, 11 periods 4.5e-5 / 2.7e-4,
-        9 periods 6.7e-5 / 4.3e-4 1/s (all 42 agree); 9 is the fewest that keeps 5 runs at
-        MIN_PAIRS_PER_STATE and cut the job's CPU time from 126 to 95 s (same invocation of
-        ``benchmarks/bench_validate.py --tree-args "--periods 9"``, shared machine).
+        9 periods 6.7e-5 / 4.3e-4 1/s (all 42 agree; tolerances 1e-3 / 1e-2, issue 8's
+        targets 1e-4 / 1e-3). The default 11 keeps both within half their target and took
+        the idle job from 60.8 s (15) to 48.4 s (same invocation of
+        ``benchmarks/bench_validate.py --baseline ef34938 --tree-args "--periods 11"``);
+        9 is the fewest that keeps 5 runs at MIN_PAIRS_PER_STATE.
     steps_per_period : the two step counts per T_P for Richardson extrapolation (h^2).
     trajectories : independent random initial states per step size; None chooses
         ``n_trajectories(n_states)``: one run per ``STATES_PER_TRAJECTORY`` states (at
@@ -124,7 +130,7 @@ class SimulationSettings:
         See :data:`SCREEN_MARGIN_1_S`.
     """
 
-    periods: int = 15
+    periods: int = DEFAULT_PERIODS
     steps_per_period: tuple[int, int] = (200, 400)
     trajectories: int | None = None
     amplitude_m: float = 1e-6

@@ -366,7 +366,7 @@ mbs_speeds = "band-edges"                 # multibody check: "band-edges" (edges
 # harmonics = 2                           # Hill truncation L
 
 # [run.mbs]                               # the per-speed multibody validation's settings (as `validate`)
-# periods = 15
+# periods = 11
 # steps_per_period = [200, 400]
 # seed = 1
 '''.replace('"@MAP_SPEEDS_SPEC@"', f'"{MAP_SPEEDS_SPEC}"')

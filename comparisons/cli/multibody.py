@@ -156,7 +156,9 @@ def cmd_regress(args: argparse.Namespace) -> int:
 
 # -- parser -----------------------------------------------------------------------------
 def _simulation_options(s: argparse.ArgumentParser) -> None:
-    s.add_argument("--periods", type=count("--periods", 2, LIMITS["periods"]), default=15,
+    from ..validation import DEFAULT_PERIODS
+
+    s.add_argument("--periods", type=count("--periods", 2, LIMITS["periods"]), default=DEFAULT_PERIODS,
                    help="parameter periods T_P per trajectory")
     s.add_argument("--steps-per-period", default="200,400",
                    help="two step counts per T_P for Richardson extrapolation")
