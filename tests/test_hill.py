@@ -413,6 +413,7 @@ def test_residual_eq35_small_for_glider(desc):
 
 def test_residual_eq35_detects_poor_truncation():
     s = _mathieu(2.5, 1.0)
-    coarse = hill(s, harmonics=1).residual_eq35
+    with pytest.warns(RuntimeWarning, match="increase harmonics"):  # the edge-weight check agrees
+        coarse = hill(s, harmonics=1).residual_eq35
     fine = hill(s, harmonics=10).residual_eq35
     assert fine.offdiag_ratio < MATHIEU_RESIDUAL_RATIO < coarse.offdiag_ratio, f"coarse {coarse}, fine {fine}"
