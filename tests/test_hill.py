@@ -350,9 +350,6 @@ ANISO_Z = 0.95
 # Fixed L = 2 on the anisotropic tube is not resolved (edge weights up to 0.2): its truncation
 # error in max Re rho measured 1.27e-2 1/s over the grid; the verdicts must still all agree.
 L2_ANISO_RE_ABS = 2e-2
-# Tracked map (L per point by the edge-weight criterion, every edge weight <= 1e-2) vs
-# Floquet: truncation error ~weight^2 x coupling scale, measured <= 9e-6 1/s; 3e-5 1/s.
-MAP_RE_ABS = 3e-5
 
 
 @pytest.mark.slow
@@ -360,28 +357,6 @@ MAP_RE_ABS = 3e-5
 def test_whole_paper_grid_vs_floquet(desc, stiffness_factor_z):
     _grid_check(desc.with_tube(stiffness_factor_z=stiffness_factor_z), np.linspace(300.0, 2500.0, 400),
                 GRID_RE_ABS if stiffness_factor_z == 1.0 else L2_ANISO_RE_ABS)
-
-
-@pytest.mark.slow
-@pytest.mark.parametrize("stiffness_factor_z", [1.0, ANISO_Z])
-def test_whole_grid_tracked_map_no_false_stable(desc, stiffness_factor_z):
-    """The map as the CLI computes it (tracked, L per point) never calls a Floquet-unstable point stable."""
-    floquet_mod = pytest.importorskip("linear_models.floquet")
-    from linear_models.stability_map import stability_map, unstable_margin_at
-
-    d = desc.with_tube(stiffness_factor_z=stiffness_factor_z)
-    speeds = np.linspace(300.0, 2500.0, 400)
-    m = stability_map(d, ZETAS, FACTORS, speeds, refine_edges=False)
-    systems, keys = _grid_systems(d, speeds)
-    mf = np.array([r.max_real_exponent for r in floquet_mod.floquet_many(systems)])
-    mh = m.max_real_exponent.reshape(-1)
-    false_stable = [keys[i] for i in range(len(keys)) if mf[i] > VERDICT_MARGIN and not unstable_margin_at(mh[i], keys[i][-1]) > 0]
-    assert not false_stable, f"tracked map says stable where Floquet says unstable: {false_stable[:5]}"
-    false_unstable = [keys[i] for i in range(len(keys)) if mf[i] < -VERDICT_MARGIN and unstable_margin_at(mh[i], keys[i][-1]) > 0]
-    assert not false_unstable, f"tracked map says unstable where Floquet says stable: {false_unstable[:5]}"
-    print(f"\ntracked map vs Floquet, EI_z/EI_y = {stiffness_factor_z}: max |dRe rho| = {np.max(np.abs(mh - mf)):.3e} 1/s, "
-          f"tracked {int(m.tracked.sum())}/{mh.size}")
-    np.testing.assert_allclose(mh, mf, rtol=0, atol=MAP_RE_ABS, err_msg="max Re rho, tracked map vs Floquet")
 
 
 # -- 6. truncation ------------------------------------------------------------------

@@ -71,6 +71,8 @@ def test_whole_grid_no_false_stable_against_floquet(stiffness_factor_z, recwarn)
     unstable_map = smap.unstable_margin_at(m.max_real_exponent, SPEEDS) > 0
     false_stable = unstable_fl & ~unstable_map
     assert not false_stable.any(), f"{int(false_stable.sum())} points unstable by Floquet, stable on the map"
+    false_unstable = (fl < -GRID_ABS_1_S) & unstable_map  # clearly stable by Floquet, unstable on the map
+    assert not false_unstable.any(), f"{int(false_unstable.sum())} points stable by Floquet, unstable on the map"
     assert unstable_fl.any(), "the grid must contain unstable points for the proof to mean anything"
     assert np.all(np.isin(m.harmonics_used, hill_mod.HARMONICS_LADDER))
 
