@@ -66,7 +66,8 @@ def validation_speeds(bands_rpm: Sequence[Sequence[float]], *, n_uniform: int = 
         n += minimum - len(arr)
 
 
-def description_hash(desc: Description, settings: SimulationSettings, tol: Tolerances, harmonics: int = 2) -> str:
+def description_hash(desc: Description, settings: SimulationSettings, tol: Tolerances,
+                     harmonics: int | None = None) -> str:
     """Identifies the inputs of a sweep; stored points are reused only under the same hash.
 
     The package version is part of it, so points computed by another release are not reused.
@@ -81,7 +82,8 @@ def description_hash(desc: Description, settings: SimulationSettings, tol: Toler
         exu = version("exudyn")
     except PackageNotFoundError:
         exu = "none"
-    blob = json.dumps([desc.to_dict(), settings.to_dict(), tol.to_dict(), int(harmonics), own, exu], sort_keys=True)
+    blob = json.dumps([desc.to_dict(), settings.to_dict(), tol.to_dict(), None if harmonics is None else int(harmonics), own,
+                       exu], sort_keys=True)
     return hashlib.sha256(blob.encode()).hexdigest()[:16]
 
 
@@ -107,7 +109,8 @@ def load_points(directory: Path, run_hash: str) -> dict[float, dict]:
     return out
 
 
-def _run_one(desc: Description, speed: float, settings: SimulationSettings, tol: Tolerances, harmonics: int) -> dict:
+def _run_one(desc: Description, speed: float, settings: SimulationSettings, tol: Tolerances,
+             harmonics: int | None) -> dict:
     return validate_speed(desc, speed, settings, tol, harmonics)
 
 
@@ -149,7 +152,7 @@ def _run_side(job: SideJob) -> SideResult:
 
 
 def run_sweep(desc: Description, speeds_rpm: Iterable[float], directory: Path | None, *,
-              settings: SimulationSettings, tolerances: Tolerances, harmonics: int = 2, workers: int = 2,
+              settings: SimulationSettings, tolerances: Tolerances, harmonics: int | None = None, workers: int = 2,
               resume: bool = False, progress: Callable[[int, int], None] | None = None,
               side_jobs: Mapping[str, SideJob] | None = None, scheduler: str | None = None) -> SweepOutcome:
     """Validate every speed; write each finished point under ``directory`` (if given).

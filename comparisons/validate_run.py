@@ -119,7 +119,7 @@ def _step_convergence(speed: float, by_steps: dict[int, tuple[float, float]], re
             "leading_real_exponent_1_s": lead, "extrapolated_1_s": ext, "reference_1_s": reference}
 
 
-def _mutation_predictions(desc: Description, name: str, speeds: list[float], harmonics: int,
+def _mutation_predictions(desc: Description, name: str, speeds: list[float], harmonics: int | None,
                           speeds_grid: np.ndarray) -> tuple[list, list]:
     """A side job: the mutated model's predictions at the sweep speeds and its band map."""
     from linear_models.stability_map import stability_map
@@ -155,7 +155,7 @@ def _mutations(points: list[dict], tol: Tolerances, computed: dict[str, tuple[li
 
 
 def run_validation(desc: Description, out: Path | None, *, settings: SimulationSettings, tol: Tolerances,
-                   harmonics: int = 2, workers: int = 2, speeds=None, resume: bool = False, progress=None,
+                   harmonics: int | None = None, workers: int = 2, speeds=None, resume: bool = False, progress=None,
                    extras: bool = True, full_map: bool = True, scheduler: str | None = None) -> dict:
     """The whole validation job; returns the results dict (points written to ``out`` as they finish).
 
@@ -209,7 +209,7 @@ def _show_speed(bands: list) -> float:
     return 0.5 * (bands[0][0] + bands[0][1]) if bands else FALLBACK_SHOW_SPEED_RPM
 
 
-def _paper_grid_map(desc: Description, harmonics: int):
+def _paper_grid_map(desc: Description, harmonics: int | None):
     """The paper's Figure 6 grid (a side job: one process, the pool is already busy)."""
     from linear_models.stability_map import stability_map
 
@@ -235,7 +235,7 @@ def _reused_steps(show: float, speeds: list[float], st: SimulationSettings, near
     return set(st.steps_per_period if near_boundary or st.screen_pair is None else st.screen_pair)
 
 
-def _side_jobs(desc: Description, speeds: list[float], show: float, st: SimulationSettings, harmonics: int,
+def _side_jobs(desc: Description, speeds: list[float], show: float, st: SimulationSettings, harmonics: int | None,
                full_map: bool) -> dict[str, SideJob]:
     """The extras that run on the sweep's pool, longest first (paper map, fine steps, time history, mutations)."""
     from .mutations import MUTATIONS
@@ -254,7 +254,7 @@ def _side_jobs(desc: Description, speeds: list[float], show: float, st: Simulati
     return jobs
 
 
-def _sweep_results(desc: Description, sweep, settings: SimulationSettings, tol: Tolerances, harmonics: int,
+def _sweep_results(desc: Description, sweep, settings: SimulationSettings, tol: Tolerances, harmonics: int | None,
                    workers: int) -> dict[str, Any]:
     points = list(sweep.points)
     ok = [p for p in points if p.get("status") == "ok"]
@@ -285,7 +285,7 @@ def _sweep_results(desc: Description, sweep, settings: SimulationSettings, tol: 
 
 
 def _add_extras(results: dict, desc: Description, own, side: dict[str, SideResult], show: float,
-                settings: SimulationSettings, tol: Tolerances, harmonics: int, timings: dict) -> None:
+                settings: SimulationSettings, tol: Tolerances, harmonics: int | None, timings: dict) -> None:
     from linear_models.campbell import campbell
 
     from .mutations import MUTATIONS
@@ -308,7 +308,7 @@ def _add_extras(results: dict, desc: Description, own, side: dict[str, SideResul
     _add_findings(results, desc, mp, s1125, s2500, harmonics)
 
 
-def _add_findings(results: dict, desc: Description, mp, s1125: dict, s2500: dict, harmonics: int) -> None:
+def _add_findings(results: dict, desc: Description, mp, s1125: dict, s2500: dict, harmonics: int | None) -> None:
     """Band origins (computed) and the findings built from them and from the measured comparison."""
     from linear_models.band_origin import band_origin, map_band_origins
 
@@ -324,7 +324,7 @@ def _add_findings(results: dict, desc: Description, mp, s1125: dict, s2500: dict
 
 
 def _add_time_history(results: dict, desc: Description, side: dict[str, SideResult], show: float,
-                      settings: SimulationSettings, harmonics: int) -> None:
+                      settings: SimulationSettings, harmonics: int | None) -> None:
     """Time history and step study at the band centre (or the paper's speed when there is no band).
 
     The runs were side jobs of the sweep; step counts the sweep's point at ``show`` computed

@@ -198,6 +198,7 @@ class Prediction:
     hill_max_real_exponent: float
     hill_edge_weight: float
     floquet_modes: np.ndarray | None = None
+    hill_harmonics: int | None = None  # the truncation L the Hill result used
 
     @property
     def floquet_max_real_exponent(self) -> float:
@@ -209,6 +210,7 @@ class Prediction:
                 "exponents_1_s": cplx(_by_real(self.hill_exponents)),
                 "max_real_exponent": self.hill_max_real_exponent,
                 "max_edge_weight": self.hill_edge_weight,
+                "harmonics": self.hill_harmonics,
             },
             "floquet": {
                 "exponents_1_s": cplx(_by_real(self.floquet_exponents)),
@@ -224,17 +226,22 @@ def _by_real(e: np.ndarray) -> np.ndarray:
     return e[np.argsort(-e.real, kind="stable")]
 
 
-def predict(desc: Description, speed_rpm: float, *, harmonics: int = 2,
+def predict(desc: Description, speed_rpm: float, *, harmonics: int | None = None,
             system_builder: SystemBuilder | None = None) -> Prediction:
-    """Hill and Floquet exponents of the linear periodic model (or of a mutated copy)."""
+    """Hill and Floquet exponents of the linear periodic model (or of a mutated copy).
+
+    ``harmonics`` : Hill truncation L, or None to choose it by the edge-weight criterion
+    (:func:`linear_models.hill.hill_auto`; a fixed L = 2 is under-resolved on anisotropic
+    tubes, which need L ~ 4).
+    """
     from linear_models.floquet import floquet
-    from linear_models.hill import hill
+    from linear_models.hill import hill, hill_auto
     from linear_models.rotor import glider_system
 
     build = system_builder or glider_system
     s = build(desc, float(speed_rpm))
     f = floquet(s)
-    h = hill(s, harmonics=harmonics)
+    h = hill_auto(s) if harmonics is None else hill(s, harmonics=harmonics)
     mu = np.asarray(f.multipliers)
     w, v = np.linalg.eig(np.asarray(f.monodromy))
     from scipy.optimize import linear_sum_assignment
@@ -251,6 +258,7 @@ def predict(desc: Description, speed_rpm: float, *, harmonics: int = 2,
         hill_max_real_exponent=float(h.max_real_exponent),
         hill_edge_weight=float(np.max(ew)) if ew is not None and np.size(ew) else float("nan"),
         floquet_modes=modes,
+        hill_harmonics=int(h.harmonics),
     )
 
 
@@ -601,7 +609,7 @@ def compare(pred: Prediction, identified_exponents: np.ndarray, tol: Tolerances 
 
 
 def validate_speed(desc: Description, speed_rpm: float, settings: SimulationSettings | None = None,
-                   tolerances: Tolerances | None = None, harmonics: int = 2) -> dict:
+                   tolerances: Tolerances | None = None, harmonics: int | None = None) -> dict:
     """Predict, simulate, identify, compare at one speed; never raises for a failed point.
 
     Returns the JSON-able per-speed entry of ``results.json`` (``status`` "ok" or "failed"
@@ -618,7 +626,7 @@ def validate_speed(desc: Description, speed_rpm: float, settings: SimulationSett
 
 
 def _validate_into(entry: dict, desc: Description, speed_rpm: float, st: SimulationSettings,
-                   tolerances: Tolerances | None, harmonics: int) -> None:
+                   tolerances: Tolerances | None, harmonics: int | None) -> None:
     try:
         pred = predict(desc, speed_rpm, harmonics=harmonics)
         entry.update(pred.to_dict())

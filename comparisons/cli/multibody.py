@@ -184,8 +184,8 @@ def register(sub) -> None:
     s.add_argument("--speeds-rpm", default=None,
                    help="override the sweep speeds (LO:HI:N or list; default: uniform + dense in every band)")
     add_executor_options(s)
-    s.add_argument("--harmonics", type=count("--harmonics", 1, LIMITS["harmonics"]), default=2,
-                   help="Hill truncation L")
+    s.add_argument("--harmonics", type=count("--harmonics", 1, LIMITS["harmonics"]), default=None,
+                   help="Hill truncation L (default: chosen per point by the edge-weight criterion)")
     s.add_argument("--resume", action="store_true", help="reuse finished points of an interrupted run in DIR")
     scope = s.add_mutually_exclusive_group()
     scope.add_argument("--quick", action="store_true", help="skip the full paper-grid map (own damping only)")
