@@ -84,14 +84,15 @@ class RunSpec:
     speeds_rpm : the linear map's grid, rpm.
     mbs_speeds : ``"band-edges"`` (edges and peak of every unstable band; the least stable
         grid speed if there is none), ``"none"``, or explicit speeds in rpm.
-    method, harmonics : linear stability method of the map (``hill`` or ``floquet``).
+    method, harmonics : linear stability method of the map (``hill`` or ``floquet``) and the
+        Hill truncation L (None: chosen per point by the edge-weight criterion).
     simulation, tolerances : the per-speed multibody validation's settings.
     """
 
     speeds_rpm: tuple[float, ...]
     mbs_speeds: str | tuple[float, ...]
     method: str = "hill"
-    harmonics: int = 2
+    harmonics: int | None = None
     simulation: SimulationSettings = field(default_factory=SimulationSettings)
     tolerances: Tolerances = field(default_factory=Tolerances)
 
@@ -255,8 +256,8 @@ def _run(table: Mapping[str, Any]) -> RunSpec:
     method = table.get("method", "hill")
     if method not in ("hill", "floquet"):
         raise PlanError(f"plan [run] method = {method!r}: expected 'hill' or 'floquet'")
-    harmonics = table.get("harmonics", 2)
-    if not _whole(harmonics) or not 1 <= harmonics <= _limit("harmonics"):
+    harmonics = table.get("harmonics")
+    if harmonics is not None and (not _whole(harmonics) or not 1 <= harmonics <= _limit("harmonics")):
         raise PlanError(f"plan [run] harmonics = {harmonics!r}: expected a whole number in [1, "
                         f"{_limit('harmonics')}]")
     return RunSpec(speeds_rpm=sp, mbs_speeds=mbs, method=method, harmonics=harmonics,
@@ -363,7 +364,7 @@ speeds_rpm = "@MAP_SPEEDS_SPEC@"               # linear stability map per varian
 mbs_speeds = "band-edges"                 # multibody check: "band-edges" (edges and peak of every band),
                                           # a list of rpm, or "none"
 # method = "hill"                         # or "floquet"
-# harmonics = 2                           # Hill truncation L
+# harmonics = 4                           # Hill truncation L (default: chosen per point)
 
 # [run.mbs]                               # the per-speed multibody validation's settings (as `validate`)
 # periods = 11
