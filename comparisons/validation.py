@@ -102,10 +102,6 @@ MIN_PAIRS_PER_STATE = 2
 #: of their steps.
 SCREEN_MARGIN_1_S = 1.0
 
-#: Default simulated parameter periods per trajectory (see :class:`SimulationSettings`).
-DEFAULT_PERIODS = 11
-
-
 @dataclass(frozen=True)
 class SimulationSettings:
     """How the multibody response is produced and identified.
@@ -130,7 +126,7 @@ class SimulationSettings:
         See :data:`SCREEN_MARGIN_1_S`.
     """
 
-    periods: int = DEFAULT_PERIODS
+    periods: int = 11
     steps_per_period: tuple[int, int] = (200, 400)
     trajectories: int | None = None
     amplitude_m: float = 1e-6

@@ -212,7 +212,7 @@ def _samples(table: Mapping[str, Any], base: Description) -> tuple[list[dict[str
 
 
 def _speeds(value: Any, key: str) -> tuple[float, ...]:
-    from ..cli.options import MIN_PERIODIC_SPEED_RPM, parse_speeds
+    from ..cli.options import MIN_PERIODIC_SPEED_RPM, ascending_speeds, parse_speeds
 
     if isinstance(value, list):
         value = ",".join(repr(float(v)) if isinstance(v, (int, float)) and not isinstance(v, bool) else str(v)
@@ -220,12 +220,12 @@ def _speeds(value: Any, key: str) -> tuple[float, ...]:
     if not isinstance(value, str):
         raise PlanError(f"plan [run] {key} = {value!r}: expected 'LO:HI:N' or a list of rpm")
     try:
-        sp = parse_speeds(value, f"plan [run] {key}")
+        sp = ascending_speeds(parse_speeds(value, f"plan [run] {key}"), f"plan [run] {key} = {value!r}")
     except ValueError as exc:
         raise PlanError(str(exc)) from exc
-    if any(s < MIN_PERIODIC_SPEED_RPM for s in sp) or any(b <= a for a, b in zip(sp, sp[1:])):
+    if any(s < MIN_PERIODIC_SPEED_RPM for s in sp):
         raise PlanError(f"plan [run] {key} = {value!r}: speeds must be >= {MIN_PERIODIC_SPEED_RPM:g} rpm (the "
-                        "periodic model needs a rotating rotor) and strictly increasing")
+                        "periodic model needs a rotating rotor)")
     return tuple(float(s) for s in sp)
 
 

@@ -156,15 +156,16 @@ def cmd_regress(args: argparse.Namespace) -> int:
 
 # -- parser -----------------------------------------------------------------------------
 def _simulation_options(s: argparse.ArgumentParser) -> None:
-    from ..validation import DEFAULT_PERIODS
+    from ..validation import SimulationSettings
 
-    s.add_argument("--periods", type=count("--periods", 2, LIMITS["periods"]), default=DEFAULT_PERIODS,
+    dflt = SimulationSettings()  # the defaults are the settings' own, defined once there
+    s.add_argument("--periods", type=count("--periods", 2, LIMITS["periods"]), default=dflt.periods,
                    help="parameter periods T_P per trajectory")
-    s.add_argument("--steps-per-period", default="200,400",
+    s.add_argument("--steps-per-period", default=",".join(str(n) for n in dflt.steps_per_period),
                    help="two step counts per T_P for Richardson extrapolation")
     s.add_argument("--trajectories", type=count("--trajectories", 1, LIMITS["trajectories"]), default=None,
                    help="random initial states per step size (default: one per 4 states, >= 2)")
-    s.add_argument("--amplitude-m", type=positive_float("--amplitude-m"), default=1e-6,
+    s.add_argument("--amplitude-m", type=positive_float("--amplitude-m"), default=dflt.amplitude_m,
                    help="initial perturbation size, m")
 
 
