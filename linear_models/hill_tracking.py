@@ -388,6 +388,75 @@ def _second_order_seed(fam, where, lam, a, b, ab, k_idx):
     return lk + shift
 
 
+# -- blocks in roots-last layout (harmonics {1}: block tridiagonal S) --------------------
+# The block recursions below run on stacks of p x p blocks, one per root. numpy's ufunc
+# loops run along the innermost axis: with the roots innermost, (..., p, p, R), each
+# operation is one contiguous loop over the roots; with the blocks innermost,
+# (R, ..., p, p), it is R loops of length p (measured on the glider, p = 2: a 2 x 2 product
+# took ~20 ns per element at 300 roots; the tridiagonal log-derivative is 1.5-1.9x faster
+# in roots-last layout at 80-800 roots).
+
+
+def _mm_t(x, y):
+    """x @ y for blocks in roots-last layout (..., p, q, R) @ (..., q, r, R)."""
+    out = x[..., :, 0:1, :] * y[..., 0:1, :, :]
+    for k in range(1, x.shape[-2]):
+        out = out + x[..., :, k:k + 1, :] * y[..., k:k + 1, :, :]
+    return out
+
+
+def _inv_t(d):
+    """Inverse of (p, p, R) blocks (closed form for p = 2); NaN where singular."""
+    if d.shape[0] == 2:
+        det = d[0, 0] * d[1, 1] - d[0, 1] * d[1, 0]
+        out = np.empty_like(d)
+        out[0, 0], out[1, 1] = d[1, 1], d[0, 0]
+        out[0, 1], out[1, 0] = -d[0, 1], -d[1, 0]
+        return out / det
+    return np.moveaxis(_inv_small(np.moveaxis(d, -1, 0)), 0, -1)
+
+
+def _eye_minus_t(x):
+    """I - x for (p, p, R) blocks."""
+    out = -x
+    for i in range(x.shape[0]):
+        out[i, i] += 1.0
+    return out
+
+
+def _roots_last(x):
+    """(R, ...) -> contiguous (..., R)."""
+    return np.ascontiguousarray(np.moveaxis(x, 0, -1))
+
+
+def _tridiagonal_blocks(fam, where, lam, ab, rho, L, derivative=True):
+    """Blocks of the block-tridiagonal S (harmonics {1}) in roots-last layout.
+
+    Returns s (R, nb), sum_{n,k} 1 / (s_n - lambda_k) (R,) and a dict of (nb - 1, p, p, R)
+    stacks: ``c``, ``b`` (C_n = S_{n,n+1} = R(s_n) E_{-1}(s_{n+1}), B_n = S_{n+1,n} =
+    R(s_{n+1}) E_1(s_n)), their rho-derivatives ``dc``, ``db`` (if ``derivative``), and the
+    couplings ``e_up`` = E_1(s_n), ``e_dn`` = E_{-1}(s_n) as (nb, p, p, R).
+    """
+    nb = 2 * L + 1
+    s = rho[:, None] + 1j * fam.parameter_frequency[where][:, None] * np.arange(-L, L + 1)[None, :]
+    nr, m, p, _ = ab.shape
+    with np.errstate(divide="ignore", invalid="ignore"):
+        inv = 1.0 / (s[:, :, None] - lam[:, None, :])
+    flat = ab.reshape(nr, m, p * p)
+    r = _roots_last(inv @ flat).reshape(nb, p, p, nr)  # a root exactly on a pole gives inf/NaN: reported failed
+    st = _roots_last(s)[:, None, None, :]
+    mk, ck, kk = (_roots_last(x[where, 0]) for x in (fam.mass_k, fam.damping_k, fam.stiffness_k))
+    e, de = {}, {}
+    for sign, (a, c, k) in ((1, (mk, ck, kk)), (-1, (np.conj(mk), np.conj(ck), np.conj(kk)))):
+        e[sign], de[sign] = st ** 2 * a + st * c + k, 2.0 * st * a + c
+    out = {"c": _mm_t(r[:-1], e[-1][1:]), "b": _mm_t(r[1:], e[1][:-1]), "e_up": e[1], "e_dn": e[-1]}
+    if derivative:
+        dr = -_roots_last((inv * inv) @ flat).reshape(nb, p, p, nr)
+        out["dc"] = _mm_t(dr[:-1], e[-1][1:]) + _mm_t(r[:-1], de[-1][1:])
+        out["db"] = _mm_t(dr[1:], e[1][:-1]) + _mm_t(r[1:], de[1][:-1])
+    return s, np.sum(inv, axis=(1, 2)), out
+
+
 def _tridiagonal_log_derivative(fam, where, lam, ab, rho, L):
     """d/drho log(det S prod_{n,k} (s_n - lambda_k)) for harmonics {1} only, by block LU.
 
@@ -396,30 +465,19 @@ def _tridiagonal_log_derivative(fam, where, lam, ab, rho, L):
     term. O((2L+1) p^3) per root instead of O(((2L+1) p)^3) for the dense solve (measured
     6x faster at L = 4 for the glider). Returns the derivative and a mask of regular pivots.
     """
-    nb = 2 * L + 1
-    p = fam.support.size
-    om = fam.parameter_frequency[where]
-    s = rho[:, None] + 1j * om[:, None] * np.arange(-L, L + 1)[None, :]
-    r, dr, pole_sum = _resolvent(lam, ab, s)
-    e = _coupling(fam, s, where)
-    (e_up, de_up), (e_dn, de_dn) = e[1], e[-1]  # E_1(s_{n-1}) feeds row n from n-1; E_{-1}(s_{n+1}) from n+1
-    # all off-diagonal blocks at once: C_n = S_{n,n+1}, B_n = S_{n,n-1}
-    c_all = _mm(r[:, :-1], e_dn[:, 1:])
-    dc_all = _mm(dr[:, :-1], e_dn[:, 1:]) + _mm(r[:, :-1], de_dn[:, 1:])
-    b_all = _mm(r[:, 1:], e_up[:, :-1])
-    db_all = _mm(dr[:, 1:], e_up[:, :-1]) + _mm(r[:, 1:], de_up[:, :-1])
-    eye = np.eye(p)
-    dinv = np.broadcast_to(eye, (rho.size, p, p))
-    dd = np.zeros((rho.size, p, p), dtype=complex)
+    _, pole_sum, blk = _tridiagonal_blocks(fam, where, lam, ab, rho, L)
+    c_all, dc_all, b_all, db_all = blk["c"], blk["dc"], blk["b"], blk["db"]
     total = np.zeros(rho.size, dtype=complex)
     with np.errstate(all="ignore"):
-        for n in range(1, nb):
-            x = _mm(dinv, c_all[:, n - 1])
-            dx = _mm(dinv, dc_all[:, n - 1] - _mm(dd, x))
-            d = eye - _mm(b_all[:, n - 1], x)
-            dd = -_mm(db_all[:, n - 1], x) - _mm(b_all[:, n - 1], dx)
-            dinv = _inv_small(d)
-            total += np.einsum("rij,rji->r", dinv, dd)
+        x, dx = c_all[0], dc_all[0]  # D_0 = I, D_0' = 0
+        for n in range(1, 2 * L + 1):
+            if n > 1:
+                x = _mm_t(dinv, c_all[n - 1])
+                dx = _mm_t(dinv, dc_all[n - 1] - _mm_t(dd, x))
+            d = _eye_minus_t(_mm_t(b_all[n - 1], x))
+            dd = -_mm_t(db_all[n - 1], x) - _mm_t(b_all[n - 1], dx)
+            dinv = _inv_t(d)
+            total += np.sum(dinv * np.swapaxes(dd, 0, 1), axis=(0, 1))  # tr(D_n^{-1} D_n')
     total = total + pole_sum
     return total, np.isfinite(total)
 
@@ -472,58 +530,69 @@ def _batched_trace_solve(sm, dsm):
         return out
 
 
-def _tridiagonal_solve_ones(r, e):
-    """w (R, nb, p) solving S w = 1 for the block-tridiagonal S of harmonics {1} (one inverse-iteration step).
+def _tridiagonal_solve_ones(blk):
+    """w (nb, p, 1, R) solving S w = 1 for the block-tridiagonal S of harmonics {1} (one inverse-iteration step).
 
-    Block Thomas elimination with the blocks of :func:`_tridiagonal_log_derivative`
-    (B_n = R(s_n) E_1(s_{n-1}), C_n = R(s_n) E_{-1}(s_{n+1})): at a root S is singular to
-    Newton tolerance and w is its null vector up to that; O(nb p^3) per root instead of the
-    dense O((nb p)^3) solve (measured: the dense build and solve were 60 % of the
-    hyper-vector cost). A pivot that is exactly singular gives NaN (not certified).
+    Block Thomas elimination with the blocks of :func:`_tridiagonal_blocks` (roots-last):
+    at a root S is singular to Newton tolerance and w is its null vector up to that;
+    O(nb p^3) per root instead of the dense O((nb p)^3) solve (measured: the dense build
+    and solve were 60 % of the hyper-vector cost). A pivot that is exactly singular gives
+    NaN (not certified).
     """
-    nr, nb, p, _ = r.shape
-    c_all = _mm(r[:, :-1], e[-1][0][:, 1:])
-    b_all = _mm(r[:, 1:], e[1][0][:, :-1])
-    eye = np.eye(p)
-    dinv = [np.broadcast_to(eye, (nr, p, p))]
-    y = [np.ones((nr, p, 1), dtype=complex)]
+    c_all, b_all = blk["c"], blk["b"]
+    nb = c_all.shape[0] + 1
+    p, nr = c_all.shape[1], c_all.shape[-1]
+    ones = np.ones((p, 1, nr), dtype=complex)
+    dinv = [None]  # D_0 = I
+    y = [ones]
     with np.errstate(all="ignore"):
         for n in range(1, nb):
-            bn = b_all[:, n - 1]
-            dinv.append(_inv_small(eye - _mm(bn, _mm(dinv[-1], c_all[:, n - 1]))))
-            y.append(1.0 - _mm(bn, _mm(dinv[-2], y[-1])))
-        w = np.empty((nr, nb, p), dtype=complex)
-        nxt = _mm(dinv[-1], y[-1])
-        w[:, -1] = nxt[..., 0]
+            bn = b_all[n - 1]
+            if n == 1:
+                dinv.append(_inv_t(_eye_minus_t(_mm_t(bn, c_all[0]))))
+                y.append(ones - _mm_t(bn, y[0]))
+            else:
+                dinv.append(_inv_t(_eye_minus_t(_mm_t(bn, _mm_t(dinv[-1], c_all[n - 1])))))
+                y.append(ones - _mm_t(bn, _mm_t(dinv[-2], y[-1])))
+        w = np.empty((nb, p, 1, nr), dtype=complex)
+        nxt = _mm_t(dinv[-1], y[-1])
+        w[-1] = nxt
         for n in range(nb - 2, -1, -1):
-            nxt = _mm(dinv[n], y[n] - _mm(c_all[:, n], nxt))
-            w[:, n] = nxt[..., 0]
+            z = y[n] - _mm_t(c_all[n], nxt)
+            nxt = z if n == 0 else _mm_t(dinv[n], z)
+            w[n] = nxt
     return w
 
 
-def _hyper_vectors(fam, where, lam, b, ab, vy, rho, L):
-    """First-order blocks u (R, nb, 2n), unit norm, from the null vector of S; and the spill.
+def _tridiagonal_null_couplings(fam, where, lam, ab, rho, L):
+    """f_n (R, nb, p) of the null vector w of the tridiagonal S, its squared spill (R,) and s (R, nb).
 
-    The spill is |sum of couplings into the blocks |n| > L| / |couplings inside|: zero means
-    the truncated vector solves the untruncated Hill equations, i.e. it is an exact Floquet
-    solution (the isotropic tube at L = 1) and its edge weight does not matter.
+    f_n = E_1(s_{n-1}) w_{n-1} + E_{-1}(s_{n+1}) w_{n+1}; the spill is what flows out of
+    the blocks |n| <= L (E_1(s_L) w_L and E_{-1}(s_{-L}) w_{-L}).
     """
+    s, _, blk = _tridiagonal_blocks(fam, where, lam, ab, rho, L, derivative=False)
+    w = _tridiagonal_solve_ones(blk)
+    e_up, e_dn = blk["e_up"], blk["e_dn"]
+    f = np.zeros_like(w)
+    f[1:] += _mm_t(e_up[:-1], w[:-1])
+    f[:-1] += _mm_t(e_dn[1:], w[1:])
+    spill2 = (np.sum(np.abs(_mm_t(e_up[-1], w[-1])) ** 2, axis=(0, 1))
+              + np.sum(np.abs(_mm_t(e_dn[0], w[0])) ** 2, axis=(0, 1)))
+    return np.moveaxis(f[:, :, 0, :], -1, 0), spill2, s
+
+
+def _dense_null_couplings(fam, where, lam, ab, rho, L):
+    """:func:`_tridiagonal_null_couplings` for any harmonics, by a dense solve of S w = 1."""
     nb = 2 * L + 1
     p = fam.support.size
-    if fam.harmonics == (1,):
-        s = rho[:, None] + 1j * fam.parameter_frequency[where][:, None] * np.arange(-L, L + 1)[None, :]
-        r, _, _ = _resolvent(lam, ab, s)
-        e = _coupling(fam, s, where)
-        w = _tridiagonal_solve_ones(r, e)
-    else:
-        sm, _, s, e, _ = _s_matrix(fam, where, lam, ab, rho, L, with_derivative=False)
-        rhs = np.ones((rho.size, nb * p, 1), dtype=complex)
-        with np.errstate(all="ignore"):
-            try:
-                w = np.linalg.solve(sm, rhs)[:, :, 0].reshape(rho.size, nb, p)
-            except np.linalg.LinAlgError:
-                w = np.full((rho.size, nb, p), np.nan, dtype=complex)
-    # f_n = sum_{m != n} E_{n-m}(s_m) w_m ;  v_n = -P_0(s_n)^{-1} Pi^T f_n
+    sm, _, s, e, _ = _s_matrix(fam, where, lam, ab, rho, L, with_derivative=False)
+    rhs = np.ones((rho.size, nb * p, 1), dtype=complex)
+    with np.errstate(all="ignore"):
+        try:
+            w = np.linalg.solve(sm, rhs)[:, :, 0].reshape(rho.size, nb, p)
+        except np.linalg.LinAlgError:
+            w = np.full((rho.size, nb, p), np.nan, dtype=complex)
+    # f_n = sum_{m != n} E_{n-m}(s_m) w_m
     f = np.zeros((rho.size, nb, p), dtype=complex)
     for k, (ek, _) in e.items():
         n_idx = np.arange(max(0, k), min(nb, nb + k))
@@ -535,9 +604,22 @@ def _hyper_vectors(fam, where, lam, b, ab, vy, rho, L):
         m_out = np.array([m for m in range(nb) if not 0 <= m + k < nb], dtype=int)
         if m_out.size:
             spill2 += np.sum(np.abs(ek[:, m_out] @ w[:, m_out, :, None]) ** 2, axis=(1, 2, 3))
+    return f, spill2, s
+
+
+def _hyper_vectors(fam, where, lam, b, ab, vy, rho, L):
+    """First-order blocks u (R, nb, 2n), unit norm, from the null vector of S; and the spill.
+
+    The spill is |sum of couplings into the blocks |n| > L| / |couplings inside|: zero means
+    the truncated vector solves the untruncated Hill equations, i.e. it is an exact Floquet
+    solution (the isotropic tube at L = 1) and its edge weight does not matter.
+    """
+    null = _tridiagonal_null_couplings if fam.harmonics == (1,) else _dense_null_couplings
+    f, spill2, s = null(fam, where, lam, ab, rho, L)
     with np.errstate(all="ignore"):  # non-finite vectors fail the certificate
         inside = np.sqrt(np.sum(np.abs(f) ** 2, axis=(1, 2)))
         spill = np.where(inside > 0, np.sqrt(spill2) / inside, 0.0)
+        # v_n = -P_0(s_n)^{-1} Pi^T f_n
         inv = 1.0 / (s[:, :, None] - lam[:, None, :])  # (R, nb, 2n)
         coef = (f @ np.swapaxes(b, 1, 2)) * inv  # b_k . f_n / (s_n - lambda_k)
         v = -(coef @ vy)
@@ -562,13 +644,34 @@ def _certify(rho, u, om, edge_tol=EDGE_RESOLVED_TOL, spill=None):
     dist = np.abs(d - 1j * shift * om[:, None, None])
     m = rho.shape[1]
     dist[:, np.arange(m), np.arange(m)] = np.inf
-    distinct = np.all(dist > COPY_RTOL * scale[:, None, None], axis=(1, 2))
+    close = dist <= COPY_RTOL * scale[:, None, None]
+    distinct = ~np.any(close, axis=(1, 2))
+    for k in np.nonzero(~distinct)[0]:
+        distinct[k] = _distinct_classes(rho[k], u[k], om[k], scale[k], close[k], shift[k])
     u0 = np.swapaxes(np.sum(u, axis=2), 1, 2)  # (S, 2n, modes)
     with np.errstate(all="ignore"):
         cond = np.linalg.cond(u0) if np.all(np.isfinite(u0)) else np.array(
             [np.linalg.cond(x) if np.all(np.isfinite(x)) else np.inf for x in u0])
     ok = distinct & (max_edge <= edge_tol) & np.isfinite(cond) & (cond < CERTIFY_COND_MAX)
     return ok, max_edge
+
+
+def _distinct_classes(rho, u, om, scale, close, shift) -> bool:
+    """Whether roots closer than COPY_RTOL x scale (modulo i Omega) are still distinct Floquet classes.
+
+    Two roots of one shift (m = 0) are the same root. Roots a whole copy apart (m != 0) are
+    copies of one class only if their shifted hyper-vectors agree -- the robust rule of the
+    dense solve (:func:`linear_models.hill._copy_matrix`, same constants); otherwise they
+    are two classes that happen to lie close (measured: classes 0.014-0.02 1/s apart at
+    300-650 rpm on the anisotropic tube, within 1e-5 x the largest |rho|, sent those speeds
+    to the dense solve). A copy missed here would still fail cond U(0) (equal periodic parts).
+    """
+    from .hill import _copy_matrix
+
+    if np.any(close & (shift == 0)):
+        return False
+    copy = _copy_matrix(rho, u, float(om), (u.shape[1] - 1) // 2, float(scale))
+    return not np.any(copy & close)
 
 
 def _solve_roots(fam, where, modal, rho0, L):
