@@ -892,6 +892,10 @@ def _modal_take(modal, idx):
     return tuple(x[idx] for x in modal)
 
 
+# Rungs of the truncation ladder solved densely at a row's first speed; higher L are
+# reached by the tracked solve from the last dense rung's exponents (see _Sweep.start).
+START_DENSE_RUNGS = 2
+
 # Speeds a row advances per lock-step call, at most. A row's block doubles after each fully
 # certified block (1, 2, 4, ... MAX_BLOCK) and drops to 1 at the first uncertified speed,
 # which is then retried from its certified predecessor: far from resonances one call
@@ -983,8 +987,11 @@ class _Sweep:
             if not tr.certified[k]:
                 break
             self._store(r, j, tr.exponents[k], tr.max_real_exponent[k], L, True)
-            self.hist[r] = ((tr.exponents[k], float(self.big.parameter_frequency[r * self.n_speeds + j])),
-                            self.hist[r][0])
+            om_j = float(self.big.parameter_frequency[r * self.n_speeds + j])
+            prev = self.hist[r][0]
+            if prev is not None and prev[1] == om_j:  # the unresolved dense start at this speed (_Sweep.start)
+                prev = self.hist[r][1]
+            self.hist[r] = ((tr.exponents[k], om_j), prev)
             floor_l, since = self.floor[r]
             if j - since >= RETRY_LOWER_AFTER:
                 floor_l = self.ladder[0]
@@ -1004,12 +1011,39 @@ class _Sweep:
             self._dense_at_pos(r)
         # else: retried next round from its certified predecessor (a one-speed step)
 
-    def run(self):
-        # the first speed of each row is dense: neither the second-order seeds nor a neighbouring
-        # row's exponents certify there (measured: the strongly coupled high modes land on copies
-        # of other classes)
-        for r in range(self.n_rows):
+    def start(self, r):
+        """The first speed of row r: dense on the first rungs of the ladder, tracked from there up.
+
+        Neither the second-order seeds nor a neighbouring row's exponents certify there
+        (measured: the strongly coupled high modes land on copies of other classes), so the
+        first speed is dense -- but only up to START_DENSE_RUNGS rungs: if those leave the
+        edge weights unresolved, their exponents seed the tracked solve at the next L (the
+        in-sweep ladder climb). The dense solve grows like (2L + 1)^3 (measured: the L = 3
+        and 4 rungs were 3/4 of a first speed's ~30 ms on the anisotropic tube); a tracked
+        start that fails its certificate is solved densely from that L after all.
+        """
+        from .hill import _resolved, hill_auto
+
+        if not self.reduced or len(self.ladder) <= START_DENSE_RUNGS:
             self.dense(r, 0, self.ladder[0])
+            return
+        k = r * self.n_speeds
+        try:
+            res = hill_auto(self.big.system(k), ladder=self.ladder[:START_DENSE_RUNGS], diagnostics=False)
+        except (ValueError, np.linalg.LinAlgError) as exc:  # a singular point: recorded, the sweep goes on
+            self.failures[r].append((0, str(exc)))
+            self.hist[r] = (None, None)
+            return
+        if _resolved(res):
+            self._store(r, 0, res.exponents, res.max_real_exponent, res.harmonics, False)
+            self.hist[r] = ((res.exponents, float(self.big.parameter_frequency[k])), None)
+            return
+        self.pos[r], self.lcur[r], self.retry[r] = 0, self.ladder[START_DENSE_RUNGS], res.exponents
+        self.hist[r] = ((res.exponents, float(self.big.parameter_frequency[k])), None)
+
+    def run(self):
+        for r in range(self.n_rows):
+            self.start(r)
         while any(p < self.n_speeds for p in self.pos):
             self.step()
 
