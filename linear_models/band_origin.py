@@ -623,13 +623,90 @@ def map_band_origins(desc: Description, smap: StabilityMap, *,
                           tuple(float(f) for f in smap.asymmetry_factors), rows)
 
 
-# Interior points per band and zoom step of the map's peak search: the bracket around the
-# best point shrinks to 2 / (PEAK_ZOOM_POINTS + 1) of itself per step (5 steps from a
-# 100 rpm band to PEAK_XTOL_RPM); every band's points of a step are one batch.
+# Fallback peak search of a map (bands where the Newton search below does not apply):
+# interior points per band and zoom step; the bracket around the best point shrinks to
+# 2 / (PEAK_ZOOM_POINTS + 1) of itself per step (5 steps from a 100 rpm band to
+# PEAK_XTOL_RPM); every band's points of a step are one batch.
 PEAK_ZOOM_POINTS = 7
+# Newton peak search of a map: the first three-point stencil is the band's middle +- this
+# fraction of its width. Re rho across a band is one smooth hump, close to an ellipse
+# (Re rho + zeta omega)^2 + kappa^2 (Omega - Omega_0)^2 = eps^2 and symmetric about the
+# middle to a few 1e-3 rpm (every band of the 3 x 4 x 400 maps of both glider tubes).
+PEAK_STENCIL_REL = 0.0625
+# ... each following stencil is centred on the previous vertex, half-width this many times
+# the last step (never wider than before, never below PEAK_XTOL_RPM), so that the
+# central-difference step's own error ~ f''' h^2 / (6 f'') stays below the step.
+PEAK_STENCIL_STEP_FACTOR = 4.0
+# Rounds of the Newton search before a band falls back to the zoom (measured: 2 on every
+# band of both tubes).
+PEAK_MAX_ROUNDS = 5
+# The hump found must be the band's highest: max Re rho at the map's grid points inside the
+# band may exceed the peak value by at most this relative amount (the map and the search
+# solve the same truncation from different seeds: Newton tolerance ~1e-9 1/s on ~0.1-5 1/s).
+PEAK_GRID_RTOL = 1e-6
 
 
 def _map_peaks(desc, smap, cells, builder) -> list[tuple[float, float]]:
+    """(peak rpm, max Re rho) of each band (iz, ia, (lo, hi)) of a map.
+
+    Newton's method on d(max Re rho)/d(speed) with central differences: a stencil
+    (c - h, c, c + h) per band, all bands in one batch per round, vertex
+    x = c + h (v_- - v_+) / (2 (v_- - 2 v_0 + v_+)) of the parabola through it. When the
+    step |x - c| <= PEAK_XTOL_RPM / 2 the centre c is reported with its value (within
+    PEAK_XTOL_RPM / 2 of the maximiser to first order; Re rho is flat there). Measured
+    against a bounded Brent search to 1e-5 rpm on every band of the 3 x 4 x 400 maps of
+    both glider tubes: peak speeds within 0.004 rpm, values within 3e-8 1/s, in two rounds
+    (six points per band) where the zoom takes 7 rounds of 7-9 points; each round costs a
+    fixed ~20 ms (coefficient families of the rows) plus ~1.4 ms a point.
+
+    A band falls back to :func:`_zoom_peaks` when the hump is not concave at a stencil,
+    the vertex lies outside it or outside the band (a peak at the band's edge, e.g. at the
+    end of the map), it takes more than PEAK_MAX_ROUNDS, or a grid value of the map inside
+    the band exceeds the peak found (a second, higher hump).
+    """
+    if not cells:
+        return []
+    centre = [0.5 * (lo + hi) for _, _, (lo, hi) in cells]
+    half = [PEAK_STENCIL_REL * (hi - lo) for _, _, (lo, hi) in cells]
+    found: dict[int, tuple[float, float]] = {}
+    failed: list[int] = []
+    active = list(range(len(cells)))
+    for _ in range(PEAK_MAX_ROUNDS):
+        if not active:
+            break
+        vals = max_real_exponents_near(desc, smap, [(cells[c][0], cells[c][1], centre[c] + k * half[c])
+                                                    for c in active for k in (-1.0, 0.0, 1.0)],
+                                       system_builder=builder)
+        nxt = []
+        for c, (vm, v0, vp) in zip(active, vals.reshape(len(active), 3)):
+            lo, hi = cells[c][2]
+            curv = vm - 2.0 * v0 + vp
+            x = centre[c] + 0.5 * half[c] * (vm - vp) / curv if curv < 0.0 else np.nan
+            if not (abs(x - centre[c]) <= half[c] and lo <= x <= hi):  # also NaN: not concave
+                failed.append(c)
+            elif abs(x - centre[c]) <= 0.5 * PEAK_XTOL_RPM:
+                found[c] = (float(centre[c]), float(v0))
+            else:
+                half[c] = min(half[c], max(PEAK_STENCIL_STEP_FACTOR * abs(x - centre[c]), PEAK_XTOL_RPM))
+                centre[c] = float(x)
+                nxt.append(c)
+        active = nxt
+    failed += active + [c for c, pk in found.items() if _higher_on_grid(smap, cells[c], pk[1])]
+    failed = sorted(set(failed))
+    found.update(zip(failed, _zoom_peaks(desc, smap, [cells[c] for c in failed], builder)))
+    return [found[c] for c in range(len(cells))]
+
+
+def _higher_on_grid(smap, cell, peak_value: float) -> bool:
+    """Whether the map's own max Re rho at a grid speed inside the band exceeds ``peak_value``."""
+    iz, ia, (lo, hi) = cell
+    sp = smap.speeds_rpm
+    inside = smap.max_real_exponent[iz, ia, (sp > lo) & (sp < hi)]
+    inside = inside[np.isfinite(inside)]
+    return bool(inside.size and np.max(inside) > peak_value + PEAK_GRID_RTOL * abs(peak_value))
+
+
+def _zoom_peaks(desc, smap, cells, builder) -> list[tuple[float, float]]:
     """(peak rpm, max Re rho) of each band (iz, ia, (lo, hi)): N_SAMPLES across it, then zooming on the best."""
     if not cells:
         return []
