@@ -401,6 +401,10 @@ def _condition_roots(sys: GyroscopicSystem, samples: np.ndarray,
     Only whirls labelled alike at every sample and at ``speed_rpm`` are combined; a
     condition whose whirl loses its label inside a sample interval (a nearly linear whirl
     of an anisotropic tube changing sense) cannot be followed there and is not reported.
+
+    Each root is first solved on the interpolating polynomial of the whirl frequencies
+    through the samples (:func:`_interpolated_roots`); where that is not certified to
+    CONDITION_XTOL_RPM the condition is solved by brentq on the eigen-solve itself.
     """
     table = [_labelled(sys, s) for s in samples]
     known = dict(zip((float(s) for s in samples), table))
@@ -414,22 +418,98 @@ def _condition_roots(sys: GyroscopicSystem, samples: np.ndarray,
     combos = [(a, a, "principal") for a in labels]
     combos += [(a, b, op) for i, a in enumerate(labels) for b in labels[i + 1:] for op in ("sum", "difference")]
     fp = samples / 30.0
-    roots = []
+    candidates = []
     for a, b, op in combos:
         q = np.array([_combination_value(t, a, b, op) for t in table]) / fp
         for i in range(samples.size - 1):
             lo_q, hi_q = sorted((q[i], q[i + 1]))
-            s0, s1 = float(samples[i]), float(samples[i + 1])
-            for k in range(max(1, int(np.ceil(lo_q))), int(np.floor(hi_q)) + 1):
-                g0, g1 = (q[i] - k) * fp[i], (q[i + 1] - k) * fp[i + 1]
-                try:
-                    x = s0 if g0 == 0.0 else s1 if g1 == 0.0 else float(optimize.brentq(
-                        lambda s: _value(labelled, s, a, b, op) - k * s / 30.0, s0, s1, xtol=CONDITION_XTOL_RPM))
-                except _BranchLost:
-                    continue
-                if not any(r[:4] == (a, b, op, k) and abs(r[4] - x) < 1e-3 for r in roots):
-                    roots.append((a, b, op, k, x))
+            candidates += [(a, b, op, k, i, (q[i] - k) * fp[i], (q[i + 1] - k) * fp[i + 1])
+                           for k in range(max(1, int(np.ceil(lo_q))), int(np.floor(hi_q)) + 1)]
+    fast = _interpolated_roots(samples, table, labelled, labels, candidates)
+    roots = []
+    for (a, b, op, k, i, g0, g1), x in zip(candidates, fast):
+        s0, s1 = float(samples[i]), float(samples[i + 1])
+        if x is None:
+            try:
+                x = s0 if g0 == 0.0 else s1 if g1 == 0.0 else float(optimize.brentq(
+                    lambda s: _value(labelled, s, a, b, op) - k * s / 30.0, s0, s1, xtol=CONDITION_XTOL_RPM))
+            except _BranchLost:
+                continue
+        if not any(r[:4] == (a, b, op, k) and abs(r[4] - x) < 1e-3 for r in roots):
+            roots.append((a, b, op, k, x))
     return roots
+
+
+# Interpolated condition roots are used where the interpolation error of the whirl
+# frequencies, estimated at the interval's midpoint (where the nodal polynomial of the
+# equispaced samples peaks), moves the root by at most this fraction of CONDITION_XTOL_RPM.
+# Measured on every band of the glider maps: frequency error ~3e-12 Hz (round-off of the
+# eigen-solve) on slopes |d g / d speed| >= 1e-2 Hz/rpm, i.e. root errors ~3e-10 rpm.
+INTERPOLATED_ROOT_SAFETY = 0.1
+# Newton iterations on the interpolating polynomial (quadratic convergence from the chord's
+# root of a nearly linear function: 3-4 are used).
+INTERPOLATED_NEWTON_STEPS = 12
+
+
+def _interpolated_roots(samples: np.ndarray, table: list[dict], labelled, labels: list,
+                        candidates: list) -> list[float | None]:
+    """Root speed of each candidate (a, b, op, k, interval, g0, g1) on the interpolant, or None.
+
+    The frequencies of ``labels`` through all samples are interpolated by the polynomial of
+    degree N_SAMPLES - 1 in t = (speed - middle) / half-width; each candidate's
+    g(t) = value(t) - k Omega_P(t) (Hz) is solved by Newton's method from the chord's root.
+    A root is None (to be solved on the eigen-solve) when its interval's midpoint spectrum
+    lacks one of its whirls, the interpolation error there is too large (see
+    INTERPOLATED_ROOT_SAFETY), the two whirls of a difference swap order in the interval,
+    or Newton's method does not converge inside the interval.
+    """
+    out: list[float | None] = [None] * len(candidates)
+    if not candidates or not labels:
+        return out
+    mid, hw = 0.5 * (samples[0] + samples[-1]), 0.5 * (samples[-1] - samples[0])
+    col = {lab: j for j, lab in enumerate(labels)}
+    freqs = np.array([[t[lab] for lab in labels] for t in table])
+    coef = np.linalg.solve(np.vander((samples - mid) / hw, samples.size), freqs)  # rows: t^(n-1) ... t^0
+    err: dict[int, dict | None] = {}
+    for c, (a, b, op, k, i, g0, g1) in enumerate(candidates):
+        if i not in err:
+            sm = 0.5 * (float(samples[i]) + float(samples[i + 1]))
+            spec = labelled(sm)
+            tm = (sm - mid) / hw
+            at = np.vander([tm], samples.size)[0] @ coef
+            err[i] = {lab: abs(float(at[col[lab]]) - spec[lab]) for lab in labels if lab in spec}
+        e = err[i]
+        if a not in e or b not in e:
+            continue
+        sign = 1.0
+        if op == "difference":
+            d0, d1 = table[i][a] - table[i][b], table[i + 1][a] - table[i + 1][b]
+            if d0 * d1 <= 0.0:
+                continue
+            sign = float(np.sign(d0))
+        if op == "principal":
+            poly = 2.0 * coef[:, col[a]]
+        elif op == "sum":
+            poly = coef[:, col[a]] + coef[:, col[b]]
+        else:  # |f_a - f_b| with the order of the two kept across the interval
+            poly = sign * (coef[:, col[a]] - coef[:, col[b]])
+        poly[-1] -= k * mid / 30.0
+        poly[-2] -= k * hw / 30.0
+        t0, t1 = (float(samples[i]) - mid) / hw, (float(samples[i + 1]) - mid) / hw
+        t = t0 + (t1 - t0) * g0 / (g0 - g1) if g0 != g1 else 0.5 * (t0 + t1)
+        dpoly = np.polyder(poly)
+        for _ in range(INTERPOLATED_NEWTON_STEPS):
+            step = np.polyval(poly, t) / np.polyval(dpoly, t)
+            t -= step
+            if abs(step) * hw <= 1e-3 * CONDITION_XTOL_RPM:
+                break
+        else:
+            continue
+        slope_hz_per_rpm = abs(np.polyval(dpoly, t)) / hw
+        bound = 2.0 * max(e[a], e[b]) / slope_hz_per_rpm
+        if t0 <= t <= t1 and bound <= INTERPOLATED_ROOT_SAFETY * CONDITION_XTOL_RPM:
+            out[c] = float(mid + hw * t)
+    return out
 
 
 def _conditions(sys: GyroscopicSystem, samples: np.ndarray, speed_rpm: float, r_meas: float,
