@@ -530,13 +530,24 @@ def _conditions(sys: GyroscopicSystem, samples: np.ndarray, speed_rpm: float, r_
     return sorted(out, key=lambda c: (not c.consistent, -c.weakest_participation, c.order))
 
 
-def _campbell_crossings(desc: Description, lo: float, hi: float) -> tuple[CampbellCrossing, ...]:
+def _campbell_crossings(desc: Description, lo: float, hi: float,
+                        table: Sequence[CampbellCrossing] | None = None) -> tuple[CampbellCrossing, ...]:
+    """The description's Campbell crossings inside [lo, hi], from ``table`` if given.
+
+    ``table``: :func:`_campbell_table` of ``desc`` (or of a description differing only in
+    dJ, which the averaged system ignores) up to at least ``hi``.
+    """
+    table = _campbell_table(desc, hi) if table is None else table
+    return tuple(c for c in table if lo <= c.speed_rpm <= hi)
+
+
+def _campbell_table(desc: Description, max_speed_rpm: float) -> tuple[CampbellCrossing, ...]:
+    """Every 1x, 2x crossing of :func:`critical_speeds` whose undamped speed is <= ``max_speed_rpm``, sorted."""
     out = []
     for order in ORDERS:
-        cs = critical_speeds(desc, order, max_speed_rpm=hi)
+        cs = critical_speeds(desc, order, max_speed_rpm=max_speed_rpm)
         for whirl, per_mode in (("forward", cs.forward_rpm), ("backward", cs.backward_rpm)):
-            out += [CampbellCrossing(whirl, m + 1, order, float(x)) for m, xs in enumerate(per_mode)
-                    for x in xs if lo <= x <= hi]
+            out += [CampbellCrossing(whirl, m + 1, order, float(x)) for m, xs in enumerate(per_mode) for x in xs]
     return tuple(sorted(out, key=lambda c: c.speed_rpm))
 
 
@@ -578,8 +589,14 @@ def _leading(desc: Description, speed_rpm: float, build: SystemBuilder):
 
 
 def _analyse(desc: Description, band: tuple[float, float], speed_rpm: float | None, method: str,
-             harmonics: int, system_builder: SystemBuilder | None, peak=None) -> BandOrigin:
-    """``peak`` (rpm, max Re rho) if already located (:func:`map_band_origins`), else searched here."""
+             harmonics: int, system_builder: SystemBuilder | None, peak=None, averaged=None,
+             campbell=None) -> BandOrigin:
+    """``peak`` (rpm, max Re rho) if already located (:func:`map_band_origins`), else searched here.
+
+    ``averaged`` (the description's :func:`gyroscopic_system`, only without a builder) and
+    ``campbell`` (its :func:`_campbell_table` up to at least the band's top) if already
+    computed for another band of the same damping ratio (both ignore dJ).
+    """
     lo, hi = band
     build = system_builder or glider_system
     samples = np.linspace(lo, hi, N_SAMPLES)
@@ -590,8 +607,10 @@ def _analyse(desc: Description, band: tuple[float, float], speed_rpm: float | No
                               f"{peak_re:.3g} 1/s at {peak_rpm:.2f} rpm)")
     at = peak_rpm if speed_rpm is None else float(speed_rpm)
     rho, x0, om_p = _leading(desc, at, build)
-    sys = gyroscopic_system(desc) if system_builder is None else _builder_averaged(
-        desc, system_builder, (lo, 0.5 * (lo + hi), hi))
+    if system_builder is not None:
+        sys = _builder_averaged(desc, system_builder, (lo, 0.5 * (lo + hi), hi))
+    else:
+        sys = averaged if averaged is not None else gyroscopic_system(desc)
     r_meas = imag_over_half_omega_p(rho.imag, om_p)
     part = _participation(sys, at, x0)
     conds = _conditions(sys, samples, at, r_meas, part)
@@ -604,7 +623,7 @@ def _analyse(desc: Description, band: tuple[float, float], speed_rpm: float | No
         peak_real_exponent_1_s=peak_re, participation=best.participation if best else float("nan"),
         dominant_whirls=tuple(sorted(((w, m, e) for (w, m), e in part.items() if e >= PARTICIPATION_EACH_MIN),
                                      key=lambda t: -t[2])),
-        conditions=tuple(conds), campbell_crossings=_campbell_crossings(desc, lo, hi))
+        conditions=tuple(conds), campbell_crossings=_campbell_crossings(desc, lo, hi, campbell))
 
 
 def band_origin(desc: Description, band_rpm: Sequence[float], *, method: str = "hill", harmonics: int | None = None,
@@ -692,11 +711,16 @@ def map_band_origins(desc: Description, smap: StabilityMap, *,
              for b in smap.unstable_bands_rpm[iz][ia]]
     peaks = _map_peaks(desc, smap, cells, system_builder)
     found: dict = {}
+    shared: dict = {}  # per damping ratio: averaged system and Campbell crossings (dJ ignored by both)
     for (iz, ia, b), pk in zip(cells, peaks):
         d = desc.with_damping_ratio(float(smap.damping_ratios[iz])).with_asymmetry_factor(
             float(smap.asymmetry_factors[ia]))
+        if iz not in shared:
+            top = max(hi for jz, _, (_, hi) in cells if jz == iz)
+            shared[iz] = (gyroscopic_system(d) if system_builder is None else None, _campbell_table(d, top))
         found.setdefault((iz, ia), []).append(_analyse(d, _check_band(b), None, smap.method, smap.harmonics,
-                                                       system_builder, peak=pk))
+                                                       system_builder, peak=pk, averaged=shared[iz][0],
+                                                       campbell=shared[iz][1]))
     rows = tuple(tuple(tuple(found.get((iz, ia), ())) for ia in range(len(smap.asymmetry_factors)))
                  for iz in range(len(smap.damping_ratios)))
     return MapBandOrigins(tuple(float(z) for z in smap.damping_ratios),
