@@ -446,8 +446,8 @@ def _condition_roots(sys: GyroscopicSystem, samples: np.ndarray,
 # Measured on every band of the glider maps: frequency error ~3e-12 Hz (round-off of the
 # eigen-solve) on slopes |d g / d speed| >= 1e-2 Hz/rpm, i.e. root errors ~3e-10 rpm.
 INTERPOLATED_ROOT_SAFETY = 0.1
-# Newton iterations on the interpolating polynomial (quadratic convergence from the chord's
-# root of a nearly linear function: 3-4 are used).
+# Newton iterations on the interpolating polynomials (quadratic convergence from the chord's
+# root of a nearly linear function: 3-4 are used; all candidates of a band iterate together).
 INTERPOLATED_NEWTON_STEPS = 12
 
 
@@ -457,11 +457,11 @@ def _interpolated_roots(samples: np.ndarray, table: list[dict], labelled, labels
 
     The frequencies of ``labels`` through all samples are interpolated by the polynomial of
     degree N_SAMPLES - 1 in t = (speed - middle) / half-width; each candidate's
-    g(t) = value(t) - k Omega_P(t) (Hz) is solved by Newton's method from the chord's root.
-    A root is None (to be solved on the eigen-solve) when its interval's midpoint spectrum
-    lacks one of its whirls, the interpolation error there is too large (see
-    INTERPOLATED_ROOT_SAFETY), the two whirls of a difference swap order in the interval,
-    or Newton's method does not converge inside the interval.
+    g(t) = value(t) - k Omega_P(t) (Hz) is solved by Newton's method from the chord's root,
+    all candidates at once. A root is None (to be solved on the eigen-solve) when its
+    interval's midpoint spectrum lacks one of its whirls, the interpolation error there is
+    too large (see INTERPOLATED_ROOT_SAFETY), the two whirls of a difference swap order in
+    the interval, or Newton's method does not converge inside the interval.
     """
     out: list[float | None] = [None] * len(candidates)
     if not candidates or not labels:
@@ -470,46 +470,58 @@ def _interpolated_roots(samples: np.ndarray, table: list[dict], labelled, labels
     col = {lab: j for j, lab in enumerate(labels)}
     freqs = np.array([[t[lab] for lab in labels] for t in table])
     coef = np.linalg.solve(np.vander((samples - mid) / hw, samples.size), freqs)  # rows: t^(n-1) ... t^0
-    err: dict[int, dict | None] = {}
+    err: dict[int, dict] = {}
+    idx, polys, start, bounds, errs = [], [], [], [], []
     for c, (a, b, op, k, i, g0, g1) in enumerate(candidates):
         if i not in err:
             sm = 0.5 * (float(samples[i]) + float(samples[i + 1]))
-            spec = labelled(sm)
-            tm = (sm - mid) / hw
-            at = np.vander([tm], samples.size)[0] @ coef
+            spec, at = labelled(sm), np.vander([(sm - mid) / hw], samples.size)[0] @ coef
             err[i] = {lab: abs(float(at[col[lab]]) - spec[lab]) for lab in labels if lab in spec}
-        e = err[i]
-        if a not in e or b not in e:
+        if a not in err[i] or b not in err[i]:
             continue
-        sign = 1.0
-        if op == "difference":
-            d0, d1 = table[i][a] - table[i][b], table[i + 1][a] - table[i + 1][b]
-            if d0 * d1 <= 0.0:
-                continue
-            sign = float(np.sign(d0))
         if op == "principal":
             poly = 2.0 * coef[:, col[a]]
         elif op == "sum":
             poly = coef[:, col[a]] + coef[:, col[b]]
-        else:  # |f_a - f_b| with the order of the two kept across the interval
-            poly = sign * (coef[:, col[a]] - coef[:, col[b]])
-        poly[-1] -= k * mid / 30.0
-        poly[-2] -= k * hw / 30.0
+        else:  # |f_a - f_b|, the order of the two kept across the interval
+            d0, d1 = table[i][a] - table[i][b], table[i + 1][a] - table[i + 1][b]
+            if d0 * d1 <= 0.0:
+                continue
+            poly = np.sign(d0) * (coef[:, col[a]] - coef[:, col[b]])
+        poly[-2:] -= (k * hw / 30.0, k * mid / 30.0)  # - k Omega_P(t) in Hz, Omega_P = speed / 30
         t0, t1 = (float(samples[i]) - mid) / hw, (float(samples[i + 1]) - mid) / hw
-        t = t0 + (t1 - t0) * g0 / (g0 - g1) if g0 != g1 else 0.5 * (t0 + t1)
-        dpoly = np.polyder(poly)
+        idx.append(c)
+        polys.append(poly)
+        start.append(t0 + (t1 - t0) * g0 / (g0 - g1) if g0 != g1 else 0.5 * (t0 + t1))
+        bounds.append((t0, t1))
+        errs.append(2.0 * max(err[i][a], err[i][b]))
+    if not idx:
+        return out
+    p = np.array(polys)
+    dp = p[:, :-1] * np.arange(p.shape[1] - 1, 0, -1)
+    t = np.array(start)
+    with np.errstate(divide="ignore", invalid="ignore"):  # a zero slope gives a non-finite t: not accepted
         for _ in range(INTERPOLATED_NEWTON_STEPS):
-            step = np.polyval(poly, t) / np.polyval(dpoly, t)
-            t -= step
-            if abs(step) * hw <= 1e-3 * CONDITION_XTOL_RPM:
+            step = _horner(p, t) / _horner(dp, t)
+            t = t - step
+            if np.all(np.abs(step) * hw <= 1e-3 * CONDITION_XTOL_RPM):
                 break
-        else:
-            continue
-        slope_hz_per_rpm = abs(np.polyval(dpoly, t)) / hw
-        bound = 2.0 * max(e[a], e[b]) / slope_hz_per_rpm
-        if t0 <= t <= t1 and bound <= INTERPOLATED_ROOT_SAFETY * CONDITION_XTOL_RPM:
-            out[c] = float(mid + hw * t)
+        bound_rpm = np.array(errs) * hw / np.abs(_horner(dp, t))
+    t0, t1 = np.array(bounds).T
+    ok = ((np.abs(step) * hw <= 1e-3 * CONDITION_XTOL_RPM) & (t0 <= t) & (t <= t1)
+          & (bound_rpm <= INTERPOLATED_ROOT_SAFETY * CONDITION_XTOL_RPM))
+    for c, x, good in zip(idx, mid + hw * t, ok):
+        if good:
+            out[c] = float(x)
     return out
+
+
+def _horner(coef: np.ndarray, t: np.ndarray) -> np.ndarray:
+    """Row-wise polynomials (highest power first) at the points t, one point per row."""
+    v = coef[:, 0].copy()
+    for c in coef[:, 1:].T:
+        v = v * t + c
+    return v
 
 
 def _conditions(sys: GyroscopicSystem, samples: np.ndarray, speed_rpm: float, r_meas: float,
