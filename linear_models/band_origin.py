@@ -415,18 +415,10 @@ def _condition_roots(sys: GyroscopicSystem, samples: np.ndarray,
         return known[s]
 
     labels = sorted(set(_labelled(sys, speed_rpm)).intersection(*table))
-    combos = [(a, a, "principal") for a in labels]
-    combos += [(a, b, op) for i, a in enumerate(labels) for b in labels[i + 1:] for op in ("sum", "difference")]
-    fp = samples / 30.0
-    candidates = []
-    for a, b, op in combos:
-        q = np.array([_combination_value(t, a, b, op) for t in table]) / fp
-        for i in range(samples.size - 1):
-            lo_q, hi_q = sorted((q[i], q[i + 1]))
-            candidates += [(a, b, op, k, i, (q[i] - k) * fp[i], (q[i + 1] - k) * fp[i + 1])
-                           for k in range(max(1, int(np.ceil(lo_q))), int(np.floor(hi_q)) + 1)]
-    fast = _interpolated_roots(samples, table, labelled, labels, candidates)
-    roots = []
+    freqs = np.array([[t[lab] for lab in labels] for t in table]).reshape(samples.size, len(labels))
+    candidates = _candidates(labels, freqs, samples)
+    fast = _interpolated_roots(samples, freqs, labelled, labels, candidates)
+    roots, seen = [], {}
     for (a, b, op, k, i, g0, g1), x in zip(candidates, fast):
         s0, s1 = float(samples[i]), float(samples[i + 1])
         if x is None:
@@ -435,9 +427,38 @@ def _condition_roots(sys: GyroscopicSystem, samples: np.ndarray,
                     lambda s: _value(labelled, s, a, b, op) - k * s / 30.0, s0, s1, xtol=CONDITION_XTOL_RPM))
             except _BranchLost:
                 continue
-        if not any(r[:4] == (a, b, op, k) and abs(r[4] - x) < 1e-3 for r in roots):
+        same = seen.setdefault((a, b, op, k), [])
+        if not any(abs(y - x) < 1e-3 for y in same):  # a root on a sample, found from both sides
+            same.append(x)
             roots.append((a, b, op, k, x))
     return roots
+
+
+def _candidates(labels: list, freqs: np.ndarray, samples: np.ndarray) -> list[tuple]:
+    """(a, b, op, k, interval, g0, g1): every condition value = k Omega_P whose sides differ at an interval's ends.
+
+    ``freqs``: [sample][label] whirl frequencies, Hz; g = value - k Omega_P (Hz) at the two
+    ends. Combinations in the order principal (a), then (a, b) sum, difference for a < b.
+    """
+    n = len(labels)
+    pairs = [(i, i, "principal") for i in range(n)]
+    pairs += [(i, j, op) for i in range(n) for j in range(i + 1, n) for op in ("sum", "difference")]
+    if not pairs:
+        return []
+    ia, ib = (np.array([p[q] for p in pairs], dtype=int) for q in (0, 1))
+    op = np.array([p[2] for p in pairs])
+    fa, fb = freqs[:, ia], freqs[:, ib]
+    value = np.where(op == "principal", 2.0 * fa, np.where(op == "sum", fa + fb, np.abs(fa - fb)))
+    fp = samples / 30.0
+    q = value / fp[:, None]  # [sample][combination], in units of Omega_P
+    k_lo = np.maximum(1.0, np.ceil(np.minimum(q[:-1], q[1:])))
+    k_hi = np.floor(np.maximum(q[:-1], q[1:]))
+    out = []
+    for c, i in np.argwhere((k_hi >= k_lo).T):  # combination-major, as the conditions are listed
+        a, b = labels[ia[c]], labels[ib[c]]
+        out += [(a, b, str(op[c]), k, int(i), (q[i, c] - k) * fp[i], (q[i + 1, c] - k) * fp[i + 1])
+                for k in range(int(k_lo[i, c]), int(k_hi[i, c]) + 1)]
+    return out
 
 
 # Interpolated condition roots are used where the interpolation error of the whirl
@@ -451,7 +472,7 @@ INTERPOLATED_ROOT_SAFETY = 0.1
 INTERPOLATED_NEWTON_STEPS = 12
 
 
-def _interpolated_roots(samples: np.ndarray, table: list[dict], labelled, labels: list,
+def _interpolated_roots(samples: np.ndarray, freqs: np.ndarray, labelled, labels: list,
                         candidates: list) -> list[float | None]:
     """Root speed of each candidate (a, b, op, k, interval, g0, g1) on the interpolant, or None.
 
@@ -468,7 +489,6 @@ def _interpolated_roots(samples: np.ndarray, table: list[dict], labelled, labels
         return out
     mid, hw = 0.5 * (samples[0] + samples[-1]), 0.5 * (samples[-1] - samples[0])
     col = {lab: j for j, lab in enumerate(labels)}
-    freqs = np.array([[t[lab] for lab in labels] for t in table])
     coef = np.linalg.solve(np.vander((samples - mid) / hw, samples.size), freqs)  # rows: t^(n-1) ... t^0
     err: dict[int, dict] = {}
     idx, polys, start, bounds, errs = [], [], [], [], []
@@ -484,7 +504,7 @@ def _interpolated_roots(samples: np.ndarray, table: list[dict], labelled, labels
         elif op == "sum":
             poly = coef[:, col[a]] + coef[:, col[b]]
         else:  # |f_a - f_b|, the order of the two kept across the interval
-            d0, d1 = table[i][a] - table[i][b], table[i + 1][a] - table[i + 1][b]
+            d0, d1 = freqs[i, col[a]] - freqs[i, col[b]], freqs[i + 1, col[a]] - freqs[i + 1, col[b]]
             if d0 * d1 <= 0.0:
                 continue
             poly = np.sign(d0) * (coef[:, col[a]] - coef[:, col[b]])
