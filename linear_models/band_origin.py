@@ -49,10 +49,13 @@ combination conditions are not on the diagram.
 Method
 ------
 For a band [lo, hi] (edges of a stability map): max Re rho is sampled and maximised
-(Brent) to find the peak; there the Floquet monodromy gives the leading exponent rho
-and its eigenvector x0. Every condition 2 omega_a, omega_a + omega_b, |omega_a - omega_b|
-= k Omega_P of the averaged system whose speed lies inside the band is found (sign
-changes on the samples, refined by brentq). A condition *explains* the band when it is
+(Brent) to find the peak -- for all bands of a map at once by Newton's method on three-point
+stencils with the map's own truncation (:func:`_map_peaks`); there the Floquet monodromy
+gives the leading exponent rho and its eigenvector x0. Every condition 2 omega_a,
+omega_a + omega_b, |omega_a - omega_b| = k Omega_P of the averaged system whose speed lies
+inside the band is found (sign changes on the samples, solved on the interpolating
+polynomial of the whirl frequencies through the samples where its error is certified
+small, else by brentq on the eigen-solve). A condition *explains* the band when it is
 consistent with the computed exponent: (a) r predicted by the locking frequency agrees
 with r measured (``IMAG_TOL``), and (b) the whirls it names carry most of the energy of
 the unstable solution x0 expanded in the averaged system's modes
