@@ -47,11 +47,11 @@ ANISO = 0.95
 # the glider), so the values, and the Floquet exponent examined there, by ~4e-3 x 0.02^2.
 PEAK_RPM_AGREE = 0.02
 EXPONENT_ABS_1_S = 1e-6
-# Conditions: brentq stops within CONDITION_XTOL_RPM = 1e-6 rpm, the interpolated and
-# polished roots within 1e-6 rpm as well.
+# Conditions: brentq stops within CONDITION_XTOL_RPM = 1e-6 rpm of the root, the
+# interpolated roots are certified to 0.1 x that.
 CROSSING_RPM_AGREE = 2e-6
-# Energy fractions at two examination speeds <= 0.02 rpm apart (fractions change by
-# <~1e-3 per rpm near a resonance).
+# Energy fractions at two examination speeds <= 0.02 rpm apart (measured: they change by
+# ~3e-6 per rpm at the peaks of the glider's bands).
 PARTICIPATION_AGREE = 1e-4
 # r = |Im rho| / (Omega_P / 2): exactly 0 or 1 at a principal resonance; elsewhere it moves
 # with the examination speed like the locking frequency, ~1/(Omega_P/2) per rpm.
