@@ -11,7 +11,11 @@ Printed: CPU seconds (process time, the number to compare on a shared machine; w
 brackets), the ratio baseline / new, and the agreement of the two reports: identical kinds,
 modes, whirls, orders, condition labels and verdicts, Campbell crossings and dominant
 whirls; the largest differences of peak speed, peak value, crossing speeds and
-participation. Exit status 1 if the reports disagree beyond the stated tolerances.
+participation. Then the same comparison for ``band_origin`` of one band (the 1x forward
+critical speed of mode 1 at zeta = 0.02) with every mutated model of
+:data:`comparisons.findings.MUTATIONS` (validate's mutation origins; the conditions of a
+builder's averaged system go through the same root finding). Exit status 1 if the reports
+disagree beyond the stated tolerances.
 """
 
 import os
@@ -40,6 +44,7 @@ ZETAS = (0.005, 0.02, 0.05)
 FACTORS = (0.1, 0.5, 1.0, 2.0)
 SPEEDS = np.linspace(300.0, 2500.0, 400)
 ANISO = 0.95
+ZETA_MUTATIONS = 0.02
 
 # Agreement of the two reports. Both peak searches stop within PEAK_XTOL_RPM of the
 # maximiser (main's zoom: bracket <= 0.01 rpm; Newton: step <= 0.005 rpm), so the peaks
@@ -108,6 +113,27 @@ def compare(a, b) -> tuple[list[str], dict]:
     return bad, worst
 
 
+def compare_mutations(base, desc, band_rpm=(1240.0, 1330.0)) -> bool:
+    """band_origin with every mutation builder, new vs baseline; prints one line each, True if all agree."""
+    from types import SimpleNamespace
+
+    from comparisons.findings import MUTATIONS
+
+    ok = True
+    for name, build in MUTATIONS.items():
+        try:
+            ob, _, cb = timed(base.band_origin, desc, band_rpm, system_builder=build)
+        except base.BandOriginError as exc:  # e.g. no band there for this model
+            print(f"   {name:<22} (not compared: {str(exc)[:70]})")
+            continue
+        on, _, cn = timed(new.band_origin, desc, band_rpm, system_builder=build)
+        bad, worst = compare(*(SimpleNamespace(origins=(((o,),),)) for o in (ob, on)))
+        print(f"   {name:<22}{ob.kind:<18} cpu {cb:.3f} -> {cn:.3f} s  max |d crossing| {worst['crossing_rpm']:.1g} rpm"
+              + ("" if not bad else "  DISAGREE: " + "; ".join(bad)))
+        ok &= not bad
+    return ok
+
+
 def main() -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--repeat", type=int, default=3)
@@ -136,6 +162,8 @@ def main() -> int:
         for line in bad:
             print("   DISAGREE:", line)
         failed |= bool(bad)
+        print(f"   band_origin {ZETA_MUTATIONS} with the mutated models:")
+        failed |= not compare_mutations(base, desc.with_damping_ratio(ZETA_MUTATIONS))
     print("reports agree within the stated tolerances" if not failed else "REPORTS DISAGREE")
     return 1 if failed else 0
 
