@@ -32,6 +32,11 @@ ROOT_RPM_TOL = bo.CONDITION_XTOL_RPM
 # Both paths (interpolated and brentq on the eigen-solve) are within CONDITION_XTOL_RPM of
 # the root, so they agree within twice that.
 CROSS_METHOD_RPM_TOL = 2 * bo.CONDITION_XTOL_RPM
+# np.roots of the closed-form quadratics: a real root comes back with |Im| at round-off of
+# the coefficients (~1e-13 of ~1e3 rpm); complex pairs here are ~1e1 rpm off the axis.
+REAL_ROOT_IMAG_RPM = 1e-9
+# The veering-like branch bends within ~d_rpm of s_v: the test needs a condition root there.
+NEAR_BEND_RPM = 5.0
 
 ANISO = 0.95
 
@@ -49,7 +54,7 @@ def _fake_map(fn, lo, hi, grid_step_rpm=5.0):
     return smap, calls, near
 
 
-def _tongue(s0, half_width, height, lo_shift=0.0):
+def _tongue(s0, half_width, height):
     """(Re rho + c)^2 + kappa^2 (s - s0)^2 = eps^2: the principal-resonance tongue, max at s0."""
     c = 0.5
 
@@ -59,7 +64,7 @@ def _tongue(s0, half_width, height, lo_shift=0.0):
 
     # band edges where fn = 0, closed form
     w = half_width * np.sqrt(1 - (c / (height + c)) ** 2)
-    return fn, (s0 - w + lo_shift, s0 + w)
+    return fn, (s0 - w, s0 + w)
 
 
 def _peaks(monkeypatch, fn, band):
@@ -145,7 +150,7 @@ def test_interpolated_roots_match_the_closed_form(monkeypatch):
         for k in range(1, 20):
             for sign in (1.0, -1.0):  # |value| = k s / 30 with value of either sign
                 for x in np.roots([sign * c2, sign * c1 - k / 30.0, sign * c0]):
-                    if abs(x.imag) < 1e-12 and lo <= x.real <= hi and sign * (c0 + c1 * x.real + c2 * x.real ** 2) > 0:
+                    if abs(x.imag) < REAL_ROOT_IMAG_RPM and lo <= x.real <= hi and sign * (c0 + c1 * x.real + c2 * x.real ** 2) > 0:
                         expected.append((a, b, op, k, float(x.real)))
     assert len(roots) == len(expected), (sorted(roots), sorted(expected))
     assert {"principal", "sum", "difference"} <= {r[2] for r in roots}, roots
@@ -168,11 +173,12 @@ def test_strongly_curved_branch_is_solved_on_the_spectrum_itself(monkeypatch):
     expected = []
     for k in range(1, 4):
         r1, r0 = k / 30.0 - 2 * b_hz, -2 * a_hz
-        quad = [r1 ** 2 - 4 * c_hz ** 2, 2 * r1 * r0 + 8 * c_hz ** 2 * s_v, r0 ** 2 - 4 * c_hz ** 2 * (s_v ** 2 + d_rpm ** 2)]
+        quad = [r1 ** 2 - 4 * c_hz ** 2, 2 * r1 * r0 + 8 * c_hz ** 2 * s_v,
+                r0 ** 2 - 4 * c_hz ** 2 * (s_v ** 2 + d_rpm ** 2)]
         expected += [(k, float(x.real)) for x in np.roots(quad)
-                     if abs(x.imag) < 1e-9 and lo <= x.real <= hi and r1 * x.real + r0 >= 0]
-    assert expected and any(abs(x - s_v) < 5.0 for _, x in expected), expected  # a root where f bends
-    assert sorted((r[3], round(r[4], 4)) for r in roots) == sorted((k, round(x, 4)) for k, x in expected), roots
+                     if abs(x.imag) < REAL_ROOT_IMAG_RPM and lo <= x.real <= hi and r1 * x.real + r0 >= 0]
+    assert expected and any(abs(x - s_v) < NEAR_BEND_RPM for _, x in expected), expected  # a root where f bends
+    assert sorted(r[3] for r in roots) == sorted(k for k, _ in expected), (roots, expected)
     for r in roots:
         best = min((x for k, x in expected if k == r[3]), key=lambda x: abs(x - r[4]))
         assert abs(best - r[4]) <= ROOT_RPM_TOL, (r, best)
