@@ -49,10 +49,13 @@ combination conditions are not on the diagram.
 Method
 ------
 For a band [lo, hi] (edges of a stability map): max Re rho is sampled and maximised
-(Brent) to find the peak; there the Floquet monodromy gives the leading exponent rho
-and its eigenvector x0. Every condition 2 omega_a, omega_a + omega_b, |omega_a - omega_b|
-= k Omega_P of the averaged system whose speed lies inside the band is found (sign
-changes on the samples, refined by brentq). A condition *explains* the band when it is
+(Brent) to find the peak -- for all bands of a map at once by Newton's method on three-point
+stencils with the map's own truncation (:func:`_map_peaks`); there the Floquet monodromy
+gives the leading exponent rho and its eigenvector x0. Every condition 2 omega_a,
+omega_a + omega_b, |omega_a - omega_b| = k Omega_P of the averaged system whose speed lies
+inside the band is found (sign changes on the samples, solved on the interpolating
+polynomial of the whirl frequencies through the samples where its error is certified
+small, else by brentq on the eigen-solve). A condition *explains* the band when it is
 consistent with the computed exponent: (a) r predicted by the locking frequency agrees
 with r measured (``IMAG_TOL``), and (b) the whirls it names carry most of the energy of
 the unstable solution x0 expanded in the averaged system's modes
@@ -401,6 +404,10 @@ def _condition_roots(sys: GyroscopicSystem, samples: np.ndarray,
     Only whirls labelled alike at every sample and at ``speed_rpm`` are combined; a
     condition whose whirl loses its label inside a sample interval (a nearly linear whirl
     of an anisotropic tube changing sense) cannot be followed there and is not reported.
+
+    Each root is first solved on the interpolating polynomial of the whirl frequencies
+    through the samples (:func:`_interpolated_roots`); where that is not certified to
+    CONDITION_XTOL_RPM the condition is solved by brentq on the eigen-solve itself.
     """
     table = [_labelled(sys, s) for s in samples]
     known = dict(zip((float(s) for s in samples), table))
@@ -411,25 +418,133 @@ def _condition_roots(sys: GyroscopicSystem, samples: np.ndarray,
         return known[s]
 
     labels = sorted(set(_labelled(sys, speed_rpm)).intersection(*table))
-    combos = [(a, a, "principal") for a in labels]
-    combos += [(a, b, op) for i, a in enumerate(labels) for b in labels[i + 1:] for op in ("sum", "difference")]
-    fp = samples / 30.0
-    roots = []
-    for a, b, op in combos:
-        q = np.array([_combination_value(t, a, b, op) for t in table]) / fp
-        for i in range(samples.size - 1):
-            lo_q, hi_q = sorted((q[i], q[i + 1]))
-            s0, s1 = float(samples[i]), float(samples[i + 1])
-            for k in range(max(1, int(np.ceil(lo_q))), int(np.floor(hi_q)) + 1):
-                g0, g1 = (q[i] - k) * fp[i], (q[i + 1] - k) * fp[i + 1]
-                try:
-                    x = s0 if g0 == 0.0 else s1 if g1 == 0.0 else float(optimize.brentq(
-                        lambda s: _value(labelled, s, a, b, op) - k * s / 30.0, s0, s1, xtol=CONDITION_XTOL_RPM))
-                except _BranchLost:
-                    continue
-                if not any(r[:4] == (a, b, op, k) and abs(r[4] - x) < 1e-3 for r in roots):
-                    roots.append((a, b, op, k, x))
+    freqs = np.array([[t[lab] for lab in labels] for t in table]).reshape(samples.size, len(labels))
+    candidates = _candidates(labels, freqs, samples)
+    fast = _interpolated_roots(samples, freqs, labelled, labels, candidates)
+    roots, seen = [], {}
+    for (a, b, op, k, i, g0, g1), x in zip(candidates, fast):
+        s0, s1 = float(samples[i]), float(samples[i + 1])
+        if x is None:
+            try:
+                x = s0 if g0 == 0.0 else s1 if g1 == 0.0 else float(optimize.brentq(
+                    lambda s: _value(labelled, s, a, b, op) - k * s / 30.0, s0, s1, xtol=CONDITION_XTOL_RPM))
+            except _BranchLost:
+                continue
+        same = seen.setdefault((a, b, op, k), [])
+        if not any(abs(y - x) < 1e-3 for y in same):  # a root on a sample, found from both sides
+            same.append(x)
+            roots.append((a, b, op, k, x))
     return roots
+
+
+def _candidates(labels: list, freqs: np.ndarray, samples: np.ndarray) -> list[tuple]:
+    """(a, b, op, k, interval, g0, g1): every condition value = k Omega_P whose sides differ at an interval's ends.
+
+    ``freqs``: [sample][label] whirl frequencies, Hz; g = value - k Omega_P (Hz) at the two
+    ends. Combinations in the order principal (a), then (a, b) sum, difference for a < b.
+    """
+    n = len(labels)
+    pairs = [(i, i, "principal") for i in range(n)]
+    pairs += [(i, j, op) for i in range(n) for j in range(i + 1, n) for op in ("sum", "difference")]
+    if not pairs:
+        return []
+    ia, ib = (np.array([p[q] for p in pairs], dtype=int) for q in (0, 1))
+    op = np.array([p[2] for p in pairs])
+    fa, fb = freqs[:, ia], freqs[:, ib]
+    value = np.where(op == "principal", 2.0 * fa, np.where(op == "sum", fa + fb, np.abs(fa - fb)))
+    fp = samples / 30.0
+    q = value / fp[:, None]  # [sample][combination], in units of Omega_P
+    k_lo = np.maximum(1.0, np.ceil(np.minimum(q[:-1], q[1:])))
+    k_hi = np.floor(np.maximum(q[:-1], q[1:]))
+    out = []
+    for c, i in np.argwhere((k_hi >= k_lo).T):  # combination-major, as the conditions are listed
+        a, b = labels[ia[c]], labels[ib[c]]
+        out += [(a, b, str(op[c]), k, int(i), (q[i, c] - k) * fp[i], (q[i + 1, c] - k) * fp[i + 1])
+                for k in range(int(k_lo[i, c]), int(k_hi[i, c]) + 1)]
+    return out
+
+
+# Interpolated condition roots are used where the interpolation error of the whirl
+# frequencies, estimated at the interval's midpoint (where the nodal polynomial of the
+# equispaced samples peaks), moves the root by at most this fraction of CONDITION_XTOL_RPM.
+# Measured on every band of the glider maps: frequency error ~3e-12 Hz (round-off of the
+# eigen-solve) on slopes |d g / d speed| >= 1e-2 Hz/rpm, i.e. root errors ~3e-10 rpm.
+INTERPOLATED_ROOT_SAFETY = 0.1
+# Newton iterations on the interpolating polynomials (quadratic convergence from the chord's
+# root of a nearly linear function: 3-4 are used; all candidates of a band iterate together).
+INTERPOLATED_NEWTON_STEPS = 12
+
+
+def _interpolated_roots(samples: np.ndarray, freqs: np.ndarray, labelled, labels: list,
+                        candidates: list) -> list[float | None]:
+    """Root speed of each candidate (a, b, op, k, interval, g0, g1) on the interpolant, or None.
+
+    The frequencies of ``labels`` through all samples are interpolated by the polynomial of
+    degree N_SAMPLES - 1 in t = (speed - middle) / half-width; each candidate's
+    g(t) = value(t) - k Omega_P(t) (Hz) is solved by Newton's method from the chord's root,
+    all candidates at once. A root is None (to be solved on the eigen-solve) when its
+    interval's midpoint spectrum lacks one of its whirls, the interpolation error there is
+    too large (see INTERPOLATED_ROOT_SAFETY), the two whirls of a difference swap order in
+    the interval, or Newton's method does not converge inside the interval.
+    """
+    out: list[float | None] = [None] * len(candidates)
+    if not candidates or not labels:
+        return out
+    mid, hw = 0.5 * (samples[0] + samples[-1]), 0.5 * (samples[-1] - samples[0])
+    col = {lab: j for j, lab in enumerate(labels)}
+    coef = np.linalg.solve(np.vander((samples - mid) / hw, samples.size), freqs)  # rows: t^(n-1) ... t^0
+    err: dict[int, dict] = {}
+    idx, polys, start, bounds, errs = [], [], [], [], []
+    for c, (a, b, op, k, i, g0, g1) in enumerate(candidates):
+        if i not in err:
+            sm = 0.5 * (float(samples[i]) + float(samples[i + 1]))
+            spec, at = labelled(sm), np.vander([(sm - mid) / hw], samples.size)[0] @ coef
+            err[i] = {lab: abs(float(at[col[lab]]) - spec[lab]) for lab in labels if lab in spec}
+        if a not in err[i] or b not in err[i]:
+            continue
+        if op == "principal":
+            poly = 2.0 * coef[:, col[a]]
+        elif op == "sum":
+            poly = coef[:, col[a]] + coef[:, col[b]]
+        else:  # |f_a - f_b|, the order of the two kept across the interval
+            d0, d1 = freqs[i, col[a]] - freqs[i, col[b]], freqs[i + 1, col[a]] - freqs[i + 1, col[b]]
+            if d0 * d1 <= 0.0:
+                continue
+            poly = np.sign(d0) * (coef[:, col[a]] - coef[:, col[b]])
+        poly[-2:] -= (k * hw / 30.0, k * mid / 30.0)  # - k Omega_P(t) in Hz, Omega_P = speed / 30
+        t0, t1 = (float(samples[i]) - mid) / hw, (float(samples[i + 1]) - mid) / hw
+        idx.append(c)
+        polys.append(poly)
+        start.append(t0 + (t1 - t0) * g0 / (g0 - g1) if g0 != g1 else 0.5 * (t0 + t1))
+        bounds.append((t0, t1))
+        errs.append(2.0 * max(err[i][a], err[i][b]))
+    if not idx:
+        return out
+    p = np.array(polys)
+    dp = p[:, :-1] * np.arange(p.shape[1] - 1, 0, -1)
+    t = np.array(start)
+    with np.errstate(divide="ignore", invalid="ignore"):  # a zero slope gives a non-finite t: not accepted
+        for _ in range(INTERPOLATED_NEWTON_STEPS):
+            step = _horner(p, t) / _horner(dp, t)
+            t = t - step
+            if np.all(np.abs(step) * hw <= 1e-3 * CONDITION_XTOL_RPM):
+                break
+        bound_rpm = np.array(errs) * hw / np.abs(_horner(dp, t))
+    t0, t1 = np.array(bounds).T
+    ok = ((np.abs(step) * hw <= 1e-3 * CONDITION_XTOL_RPM) & (t0 <= t) & (t <= t1)
+          & (bound_rpm <= INTERPOLATED_ROOT_SAFETY * CONDITION_XTOL_RPM))
+    for c, x, good in zip(idx, mid + hw * t, ok):
+        if good:
+            out[c] = float(x)
+    return out
+
+
+def _horner(coef: np.ndarray, t: np.ndarray) -> np.ndarray:
+    """Row-wise polynomials (highest power first) at the points t, one point per row."""
+    v = coef[:, 0].copy()
+    for c in coef[:, 1:].T:
+        v = v * t + c
+    return v
 
 
 def _conditions(sys: GyroscopicSystem, samples: np.ndarray, speed_rpm: float, r_meas: float,
@@ -450,13 +565,24 @@ def _conditions(sys: GyroscopicSystem, samples: np.ndarray, speed_rpm: float, r_
     return sorted(out, key=lambda c: (not c.consistent, -c.weakest_participation, c.order))
 
 
-def _campbell_crossings(desc: Description, lo: float, hi: float) -> tuple[CampbellCrossing, ...]:
+def _campbell_crossings(desc: Description, lo: float, hi: float,
+                        table: Sequence[CampbellCrossing] | None = None) -> tuple[CampbellCrossing, ...]:
+    """The description's Campbell crossings inside [lo, hi], from ``table`` if given.
+
+    ``table``: :func:`_campbell_table` of ``desc`` (or of a description differing only in
+    dJ, which the averaged system ignores) up to at least ``hi``.
+    """
+    table = _campbell_table(desc, hi) if table is None else table
+    return tuple(c for c in table if lo <= c.speed_rpm <= hi)
+
+
+def _campbell_table(desc: Description, max_speed_rpm: float) -> tuple[CampbellCrossing, ...]:
+    """Every 1x, 2x crossing of :func:`critical_speeds` whose undamped speed is <= ``max_speed_rpm``, sorted."""
     out = []
     for order in ORDERS:
-        cs = critical_speeds(desc, order, max_speed_rpm=hi)
+        cs = critical_speeds(desc, order, max_speed_rpm=max_speed_rpm)
         for whirl, per_mode in (("forward", cs.forward_rpm), ("backward", cs.backward_rpm)):
-            out += [CampbellCrossing(whirl, m + 1, order, float(x)) for m, xs in enumerate(per_mode)
-                    for x in xs if lo <= x <= hi]
+            out += [CampbellCrossing(whirl, m + 1, order, float(x)) for m, xs in enumerate(per_mode) for x in xs]
     return tuple(sorted(out, key=lambda c: c.speed_rpm))
 
 
@@ -498,8 +624,14 @@ def _leading(desc: Description, speed_rpm: float, build: SystemBuilder):
 
 
 def _analyse(desc: Description, band: tuple[float, float], speed_rpm: float | None, method: str,
-             harmonics: int, system_builder: SystemBuilder | None, peak=None) -> BandOrigin:
-    """``peak`` (rpm, max Re rho) if already located (:func:`map_band_origins`), else searched here."""
+             harmonics: int, system_builder: SystemBuilder | None, peak=None, averaged=None,
+             campbell=None) -> BandOrigin:
+    """``peak`` (rpm, max Re rho) if already located (:func:`map_band_origins`), else searched here.
+
+    ``averaged`` (the description's :func:`gyroscopic_system`, only without a builder) and
+    ``campbell`` (its :func:`_campbell_table` up to at least the band's top) if already
+    computed for another band of the same damping ratio (both ignore dJ).
+    """
     lo, hi = band
     build = system_builder or glider_system
     samples = np.linspace(lo, hi, N_SAMPLES)
@@ -510,8 +642,10 @@ def _analyse(desc: Description, band: tuple[float, float], speed_rpm: float | No
                               f"{peak_re:.3g} 1/s at {peak_rpm:.2f} rpm)")
     at = peak_rpm if speed_rpm is None else float(speed_rpm)
     rho, x0, om_p = _leading(desc, at, build)
-    sys = gyroscopic_system(desc) if system_builder is None else _builder_averaged(
-        desc, system_builder, (lo, 0.5 * (lo + hi), hi))
+    if system_builder is not None:
+        sys = _builder_averaged(desc, system_builder, (lo, 0.5 * (lo + hi), hi))
+    else:
+        sys = averaged if averaged is not None else gyroscopic_system(desc)
     r_meas = imag_over_half_omega_p(rho.imag, om_p)
     part = _participation(sys, at, x0)
     conds = _conditions(sys, samples, at, r_meas, part)
@@ -524,7 +658,7 @@ def _analyse(desc: Description, band: tuple[float, float], speed_rpm: float | No
         peak_real_exponent_1_s=peak_re, participation=best.participation if best else float("nan"),
         dominant_whirls=tuple(sorted(((w, m, e) for (w, m), e in part.items() if e >= PARTICIPATION_EACH_MIN),
                                      key=lambda t: -t[2])),
-        conditions=tuple(conds), campbell_crossings=_campbell_crossings(desc, lo, hi))
+        conditions=tuple(conds), campbell_crossings=_campbell_crossings(desc, lo, hi, campbell))
 
 
 def band_origin(desc: Description, band_rpm: Sequence[float], *, method: str = "hill", harmonics: int | None = None,
@@ -612,24 +746,106 @@ def map_band_origins(desc: Description, smap: StabilityMap, *,
              for b in smap.unstable_bands_rpm[iz][ia]]
     peaks = _map_peaks(desc, smap, cells, system_builder)
     found: dict = {}
+    shared: dict = {}  # per damping ratio: averaged system and Campbell crossings (dJ ignored by both)
     for (iz, ia, b), pk in zip(cells, peaks):
         d = desc.with_damping_ratio(float(smap.damping_ratios[iz])).with_asymmetry_factor(
             float(smap.asymmetry_factors[ia]))
+        if iz not in shared:
+            top = max(hi for jz, _, (_, hi) in cells if jz == iz)
+            shared[iz] = (gyroscopic_system(d) if system_builder is None else None, _campbell_table(d, top))
         found.setdefault((iz, ia), []).append(_analyse(d, _check_band(b), None, smap.method, smap.harmonics,
-                                                       system_builder, peak=pk))
+                                                       system_builder, peak=pk, averaged=shared[iz][0],
+                                                       campbell=shared[iz][1]))
     rows = tuple(tuple(tuple(found.get((iz, ia), ())) for ia in range(len(smap.asymmetry_factors)))
                  for iz in range(len(smap.damping_ratios)))
     return MapBandOrigins(tuple(float(z) for z in smap.damping_ratios),
                           tuple(float(f) for f in smap.asymmetry_factors), rows)
 
 
-# Interior points per band and zoom step of the map's peak search: the bracket around the
-# best point shrinks to 2 / (PEAK_ZOOM_POINTS + 1) of itself per step (5 steps from a
-# 100 rpm band to PEAK_XTOL_RPM); every band's points of a step are one batch.
+# Fallback peak search of a map (bands where the Newton search below does not apply):
+# interior points per band and zoom step; the bracket around the best point shrinks to
+# 2 / (PEAK_ZOOM_POINTS + 1) of itself per step (5 steps from a 100 rpm band to
+# PEAK_XTOL_RPM); every band's points of a step are one batch.
 PEAK_ZOOM_POINTS = 7
+# Newton peak search of a map: the first three-point stencil is the band's middle +- this
+# fraction of its width. Re rho across a band is one smooth hump, close to an ellipse
+# (Re rho + zeta omega)^2 + kappa^2 (Omega - Omega_0)^2 = eps^2 and symmetric about the
+# middle to a few 1e-3 rpm (every band of the 3 x 4 x 400 maps of both glider tubes).
+PEAK_STENCIL_REL = 0.0625
+# ... each following stencil is centred on the previous vertex, half-width this many times
+# the last step (never wider than before, never below PEAK_XTOL_RPM), so that the
+# central-difference step's own error ~ f''' h^2 / (6 f'') stays below the step.
+PEAK_STENCIL_STEP_FACTOR = 4.0
+# Rounds of the Newton search before a band falls back to the zoom (measured: 2 on every
+# band of both tubes).
+PEAK_MAX_ROUNDS = 5
+# The hump found must be the band's highest: max Re rho at the map's grid points inside the
+# band may exceed the peak value by at most this relative amount (the map and the search
+# solve the same truncation from different seeds: Newton tolerance ~1e-9 1/s on ~0.1-5 1/s).
+PEAK_GRID_RTOL = 1e-6
 
 
 def _map_peaks(desc, smap, cells, builder) -> list[tuple[float, float]]:
+    """(peak rpm, max Re rho) of each band (iz, ia, (lo, hi)) of a map.
+
+    Newton's method on d(max Re rho)/d(speed) with central differences: a stencil
+    (c - h, c, c + h) per band, all bands in one batch per round, vertex
+    x = c + h (v_- - v_+) / (2 (v_- - 2 v_0 + v_+)) of the parabola through it. When the
+    step |x - c| <= PEAK_XTOL_RPM / 2 the centre c is reported with its value (within
+    PEAK_XTOL_RPM / 2 of the maximiser to first order; Re rho is flat there). Measured
+    against a bounded Brent search to 1e-5 rpm on every band of the 3 x 4 x 400 maps of
+    both glider tubes: peak speeds within 0.004 rpm, values within 3e-8 1/s, in two rounds
+    (six points per band) where the zoom takes 7 rounds of 7-9 points; each round costs a
+    fixed ~20 ms (coefficient families of the rows) plus ~1.4 ms a point.
+
+    A band falls back to :func:`_zoom_peaks` when the hump is not concave at a stencil,
+    the vertex lies outside it or outside the band (a peak at the band's edge, e.g. at the
+    end of the map), it takes more than PEAK_MAX_ROUNDS, or a grid value of the map inside
+    the band exceeds the peak found (a second, higher hump).
+    """
+    if not cells:
+        return []
+    centre = [0.5 * (lo + hi) for _, _, (lo, hi) in cells]
+    half = [PEAK_STENCIL_REL * (hi - lo) for _, _, (lo, hi) in cells]
+    found: dict[int, tuple[float, float]] = {}
+    failed: list[int] = []
+    active = list(range(len(cells)))
+    for _ in range(PEAK_MAX_ROUNDS):
+        if not active:
+            break
+        vals = max_real_exponents_near(desc, smap, [(cells[c][0], cells[c][1], centre[c] + k * half[c])
+                                                    for c in active for k in (-1.0, 0.0, 1.0)],
+                                       system_builder=builder)
+        nxt = []
+        for c, (vm, v0, vp) in zip(active, vals.reshape(len(active), 3)):
+            lo, hi = cells[c][2]
+            curv = vm - 2.0 * v0 + vp
+            x = centre[c] + 0.5 * half[c] * (vm - vp) / curv if curv < 0.0 else np.nan
+            if not (abs(x - centre[c]) <= half[c] and lo <= x <= hi):  # also NaN: not concave
+                failed.append(c)
+            elif abs(x - centre[c]) <= 0.5 * PEAK_XTOL_RPM:
+                found[c] = (float(centre[c]), float(v0))
+            else:
+                half[c] = min(half[c], max(PEAK_STENCIL_STEP_FACTOR * abs(x - centre[c]), PEAK_XTOL_RPM))
+                centre[c] = float(x)
+                nxt.append(c)
+        active = nxt
+    failed += active + [c for c, pk in found.items() if _higher_on_grid(smap, cells[c], pk[1])]
+    failed = sorted(set(failed))
+    found.update(zip(failed, _zoom_peaks(desc, smap, [cells[c] for c in failed], builder)))
+    return [found[c] for c in range(len(cells))]
+
+
+def _higher_on_grid(smap, cell, peak_value: float) -> bool:
+    """Whether the map's own max Re rho at a grid speed inside the band exceeds ``peak_value``."""
+    iz, ia, (lo, hi) = cell
+    sp = smap.speeds_rpm
+    inside = smap.max_real_exponent[iz, ia, (sp > lo) & (sp < hi)]
+    inside = inside[np.isfinite(inside)]
+    return bool(inside.size and np.max(inside) > peak_value + PEAK_GRID_RTOL * abs(peak_value))
+
+
+def _zoom_peaks(desc, smap, cells, builder) -> list[tuple[float, float]]:
     """(peak rpm, max Re rho) of each band (iz, ia, (lo, hi)): N_SAMPLES across it, then zooming on the best."""
     if not cells:
         return []
