@@ -25,7 +25,6 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
-from scipy import linalg
 
 from physical_description import Description
 
@@ -213,7 +212,11 @@ def modal_damping_matrix(mass: np.ndarray, stiffness: np.ndarray, zeta: float) -
     so that Phi^T B Phi = diag(2 zeta omega_i). Equivalently B = 2 zeta M (M^-1 K)^(1/2),
     a matrix function of the pencil, hence invariant under any symmetry of (M, K).
     """
-    lam, phi = linalg.eigh(stiffness, mass)
+    # mass-normalised modes through M = C C^T, numpy only: importing scipy.linalg costs ~0.25 s
+    # of a process start (measured), and a Hill map's worker processes need nothing else from it
+    ci = np.linalg.inv(np.linalg.cholesky(mass))
+    lam, y = np.linalg.eigh(ci @ stiffness @ ci.T)
+    phi = ci.T @ y
     omega = np.sqrt(np.clip(lam, 0.0, None))
     mp = mass @ phi
     b = (mp * (2.0 * zeta * omega)) @ mp.T
@@ -286,6 +289,8 @@ def modes_at_rest(desc: Description) -> ModalResult:
     (10, 19.75)
     """
     s = structure_matrices(desc)
+    from scipy import linalg  # lazily: ~0.25 s of a process start, which a Hill map's workers need not pay
+
     lam, phi = linalg.eigh(s.stiffness, s.mass)
     n_h = sum(1 for i in range(2 * s.dofs.n_nodes) if s.dofs.free[i] >= 0)
     planes = tuple(int(np.sum(phi[n_h:, j] ** 2) > np.sum(phi[:n_h, j] ** 2)) for j in range(phi.shape[1]))

@@ -70,7 +70,6 @@ from dataclasses import dataclass
 from typing import Sequence
 
 import numpy as np
-from scipy import linalg
 
 from physical_description.results import complex_pairs
 
@@ -255,6 +254,8 @@ class _Batch:
         a_mean = self.state_matrices(np.linspace(0.0, 1.0, 2 * kmax + 3, endpoint=False)).mean(axis=1)
         self.scale = np.empty((b, 2 * n))
         self.kappa = np.empty(b)
+        from scipy import linalg  # lazily: ~0.25 s of a process start, which a Hill map's workers need not pay
+
         for i in range(b):
             bal, (sc, _) = linalg.matrix_balance(a_mean[i], permute=False, separate=True)
             self.scale[i] = sc
