@@ -645,14 +645,13 @@ def _certify(rho, u, om, edge_tol=EDGE_RESOLVED_TOL, spill=None):
     m = rho.shape[1]
     dist[:, np.arange(m), np.arange(m)] = np.inf
     close = dist <= COPY_RTOL * scale[:, None, None]
-    distinct = ~np.any(close, axis=(1, 2))
-    for k in np.nonzero(~distinct)[0]:
-        distinct[k] = _distinct_classes(rho[k], u[k], om[k], scale[k], close[k], shift[k])
     u0 = np.swapaxes(np.sum(u, axis=2), 1, 2)  # (S, 2n, modes)
     with np.errstate(all="ignore"):
         cond = np.linalg.cond(u0) if np.all(np.isfinite(u0)) else np.array(
             [np.linalg.cond(x) if np.all(np.isfinite(x)) else np.inf for x in u0])
-    ok = distinct & (max_edge <= edge_tol) & np.isfinite(cond) & (cond < CERTIFY_COND_MAX)
+    ok = (max_edge <= edge_tol) & np.isfinite(cond) & (cond < CERTIFY_COND_MAX)
+    for k in np.nonzero(ok & np.any(close, axis=(1, 2)))[0]:  # the vector test only where it can decide
+        ok[k] = _distinct_classes(rho[k], u[k], om[k], scale[k], close[k], shift[k])
     return ok, max_edge
 
 
@@ -682,7 +681,8 @@ def _solve_roots(fam, where, modal, rho0, L):
     rho, conv = _newton(fam, where, lam_r, ab_r, rho0, L)
     u = np.full((rho.size, 2 * L + 1, n2), np.nan, dtype=complex)
     spill = np.full(rho.size, np.inf)
-    good = np.nonzero(conv)[0]
+    # a speed with a root that did not converge is not certified: no vectors for its other roots
+    good = np.nonzero(conv & ~np.isin(where, where[~conv]))[0]
     if good.size:
         ug, sg = _hyper_vectors(fam, where[good], lam_r[good], b_r[good], ab_r[good], vy_r[good], rho[good], L)
         # the copy rho + i m Omega has u'_l = u_{l+m}: move the heaviest block to the centre

@@ -11,7 +11,7 @@ import numpy as np
 from physical_description import default_toml_text, dumps_description
 
 from .. import defaults
-from ..executor import open_executor
+from ..executor import open_executor, warm_up
 from ..jsonio import cplx, write_json
 from ..schema import stamp
 from .options import (
@@ -271,6 +271,13 @@ def _reduction(d, args: argparse.Namespace, payload: dict) -> str:
 
 # -- map --------------------------------------------------------------------------------
 def cmd_map(args: argparse.Namespace) -> int:
+    # the pool's workers start (and import the map) while this process reads and checks its input
+    with open_executor(args.scheduler, args.workers) as ex:
+        warm_up(ex, ("linear_models.stability_map",), args.workers)
+        return _run_map(args, ex)
+
+
+def _run_map(args: argparse.Namespace, ex) -> int:
     from linear_models.stability_map import stability_map
 
     from ..executor import InlineExecutor
@@ -289,10 +296,9 @@ def cmd_map(args: argparse.Namespace) -> int:
     else:
         check_floquet_size(d)
     out = writable_dir(args.out) if args.out else None
-    with open_executor(args.scheduler, args.workers) as ex:
-        # one process: no executor, so that all rows are swept as one task (stability_map.HILL_ROWS_PER_TASK)
-        m = stability_map(d, zs, fs, sp, method=args.method, harmonics=args.harmonics,
-                          progress=progress("map", args), executor=None if isinstance(ex, InlineExecutor) else ex)
+    # one process: no executor, so that all rows are swept as one task (stability_map.HILL_ROWS_PER_TASK)
+    m = stability_map(d, zs, fs, sp, method=args.method, harmonics=args.harmonics,
+                      progress=progress("map", args), executor=None if isinstance(ex, InlineExecutor) else ex)
     from linear_models.band_origin import map_band_origins
 
     from ..findings import origin_clause
