@@ -3,6 +3,8 @@
 from __future__ import annotations
 
 import argparse
+import importlib
+import threading
 from pathlib import Path
 from typing import Any
 
@@ -296,9 +298,12 @@ def _run_map(args: argparse.Namespace, ex) -> int:
     else:
         check_floquet_size(d)
     out = writable_dir(args.out) if args.out else None
+    inline = isinstance(ex, InlineExecutor)
+    if not inline:  # band origins need scipy (~0.3 s to import): import it while this process waits for the workers
+        threading.Thread(target=importlib.import_module, args=("linear_models.band_origin",), daemon=True).start()
     # one process: no executor, so that all rows are swept as one task (stability_map.HILL_ROWS_PER_TASK)
     m = stability_map(d, zs, fs, sp, method=args.method, harmonics=args.harmonics,
-                      progress=progress("map", args), executor=None if isinstance(ex, InlineExecutor) else ex)
+                      progress=progress("map", args), executor=None if inline else ex)
     from linear_models.band_origin import map_band_origins
 
     from ..findings import origin_clause
