@@ -95,6 +95,14 @@ NEWTON_ACCEPT_RTOL = 1e-9
 # Quadratic convergence from the second-order seed takes 3-5 steps away from resonance
 # (measured); a root that needs more is treated as failed (dense fallback).
 NEWTON_MAX_ITER = 12
+# Newton's iterations from this one on evaluate S(rho) densely ((2L+1) p square, one batched
+# LAPACK solve) instead of by the block recursion: the roots still active then are the few
+# with poor seeds (measured on the anisotropic map: 2.5 evaluations per root on average,
+# but half of all calls were iterations 4-12 with ~5-15 roots), where the recursion's
+# ~130 numpy calls cost more than the dense solve (measured at L = 3-6: 135-275 us dense vs
+# 305-565 us recursive for 2-5 roots, equal at ~20 roots). The re-centring solve, whose
+# few roots start next to their root, is dense throughout.
+NEWTON_DENSE_FROM = 3
 # Use the reduced solve only if the coupled DOFs are at most this fraction of all DOFs
 # (otherwise the dense solve is as cheap).
 REDUCED_MAX_FRACTION = 0.5
@@ -482,18 +490,24 @@ def _tridiagonal_log_derivative(fam, where, lam, ab, rho, L):
     return total, np.isfinite(total)
 
 
-def _newton(fam, where, lam, ab, rho, L):
-    """Newton on log det S for every root; returns rho and a converged mask."""
+def _newton(fam, where, lam, ab, rho, L, dense_from=None):
+    """Newton on log det S for every root; returns rho and a converged mask.
+
+    Iterations from ``dense_from`` on (counted per root: the roots still active then are
+    the same whatever else is in the batch) evaluate S densely instead of by the block
+    recursion of :func:`_tridiagonal_log_derivative` (default NEWTON_DENSE_FROM).
+    """
+    dense_from = NEWTON_DENSE_FROM if dense_from is None else dense_from
     om = fam.parameter_frequency[where]
     done = np.zeros(rho.size, dtype=bool)
     last = np.full(rho.size, np.inf)
     rho = rho.astype(complex).copy()
-    for _ in range(NEWTON_MAX_ITER):
+    for it in range(NEWTON_MAX_ITER):
         act = np.nonzero(~done)[0]
         if act.size == 0:
             break
         # d/drho log of det S * prod (s_n - lambda_k) = det(pencil) / const: no poles
-        if fam.harmonics == (1,):
+        if fam.harmonics == (1,) and it < dense_from:
             deriv, regular = _tridiagonal_log_derivative(fam, where[act], lam[act], ab[act], rho[act], L)
         else:
             sm, dsm, _, _, pole_sum = _s_matrix(fam, where[act], lam[act], ab[act], rho[act], L)
@@ -691,7 +705,7 @@ def _solve_roots(fam, where, modal, rho0, L):
         if mv.size:
             gi = good[mv]
             r2, c2 = _newton(fam, where[gi], lam_r[gi], ab_r[gi],
-                             rho[gi] + 1j * m[mv] * fam.parameter_frequency[where[gi]], L)
+                             rho[gi] + 1j * m[mv] * fam.parameter_frequency[where[gi]], L, dense_from=0)
             rho[gi], conv[gi] = r2, c2
             ok2 = np.nonzero(c2)[0]
             if ok2.size:
