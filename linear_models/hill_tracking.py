@@ -273,10 +273,14 @@ def _modal(fam: CoefficientFamily):
     third of the isotropic sweep). Identical inputs, so identical factors.
     """
     ns = fam.parameter_frequency.size
-    key = np.concatenate([x.reshape(ns, -1) for x in (fam.mass0, fam.damping0, fam.stiffness0)], axis=1)
-    _, first, inverse = np.unique(key, axis=0, return_index=True, return_inverse=True)
-    if first.size < ns:
-        return tuple(x[inverse.ravel()] for x in _modal_distinct(fam.take(first)))
+    key = np.ascontiguousarray(np.concatenate([x.reshape(ns, -1) for x in (fam.mass0, fam.damping0,
+                                                                          fam.stiffness0)], axis=1))
+    # exact duplicates by their bytes (a dict: np.unique(axis=0) sorted the rows, ~0.1 s per map task)
+    seen: dict[bytes, int] = {}
+    inverse = np.array([seen.setdefault(row.tobytes(), len(seen)) for row in key], dtype=int)
+    if len(seen) < ns:
+        _, first = np.unique(inverse, return_index=True)  # first speed of each distinct system
+        return tuple(x[inverse] for x in _modal_distinct(fam.take(first)))
     return _modal_distinct(fam)
 
 
