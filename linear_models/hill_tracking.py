@@ -48,7 +48,8 @@ distinct, is solved whole; :func:`_conjugate_pairs`).
 Certificate (when the result replaces a dense solve)
 ----------------------------------------------------
 A speed is accepted only if its 2n roots (i) converged, (ii) are pairwise distinct
-Floquet classes (no two differ by i m Omega, m = 0 included, within COPY_RTOL), (iii) are
+Floquet classes (no two equal within COPY_RTOL, and no two a whole copy i m Omega apart
+within COPY_RTOL whose shifted hyper-vectors agree -- the dense solve's copy rule), (iii) are
 well resolved (edge weight <= EDGE_RESOLVED_TOL for every exponent within
 DECISIVE_MARGIN_PER_S of the leading one, <= EDGE_WARN_TOL for the others, any weight
 for an exact solution with no spill beyond the truncation) and (iv) have independent
