@@ -1,0 +1,113 @@
+"""The tracked Hill solve's certificate and its two evaluations of the Newton function.
+
+* Two Floquet classes closer than COPY_RTOL x scale (modulo i Omega) are distinct unless
+  their shifted hyper-vectors agree (the dense solve's copy rule): on the anisotropic tube
+  at 316.5 rpm two classes lie 0.014 1/s apart, within 1e-5 x the largest |rho|; the
+  tracked solve certifies that speed and agrees with the dense robust solve there.
+* A duplicated root and a shifted copy of a root (same class, vectors agreeing) are still
+  refused.
+* Newton's block recursion and its dense evaluation of S (used for the tail iterations)
+  compute the same log-derivative: the roots agree to Newton tolerance either way.
+"""
+
+from __future__ import annotations
+
+import importlib
+
+import numpy as np
+
+from linear_models.fem import structure_matrices
+from linear_models.rotor import glider_system
+from physical_description import default_description
+
+hill_mod = importlib.import_module("linear_models.hill")
+tracking = importlib.import_module("linear_models.hill_tracking")
+
+SPEEDS = np.linspace(300.0, 2500.0, 400)[:6]
+ANISO = 0.95
+# The row (zeta, f_dJ) and grid speed where two classes lie within COPY_RTOL x scale: before
+# the vector rule, this speed was not certified and went to the dense solve.
+ROW = (0.05, 2.0)
+CLOSE_SPEED = 3
+# Tracked (L per point) vs hill_auto at the same speed: same truncated roots to Newton
+# tolerance when both pick the same L, else a truncation difference ~weight^2 <= 3e-5 1/s
+# (the RESOLVED_ABS_1_S of tests/test_map_grid.py, measured <= 9e-6 1/s).
+RESOLVED_ABS_1_S = 3e-5
+# Roots from the block recursion vs the dense evaluation of S: both stop after a Newton step
+# <= NEWTON_RTOL x max(Omega, |rho|) (~5e-7 1/s here), and the error left is ~step^2 / gap,
+# far below; 1e-9 relative to |rho| covers round-off of the two evaluations.
+SAME_ROOTS_RTOL = 1e-9
+
+
+def _family():
+    d = default_description().with_tube(stiffness_factor_z=ANISO).with_damping_ratio(ROW[0]).with_asymmetry_factor(
+        ROW[1])
+    st = structure_matrices(d)
+    return tracking.CoefficientFamily.from_systems([glider_system(d, v, structure=st) for v in SPEEDS])
+
+
+def _certified_point(fam):
+    """Exponents, vectors and spill of the tracked solve at CLOSE_SPEED, seeded by the sweep's previous speed."""
+    (row,) = tracking.hill_sweep([fam])
+    j = CLOSE_SPEED
+    sub = fam.take([j])
+    modal = tracking._modal(sub)
+    L = int(row.harmonics[j])
+    rho, conv, u, spill, _ = tracking._solve_conjugate_half(sub, np.array([0]), modal, row.exponents[j - 1][None, :],
+                                                            L, halve=False)
+    n2 = rho.size
+    return row, rho.reshape(1, n2), u.reshape(1, n2, 2 * L + 1, n2), spill.reshape(1, n2), sub
+
+
+def test_close_distinct_classes_are_certified_and_agree_with_the_dense_solve():
+    fam = _family()
+    row, rho, u, spill, sub = _certified_point(fam)
+    om = sub.parameter_frequency
+    # the point exercises the rule: some pair is closer than COPY_RTOL x scale modulo i Omega
+    d = rho[0][None, :] - rho[0][:, None]
+    dist = np.abs(d - 1j * om[0] * np.rint(d.imag / om[0]))
+    np.fill_diagonal(dist, np.inf)
+    scale = max(float(om[0]), float(np.max(np.abs(rho))))
+    assert dist.min() <= hill_mod.COPY_RTOL * scale, (dist.min(), hill_mod.COPY_RTOL * scale)
+    ok, _ = tracking._certify(rho, u, om, spill=spill)
+    assert bool(ok[0]), "two distinct classes close together must not fail the certificate"
+    assert bool(row.tracked[CLOSE_SPEED]), "the sweep certified the speed instead of falling back to dense"
+    dense = hill_mod.hill_auto(fam.system(CLOSE_SPEED), diagnostics=False).max_real_exponent
+    np.testing.assert_allclose(row.max_real_exponent[CLOSE_SPEED], dense, rtol=0, atol=RESOLVED_ABS_1_S,
+                               err_msg="tracked (vector copy rule) vs dense robust Hill")
+
+
+def test_duplicate_root_and_shifted_copy_are_refused():
+    fam = _family()
+    _, rho, u, spill, sub = _certified_point(fam)
+    om = sub.parameter_frequency
+    lead = int(np.argmax(rho[0].real))
+    other = (lead + 1) % rho.shape[1]
+    dup_rho, dup_u = rho.copy(), u.copy()
+    dup_rho[0, other], dup_u[0, other] = rho[0, lead], u[0, lead]
+    ok, _ = tracking._certify(dup_rho, dup_u, om, spill=spill)
+    assert not ok[0], "a root found twice must not certify"
+    # the copy rho + i Omega of the leading class: its blocks shifted by one (u'_l = u_{l+1})
+    cp_rho, cp_u = rho.copy(), u.copy()
+    cp_rho[0, other] = rho[0, lead] + 1j * om[0]
+    cp_u[0, other] = 0.0
+    cp_u[0, other, :-1] = u[0, lead, 1:]
+    ok, _ = tracking._certify(cp_rho, cp_u, om, spill=spill)
+    assert not ok[0], "a shifted copy of a class (vectors agreeing) must not certify"
+
+
+def test_dense_tail_and_block_recursion_find_the_same_roots(monkeypatch):
+    fam = _family()
+    (row,) = tracking.hill_sweep([fam])
+    idx = np.arange(1, len(SPEEDS))
+    seeds = row.exponents[idx - 1]  # the previous speed's roots: a few Newton steps from these
+    L = int(np.max(row.harmonics))
+    got = {}
+    for first_dense in (0, tracking.NEWTON_MAX_ITER):  # all dense / all block recursion
+        monkeypatch.setattr(tracking, "NEWTON_DENSE_FROM", first_dense)
+        tr = tracking.tracked_exponents(fam.take(idx), L, seeds=seeds)
+        assert tr.certified.all(), first_dense
+        got[first_dense] = tr.exponents
+    a, b = got[0], got[tracking.NEWTON_MAX_ITER]
+    np.testing.assert_allclose(a, b, rtol=SAME_ROOTS_RTOL, atol=0,
+                               err_msg="dense evaluation of S vs the block recursion")
