@@ -76,13 +76,14 @@ def _import_modules(names: tuple[str, ...]) -> None:
 
 
 def warm_up(executor: Executor, modules: tuple[str, ...], workers: int) -> None:
-    """Start a local process pool's ``workers`` processes now, each importing ``modules``.
+    """Start a local process pool's ``workers`` processes now, with ``modules`` imported.
 
-    A :class:`~concurrent.futures.ProcessPoolExecutor` spawns its workers at the first
-    submits; a command that warms the pool up before its own imports and checks overlaps
-    the workers' start-up (spawn + imports, ~0.3 s each, measured) with its own (~0.45 s)
-    instead of following it. Other executors are left alone (in-process: nothing to start;
-    Dask workers are already running). A module that fails to import fails the real tasks too.
+    A :class:`~concurrent.futures.ProcessPoolExecutor` spawns a worker per submit while none
+    is idle, so one import task per worker starts them all; a command that warms the pool
+    up before its own imports and checks overlaps the workers' start-up (spawn + imports,
+    ~0.3 s each, measured) with its own (~0.45 s) instead of following it. Other executors
+    are left alone (in-process: nothing to start; Dask workers are already running). A
+    module that fails to import fails the real tasks too.
     """
     if isinstance(executor, ProcessPoolExecutor):
         for _ in range(workers):
