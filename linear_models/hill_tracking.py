@@ -429,6 +429,32 @@ def _inv_t(d):
     return np.moveaxis(_inv_small(np.moveaxis(d, -1, 0)), 0, -1)
 
 
+def _trace_product_t(x, y):
+    """tr(x @ y) per root for (p, p, R) blocks, summed in a fixed order.
+
+    A numpy reduction over the leading axes adds in an order that depends on R (measured:
+    the last bit differs for R = 1), which would make a root's value depend on the rest of
+    its batch; elementwise products summed one by one do not.
+    """
+    out = x[0, 0] * y[0, 0]
+    for i in range(x.shape[0]):
+        for j in range(x.shape[0]):
+            if i or j:
+                out = out + x[i, j] * y[j, i]
+    return out
+
+
+def _sum_abs2_t(v):
+    """sum |v_ij|^2 per root for (p, q, R) blocks, in a fixed order (see :func:`_trace_product_t`)."""
+    a = np.abs(v) ** 2
+    out = a[0, 0]
+    for i in range(a.shape[0]):
+        for j in range(a.shape[1]):
+            if i or j:
+                out = out + a[i, j]
+    return out
+
+
 def _eye_minus_t(x):
     """I - x for (p, p, R) blocks."""
     out = -x
@@ -490,7 +516,7 @@ def _tridiagonal_log_derivative(fam, where, lam, ab, rho, L):
             d = _eye_minus_t(_mm_t(b_all[n - 1], x))
             dd = -_mm_t(db_all[n - 1], x) - _mm_t(b_all[n - 1], dx)
             dinv = _inv_t(d)
-            total += np.sum(dinv * np.swapaxes(dd, 0, 1), axis=(0, 1))  # tr(D_n^{-1} D_n')
+            total += _trace_product_t(dinv, dd)
     total = total + pole_sum
     return total, np.isfinite(total)
 
@@ -595,8 +621,7 @@ def _tridiagonal_null_couplings(fam, where, lam, ab, rho, L):
     f = np.zeros_like(w)
     f[1:] += _mm_t(e_up[:-1], w[:-1])
     f[:-1] += _mm_t(e_dn[1:], w[1:])
-    spill2 = (np.sum(np.abs(_mm_t(e_up[-1], w[-1])) ** 2, axis=(0, 1))
-              + np.sum(np.abs(_mm_t(e_dn[0], w[0])) ** 2, axis=(0, 1)))
+    spill2 = _sum_abs2_t(_mm_t(e_up[-1], w[-1])) + _sum_abs2_t(_mm_t(e_dn[0], w[0]))
     return np.moveaxis(f[:, :, 0, :], -1, 0), spill2, s
 
 
@@ -682,7 +707,10 @@ def _distinct_classes(rho, u, om, scale, close, shift) -> bool:
     dense solve (:func:`linear_models.hill._copy_matrix`, same constants); otherwise they
     are two classes that happen to lie close (measured: classes 0.014-0.02 1/s apart at
     300-650 rpm on the anisotropic tube, within 1e-5 x the largest |rho|, sent those speeds
-    to the dense solve). A copy missed here would still fail cond U(0) (equal periodic parts).
+    to the dense solve). cond U(0) does not replace this test: a copy two blocks apart left
+    cond U(0) at 2.8e6, below CERTIFY_COND_MAX. Pairs more than 2L copies apart, which the
+    copy rule does not compare, are distinct: every root is re-centred on its heaviest block
+    (:func:`_solve_roots`), so two representatives of one class are the same copy (m = 0).
     """
     from .hill import _copy_matrix
 

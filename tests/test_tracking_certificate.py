@@ -87,11 +87,22 @@ def test_duplicate_root_and_shifted_copy_are_refused():
     dup_rho[0, other], dup_u[0, other] = rho[0, lead], u[0, lead]
     ok, _ = tracking._certify(dup_rho, dup_u, om, spill=spill)
     assert not ok[0], "a root found twice must not certify"
-    # the copy rho + i Omega of the leading class: its blocks shifted by one (u'_l = u_{l+1})
-    cp_rho, cp_u = rho.copy(), u.copy()
-    cp_rho[0, other] = rho[0, lead] + 1j * om[0]
-    cp_u[0, other] = 0.0
-    cp_u[0, other, :-1] = u[0, lead, 1:]
+    # a copy rho + i Omega of a heavily damped class (blocks shifted by one, u'_l = u_{l+1})
+    # in place of another root, where neither cond U(0) nor the edge weights refuse it, so
+    # that only the copy rule can
+    cases = []
+    for src in np.nonzero(rho[0].real < rho[0].real.max() - tracking.DECISIVE_MARGIN_PER_S)[0]:
+        for dst in (q for q in range(rho.shape[1]) if q != src):
+            cp_rho, cp_u = rho.copy(), u.copy()
+            cp_rho[0, dst] = rho[0, src] + 1j * om[0]
+            cp_u[0, dst] = 0.0
+            cp_u[0, dst, :-1] = u[0, src, 1:]
+            _, edge = tracking._certify(cp_rho, cp_u, om, spill=spill)
+            if np.linalg.cond(np.sum(cp_u[0], axis=1).T) < hill_mod.CERTIFY_COND_MAX and edge[0] <= \
+                    hill_mod.EDGE_RESOLVED_TOL:
+                cases.append((cp_rho, cp_u))
+    assert cases, "no copy that only the copy rule decides"
+    cp_rho, cp_u = cases[0]
     ok, _ = tracking._certify(cp_rho, cp_u, om, spill=spill)
     assert not ok[0], "a shifted copy of a class (vectors agreeing) must not certify"
 
@@ -111,3 +122,36 @@ def test_dense_tail_and_block_recursion_find_the_same_roots(monkeypatch):
     a, b = got[0], got[tracking.NEWTON_MAX_ITER]
     np.testing.assert_allclose(a, b, rtol=SAME_ROOTS_RTOL, atol=0,
                                err_msg="dense evaluation of S vs the block recursion")
+
+
+def test_a_roots_newton_result_does_not_depend_on_its_batch():
+    """One root alone and the same root among others: bit-identical (serial and pooled maps rely on it)."""
+    fam = _family()
+    (row,) = tracking.hill_sweep([fam])
+    L = int(np.max(row.harmonics))
+    lam, _, _, ab, _, _ = tracking._modal(fam)
+    # every root of speeds 1..5, seeded by the previous speed: most converge in 2-3 steps,
+    # so the batch shrinks to a few roots and single roots are evaluated alone at the end
+    js = np.arange(1, len(SPEEDS))
+    where = np.repeat(js, row.exponents.shape[1])
+    seeds = row.exponents[js - 1].ravel()
+    together, _ = tracking._newton(fam, where, lam[where], ab[where], seeds, L)
+    for k in range(seeds.size):
+        alone, _ = tracking._newton(fam, where[k:k + 1], lam[where[k:k + 1]], ab[where[k:k + 1]], seeds[k:k + 1], L)
+        assert alone[0] == together[k] or (np.isnan(alone[0]) and np.isnan(together[k])), (k, alone[0], together[k])
+
+
+def test_the_newton_function_of_a_root_does_not_depend_on_its_batch():
+    """The block recursion's log-derivative for each root alone equals its value in a batch, bit for bit."""
+    fam = _family()
+    (row,) = tracking.hill_sweep([fam])
+    lam, _, _, ab, _, _ = tracking._modal(fam)
+    js = np.arange(1, len(SPEEDS))
+    where = np.repeat(js, row.exponents.shape[1])
+    rho = row.exponents[js - 1].ravel()  # off the roots: a generic value of the function
+    for L in sorted(set(int(x) for x in row.harmonics)):
+        together, _ = tracking._tridiagonal_log_derivative(fam, where, lam[where], ab[where], rho, L)
+        alone = np.array([tracking._tridiagonal_log_derivative(fam, where[k:k + 1], lam[where[k:k + 1]],
+                                                               ab[where[k:k + 1]], rho[k:k + 1], L)[0][0]
+                          for k in range(rho.size)])
+        np.testing.assert_array_equal(alone, together, err_msg=f"L = {L}: one root alone vs in a batch")

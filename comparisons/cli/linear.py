@@ -273,17 +273,19 @@ def _reduction(d, args: argparse.Namespace, payload: dict) -> str:
 
 # -- map --------------------------------------------------------------------------------
 def cmd_map(args: argparse.Namespace) -> int:
-    # the pool's workers start (and import the map) while this process reads and checks its input
+    if args.scheduler in (None, "processes"):
+        # local processes: the pool's workers start (and import the map) while this process
+        # reads and checks its input
+        with open_executor(args.scheduler, args.workers) as ex:
+            warm_up(ex, ("linear_models.stability_map",), args.workers)
+            return _run_map(args, _map_inputs(args), ex)
+    inputs = _map_inputs(args)  # a Dask cluster is contacted (or started) for valid input only
     with open_executor(args.scheduler, args.workers) as ex:
-        warm_up(ex, ("linear_models.stability_map",), args.workers)
-        return _run_map(args, ex)
+        return _run_map(args, inputs, ex)
 
 
-def _run_map(args: argparse.Namespace, ex) -> int:
-    from linear_models.stability_map import stability_map
-
-    from ..executor import InlineExecutor
-
+def _map_inputs(args: argparse.Namespace):
+    """The map's description, grid and output directory, checked (UsageError names the option)."""
     d = load(args)
     zs = parse_floats(args.damping_ratios, "--damping-ratios")
     fs = parse_floats(args.asymmetry_factors, "--asymmetry-factors")
@@ -297,10 +299,26 @@ def _run_map(args: argparse.Namespace, ex) -> int:
         check_hill_size(d, args.harmonics)
     else:
         check_floquet_size(d)
-    out = writable_dir(args.out) if args.out else None
+    return d, zs, fs, sp, writable_dir(args.out) if args.out else None
+
+
+def _prefetch(module: str) -> None:
+    """Import ``module`` (in a helper thread); a failure is left to the caller's own import, which raises it."""
+    try:
+        importlib.import_module(module)
+    except Exception:  # noqa: BLE001 -- not silenced: the main thread imports the module again and fails visibly
+        pass
+
+
+def _run_map(args: argparse.Namespace, inputs, ex) -> int:
+    from linear_models.stability_map import stability_map
+
+    from ..executor import InlineExecutor
+
+    d, zs, fs, sp, out = inputs
     inline = isinstance(ex, InlineExecutor)
     if not inline:  # band origins need scipy (~0.3 s to import): import it while this process waits for the workers
-        threading.Thread(target=importlib.import_module, args=("linear_models.band_origin",), daemon=True).start()
+        threading.Thread(target=_prefetch, args=("linear_models.band_origin",), daemon=True).start()
     # one process: no executor, so that all rows are swept as one task (stability_map.HILL_ROWS_PER_TASK)
     m = stability_map(d, zs, fs, sp, method=args.method, harmonics=args.harmonics,
                       progress=progress("map", args), executor=None if inline else ex)
