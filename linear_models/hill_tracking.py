@@ -324,14 +324,20 @@ def _coupling(fam: CoefficientFamily, s: np.ndarray, where: np.ndarray):
     return out
 
 
-def _resolvent(lam, ab, s):
-    """R(s) and R'(s) on the support, (R, nb, p, p) each; lam (R, 2n), ab (R, 2n, p, p), s (R, nb)."""
+def _shifts(fam, where, rho, L):
+    """s_n = rho + i n Omega, n = -L..L, (R, 2L + 1)."""
+    return rho[:, None] + 1j * fam.parameter_frequency[where][:, None] * np.arange(-L, L + 1)[None, :]
+
+
+def _resolvent(lam, ab, s, derivative=True):
+    """R(s) and R'(s) on the support, (R, nb, p, p) each (R' None without ``derivative``); lam (R, 2n),
+    ab (R, 2n, p, p), s (R, nb). Also sum_{n,k} 1 / (s_n - lambda_k) (R,)."""
     nr, m, p, _ = ab.shape
     with np.errstate(divide="ignore", invalid="ignore"):
         inv = 1.0 / (s[:, :, None] - lam[:, None, :])
     flat = ab.reshape(nr, m, p * p)
     r = (inv @ flat).reshape(nr, -1, p, p)  # a root exactly on a pole gives inf/NaN: reported failed
-    dr = -((inv * inv) @ flat).reshape(nr, -1, p, p)
+    dr = -((inv * inv) @ flat).reshape(nr, -1, p, p) if derivative else None
     return r, dr, np.sum(inv, axis=(1, 2))
 
 
@@ -361,8 +367,7 @@ def _s_matrix(fam, where, lam, ab, rho, L, with_derivative=True):
     nb = 2 * L + 1
     p = fam.support.size
     nr = rho.size
-    om = fam.parameter_frequency[where]
-    s = rho[:, None] + 1j * om[:, None] * np.arange(-L, L + 1)[None, :]
+    s = _shifts(fam, where, rho, L)
     r, dr, pole_sum = _resolvent(lam, ab, s)
     e = _coupling(fam, s, where)
     big = np.zeros((nr, nb, p, nb, p), dtype=complex)
@@ -474,26 +479,25 @@ def _tridiagonal_blocks(fam, where, lam, ab, rho, L, derivative=True):
     Returns s (R, nb), sum_{n,k} 1 / (s_n - lambda_k) (R,) and a dict of (nb - 1, p, p, R)
     stacks: ``c``, ``b`` (C_n = S_{n,n+1} = R(s_n) E_{-1}(s_{n+1}), B_n = S_{n+1,n} =
     R(s_{n+1}) E_1(s_n)), their rho-derivatives ``dc``, ``db`` (if ``derivative``), and the
-    couplings ``e_up`` = E_1(s_n), ``e_dn`` = E_{-1}(s_n) as (nb, p, p, R).
+    couplings ``e_up`` = E_1(s_n), ``e_dn`` = E_{-1}(s_n) as (nb, p, p, R). The couplings are
+    :func:`_coupling`'s formula evaluated in roots-last layout: evaluating them there and
+    transposing cost 10-30 % more per call (measured at 80 roots, L = 4).
     """
-    nb = 2 * L + 1
-    s = rho[:, None] + 1j * fam.parameter_frequency[where][:, None] * np.arange(-L, L + 1)[None, :]
-    nr, m, p, _ = ab.shape
-    with np.errstate(divide="ignore", invalid="ignore"):
-        inv = 1.0 / (s[:, :, None] - lam[:, None, :])
-    flat = ab.reshape(nr, m, p * p)
-    r = _roots_last(inv @ flat).reshape(nb, p, p, nr)  # a root exactly on a pole gives inf/NaN: reported failed
+    s = _shifts(fam, where, rho, L)
+    r, dr, pole_sum = _resolvent(lam, ab, s, derivative)
+    r = _roots_last(r)
     st = _roots_last(s)[:, None, None, :]
     mk, ck, kk = (_roots_last(x[where, 0]) for x in (fam.mass_k, fam.damping_k, fam.stiffness_k))
-    e, de = {}, {}
+    e = {}
     for sign, (a, c, k) in ((1, (mk, ck, kk)), (-1, (np.conj(mk), np.conj(ck), np.conj(kk)))):
-        e[sign], de[sign] = st ** 2 * a + st * c + k, 2.0 * st * a + c
-    out = {"c": _mm_t(r[:-1], e[-1][1:]), "b": _mm_t(r[1:], e[1][:-1]), "e_up": e[1], "e_dn": e[-1]}
+        e[sign] = (st ** 2 * a + st * c + k, 2.0 * st * a + c)
+    (e_up, de_up), (e_dn, de_dn) = e[1], e[-1]
+    out = {"c": _mm_t(r[:-1], e_dn[1:]), "b": _mm_t(r[1:], e_up[:-1]), "e_up": e_up, "e_dn": e_dn}
     if derivative:
-        dr = -_roots_last((inv * inv) @ flat).reshape(nb, p, p, nr)
-        out["dc"] = _mm_t(dr[:-1], e[-1][1:]) + _mm_t(r[:-1], de[-1][1:])
-        out["db"] = _mm_t(dr[1:], e[1][:-1]) + _mm_t(r[1:], de[1][:-1])
-    return s, np.sum(inv, axis=(1, 2)), out
+        dr = _roots_last(dr)
+        out["dc"] = _mm_t(dr[:-1], e_dn[1:]) + _mm_t(r[:-1], de_dn[1:])
+        out["db"] = _mm_t(dr[1:], e_up[:-1]) + _mm_t(r[1:], de_up[:-1])
+    return s, pole_sum, out
 
 
 def _tridiagonal_log_derivative(fam, where, lam, ab, rho, L):
