@@ -980,18 +980,28 @@ class _Sweep:
         self.block = [1] * self.n_rows
         self.retry = [None] * self.n_rows  # seeds for re-solving speed pos at a higher L
 
-    def dense(self, r, j, start_l):
-        from .hill import hill_auto
+    def dense(self, r, j, start_l, rungs=None):
+        """hill_auto at speed j of row r from L = start_l, on at most ``rungs`` rungs of the ladder.
+
+        The result is stored, unless the ladder was cut short and left it unresolved: then
+        it is returned, for the tracked solve to climb from (None otherwise).
+        """
+        from .hill import _resolved, hill_auto
 
         lad = tuple(L for L in self.ladder if L >= start_l) or self.ladder[-1:]
+        cut = rungs is not None and len(lad) > rungs
         try:
-            res = hill_auto(self.big.system(r * self.n_speeds + j), ladder=lad, diagnostics=False)
+            res = hill_auto(self.big.system(r * self.n_speeds + j), ladder=lad[:rungs] if cut else lad,
+                            diagnostics=False)
         except (ValueError, np.linalg.LinAlgError) as exc:  # a singular point: recorded, the sweep goes on
             self.failures[r].append((j, str(exc)))
             self.hist[r] = (None, None)
-            return
-        self._store(r, j, res.exponents, res.max_real_exponent, res.harmonics, False)
+            return None
         self.hist[r] = ((res.exponents, float(self.big.parameter_frequency[r * self.n_speeds + j])), None)
+        if cut and not _resolved(res):
+            return res
+        self._store(r, j, res.exponents, res.max_real_exponent, res.harmonics, False)
+        return None
 
     def _store(self, r, j, ex, mre, L, tracked):
         self.ex[r, j], self.mre[r, j], self.lused[r, j], self.tracked[r, j] = ex, mre, L, tracked
@@ -1073,24 +1083,9 @@ class _Sweep:
         and 4 rungs were 3/4 of a first speed's ~30 ms on the anisotropic tube); a tracked
         start that fails its certificate is solved densely from that L after all.
         """
-        from .hill import _resolved, hill_auto
-
-        if not self.reduced or len(self.ladder) <= START_DENSE_RUNGS:
-            self.dense(r, 0, self.ladder[0])
-            return
-        k = r * self.n_speeds
-        try:
-            res = hill_auto(self.big.system(k), ladder=self.ladder[:START_DENSE_RUNGS], diagnostics=False)
-        except (ValueError, np.linalg.LinAlgError) as exc:  # a singular point: recorded, the sweep goes on
-            self.failures[r].append((0, str(exc)))
-            self.hist[r] = (None, None)
-            return
-        if _resolved(res):
-            self._store(r, 0, res.exponents, res.max_real_exponent, res.harmonics, False)
-            self.hist[r] = ((res.exponents, float(self.big.parameter_frequency[k])), None)
-            return
-        self.pos[r], self.lcur[r], self.retry[r] = 0, self.ladder[START_DENSE_RUNGS], res.exponents
-        self.hist[r] = ((res.exponents, float(self.big.parameter_frequency[k])), None)
+        res = self.dense(r, 0, self.ladder[0], START_DENSE_RUNGS if self.reduced else None)
+        if res is not None:  # unresolved on the dense rungs: the tracked solve climbs from its exponents
+            self.pos[r], self.lcur[r], self.retry[r] = 0, self.ladder[START_DENSE_RUNGS], res.exponents
 
     def run(self):
         for r in range(self.n_rows):
