@@ -64,11 +64,35 @@ not certified and the caller falls back to the dense robust solve.
 
 from __future__ import annotations
 
+import warnings
 from dataclasses import dataclass
 
 import numpy as np
 
 from .hill import CERTIFY_COND_MAX, CERTIFY_RTOL, COPY_RTOL, EDGE_RESOLVED_TOL, EDGE_WARN_TOL
+
+# The compiled kernels (C extension built from csrc/rotorstab_hill.c when the package is
+# installed with a C compiler): the block recursion of the log-derivative and the
+# hyper-vectors per root, 2-4x faster than the numpy recursion below and without its ~130
+# numpy calls per evaluation (measured: bench_hill_kernel.py). Without them (no compiler
+# at install, or a stale build) the numpy recursion computes the same values.
+KERNEL_ABI = 1
+
+
+def _load_kernel():
+    try:
+        import _rotorstab_hill as kernel
+    except ImportError:
+        return None
+    if getattr(kernel, "ABI", None) != KERNEL_ABI:
+        warnings.warn(f"the compiled Hill kernel _rotorstab_hill has ABI {getattr(kernel, 'ABI', None)}, this "
+                      f"rotorstab expects {KERNEL_ABI} (a stale build: reinstall with pip install .); using numpy",
+                      RuntimeWarning, stacklevel=2)
+        return None
+    return kernel
+
+
+_KERNEL = _load_kernel()
 
 __all__ = ["CoefficientFamily", "TrackedExponents", "SweepRow", "coupling_support", "tracked_exponents",
            "hill_sweep", "resolve_at", "resolve_many", "reducible", "LOWER_EDGE", "RETRY_LOWER_AFTER", "AFFINE_RTOL",
@@ -537,12 +561,18 @@ def _newton(fam, where, lam, ab, rho, L, dense_from=None):
     done = np.zeros(rho.size, dtype=bool)
     last = np.full(rho.size, np.inf)
     rho = rho.astype(complex).copy()
+    kin = _kernel_inputs(fam, where, lam, ab) if fam.harmonics == (1,) and _KERNEL is not None else None
     for it in range(NEWTON_MAX_ITER):
         act = np.nonzero(~done)[0]
         if act.size == 0:
             break
         # d/drho log of det S * prod (s_n - lambda_k) = det(pencil) / const: no poles
-        if fam.harmonics == (1,) and it < dense_from:
+        if kin is not None:  # compiled recursion: cheaper than the dense solve at any batch size
+            deriv = np.empty(act.size, dtype=complex)
+            _KERNEL.log_derivative(np.ascontiguousarray(rho[act]), act.astype(np.int64), *kin, deriv, L,
+                                   lam.shape[1], fam.support.size)
+            regular = np.isfinite(deriv)
+        elif fam.harmonics == (1,) and it < dense_from:
             deriv, regular = _tridiagonal_log_derivative(fam, where[act], lam[act], ab[act], rho[act], L)
         else:
             sm, dsm, _, _, pole_sum = _s_matrix(fam, where[act], lam[act], ab[act], rho[act], L)
@@ -563,6 +593,13 @@ def _newton(fam, where, lam, ab, rho, L, dense_from=None):
         done[act[conv | bad]] = True
     ok = np.isfinite(rho) & (last <= NEWTON_ACCEPT_RTOL)
     return rho, ok
+
+
+def _kernel_inputs(fam, where, lam, ab):
+    """Per-root arrays of the compiled kernels: Omega, lambda, the residues and the k = 1 coefficients."""
+    return (np.ascontiguousarray(fam.parameter_frequency[where], dtype=float), np.ascontiguousarray(lam),
+            np.ascontiguousarray(ab), *(np.ascontiguousarray(x[where, 0]) for x in (fam.mass_k, fam.damping_k,
+                                                                                   fam.stiffness_k)))
 
 
 def _batched_trace_solve(sm, dsm):
@@ -662,6 +699,14 @@ def _hyper_vectors(fam, where, lam, b, ab, vy, rho, L):
     the truncated vector solves the untruncated Hill equations, i.e. it is an exact Floquet
     solution (the isotropic tube at L = 1) and its edge weight does not matter.
     """
+    if fam.harmonics == (1,) and _KERNEL is not None:
+        om, lam_c, ab_c, mk, ck, kk = _kernel_inputs(fam, where, lam, ab)
+        u = np.empty((rho.size, 2 * L + 1, 2 * fam.n_dof), dtype=complex)
+        spill = np.empty(rho.size)
+        _KERNEL.hyper_vectors(np.ascontiguousarray(rho), np.arange(rho.size, dtype=np.int64), om, lam_c, ab_c,
+                              np.ascontiguousarray(b), np.ascontiguousarray(vy), mk, ck, kk, u, spill, L,
+                              lam.shape[1], fam.support.size, fam.n_dof)
+        return u, spill
     null = _tridiagonal_null_couplings if fam.harmonics == (1,) else _dense_null_couplings
     f, spill2, s = null(fam, where, lam, ab, rho, L)
     with np.errstate(all="ignore"):  # non-finite vectors fail the certificate

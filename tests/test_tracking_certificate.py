@@ -6,8 +6,8 @@
   tracked solve certifies that speed and agrees with the dense robust solve there.
 * A duplicated root and a shifted copy of a root (same class, vectors agreeing) are still
   refused.
-* Newton's block recursion and its dense evaluation of S (used for the tail iterations)
-  compute the same log-derivative: the roots agree to Newton tolerance either way.
+* Newton's compiled block recursion, its numpy version and the dense evaluation of S
+  compute the same log-derivative: the roots agree to Newton tolerance every way.
 """
 
 from __future__ import annotations
@@ -107,21 +107,26 @@ def test_duplicate_root_and_shifted_copy_are_refused():
     assert not ok[0], "a shifted copy of a class (vectors agreeing) must not certify"
 
 
-def test_dense_tail_and_block_recursion_find_the_same_roots(monkeypatch):
+def test_compiled_kernel_numpy_recursion_and_dense_solve_find_the_same_roots(monkeypatch):
     fam = _family()
     (row,) = tracking.hill_sweep([fam])
     idx = np.arange(1, len(SPEEDS))
     seeds = row.exponents[idx - 1]  # the previous speed's roots: a few Newton steps from these
     L = int(np.max(row.harmonics))
+    kernel = tracking._KERNEL
+    assert kernel is not None, "the compiled kernel _rotorstab_hill is not built (pip install .)"
     got = {}
-    for first_dense in (0, tracking.NEWTON_MAX_ITER):  # all dense / all block recursion
+    # all compiled / all numpy block recursion / all dense evaluations of S
+    for name, k, first_dense in (("kernel", kernel, 0), ("recursion", None, tracking.NEWTON_MAX_ITER),
+                                 ("dense", None, 0)):
+        monkeypatch.setattr(tracking, "_KERNEL", k)
         monkeypatch.setattr(tracking, "NEWTON_DENSE_FROM", first_dense)
         tr = tracking.tracked_exponents(fam.take(idx), L, seeds=seeds)
-        assert tr.certified.all(), first_dense
-        got[first_dense] = tr.exponents
-    a, b = got[0], got[tracking.NEWTON_MAX_ITER]
-    np.testing.assert_allclose(a, b, rtol=SAME_ROOTS_RTOL, atol=0,
-                               err_msg="dense evaluation of S vs the block recursion")
+        assert tr.certified.all(), name
+        got[name] = tr.exponents
+    for name in ("recursion", "dense"):
+        np.testing.assert_allclose(got["kernel"], got[name], rtol=SAME_ROOTS_RTOL, atol=0,
+                                   err_msg=f"compiled kernel vs {name} evaluation of the Newton function")
 
 
 def test_a_roots_newton_result_does_not_depend_on_its_batch():

@@ -1,0 +1,190 @@
+"""The compiled Hill kernels (``_rotorstab_hill``, csrc/rotorstab_hill.c) against independent evaluations.
+
+* The log-derivative of the pole-free det S per root equals tr(S^{-1} S') of the dense S
+  (``_s_matrix``, one LAPACK solve per root) plus the pole terms, and the numpy block
+  recursion's value.
+* The hyper-vectors and their spill equal those from the dense null vector of S
+  (``_dense_null_couplings``, the path of any harmonics) and from the numpy recursion.
+* A root's value alone equals its value in a batch, bit for bit (the serial and pooled
+  maps are bit-identical because of it).
+* Buffers of the wrong size or a speed index out of range raise a clear error instead of
+  reading past an array.
+* The map with the kernel equals the map without it (numpy recursion) to Newton tolerance
+  where both chose the same L (to the truncation difference elsewhere), with the same bands.
+"""
+
+from __future__ import annotations
+
+import importlib
+
+import numpy as np
+import pytest
+
+from linear_models.fem import structure_matrices
+from linear_models.rotor import glider_system
+from physical_description import default_description
+
+tracking = importlib.import_module("linear_models.hill_tracking")
+smap = importlib.import_module("linear_models.stability_map")
+
+ANISO = 0.95
+SPEEDS = np.linspace(300.0, 2500.0, 400)[::40]  # 10 speeds across the range
+LS = (1, 2, 4, 6)
+# Off-root exponents (each time-invariant eigenvalue + 0.3 1/s): the log-derivative is a
+# sum of O(1e2) terms of either sign, evaluated by three orderings of the same exact
+# formula; measured agreement <= 2e-10 relative, 1e-8 leaves margin for other BLAS builds.
+LOG_DERIVATIVE_RTOL = 1e-8
+# Unit hyper-vectors (entries <= 1) from the same null vector by three solves: measured
+# <= 5e-12; the spill is a ratio of norms of such vectors.
+VECTOR_ATOL = 1e-9
+# The spill (a ratio of norms, ~1e-6..1e-1 here) carries ~1e-14 absolute round-off
+# whatever its size (measured <= 1.2e-14): 1e-12 is far below the CERTIFY_RTOL (1e-9) it is
+# compared with to call a vector exact.
+SPILL_RTOL = 1e-8
+SPILL_ATOL = 1e-12
+# Map with vs without the kernel: where both chose the same L every root stops after a
+# Newton step <= NEWTON_RTOL x max(Omega, |rho|) (<= 3e-7 1/s at 2500 rpm), the error left
+# ~step^2 / gap far below (measured <= 5e-13 1/s). The L ladder follows each row's history
+# (an edge weight within round-off of a threshold can send one path a rung up: measured on
+# 3 % of the points), and two resolved truncations differ by ~weight^2 <= 3e-5 1/s (the
+# RESOLVED_ABS_1_S of tests/test_map_grid.py).
+MAP_ABS_1_S = 1e-7
+RESOLVED_ABS_1_S = 3e-5
+SAME_L_MIN_FRACTION = 0.9
+# Band edges: bisected by both to the map's edge tolerance from the same grid bracket
+# (measured: equal to 1e-12 rpm).
+EDGE_ABS_RPM = 1e-6
+
+
+def _kernel():
+    k = tracking._KERNEL
+    assert k is not None, ("the compiled kernel _rotorstab_hill is not importable: install the package "
+                           "(pip install .) on a machine with a C compiler")
+    return k
+
+
+def _family(speeds=SPEEDS):
+    d = default_description().with_tube(stiffness_factor_z=ANISO).with_damping_ratio(0.005)
+    st = structure_matrices(d)
+    return tracking.CoefficientFamily.from_systems([glider_system(d, v, structure=st) for v in speeds])
+
+
+def _roots(fam):
+    lam, a, b, ab, vy, _ = tracking._modal(fam)
+    n2 = lam.shape[1]
+    where = np.repeat(np.arange(fam.parameter_frequency.size), n2)
+    rho = lam.ravel() + 0.3
+    return where, rho, (lam[where], b[where], ab[where], vy[where])
+
+
+def _kernel_log_derivative(fam, where, lam, ab, rho, L):
+    kin = tracking._kernel_inputs(fam, where, lam, ab)
+    out = np.empty(rho.size, dtype=complex)
+    _kernel().log_derivative(np.ascontiguousarray(rho), np.arange(rho.size, dtype=np.int64), *kin, out, L,
+                             lam.shape[1], fam.support.size)
+    return out
+
+
+@pytest.mark.parametrize("L", LS)
+def test_log_derivative_equals_the_dense_trace_and_the_numpy_recursion(L):
+    fam = _family()
+    where, rho, (lam, _, ab, _) = _roots(fam)
+    got = _kernel_log_derivative(fam, where, lam, ab, rho, L)
+    sm, dsm, _, _, pole_sum = tracking._s_matrix(fam, where, lam, ab, rho, L)
+    dense = tracking._batched_trace_solve(sm, dsm) + pole_sum
+    np.testing.assert_allclose(got, dense, rtol=LOG_DERIVATIVE_RTOL, atol=0,
+                               err_msg=f"L = {L}: compiled recursion vs tr(S^-1 S') of the dense S")
+    rec, _ = tracking._tridiagonal_log_derivative(fam, where, lam, ab, rho, L)
+    np.testing.assert_allclose(got, rec, rtol=LOG_DERIVATIVE_RTOL, atol=0,
+                               err_msg=f"L = {L}: compiled vs numpy block recursion")
+
+
+@pytest.mark.parametrize("L", LS)
+def test_hyper_vectors_equal_the_dense_null_vector_and_the_numpy_recursion(L, monkeypatch):
+    fam = _family()
+    (row,) = tracking.hill_sweep([fam], harmonics=L)
+    lam_s, _, b_s, ab_s, vy_s, _ = tracking._modal(fam)
+    n2 = lam_s.shape[1]
+    where = np.repeat(np.arange(fam.parameter_frequency.size), n2)
+    # the hyper-vectors are taken at Newton-converged roots (S singular to ~1e-12): the
+    # dense Hill roots polished by Newton, as the sweep does; not at the dense roots
+    # themselves, whose ~1e-8 error leaves a non-null part that each solve amplifies differently
+    rho, conv = tracking._newton(fam, where, lam_s[where], ab_s[where], row.exponents.ravel(), L)
+    assert conv.mean() > 0.9, conv.mean()
+    where, rho = where[conv], rho[conv]
+    args = (fam, where, lam_s[where], b_s[where], ab_s[where], vy_s[where], rho, L)
+    _kernel()
+    u_k, spill_k = tracking._hyper_vectors(*args)
+    monkeypatch.setattr(tracking, "_KERNEL", None)
+    u_np, spill_np = tracking._hyper_vectors(*args)
+    monkeypatch.setattr(tracking, "_tridiagonal_null_couplings", tracking._dense_null_couplings)
+    u_d, spill_d = tracking._hyper_vectors(*args)
+    for name, u, spill in (("dense null vector", u_d, spill_d), ("numpy recursion", u_np, spill_np)):
+        # at a root to round-off S w = 1 fixes w's direction, not its phase (that of the
+        # residual): compare after aligning each vector's phase (certificate and edge
+        # weights do not depend on it)
+        c = np.sum(np.conj(u) * u_k, axis=(1, 2))
+        aligned = u * (c / np.abs(c))[:, None, None]
+        np.testing.assert_allclose(u_k, aligned, rtol=0, atol=VECTOR_ATOL,
+                                   err_msg=f"L = {L}: hyper-vectors, kernel vs {name}")
+        np.testing.assert_allclose(spill_k, spill, rtol=SPILL_RTOL, atol=SPILL_ATOL,
+                                   err_msg=f"L = {L}: spill, kernel vs {name}")
+
+
+def test_a_roots_value_does_not_depend_on_its_batch():
+    fam = _family()
+    where, rho, (lam, b, ab, vy) = _roots(fam)
+    L = 4
+    together = _kernel_log_derivative(fam, where, lam, ab, rho, L)
+    alone = np.array([_kernel_log_derivative(fam, where[k:k + 1], lam[k:k + 1], ab[k:k + 1], rho[k:k + 1], L)[0]
+                      for k in range(rho.size)])
+    np.testing.assert_array_equal(alone, together, err_msg="log-derivative: one root alone vs in a batch")
+    u, spill = tracking._hyper_vectors(fam, where, lam, b, ab, vy, rho, L)
+    for k in range(0, rho.size, 7):
+        u1, s1 = tracking._hyper_vectors(fam, where[k:k + 1], lam[k:k + 1], b[k:k + 1], ab[k:k + 1], vy[k:k + 1],
+                                         rho[k:k + 1], L)
+        np.testing.assert_array_equal(u1[0], u[k], err_msg=f"hyper-vector of root {k}: alone vs in a batch")
+        assert s1[0] == spill[k], (k, s1[0], spill[k])
+
+
+def test_wrong_sizes_and_indices_raise_instead_of_reading_past_an_array():
+    k = _kernel()
+    fam = _family(SPEEDS[:2])
+    where, rho, (lam, _, ab, _) = _roots(fam)
+    kin = list(tracking._kernel_inputs(fam, where, lam, ab))
+    m, p = lam.shape[1], fam.support.size
+    out = np.empty(rho.size, dtype=complex)
+    idx = np.arange(rho.size, dtype=np.int64)
+    with pytest.raises(ValueError, match="ab has"):
+        k.log_derivative(rho, idx, kin[0], kin[1], kin[2][:-1], *kin[3:], out, 2, m, p)
+    with pytest.raises(ValueError, match="out has"):
+        k.log_derivative(rho, idx, *kin, out[:-1], 2, m, p)
+    bad = idx.copy()
+    bad[3] = rho.size
+    with pytest.raises(IndexError, match=r"where\[3\]"):
+        k.log_derivative(rho, bad, *kin, out, 2, m, p)
+    with pytest.raises(ValueError, match="must be >= 1"):
+        k.log_derivative(rho, idx, *kin, out, 0, m, p)
+
+
+def test_the_map_with_and_without_the_kernel_agree(monkeypatch):
+    d = default_description().with_tube(stiffness_factor_z=ANISO)
+    sp = np.linspace(300.0, 2500.0, 120)
+    grid = ((0.005, 0.02), (1.0, 2.0), sp)
+    _kernel()
+    with_k = smap.stability_map(d, *grid)
+    monkeypatch.setattr(tracking, "_KERNEL", None)
+    without = smap.stability_map(d, *grid)
+    same = with_k.harmonics_used == without.harmonics_used
+    assert same.mean() >= SAME_L_MIN_FRACTION, same.mean()
+    np.testing.assert_allclose(with_k.max_real_exponent[same], without.max_real_exponent[same], rtol=0,
+                               atol=MAP_ABS_1_S, err_msg="max Re rho with vs without the compiled kernel, same L")
+    np.testing.assert_allclose(with_k.max_real_exponent, without.max_real_exponent, rtol=0, atol=RESOLVED_ABS_1_S,
+                               err_msg="max Re rho with vs without the compiled kernel, any L")
+    cells = [(iz, ia) for iz in range(len(grid[0])) for ia in range(len(grid[1]))]
+    assert any(with_k.unstable_bands_rpm[iz][ia] for iz, ia in cells), "the grid must contain a band"
+    for iz, ia in cells:
+        rk, rn = with_k.unstable_bands_rpm[iz][ia], without.unstable_bands_rpm[iz][ia]
+        assert len(rk) == len(rn), (rk, rn)
+        np.testing.assert_allclose(np.array(rk, dtype=float).reshape(-1, 2), np.array(rn, dtype=float).reshape(-1, 2),
+                                   rtol=0, atol=EDGE_ABS_RPM, err_msg="band edges with vs without the kernel")
