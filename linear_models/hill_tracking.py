@@ -739,13 +739,48 @@ def _certify(rho, u, om, edge_tol=EDGE_RESOLVED_TOL, spill=None):
     dist[:, np.arange(m), np.arange(m)] = np.inf
     close = dist <= COPY_RTOL * scale[:, None, None]
     u0 = np.swapaxes(np.sum(u, axis=2), 1, 2)  # (S, 2n, modes)
-    with np.errstate(all="ignore"):
-        cond = np.linalg.cond(u0) if np.all(np.isfinite(u0)) else np.array(
-            [np.linalg.cond(x) if np.all(np.isfinite(x)) else np.inf for x in u0])
-    ok = (max_edge <= edge_tol) & np.isfinite(cond) & (cond < CERTIFY_COND_MAX)
+    ok = (max_edge <= edge_tol) & (_cond2(u0) < CERTIFY_COND_MAX)
     for k in np.nonzero(ok & np.any(close, axis=(1, 2)))[0]:  # the vector test only where it can decide
         ok[k] = _distinct_classes(rho[k], u[k], om[k], scale[k], close[k], shift[k])
     return ok, max_edge
+
+
+def _cond2(a):
+    """2-norm condition numbers of a stack of square matrices (inf where singular or not finite).
+
+    Decided first from the 1-norm condition kappa_1 = |A|_1 |A^-1|_1, half the cost of the
+    SVD (measured at 20 x 20 complex: 17 vs 33 us): kappa_1 / n <= kappa_2 <= n kappa_1, so
+    where n kappa_1 < CERTIFY_COND_MAX or kappa_1 / n >= CERTIFY_COND_MAX the certificate's
+    comparison has the same outcome as with kappa_2, and that bound is returned; the SVD is
+    taken only for the matrices in between (none on the glider maps).
+    """
+    n = a.shape[-1]
+    out = np.full(a.shape[0], np.inf)
+    fin = np.nonzero(np.all(np.isfinite(a), axis=(1, 2)))[0]
+    if fin.size == 0:
+        return out
+    x = a[fin]
+    with np.errstate(all="ignore"):
+        try:
+            inv = np.linalg.inv(x)
+        except np.linalg.LinAlgError:  # an exactly singular matrix in the stack: one by one
+            inv = np.array([_inv_or_nan(y) for y in x])
+        k1 = np.max(np.sum(np.abs(x), axis=1), axis=1) * np.max(np.sum(np.abs(inv), axis=1), axis=1)
+    k1 = np.where(np.isfinite(k1), k1, np.inf)
+    lo, hi = k1 / n, k1 * n
+    out[fin] = np.where(hi < CERTIFY_COND_MAX, hi, np.where(lo >= CERTIFY_COND_MAX, lo, np.nan))
+    mid = fin[np.isnan(out[fin])]
+    if mid.size:
+        with np.errstate(all="ignore"):
+            out[mid] = np.linalg.cond(a[mid])
+    return out
+
+
+def _inv_or_nan(y):
+    try:
+        return np.linalg.inv(y)
+    except np.linalg.LinAlgError:
+        return np.full_like(y, np.nan)
 
 
 def _distinct_classes(rho, u, om, scale, close, shift) -> bool:

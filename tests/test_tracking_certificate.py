@@ -160,3 +160,19 @@ def test_the_newton_function_of_a_root_does_not_depend_on_its_batch():
                                                                ab[where[k:k + 1]], rho[k:k + 1], L)[0][0]
                           for k in range(rho.size)])
         np.testing.assert_array_equal(alone, together, err_msg=f"L = {L}: one root alone vs in a batch")
+
+
+def test_the_condition_bound_decides_as_the_svd_condition_number():
+    """_cond2's 1-norm bounds give the certificate's cond U(0) < CERTIFY_COND_MAX the SVD's outcome."""
+    rng = np.random.default_rng(1)
+    a = rng.normal(size=(300, 20, 20)) + 1j * rng.normal(size=(300, 20, 20))
+    a[:, :, 0] *= 10.0 ** rng.uniform(-12, 0, size=(300, 1))  # condition numbers from ~1e1 to ~1e13
+    a[5] = 0.0  # singular
+    a[6, 0, 0] = np.nan  # not finite
+    a[7, :, 1] = a[7, :, 0]  # two equal columns
+    ref = np.array([np.linalg.cond(x) if np.all(np.isfinite(x)) else np.inf for x in a])
+    near = (ref > hill_mod.CERTIFY_COND_MAX / 20) & (ref < hill_mod.CERTIFY_COND_MAX * 20)
+    assert near.sum() >= 10, "the sample must put matrices on both sides of the limit within the bounds' factor"
+    got = tracking._cond2(a)
+    np.testing.assert_array_equal(got < hill_mod.CERTIFY_COND_MAX, ref < hill_mod.CERTIFY_COND_MAX,
+                                  err_msg="certificate decision from the 1-norm bounds vs the SVD")
