@@ -40,6 +40,13 @@ eigenvalue lambda_k plus the second-order shift from the neighbouring harmonics,
 
 or at the exponents of a neighbouring speed (continuation).
 
+The per-root evaluations -- the log-derivative by block LU of the tridiagonal S (harmonics
+{1}) and the hyper-vectors by one block-Thomas solve -- run in the compiled kernels of
+``csrc/rotorstab_hill.c`` (module ``_rotorstab_hill``, built at install when a C compiler is
+there) and otherwise in the numpy recursions below, which compute the same values
+(tests/test_hill_kernel.py compares both with the dense S). Both treat one root at a time,
+in a fixed order of operations, so a root's value does not depend on its batch.
+
 Only half of the roots of a speed are solved: the truncated problem of a real system is
 invariant under rho -> conj(rho), u_n -> conj(u_{-n}), so the other half are the
 conjugates (a speed whose seeds are self-conjugate, or whose conjugate half is not
@@ -120,8 +127,11 @@ NEWTON_ACCEPT_RTOL = 1e-9
 # Quadratic convergence from the second-order seed takes 3-5 steps away from resonance
 # (measured); a root that needs more is treated as failed (dense fallback).
 NEWTON_MAX_ITER = 12
-# Newton's iterations from this one on evaluate S(rho) densely ((2L+1) p square, one batched
-# LAPACK solve) instead of by the block recursion: the roots still active then are the few
+# Without the compiled kernel (numpy recursion only): Newton's iterations from this one on
+# evaluate S(rho) densely ((2L+1) p square, one batched LAPACK solve) instead of by the
+# block recursion. The compiled recursion costs 2-5 us per root and ~10 us per call
+# (benchmarks/bench_hill_kernel.py), below the dense solve at any batch size, so with it
+# every iteration uses it. The roots still active then are the few
 # with poor seeds (measured on the anisotropic map: 2.5 evaluations per root on average,
 # but half of all calls were iterations 4-12 with ~5-15 roots), where the recursion's
 # ~130 numpy calls cost more than the dense solve (measured at L = 3-6: 135-275 us dense vs

@@ -188,3 +188,19 @@ def test_the_map_with_and_without_the_kernel_agree(monkeypatch):
         assert len(rk) == len(rn), (rk, rn)
         np.testing.assert_allclose(np.array(rk, dtype=float).reshape(-1, 2), np.array(rn, dtype=float).reshape(-1, 2),
                                    rtol=0, atol=EDGE_ABS_RPM, err_msg="band edges with vs without the kernel")
+
+
+def test_a_stale_or_missing_kernel_is_not_used(monkeypatch):
+    """A build of another ABI warns and falls back to numpy; no build at all falls back silently."""
+    import sys
+    import types
+
+    fake = types.ModuleType("_rotorstab_hill")
+    fake.ABI = tracking.KERNEL_ABI + 1
+    monkeypatch.setitem(sys.modules, "_rotorstab_hill", fake)
+    with pytest.warns(RuntimeWarning, match="stale build"):
+        assert tracking._load_kernel() is None
+    monkeypatch.setitem(sys.modules, "_rotorstab_hill", None)  # makes the import raise ImportError
+    assert tracking._load_kernel() is None
+    monkeypatch.delitem(sys.modules, "_rotorstab_hill")
+    assert tracking._load_kernel() is not None, "the installed kernel loads again"
