@@ -22,7 +22,7 @@
 #include <stdlib.h>
 #include <string.h>
 
-#define KERNEL_ABI 1
+#define KERNEL_ABI 2
 
 typedef double complex cplx;
 
@@ -189,7 +189,7 @@ static cplx log_derivative_one(cplx rho, double om, const cplx *lam, const cplx 
 
 static size_t log_derivative_ws(int L, int p)
 {
-    return (size_t)(6 * (2 * L + 1) + 12) * p * p;
+    return ((size_t)6 * (2 * (size_t)L + 1) + 12) * (size_t)p * (size_t)p;
 }
 
 /* Unit hyper-vector u (nb, 2 nd) and spill of one root (see _hyper_vectors). */
@@ -288,17 +288,93 @@ static double hyper_vector_one(cplx rho, double om, const cplx *lam, const cplx 
 
 static size_t hyper_vector_ws(int L, int p, int nd)
 {
-    int nb = 2 * L + 1;
-    return (size_t)(6 * nb * p * p + 3 * nb * p + 4 * p * p + 2 * p + nd + p * p);
+    size_t nb = 2 * (size_t)L + 1, pp = (size_t)p * (size_t)p;
+    return 6 * nb * pp + 3 * nb * (size_t)p + 5 * pp + 2 * (size_t)p + (size_t)nd;
 }
 
-/* -- Python wrappers: buffers in, sizes checked against the declared dimensions ---------- */
+/* -- Python wrappers ----------------------------------------------------------------------
+ * Every argument is a C-contiguous buffer of the stated type (complex128 'Zd', float64 'd',
+ * int64 'l'/'q'), its size checked against the declared dimensions with overflow-safe
+ * products, every speed index checked against the range, and the dimensions bounded
+ * (MAX_*): bad arguments raise ValueError / TypeError / IndexError, never touch memory
+ * outside the buffers. */
 
-static int check(Py_buffer *b, Py_ssize_t items, Py_ssize_t itemsize, const char *name)
+#define MAX_L (1 << 12)
+#define MAX_P (1 << 10)
+#define MAX_M (1 << 20)
+
+enum kind { COMPLEX, REAL, INDEX };
+
+typedef struct {
+    Py_buffer view[12];
+    int n;
+} buffers;
+
+static void release(buffers *b)
 {
-    if (b->len != items * itemsize) {
-        PyErr_Format(PyExc_ValueError, "_rotorstab_hill: %s has %zd bytes, expected %zd", name, b->len,
-                     items * itemsize);
+    for (int i = 0; i < b->n; i++)
+        PyBuffer_Release(&b->view[i]);
+    b->n = 0;
+}
+
+/* items = product of the factors, or -1 on overflow */
+static Py_ssize_t product(Py_ssize_t a, Py_ssize_t b, Py_ssize_t c, Py_ssize_t d)
+{
+    Py_ssize_t f[4] = {a, b, c, d}, out = 1;
+    for (int i = 0; i < 4; i++) {
+        if (f[i] < 0 || (f[i] != 0 && out > PY_SSIZE_T_MAX / 16 / f[i]))
+            return -1;
+        out *= f[i];
+    }
+    return out;
+}
+
+/* Acquire obj's buffer into b (kind, writable); NULL (with an exception) on a wrong type or layout. */
+static Py_buffer *acquire(buffers *b, PyObject *obj, enum kind k, int writable, const char *name)
+{
+    Py_buffer *v = &b->view[b->n];
+    int flags = PyBUF_C_CONTIGUOUS | PyBUF_FORMAT | (writable ? PyBUF_WRITABLE : 0);
+    if (PyObject_GetBuffer(obj, v, flags) < 0) {
+        PyErr_Format(PyExc_TypeError, "_rotorstab_hill: %s must be a C-contiguous%s array", name,
+                     writable ? " writable" : "");
+        return NULL;
+    }
+    b->n++;
+    const char *f = v->format ? v->format : "B";
+    if (*f == '@' || *f == '=')
+        f++;
+    int ok = (k == COMPLEX && v->itemsize == 16 && strcmp(f, "Zd") == 0)
+             || (k == REAL && v->itemsize == 8 && strcmp(f, "d") == 0)
+             || (k == INDEX && v->itemsize == 8 && (strcmp(f, "l") == 0 || strcmp(f, "q") == 0));
+    if (!ok) {
+        PyErr_Format(PyExc_TypeError, "_rotorstab_hill: %s has format '%s' (itemsize %zd), expected %s", name,
+                     v->format ? v->format : "B", v->itemsize,
+                     k == COMPLEX ? "complex128" : (k == REAL ? "float64" : "int64"));
+        return NULL;
+    }
+    return v;
+}
+
+static int sized(Py_buffer *v, Py_ssize_t items, const char *name)
+{
+    if (items < 0) {
+        PyErr_Format(PyExc_ValueError, "_rotorstab_hill: the size of %s overflows", name);
+        return 0;
+    }
+    if (v->len != items * v->itemsize) {
+        PyErr_Format(PyExc_ValueError, "_rotorstab_hill: %s has %zd bytes, expected %zd", name, v->len,
+                     items * v->itemsize);
+        return 0;
+    }
+    return 1;
+}
+
+static int check_dims(int L, int m, int p, int nd)
+{
+    if (L < 1 || L > MAX_L || m < 1 || m > MAX_M || p < 1 || p > MAX_P || nd < 1 || nd > MAX_M) {
+        PyErr_Format(PyExc_ValueError,
+                     "_rotorstab_hill: L = %d, m = %d, p = %d, nd = %d outside 1..%d, 1..%d, 1..%d, 1..%d", L, m, p,
+                     nd, MAX_L, MAX_M, MAX_P, MAX_M);
         return 0;
     }
     return 1;
@@ -317,112 +393,100 @@ static int check_index(Py_buffer *b, Py_ssize_t nr, Py_ssize_t ns)
 
 static PyObject *py_log_derivative(PyObject *self, PyObject *args)
 {
-    Py_buffer rho, wh, om, lam, ab, mk, ck, kk, out;
+    PyObject *o_rho, *o_wh, *o_om, *o_lam, *o_ab, *o_mk, *o_ck, *o_kk, *o_out;
     int L, m, p;
-    if (!PyArg_ParseTuple(args, "y*y*y*y*y*y*y*y*w*iii", &rho, &wh, &om, &lam, &ab, &mk, &ck, &kk, &out, &L, &m, &p))
+    if (!PyArg_ParseTuple(args, "OOOOOOOOOiii", &o_rho, &o_wh, &o_om, &o_lam, &o_ab, &o_mk, &o_ck, &o_kk, &o_out,
+                          &L, &m, &p))
         return NULL;
+    buffers b = {.n = 0};
     PyObject *ret = NULL;
-    Py_ssize_t nr = rho.len / (Py_ssize_t)sizeof(cplx), ns = om.len / (Py_ssize_t)sizeof(double);
-    Py_ssize_t cs = sizeof(cplx);
-    if (L < 1 || m < 1 || p < 1) {
-        PyErr_SetString(PyExc_ValueError, "_rotorstab_hill: L, m, p must be >= 1");
+    Py_buffer *rho, *wh, *om, *lam, *ab, *mk, *ck, *kk, *out;
+    if (!check_dims(L, m, p, 1) || !(rho = acquire(&b, o_rho, COMPLEX, 0, "rho"))
+        || !(wh = acquire(&b, o_wh, INDEX, 0, "where")) || !(om = acquire(&b, o_om, REAL, 0, "om"))
+        || !(lam = acquire(&b, o_lam, COMPLEX, 0, "lam")) || !(ab = acquire(&b, o_ab, COMPLEX, 0, "ab"))
+        || !(mk = acquire(&b, o_mk, COMPLEX, 0, "mk")) || !(ck = acquire(&b, o_ck, COMPLEX, 0, "ck"))
+        || !(kk = acquire(&b, o_kk, COMPLEX, 0, "kk")) || !(out = acquire(&b, o_out, COMPLEX, 1, "out")))
         goto done;
-    }
-    if (!(check(&rho, nr, cs, "rho") && check(&wh, nr, sizeof(long long), "where")
-          && check(&om, ns, sizeof(double), "om") && check(&lam, ns * m, cs, "lam")
-          && check(&ab, ns * m * p * p, cs, "ab") && check(&mk, ns * p * p, cs, "mk")
-          && check(&ck, ns * p * p, cs, "ck") && check(&kk, ns * p * p, cs, "kk") && check(&out, nr, cs, "out")
-          && check_index(&wh, nr, ns)))
+    Py_ssize_t nr = rho->len / rho->itemsize, ns = om->len / om->itemsize;
+    if (!(sized(wh, nr, "where") && sized(lam, product(ns, m, 1, 1), "lam") && sized(ab, product(ns, m, p, p), "ab")
+          && sized(mk, product(ns, p, p, 1), "mk") && sized(ck, product(ns, p, p, 1), "ck")
+          && sized(kk, product(ns, p, p, 1), "kk") && sized(out, nr, "out") && check_index(wh, nr, ns)))
         goto done;
     cplx *ws = malloc(sizeof(cplx) * log_derivative_ws(L, p));
     if (!ws) {
         PyErr_NoMemory();
         goto done;
     }
-    const cplx *r = rho.buf, *lm = lam.buf, *a = ab.buf, *m1 = mk.buf, *c1 = ck.buf, *k1 = kk.buf;
-    const double *o = om.buf;
-    const long long *w = wh.buf;
-    cplx *res = out.buf;
+    const cplx *r = rho->buf, *lm = lam->buf, *a = ab->buf, *m1 = mk->buf, *c1 = ck->buf, *k1 = kk->buf;
+    const double *o = om->buf;
+    const long long *w = wh->buf;
+    cplx *res = out->buf;
+    size_t mpp = (size_t)m * p * p, pp = (size_t)p * p;
     Py_BEGIN_ALLOW_THREADS
     for (Py_ssize_t i = 0; i < nr; i++) {
-        Py_ssize_t j = (Py_ssize_t)w[i];
-        res[i] = log_derivative_one(r[i], o[j], lm + j * m, a + j * m * p * p, m1 + j * p * p, c1 + j * p * p,
-                                    k1 + j * p * p, L, m, p, ws);
+        size_t j = (size_t)w[i];
+        res[i] = log_derivative_one(r[i], o[j], lm + j * m, a + j * mpp, m1 + j * pp, c1 + j * pp, k1 + j * pp, L,
+                                    m, p, ws);
     }
     Py_END_ALLOW_THREADS
     free(ws);
     ret = Py_None;
     Py_INCREF(ret);
 done:
-    PyBuffer_Release(&rho);
-    PyBuffer_Release(&wh);
-    PyBuffer_Release(&om);
-    PyBuffer_Release(&lam);
-    PyBuffer_Release(&ab);
-    PyBuffer_Release(&mk);
-    PyBuffer_Release(&ck);
-    PyBuffer_Release(&kk);
-    PyBuffer_Release(&out);
+    release(&b);
     return ret;
 }
 
 static PyObject *py_hyper_vectors(PyObject *self, PyObject *args)
 {
-    Py_buffer rho, wh, om, lam, ab, bv, vy, mk, ck, kk, u, spill;
+    PyObject *o_rho, *o_wh, *o_om, *o_lam, *o_ab, *o_bv, *o_vy, *o_mk, *o_ck, *o_kk, *o_u, *o_sp;
     int L, m, p, nd;
-    if (!PyArg_ParseTuple(args, "y*y*y*y*y*y*y*y*y*y*w*w*iiii", &rho, &wh, &om, &lam, &ab, &bv, &vy, &mk, &ck, &kk,
-                          &u, &spill, &L, &m, &p, &nd))
+    if (!PyArg_ParseTuple(args, "OOOOOOOOOOOOiiii", &o_rho, &o_wh, &o_om, &o_lam, &o_ab, &o_bv, &o_vy, &o_mk, &o_ck,
+                          &o_kk, &o_u, &o_sp, &L, &m, &p, &nd))
         return NULL;
+    buffers b = {.n = 0};
     PyObject *ret = NULL;
-    Py_ssize_t nr = rho.len / (Py_ssize_t)sizeof(cplx), ns = om.len / (Py_ssize_t)sizeof(double);
-    Py_ssize_t cs = sizeof(cplx), nb = 2 * L + 1;
-    if (L < 1 || m < 1 || p < 1 || nd < 1) {
-        PyErr_SetString(PyExc_ValueError, "_rotorstab_hill: L, m, p, nd must be >= 1");
+    Py_buffer *rho, *wh, *om, *lam, *ab, *bv, *vy, *mk, *ck, *kk, *u, *sp;
+    if (!check_dims(L, m, p, nd) || !(rho = acquire(&b, o_rho, COMPLEX, 0, "rho"))
+        || !(wh = acquire(&b, o_wh, INDEX, 0, "where")) || !(om = acquire(&b, o_om, REAL, 0, "om"))
+        || !(lam = acquire(&b, o_lam, COMPLEX, 0, "lam")) || !(ab = acquire(&b, o_ab, COMPLEX, 0, "ab"))
+        || !(bv = acquire(&b, o_bv, COMPLEX, 0, "bvec")) || !(vy = acquire(&b, o_vy, COMPLEX, 0, "vy"))
+        || !(mk = acquire(&b, o_mk, COMPLEX, 0, "mk")) || !(ck = acquire(&b, o_ck, COMPLEX, 0, "ck"))
+        || !(kk = acquire(&b, o_kk, COMPLEX, 0, "kk")) || !(u = acquire(&b, o_u, COMPLEX, 1, "u"))
+        || !(sp = acquire(&b, o_sp, REAL, 1, "spill")))
         goto done;
-    }
-    if (!(check(&rho, nr, cs, "rho") && check(&wh, nr, sizeof(long long), "where")
-          && check(&om, ns, sizeof(double), "om") && check(&lam, ns * m, cs, "lam")
-          && check(&ab, ns * m * p * p, cs, "ab") && check(&bv, ns * m * p, cs, "bvec")
-          && check(&vy, ns * m * nd, cs, "vy") && check(&mk, ns * p * p, cs, "mk")
-          && check(&ck, ns * p * p, cs, "ck") && check(&kk, ns * p * p, cs, "kk")
-          && check(&u, nr * nb * 2 * nd, cs, "u") && check(&spill, nr, sizeof(double), "spill")
-          && check_index(&wh, nr, ns)))
+    Py_ssize_t nr = rho->len / rho->itemsize, ns = om->len / om->itemsize, nb = 2 * (Py_ssize_t)L + 1;
+    if (!(sized(wh, nr, "where") && sized(lam, product(ns, m, 1, 1), "lam") && sized(ab, product(ns, m, p, p), "ab")
+          && sized(bv, product(ns, m, p, 1), "bvec") && sized(vy, product(ns, m, nd, 1), "vy")
+          && sized(mk, product(ns, p, p, 1), "mk") && sized(ck, product(ns, p, p, 1), "ck")
+          && sized(kk, product(ns, p, p, 1), "kk") && sized(u, product(nr, nb, 2, nd), "u")
+          && sized(sp, nr, "spill") && check_index(wh, nr, ns)))
         goto done;
     cplx *ws = malloc(sizeof(cplx) * hyper_vector_ws(L, p, nd));
     if (!ws) {
         PyErr_NoMemory();
         goto done;
     }
-    const cplx *r = rho.buf, *lm = lam.buf, *a = ab.buf, *b = bv.buf, *v = vy.buf, *m1 = mk.buf, *c1 = ck.buf,
-               *k1 = kk.buf;
-    const double *o = om.buf;
-    const long long *w = wh.buf;
-    cplx *uo = u.buf;
-    double *so = spill.buf;
+    const cplx *r = rho->buf, *lm = lam->buf, *a = ab->buf, *bb = bv->buf, *v = vy->buf, *m1 = mk->buf,
+               *c1 = ck->buf, *k1 = kk->buf;
+    const double *o = om->buf;
+    const long long *w = wh->buf;
+    cplx *uo = u->buf;
+    double *so = sp->buf;
+    size_t mpp = (size_t)m * p * p, pp = (size_t)p * p, mp = (size_t)m * p, mnd = (size_t)m * nd,
+           unb = (size_t)nb * 2 * nd;
     Py_BEGIN_ALLOW_THREADS
     for (Py_ssize_t i = 0; i < nr; i++) {
-        Py_ssize_t j = (Py_ssize_t)w[i];
-        so[i] = hyper_vector_one(r[i], o[j], lm + j * m, a + j * m * p * p, b + j * m * p, v + j * m * nd,
-                                 m1 + j * p * p, c1 + j * p * p, k1 + j * p * p, L, m, p, nd,
-                                 uo + i * nb * 2 * nd, ws);
+        size_t j = (size_t)w[i];
+        so[i] = hyper_vector_one(r[i], o[j], lm + j * m, a + j * mpp, bb + j * mp, v + j * mnd, m1 + j * pp,
+                                 c1 + j * pp, k1 + j * pp, L, m, p, nd, uo + (size_t)i * unb, ws);
     }
     Py_END_ALLOW_THREADS
     free(ws);
     ret = Py_None;
     Py_INCREF(ret);
 done:
-    PyBuffer_Release(&rho);
-    PyBuffer_Release(&wh);
-    PyBuffer_Release(&om);
-    PyBuffer_Release(&lam);
-    PyBuffer_Release(&ab);
-    PyBuffer_Release(&bv);
-    PyBuffer_Release(&vy);
-    PyBuffer_Release(&mk);
-    PyBuffer_Release(&ck);
-    PyBuffer_Release(&kk);
-    PyBuffer_Release(&u);
-    PyBuffer_Release(&spill);
+    release(&b);
     return ret;
 }
 
@@ -430,7 +494,8 @@ static PyMethodDef methods[] = {
     {"log_derivative", py_log_derivative, METH_VARARGS,
      "log_derivative(rho, where, om, lam, ab, mk, ck, kk, out, L, m, p): d/drho log det of the pole-free S per root"},
     {"hyper_vectors", py_hyper_vectors, METH_VARARGS,
-     "hyper_vectors(rho, where, om, lam, ab, bvec, vy, mk, ck, kk, u, spill, L, m, p, nd): unit hyper-vectors and spill"},
+     "hyper_vectors(rho, where, om, lam, ab, bvec, vy, mk, ck, kk, u, spill, L, m, p, nd): unit hyper-vectors and "
+     "spill"},
     {NULL, NULL, 0, NULL}};
 
 static struct PyModuleDef module = {PyModuleDef_HEAD_INIT, "_rotorstab_hill",

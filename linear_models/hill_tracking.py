@@ -83,7 +83,7 @@ from .hill import CERTIFY_COND_MAX, CERTIFY_RTOL, COPY_RTOL, EDGE_RESOLVED_TOL, 
 # hyper-vectors per root, 2-4x faster than the numpy recursion below and without its ~130
 # numpy calls per evaluation (measured: bench_hill_kernel.py). Without them (no compiler
 # at install, or a stale build) the numpy recursion computes the same values.
-KERNEL_ABI = 1
+KERNEL_ABI = 2
 
 
 def _load_kernel():
@@ -562,9 +562,11 @@ def _tridiagonal_log_derivative(fam, where, lam, ab, rho, L):
 def _newton(fam, where, lam, ab, rho, L, dense_from=None):
     """Newton on log det S for every root; returns rho and a converged mask.
 
-    Iterations from ``dense_from`` on (counted per root: the roots still active then are
-    the same whatever else is in the batch) evaluate S densely instead of by the block
-    recursion of :func:`_tridiagonal_log_derivative` (default NEWTON_DENSE_FROM).
+    For harmonics {1} every iteration uses the compiled block recursion when it is built
+    (``dense_from`` is then not used). Without it, iterations from ``dense_from`` on
+    (counted per root: the roots still active then are the same whatever else is in the
+    batch) evaluate S densely instead of by the numpy recursion of
+    :func:`_tridiagonal_log_derivative` (default NEWTON_DENSE_FROM).
     """
     dense_from = NEWTON_DENSE_FROM if dense_from is None else dense_from
     om = fam.parameter_frequency[where]
@@ -607,9 +609,10 @@ def _newton(fam, where, lam, ab, rho, L, dense_from=None):
 
 def _kernel_inputs(fam, where, lam, ab):
     """Per-root arrays of the compiled kernels: Omega, lambda, the residues and the k = 1 coefficients."""
-    return (np.ascontiguousarray(fam.parameter_frequency[where], dtype=float), np.ascontiguousarray(lam),
-            np.ascontiguousarray(ab), *(np.ascontiguousarray(x[where, 0]) for x in (fam.mass_k, fam.damping_k,
-                                                                                   fam.stiffness_k)))
+    # complex even where the modal factors are real (an overdamped mean system: eig returns float64)
+    return (np.ascontiguousarray(fam.parameter_frequency[where], dtype=float),
+            np.ascontiguousarray(lam, dtype=complex), np.ascontiguousarray(ab, dtype=complex),
+            *(np.ascontiguousarray(x[where, 0], dtype=complex) for x in (fam.mass_k, fam.damping_k, fam.stiffness_k)))
 
 
 def _batched_trace_solve(sm, dsm):
@@ -714,7 +717,8 @@ def _hyper_vectors(fam, where, lam, b, ab, vy, rho, L):
         u = np.empty((rho.size, 2 * L + 1, 2 * fam.n_dof), dtype=complex)
         spill = np.empty(rho.size)
         _KERNEL.hyper_vectors(np.ascontiguousarray(rho), np.arange(rho.size, dtype=np.int64), om, lam_c, ab_c,
-                              np.ascontiguousarray(b), np.ascontiguousarray(vy), mk, ck, kk, u, spill, L,
+                              np.ascontiguousarray(b, dtype=complex), np.ascontiguousarray(vy, dtype=complex), mk,
+                              ck, kk, u, spill, L,
                               lam.shape[1], fam.support.size, fam.n_dof)
         return u, spill
     null = _tridiagonal_null_couplings if fam.harmonics == (1,) else _dense_null_couplings

@@ -291,7 +291,8 @@ def stability_map(desc: Description, damping_ratios: Sequence[float], asymmetry_
         process); a task is one damping ratio's rows for Hill (they are swept together), one
         (zeta, f_dJ) row for Floquet. Tasks are submitted as a top-level function with picklable
         arguments (``system_builder`` must then be a top-level function too) and collected in
-        submission order, so the map is bit-identical to the serial run. Worker processes
+        submission order, so the map is bit-identical to the serial run (given the same build of
+        the compiled Hill kernel, or none, in every process). Worker processes
         should run with one BLAS thread (``OMP_NUM_THREADS=1`` before numpy is imported).
     """
     if method not in ("hill", "floquet"):

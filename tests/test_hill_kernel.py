@@ -147,6 +147,76 @@ def test_a_roots_value_does_not_depend_on_its_batch():
         assert s1[0] == spill[k], (k, s1[0], spill[k])
 
 
+def _synthetic_family(n, support, speeds=4, seed=3):
+    """A random stable n-DOF family whose k = 1 coefficients act on ``support`` (p = its size)."""
+    rng = np.random.default_rng(seed)
+    a = rng.normal(size=(n, n))
+    p = len(support)
+
+    def coefficient():
+        return 0.1 * (rng.normal(size=(speeds, 1, p, p)) + 1j * rng.normal(size=(speeds, 1, p, p)))
+
+    return tracking.CoefficientFamily(np.linspace(0.7, 1.3, speeds), np.tile(np.eye(n), (speeds, 1, 1)),
+                                      np.tile(0.02 * np.eye(n), (speeds, 1, 1)),
+                                      np.tile(a @ a.T + n * np.eye(n), (speeds, 1, 1)), (1,), coefficient(),
+                                      coefficient(), coefficient(), np.array(support))
+
+
+@pytest.mark.parametrize("n, support", [(3, [1]), (3, [0, 1, 2]), (5, [0, 1, 3, 4])])
+def test_any_number_of_coupled_dofs(n, support, monkeypatch):
+    """p = 1, 3, 4 (the glider has p = 2, whose 2 x 2 inverse is closed-form): Gauss-Jordan path."""
+    fam = _synthetic_family(n, support)
+    where, rho, (lam, b, ab, vy) = _roots(fam)
+    rho = rho + 0.01j  # off the poles, off the roots
+    for L in (1, 3):
+        got = _kernel_log_derivative(fam, where, lam, ab, rho, L)
+        sm, dsm, _, _, pole_sum = tracking._s_matrix(fam, where, lam, ab, rho, L)
+        np.testing.assert_allclose(got, tracking._batched_trace_solve(sm, dsm) + pole_sum, rtol=LOG_DERIVATIVE_RTOL,
+                                   err_msg=f"p = {len(support)}, L = {L}: compiled vs dense S")
+        args = (fam, where, lam, b, ab, vy, rho, L)
+        u_k, s_k = tracking._hyper_vectors(*args)
+        monkeypatch.setattr(tracking, "_KERNEL", None)
+        u_n, s_n = tracking._hyper_vectors(*args)
+        monkeypatch.undo()
+        c = np.sum(np.conj(u_n) * u_k, axis=(1, 2))
+        np.testing.assert_allclose(u_k, u_n * (c / np.abs(c))[:, None, None], rtol=0, atol=VECTOR_ATOL,
+                                   err_msg=f"p = {len(support)}, L = {L}: hyper-vectors, compiled vs numpy")
+        np.testing.assert_allclose(s_k, s_n, rtol=SPILL_RTOL, atol=SPILL_ATOL,
+                                   err_msg=f"p = {len(support)}, L = {L}: spill, compiled vs numpy")
+
+
+def test_a_root_on_a_pole_is_reported_not_finite():
+    """Exactly on a pole lambda_k (or a singular pivot) the value is not finite, as in numpy: a failed root."""
+    fam = _family(SPEEDS[:2])
+    where, rho, (lam, b, ab, vy) = _roots(fam)
+    rho = lam[np.arange(rho.size), np.arange(rho.size) % lam.shape[1]].copy()  # s_L = rho = lambda_k
+    L = 2
+    assert not np.any(np.isfinite(_kernel_log_derivative(fam, where, lam, ab, rho, L)))
+    u, _ = tracking._hyper_vectors(fam, where, lam, b, ab, vy, rho, L)
+    assert not np.any(np.all(np.isfinite(u), axis=(1, 2)))
+    _, conv = tracking._newton(fam, where, lam, ab, rho, L)
+    assert not conv.any(), "a root seeded on a pole must not be reported converged"
+
+
+def test_real_modal_factors_are_accepted(monkeypatch):
+    """An overdamped mean system has real eigenvalues (float64 from eig): same roots with and without the kernel."""
+    n, speeds = 2, 3
+    fam = tracking.CoefficientFamily(
+        np.array([50.0, 60.0, 70.0]), np.tile(np.eye(n), (speeds, 1, 1)), np.tile(np.diag([10.0, 12.0]), (speeds, 1, 1)),
+        np.tile(np.diag([1.0, 2.0]), (speeds, 1, 1)), (1,), np.zeros((speeds, 1, n, n), complex),
+        np.zeros((speeds, 1, n, n), complex), np.tile(0.05 * np.array([[1, 0.3], [0.2, -1]], complex),
+                                                      (speeds, 1, 1, 1)), np.arange(n))
+    assert tracking._modal(fam)[0].dtype == float
+    _kernel()
+    with_k = tracking.tracked_exponents(fam, 2)
+    monkeypatch.setattr(tracking, "_KERNEL", None)
+    without = tracking.tracked_exponents(fam, 2)
+    np.testing.assert_array_equal(with_k.certified, without.certified, err_msg="certified, overdamped")
+    assert with_k.certified.all()
+    np.testing.assert_allclose(np.sort_complex(with_k.exponents), np.sort_complex(without.exponents), rtol=1e-9,
+                               err_msg="overdamped exponents with vs without the kernel")
+
+
 def test_wrong_sizes_and_indices_raise_instead_of_reading_past_an_array():
     k = _kernel()
     fam = _family(SPEEDS[:2])
@@ -163,8 +233,26 @@ def test_wrong_sizes_and_indices_raise_instead_of_reading_past_an_array():
     bad[3] = rho.size
     with pytest.raises(IndexError, match=r"where\[3\]"):
         k.log_derivative(rho, bad, *kin, out, 2, m, p)
-    with pytest.raises(ValueError, match="must be >= 1"):
-        k.log_derivative(rho, idx, *kin, out, 0, m, p)
+    for bad_dims in ((0, m, p), (1 << 28, m, p), (2, m, 1 << 30), (2, 1 << 30, p)):  # sizes that would overflow
+        with pytest.raises(ValueError, match="outside"):
+            k.log_derivative(rho, idx, *kin, out, *bad_dims)
+    with pytest.raises(TypeError, match="where has format"):
+        k.log_derivative(rho, idx.astype(float), *kin, out, 2, m, p)
+    with pytest.raises(TypeError, match="rho has format"):
+        k.log_derivative(rho.view(float), idx, *kin, out, 2, m, p)
+    with pytest.raises(TypeError, match="C-contiguous"):
+        k.log_derivative(np.repeat(rho, 2)[::2], idx, *kin, out, 2, m, p)
+    ro = np.empty_like(out)
+    ro.flags.writeable = False
+    with pytest.raises(TypeError, match="writable"):
+        k.log_derivative(rho, idx, *kin, ro, 2, m, p)
+    n2 = 2 * fam.n_dof
+    bvec, vy = np.zeros((rho.size, m, p), complex), np.zeros((rho.size, m, n2 // 2), complex)
+    with pytest.raises(ValueError, match="u has"):  # L = 2 needs 5 blocks per root
+        k.hyper_vectors(rho, idx, *kin[:3], bvec, vy, *kin[3:], np.empty((rho.size, 4, n2), complex),
+                        np.empty(rho.size), 2, m, p, n2 // 2)
+    k.hyper_vectors(rho, idx, *kin[:3], bvec, vy, *kin[3:], np.empty((rho.size, 5, n2), complex),
+                    np.empty(rho.size), 2, m, p, n2 // 2)  # the right sizes pass
 
 
 def test_the_map_with_and_without_the_kernel_agree(monkeypatch):

@@ -176,3 +176,13 @@ def test_the_condition_bound_decides_as_the_svd_condition_number():
     got = tracking._cond2(a)
     np.testing.assert_array_equal(got < hill_mod.CERTIFY_COND_MAX, ref < hill_mod.CERTIFY_COND_MAX,
                                   err_msg="certificate decision from the 1-norm bounds vs the SVD")
+    # random matrices have kappa_1 ~ kappa_2; F diag H (F the unitary DFT, H a random unitary)
+    # have kappa_1 / kappa_2 ~ 3.7, so a bound factor below n would decide these wrongly
+    n = 20
+    dft = np.fft.fft(np.eye(n)) / np.sqrt(n)
+    h, _ = np.linalg.qr(rng.normal(size=(n, n)) + 1j * rng.normal(size=(n, n)))
+    b = np.array([dft @ np.diag([1.0] * (n - 1) + [1.0 / c]) @ h
+                  for c in hill_mod.CERTIFY_COND_MAX * np.array([0.3, 0.5, 0.9, 1.1, 2.0, 3.5])])
+    ref = np.linalg.cond(b)
+    np.testing.assert_array_equal(tracking._cond2(b) < hill_mod.CERTIFY_COND_MAX, ref < hill_mod.CERTIFY_COND_MAX,
+                                  err_msg="decision for kappa_1 / kappa_2 ~ 3.7 near the limit")
