@@ -43,7 +43,7 @@ or at the exponents of a neighbouring speed (continuation).
 The per-root evaluations -- the log-derivative by block LU of the tridiagonal S (harmonics
 {1}) and the hyper-vectors by one block-Thomas solve -- run in the compiled kernels of
 ``csrc/rotorstab_hill.c`` (module ``_rotorstab_hill``, built at install when a C compiler is
-there) and otherwise in the numpy recursions below, which compute the same values
+there) and otherwise in the numpy recursions below, which compute the same quantities
 (tests/test_hill_kernel.py compares both with the dense S). Both treat one root at a time,
 in a fixed order of operations, so a root's value does not depend on its batch.
 
@@ -80,9 +80,11 @@ from .hill import CERTIFY_COND_MAX, CERTIFY_RTOL, COPY_RTOL, EDGE_RESOLVED_TOL, 
 
 # The compiled kernels (C extension built from csrc/rotorstab_hill.c when the package is
 # installed with a C compiler): the block recursion of the log-derivative and the
-# hyper-vectors per root, 2-4x faster than the numpy recursion below and without its ~130
-# numpy calls per evaluation (measured: bench_hill_kernel.py). Without them (no compiler
-# at install, or a stale build) the numpy recursion computes the same values.
+# hyper-vectors per root, without the numpy recursion's ~130 calls per evaluation
+# (measured per call against it: 2.2-15x for the log-derivative, 1.4-7x for the
+# hyper-vectors, the larger ratios at small batches; benchmarks/bench_hill_kernel.py).
+# Without them (no compiler at install, or a stale build) the numpy recursion computes the
+# same quantities (equal to ~1e-9 relative per evaluation).
 KERNEL_ABI = 2
 
 
