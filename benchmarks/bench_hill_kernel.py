@@ -73,18 +73,17 @@ def main() -> int:
             rho = lam[where, np.arange(nr) % n2] + 0.3
             args_r = (lam[where], ab[where])
             kin = ht._kernel_inputs(fam, where, *args_r)
-            out = np.empty(nr, dtype=complex)
             idx = np.arange(nr, dtype=np.int64)
 
             def c_logd():
-                kernel.log_derivative(rho, idx, *kin, out, L, n2, fam.support.size)
+                return ht._compiled_log_derivative(kin, idx, rho, L)
 
             def np_logd():
                 return ht._tridiagonal_log_derivative(fam, where, *args_r, rho, L)
 
             t_np, t_c = best(np_logd, args.repeat), best(c_logd, args.repeat)
             ref = np_logd()[0]
-            c_logd()
+            out = c_logd()
             diff = float(np.max(np.abs(out - ref) / np.abs(ref)))
             worst = max(worst, diff)
             print(f"{'log-derivative':14s} {L:2d} {nr:5d} {t_np * 1e6:10.1f} {t_c * 1e6:9.1f} {t_c * 1e6 / nr:9.2f} "

@@ -98,8 +98,8 @@ static void inverse(const cplx *d, cplx *out, int p, cplx *work)
     }
 }
 
-/* R(s_n) (and R'(s_n) if dres), E_{+-1}(s_n), E'_{+-1}(s_n) of one root; returns
- * sum_{n,k} 1 / (s_n - lambda_k). Arrays (nb, p, p). */
+/* R(s_n) (and R'(s_n) if dres), E_{+-1}(s_n) (and E'_{+-1}(s_n) if deu, ded) of one root;
+ * returns sum_{n,k} 1 / (s_n - lambda_k). Arrays (nb, p, p). */
 static cplx blocks(cplx rho, double om, const cplx *lam, const cplx *ab, const cplx *mk, const cplx *ck,
                    const cplx *kk, int L, int m, int p, cplx *res, cplx *dres, cplx *eu, cplx *deu, cplx *ed,
                    cplx *ded)
@@ -128,12 +128,14 @@ static cplx blocks(cplx rho, double om, const cplx *lam, const cplx *ab, const c
         for (int q = 0; q < pp; q++) {
             cplx a = mk[q], c = ck[q], kq = kk[q];
             eu[n * pp + q] = cmul(s2, a) + cmul(s, c) + kq;
-            deu[n * pp + q] = 2.0 * cmul(s, a) + c;
+            if (deu)
+                deu[n * pp + q] = 2.0 * cmul(s, a) + c;
             a = conj(a);
             c = conj(c);
             kq = conj(kq);
             ed[n * pp + q] = cmul(s2, a) + cmul(s, c) + kq;
-            ded[n * pp + q] = 2.0 * cmul(s, a) + c;
+            if (ded)
+                ded[n * pp + q] = 2.0 * cmul(s, a) + c;
         }
     }
     return pole_sum;
@@ -198,17 +200,18 @@ static double hyper_vector_one(cplx rho, double om, const cplx *lam, const cplx 
                                int nd, cplx *u, cplx *ws)
 {
     int nb = 2 * L + 1, pp = p * p;
-    cplx *res = ws, *eu = res + nb * pp, *deu = eu + nb * pp, *ed = deu + nb * pp, *ded = ed + nb * pp,
-         *dinv = ded + nb * pp, *y = dinv + nb * pp, *w = y + nb * p, *f = w + nb * p, *c = f + nb * p,
-         *b = c + pp, *t1 = b + pp, *t2 = t1 + pp, *z = t2 + pp, *z2 = z + p, *v = z2 + p, *inv_ws = v + nd;
-    blocks(rho, om, lam, ab, mk, ck, kk, L, m, p, res, NULL, eu, deu, ed, ded);
+    cplx *res = ws, *eu = res + nb * pp, *ed = eu + nb * pp, *cs = ed + nb * pp, *dinv = cs + nb * pp,
+         *y = dinv + nb * pp, *w = y + nb * p, *f = w + nb * p, *b = f + nb * p, *t1 = b + pp, *t2 = t1 + pp,
+         *z = t2 + pp, *z2 = z + p, *v = z2 + p, *inv_ws = v + nd;
+    blocks(rho, om, lam, ab, mk, ck, kk, L, m, p, res, NULL, eu, NULL, ed, NULL);
     /* forward: D_0 = I, y_0 = 1; D_n = I - B_{n-1} D_{n-1}^{-1} C_{n-1}, y_n = 1 - B_{n-1} D_{n-1}^{-1} y_{n-1} */
     for (int i = 0; i < p; i++) {
         y[i] = 1.0;
         for (int j = 0; j < p; j++)
             dinv[i * p + j] = (i == j) ? 1.0 : 0.0;
     }
-    for (int n = 1; n < nb; n++) {
+    for (int n = 1; n < nb; n++) { /* C_{n-1} kept for the back substitution */
+        cplx *c = cs + (n - 1) * pp;
         matmul(res + (n - 1) * pp, ed + n * pp, c, p, p, p);
         matmul(res + n * pp, eu + (n - 1) * pp, b, p, p, p);
         matmul(dinv + (n - 1) * pp, c, t1, p, p, p);
@@ -225,8 +228,7 @@ static double hyper_vector_one(cplx rho, double om, const cplx *lam, const cplx 
     /* back substitution: w_{nb-1} = D^{-1} y; w_n = D_n^{-1} (y_n - C_n w_{n+1}), D_0 = I */
     matmul(dinv + (nb - 1) * pp, y + (nb - 1) * p, w + (nb - 1) * p, p, p, 1);
     for (int n = nb - 2; n >= 0; n--) {
-        matmul(res + n * pp, ed + (n + 1) * pp, c, p, p, p);
-        matmul(c, w + (n + 1) * p, z, p, p, 1);
+        matmul(cs + n * pp, w + (n + 1) * p, z, p, p, 1);
         for (int i = 0; i < p; i++)
             z[i] = y[n * p + i] - z[i];
         if (n == 0)
@@ -289,7 +291,7 @@ static double hyper_vector_one(cplx rho, double om, const cplx *lam, const cplx 
 static size_t hyper_vector_ws(int L, int p, int nd)
 {
     size_t nb = 2 * (size_t)L + 1, pp = (size_t)p * (size_t)p;
-    return 6 * nb * pp + 3 * nb * (size_t)p + 5 * pp + 2 * (size_t)p + (size_t)nd;
+    return 5 * nb * pp + 3 * nb * (size_t)p + 4 * pp + 2 * (size_t)p + (size_t)nd;
 }
 
 /* -- Python wrappers ----------------------------------------------------------------------

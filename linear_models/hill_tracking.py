@@ -582,9 +582,7 @@ def _newton(fam, where, lam, ab, rho, L, dense_from=None):
             break
         # d/drho log of det S * prod (s_n - lambda_k) = det(pencil) / const: no poles
         if kin is not None:  # compiled recursion: cheaper than the dense solve at any batch size
-            deriv = np.empty(act.size, dtype=complex)
-            _KERNEL.log_derivative(np.ascontiguousarray(rho[act]), act.astype(np.int64), *kin, deriv, L,
-                                   lam.shape[1], fam.support.size)
+            deriv = _compiled_log_derivative(kin, act, rho[act], L)
             regular = np.isfinite(deriv)
         elif fam.harmonics == (1,) and it < dense_from:
             deriv, regular = _tridiagonal_log_derivative(fam, where[act], lam[act], ab[act], rho[act], L)
@@ -615,6 +613,14 @@ def _kernel_inputs(fam, where, lam, ab):
     return (np.ascontiguousarray(fam.parameter_frequency[where], dtype=float),
             np.ascontiguousarray(lam, dtype=complex), np.ascontiguousarray(ab, dtype=complex),
             *(np.ascontiguousarray(x[where, 0], dtype=complex) for x in (fam.mass_k, fam.damping_k, fam.stiffness_k)))
+
+
+def _compiled_log_derivative(kin, idx, rho, L):
+    """The compiled log-derivative (R,) of roots ``rho`` whose arrays are row ``idx`` of ``kin`` (:func:`_kernel_inputs`)."""
+    out = np.empty(rho.size, dtype=complex)
+    _KERNEL.log_derivative(np.ascontiguousarray(rho, dtype=complex), np.ascontiguousarray(idx, dtype=np.int64), *kin,
+                           out, L, kin[1].shape[1], kin[3].shape[-1])
+    return out
 
 
 def _batched_trace_solve(sm, dsm):

@@ -78,11 +78,15 @@ def _roots(fam):
 
 
 def _kernel_log_derivative(fam, where, lam, ab, rho, L):
-    kin = tracking._kernel_inputs(fam, where, lam, ab)
-    out = np.empty(rho.size, dtype=complex)
-    _kernel().log_derivative(np.ascontiguousarray(rho), np.arange(rho.size, dtype=np.int64), *kin, out, L,
-                             lam.shape[1], fam.support.size)
-    return out
+    _kernel()
+    return tracking._compiled_log_derivative(tracking._kernel_inputs(fam, where, lam, ab), np.arange(rho.size), rho, L)
+
+
+def _phase_aligned(u_ref, u):
+    """u_ref with each vector's phase turned onto u's: at a root to round-off S w = 1 fixes w's
+    direction, not its phase (that of the residual); certificate and edge weights do not depend on it."""
+    c = np.sum(np.conj(u_ref) * u, axis=(1, 2))
+    return u_ref * (c / np.abs(c))[:, None, None]
 
 
 @pytest.mark.parametrize("L", LS)
@@ -120,12 +124,7 @@ def test_hyper_vectors_equal_the_dense_null_vector_and_the_numpy_recursion(L, mo
     monkeypatch.setattr(tracking, "_tridiagonal_null_couplings", tracking._dense_null_couplings)
     u_d, spill_d = tracking._hyper_vectors(*args)
     for name, u, spill in (("dense null vector", u_d, spill_d), ("numpy recursion", u_np, spill_np)):
-        # at a root to round-off S w = 1 fixes w's direction, not its phase (that of the
-        # residual): compare after aligning each vector's phase (certificate and edge
-        # weights do not depend on it)
-        c = np.sum(np.conj(u) * u_k, axis=(1, 2))
-        aligned = u * (c / np.abs(c))[:, None, None]
-        np.testing.assert_allclose(u_k, aligned, rtol=0, atol=VECTOR_ATOL,
+        np.testing.assert_allclose(u_k, _phase_aligned(u, u_k), rtol=0, atol=VECTOR_ATOL,
                                    err_msg=f"L = {L}: hyper-vectors, kernel vs {name}")
         np.testing.assert_allclose(spill_k, spill, rtol=SPILL_RTOL, atol=SPILL_ATOL,
                                    err_msg=f"L = {L}: spill, kernel vs {name}")
@@ -178,8 +177,7 @@ def test_any_number_of_coupled_dofs(n, support, monkeypatch):
         monkeypatch.setattr(tracking, "_KERNEL", None)
         u_n, s_n = tracking._hyper_vectors(*args)
         monkeypatch.undo()
-        c = np.sum(np.conj(u_n) * u_k, axis=(1, 2))
-        np.testing.assert_allclose(u_k, u_n * (c / np.abs(c))[:, None, None], rtol=0, atol=VECTOR_ATOL,
+        np.testing.assert_allclose(u_k, _phase_aligned(u_n, u_k), rtol=0, atol=VECTOR_ATOL,
                                    err_msg=f"p = {len(support)}, L = {L}: hyper-vectors, compiled vs numpy")
         np.testing.assert_allclose(s_k, s_n, rtol=SPILL_RTOL, atol=SPILL_ATOL,
                                    err_msg=f"p = {len(support)}, L = {L}: spill, compiled vs numpy")
