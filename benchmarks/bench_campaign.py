@@ -33,7 +33,7 @@ from comparisons.campaign.plan import plan_from_dict  # noqa: E402
 from comparisons.campaign.runner import run_campaign  # noqa: E402
 from comparisons.campaign.store import CampaignStore  # noqa: E402
 from comparisons.campaign.tasks import MAP, MBS  # noqa: E402
-from comparisons.executor import open_executor  # noqa: E402
+from comparisons.harness.executor import open_executor  # noqa: E402
 
 #: No-op tasks used to measure the executor's per-task overhead.
 N_NOOP = 400

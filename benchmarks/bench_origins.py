@@ -13,7 +13,7 @@ modes, whirls, orders, condition labels and verdicts, Campbell crossings and dom
 whirls; the largest differences of peak speed, peak value, crossing speeds and
 participation. Then the same comparison for ``band_origin`` of one band (the 1x forward
 critical speed of mode 1 at zeta = 0.02) with every mutated model of
-:data:`comparisons.findings.MUTATIONS` (validate's mutation origins; the conditions of a
+:data:`comparisons.harness.findings.MUTATIONS` (validate's mutation origins; the conditions of a
 builder's averaged system go through the same root finding). Exit status 1 if the reports
 disagree beyond the stated tolerances.
 """
@@ -117,7 +117,7 @@ def compare_mutations(base, desc, band_rpm=(1240.0, 1330.0)) -> bool:
     """band_origin with every mutation builder, new vs baseline; prints one line each, True if all agree."""
     from types import SimpleNamespace
 
-    from comparisons.findings import MUTATIONS
+    from comparisons.harness.findings import MUTATIONS
 
     ok = True
     for name, build in MUTATIONS.items():

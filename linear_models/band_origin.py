@@ -83,7 +83,7 @@ from scipy import linalg, optimize
 from physical_description import Description
 
 from .campbell import ORDERS, GyroscopicSystem, critical_speeds, gyroscopic_system
-from .campbell import _spectrum as _whirl_spectrum  # TODO(campbell owner): make public
+from .campbell import whirl_spectrum
 from .fem import structure_matrices
 from .floquet import floquet
 from .periodic import PeriodicSystem
@@ -307,14 +307,14 @@ def _builder_averaged(desc: Description, build: SystemBuilder, speeds_rpm: Seque
 
 def _branches_hz(sys: GyroscopicSystem, speed_rpm: float) -> tuple[np.ndarray, np.ndarray]:
     """Forward and backward whirl frequencies (ascending, Hz) of the averaged system at one speed."""
-    sp = _whirl_spectrum(sys, float(speed_rpm))
+    sp = whirl_spectrum(sys, float(speed_rpm))
     fw = sp.whirl > 0.0
     return sp.freq_hz[fw], sp.freq_hz[~fw]
 
 
 def _branch_labels(sys: GyroscopicSystem, speed_rpm: float) -> list[tuple[str, int]]:
     """(whirl, 1-based mode) of each eigenvalue of the spectrum, in ascending frequency."""
-    sp = _whirl_spectrum(sys, float(speed_rpm))
+    sp = whirl_spectrum(sys, float(speed_rpm))
     out, counts = [], {"forward": 0, "backward": 0}
     for r in sp.whirl:
         fam = "forward" if r > 0.0 else "backward"
@@ -342,7 +342,7 @@ def _participation(sys: GyroscopicSystem, speed_rpm: float, x0: np.ndarray) -> d
     w = np.abs(coef) ** 2 * energy
     up = np.flatnonzero(lam.imag > 0.0)
     up = up[np.argsort(lam.imag[up])]
-    ref = _whirl_spectrum(sys, float(speed_rpm)).freq_hz
+    ref = whirl_spectrum(sys, float(speed_rpm)).freq_hz
     got = lam.imag[up] / (2 * np.pi)
     if up.size != ref.size or np.max(np.abs(got - ref)) > SPECTRUM_MATCH_RTOL * np.max(ref):
         raise RuntimeError("averaged state matrix and whirl spectrum disagree (internal error)")

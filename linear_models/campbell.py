@@ -191,7 +191,9 @@ def gyroscopic_system(desc: Description, structure: StructureMatrices | None = N
 
 
 @dataclass(frozen=True)
-class _Spectrum:
+class WhirlSpectrum:
+    """Damped whirl spectrum of the averaged gyroscopic system at one speed (see :func:`whirl_spectrum`)."""
+
     freq_hz: np.ndarray  # (m,) damped natural frequencies, ascending
     whirl: np.ndarray  # (m,) whirl ratio, +1 forward
     vectors: np.ndarray  # (n, m) displacement parts, unit mass norm
@@ -234,20 +236,20 @@ def _normalise(sys: GyroscopicSystem, y: np.ndarray) -> np.ndarray:
     return y / norms
 
 
-def _spectrum(sys: GyroscopicSystem, speed_rpm: float) -> _Spectrum:
+def whirl_spectrum(sys: GyroscopicSystem, speed_rpm: float) -> WhirlSpectrum:
     """Damped whirl spectrum at one speed (speed 0 resolved as described in the module doc)."""
     if speed_rpm < 0.0 or not np.isfinite(speed_rpm):
         raise CampbellError(f"speed_rpm = {speed_rpm!r}: must be finite and >= 0")
     if speed_rpm > 0.0:
         lam, y = _raw_spectrum(sys, speed_rad_s(speed_rpm))
         y = _normalise(sys, y)
-        return _Spectrum(lam.imag / (2 * np.pi), _whirl_ratio(sys, y), y)
+        return WhirlSpectrum(lam.imag / (2 * np.pi), _whirl_ratio(sys, y), y)
     lam_eps, y = _raw_spectrum(sys, speed_rad_s(ZERO_SPEED_RPM))
     lam0, _ = _raw_spectrum(sys, 0.0)
     # both sorted ascending; the eps-split pairs map onto the exact (degenerate) values
     f0 = lam0.imag / (2 * np.pi)
     y = _normalise(sys, y)
-    return _Spectrum(f0, _whirl_ratio(sys, y), y)
+    return WhirlSpectrum(f0, _whirl_ratio(sys, y), y)
 
 
 def _mac(sys: GyroscopicSystem, ya: np.ndarray, yb: np.ndarray) -> np.ndarray:
@@ -255,7 +257,7 @@ def _mac(sys: GyroscopicSystem, ya: np.ndarray, yb: np.ndarray) -> np.ndarray:
     return np.abs(ya.conj().T @ sys.mass @ yb) ** 2
 
 
-def _match_cost(sys, ref_vec, ref_freq, spec: _Spectrum) -> np.ndarray:
+def _match_cost(sys, ref_vec, ref_freq, spec: WhirlSpectrum) -> np.ndarray:
     mac = _mac(sys, ref_vec, spec.vectors)
     df = np.abs(np.asarray(ref_freq)[:, None] - spec.freq_hz[None, :])
     return (1.0 - mac) + df / (FREQ_SCALE * np.maximum(np.asarray(ref_freq)[:, None], 1e-12))
@@ -304,14 +306,14 @@ def whirl_frequencies_hz(desc: Description, speed_rpm: float) -> WhirlFrequencie
     True
     """
     sys = gyroscopic_system(desc)
-    sp = _spectrum(sys, float(speed_rpm))
+    sp = whirl_spectrum(sys, float(speed_rpm))
     fw = sp.whirl > 0.0
     return WhirlFrequencies(float(speed_rpm), sp.freq_hz[fw], sp.freq_hz[~fw], sp.whirl[fw], sp.whirl[~fw])
 
 
 def _track(sys: GyroscopicSystem, speeds: np.ndarray) -> tuple[np.ndarray, np.ndarray, list[np.ndarray]]:
     """Tracked branches: freq (m, n_speeds), whirl (m, n_speeds), vectors per speed (n, m)."""
-    specs = [_spectrum(sys, float(s)) for s in speeds]
+    specs = [whirl_spectrum(sys, float(s)) for s in speeds]
     m = specs[0].freq_hz.size
     freq = np.empty((m, speeds.size))
     whirl = np.empty((m, speeds.size))
@@ -343,17 +345,17 @@ def _state_matrix(sys: GyroscopicSystem, omega_rad_s: float) -> np.ndarray:
     return a
 
 
-def _local_spectrum(sys: GyroscopicSystem, speed_rpm: float, shift_hz: float, k: int) -> _Spectrum:
+def _local_spectrum(sys: GyroscopicSystem, speed_rpm: float, shift_hz: float, k: int) -> WhirlSpectrum:
     """The ~k eigenpairs (Im > 0) nearest i 2 pi shift_hz; dense for small models."""
     if sys.n_dof <= DENSE_LIMIT or speed_rpm == 0.0 or 2 * k + 2 >= 2 * sys.n_dof:
-        return _spectrum(sys, speed_rpm)
+        return whirl_spectrum(sys, speed_rpm)
     a = _state_matrix(sys, speed_rad_s(speed_rpm))
     lam, x = sparse_linalg.eigs(a, k=2 * k, sigma=2j * np.pi * shift_hz)
     keep = lam.imag > 0.0
     lam, y = lam[keep], _physical(sys, x[:, keep])
     order = np.argsort(lam.imag)
     y = _normalise(sys, y[:, order])
-    return _Spectrum(lam[order].imag / (2 * np.pi), _whirl_ratio(sys, y), y)
+    return WhirlSpectrum(lam[order].imag / (2 * np.pi), _whirl_ratio(sys, y), y)
 
 
 def _branch_at(sys, ref_vec, ref_freq, speed_rpm) -> float:
@@ -367,7 +369,7 @@ def _family_rank(sys: GyroscopicSystem, speed_rpm: float, freq_hz: float, forwar
     k = 2 * n_max + 4
     while True:
         complete = sys.n_dof <= DENSE_LIMIT or 2 * k + 2 >= 2 * sys.n_dof
-        sp = _spectrum(sys, speed_rpm) if complete else _local_spectrum(sys, speed_rpm, 0.0, k)
+        sp = whirl_spectrum(sys, speed_rpm) if complete else _local_spectrum(sys, speed_rpm, 0.0, k)
         fam = np.sort(sp.freq_hz[(sp.whirl > 0.0) == forward])
         inside = fam.size > 0 and freq_hz <= np.max(sp.freq_hz)
         if complete or inside:

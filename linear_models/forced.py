@@ -243,7 +243,7 @@ class UnbalanceResponse:
 
     def to_dict(self) -> dict:
         """Plain floats and lists; NaN (unstable speeds) stays NaN -- the JSON writers turn it
-        into null (:func:`comparisons.jsonio.finite_json`, the one place that does)."""
+        into null (:func:`comparisons.results.jsonio.finite_json`, the one place that does)."""
         return {
             "speeds_rpm": self.speeds_rpm.tolist(),
             "sensors": list(self.sensors),

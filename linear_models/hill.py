@@ -383,7 +383,7 @@ def _first_order_blocks(z: np.ndarray, rho: np.ndarray, n: int, L: int, om: floa
     return u / nrm[:, None, None]
 
 
-def _copy_matrix(rho: np.ndarray, u: np.ndarray, om: float, L: int, scale: float) -> np.ndarray:
+def copy_matrix(rho: np.ndarray, u: np.ndarray, om: float, L: int, scale: float) -> np.ndarray:
     """Boolean (m, m): j is a shifted copy (m != 0) of i."""
     m = rho.size
     delta = rho[None, :] - rho[:, None]
@@ -420,7 +420,7 @@ def _select(selection: str, rho: np.ndarray, u: np.ndarray, om: float, L: int, n
         return cols
     # robust
     scale = max(om, float(np.max(np.abs(rho))))
-    copy = _copy_matrix(rho, u, om, L, scale)
+    copy = copy_matrix(rho, u, om, L, scale)
     order = np.lexsort((-rho.real, -central))
     acc: list[int] = []
     for j in order:
@@ -680,7 +680,7 @@ def hill(system: PeriodicSystem, harmonics: int = 2, selection: str = "robust", 
     return hill_many([system], harmonics, selection, fast_path=fast_path)[0]
 
 
-def _resolved(r: HillResult) -> bool:
+def is_resolved(r: HillResult) -> bool:
     """Every selected exponent has edge weight <= EDGE_RESOLVED_TOL (the truncation criterion)."""
     return bool(np.max(r.edge_weight) <= EDGE_RESOLVED_TOL) if r.edge_weight.size else True
 
@@ -709,7 +709,7 @@ def hill_auto(system: PeriodicSystem, *, ladder: Sequence[int] = HARMONICS_LADDE
     fast = True
     for L in ls:
         r = _chunk([system], L, "robust", fast, diagnostics=False)[0]
-        if _resolved(r):
+        if is_resolved(r):
             break
         # the certified L = 1 shortcut failed once: it fails for every larger L too
         fast = fast and r.certified_exact

@@ -810,7 +810,7 @@ def _distinct_classes(rho, u, om, scale, close, shift) -> bool:
 
     Two roots of one shift (m = 0) are the same root. Roots a whole copy apart (m != 0) are
     copies of one class only if their shifted hyper-vectors agree -- the robust rule of the
-    dense solve (:func:`linear_models.hill._copy_matrix`, same constants); otherwise they
+    dense solve (:func:`linear_models.hill.copy_matrix`, same constants); otherwise they
     are two classes that happen to lie close (measured: classes 0.014-0.02 1/s apart at
     300-650 rpm on the anisotropic tube, within 1e-5 x the largest |rho|, sent those speeds
     to the dense solve). cond U(0) does not replace this test: a copy two blocks apart left
@@ -818,11 +818,11 @@ def _distinct_classes(rho, u, om, scale, close, shift) -> bool:
     copy rule does not compare, are distinct: every root is re-centred on its heaviest block
     (:func:`_solve_roots`), so two representatives of one class are the same copy (m = 0).
     """
-    from .hill import _copy_matrix
+    from .hill import copy_matrix
 
     if np.any(close & (shift == 0)):
         return False
-    copy = _copy_matrix(rho, u, float(om), (u.shape[1] - 1) // 2, float(scale))
+    copy = copy_matrix(rho, u, float(om), (u.shape[1] - 1) // 2, float(scale))
     return not np.any(copy & close)
 
 
@@ -1088,7 +1088,7 @@ class _Sweep:
         The result is stored, unless the ladder was cut short and left it unresolved: then
         it is returned, for the tracked solve to climb from (None otherwise).
         """
-        from .hill import _resolved, hill_auto
+        from .hill import hill_auto, is_resolved
 
         lad = tuple(L for L in self.ladder if L >= start_l) or self.ladder[-1:]
         cut = rungs is not None and len(lad) > rungs
@@ -1100,7 +1100,7 @@ class _Sweep:
             self.hist[r] = (None, None)
             return None
         self.hist[r] = ((res.exponents, float(self.big.parameter_frequency[r * self.n_speeds + j])), None)
-        if cut and not _resolved(res):
+        if cut and not is_resolved(res):
             return res
         self._store(r, j, res.exponents, res.max_real_exponent, res.harmonics, False)
         return None

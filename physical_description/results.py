@@ -20,7 +20,7 @@ from typing import Any
 
 __all__ = ["RESULTS_SCHEMA_VERSION", "ResultsError", "complex_pairs", "pairs_to_complex"]
 
-# Version of the results vocabulary (comparisons.schema names it 'rotorstab/<version>' and ships
+# Version of the results vocabulary (comparisons.results.schema names it 'rotorstab/<version>' and ships
 # its JSON Schema) written by this module (the [re, im] pair encoding and
 # the stability words); bump it when a payload's meaning changes, so readers can refuse
 # files they would misread.

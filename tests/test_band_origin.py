@@ -18,7 +18,7 @@ import numpy as np
 import pytest
 from scipy import optimize
 
-from comparisons.mutations import flipped_gyroscopic
+from comparisons.harness.mutations import flipped_gyroscopic
 from linear_models.band_origin import (
     BandOriginError,
     band_origin,

@@ -16,7 +16,7 @@ import numpy as np
 import pytest
 from scipy import linalg
 
-from comparisons.beam_check import (
+from comparisons.harness.beam_check import (
     DEFAULT_DASHPOT_N_S_M,
     BeamCheckError,
     beam_convergence,

@@ -25,7 +25,7 @@ from comparisons.campaign.results import campaign_results, export_rows
 from comparisons.campaign.runner import CampaignInterrupted, run_campaign
 from comparisons.campaign.store import CampaignStore
 from comparisons.campaign.tasks import MAP, MBS, execute_task
-from comparisons.executor import open_executor
+from comparisons.harness.executor import open_executor
 
 ROOT = Path(__file__).resolve().parents[1]
 #: The map refines band edges to 0.05 rpm (its DEFAULT_EDGE_TOL_RPM) and the exact
@@ -207,7 +207,7 @@ def test_a_client_killed_mid_run_resumes_and_computes_only_the_rest(tmp_path):
         from test_campaign import _plan, slow_task
         from comparisons.campaign.runner import run_campaign
         from comparisons.campaign.store import CampaignStore
-        from comparisons.executor import open_executor
+        from comparisons.harness.executor import open_executor
         with CampaignStore({str(tmp_path / 'out')!r}) as st, open_executor(None, workers=1) as ex:
             run_campaign(_plan(), st, ex, task_function=slow_task)
     """), encoding="utf-8")

@@ -13,7 +13,7 @@ from pathlib import Path
 
 
 import comparisons.cli as cli
-from comparisons.schema import check
+from comparisons.results.schema import check
 
 ROOT = Path(__file__).resolve().parents[1]
 #: Upper bound on waiting for the interrupted client's first stored result (s), generous

@@ -5,10 +5,10 @@ import shutil
 
 import pytest
 
-from comparisons.baseline import default_baseline_path, load_baseline
+from comparisons.harness.baseline import default_baseline_path, load_baseline
 from comparisons.cli import main
-from comparisons.report import SWEEP_EXTRAS, SWEEP_ONLY_NOTE
-from comparisons.schema import check
+from comparisons.report.html import SWEEP_EXTRAS, SWEEP_ONLY_NOTE
+from comparisons.results.schema import check
 from linear_models.rotating_frame import rotating_frame_exponents
 from physical_description import default_description, dumps_description
 

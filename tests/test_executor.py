@@ -7,8 +7,8 @@ import re
 
 import pytest
 
-from comparisons import executor as ex_mod
-from comparisons.executor import BLAS_THREAD_VARIABLES, ExecutorError, InlineExecutor, open_executor
+from comparisons.harness import executor as ex_mod
+from comparisons.harness.executor import BLAS_THREAD_VARIABLES, ExecutorError, InlineExecutor, open_executor
 
 #: Seconds to wait for a scheduler that is not there (the production default is longer;
 #: a refused connection needs no more to be recognised).

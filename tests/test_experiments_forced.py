@@ -15,8 +15,8 @@ import numpy as np
 import pytest
 
 from comparisons.cli import main
-from comparisons.experiments import run_forced
-from comparisons.schema import check
+from comparisons.harness.rig_tests import run_forced
+from comparisons.results.schema import check
 from linear_models.campbell import critical_speeds
 from physical_description import default_description
 
@@ -104,7 +104,7 @@ def test_ctrl_c_keeps_the_speeds_done(tmp_path, capsys, monkeypatch):
 
 def test_forced_out_is_checked_before_the_runs(monkeypatch, tmp_path, capsys):
     """An unwritable --out must be refused before the (long) runs, not after them."""
-    import comparisons.experiments as ex
+    import comparisons.harness.rig_tests as ex
 
     def no_run(*a, **k):
         raise AssertionError("run_forced called before --out was checked")

@@ -9,8 +9,8 @@ from __future__ import annotations
 
 import json
 
-from comparisons.report import build_validation_report, render_html
-from comparisons.validate_run import _attach_forced
+from comparisons.report.html import build_validation_report, render_html
+from comparisons.harness.validate import _attach_forced
 
 
 def _payload():

@@ -16,8 +16,8 @@ import numpy as np
 import pytest
 
 from comparisons.cli import main
-from comparisons.experiments import run_taptest
-from comparisons.schema import check
+from comparisons.harness.rig_tests import run_taptest
+from comparisons.results.schema import check
 from linear_models.calibration import calibrate_from_taptest, modes_at_blade_angle
 from physical_description import default_description
 
@@ -122,7 +122,7 @@ def test_a_file_that_is_not_uff58_is_refused(tmp_path, capsys):
 def test_calibration_refuses_a_taptest_at_a_diagonal_blade_angle(default_run, tmp_path, capsys):
     """At 45 deg the first pair is 50/50 in the planes (the model's own plane fractions): a
     per-plane calibration from per-direction identification would mislabel the modes."""
-    from comparisons.schema import stamp
+    from comparisons.results.schema import stamp
 
     model45 = [m.to_dict() for m in modes_at_blade_angle(DESC, np.radians(45.0))]
     assert all(0.4 < m["horizontal_fraction"] < 0.6 for m in model45)
@@ -135,7 +135,7 @@ def test_calibration_refuses_a_taptest_at_a_diagonal_blade_angle(default_run, tm
 
 
 def test_measured_file_without_a_response_in_the_hit_direction_is_refused(tmp_path):
-    from comparisons.experiments import ExperimentError, taptest_from_uff
+    from comparisons.harness.rig_tests import ExperimentError, taptest_from_uff
     from comparisons.testlab import write_uff58
     from comparisons.testlab.uff import frf_to_records
 

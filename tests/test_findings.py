@@ -12,8 +12,8 @@ import warnings
 import numpy as np
 import pytest
 
-from comparisons.findings import PAPER_BAND_RPM, build_findings, is_paper_glider
-from comparisons.mutations import flipped_gyroscopic
+from comparisons.harness.findings import PAPER_BAND_RPM, build_findings, is_paper_glider
+from comparisons.harness.mutations import flipped_gyroscopic
 from linear_models.band_origin import band_origin
 from linear_models.campbell import critical_speeds
 from linear_models.floquet import floquet

@@ -125,7 +125,7 @@ def test_unstable_band_gives_nan_and_flag():
     assert list(r.unstable) == [False, True, False]
     assert np.all(np.isnan(r.amplitude_m[:, :, 1])) and np.all(np.isfinite(r.amplitude_m[:, :, [0, 2]]))
     dd = r.to_dict()
-    # to_dict keeps NaN (the JSON writers turn it into null once, comparisons.jsonio.finite_json)
+    # to_dict keeps NaN (the JSON writers turn it into null once, comparisons.results.jsonio.finite_json)
     assert math.isnan(dd["amplitude_m"][0][0][1]) and dd["unstable"][1] is True
     assert dd["sensors"] == list(d.rig.sensors) and dd["directions"] == ["horizontal", "vertical"]
 

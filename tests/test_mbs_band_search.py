@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import pytest
 
-from comparisons.beam_check import BeamCheckError, beam_linear_system, unstable_band
+from comparisons.harness.beam_check import BeamCheckError, beam_linear_system, unstable_band
 from linear_models.floquet import floquet
 from physical_description import default_description
 

@@ -364,7 +364,7 @@ from physical_description import Description
 from . import exudyn_model
 def f():
     import matplotlib.pyplot as plt
-    from comparisons.validation import validate
+    from comparisons.harness.validation import validate
 import linear_models
 from linear_models import fem
 from matplotlib.figure import Figure
@@ -384,7 +384,7 @@ def test_import_rule_checker_catches_violations(tmp_path):
         "linear_models.rotor", "linear_models.floquet",
         "from linear_models", "import linear_models",
         "matplotlib.pyplot", "matplotlib.figure", "matplotlib.figure.Figure",
-        "comparisons.validation", "comparisons.validation.validate", "comparisons.cli",
+        "comparisons.harness.validation", "comparisons.harness.validation.validate", "comparisons.cli",
     }, sorted(_mbs_violations(bad))
     # the allowed forms alone pass
     ok = tmp_path / "mbs_models" / "ok.py"

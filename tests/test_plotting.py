@@ -14,8 +14,10 @@ import numpy as np
 import pytest
 from matplotlib import colors as mcolors
 
-from comparisons import plotting, report
-from comparisons.plotting import PlotError
+from comparisons.report import figures as plotting
+
+from comparisons.report import html as report
+from comparisons.report.figures import PlotError
 
 #: Crossings of straight lines located by linear interpolation are exact up to round-off
 #: of the interpolation formula (values ~1e3 rpm).

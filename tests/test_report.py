@@ -17,9 +17,11 @@ import numpy as np
 import pytest
 from matplotlib.figure import Figure
 
-from comparisons import plotting, report
-from comparisons.schema import SCHEMA
-from comparisons.plotting import PlotError
+from comparisons.report import figures as plotting
+
+from comparisons.report import html as report
+from comparisons.results.schema import SCHEMA
+from comparisons.report.figures import PlotError
 
 #: Distance tolerance for "this line is the unit circle" (the circle is drawn with 721
 #: samples, so every point lies on |z| = 1 up to float rounding).
@@ -307,7 +309,7 @@ def test_save_figures_and_write_report(tmp_path):
 
 
 def test_beam_check_section_rendered_from_stored_dict():
-    from comparisons.report import build_validation_report, render_html
+    from comparisons.report.html import build_validation_report, render_html
 
     beam = {
         "n_elements": 24, "dashpot_n_s_m": 6.0, "first_mode_damping_ratio": 0.0147,

@@ -37,7 +37,9 @@ from pathlib import Path
 import pytest
 from playwright.sync_api import sync_playwright
 
-from comparisons import report, schema
+from comparisons.report import html as report
+
+from comparisons.results import schema
 
 #: The stored payload (see the module docstring for how it was made).
 FIXTURE = Path(__file__).parent / "data" / "validate_quick_1299rpm.results.json.xz"

@@ -18,7 +18,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 import physical_description.results as results_mod
-from comparisons import jsonio
+from comparisons.results import jsonio
 from linear_models.floquet import floquet
 from linear_models.reduction import reduction_effect
 from linear_models.rotating_frame import rotating_frame_exponents
@@ -85,7 +85,7 @@ def test_bad_payload_is_a_results_error_naming_field_and_index(bad, where):
 
 
 def test_one_implementation_and_a_schema_version():
-    assert jsonio.cplx is complex_pairs, "comparisons.jsonio.cplx must be the shared function, not a copy"
+    assert jsonio.cplx is complex_pairs, "comparisons.results.jsonio.cplx must be the shared function, not a copy"
     assert isinstance(RESULTS_SCHEMA_VERSION, int) and RESULTS_SCHEMA_VERSION >= 1
 
 

@@ -6,9 +6,9 @@ import json
 
 import pytest
 
-from comparisons.baseline import default_baseline_path, load_baseline
+from comparisons.harness.baseline import default_baseline_path, load_baseline
 from comparisons.cli import main
-from comparisons.schema import SCHEMA, SchemaError, check, schema_document, stamp
+from comparisons.results.schema import SCHEMA, SchemaError, check, schema_document, stamp
 
 LINEAR_COMMANDS = [
     ["stability", "--speed-rpm", "1300", "--json"],

@@ -13,7 +13,7 @@ import subprocess
 import sys
 from concurrent.futures import ProcessPoolExecutor
 
-from comparisons.executor import InlineExecutor, warm_up
+from comparisons.harness.executor import InlineExecutor, warm_up
 
 WORKER_SWEEP = """
 import sys

@@ -24,14 +24,14 @@ def desc():
 
 @pytest.fixture(scope="module")
 def small():
-    from comparisons.validation import SimulationSettings
+    from comparisons.harness.validation import SimulationSettings
 
     # short runs and coarse steps: this checks which runs are made, not their accuracy
     return SimulationSettings(periods=5, steps_per_period=(40, 80))
 
 
 def test_refine_skips_the_screen_and_matches_the_screened_refinement(desc, small):
-    from comparisons.validation import identify_mbs, predict, predicted_near_boundary
+    from comparisons.harness.validation import identify_mbs, predict, predicted_near_boundary
 
     assert predicted_near_boundary(predict(desc, IN_BAND_RPM), small)
     screened = identify_mbs(desc, IN_BAND_RPM, small)
@@ -44,7 +44,7 @@ def test_refine_skips_the_screen_and_matches_the_screened_refinement(desc, small
 
 
 def test_far_from_a_band_the_screen_pair_is_kept(desc, small):
-    from comparisons.validation import identify_mbs, predict, predicted_near_boundary
+    from comparisons.harness.validation import identify_mbs, predict, predicted_near_boundary
 
     assert not predicted_near_boundary(predict(desc, FAR_RPM), small)
     far = identify_mbs(desc, FAR_RPM, small)
@@ -52,7 +52,7 @@ def test_far_from_a_band_the_screen_pair_is_kept(desc, small):
 
 
 def test_submission_puts_speeds_near_band_edges_first():
-    from comparisons.validate_run import _submission_order
+    from comparisons.harness.validate import _submission_order
 
     speeds = [300.0, 1200.0, 1286.0, 1297.0, 2500.0]
     order = _submission_order(speeds, [[1285.0, 1308.0]])

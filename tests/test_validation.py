@@ -10,9 +10,9 @@ import json
 import numpy as np
 import pytest
 
-from comparisons.mutations import MUTATIONS
-from comparisons.sweep import load_points, run_sweep, validation_speeds
-from comparisons.validation import SimulationSettings, Tolerances, compare, predict, validate_speed
+from comparisons.harness.mutations import MUTATIONS
+from comparisons.harness.sweep import load_points, run_sweep, validation_speeds
+from comparisons.harness.validation import SimulationSettings, Tolerances, compare, predict, validate_speed
 from linear_models.rotating_frame import rotating_frame_exponents
 from physical_description import default_description
 
@@ -112,7 +112,7 @@ def test_screened_step_pair_keeps_the_issue_accuracy(points):
 def test_step_study_reuses_the_same_computation_as_the_sweep_point(points):
     # the job takes the step study's values at the shown speed from the sweep point: that
     # is only right if a fresh run at the same steps is the same computation, bit for bit
-    from comparisons.validate_run import _step_study_run
+    from comparisons.harness.validate import _step_study_run
 
     d = default_description()
     by = points[STABLE_RPM]["identified"]["leading_by_steps_1_s"]
@@ -132,7 +132,7 @@ def test_screen_pair_only_for_even_coarse_counts():
 def test_side_jobs_return_values_and_keep_their_errors(workers):
     import math
 
-    from comparisons.sweep import SideJob
+    from comparisons.harness.sweep import SideJob
 
     d = default_description()
     out = run_sweep(d, [], None, settings=SimulationSettings(), tolerances=TOL, workers=workers,

@@ -5,8 +5,8 @@ from __future__ import annotations
 import csv
 from pathlib import Path
 
-from .results import export_rows
-from .store import CampaignStore
+from comparisons.campaign.results import export_rows
+from comparisons.campaign.store import CampaignStore
 
 __all__ = ["ExportError", "export_table"]
 

@@ -8,7 +8,7 @@ A plan is TOML (see :data:`TEMPLATE` and ``rotorstab campaign --template``)::
     "rotor.inertia_asymmetry_kg_m2" = [0.066, 0.132]
     [run]
     speeds_rpm = "LO:HI:N"                # the linear map per variant (or a list of rpm; default
-                                          # comparisons.defaults.MAP_SPEEDS_SPEC, the operating range)
+                                          # comparisons.results.defaults.MAP_SPEEDS_SPEC, the operating range)
     mbs_speeds = "band-edges"             # multibody check: "band-edges", a list of rpm, or "none"
 
 or, instead of ``[grid]``, ``[samples]`` with ``n``, ``seed`` and per key a range
@@ -35,8 +35,8 @@ from typing import Any, Mapping
 from physical_description import Description, DescriptionError, default_description, load_description
 from physical_description.variants import apply_overrides
 
-from ..defaults import MAP_SPEEDS_SPEC
-from ..validation import SimulationSettings, Tolerances
+from comparisons.results.defaults import MAP_SPEEDS_SPEC
+from comparisons.harness.validation import SimulationSettings, Tolerances
 
 if sys.version_info >= (3, 11):
     import tomllib
@@ -128,7 +128,7 @@ def _table(data: Mapping[str, Any], key: str) -> Mapping[str, Any]:
 
 
 def _limit(name: str) -> int:
-    from ..cli.options import LIMITS
+    from comparisons.results.limits import LIMITS
 
     return LIMITS[name]
 
@@ -212,7 +212,7 @@ def _samples(table: Mapping[str, Any], base: Description) -> tuple[list[dict[str
 
 
 def _speeds(value: Any, key: str) -> tuple[float, ...]:
-    from ..cli.options import MIN_PERIODIC_SPEED_RPM, ascending_speeds, parse_speeds
+    from comparisons.results.limits import MIN_PERIODIC_SPEED_RPM, ascending_speeds, parse_speeds
 
     if isinstance(value, list):
         value = ",".join(repr(float(v)) if isinstance(v, (int, float)) and not isinstance(v, bool) else str(v)
@@ -274,7 +274,7 @@ def _variant(i: int, params: dict[str, Any], base: Description) -> Variant:
 
 def _check_size(v: Variant, run: RunSpec) -> None:
     """Refuse a variant whose dense Hill problem would not fit in memory (the CLI's own check)."""
-    from ..cli.options import UsageError, check_floquet_size, check_hill_size
+    from comparisons.results.limits import UsageError, check_floquet_size, check_hill_size
 
     try:
         if run.method == "hill":

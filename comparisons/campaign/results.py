@@ -19,16 +19,16 @@ from typing import Any, Iterable
 
 import numpy as np
 
-from ..schema import stamp
-from .plan import CampaignPlan
-from .runner import CampaignOutcome
-from .store import CampaignStore, StoredTask
-from .tasks import MAP, MBS
+from comparisons.results.schema import stamp
+from comparisons.campaign.plan import CampaignPlan
+from comparisons.campaign.runner import CampaignOutcome
+from comparisons.campaign.store import CampaignStore, StoredTask
+from comparisons.campaign.tasks import MAP, MBS
 
 __all__ = ["RESULTS_KIND", "campaign_results", "instability_probability", "sensitivities", "export_rows",
            "CONFIDENCE_LEVEL", "MIN_SENSITIVITY_SAMPLES"]
 
-#: ``kind`` of ``results.json`` in the results schema (:mod:`comparisons.schema`).
+#: ``kind`` of ``results.json`` in the results schema (:mod:`comparisons.results.schema`).
 RESULTS_KIND = "campaign-results"
 #: Two-sided level of the confidence band on the probability of instability.
 CONFIDENCE_LEVEL = 0.95

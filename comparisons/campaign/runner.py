@@ -23,9 +23,9 @@ from concurrent.futures import FIRST_COMPLETED, BrokenExecutor, Executor, Future
 from dataclasses import dataclass
 from typing import Any, Callable, Mapping
 
-from .plan import CampaignPlan
-from .store import CampaignStore
-from .tasks import MAP, TaskSpec, execute_task, map_task, mbs_speeds_for, mbs_task, software_versions
+from comparisons.campaign.plan import CampaignPlan
+from comparisons.campaign.store import CampaignStore
+from comparisons.campaign.tasks import MAP, TaskSpec, execute_task, map_task, mbs_speeds_for, mbs_task, software_versions
 
 __all__ = ["CampaignOutcome", "CampaignProgress", "CampaignInterrupted", "run_campaign"]
 
@@ -155,7 +155,7 @@ def run_campaign(plan: CampaignPlan, store: CampaignStore, executor: Executor, *
     ----------
     plan : a validated plan (:func:`~comparisons.campaign.plan.load_plan`).
     store : the open results database.
-    executor : where tasks run (:func:`comparisons.executor.open_executor`).
+    executor : where tasks run (:func:`comparisons.harness.executor.open_executor`).
     scheduler : label recorded with the run.
     progress : called with a :class:`CampaignProgress` after every finished task.
     task_function : the worker function (a picklable top-level callable taking the task

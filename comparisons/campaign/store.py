@@ -30,9 +30,9 @@ from datetime import datetime, timezone
 from pathlib import Path
 from typing import Any, Iterator, Mapping
 
-from ..jsonio import finite_json, json_default
-from .plan import CampaignPlan, content_hash
-from .tasks import TaskSpec
+from comparisons.results.jsonio import finite_json, json_default
+from comparisons.campaign.plan import CampaignPlan, content_hash
+from comparisons.campaign.tasks import TaskSpec
 
 __all__ = ["CampaignStore", "StoredTask", "StoreError", "STORE_NAME", "dumps_payload"]
 

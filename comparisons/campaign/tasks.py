@@ -21,8 +21,8 @@ from typing import Any, Mapping
 
 import numpy as np
 
-from ..sweep import band_edge_speeds
-from .plan import MBS_BAND_EDGES, MBS_NONE, RunSpec, Variant, content_hash
+from comparisons.harness.sweep import band_edge_speeds
+from comparisons.campaign.plan import MBS_BAND_EDGES, MBS_NONE, RunSpec, Variant, content_hash
 
 __all__ = ["TaskSpec", "map_task", "mbs_task", "execute_task", "mbs_speeds_for", "software_versions",
            "MAP", "MBS", "SPEED_DECIMALS"]
@@ -142,7 +142,7 @@ def _map_payload(desc, settings: Mapping[str, Any]) -> dict:
 
 
 def _run_mbs(desc, speed_rpm: float, settings: Mapping[str, Any]) -> dict:
-    from ..validation import SimulationSettings, Tolerances, validate_speed
+    from comparisons.harness.validation import SimulationSettings, Tolerances, validate_speed
 
     sim = dict(settings["simulation"])
     sim["steps_per_period"] = tuple(sim["steps_per_period"])
@@ -161,7 +161,7 @@ def execute_task(spec: Mapping[str, Any]) -> dict:
     """
     from physical_description import description_from_dict
 
-    from ..executor import worker_label
+    from comparisons.harness.executor import worker_label
 
     t0 = time.perf_counter()
     desc = description_from_dict(spec["description"], source=f"task {spec['id']}")

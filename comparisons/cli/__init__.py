@@ -29,12 +29,12 @@ import traceback  # noqa: E402
 import warnings  # noqa: E402
 from typing import Sequence  # noqa: E402
 
-from .options import Parser, UsageError, parse_speeds  # noqa: E402
+from comparisons.cli.options import Parser, UsageError, parse_speeds  # noqa: E402
 
 __all__ = ["main", "build_parser", "UsageError", "parse_speeds", "COMMAND_MODULES", "EXIT_INTERNAL_ERROR"]
 
 #: Command-group modules (``comparisons.cli.<name>``), each with ``register(subparsers)``.
-COMMAND_MODULES = ("linear", "multibody", "campaign", "experiments")
+COMMAND_MODULES = ("linear", "multibody", "campaign", "rig")
 
 #: Exit status of an internal error (a bug in rotorstab, not the user's input).
 EXIT_INTERNAL_ERROR = 3
@@ -45,24 +45,24 @@ EXIT_INTERNAL_ERROR = 3
 INPUT_ERRORS = (
     ("physical_description", "DescriptionError"),
     ("physical_description.results", "ResultsError"),
-    ("comparisons.schema", "SchemaError"),
-    ("comparisons.executor", "ExecutorError"),
+    ("comparisons.results.schema", "SchemaError"),
+    ("comparisons.harness.executor", "ExecutorError"),
     ("comparisons.campaign.plan", "PlanError"),
     ("comparisons.campaign.store", "StoreError"),
     ("comparisons.campaign.export", "ExportError"),
-    ("comparisons.experiments", "ExperimentError"),
+    ("comparisons.harness.rig_tests", "ExperimentError"),
     ("comparisons.testlab.frf", "FrfError"),
     ("comparisons.testlab.uff", "UffError"),
     ("comparisons.testlab.ema", "EmaError"),
     ("comparisons.testlab.orders", "OrderError"),
     ("linear_models.forced", "ForcedResponseError"),
     ("linear_models.ramp", "RampError"),
-    ("comparisons.cli.options", "UsageError"),
-    ("comparisons.validate_run", "StoredResultsError"),
-    ("comparisons.baseline", "BaselineError"),
-    ("comparisons.beam_check", "BeamCheckError"),
-    ("comparisons.plotting", "PlotError"),
-    ("comparisons.report", "ReportError"),
+    ("comparisons.results.limits", "UsageError"),
+    ("comparisons.harness.validate", "StoredResultsError"),
+    ("comparisons.harness.baseline", "BaselineError"),
+    ("comparisons.harness.beam_check", "BeamCheckError"),
+    ("comparisons.report.figures", "PlotError"),
+    ("comparisons.report.html", "ReportError"),
     # raised on a value the user chose that only the numerics can judge (modes beyond the
     # mesh, an unreachable calibration target); the numerics' other argument errors would
     # mean the CLI passed something it did not check: a bug, exit 3

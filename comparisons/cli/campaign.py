@@ -7,7 +7,7 @@ import os
 import sys
 from pathlib import Path
 
-from .options import LIMITS, UsageError, add_common, count, emit, writable_dir
+from comparisons.cli.options import LIMITS, UsageError, add_common, count, emit, writable_dir
 
 #: Width of the terminal progress bar (characters).
 BAR_WIDTH = 30
@@ -33,7 +33,7 @@ def _progress_bar(args: argparse.Namespace):
 
 
 def _write_template(args: argparse.Namespace) -> int:
-    from ..campaign.plan import TEMPLATE
+    from comparisons.campaign.plan import TEMPLATE
 
     if args.plan is None:
         # --json: one object like every command (the text goes into it), not raw TOML on stdout
@@ -62,12 +62,12 @@ def cmd_campaign(args: argparse.Namespace) -> int:
         return _write_template(args)
     if args.plan is None:
         raise UsageError("PLAN: give a plan TOML file (rotorstab campaign --template writes an example)")
-    from ..campaign.plan import load_plan
-    from ..campaign.results import campaign_results
-    from ..campaign.runner import CampaignInterrupted, run_campaign
-    from ..campaign.store import STORE_NAME, CampaignStore
-    from ..campaign_report import write_campaign_outputs
-    from ..executor import open_executor
+    from comparisons.campaign.plan import load_plan
+    from comparisons.campaign.results import campaign_results
+    from comparisons.campaign.runner import CampaignInterrupted, run_campaign
+    from comparisons.campaign.store import STORE_NAME, CampaignStore
+    from comparisons.campaign.report import write_campaign_outputs
+    from comparisons.harness.executor import open_executor
 
     plan = load_plan(args.plan)  # every variant is validated before anything runs
     out = writable_dir(args.out)
@@ -95,8 +95,8 @@ def cmd_campaign(args: argparse.Namespace) -> int:
 
 def cmd_campaign_export(args: argparse.Namespace) -> int:
     """Flatten DIR/campaign.sqlite into one CSV or Parquet table."""
-    from ..campaign.export import export_table
-    from ..campaign.store import STORE_NAME, CampaignStore
+    from comparisons.campaign.export import export_table
+    from comparisons.campaign.store import STORE_NAME, CampaignStore
 
     d = Path(args.dir)
     if not (d / STORE_NAME).exists():

@@ -12,11 +12,11 @@ import numpy as np
 
 from physical_description import default_toml_text, dumps_description
 
-from .. import defaults
-from ..executor import open_executor, warm_up
-from ..jsonio import cplx, write_json
-from ..schema import stamp
-from .options import (
+from comparisons.results import defaults
+from comparisons.harness.executor import open_executor, warm_up
+from comparisons.results.jsonio import cplx, write_json
+from comparisons.results.schema import stamp
+from comparisons.cli.options import (
     LIMITS,
     MIN_PERIODIC_SPEED_RPM,
     UsageError,
@@ -124,7 +124,7 @@ def _calibrate_from_taptest(args: argparse.Namespace, d):
     """calibrate_from_taptest on the ``modes`` and ``blade_angle_deg`` of a ``rotorstab taptest`` results.json."""
     from linear_models.calibration import calibrate_from_taptest
 
-    from .experiments import read_taptest_results
+    from comparisons.cli.rig import read_taptest_results
 
     res = read_taptest_results(args.from_taptest)
     r = calibrate_from_taptest(d, res["modes"], blade_angle_deg=res["blade_angle_deg"])
@@ -219,7 +219,7 @@ def cmd_stability(args: argparse.Namespace) -> int:
         text.append(f"truncation L = {r.harmonics}{' (chosen by the edge-weight criterion)' if args.harmonics is None else ''}: max edge-block weight {payload['max_edge_weight']:.2e}; "
                     f"Eq. (35) off-diagonal ratio {res35.get('offdiag_ratio', float('nan')):.2e}")
     if args.out:
-        from ..plotting import plot_multipliers
+        from comparisons.report.figures import plot_multipliers
 
         save_figures(args, {f"multipliers_{args.speed_rpm:g}rpm": plot_multipliers(payload)})
     emit(args, payload, "\n".join(text))
@@ -230,7 +230,7 @@ def _origin_line(d, args: argparse.Namespace, payload: dict) -> str:
     """The computed origin of the unstable leading exponent (issue 10), into ``payload["origin"]``."""
     from linear_models.band_origin import exponent_origin
 
-    from ..findings import origin_clause
+    from comparisons.harness.findings import origin_clause
 
     o = exponent_origin(d, args.speed_rpm, method=args.method, harmonics=args.harmonics)
     payload["origin"] = o.to_dict() if o is not None else None
@@ -313,7 +313,7 @@ def _prefetch(module: str) -> None:
 def _run_map(args: argparse.Namespace, inputs, ex) -> int:
     from linear_models.stability_map import stability_map
 
-    from ..executor import InlineExecutor
+    from comparisons.harness.executor import InlineExecutor
 
     d, zs, fs, sp, out = inputs
     inline = isinstance(ex, InlineExecutor)
@@ -324,7 +324,7 @@ def _run_map(args: argparse.Namespace, inputs, ex) -> int:
                       progress=progress("map", args), executor=None if inline else ex)
     from linear_models.band_origin import map_band_origins
 
-    from ..findings import origin_clause
+    from comparisons.harness.findings import origin_clause
 
     origins = map_band_origins(d, m)
     payload = m.to_dict()
@@ -346,7 +346,7 @@ def _run_map(args: argparse.Namespace, inputs, ex) -> int:
         lines.append(f"  failed point zeta={fl.damping_ratio}, f_dJ={fl.asymmetry_factor}, "
                      f"{fl.speed_rpm} rpm: {fl.message}")
     if out is not None:
-        from ..plotting import plot_stability_map
+        from comparisons.report.figures import plot_stability_map
 
         save_figures(args, {"stability_map": plot_stability_map(payload)})
         write_json(out / "map.json", stamp(payload, "map"))
@@ -381,7 +381,7 @@ def cmd_campbell(args: argparse.Namespace) -> int:
         own = stability_map(d, [d.damping.modal_damping_ratio], [1.0], sp[sp > 0])
         payload["band_origins"] = [band_origin(d, b).to_dict() for b in own.unstable_bands_rpm[0][0]]
     if args.out:
-        from ..plotting import plot_campbell
+        from comparisons.report.figures import plot_campbell
 
         save_figures(args, {"campbell": plot_campbell(payload, full_range=args.full_range)})
     emit(args, payload, "\n".join(lines))

@@ -7,10 +7,10 @@ from pathlib import Path
 
 import numpy as np
 
-from .. import baseline as bl
-from ..jsonio import cplx, write_json
-from ..schema import stamp
-from .options import (
+from comparisons.harness import baseline as bl
+from comparisons.results.jsonio import cplx, write_json
+from comparisons.results.schema import stamp
+from comparisons.cli.options import (
     LIMITS,
     MIN_PERIODIC_SPEED_RPM,
     UsageError,
@@ -32,7 +32,7 @@ MAX_BEAM_ELEMENTS = 400
 
 
 def _settings(args: argparse.Namespace):
-    from ..validation import SimulationSettings
+    from comparisons.harness.validation import SimulationSettings
 
     parts = args.steps_per_period.split(",")
     if len(parts) != 2:
@@ -47,7 +47,7 @@ def _settings(args: argparse.Namespace):
 
 # -- simulate ---------------------------------------------------------------------------
 def cmd_simulate(args: argparse.Namespace) -> int:
-    from ..validation import identify_mbs, n_trajectories
+    from comparisons.harness.validation import identify_mbs, n_trajectories
 
     d = load(args)
     st = _settings(args)
@@ -72,8 +72,8 @@ def cmd_simulate(args: argparse.Namespace) -> int:
 
 # -- validate ---------------------------------------------------------------------------
 def cmd_validate(args: argparse.Namespace) -> int:
-    from ..validate_run import run_validation, write_outputs
-    from ..validation import Tolerances
+    from comparisons.harness.validate import run_validation, write_outputs
+    from comparisons.harness.validation import Tolerances
 
     d = load(args)
     st = _settings(args)
@@ -101,7 +101,7 @@ def cmd_validate(args: argparse.Namespace) -> int:
 # -- beam-check -------------------------------------------------------------------------
 def cmd_beam_check(args: argparse.Namespace) -> int:
     """Second tube of Exudyn beam elements vs the same-mesh linear model (minutes)."""
-    from ..beam_check import beam_element_check
+    from comparisons.harness.beam_check import beam_element_check
 
     d = load(args)
     speeds = (positive_speeds(parse_speeds(args.speeds_rpm), "--speeds-rpm", MIN_PERIODIC_SPEED_RPM).tolist()
@@ -121,7 +121,7 @@ def cmd_beam_check(args: argparse.Namespace) -> int:
 
 # -- report -----------------------------------------------------------------------------
 def cmd_report(args: argparse.Namespace) -> int:
-    from ..validate_run import rebuild_report
+    from comparisons.harness.validate import rebuild_report
 
     page = rebuild_report(args.dir)
     emit(args, {"report": str(page)}, f"report: {page}")
@@ -156,7 +156,7 @@ def cmd_regress(args: argparse.Namespace) -> int:
 
 # -- parser -----------------------------------------------------------------------------
 def _simulation_options(s: argparse.ArgumentParser) -> None:
-    from ..validation import SimulationSettings
+    from comparisons.harness.validation import SimulationSettings
 
     dflt = SimulationSettings()  # the defaults are the settings' own, defined once there
     s.add_argument("--periods", type=count("--periods", 2, LIMITS["periods"]), default=dflt.periods,

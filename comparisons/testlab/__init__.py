@@ -1,6 +1,6 @@
 """Test-lab signal processing shared by simulated and measured experiments (paper Sec. 2.2-2.3).
 
-Pure functions on arrays (no plotting; :mod:`comparisons.plotting` draws the payloads):
+Pure functions on arrays (no plotting; :mod:`comparisons.report.figures` draws the payloads):
 
 * :mod:`.frf` -- H1 FRF estimate with coherence from averaged hammer hits, and the
   half-sine hammer pulse;
@@ -15,10 +15,10 @@ Every payload carries ``sensors`` (``[{"name", "x_m"}]``) and ``directions``
 (``["horizontal", "vertical"]``) where it has per-sensor arrays.
 """
 
-from .ema import EmaError, IdentifiedMode, bands_around, identify_modes
-from .frf import FrfError, FrfEstimate, add_measurement_noise, h1_estimate, half_sine_pulse
-from .orders import OrderAnalysis, OrderError, acceleration_to_displacement, order_amplitude, order_analysis
-from .uff import UffError, frf_to_records, read_uff58, records_to_frf, write_uff58
+from comparisons.testlab.ema import EmaError, IdentifiedMode, bands_around, identify_modes
+from comparisons.testlab.frf import FrfError, FrfEstimate, add_measurement_noise, h1_estimate, half_sine_pulse
+from comparisons.testlab.orders import OrderAnalysis, OrderError, acceleration_to_displacement, order_amplitude, order_analysis
+from comparisons.testlab.uff import UffError, frf_to_records, read_uff58, records_to_frf, write_uff58
 
 __all__ = [
     "EmaError", "IdentifiedMode", "bands_around", "identify_modes",

@@ -2,7 +2,7 @@
 
 No argparse here: :func:`run_validation` takes a description and settings and returns
 the results dict (points are written under ``out`` as they finish, see
-:mod:`comparisons.sweep`); :func:`write_outputs` writes ``results.json``, the figures and
+:mod:`comparisons.harness.sweep`); :func:`write_outputs` writes ``results.json``, the figures and
 ``report.html``; :func:`load_results` reads a stored ``results.json`` back.
 """
 
@@ -23,11 +23,11 @@ from physical_description import Description
 from physical_description.results import pairs_to_complex
 from linear_models.rotor import parameter_period_s
 
-from . import defaults
-from .jsonio import cplx, write_json
-from .schema import SCHEMA, SchemaError, check
-from .sweep import SideJob, SideResult, run_sweep, validation_speeds
-from .validation import (SimulationSettings, Tolerances, compare, fit_at_steps, identify_mbs, predict,
+from comparisons.results import defaults
+from comparisons.results.jsonio import cplx, write_json
+from comparisons.results.schema import SCHEMA, SchemaError, check
+from comparisons.harness.sweep import SideJob, SideResult, run_sweep, validation_speeds
+from comparisons.harness.validation import (SimulationSettings, Tolerances, compare, fit_at_steps, identify_mbs, predict,
                          predicted_near_boundary)
 
 __all__ = ["StoredResultsError", "run_validation", "write_outputs", "load_results", "rebuild_report"]
@@ -124,7 +124,7 @@ def _mutation_predictions(desc: Description, name: str, speeds: list[float], har
     """A side job: the mutated model's predictions at the sweep speeds and its band map."""
     from linear_models.stability_map import stability_map
 
-    from .mutations import MUTATIONS
+    from comparisons.harness.mutations import MUTATIONS
 
     builder = MUTATIONS[name]
     preds = [predict(desc, s, harmonics=harmonics, system_builder=builder) for s in speeds]
@@ -164,7 +164,7 @@ def run_validation(desc: Description, out: Path | None, *, settings: SimulationS
     multipliers at the paper's speeds, time history, step study, mutations and findings.
     The long extras run as side jobs on the sweep's pool (:func:`_side_jobs`), the step
     study reuses the sweep's own runs at the shown speed. ``scheduler`` picks the executor
-    (:func:`comparisons.executor.open_executor`; None: local processes).
+    (:func:`comparisons.harness.executor.open_executor`; None: local processes).
     """
     from linear_models.stability_map import stability_map
 
@@ -194,7 +194,7 @@ def run_validation(desc: Description, out: Path | None, *, settings: SimulationS
 def _submission_order(speeds, bands: list) -> list[float]:
     """The sweep speeds, nearest a predicted band edge first.
 
-    Points near a stability boundary are refined to (n1, n2) (:func:`comparisons.validation.
+    Points near a stability boundary are refined to (n1, n2) (:func:`comparisons.harness.validation.
     predicted_near_boundary`): twice the steps of a screened point. Submitted after the side
     jobs and before the short points, they cannot be the last tasks that keep one of the
     workers busy while the other idles (the points come back sorted by speed).
@@ -228,7 +228,7 @@ def _reused_steps(show: float, speeds: list[float], st: SimulationSettings, near
     """Step counts of the step study that the sweep's point at ``show`` computes anyway.
 
     A point predicted near a stability boundary runs (n1, n2) without the screen
-    (:func:`comparisons.validation.identify_mbs` ``refine``), any other the screen pair.
+    (:func:`comparisons.harness.validation.identify_mbs` ``refine``), any other the screen pair.
     """
     if not any(abs(s - show) < SAME_SPEED_RPM for s in speeds):
         return set()
@@ -238,7 +238,7 @@ def _reused_steps(show: float, speeds: list[float], st: SimulationSettings, near
 def _side_jobs(desc: Description, speeds: list[float], show: float, st: SimulationSettings, harmonics: int | None,
                full_map: bool) -> dict[str, SideJob]:
     """The extras that run on the sweep's pool, longest first (paper map, fine steps, time history, mutations)."""
-    from .mutations import MUTATIONS
+    from comparisons.harness.mutations import MUTATIONS
 
     near = predicted_near_boundary(predict(desc, show, harmonics=harmonics), st)
     reused = _reused_steps(show, speeds, st, near) if _study_settings(st) is st else set()
@@ -288,7 +288,7 @@ def _add_extras(results: dict, desc: Description, own, side: dict[str, SideResul
                 settings: SimulationSettings, tol: Tolerances, harmonics: int | None, timings: dict) -> None:
     from linear_models.campbell import campbell
 
-    from .mutations import MUTATIONS
+    from comparisons.harness.mutations import MUTATIONS
 
     mp = side["paper_grid_map"].get() if "paper_grid_map" in side else own
     results["map"] = mp.to_dict()
@@ -312,7 +312,7 @@ def _add_findings(results: dict, desc: Description, mp, s1125: dict, s2500: dict
     """Band origins (computed) and the findings built from them and from the measured comparison."""
     from linear_models.band_origin import band_origin, map_band_origins
 
-    from .findings import build_findings
+    from comparisons.harness.findings import build_findings
 
     origins = [band_origin(desc, b, harmonics=harmonics) for b in results["unstable_bands_rpm"]]
     results["band_origins"] = [o.to_dict() for o in origins]
@@ -387,7 +387,7 @@ def write_outputs(results: dict, out: Path) -> Path:
 
 
 def _render(results: dict, out: Path) -> Path:
-    from .report import build_validation_figures, build_validation_report, render_html, save_figures, write_report
+    from comparisons.report.html import build_validation_figures, build_validation_report, render_html, save_figures, write_report
 
     figs = build_validation_figures(results)
     save_figures(figs, out / "figures")

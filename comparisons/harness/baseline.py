@@ -21,8 +21,8 @@ import numpy as np
 
 from physical_description import Description
 
-from . import defaults
-from .schema import SCHEMA, stamp
+from comparisons.results import defaults
+from comparisons.results.schema import SCHEMA, stamp
 
 __all__ = ["TOLERANCES", "compute_baseline", "compare_baseline", "load_baseline", "write_baseline",
            "default_baseline_path", "BaselineDiff", "BaselineError"]
@@ -49,7 +49,7 @@ class BaselineError(ValueError):
 
 
 def default_baseline_path() -> Path:
-    return Path(str(resources.files("comparisons").joinpath("baselines", "glider.json")))
+    return Path(str(resources.files("comparisons.harness").joinpath("baselines", "glider.json")))
 
 
 def compute_baseline(desc: Description, *, include_mbs: bool = True) -> dict:
@@ -58,7 +58,7 @@ def compute_baseline(desc: Description, *, include_mbs: bool = True) -> dict:
     from linear_models.fem import modes_at_rest
     from linear_models.stability_map import stability_map
 
-    from .validation import identify_mbs, predict
+    from comparisons.harness.validation import identify_mbs, predict
 
     q: dict[str, Any] = {}
     q["natural_frequencies_hz"] = modes_at_rest(desc).natural_frequencies_hz.tolist()
@@ -94,8 +94,8 @@ def load_baseline(path: Path) -> dict:
 
 
 def write_baseline(path: Path, data: dict) -> None:
-    """Write a baseline atomically (see :func:`comparisons.jsonio.write_json`)."""
-    from .jsonio import write_json
+    """Write a baseline atomically (see :func:`comparisons.results.jsonio.write_json`)."""
+    from comparisons.results.jsonio import write_json
 
     write_json(path, data)
 

@@ -1,6 +1,6 @@
 """Commands of the paper's experiments: ``taptest``, ``runup``, ``forced`` (issue 7).
 
-The work is done by :mod:`comparisons.experiments` (simulate, process, build the payload);
+The work is done by :mod:`comparisons.harness.rig_tests` (simulate, process, build the payload);
 this layer parses options, writes the files and prints.
 """
 
@@ -9,10 +9,10 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
-from ..defaults import OPERATING_RANGE_RPM
-from ..jsonio import write_json
-from ..schema import stamp
-from .options import (
+from comparisons.results.defaults import OPERATING_RANGE_RPM
+from comparisons.results.jsonio import write_json
+from comparisons.results.schema import stamp
+from comparisons.cli.options import (
     MIN_PERIODIC_SPEED_RPM,
     SPEED_REASON,
     UsageError,
@@ -55,7 +55,7 @@ def _with_unbalance(desc, unbalance_kg_m: float | None):
 
 
 def _save(out: Path, figures: dict) -> list[Path]:
-    from ..report import save_figures
+    from comparisons.report.html import save_figures
 
     return save_figures(figures, out)
 
@@ -64,7 +64,7 @@ def read_taptest_results(path: str) -> dict:
     """The stored payload of ``rotorstab taptest --out DIR`` (``DIR/results.json``), schema-checked."""
     import json
 
-    from ..schema import SchemaError, check
+    from comparisons.results.schema import SchemaError, check
 
     p = Path(path)
     try:
@@ -82,7 +82,7 @@ def read_taptest_results(path: str) -> dict:
         check(res, str(p))
     except SchemaError as exc:
         raise UsageError(f"--from-taptest: {exc}") from exc
-    from ..experiments import ExperimentError, check_planes_decoupled
+    from comparisons.harness.rig_tests import ExperimentError, check_planes_decoupled
 
     try:
         check_planes_decoupled(res, f"--from-taptest = {path!r}")
@@ -93,9 +93,9 @@ def read_taptest_results(path: str) -> dict:
 
 # -- taptest ----------------------------------------------------------------------------
 def cmd_taptest(args: argparse.Namespace) -> int:
-    from ..experiments import run_taptest, taptest_from_uff
-    from ..plotting import plot_taptest_frf
-    from ..testlab import write_uff58
+    from comparisons.harness.rig_tests import run_taptest, taptest_from_uff
+    from comparisons.report.figures import plot_taptest_frf
+    from comparisons.testlab import write_uff58
     d = load(args)
     out = writable_dir(args.out) if args.out else None
     if args.measured:
@@ -126,9 +126,9 @@ def cmd_taptest(args: argparse.Namespace) -> int:
 
 # -- runup ------------------------------------------------------------------------------
 def cmd_runup(args: argparse.Namespace) -> int:
-    from ..experiments import run_runup
-    from ..plotting import plot_order_cuts, plot_waterfall
-    from ..testlab import write_uff58
+    from comparisons.harness.rig_tests import run_runup
+    from comparisons.report.figures import plot_order_cuts, plot_waterfall
+    from comparisons.testlab import write_uff58
     if args.from_rpm == args.to_rpm:
         raise UsageError(f"--from-rpm = --to-rpm = {args.from_rpm:g}: a ramp needs two different speeds")
     d = _with_unbalance(load(args), args.unbalance_kg_m)
@@ -162,7 +162,7 @@ def cmd_runup(args: argparse.Namespace) -> int:
 
 # -- forced -----------------------------------------------------------------------------
 def cmd_forced(args: argparse.Namespace) -> int:
-    from ..experiments import run_forced
+    from comparisons.harness.rig_tests import run_forced
 
     speeds = positive_speeds(parse_speeds(args.speeds_rpm), "--speeds-rpm", MIN_PERIODIC_SPEED_RPM)
     if args.mbs and speeds.size > MAX_MBS_SPEEDS:

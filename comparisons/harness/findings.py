@@ -27,8 +27,8 @@ from linear_models.band_origin import BandOrigin, band_origin
 from linear_models.campbell import ORDERS, critical_speeds
 from physical_description import Description, default_description
 
-from . import defaults
-from .mutations import MUTATIONS
+from comparisons.results import defaults
+from comparisons.harness.mutations import MUTATIONS
 
 __all__ = ["Finding", "build_findings", "is_paper_glider", "PAPER_BAND_RPM", "MATCH_RTOL"]
 

@@ -8,7 +8,7 @@ available".
 
 Each function returns a new :class:`matplotlib.figure.Figure` built with the
 object-oriented API (``Figure()`` + ``FigureCanvasAgg``): no pyplot global state, nothing
-is shown, nothing is saved. Saving is the job of :mod:`comparisons.report`.
+is shown, nothing is saved. Saving is the job of :mod:`comparisons.report.html`.
 
 A missing required key or malformed data raises :class:`PlotError` (a ``ValueError``)
 naming the key. Optional keys are simply skipped.
@@ -1269,7 +1269,7 @@ def plot_campaign_sensitivity(rows: Sequence[Mapping[str, Any]]) -> Figure:
 
 # =====================================================================================
 # Experiments (issue 7): tap-test FRF (paper Fig. 3), run-up waterfall (Fig. 4), order cuts.
-# Built from the payloads of comparisons.experiments (results.json); never saved here.
+# Built from the payloads of comparisons.harness.rig_tests (results.json); never saved here.
 # =====================================================================================
 __all__ += ["plot_taptest_frf", "plot_waterfall", "plot_order_cuts", "plot_ramp_rates"]
 
@@ -1424,7 +1424,7 @@ def plot_ramp_rates(runs: Sequence[Mapping[str, Any]], bands_rpm: Sequence[Seque
     """1x order cut of one channel for ramps of several rates: the peak moving to the band's exit edge.
 
     ``runs``: ``[{"label", "speeds_rpm", "amplitude_m"}, ...]`` (e.g. the rotor-end horizontal
-    1x cut of each :func:`comparisons.experiments.run_runup` figure_data).
+    1x cut of each :func:`comparisons.harness.rig_tests.run_runup` figure_data).
     """
     fig = _new_figure((8.0, 4.5))
     ax = fig.add_subplot(1, 1, 1)

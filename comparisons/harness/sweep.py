@@ -3,7 +3,7 @@
 Each finished speed is written at once to ``DIR/points/<rpm>.json`` (atomically), so an
 interrupted sweep loses nothing finished and ``--resume`` continues it. Workers are
 separate processes with one BLAS thread each (2-core machines oversubscribe badly), from
-the common executor (:mod:`comparisons.executor`).
+the common executor (:mod:`comparisons.harness.executor`).
 
 The same pool also runs the job's *side jobs* (``side_jobs``: the paper-grid map, the time
 history, the step study, the mutated predictions), submitted before the points because
@@ -25,9 +25,9 @@ import numpy as np
 
 from physical_description import Description
 
-from . import defaults
-from .jsonio import write_json
-from .validation import SimulationSettings, Tolerances, validate_speed
+from comparisons.results import defaults
+from comparisons.results.jsonio import write_json
+from comparisons.harness.validation import SimulationSettings, Tolerances, validate_speed
 
 __all__ = ["validation_speeds", "run_sweep", "description_hash", "point_path", "load_points", "write_json",
            "SideJob", "SideResult", "SweepOutcome"]
@@ -160,7 +160,7 @@ def run_sweep(desc: Description, speeds_rpm: Iterable[float], directory: Path | 
     Returns the per-speed entries sorted by speed and the outcome of every side job
     (:class:`SideResult`, keyed as ``side_jobs``). A failing point is recorded with its
     message (``status = "failed"``) and the sweep goes on. ``scheduler`` selects the executor
-    of :func:`comparisons.executor.open_executor` (None: local processes); with
+    of :func:`comparisons.harness.executor.open_executor` (None: local processes); with
     ``workers <= 1`` everything runs here, one point after the other, each written at once.
     """
     speeds = [float(s) for s in speeds_rpm]
@@ -197,11 +197,11 @@ def _run_pool(workers: int, side_jobs: Mapping[str, SideJob], points: list[tuple
               finish: Callable[[dict], None], scheduler: str | None = None) -> dict[str, SideResult]:
     """Side jobs first (the longest tasks), then the points, on one executor; returns the side results.
 
-    The executor is :func:`comparisons.executor.open_executor` (local spawn processes with one
+    The executor is :func:`comparisons.harness.executor.open_executor` (local spawn processes with one
     BLAS thread each by default, or Dask); an interrupt drops the queued tasks at once
     (finished points are on disk).
     """
-    from .executor import open_executor
+    from comparisons.harness.executor import open_executor
 
     side: dict[str, SideResult] = {}
     with open_executor(scheduler, workers) as pool:

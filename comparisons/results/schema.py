@@ -2,7 +2,7 @@
 
 Every payload — a command's ``--json`` object, ``results.json``, ``map.json``,
 ``beam_check.json``, the baselines — carries ``"schema": SCHEMA`` and a ``"kind"``; its shape
-is the JSON Schema shipped with the package (``comparisons/schemas/rotorstab.schema.json``):
+is the JSON Schema shipped with the package (``comparisons/results/schemas/rotorstab.schema.json``):
 complex numbers as ``[re, im]`` pairs, exponents under one name (``exponents_1_s``),
 stability words ``stable`` / ``marginal`` / ``unstable``. :func:`stamp` marks a payload,
 :func:`check` validates one against the schema (used by the tests on real outputs, and
@@ -64,7 +64,7 @@ def _validator():
 
     doc = copy.deepcopy(schema_document())
     if OLD_NAMES_RULE not in doc["allOf"]:
-        raise RuntimeError("schema document: the top-level old-name rule moved; update comparisons.schema")
+        raise RuntimeError("schema document: the top-level old-name rule moved; update comparisons.results.schema")
     doc["allOf"] = [r for r in doc["allOf"] if r != OLD_NAMES_RULE]
     return jsonschema.Draft202012Validator(doc)
 

@@ -8,7 +8,7 @@ Workflow used by the CLI (``rotorstab validate`` / ``rotorstab report DIR``)::
     save_figures(figures, out_dir)                       # writes <name>.png and <name>.svg
     write_report(out_dir, html)                          # writes report.html
 
-``results`` is the ``validate`` payload (schema :data:`comparisons.schema.SCHEMA`) stored in ``results.json``. Only
+``results`` is the ``validate`` payload (schema :data:`comparisons.results.schema.SCHEMA`) stored in ``results.json``. Only
 :func:`save_figures` and :func:`write_report` touch the file system. All text coming from
 ``results`` (findings, messages, config values, ...) is HTML-escaped; figures are embedded as
 base64 PNG ``<img>`` so the page has no external resources.
@@ -31,8 +31,8 @@ from typing import Any
 from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.figure import Figure
 
-from . import plotting
-from .schema import SCHEMA
+from comparisons.report import figures as plotting
+from comparisons.results.schema import SCHEMA
 
 __all__ = [
     "ReportError",

@@ -1,6 +1,6 @@
 """The campaign's outputs: ``results.json``, figures and one self-contained ``report.html``.
 
-Built like the validation report (:mod:`comparisons.report`): figures from the results
+Built like the validation report (:mod:`comparisons.report.html`): figures from the results
 dict (:func:`build_campaign_figures`, no I/O), sections as data
 (:func:`build_campaign_report`), then rendered and written (:func:`write_campaign_outputs`).
 """
@@ -13,9 +13,9 @@ from typing import Any, Mapping
 
 from matplotlib.figure import Figure
 
-from . import plotting
-from .jsonio import write_json
-from .report import Section, Table, embed_figure, render_html, save_figures, write_report
+from comparisons.report import figures as plotting
+from comparisons.results.jsonio import write_json
+from comparisons.report.html import Section, Table, embed_figure, render_html, save_figures, write_report
 
 __all__ = ["build_campaign_figures", "build_campaign_report", "write_campaign_outputs", "CAMPAIGN_CAPTIONS"]
 

@@ -21,7 +21,7 @@ import numpy as np
 
 from physical_description import Description
 
-from .jsonio import cplx
+from comparisons.results.jsonio import cplx
 
 __all__ = [
     "Tolerances",

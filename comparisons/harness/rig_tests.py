@@ -1,6 +1,6 @@
 """The paper's experiments end to end: simulate (multibody), process (test lab), compare (linear model).
 
-No argparse here (the commands are :mod:`comparisons.cli.experiments`); each ``run_*`` returns
+No argparse here (the commands are :mod:`comparisons.cli.rig`); each ``run_*`` returns
 a result with ``payload`` (the JSON the command prints / writes, keys as issue 7 lists them)
 and whatever the files need.
 
@@ -27,8 +27,8 @@ import numpy as np
 
 from physical_description import Description
 
-from .jsonio import finite_json
-from .testlab import (
+from comparisons.results.jsonio import finite_json
+from comparisons.testlab import (
     add_measurement_noise,
     frf_to_records,
     h1_estimate,
@@ -38,8 +38,8 @@ from .testlab import (
     read_uff58,
     records_to_frf,
 )
-from .testlab.orders import DIRECTIONS
-from .testlab.uff import DIRECTION_CODES
+from comparisons.testlab.orders import DIRECTIONS
+from comparisons.testlab.uff import DIRECTION_CODES
 
 __all__ = [
     "ExperimentError",

@@ -1,6 +1,6 @@
 """Independent check of the tube discretisation: Exudyn beam elements vs a same-mesh linear periodic model.
 
-The GenericODE2 validation (:mod:`comparisons.validation`) shares the Euler-Bernoulli
+The GenericODE2 validation (:mod:`comparisons.harness.validation`) shares the Euler-Bernoulli
 matrices of :mod:`linear_models.fem` between both sides. Here the tube is Exudyn's own
 ``ObjectBeamGeometricallyExact`` (``simulate(..., tube="beam_elements")``): shear-flexible,
 linear interpolation, converging to a first frequency ~0.6 % *below* Euler-Bernoulli.
@@ -47,8 +47,8 @@ from scipy import linalg
 
 from physical_description import Description
 
-from .jsonio import cplx
-from .validation import extrapolate_exponents, judge_leading_exponent
+from comparisons.results.jsonio import cplx
+from comparisons.harness.validation import extrapolate_exponents, judge_leading_exponent
 
 __all__ = [
     "BeamCheckError",

@@ -1,0 +1,1 @@
+"""The validation harness: per-speed validation, sweeps, mutations, beam check, findings, verdicts, the validate job."""

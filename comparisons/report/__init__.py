@@ -1,0 +1,1 @@
+"""Presentation: HTML rendering and figures; reads results, decides nothing."""
