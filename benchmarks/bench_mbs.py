@@ -10,7 +10,7 @@ Run ``python benchmarks/bench_mbs.py`` (about a minute). Prints tables; asserts 
 4. leading Floquet exponent of the parametric system (dJ != 0) from a least-squares
    stroboscopic map (a crude stand-in for mbs_models.identification) at two steps;
 5. k trajectories: k separate systems vs k copies in ONE system (``build_copies``, one
-   solver loop), the same steps (what issue 8 would use to speed up ``validate``);
+   solver loop), the same steps (a way to speed up ``validate``);
 6. step screening of ``comparisons.harness.validation.identify_mbs``: the fixed (T_P/200, T_P/400)
    pair (baseline) vs the screened default ((T_P/100, T_P/200), T_P/400 added only near a
    stability boundary), wall time and |Re rho_lead - Floquet| at a speed far from the band

@@ -40,8 +40,8 @@ from .stability import MARGINAL_TOL
 __all__ = ["StabilityMap", "PointFailure", "stability_map", "max_real_exponent_at", "unstable_bands", "MapError",
            "unstable_margin_at", "max_real_exponents_near"]
 
-# Band edges are refined until the bracketing interval is below this (rpm); the issue
-# asks for better than 1 rpm.
+# Band edges are refined until the bracketing interval is below this (rpm): 20x finer than
+# the 1 rpm a speed-range decision needs, and far below the mesh's own 0.14 rpm band shift.
 DEFAULT_EDGE_TOL_RPM = 0.05
 # Hill rows per executor task. Rows of a task are swept in lock-step (each numpy call
 # serves all of them), so larger tasks are cheaper per row: without an executor all rows

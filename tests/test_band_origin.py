@@ -102,7 +102,7 @@ def test_isotropic_sum_condition_is_not_a_resonance():
         return w.forward_hz[0] + w.backward_hz[0] - s / 30.0
 
     s_sum = optimize.brentq(g, 1100.0, 1250.0)
-    assert 1150.0 < s_sum < 1220.0  # the issue: near 1184 rpm
+    assert 1150.0 < s_sum < 1220.0  # the hand-written sum-condition speed, 1185.4 rpm
     for z, f in ((0.02, 1.0), (0.005, 2.0)):
         d = DEFAULT.with_damping_ratio(z).with_asymmetry_factor(f)
         assert rotating_frame_exponents(d, s_sum).max_real_exponent < 0.0

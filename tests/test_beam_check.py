@@ -46,9 +46,9 @@ CONVERGENCE_RATIO_RANGE = (3.0, 6.0)
 # ~ 4e-3 m^2 (k = 1/2, r = 39 mm) and a half-wave L_w ~ 1.5 .. 2 m: 0.5 .. 0.9 %; measured
 # 0.61 %. Accept 0.1 .. 1.5 % (a deficit <= 0 or well above the estimate is a wrong section).
 SHEAR_DEFICIT_RANGE = (1e-3, 1.5e-2)
-# Dashpot design target of the issue: first mode 1 .. 2 % damped.
+# Dashpot design target: first mode 1 .. 2 % damped, around the glider's modal 2 %.
 DAMPING_RATIO_RANGE = (0.01, 0.02)
-# The issue's target for the leading exponent (1/s); measured 2e-5 (6 elements) and
+# The harness's limit for the leading exponent (1/s); measured 2e-5 (6 elements) and
 # <= 1e-4 (24 elements), so the test has a factor >= 10 margin.
 LEADING_EXPONENT_TOL_1_S = 1e-3
 

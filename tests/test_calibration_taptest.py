@@ -19,9 +19,9 @@ from linear_models.reduction import plane_modes
 from linear_models.rotor import glider_at_rest
 from physical_description import default_description
 
-# The issue's acceptance: calibrated stiffness factors within 0.2 %.
+# Calibrated stiffness factors within 0.2 % (the identified frequency's 0.1 %, squared in EI).
 FACTOR_RTOL = 2e-3
-# Identified vs model modes (issue: frequencies within 0.1 %, damping within 5 %).
+# Identified vs model modes (frequencies within 0.1 %, damping within 5 %).
 FREQ_RTOL = 1e-3
 DAMPING_RTOL = 0.05
 # Undamped eigen-solve vs the plane eigenproblem with the tilt inertia replaced: same

@@ -13,7 +13,7 @@ from linear_models.fem import modes_at_rest
 from physical_description import default_description, dumps_description, load_description
 
 
-# The map refines band edges to 0.05 rpm; the issue asks for better than 1 rpm.
+# The map refines band edges to 0.05 rpm; a speed-range decision needs better than 1 rpm.
 EDGE_TOL_RPM = 0.1
 
 

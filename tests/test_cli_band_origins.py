@@ -1,4 +1,4 @@
-"""``rotorstab map`` and ``stability`` report the computed origin of each unstable band (issue 10).
+"""``rotorstab map`` and ``stability`` report the computed origin of each unstable band.
 
 Reference: the crossing speed from :func:`linear_models.campbell.critical_speeds` (the
 Hermitian crossing pencil), independent of the band-origin search.

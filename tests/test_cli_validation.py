@@ -12,7 +12,7 @@ from comparisons.results.schema import check
 from linear_models.rotating_frame import rotating_frame_exponents
 from physical_description import default_description, dumps_description
 
-# The issue's acceptance limit for the leading exponent (1/s).
+# The harness's acceptance limit for the leading exponent (1/s), Tolerances' default.
 LEADING_TOL_1_S = 1e-3
 
 

@@ -1,8 +1,8 @@
-"""The validate report's forced-response section (issue 7 Sec. 3): built from a ``forced --mbs`` payload.
+"""The validate report's forced-response section : built from a ``forced --mbs`` payload.
 
 The payload is written by hand here (values chosen so the verdict is known: 0.5 % / 0.2 deg
 agrees, 2 % disagrees, an unstable speed has no steady state), so the test checks the section
-against the issue's bounds, not against numbers the code produced.
+against the stated bounds, not against numbers the code produced.
 """
 
 from __future__ import annotations

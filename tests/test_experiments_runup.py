@@ -1,4 +1,4 @@
-"""Simulated run-up / run-down (issue 7 Sec. 2, paper Fig. 4): 1x peaks vs the linear critical speed.
+"""Simulated run-up / run-down (paper Sec. 2.3, Fig. 4): 1x peaks vs the linear critical speed.
 
 References: the forward 1x critical speed of the linear Campbell problem
 (:func:`linear_models.campbell.critical_speeds`) and the unstable band of the linear periodic

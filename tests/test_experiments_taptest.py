@@ -1,4 +1,4 @@
-"""Simulated tap test (issue 7, paper Sec. 2.2): multibody hammer test + test-lab identification vs the linear model.
+"""Simulated tap test (paper Sec. 2.2): multibody hammer test + test-lab identification vs the linear model.
 
 References are independent of the code under test: the linear model's damped eigenvalues at
 rest with dM(psi0) (:func:`linear_models.calibration.modes_at_blade_angle`, a dense
@@ -22,7 +22,8 @@ from linear_models.calibration import calibrate_from_taptest, modes_at_blade_ang
 from physical_description import default_description
 
 DESC = default_description()
-#: The issue's "Done when": identified first-mode frequencies within 0.1 % of the linear model.
+#: Identified first-mode frequencies within 0.1 % of the linear model (the FRF's resolution is 0.25 Hz
+#: but LSCF fits poles to ~1e-5; 0.1 % is 0.02 Hz, below the 4 % split it must resolve).
 FREQUENCY_RTOL = 1e-3
 #: ... and damping ratios within 5 % (measured with the default 1 % noise, 5 hits: <= 0.4 %).
 DAMPING_RTOL = 0.05

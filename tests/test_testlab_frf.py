@@ -15,7 +15,7 @@ PHI = np.array([[1.0, 0.6], [0.5, -0.8]])   # mode shapes at (drive point, cross
 N_HITS = 5
 NOISE_RATIO = 0.01
 # Identification from the noisy averaged H1 (1 % output noise, 5 hits): measured errors
-# ~1e-5 in frequency and ~0.1 % in damping; the issue asks 0.1 % / 5 % of the model.
+# ~1e-5 in frequency and ~0.1 % in damping; accepted: 0.1 % / 5 % of the model (10x / 50x the measured).
 FREQ_RTOL = 1e-3
 DAMPING_RTOL = 0.05
 # LSFD modal constants vs the closed form phi_i phi_j / (2 i omega_d): 2 % (the residue is

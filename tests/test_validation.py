@@ -2,7 +2,7 @@
 
 The reference for the multibody side is the Floquet solution of the linear periodic
 model; the two share only the tube's structural matrices, so agreement within the
-issue's tolerances is a genuine cross-check of the rotor terms.
+harness's tolerances is a genuine cross-check of the rotor terms.
 """
 
 import json
@@ -92,7 +92,7 @@ def test_sweep_records_failures_and_resumes(tmp_path):
     assert run_sweep(d, [2500.0], tmp_path, settings=st2, tolerances=TOL, workers=1, resume=True).reused == 0
 
 
-# The issue's accuracy target for the leading exponent (issue 8): the screened step pair
+# Accuracy target for the leading exponent, a tenth of the acceptance tolerance: the screened step pair
 # must keep it, tighter than the harness's acceptance tolerance TOL.leading_exponent_1_s.
 ISSUE_LEADING_1_S = 1e-4
 

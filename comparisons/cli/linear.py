@@ -227,7 +227,7 @@ def cmd_stability(args: argparse.Namespace) -> int:
 
 
 def _origin_line(d, args: argparse.Namespace, payload: dict) -> str:
-    """The computed origin of the unstable leading exponent (issue 10), into ``payload["origin"]``."""
+    """The computed origin of the unstable leading exponent (``linear_models.band_origin``), into ``payload["origin"]``."""
     from linear_models.band_origin import exponent_origin
 
     from comparisons.harness.findings import origin_clause

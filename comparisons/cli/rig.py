@@ -1,4 +1,4 @@
-"""Commands of the paper's experiments: ``taptest``, ``runup``, ``forced`` (issue 7).
+"""Commands of the paper's experiments: ``taptest``, ``runup``, ``forced`` (paper Sec. 2.2-2.3).
 
 The work is done by :mod:`comparisons.harness.rig_tests` (simulate, process, build the payload);
 this layer parses options, writes the files and prints.

@@ -77,7 +77,7 @@ class BeamCheckError(ValueError):
 #: 1.8 %) and Re rho_1 ~ -1.8 1/s at stable speeds, while the band stays open
 #: (max Re rho ~ 0.70 1/s at 1300 rpm).
 DEFAULT_DASHPOT_N_S_M = 6.0
-#: A clearly stable speed below the band (the issue's example).
+#: A clearly stable speed below the band (the paper's Fig. 7 speed).
 DEFAULT_STABLE_SPEED_RPM = 1125.0
 #: Window searched for the unstable band of the same-mesh model (the 3-element EB model's
 #: band is 1291.6-1306.9 rpm; the shear-flexible tube's lies within a few % of it).
@@ -108,7 +108,8 @@ MATCH_MAX_MULTIPLIER_DISTANCE = 0.05
 class BeamCheckTolerances:
     """Acceptance limits (1/s).
 
-    leading_exponent_1_s : |Re rho_lead(MBS) - Re rho_lead(same-mesh Floquet)|, the issue's target.
+    leading_exponent_1_s : |Re rho_lead(MBS) - Re rho_lead(same-mesh Floquet)|, the same
+        limit as ``validate``'s leading exponent (10x the measured identification error).
     marginal_1_s : a predicted leading Re rho within this of zero gives no stability verdict.
     """
 

@@ -1,4 +1,5 @@
-"""The validation report's findings, built from computed facts (issue 10).
+"""The validation report's findings, built from computed facts (never hand-written: a
+statement about a band is made only from that band's computed origin).
 
 Every sentence is a template filled with computed values: the origin of each unstable
 band (:mod:`linear_models.band_origin`: which resonance of which whirls, the crossing

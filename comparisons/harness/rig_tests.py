@@ -1,7 +1,7 @@
 """The paper's experiments end to end: simulate (multibody), process (test lab), compare (linear model).
 
 No argparse here (the commands are :mod:`comparisons.cli.rig`); each ``run_*`` returns
-a result with ``payload`` (the JSON the command prints / writes, keys as issue 7 lists them)
+a result with ``payload`` (the JSON the command prints / writes, keys as the results schema defines them)
 and whatever the files need.
 
 * :func:`run_taptest` (paper Sec. 2.2, Fig. 3): hammer blows on the rotor-at-rest model

@@ -51,8 +51,8 @@ SystemBuilder = Callable[[Description, float], Any]
 class Tolerances:
     """Acceptance limits for MBS vs linear agreement (all 1/s).
 
-    leading_exponent_1_s : |Re rho_lead(MBS) - Re rho_lead(Floquet)| limit. The issue's
-        target; the identification + extrapolated step error measured here is ~1e-4.
+    leading_exponent_1_s : |Re rho_lead(MBS) - Re rho_lead(Floquet)| limit, 1e-3: a hundredth of
+        the narrowest unstable band's peak growth (+0.098 1/s) on the default; the identification + extrapolated step error measured here is ~1e-4.
     exponent_1_s : limit for every matched exponent with Re rho > exponent_window_1_s.
     exponent_window_1_s : exponents more damped than this are not judged (they decay to
         round-off within a few periods and carry little information in the response).
@@ -109,8 +109,8 @@ class SimulationSettings:
     periods : simulated parameter periods T_P per trajectory. Measured over the 42 default
         validate speeds (5 runs each, Richardson as screened), max |leading delta| / max
         window delta vs Floquet: 15 periods 3.2e-5 / 1.3e-4, 11 periods 4.5e-5 / 2.7e-4,
-        9 periods 6.7e-5 / 4.3e-4 1/s (all 42 agree; tolerances 1e-3 / 1e-2, issue 8's
-        targets 1e-4 / 1e-3). The default 11 keeps both within half their target and took
+        9 periods 6.7e-5 / 4.3e-4 1/s (all 42 agree; tolerances 1e-3 / 1e-2, the accuracy
+        targets 1e-4 / 1e-3 a tenth of those). The default 11 keeps both within half their target and took
         the idle job from 60.8 s (15) to 48.4 s (same invocation of
         ``benchmarks/bench_validate.py --baseline ef34938 --tree-args "--periods 11"``);
         9 is the fewest that keeps 5 runs at MIN_PAIRS_PER_STATE.

@@ -495,7 +495,7 @@ CAMPBELL_HEADROOM = 1.35
 #: A critical speed this close to a labelled band-origin crossing (fraction of the speed
 #: axis, about a marker's width) gets no second rpm label.
 _CRIT_LABEL_MERGE_FRACTION = 0.01
-#: Kinds of band origin (issue 10's vocabulary).
+#: Kinds of band origin (``linear_models.band_origin``'s vocabulary).
 BAND_ORIGIN_KINDS = ("forward-critical", "backward-critical", "sum-combination",
                      "difference-combination", "unexplained")
 
@@ -554,7 +554,7 @@ def _campbell_top_hz(crossings_hz: Sequence[float], curves: Sequence[tuple[int, 
 
 
 def _band_origins(seq: Any, where: str) -> list[dict[str, Any]]:
-    """Validated band origins (issue 10's format); a malformed entry raises :class:`PlotError`."""
+    """Validated band origins (``BandOrigin.to_dict()``'s format); a malformed entry raises :class:`PlotError`."""
     if seq is None:
         return []
     if not isinstance(seq, Sequence) or isinstance(seq, (str, bytes)):
@@ -678,7 +678,7 @@ def plot_campbell(c: Mapping[str, Any], *, full_range: bool = False,
         whirl curve inside the speed range, where the crossings that matter are readable;
         modes above are left out and counted in the title.
     band_origins : list of dict, optional
-        Issue 10's format ``{"band_rpm": [lo, hi], "kind": one of BAND_ORIGIN_KINDS,
+        ``BandOrigin.to_dict()``'s format ``{"band_rpm": [lo, hi], "kind": one of BAND_ORIGIN_KINDS,
         "modes": [1-based], "order": k, "crossing_rpm": x, ...}``. Each band is shaded on
         the speed axis; the crossing that explains it is starred (critical kinds, on the
         named whirl curve at ``crossing_rpm``) or drawn as a dashed line (combinations),
@@ -1268,7 +1268,7 @@ def plot_campaign_sensitivity(rows: Sequence[Mapping[str, Any]]) -> Figure:
 
 
 # =====================================================================================
-# Experiments (issue 7): tap-test FRF (paper Fig. 3), run-up waterfall (Fig. 4), order cuts.
+# Experiments: tap-test FRF (paper Fig. 3), run-up waterfall (Fig. 4), order cuts.
 # Built from the payloads of comparisons.harness.rig_tests (results.json); never saved here.
 # =====================================================================================
 __all__ += ["plot_taptest_frf", "plot_waterfall", "plot_order_cuts", "plot_ramp_rates"]

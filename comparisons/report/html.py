@@ -320,7 +320,7 @@ _OWN_ASYMMETRY_FACTOR = 1.0
 
 
 def _campbell_band_origins(results: Mapping[str, Any]) -> list | None:
-    """Band origins (issue 10) for the Campbell figure of the described rotor.
+    """Band origins (``linear_models.band_origin``) for the Campbell figure of the described rotor.
 
     A flat ``results["band_origins"]`` list is used as is. Otherwise the map's nested
     ``band_origins[damping][factor]`` is read at the description's own cell: its modal
@@ -576,7 +576,8 @@ def _settings_section(results: Mapping[str, Any], speeds: Any) -> Section | None
     return Section("Settings, tolerances and software", tables=tables) if tables else None
 
 
-#: The forced-response bounds of issue 7 (multibody vs harmonic balance, 1x at each station).
+#: The forced-response bounds (multibody vs harmonic balance, 1x at each station): 1 % and 1 deg,
+#: 20x the measured agreement away from the band (5e-4, 0.002 deg) and still 2x at 33 rpm above it.
 FORCED_AMPLITUDE_RTOL = 0.01
 FORCED_PHASE_TOL_DEG = 1.0
 
@@ -607,7 +608,7 @@ def _forced_section(f: Mapping[str, Any]) -> Section:
     para = (f"Static unbalance U = {_fmt(f.get('unbalance_kg_m'), '.3g')} kg m. The multibody model runs at constant "
             "speed from rest to steady state; amplitude and phase of the 1x order are demodulated with the "
             "tachometer angle over whole revolutions. Bounds: amplitude "
-            f"{100 * FORCED_AMPLITUDE_RTOL:g} %, phase {FORCED_PHASE_TOL_DEG:g} deg (issue 7).")
+            f"{100 * FORCED_AMPLITUDE_RTOL:g} %, phase {FORCED_PHASE_TOL_DEG:g} deg.")
     return Section("Forced response: multibody vs harmonic balance", paragraphs=(para,), tables=(t,))
 
 
