@@ -7,7 +7,9 @@ Inside ``comparisons`` the rooms are ordered the same way, bottom up: ``results`
 JSON, defaults, limits) < ``testlab`` (signal processing) < ``report`` (renders, decides
 nothing) < ``harness`` (numerics bridges, verdicts, the validate job) < ``campaign`` < ``cli``;
 every module of ``comparisons`` lives in one of them (only the package ``__init__`` and
-``__main__`` sit at its top). No module imports a name starting with ``_`` from another module.
+``__main__`` sit at its top). No module imports a name starting with ``_`` from another module,
+by name or as an attribute of the imported module, benchmarks included (tests are not checked:
+see ``private_imports`` for why).
 """
 
 from __future__ import annotations
@@ -123,17 +125,101 @@ def upward_room_imports(graph: dict[str, set[str]]) -> list[tuple[str, str]]:
     return sorted(out)
 
 
+# A top-level module whose own name starts with ``_`` is private to the one project module that
+# documents it, and importing it there is not a reach into another module's internals:
+# ``_rotorstab_hill`` is the compiled kernel built from csrc/rotorstab_hill.c, named with an
+# underscore so that users call it through ``linear_models.hill_tracking`` (its reference
+# implementation, which checks its ABI), the only module that imports it.
+PRIVATE_MODULE_IMPORTERS = {"_rotorstab_hill": "linear_models.hill_tracking"}
+
+
+def _scripts(root: Path) -> dict[str, Path]:
+    """The benchmarks as modules named as they import each other (``bench_validate``: they put
+    ``benchmarks/`` on ``sys.path``)."""
+    return {p.stem: p for p in sorted((root / "benchmarks").glob("*.py"))}
+
+
+def _is_private(name: str) -> bool:
+    return name.startswith("_") and not name.startswith("__")
+
+
+def _module_aliases(name: str, path: Path, tree: ast.AST, known: set[str]) -> dict[str, str]:
+    """Local name -> the project module it is bound to, for ``import a.b as x``, ``import a.b``
+    (binds ``a``), ``from a import b`` / ``from . import b`` (``b`` a module) and
+    ``x = importlib.import_module("a.b")``."""
+    aliases: dict[str, str] = {}
+    for node in ast.walk(tree):
+        if isinstance(node, ast.Import):
+            for a in node.names:
+                if a.asname:
+                    aliases[a.asname] = a.name
+                else:
+                    aliases[a.name.split(".")[0]] = a.name.split(".")[0]
+        elif isinstance(node, ast.ImportFrom):
+            root = _targets(name, path, node)[0]
+            for a in node.names:
+                aliases[a.asname or a.name] = f"{root}.{a.name}" if root else a.name
+        elif (isinstance(node, ast.Assign) and len(node.targets) == 1 and isinstance(node.targets[0], ast.Name)
+              and isinstance(node.value, ast.Call) and isinstance(node.value.func, ast.Attribute)
+              and node.value.func.attr == "import_module" and node.value.args
+              and isinstance(node.value.args[0], ast.Constant) and isinstance(node.value.args[0].value, str)):
+            aliases[node.targets[0].id] = node.value.args[0].value
+    return {k: v for k, v in aliases.items() if v in known}
+
+
+def _dotted(node: ast.AST) -> list[str] | None:
+    """``a.b.c`` as ``["a", "b", "c"]`` (``None`` unless a chain of names)."""
+    parts = []
+    while isinstance(node, ast.Attribute):
+        parts.append(node.attr)
+        node = node.value
+    if not isinstance(node, ast.Name):
+        return None
+    return [node.id] + parts[::-1]
+
+
 def private_imports(root: Path = ROOT) -> list[tuple[str, str]]:
-    """(module, imported name) for every ``from X import _name`` / ``X._name`` of another project module."""
-    mods = _modules(root)
+    """(module, private name) for every use of another project module's ``_name``.
+
+    Checked in the four packages and in ``benchmarks/`` (which import the packages and each
+    other): ``from X import _name``, attribute access on an imported project module
+    (``import linear_models.hill as H; H._companion``, ``from linear_models import hill_tracking
+    as ht; ht._modal``, a module bound by ``importlib.import_module``), assignments to such an
+    attribute included, and the import of a module whose own name starts with ``_`` (except the
+    compiled kernel by its one documented importer, ``PRIVATE_MODULE_IMPORTERS``). A name
+    meant for other modules is public and documented; one that is not stays inside its module.
+
+    ``tests/`` is not checked: a unit test pins its module's internals against independent
+    references (the numpy block recursion against the compiled kernel and the dense
+    determinant, the certificate on planted near-degenerate roots), which the public
+    functions cannot isolate, and no module imports a test, so a test's reach into the module
+    it tests is no dependency between modules. A helper that tests *and* benchmarks or other
+    modules need is made public instead.
+    """
+    mods = {**_modules(root), **_scripts(root)}
+    known = set(mods)
     found = []
     for m, p in mods.items():
-        for node in ast.walk(ast.parse(p.read_text(encoding="utf-8"))):
+        tree = ast.parse(p.read_text(encoding="utf-8"))
+        aliases = _module_aliases(m, p, tree, known)
+        for node in ast.walk(tree):
             if isinstance(node, ast.ImportFrom):
                 for a in node.names:
-                    if a.name.startswith("_") and not a.name.startswith("__"):
+                    if _is_private(a.name):
                         found.append((m, f"{node.module or '.'}.{a.name}"))
-    return sorted(found)
+            if isinstance(node, (ast.Import, ast.ImportFrom)):
+                names = [a.name for a in node.names] if isinstance(node, ast.Import) else [node.module or ""]
+                for n in names:
+                    top = n.split(".")[0]
+                    if _is_private(top) and PRIVATE_MODULE_IMPORTERS.get(top) != m:
+                        found.append((m, n))
+            elif isinstance(node, ast.Attribute) and _is_private(node.attr):
+                chain = _dotted(node.value)
+                if chain and chain[0] in aliases:
+                    target = ".".join([aliases[chain[0]]] + chain[1:])
+                    if target in known and target != m:
+                        found.append((m, f"{target}.{node.attr}"))
+    return sorted(set(found))
 
 
 def test_comparisons_modules_live_in_rooms():
@@ -190,3 +276,37 @@ def test_checker_finds_planted_room_inversion_and_private_import(tmp_path):
     g = import_graph(tmp_path)
     assert upward_room_imports(g) == [("comparisons.report.page", "comparisons.harness.verdict")], g
     assert private_imports(tmp_path) == [("comparisons.report.page", "comparisons.harness.verdict._rule")]
+
+
+def test_checker_finds_planted_private_attribute_access(tmp_path):
+    """Attribute access on an imported module (``as`` alias, ``from pkg import mod``, relative,
+    ``importlib.import_module``, assignment) and a private top-level module are found, in the
+    packages and in a benchmark; the kernel's one documented importer and a module's own
+    private names are not."""
+    for pkg in LAYERS:
+        (tmp_path / pkg).mkdir()
+        (tmp_path / pkg / "__init__.py").write_text("")
+    (tmp_path / "benchmarks").mkdir()
+    (tmp_path / "linear_models" / "hill_tracking.py").write_text(
+        "import _rotorstab_hill\n_KERNEL = None\ndef _modal():\n    return _KERNEL\n")
+    (tmp_path / "linear_models" / "hill.py").write_text(
+        "from . import hill_tracking as ht\nx = ht._modal()\n")
+    (tmp_path / "linear_models" / "floquet.py").write_text("import _rotorstab_hill\n")
+    (tmp_path / "linear_models" / "public.py").write_text(
+        "import linear_models.hill_tracking\nfrom linear_models import hill_tracking\n"
+        "y = hill_tracking.CoefficientFamily\nclass A:\n    def f(self):\n        return self._g\n")
+    (tmp_path / "benchmarks" / "bench_b.py").write_text("def _export():\n    pass\n")
+    (tmp_path / "benchmarks" / "bench_a.py").write_text(
+        "import importlib\nimport bench_b\nimport linear_models.hill_tracking as H\n"
+        "T = importlib.import_module('linear_models.hill_tracking')\n"
+        "H._KERNEL = None\nT._modal()\nbench_b._export()\n")
+    (tmp_path / "linear_models" / "dotted.py").write_text(
+        "import linear_models.hill_tracking\nlinear_models.hill_tracking._modal()\n")
+    assert private_imports(tmp_path) == [
+        ("bench_a", "bench_b._export"),
+        ("bench_a", "linear_models.hill_tracking._KERNEL"),
+        ("bench_a", "linear_models.hill_tracking._modal"),
+        ("linear_models.dotted", "linear_models.hill_tracking._modal"),
+        ("linear_models.floquet", "_rotorstab_hill"),
+        ("linear_models.hill", "linear_models.hill_tracking._modal"),
+    ], private_imports(tmp_path)
