@@ -7,7 +7,7 @@ import pytest
 
 from comparisons.harness.baseline import default_baseline_path, load_baseline
 from comparisons.cli import main
-from comparisons.report.html import SWEEP_EXTRAS, SWEEP_ONLY_NOTE
+from comparisons.report.validate_page import SWEEP_EXTRAS, SWEEP_ONLY_NOTE
 from comparisons.results.schema import check
 from linear_models.rotating_frame import rotating_frame_exponents
 from physical_description import default_description, dumps_description

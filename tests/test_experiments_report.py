@@ -9,7 +9,8 @@ from __future__ import annotations
 
 import json
 
-from comparisons.report.html import build_validation_report, render_html
+from comparisons.report.html import render_html
+from comparisons.report.validate_page import build_validation_report
 from comparisons.harness.validate import _attach_forced
 
 

@@ -16,7 +16,7 @@ from matplotlib import colors as mcolors
 
 from comparisons.report import figures as plotting
 
-from comparisons.report import html as report
+from comparisons.report import validate_page
 from comparisons.report.figures import PlotError
 
 #: Crossings of straight lines located by linear interpolation are exact up to round-off
@@ -252,7 +252,7 @@ def test_report_campbell_uses_the_band_origins_of_the_described_cell():
                "map": {"damping_ratios": [0.005, 0.02], "asymmetry_factors": [1.0, 2.0],
                        "band_origins": [[[other], [other]], [[o], [other]]]}}
     with pytest.warns(UserWarning, match="stability_map"):  # the map dict has no data: skipped
-        figs = report.build_validation_figures(results)
+        figs = validate_page.build_validation_figures(results)
     stars = [ln for ln in figs["campbell"].axes[0].lines if ln.get_marker() == "*"]
     assert [ln.get_xdata()[0] for ln in stars] == [o["crossing_rpm"]], "cell (2 %, f_dJ 1) expected"
     assert math.isfinite(stars[0].get_ydata()[0])

@@ -20,6 +20,7 @@ from matplotlib.figure import Figure
 from comparisons.report import figures as plotting
 
 from comparisons.report import html as report
+from comparisons.report import validate_page
 from comparisons.results.schema import SCHEMA
 from comparisons.report.figures import PlotError
 
@@ -104,7 +105,7 @@ def step_dict():
 def results_dict():
     speeds = [speed_entry(sp) for sp in (600.0, 1125.0, 2500.0)] + [speed_entry(1800.0, "failed")]
     return {
-        "schema": SCHEMA, "kind": report.VALIDATE_KIND, "created_utc": "2024-01-01T00:00:00Z",
+        "schema": SCHEMA, "kind": validate_page.VALIDATE_KIND, "created_utc": "2024-01-01T00:00:00Z",
         "software": {"rotorstab": "0.1.0", "numpy": np.__version__, "scipy": "x", "exudyn": "1.13.6",
                      "python": "3.11"},
         "config": {"tube": {"length_m": 3.5}, "rotor": {"delta_j_kg_m2": 0.066},
@@ -253,10 +254,10 @@ def test_optional_keys_may_be_missing():
 # ---------------------------------------------------------------------------------------
 def test_full_report_is_self_contained_and_escaped():
     res = json.loads(json.dumps(results_dict()))  # exactly what results.json gives back
-    figs = report.build_validation_figures(res)
+    figs = validate_page.build_validation_figures(res)
     assert {"stability_map", "multipliers_1125", "multipliers_2500", "exponents_vs_speed",
             "campbell", "time_history", "step_convergence"} <= set(figs)
-    sections = report.build_validation_report(res, figs)
+    sections = validate_page.build_validation_report(res, figs)
     html = report.render_html(sections, title="rotorstab <validation>")
     assert html.startswith("<!DOCTYPE html>")
     assert not re.search(r"""(src|href)\s*=\s*["']?\s*(https?:)?//""", html), "external resource"
@@ -274,9 +275,9 @@ def test_full_report_is_self_contained_and_escaped():
 
 def test_report_skips_missing_optional_sections():
     res = {"summary": {"verdict": "confirmed"}}
-    figs = report.build_validation_figures(res)
+    figs = validate_page.build_validation_figures(res)
     assert figs == {}
-    sections = report.build_validation_report(res, figs)
+    sections = validate_page.build_validation_report(res, figs)
     titles = [s.title for s in sections]
     assert titles == ["Summary"]
     html = report.render_html(sections, "t")
@@ -309,7 +310,8 @@ def test_save_figures_and_write_report(tmp_path):
 
 
 def test_beam_check_section_rendered_from_stored_dict():
-    from comparisons.report.html import build_validation_report, render_html
+    from comparisons.report.html import render_html
+    from comparisons.report.validate_page import build_validation_report
 
     beam = {
         "n_elements": 24, "dashpot_n_s_m": 6.0, "first_mode_damping_ratio": 0.0147,
@@ -325,7 +327,7 @@ def test_beam_check_section_rendered_from_stored_dict():
 
 def test_two_number_setting_is_a_list_not_a_complex_number():
     # steps_per_period = [200, 400] was shown as "200 + 400j": only matched exponents are complex
-    html = report.render_html(report.build_validation_report(
+    html = report.render_html(validate_page.build_validation_report(
         {"summary": {"verdict": "confirmed"}, "settings": {"steps_per_period": [200, 400]}}, {}))
     assert "200, 400" in html and "400j" not in html
 
@@ -333,7 +335,7 @@ def test_two_number_setting_is_a_list_not_a_complex_number():
 def test_section_ids_are_readable_unique_and_figures_are_in_the_contents():
     res = json.loads(json.dumps(results_dict()))
     figs = {"campbell": plotting.plot_campbell(campbell_dict())}
-    sections = report.build_validation_report(res, figs) + [report.Section("Summary")]
+    sections = validate_page.build_validation_report(res, figs) + [report.Section("Summary")]
     html = report.render_html(sections)
     ids = re.findall(r'\sid="([^"]+)"', html)
     assert len(ids) == len(set(ids)), "duplicate element ids"
@@ -344,8 +346,8 @@ def test_section_ids_are_readable_unique_and_figures_are_in_the_contents():
 
 def test_mutation_figure_sits_with_the_mutation_table():
     res = json.loads(json.dumps(results_dict()))
-    figs = report.build_validation_figures(res)
+    figs = validate_page.build_validation_figures(res)
     assert "mutations" in figs
-    sections = {s.title: s for s in report.build_validation_report(res, figs)}
+    sections = {s.title: s for s in validate_page.build_validation_report(res, figs)}
     assert [f.name for f in sections["Mutation tests"].figures] == ["mutations"]
     assert "mutations" not in [f.name for f in sections["Figures"].figures]

@@ -38,6 +38,7 @@ import pytest
 from playwright.sync_api import sync_playwright
 
 from comparisons.report import html as report
+from comparisons.report import validate_page
 
 from comparisons.results import schema
 
@@ -77,8 +78,8 @@ def _build_report(results: dict, out: Path) -> Path:
     mismatch) fails: every figure of a real run must render."""
     with warnings.catch_warnings():
         warnings.simplefilter("error")
-        figures = report.build_validation_figures(results)
-        html = report.render_html(report.build_validation_report(results, figures),
+        figures = validate_page.build_validation_figures(results)
+        html = report.render_html(validate_page.build_validation_report(results, figures),
                                   title="rotorstab validation")
     return report.write_report(out, html)
 
@@ -152,7 +153,7 @@ def _check(facts: dict, results: dict) -> None:
 @needs_chromium
 def test_stored_pipeline_report_in_chromium(tmp_path):
     results = json.loads(lzma.decompress(FIXTURE.read_bytes()))
-    assert (results["schema"], results["kind"]) == (schema.SCHEMA, report.VALIDATE_KIND), \
+    assert (results["schema"], results["kind"]) == (schema.SCHEMA, validate_page.VALIDATE_KIND), \
         f"{FIXTURE.name} predates the results schema: regenerate it (see the module docstring)"
     schema.check(results, FIXTURE.name)
     page = _build_report(results, tmp_path)

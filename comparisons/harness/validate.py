@@ -387,7 +387,8 @@ def write_outputs(results: dict, out: Path) -> Path:
 
 
 def _render(results: dict, out: Path) -> Path:
-    from comparisons.report.html import build_validation_figures, build_validation_report, render_html, save_figures, write_report
+    from comparisons.report.html import render_html, save_figures, write_report
+    from comparisons.report.validate_page import build_validation_figures, build_validation_report
 
     figs = build_validation_figures(results)
     save_figures(figs, out / "figures")
