@@ -87,10 +87,9 @@ from .campbell import whirl_spectrum
 from .fem import structure_matrices
 from .floquet import floquet
 from .periodic import PeriodicSystem
-from .rotor import MIN_SPEED_RPM, glider_system, speed_rad_s
-from .stability import Stability, classify
-from .stability_map import (StabilityMap, max_real_exponent_at, max_real_exponents_near, unstable_bands,
-                            unstable_margin_at)
+from .rotor import MIN_SPEED_RPM, glider_system, parameter_period_s, speed_rad_s
+from .stability import Stability, classify, unstable_margin
+from .stability_map import StabilityMap, max_real_exponent_at, max_real_exponents_near, unstable_bands
 
 __all__ = [
     "BandOriginError",
@@ -637,7 +636,7 @@ def _analyse(desc: Description, band: tuple[float, float], speed_rpm: float | No
     samples = np.linspace(lo, hi, N_SAMPLES)
     peak_rpm, peak_re = peak if peak is not None else _peak(desc, lo, hi, samples, method, harmonics,
                                                             system_builder)
-    if unstable_margin_at(peak_re, peak_rpm) <= 0:
+    if unstable_margin(peak_re, parameter_period_s(peak_rpm)) <= 0:
         raise BandOriginError(f"band_rpm = [{lo:g}, {hi:g}]: no unstable speed inside (max Re rho = "
                               f"{peak_re:.3g} 1/s at {peak_rpm:.2f} rpm)")
     at = peak_rpm if speed_rpm is None else float(speed_rpm)
@@ -669,8 +668,8 @@ def band_origin(desc: Description, band_rpm: Sequence[float], *, method: str = "
     ----------
     desc : the description whose band it is (its own zeta and dJ).
     band_rpm : (lo, hi), rpm, e.g. an entry of ``StabilityMap.unstable_bands_rpm``.
-    method, harmonics : how max Re rho is evaluated for the peak search (as in the map);
-        ``harmonics=None`` chooses L per point by the edge-weight criterion (a fixed L = 2 is
+    method, harmonics : how max Re rho is evaluated for the peak search (as in the map): a
+        name of :data:`linear_models.methods.METHODS` and, for Hill, L; ``harmonics=None`` chooses L per point by the edge-weight criterion (a fixed L = 2 is
         under-resolved on anisotropic tubes, which need L ~ 4).
     system_builder : replaces :func:`~linear_models.rotor.glider_system` (a mutated model).
 
@@ -703,7 +702,7 @@ def _band_around(desc, speed_rpm, method, harmonics, builder) -> tuple[float, fl
             s = speed_rpm + sign * step
             s = max(s, limit) if sign < 0 else min(s, limit)
             pts[s] = f(s)
-            if unstable_margin_at(pts[s], s) <= 0 or s == limit:
+            if unstable_margin(pts[s], parameter_period_s(s)) <= 0 or s == limit:
                 break
             step *= 2.0
     sp = np.array(sorted(pts))

@@ -294,10 +294,11 @@ def _transfer(seeds: np.ndarray, lam_from: np.ndarray, lam_to: np.ndarray, omega
 
 
 def _margin(f: Callable[[float], float]) -> Callable[[float], float]:
-    from .stability_map import unstable_margin_at
+    from .rotor import parameter_period_s
+    from .stability import unstable_margin
 
     def g(rpm: float) -> float:
-        return float(unstable_margin_at(f(rpm), rpm))
+        return float(unstable_margin(f(rpm), parameter_period_s(rpm)))
 
     return g
 
@@ -398,13 +399,15 @@ def _map_edges(d: Description, lo: float, hi: float, n: int, builder=None) -> li
     :func:`_secant_edge` (the map's values are the same robust Hill values the refinement uses).
     ``builder``: the map's ``system_builder`` (the reduced model of a fine first mesh).
     """
-    from .stability_map import stability_map, unstable_margin_at
+    from .rotor import parameter_period_s
+    from .stability import unstable_margin
+    from .stability_map import stability_map
 
     sp = np.linspace(lo, hi, int(n))
     m = stability_map(d, [d.damping.modal_damping_ratio], [1.0], sp, refine_edges=False, system_builder=builder)
     v = m.max_real_exponent[0, 0]
     ok = np.isfinite(v)
-    s, gm = sp[ok], unstable_margin_at(v[ok], sp[ok])
+    s, gm = sp[ok], unstable_margin(v[ok], parameter_period_s(sp[ok]))
     out = []
     for a, b in m.unstable_bands_rpm[0][0]:
         ends = []

@@ -43,7 +43,8 @@ Why the growth per period and why ``MARGINAL_TOL = 1e-6``
 from __future__ import annotations
 
 import enum
-import math
+
+import numpy as np
 
 __all__ = ["MARGINAL_TOL", "Stability", "StabilityError", "classify", "growth_per_period", "unstable_margin"]
 
@@ -69,31 +70,46 @@ class Stability(enum.StrEnum):
         return self is Stability.UNSTABLE
 
 
-def growth_per_period(max_real_exponent: float, period_s: float) -> float:
+def growth_per_period(max_real_exponent, period_s):
     """g = max Re(lambda) * T = ln max|mu|, the dimensionless quantity the verdict is taken on.
 
     Parameters
     ----------
-    max_real_exponent : largest real part of the characteristic exponents, 1/s
-        (+inf allowed: an overflowing, certainly unstable solution).
-    period_s : period T of the system, s (finite, > 0).
+    max_real_exponent : float or array, largest real part of the characteristic exponents,
+        1/s (+inf allowed: an overflowing, certainly unstable solution).
+    period_s : float or array (broadcast against ``max_real_exponent``), period T of the
+        system, s (finite, > 0).
+
+    Returns
+    -------
+    float for scalar inputs, else a float array of the broadcast shape.
 
     Raises
     ------
     StabilityError
-        If ``max_real_exponent`` is NaN or ``period_s`` is not finite and > 0: a failed
-        computation must not be given a verdict.
+        If any ``max_real_exponent`` is NaN or any ``period_s`` is not finite and > 0: a
+        failed computation must not be given a verdict.
     """
-    lam, t = float(max_real_exponent), float(period_s)
-    if math.isnan(lam):
+    lam = np.asarray(max_real_exponent, dtype=float)
+    t = np.asarray(period_s, dtype=float)
+    if np.any(np.isnan(lam)):
         raise StabilityError(f"max_real_exponent = {max_real_exponent!r}: no verdict on NaN")
-    if not (math.isfinite(t) and t > 0.0):
+    if not np.all(np.isfinite(t) & (t > 0.0)):
         raise StabilityError(f"period_s = {period_s!r}: must be finite and > 0")
-    return lam * t
+    g = lam * t
+    return float(g) if g.ndim == 0 else g
 
 
-def unstable_margin(max_real_exponent: float, period_s: float) -> float:
-    """g - MARGINAL_TOL: > 0 exactly when :func:`classify` says "unstable" (root-finding of band edges)."""
+def unstable_margin(max_real_exponent, period_s):
+    """g - MARGINAL_TOL: > 0 exactly where :func:`classify` says "unstable".
+
+    Vectorised like :func:`growth_per_period` (same errors): a map's band edges are the
+    sign changes of this margin along speed (``period_s`` = T_P of each speed), so a map's
+    bands and every point's verdict come from the one rule.
+
+    >>> unstable_margin(np.array([-1.0, 0.0, 1e-3]), 0.02) > 0
+    array([False, False,  True])
+    """
     return growth_per_period(max_real_exponent, period_s) - MARGINAL_TOL
 
 
@@ -103,6 +119,8 @@ def classify(max_real_exponent: float, period_s: float) -> Stability:
     See the module docstring for the rule and the tolerance; :func:`growth_per_period`
     for the errors raised.
     """
+    if np.ndim(max_real_exponent) or np.ndim(period_s):
+        raise StabilityError("classify takes one exponent and one period (unstable_margin is the vectorised rule)")
     g = growth_per_period(max_real_exponent, period_s)
     if g > MARGINAL_TOL:
         return Stability.UNSTABLE

@@ -35,10 +35,11 @@ from physical_description import Description
 from .fem import structure_matrices
 from .periodic import PeriodicSystem
 from .rotor import MIN_SPEED_RPM, glider_system, parameter_period_s
-from .stability import MARGINAL_TOL
+from .methods import MethodError, get_method
+from .stability import unstable_margin
 
 __all__ = ["StabilityMap", "PointFailure", "stability_map", "max_real_exponent_at", "unstable_bands", "MapError",
-           "unstable_margin_at", "max_real_exponents_near"]
+           "max_real_exponents_near"]
 
 # Band edges are refined until the bracketing interval is below this (rpm): 20x finer than
 # the 1 rpm a speed-range decision needs, and far below the mesh's own 0.14 rpm band shift.
@@ -126,28 +127,20 @@ class StabilityMap:
         }
 
 
+def _method(method):
+    """The registry's :class:`~linear_models.methods.Method` for ``method``, or MapError naming the value."""
+    try:
+        return get_method(method)
+    except MethodError as exc:
+        raise MapError(str(exc)) from exc
+
+
 def _batch_max_real(systems: list, method: str, harmonics: int) -> np.ndarray:
-    if method == "hill":
-        from .hill import hill_many
-
-        res = hill_many(systems, harmonics=harmonics, diagnostics=False)
-    elif method == "floquet":
-        from .floquet import floquet_many
-
-        res = floquet_many(systems)
-    else:
-        raise MapError(f"method = {method!r}: expected 'hill' or 'floquet'")
+    res = _method(method).solve_many(systems, harmonics=harmonics, diagnostics=False)
     return np.array([r.max_real_exponent for r in res], dtype=float)
 
 
 SystemBuilder = Callable[..., PeriodicSystem]
-
-
-def unstable_margin_at(max_real_exponent, speed_rpm):
-    """The one verdict rule on map values: > 0 exactly where :func:`linear_models.stability.classify`
-    says "unstable" for max Re rho at that speed (T_P = 30 / rpm). Vectorised; used to place
-    band edges, so a map's bands and every point's verdict agree."""
-    return np.asarray(max_real_exponent, dtype=float) * parameter_period_s(speed_rpm) - MARGINAL_TOL
 
 
 def max_real_exponent_at(desc: Description, speed_rpm: float, method: str = "hill", harmonics: int | None = None,
@@ -158,11 +151,7 @@ def max_real_exponent_at(desc: Description, speed_rpm: float, method: str = "hil
     """
     build = system_builder or glider_system
     s = build(desc, speed_rpm)
-    if method == "hill" and harmonics is None:
-        from .hill import hill_auto
-
-        return float(hill_auto(s, diagnostics=False).max_real_exponent)
-    return float(_batch_max_real([s], method, harmonics)[0])
+    return float(_method(method).solve(s, harmonics=harmonics, diagnostics=False).max_real_exponent)
 
 
 def unstable_bands(desc: Description, speeds_rpm: np.ndarray, values: np.ndarray, *, method: str = "hill",
@@ -185,7 +174,7 @@ def _bands(speeds_rpm: np.ndarray, values: np.ndarray, max_re: Callable[[float],
            edge_tol_rpm: float) -> list[tuple[float, float]]:
     """Runs of unstable grid points, each inner edge refined on ``max_re`` (see :func:`_bands_many`)."""
     def margins(points):
-        return np.array([float(unstable_margin_at(max_re(rpm), rpm)) for _, rpm in points])
+        return np.array([float(unstable_margin(max_re(rpm), parameter_period_s(rpm))) for _, rpm in points])
 
     return _bands_many([(np.asarray(speeds_rpm, dtype=float), np.asarray(values, dtype=float))], margins,
                        edge_tol_rpm)[0]
@@ -201,7 +190,7 @@ def _bands_many(rows, margins: Callable, edge_tol_rpm: float) -> list[list[tuple
     """Bands of several rows (speeds_rpm, values), every inner edge refined at once.
 
     Each step probes every open bracket [a, b] (stable / unstable grid neighbours) at the
-    regula-falsi point x of the margin (:func:`unstable_margin_at`) +- 0.4 ``edge_tol_rpm``,
+    regula-falsi point x of the margin (:func:`linear_models.stability.unstable_margin` at T_P) +- 0.4 ``edge_tol_rpm``,
     or at its thirds after a step that did not halve it, and keeps the part where the
     margin changes sign; ``margins(list of (row, rpm)) -> array`` evaluates all probes of
     a step in one call. An edge is done when its bracket is below ``edge_tol_rpm``; it is
@@ -212,7 +201,7 @@ def _bands_many(rows, margins: Callable, edge_tol_rpm: float) -> list[list[tuple
     for r, (speeds, values) in enumerate(rows):
         ok = np.isfinite(values)
         s = speeds[ok]
-        m = unstable_margin_at(values[ok], s)
+        m = unstable_margin(values[ok], parameter_period_s(s))
         unstable = m > 0
         i, n, cells = 0, len(s), []
         while i < n:
@@ -280,7 +269,7 @@ def stability_map(desc: Description, damping_ratios: Sequence[float], asymmetry_
     damping_ratios : zeta values (fractions).
     asymmetry_factors : f_dJ values.
     speeds_rpm : ascending speeds > 0, rpm.
-    method : 'hill' (default) or 'floquet'.
+    method : a name of :data:`linear_models.methods.METHODS`, 'hill' (default) or 'floquet'.
     harmonics : Hill truncation L (>= 1), or None (default) to choose it per point by the
         edge-weight criterion (reported in ``harmonics_used``).
     progress : optional callback(done, total) after each (zeta, f_dJ) row.
@@ -295,9 +284,9 @@ def stability_map(desc: Description, damping_ratios: Sequence[float], asymmetry_
         the compiled Hill kernel, or none, in every process). Worker processes
         should run with one BLAS thread (``OMP_NUM_THREADS=1`` before numpy is imported).
     """
-    if method not in ("hill", "floquet"):
-        raise MapError(f"method = {method!r}: expected 'hill' or 'floquet'")
-    if method == "hill" and harmonics is not None and (
+    meth = _method(method)
+    method = meth.name  # the name travels to the workers and into the map
+    if meth.takes_harmonics and harmonics is not None and (
             isinstance(harmonics, bool) or not isinstance(harmonics, (int, np.integer)) or harmonics < 1):
         raise MapError(f"harmonics = {harmonics!r}: the map's robust Hill selection needs an integer >= 1")
     sp, zs, fs = _check_grid(speeds_rpm, damping_ratios, asymmetry_factors)
@@ -309,7 +298,7 @@ def stability_map(desc: Description, damping_ratios: Sequence[float], asymmetry_
     exps: dict = {}
     if executor is not None and not isinstance(executor, Executor):
         raise MapError(f"executor = {executor!r}: expected a concurrent.futures.Executor or None")
-    if method == "hill":
+    if meth.tracks_over_speed:
         keys = [(iz, ia) for iz in range(len(zs)) for ia in range(len(fs))]
         per = HILL_ROWS_PER_TASK if executor is not None else max(len(keys), 1)  # serial: one lock-step sweep
         jobs = [keys[i:i + per] for i in range(0, len(keys), per)]
@@ -329,7 +318,7 @@ def stability_map(desc: Description, damping_ratios: Sequence[float], asymmetry_
         results = (f.result() for f in futures)
     done = 0
     for keys, res in zip(jobs, results):
-        for (iz, ia), row in zip(keys, res if method == "hill" else [res]):
+        for (iz, ia), row in zip(keys, res if meth.tracks_over_speed else [res]):
             out[iz, ia], bands[iz][ia] = row.values, row.bands
             lused[iz, ia], tracked[iz, ia] = row.harmonics_used, row.tracked
             exps[(iz, ia)] = row.exponents
@@ -340,7 +329,7 @@ def stability_map(desc: Description, damping_ratios: Sequence[float], asymmetry_
     return StabilityMap(
         speeds_rpm=sp, damping_ratios=zs, asymmetry_factors=fs, max_real_exponent=out,
         unstable_bands_rpm=tuple(tuple(tuple(r) for r in row) for row in bands), method=method,
-        harmonics=harmonics if method == "hill" else None, failures=tuple(failures),
+        harmonics=harmonics if meth.takes_harmonics else None, failures=tuple(failures),
         harmonics_used=lused, tracked=tracked, exponents=_stack_exponents(exps, out.shape),
     )
 
@@ -374,7 +363,7 @@ def max_real_exponents_near(desc: Description, smap: StabilityMap, points, *,
     exponents (Floquet) is evaluated point by point with its own method.
     """
     pts = [(int(iz), int(ia), float(v)) for iz, ia, v in points]
-    if smap.exponents is None or smap.method != "hill":
+    if smap.exponents is None or not _method(smap.method).tracks_over_speed:
         return np.array([max_real_exponent_at(desc.with_damping_ratio(float(smap.damping_ratios[iz]))
                                               .with_asymmetry_factor(float(smap.asymmetry_factors[ia])), v,
                                               smap.method, smap.harmonics, system_builder) for iz, ia, v in pts])
@@ -490,7 +479,7 @@ def _refined_bands(sp, vals, max_re, refine_edges, edge_tol_rpm, z, fa, failures
 def _grid_bands(sp: np.ndarray, v: np.ndarray) -> list[tuple[float, float]]:
     """Bands as runs of unstable grid points (no refinement)."""
     bands = []
-    unstable = np.isfinite(v) & (unstable_margin_at(np.where(np.isfinite(v), v, 0.0), sp) > 0)
+    unstable = np.isfinite(v) & (unstable_margin(np.where(np.isfinite(v), v, 0.0), parameter_period_s(sp)) > 0)
     i = 0
     while i < len(sp):
         if unstable[i]:
@@ -611,7 +600,7 @@ def _hill_edges(sp, rows, swept, harmonics, edge_tol_rpm) -> dict:
 
         def margins(points, full=full):
             mre = _resolve_near(sp, [full[q] for q, _ in points], [rpm for _, rpm in points], harmonics)
-            return unstable_margin_at(mre, np.array([rpm for _, rpm in points]))
+            return unstable_margin(mre, parameter_period_s(np.array([rpm for _, rpm in points])))
 
         data = []
         for k in ks:

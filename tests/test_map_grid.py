@@ -15,7 +15,8 @@ import numpy as np
 import pytest
 
 from linear_models.fem import structure_matrices
-from linear_models.rotor import glider_system
+from linear_models.rotor import glider_system, parameter_period_s
+from linear_models.stability import MARGINAL_TOL, unstable_margin
 from physical_description import default_description
 
 hill_mod = importlib.import_module("linear_models.hill")
@@ -67,8 +68,8 @@ def test_whole_grid_no_false_stable_against_floquet(stiffness_factor_z, recwarn)
     fl = _grid_floquet(desc)
     np.testing.assert_allclose(m.max_real_exponent, fl, rtol=0, atol=GRID_ABS_1_S,
                                err_msg=f"map vs Floquet over the whole grid, EI_z/EI_y = {stiffness_factor_z}")
-    unstable_fl = smap.unstable_margin_at(fl, SPEEDS) > 0
-    unstable_map = smap.unstable_margin_at(m.max_real_exponent, SPEEDS) > 0
+    unstable_fl = unstable_margin(fl, parameter_period_s(SPEEDS)) > 0
+    unstable_map = unstable_margin(m.max_real_exponent, parameter_period_s(SPEEDS)) > 0
     false_stable = unstable_fl & ~unstable_map
     assert not false_stable.any(), f"{int(false_stable.sum())} points unstable by Floquet, stable on the map"
     false_unstable = (fl < -GRID_ABS_1_S) & unstable_map  # clearly stable by Floquet, unstable on the map
@@ -109,8 +110,8 @@ def test_batched_edges_match_closed_form_roots():
     def margins(points):
         return np.array([g(r, v) for r, v in points])
 
-    # values whose margins are g (invert unstable_margin_at: margin = value * T_P - MARGINAL_TOL)
-    rows = [(sp, (np.array([g(r, v) for v in sp]) + smap.MARGINAL_TOL) / smap.parameter_period_s(sp))
+    # values whose margins are g (invert unstable_margin: margin = value * T_P - MARGINAL_TOL)
+    rows = [(sp, (np.array([g(r, v) for v in sp]) + MARGINAL_TOL) / parameter_period_s(sp))
             for r in (0, 1)]
     got = smap._bands_many(rows, margins, EDGE_TOL_RPM)
     for r in (0, 1):

@@ -18,8 +18,9 @@ from linear_models.hill import hill_auto
 from linear_models.hill_tracking import CoefficientFamily, coupling_support, reducible
 from linear_models.reduction import plane_modes, reduce_periodic_system
 from linear_models.rotating_frame import rotating_frame_exponents
-from linear_models.rotor import glider_system
-from linear_models.stability_map import stability_map, unstable_margin_at
+from linear_models.rotor import glider_system, parameter_period_s
+from linear_models.stability import unstable_margin
+from linear_models.stability_map import stability_map
 from physical_description import default_description
 
 # Reference edges are brentq roots to this, rpm: ten times finer than the table's tolerance.
@@ -50,7 +51,7 @@ ANISO = 0.95
 def _ref_edge(max_re, x_rpm: float) -> float:
     """brentq root of the unstable margin of ``max_re`` within +-1 rpm of ``x_rpm``."""
     def g(rpm):
-        return float(unstable_margin_at(max_re(rpm), rpm))
+        return float(unstable_margin(max_re(rpm), parameter_period_s(rpm)))
 
     return float(brentq(g, x_rpm - 1.0, x_rpm + 1.0, xtol=REF_XTOL_RPM))
 

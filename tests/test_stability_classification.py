@@ -108,6 +108,30 @@ def test_no_verdict_on_a_failed_computation():
     assert classify(float("-inf"), 0.1) is Stability.STABLE  # a zero multiplier (dead-beat)
 
 
+def test_vectorised_margin_is_the_rule_point_by_point():
+    """unstable_margin on arrays (a map's values at their T_P) is > 0 exactly where classify says unstable."""
+    periods = np.array(PERIODS_S)
+    g = np.array([(1.0 + BOUNDARY_REL) * MARGINAL_TOL, (1.0 - BOUNDARY_REL) * MARGINAL_TOL,
+                  -(1.0 + BOUNDARY_REL) * MARGINAL_TOL])
+    max_re = g[:, None] / periods[None, :]
+    margin = unstable_margin(max_re, periods)
+    assert margin.shape == (3, len(PERIODS_S))
+    words = [[classify(max_re[i, j], periods[j]) for j in range(len(PERIODS_S))] for i in range(3)]
+    assert ((margin > 0) == np.array([[w is Stability.UNSTABLE for w in row] for row in words])).all()
+    assert [row[0] for row in words] == [Stability.UNSTABLE, Stability.MARGINAL, Stability.STABLE]
+    # element by element the same arithmetic as the scalar rule
+    assert margin[1, 2] == unstable_margin(float(max_re[1, 2]), float(periods[2]))
+
+
+def test_vectorised_margin_gives_no_verdict_on_a_failed_point():
+    with pytest.raises(StabilityError, match="no verdict on NaN"):
+        unstable_margin(np.array([-1.0, float("nan")]), 0.1)
+    with pytest.raises(StabilityError, match="period_s"):
+        unstable_margin(np.array([-1.0, -1.0]), np.array([0.1, 0.0]))
+    with pytest.raises(StabilityError, match="vectorised"):
+        classify(np.array([-1.0, 1.0]), 0.1)
+
+
 def test_words_are_the_strings():
     assert [s.value for s in Stability] == ["stable", "marginal", "unstable"]
     assert Stability.MARGINAL == "marginal" and str(Stability.UNSTABLE) == "unstable"
