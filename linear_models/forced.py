@@ -25,7 +25,8 @@ component of order 2m + 1 >= 1 collects l = m and the conjugate of l = -m - 1
 
 Inside an unstable band no steady state exists (any particular solution is swamped by the
 growing free response): the response is NaN there and ``unstable`` is True. Stability is
-decided by :func:`linear_models.hill.hill` against the stability map's threshold.
+decided by the ``stability_method`` (:mod:`linear_models.methods`, Floquet by default) with
+the one rule of :func:`linear_models.stability.classify`.
 
 Sensors between nodes are interpolated with the cubic Hermite shape functions of the
 Euler-Bernoulli elements of :mod:`linear_models.fem` (exact for the element's deflection).
@@ -41,8 +42,8 @@ import numpy as np
 from physical_description import Description
 
 from .fem import PLANES, DofMap, hermite_shape_functions, structure_matrices
-from .floquet import floquet
-from .hill import hill, hill_matrices
+from .hill import hill_matrices
+from .methods import MethodError, get_method
 from .periodic import PeriodicSystem
 from .rotor import glider_system, speed_rad_s, unbalance_force
 from .stability import classify
@@ -121,11 +122,12 @@ class HarmonicResponse:
 
 
 def _max_real_exponent(system: PeriodicSystem, method: str) -> float:
-    if method == "floquet":
-        return float(floquet(system).max_real_exponent)
-    if method == "hill":
-        return float(hill(system, harmonics=DEFAULT_HARMONICS).max_real_exponent)
-    raise ForcedResponseError(f"stability_method = {method!r}: expected 'floquet' or 'hill'")
+    try:
+        m = get_method(method)
+    except MethodError as exc:
+        raise ForcedResponseError(f"stability_method: {exc}") from exc
+    # Hill at the balance's own truncation; Floquet ignores it
+    return float(m.solve(system, harmonics=DEFAULT_HARMONICS).max_real_exponent)
 
 
 def harmonic_response(system: PeriodicSystem, forcing_frequency_rad_s: float, force, *,
@@ -139,7 +141,8 @@ def harmonic_response(system: PeriodicSystem, forcing_frequency_rad_s: float, fo
     forcing_frequency_rad_s : w, rad/s (any real value; w = Omega/2 for the rotor's 1x).
     force : (n,) complex amplitude F.
     harmonics : L, harmonics each side in the balance.
-    stability_method : ``"floquet"`` (default) or ``"hill"`` for the stability check. Floquet
+    stability_method : a name of :data:`linear_models.methods.METHODS` for the stability
+        check, ``"floquet"`` (default) or ``"hill"`` (at L = ``DEFAULT_HARMONICS``). Floquet
         because Hill's selection warns of large edge weights on anisotropic tubes even at
         L = 4 (measured at 300-2500 rpm, stiffness_factor_z = 1.3) while Floquet costs ~20 ms
         per speed (under contention), less than Hill at L = 8.

@@ -78,7 +78,7 @@ class RampAmplification:
     duration_s : profile duration, s.
     sweep_rate_rpm_s : (to - from) / duration, rpm/s (negative for a run-down).
     bands : one :class:`BandPassage` per unstable band inside the profile's speed range.
-    method : exponent method (``"floquet"`` or ``"hill"``).
+    method : exponent method, a name of :data:`linear_models.methods.METHODS`.
     """
 
     from_rpm: float

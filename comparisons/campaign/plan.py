@@ -35,6 +35,8 @@ from typing import Any, Mapping
 from physical_description import Description, DescriptionError, default_description, load_description
 from physical_description.variants import apply_overrides
 
+from linear_models.methods import MethodError, get_method
+
 from comparisons.results.defaults import MAP_SPEEDS_SPEC
 from comparisons.harness.validation import SimulationSettings, Tolerances
 
@@ -84,7 +86,8 @@ class RunSpec:
     speeds_rpm : the linear map's grid, rpm.
     mbs_speeds : ``"band-edges"`` (edges and peak of every unstable band; the least stable
         grid speed if there is none), ``"none"``, or explicit speeds in rpm.
-    method, harmonics : linear stability method of the map (``hill`` or ``floquet``) and the
+    method, harmonics : linear stability method of the map (a name of
+        :data:`linear_models.methods.METHODS`, ``hill`` or ``floquet``) and the
         Hill truncation L (None: chosen per point by the edge-weight criterion).
     simulation, tolerances : the per-speed multibody validation's settings.
     """
@@ -254,8 +257,10 @@ def _run(table: Mapping[str, Any]) -> RunSpec:
     else:
         mbs = _speeds(mbs, "mbs_speeds")
     method = table.get("method", "hill")
-    if method not in ("hill", "floquet"):
-        raise PlanError(f"plan [run] method = {method!r}: expected 'hill' or 'floquet'")
+    try:
+        get_method(method)
+    except MethodError as exc:
+        raise PlanError(f"plan [run] {exc}") from exc
     harmonics = table.get("harmonics")
     if harmonics is not None and (not _whole(harmonics) or not 1 <= harmonics <= _limit("harmonics")):
         raise PlanError(f"plan [run] harmonics = {harmonics!r}: expected a whole number in [1, "
@@ -277,7 +282,7 @@ def _check_size(v: Variant, run: RunSpec) -> None:
     from comparisons.results.limits import UsageError, check_floquet_size, check_hill_size
 
     try:
-        if run.method == "hill":
+        if get_method(run.method).takes_harmonics:
             check_hill_size(v.description, run.harmonics, option="plan [run] harmonics")
         else:
             check_floquet_size(v.description)

@@ -12,6 +12,8 @@ import numpy as np
 
 from physical_description import default_toml_text, dumps_description
 
+from linear_models.methods import METHODS, get_method
+
 from comparisons.results import defaults
 from comparisons.harness.executor import open_executor, warm_up
 from comparisons.results.jsonio import cplx, write_json
@@ -170,23 +172,20 @@ def cmd_stability(args: argparse.Namespace) -> int:
     from linear_models.stability import classify
 
     d = _at_one_speed(args)
-    if args.method == "floquet":
-        from linear_models.floquet import floquet
-
-        check_floquet_size(d)
-        sys_ = glider_system(d, args.speed_rpm)
-        r = floquet(sys_)
-        mult = np.asarray(r.multipliers)
+    method = get_method(args.method)
+    if method.takes_harmonics:  # Hill: the truncation's size check, a fine mesh through its modal reduction
+        r, reduced = _hill_at(d, args, method)
     else:
-        r, reduced = _hill_at(d, args)
-        mult = np.exp(np.asarray(r.exponents) * r.period_s)
+        check_floquet_size(d)
+        r = method.solve(glider_system(d, args.speed_rpm))
+    mult = np.asarray(r.multipliers)
     exps = np.asarray(r.exponents)
     order = np.argsort(-exps.real)
     verdict = classify(float(r.max_real_exponent), r.period_s)
     payload = {
         "speed_rpm": float(args.speed_rpm),
         "method": args.method,
-        "harmonics": args.harmonics if args.method == "hill" else None,
+        "harmonics": args.harmonics if method.takes_harmonics else None,
         "damping_ratio": d.damping.modal_damping_ratio,
         "asymmetry_kg_m2": d.rotor.inertia_asymmetry_kg_m2,
         "exponents_1_s": cplx(exps[order]),
@@ -196,7 +195,7 @@ def cmd_stability(args: argparse.Namespace) -> int:
         "stable": not verdict.is_unstable,  # marginal counts as not unstable
         "stability": verdict.value,  # the one rule of linear_models.stability
     }
-    if args.method == "hill":
+    if method.takes_harmonics:  # the truncation's own diagnostics
         payload["harmonics"] = int(r.harmonics)
         payload["harmonics_chosen"] = args.harmonics is None
         if reduced is not None:
@@ -214,7 +213,7 @@ def cmd_stability(args: argparse.Namespace) -> int:
     payload["origin"] = None  # filled with the computed band origin when unstable
     if not payload["stable"]:
         text.append(_origin_line(d, args, payload))
-    if args.method == "hill":
+    if method.takes_harmonics:
         res35 = payload["residual_eq35"] or {}
         text.append(f"truncation L = {r.harmonics}{' (chosen by the edge-weight criterion)' if args.harmonics is None else ''}: max edge-block weight {payload['max_edge_weight']:.2e}; "
                     f"Eq. (35) off-diagonal ratio {res35.get('offdiag_ratio', float('nan')):.2e}")
@@ -245,10 +244,9 @@ def _origin_line(d, args: argparse.Namespace, payload: dict) -> str:
 FINE_MESH_DOF = 60
 
 
-def _hill_at(d, args: argparse.Namespace):
-    """(Hill result, fine-mesh reduction or None) at ``--speed-rpm``."""
+def _hill_at(d, args: argparse.Namespace, method):
+    """(Hill result, fine-mesh reduction or None) at ``--speed-rpm`` (``method``: the registry's Hill)."""
     from linear_models.fem import build_dof_map
-    from linear_models.hill import hill, hill_auto
     from linear_models.rotor import glider_system
 
     if build_dof_map(d).n_dof > FINE_MESH_DOF:
@@ -258,7 +256,7 @@ def _hill_at(d, args: argparse.Namespace):
         return red.hill, red
     check_hill_size(d, args.harmonics)
     sys_ = glider_system(d, args.speed_rpm)
-    return (hill_auto(sys_) if args.harmonics is None else hill(sys_, harmonics=args.harmonics)), None
+    return method.solve(sys_, harmonics=args.harmonics), None
 
 
 def _reduction(d, args: argparse.Namespace, payload: dict) -> str:
@@ -295,7 +293,7 @@ def _map_inputs(args: argparse.Namespace):
     if points > LIMITS["map_points"]:
         raise UsageError(f"--damping-ratios x --asymmetry-factors x --speeds-rpm = {points} points, more than the "
                          f"limit {LIMITS['map_points']}")
-    if args.method == "hill":
+    if get_method(args.method).takes_harmonics:
         check_hill_size(d, args.harmonics)
     else:
         check_floquet_size(d)
@@ -429,7 +427,7 @@ def register(sub) -> None:
                    help="override the modal damping ratio (fraction; default: the description's)")
     s.add_argument("--asymmetry-factor", type=finite_float("--asymmetry-factor"),
                    help="scale the inertia asymmetry dJ by this factor f_dJ (default: 1)")
-    s.add_argument("--method", choices=["floquet", "hill"], default="floquet", help="stability method")
+    s.add_argument("--method", choices=sorted(METHODS), default="floquet", help="stability method")
     s.add_argument("--harmonics", type=count("--harmonics", 1, LIMITS["harmonics"]), default=None,
                    help="Hill truncation L (harmonics -L..L; default: chosen by the edge-weight criterion)")
     s.add_argument("--fail-on-unstable", action="store_true", help="exit 1 if unstable")
@@ -445,7 +443,7 @@ def register(sub) -> None:
     s.add_argument("--asymmetry-factors", default=",".join(f"{f:g}" for f in defaults.PAPER_ASYMMETRY_FACTORS),
                    help="factors f_dJ on the inertia asymmetry, comma-separated")
     s.add_argument("--speeds-rpm", default=defaults.MAP_SPEEDS_SPEC, help="speeds, LO:HI:N or a comma list, rpm")
-    s.add_argument("--method", choices=["hill", "floquet"], default="hill", help="stability method")
+    s.add_argument("--method", choices=sorted(METHODS), default="hill", help="stability method")
     s.add_argument("--harmonics", type=count("--harmonics", 1, LIMITS["harmonics"]), default=None,
                    help="Hill truncation L (default: chosen per point by the edge-weight criterion)")
     s.add_argument("--fail-on-unstable", action="store_true", help="exit 1 if any point is unstable")
