@@ -124,7 +124,7 @@ def test_slower_ramps_move_the_peak_to_where_the_ramp_leaves_the_band():
 def test_waterfall_of_an_all_zero_record_is_drawn():
     """A record with no response (U = 0 and no 2/rev force, through the library) must plot, not fail
     on a log colour scale with vmin > vmax."""
-    from comparisons.report.figures import plot_waterfall
+    from comparisons.report.figures.rig_plots import plot_waterfall
 
     w = {"freq_hz": [0.0, 1.0, 2.0], "speeds_rpm": [600.0, 650.0], "waterfall": np.zeros((1, 2, 3, 2)).tolist(),
          "sensors": [{"name": "tip", "x_m": 1.0}], "directions": ["horizontal", "vertical"], "window_s": 1.0}

@@ -15,6 +15,7 @@ import pytest
 from matplotlib import colors as mcolors
 
 from comparisons.report import figures as plotting
+from comparisons.report.figures import agreement_plots, linear_plots
 
 from comparisons.report import validate_page
 from comparisons.report.figures import PlotError
@@ -276,7 +277,7 @@ def test_mutations_one_row_each_coloured_by_flagged_and_bands_in_view():
     bars = ax.collections  # broken_barh: described, then one per mutation
     assert len(bars) == 4
     colours = [mcolors.to_hex(b.get_facecolor()[0]) for b in bars[1:3]]
-    assert colours == [mcolors.to_hex(plotting.COLOR_FLAGGED), mcolors.to_hex(plotting.COLOR_MISSED)], \
+    assert colours == [mcolors.to_hex(agreement_plots.COLOR_FLAGGED), mcolors.to_hex(agreement_plots.COLOR_MISSED)], \
         "flagged row green, missed row red"
     assert any(t.get_text() == "no unstable band" for t in ax.texts)
     crosses = [ln for ln in ax.lines if ln.get_marker() == "x"]
@@ -293,11 +294,11 @@ def test_stability_map_zooms_on_narrow_bands_and_the_window_holds_them():
     m = _map([0.5, 1.0, 2.0], n_s=221)  # 10 rpm cells; the band is one cell
     m["unstable_bands_rpm"] = [[[], [[1291.6, 1306.9]], [[1250.0, 1352.0]]]]
     fig = plotting.plot_stability_map(m)
-    zoomed = [ax for ax in fig.axes if ax.get_label() == plotting.MAP_ZOOM_LABEL]
+    zoomed = [ax for ax in fig.axes if ax.get_label() == linear_plots.MAP_ZOOM_LABEL]
     assert len(zoomed) == 1 and len(fig.axes) == 3, "full panel, zoom panel, colour bar"
     x0, x1 = zoomed[0].get_xlim()
     assert x0 < 1250.0 and 1352.0 < x1, "zoom window must hold every band"
-    assert x1 - x0 < plotting.MAP_ZOOM_MAX_FRACTION * (2500.0 - 300.0)
+    assert x1 - x0 < linear_plots.MAP_ZOOM_MAX_FRACTION * (2500.0 - 300.0)
     assert len(plotting.plot_stability_map(m, zoom=False).axes) == 2, "zoom=False: no zoom row"
 
 

@@ -94,7 +94,7 @@ def read_taptest_results(path: str) -> dict:
 # -- taptest ----------------------------------------------------------------------------
 def cmd_taptest(args: argparse.Namespace) -> int:
     from comparisons.harness.rig_tests import run_taptest, taptest_from_uff
-    from comparisons.report.figures import plot_taptest_frf
+    from comparisons.report.figures.rig_plots import plot_taptest_frf
     from comparisons.testlab import write_uff58
     d = load(args)
     out = writable_dir(args.out) if args.out else None
@@ -127,7 +127,7 @@ def cmd_taptest(args: argparse.Namespace) -> int:
 # -- runup ------------------------------------------------------------------------------
 def cmd_runup(args: argparse.Namespace) -> int:
     from comparisons.harness.rig_tests import run_runup
-    from comparisons.report.figures import plot_order_cuts, plot_waterfall
+    from comparisons.report.figures.rig_plots import plot_order_cuts, plot_waterfall
     from comparisons.testlab import write_uff58
     if args.from_rpm == args.to_rpm:
         raise UsageError(f"--from-rpm = --to-rpm = {args.from_rpm:g}: a ramp needs two different speeds")

@@ -9,7 +9,7 @@ import argparse
 import json
 from pathlib import Path
 
-from comparisons.report.figures import plot_ramp_rates
+from comparisons.report.figures.rig_plots import plot_ramp_rates
 from comparisons.testlab import order_analysis
 from linear_models.campbell import critical_speeds
 from linear_models.ramp import band_amplification, linear_ramp
