@@ -99,8 +99,8 @@ def main(argv=None):
 
     # raw dense eig cost of the stacked hyper-matrices
     print("\n== dense eigensolver on 240 stacked glider hyper-matrices (L = 2, 100 x 100) ==")
-    hs = H._companion(loop_pts, 2)
-    r = hs.real + hs.imag[:, :, H._flip_perm(10, 2)]
+    hs = H.companion_matrices(loop_pts, 2)
+    r = hs.real + hs.imag[:, :, H.flip_permutation(10, 2)]
     for name, fn, x in [("np.linalg.eig complex", np.linalg.eig, hs), ("np.linalg.eigvals complex", np.linalg.eigvals, hs),
                         ("np.linalg.eig real form", np.linalg.eig, r), ("np.linalg.eigvals real form", np.linalg.eigvals, r)]:
         _, tw, tc = timed(fn, x)

@@ -55,14 +55,14 @@ def main() -> int:
     ap.add_argument("--repeat", type=int, default=20)
     ap.add_argument("--map-repeat", type=int, default=3)
     args = ap.parse_args()
-    kernel = ht._KERNEL
+    kernel = ht.compiled_kernel()
     if kernel is None:
         print("the compiled kernel _rotorstab_hill is not importable: pip install . (needs a C compiler)")
         return 1
     d = default_description().with_tube(stiffness_factor_z=0.95).with_damping_ratio(0.005)
     st = structure_matrices(d)
     fam = ht.CoefficientFamily.from_systems([glider_system(d, v, structure=st) for v in SPEEDS])
-    lam, a, b, ab, vy, _ = ht._modal(fam)
+    lam, a, b, ab, vy, _ = ht.modal_factors(fam)
     n2 = lam.shape[1]
     worst = 0.0
     print(f"{'evaluation':14s} {'L':>2s} {'roots':>5s} {'numpy us':>10s} {'C us':>9s} {'C us/root':>9s} "
@@ -72,14 +72,14 @@ def main() -> int:
             where = np.repeat(np.arange(SPEEDS.size), n2)[:nr]
             rho = lam[where, np.arange(nr) % n2] + 0.3
             args_r = (lam[where], ab[where])
-            kin = ht._kernel_inputs(fam, where, *args_r)
+            kin = ht.kernel_inputs(fam, where, *args_r)
             idx = np.arange(nr, dtype=np.int64)
 
             def c_logd():
-                return ht._compiled_log_derivative(kin, idx, rho, L)
+                return ht.compiled_log_derivative(kin, idx, rho, L)
 
             def np_logd():
-                return ht._tridiagonal_log_derivative(fam, where, *args_r, rho, L)
+                return ht.tridiagonal_log_derivative(fam, where, *args_r, rho, L)
 
             t_np, t_c = best(np_logd, args.repeat), best(c_logd, args.repeat)
             ref = np_logd()[0]
@@ -91,14 +91,11 @@ def main() -> int:
             hv_args = (fam, where, lam[where], b[where], ab[where], vy[where], rho, L)
 
             def c_hv():
-                return ht._hyper_vectors(*hv_args)
+                return ht.hyper_vectors(*hv_args)
 
             def np_hv():
-                ht._KERNEL = None
-                try:
-                    return ht._hyper_vectors(*hv_args)
-                finally:
-                    ht._KERNEL = kernel
+                with ht.use_kernel(None):
+                    return ht.hyper_vectors(*hv_args)
 
             t_np, t_c = best(np_hv, args.repeat), best(c_hv, args.repeat)
             (u_n, s_n), (u_c, s_c) = np_hv(), c_hv()
@@ -112,11 +109,10 @@ def main() -> int:
     times = {"compiled": [], "numpy": []}
     for _ in range(args.map_repeat):
         for name, k in (("numpy", None), ("compiled", kernel)):
-            ht._KERNEL = k
-            t = time.process_time()
-            stability_map(full, *grid)
-            times[name].append(time.process_time() - t)
-    ht._KERNEL = kernel
+            with ht.use_kernel(k):
+                t = time.process_time()
+                stability_map(full, *grid)
+                times[name].append(time.process_time() - t)
     print("\nstability_map 3 x 4 x 400, anisotropic 0.95, one process, CPU s (alternating runs):")
     for name, ts in times.items():
         print(f"  {name:9s} " + "  ".join(f"{t:.2f}" for t in ts))

@@ -162,13 +162,13 @@ def run(z: float, ivp_points: int, skip_floquet: bool, skip_dense: bool, tmp: Pa
 
 def scaling(z: float = ANISO, points: int = 100, repeats: int = 5) -> None:
     """CPU per point of the tracked solve (all 2n exponents, certified) versus L, from good seeds."""
-    from linear_models.hill_tracking import CoefficientFamily, _modal, _modal_take, _predict, hill_sweep, \
-        tracked_exponents
+    from linear_models.hill_tracking import CoefficientFamily, hill_sweep, modal_factors, predict_exponents, \
+        take_modal_factors, tracked_exponents
 
     d = default_description().with_tube(stiffness_factor_z=z).with_damping_ratio(0.02)
     st = structure_matrices(d)
     fam = CoefficientFamily.from_systems([glider_system(d, v, structure=st) for v in SPEEDS])
-    modal = _modal(fam)
+    modal = modal_factors(fam)
     idx = np.linspace(2, len(SPEEDS) - 1, points).round().astype(int)
     print(f"\n== tracked solve vs L: EI_z/EI_y = {z}, {points} speeds per call, seeds extrapolated from the "
           "two previous speeds ==")
@@ -176,9 +176,9 @@ def scaling(z: float = ANISO, points: int = 100, repeats: int = 5) -> None:
     for L in (1, 2, 3, 4, 6, 8):
         (row,) = hill_sweep([fam], L)
         om = fam.parameter_frequency
-        seeds = np.array([_predict(((row.exponents[i - 1], om[i - 1]), (row.exponents[i - 2], om[i - 2])), om[i])
-                          for i in idx])
-        sub, mod = fam.take(idx), _modal_take(modal, idx)
+        seeds = np.array([predict_exponents(((row.exponents[i - 1], om[i - 1]), (row.exponents[i - 2], om[i - 2])),
+                                            om[i]) for i in idx])
+        sub, mod = fam.take(idx), take_modal_factors(modal, idx)
         best = np.inf
         for _ in range(repeats):
             c = time.process_time()

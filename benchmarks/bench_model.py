@@ -36,7 +36,7 @@ ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 sys.path.insert(0, str(ROOT / "benchmarks"))
 
-from bench_validate import _export  # noqa: E402  (same baseline export as the validate benchmark)
+from bench_validate import export_tree  # noqa: E402  (same baseline export as the validate benchmark)
 from physical_description import default_description, dumps_description  # noqa: E402
 
 ANISO = 0.95
@@ -108,7 +108,7 @@ def main() -> None:
     print(f"{'tube':>12s} {'run':>14s} {'wall s':>7s} {'cpu s':>6s} {'peak MB':>8s} {'cpu ratio':>9s} "
           f"{'max |d edge| rpm':>16s} {'max |d crit| rpm':>16s} {'max |d f| Hz':>12s}")
     with tempfile.TemporaryDirectory() as tmp:
-        base_tree = _export(args.baseline, Path(tmp))
+        base_tree = export_tree(args.baseline, Path(tmp))
         aniso = Path(tmp) / "aniso.toml"
         aniso.write_text(dumps_description(default_description().with_tube(stiffness_factor_z=ANISO),
                                            header="bench_model: anisotropic tube"))

@@ -28,7 +28,7 @@ from pathlib import Path
 ROOT = Path(__file__).resolve().parents[1]
 
 
-def _export(ref: str, into: Path) -> Path:
+def export_tree(ref: str, into: Path) -> Path:
     """The tree of ``ref`` under ``into`` (``git archive``; the repository is not modified)."""
     blob = subprocess.run(["git", "-C", str(ROOT), "archive", "--format=tar", ref], check=True,
                           capture_output=True).stdout
@@ -80,7 +80,7 @@ def main() -> None:
                     "e.g. '--periods 9'")
     args = ap.parse_args()
     with tempfile.TemporaryDirectory() as tmp:
-        base_tree = _export(args.baseline, Path(tmp))
+        base_tree = export_tree(args.baseline, Path(tmp))
         rows = [(f"{args.baseline} ({args.workers} w)", *run(base_tree, args.workers))]
         rows.append((f"this tree ({args.workers} w)", *run(ROOT, args.workers)))
         if args.tree_args:

@@ -3,7 +3,7 @@
  * linear_models/hill_tracking.py (block-tridiagonal S, harmonics {1}).
  *
  * The Python side (linear_models.hill_tracking) is the documentation and the reference:
- * _tridiagonal_log_derivative and _tridiagonal_null_couplings + _hyper_vectors compute the
+ * tridiagonal_log_derivative and _tridiagonal_null_couplings + hyper_vectors compute the
  * same quantities with numpy, and the tests compare both with the dense S of _s_matrix.
  * Every function loops over roots one at a time, so a root's value does not depend on
  * the rest of its batch (the bit-identical serial and pooled maps rest on that); the
@@ -141,7 +141,7 @@ static cplx blocks(cplx rho, double om, const cplx *lam, const cplx *ab, const c
     return pole_sum;
 }
 
-/* d/drho log(det S prod (s_n - lambda_k)) of one root (see _tridiagonal_log_derivative). */
+/* d/drho log(det S prod (s_n - lambda_k)) of one root (see tridiagonal_log_derivative). */
 static cplx log_derivative_one(cplx rho, double om, const cplx *lam, const cplx *ab, const cplx *mk,
                                const cplx *ck, const cplx *kk, int L, int m, int p, cplx *ws)
 {
@@ -194,7 +194,7 @@ static size_t log_derivative_ws(int L, int p)
     return ((size_t)6 * (2 * (size_t)L + 1) + 12) * (size_t)p * (size_t)p;
 }
 
-/* Unit hyper-vector u (nb, 2 nd) and spill of one root (see _hyper_vectors). */
+/* Unit hyper-vector u (nb, 2 nd) and spill of one root (see hyper_vectors). */
 static double hyper_vector_one(cplx rho, double om, const cplx *lam, const cplx *ab, const cplx *bvec,
                                const cplx *vy, const cplx *mk, const cplx *ck, const cplx *kk, int L, int m, int p,
                                int nd, cplx *u, cplx *ws)

@@ -84,6 +84,8 @@ __all__ = [
     "EDGE_RESOLVED_TOL",
     "HARMONICS_LADDER",
     "hill_auto",
+    "companion_matrices",
+    "flip_permutation",
 ]
 
 
@@ -300,7 +302,13 @@ def _toeplitz(stack: np.ndarray, L: int) -> np.ndarray:
     return t.transpose(0, 1, 3, 2, 4).reshape(B, nb * n, nb * n)
 
 
-def _companion(systems: Sequence[PeriodicSystem], L: int) -> np.ndarray:
+def companion_matrices(systems: Sequence[PeriodicSystem], L: int) -> np.ndarray:
+    """Hill companion matrices (B, 2N, 2N), N = (2L+1) n, of a stack of systems of one size.
+
+    The first-order form of the truncated Hill problem whose eigenvalues are the
+    exponents: state [v; rho v] over the harmonics -L..L (the matrix of
+    :func:`hill_matrices`, for many systems at once). ``L`` is not checked here.
+    """
     n = systems[0].n_dof
     nb = 2 * L + 1
     N = nb * n
@@ -328,7 +336,7 @@ def hill_matrices(system: PeriodicSystem, harmonics: int = 2) -> HillMatrices:
     n = s.n_dof
     nb = 2 * L + 1
     om = s.parameter_frequency
-    h = _companion([s], L)[0]
+    h = companion_matrices([s], L)[0]
     z = np.zeros((n, n), dtype=complex)
     a1 = np.zeros((nb, nb, 2 * n, 2 * n), dtype=complex)
     a0 = np.zeros_like(a1)
@@ -349,7 +357,13 @@ def hill_matrices(system: PeriodicSystem, harmonics: int = 2) -> HillMatrices:
 # ---------------------------------------------------------------------------------
 # eigen-solve (real form)
 # ---------------------------------------------------------------------------------
-def _flip_perm(n: int, L: int) -> np.ndarray:
+def flip_permutation(n: int, L: int) -> np.ndarray:
+    """Index permutation P of the companion's state that maps harmonic l to -l in both halves.
+
+    For a real system P conj(H) P = H, so Re(H) + Im(H)[:, P] is an exactly real matrix
+    similar to the companion matrix H (:func:`companion_matrices`; ``n`` DOFs, ``L``
+    harmonics): the form the eigen-solve uses.
+    """
     N = (2 * L + 1) * n
     i = np.arange(2 * N)
     half, r = np.divmod(i, N)
@@ -359,7 +373,7 @@ def _flip_perm(n: int, L: int) -> np.ndarray:
 
 def _eig_real_form(h: np.ndarray, n: int, L: int) -> tuple[np.ndarray, np.ndarray]:
     """Eigenpairs of a stack of Hill companion matrices via the real similar matrix."""
-    p = _flip_perm(n, L)
+    p = flip_permutation(n, L)
     # Q^H H Q = Re(H) + Im(H) P  (uses P conj(H) P = H), exactly real
     r = h.real + h.imag[:, :, p]
     w, vr = np.linalg.eig(r)
@@ -462,7 +476,7 @@ def _residual(system: PeriodicSystem, rho: np.ndarray, u: np.ndarray, L: int) ->
 def _solve(systems: list[PeriodicSystem], L: int, selection: str):
     """Dense Hill solve + selection: per point (rho_all, u_all, central, edge, sel)."""
     n = systems[0].n_dof
-    h = _companion(systems, L)
+    h = companion_matrices(systems, L)
     w, vecs = _eig_real_form(h, n, L)
     refs = _time_invariant_eigenvalues(systems) if selection == "nearest" else None
     out = []

@@ -72,6 +72,7 @@ not certified and the caller falls back to the dense robust solve.
 from __future__ import annotations
 
 import warnings
+from contextlib import contextmanager
 from dataclasses import dataclass
 
 import numpy as np
@@ -88,7 +89,16 @@ from .hill import CERTIFY_COND_MAX, CERTIFY_RTOL, COPY_RTOL, EDGE_RESOLVED_TOL, 
 KERNEL_ABI = 2
 
 
-def _load_kernel():
+def load_kernel():
+    """The compiled kernel module ``_rotorstab_hill``, or ``None`` when the numpy recursion must run.
+
+    Returns
+    -------
+    module or None
+        The extension when it is installed and its ``ABI`` equals :data:`KERNEL_ABI`; ``None``
+        when it is not importable or of another ABI (a stale build: ``RuntimeWarning``).
+        The module loads it once, at import; :func:`compiled_kernel` gives that one.
+    """
     try:
         import _rotorstab_hill as kernel
     except ImportError:
@@ -101,11 +111,42 @@ def _load_kernel():
     return kernel
 
 
-_KERNEL = _load_kernel()
+_KERNEL = load_kernel()
+
+
+def compiled_kernel():
+    """The compiled kernel this module uses (see :func:`load_kernel`), ``None`` on the numpy path."""
+    return _KERNEL
+
+
+@contextmanager
+def use_kernel(kernel):
+    """Run the tracked solve with ``kernel`` (``None``: the numpy recursion) inside the ``with`` block.
+
+    For benchmarks and tests that compare the compiled kernel with the numpy recursion in
+    one process; the previous kernel is restored on exit, also after an exception. It
+    swaps a module-level setting, so it is not for concurrent threads.
+
+    Parameters
+    ----------
+    kernel : module or None
+        What :func:`load_kernel` returns.
+    """
+    global _KERNEL
+    previous = _KERNEL
+    _KERNEL = kernel
+    try:
+        yield kernel
+    finally:
+        _KERNEL = previous
 
 __all__ = ["CoefficientFamily", "TrackedExponents", "SweepRow", "coupling_support", "tracked_exponents",
            "hill_sweep", "resolve_at", "resolve_many", "reducible", "LOWER_EDGE", "RETRY_LOWER_AFTER", "AFFINE_RTOL",
-           "NEWTON_RTOL", "NEWTON_ACCEPT_RTOL", "NEWTON_MAX_ITER", "REDUCED_MAX_FRACTION", "MODAL_COND_MAX"]
+           "NEWTON_RTOL", "NEWTON_ACCEPT_RTOL", "NEWTON_MAX_ITER", "REDUCED_MAX_FRACTION", "MODAL_COND_MAX",
+           # the solve's parts that the benchmarks time on their own and the tests pin against each other
+           "KERNEL_ABI", "load_kernel", "compiled_kernel", "use_kernel", "modal_factors", "take_modal_factors",
+           "predict_exponents", "kernel_inputs", "compiled_log_derivative", "tridiagonal_log_derivative",
+           "hyper_vectors"]
 
 # Exponents more than this below the leading one cannot decide max Re rho: for them the
 # certificate asks edge weight <= EDGE_WARN_TOL (0.1) instead of EDGE_RESOLVED_TOL. The
@@ -301,8 +342,15 @@ class TrackedExponents:
     harmonics: int
 
 
-def _modal(fam: CoefficientFamily):
-    """Eigen-decomposition of A_0 per speed -> lam (S, 2n), a (S, 2n, p), b (S, 2n, p), vy (S, 2n, n), ok (S,).
+def modal_factors(fam: CoefficientFamily):
+    """Eigen-decomposition of A_0 per speed -> lam (S, 2n), a (S, 2n, p), b (S, 2n, p), ab, vy (S, 2n, n), ok (S,).
+
+    The modal factors the tracked solve starts from (``modal=`` of :func:`tracked_exponents`):
+    the eigenvalues ``lam`` of the mean first-order system, its eigenvectors restricted to
+    the coupled DOFs (``a``, and the rows of the scaled inverse ``b``), the residues
+    ``ab`` (S, 2n, p, p) of its resolvent R(s) = sum_k ab_k / (s - lambda_k), the
+    displacement part ``vy`` of the eigenvectors and ``ok``, the speeds whose eigenvector
+    matrix is well conditioned (cond < MODAL_COND_MAX; the others go to the dense solve).
 
     Speeds with the same mean system (M_0, C_0, K_0) share one decomposition: the rows of a
     map that differ only in their periodic terms (the asymmetry factor) have the same A_0
@@ -322,7 +370,7 @@ def _modal(fam: CoefficientFamily):
 
 
 def _modal_distinct(fam: CoefficientFamily):
-    """:func:`_modal` without the sharing."""
+    """:func:`modal_factors` without the sharing."""
     n = fam.n_dof
     m0inv = np.linalg.inv(fam.mass0)
     a0 = np.zeros((len(fam.parameter_frequency), 2 * n, 2 * n))
@@ -536,7 +584,7 @@ def _tridiagonal_blocks(fam, where, lam, ab, rho, L, derivative=True):
     return s, pole_sum, out
 
 
-def _tridiagonal_log_derivative(fam, where, lam, ab, rho, L):
+def tridiagonal_log_derivative(fam, where, lam, ab, rho, L):
     """d/drho log(det S prod_{n,k} (s_n - lambda_k)) for harmonics {1} only, by block LU.
 
     S is then block tridiagonal: D_0 = I, D_n = I - B_n D_{n-1}^{-1} C_{n-1} with
@@ -568,24 +616,24 @@ def _newton(fam, where, lam, ab, rho, L, dense_from=None):
     (``dense_from`` is then not used). Without it, iterations from ``dense_from`` on
     (counted per root: the roots still active then are the same whatever else is in the
     batch) evaluate S densely instead of by the numpy recursion of
-    :func:`_tridiagonal_log_derivative` (default NEWTON_DENSE_FROM).
+    :func:`tridiagonal_log_derivative` (default NEWTON_DENSE_FROM).
     """
     dense_from = NEWTON_DENSE_FROM if dense_from is None else dense_from
     om = fam.parameter_frequency[where]
     done = np.zeros(rho.size, dtype=bool)
     last = np.full(rho.size, np.inf)
     rho = rho.astype(complex).copy()
-    kin = _kernel_inputs(fam, where, lam, ab) if fam.harmonics == (1,) and _KERNEL is not None else None
+    kin = kernel_inputs(fam, where, lam, ab) if fam.harmonics == (1,) and _KERNEL is not None else None
     for it in range(NEWTON_MAX_ITER):
         act = np.nonzero(~done)[0]
         if act.size == 0:
             break
         # d/drho log of det S * prod (s_n - lambda_k) = det(pencil) / const: no poles
         if kin is not None:  # compiled recursion: cheaper than the dense solve at any batch size
-            deriv = _compiled_log_derivative(kin, act, rho[act], L)
+            deriv = compiled_log_derivative(kin, act, rho[act], L)
             regular = np.isfinite(deriv)
         elif fam.harmonics == (1,) and it < dense_from:
-            deriv, regular = _tridiagonal_log_derivative(fam, where[act], lam[act], ab[act], rho[act], L)
+            deriv, regular = tridiagonal_log_derivative(fam, where[act], lam[act], ab[act], rho[act], L)
         else:
             sm, dsm, _, _, pole_sum = _s_matrix(fam, where[act], lam[act], ab[act], rho[act], L)
             deriv, regular = _batched_trace_solve(sm, dsm) + pole_sum, np.ones(act.size, dtype=bool)
@@ -607,16 +655,26 @@ def _newton(fam, where, lam, ab, rho, L, dense_from=None):
     return rho, ok
 
 
-def _kernel_inputs(fam, where, lam, ab):
-    """Per-root arrays of the compiled kernels: Omega, lambda, the residues and the k = 1 coefficients."""
+def kernel_inputs(fam, where, lam, ab):
+    """Per-root arrays of the compiled kernels: Omega, lambda, the residues and the k = 1 coefficients.
+
+    ``where`` (R,) is the speed index of each root and ``lam`` (R, 2n), ``ab`` (R, 2n, p, p)
+    its modal factors (:func:`modal_factors` taken at ``where``). The arrays are contiguous
+    and of the dtypes the C interface checks, so one call serves every Newton step.
+    """
     # complex even where the modal factors are real (an overdamped mean system: eig returns float64)
     return (np.ascontiguousarray(fam.parameter_frequency[where], dtype=float),
             np.ascontiguousarray(lam, dtype=complex), np.ascontiguousarray(ab, dtype=complex),
             *(np.ascontiguousarray(x[where, 0], dtype=complex) for x in (fam.mass_k, fam.damping_k, fam.stiffness_k)))
 
 
-def _compiled_log_derivative(kin, idx, rho, L):
-    """The compiled log-derivative (R,) of roots ``rho`` whose arrays are row ``idx`` of ``kin`` (:func:`_kernel_inputs`)."""
+def compiled_log_derivative(kin, idx, rho, L):
+    """The compiled log-derivative (R,) of roots ``rho`` whose arrays are row ``idx`` of ``kin`` (:func:`kernel_inputs`).
+
+    The same quantity as :func:`tridiagonal_log_derivative` (harmonics {1} only, equal to
+    ~1e-9 relative), computed by :func:`compiled_kernel`, which must not be ``None``; a
+    singular pivot gives a non-finite value.
+    """
     out = np.empty(rho.size, dtype=complex)
     _KERNEL.log_derivative(np.ascontiguousarray(rho, dtype=complex), np.ascontiguousarray(idx, dtype=np.int64), *kin,
                            out, L, kin[1].shape[1], kin[3].shape[-1])
@@ -713,7 +771,7 @@ def _dense_null_couplings(fam, where, lam, ab, rho, L):
     return f, spill2, s
 
 
-def _hyper_vectors(fam, where, lam, b, ab, vy, rho, L):
+def hyper_vectors(fam, where, lam, b, ab, vy, rho, L):
     """First-order blocks u (R, nb, 2n), unit norm, from the null vector of S; and the spill.
 
     The spill is |sum of couplings into the blocks |n| > L| / |couplings inside|: zero means
@@ -721,7 +779,7 @@ def _hyper_vectors(fam, where, lam, b, ab, vy, rho, L):
     solution (the isotropic tube at L = 1) and its edge weight does not matter.
     """
     if fam.harmonics == (1,) and _KERNEL is not None:
-        om, lam_c, ab_c, mk, ck, kk = _kernel_inputs(fam, where, lam, ab)
+        om, lam_c, ab_c, mk, ck, kk = kernel_inputs(fam, where, lam, ab)
         u = np.empty((rho.size, 2 * L + 1, 2 * fam.n_dof), dtype=complex)
         spill = np.empty(rho.size)
         _KERNEL.hyper_vectors(np.ascontiguousarray(rho), np.arange(rho.size, dtype=np.int64), om, lam_c, ab_c,
@@ -837,7 +895,7 @@ def _solve_roots(fam, where, modal, rho0, L):
     # a speed with a root that did not converge is not certified: no vectors for its other roots
     good = np.nonzero(conv & ~np.isin(where, where[~conv]))[0]
     if good.size:
-        ug, sg = _hyper_vectors(fam, where[good], lam_r[good], b_r[good], ab_r[good], vy_r[good], rho[good], L)
+        ug, sg = hyper_vectors(fam, where[good], lam_r[good], b_r[good], ab_r[good], vy_r[good], rho[good], L)
         # the copy rho + i m Omega has u'_l = u_{l+m}: move the heaviest block to the centre
         m = np.argmax(np.sum(np.abs(ug) ** 2, axis=2), axis=1) - L
         mv = np.nonzero(m != 0)[0]
@@ -848,7 +906,7 @@ def _solve_roots(fam, where, modal, rho0, L):
             rho[gi], conv[gi] = r2, c2
             ok2 = np.nonzero(c2)[0]
             if ok2.size:
-                ug[mv[ok2]], sg[mv[ok2]] = _hyper_vectors(fam, where[gi[ok2]], lam_r[gi[ok2]], b_r[gi[ok2]],
+                ug[mv[ok2]], sg[mv[ok2]] = hyper_vectors(fam, where[gi[ok2]], lam_r[gi[ok2]], b_r[gi[ok2]],
                                                           ab_r[gi[ok2]], vy_r[gi[ok2]], r2[ok2], L)
         u[good], spill[good] = ug, sg
     return rho, conv, u, spill
@@ -947,7 +1005,7 @@ def tracked_exponents(fam: CoefficientFamily, harmonics: int, seeds: np.ndarray 
     harmonics : Hill truncation L >= 1.
     seeds : optional (S, 2n) complex start values (continuation from a neighbouring speed);
         default: time-invariant eigenvalues plus the second-order harmonic shift.
-    modal : internal cache of the modal factors of ``fam`` (from a previous call).
+    modal : the modal factors of ``fam`` (:func:`modal_factors`, e.g. from a previous call); computed when None.
     edge_tol : largest edge weight the certificate accepts.
 
     Returns
@@ -957,7 +1015,7 @@ def tracked_exponents(fam: CoefficientFamily, harmonics: int, seeds: np.ndarray 
     L = int(harmonics)
     ns = fam.parameter_frequency.size
     n2 = 2 * fam.n_dof
-    modal = _modal(fam) if modal is None else modal
+    modal = modal_factors(fam) if modal is None else modal
     lam, a, b, ab, vy, ok_modal = modal
     idx = np.nonzero(ok_modal)[0]
     ex_all = np.full((ns, n2), np.nan, dtype=complex)
@@ -1012,8 +1070,8 @@ class SweepRow:
     failures: tuple = ()
 
 
-def _predict(hist, om):
-    """Lagrange extrapolation in Omega of the last exponents to Omega = ``om`` (linear for two).
+def predict_exponents(hist, om):
+    """Lagrange extrapolation in Omega of the last exponents to Omega = ``om`` (linear for two): the seeds of the sweep.
 
     ``om`` may be a column (B, 1) of speeds: the result is then (B, 2n) (one row per speed).
 
@@ -1041,7 +1099,8 @@ def _predict(hist, om):
     return base + out
 
 
-def _modal_take(modal, idx):
+def take_modal_factors(modal, idx):
+    """The modal factors (:func:`modal_factors`) of the speeds ``idx`` only, for a sub-family ``fam.take(idx)``."""
     return tuple(x[idx] for x in modal)
 
 
@@ -1068,7 +1127,7 @@ class _Sweep:
         self.failures = [[] for _ in fams]
         self.n_rows, self.n_speeds = len(fams), fams[0].parameter_frequency.size
         self.big = CoefficientFamily.concat(fams)
-        self.modal = _modal(self.big) if reduced else None
+        self.modal = modal_factors(self.big) if reduced else None
         n2 = 2 * self.big.n_dof
         shape = (self.n_rows, self.n_speeds)
         self.mre = np.full(shape, np.nan)
@@ -1129,12 +1188,12 @@ class _Sweep:
             else:
                 js = list(range(self.pos[r], min(self.pos[r] + self.block[r], self.n_speeds)))
                 oms = om[r * self.n_speeds + np.array(js)][:, None]
-                sd = list(np.broadcast_to(_predict(self.hist[r], oms), (len(js), self.ex.shape[-1])))
+                sd = list(np.broadcast_to(predict_exponents(self.hist[r], oms), (len(js), self.ex.shape[-1])))
             by_l.setdefault(self.lcur[r], []).append((r, js, sd))
         for L, items in by_l.items():
             idx = np.array([r * self.n_speeds + j for r, js, _ in items for j in js])
             seeds = np.array([x for _, _, sd in items for x in sd])
-            tr = tracked_exponents(self.big.take(idx), L, seeds=seeds, modal=_modal_take(self.modal, idx),
+            tr = tracked_exponents(self.big.take(idx), L, seeds=seeds, modal=take_modal_factors(self.modal, idx),
                                    edge_tol=self.edge_tol)
             k0 = 0
             for r, js, _ in items:
@@ -1285,7 +1344,7 @@ def resolve_many(fam: CoefficientFamily, seeds: np.ndarray, harmonics_seed, harm
             pending.append((i, start[i], attempts[0][i], 0))
         else:
             dense.append((i, start[i]))
-    modal = _modal(fam) if pending else None
+    modal = modal_factors(fam) if pending else None
     while pending:
         by_l: dict[int, list] = {}
         for item in pending:
@@ -1294,7 +1353,7 @@ def resolve_many(fam: CoefficientFamily, seeds: np.ndarray, harmonics_seed, harm
         for L, items in by_l.items():
             ix = np.array([it[0] for it in items])
             tr = tracked_exponents(fam.take(ix), L, seeds=np.array([it[2] for it in items]),
-                                   modal=_modal_take(modal, ix), edge_tol=edge_tol)
+                                   modal=take_modal_factors(modal, ix), edge_tol=edge_tol)
             for k, (i, _, _, att) in enumerate(items):
                 li = ladder.index(L) if L in ladder else len(ladder) - 1
                 if tr.certified[k]:

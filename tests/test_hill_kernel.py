@@ -57,7 +57,7 @@ EDGE_ABS_RPM = 1e-6
 
 
 def _kernel():
-    k = tracking._KERNEL
+    k = tracking.compiled_kernel()
     assert k is not None, ("the compiled kernel _rotorstab_hill is not importable: install the package "
                            "(pip install .) on a machine with a C compiler")
     return k
@@ -70,7 +70,7 @@ def _family(speeds=SPEEDS):
 
 
 def _roots(fam):
-    lam, a, b, ab, vy, _ = tracking._modal(fam)
+    lam, a, b, ab, vy, _ = tracking.modal_factors(fam)
     n2 = lam.shape[1]
     where = np.repeat(np.arange(fam.parameter_frequency.size), n2)
     rho = lam.ravel() + 0.3
@@ -79,7 +79,7 @@ def _roots(fam):
 
 def _kernel_log_derivative(fam, where, lam, ab, rho, L):
     _kernel()
-    return tracking._compiled_log_derivative(tracking._kernel_inputs(fam, where, lam, ab), np.arange(rho.size), rho, L)
+    return tracking.compiled_log_derivative(tracking.kernel_inputs(fam, where, lam, ab), np.arange(rho.size), rho, L)
 
 
 def _phase_aligned(u_ref, u):
@@ -98,7 +98,7 @@ def test_log_derivative_equals_the_dense_trace_and_the_numpy_recursion(L):
     dense = tracking._batched_trace_solve(sm, dsm) + pole_sum
     np.testing.assert_allclose(got, dense, rtol=LOG_DERIVATIVE_RTOL, atol=0,
                                err_msg=f"L = {L}: compiled recursion vs tr(S^-1 S') of the dense S")
-    rec, _ = tracking._tridiagonal_log_derivative(fam, where, lam, ab, rho, L)
+    rec, _ = tracking.tridiagonal_log_derivative(fam, where, lam, ab, rho, L)
     np.testing.assert_allclose(got, rec, rtol=LOG_DERIVATIVE_RTOL, atol=0,
                                err_msg=f"L = {L}: compiled vs numpy block recursion")
 
@@ -107,7 +107,7 @@ def test_log_derivative_equals_the_dense_trace_and_the_numpy_recursion(L):
 def test_hyper_vectors_equal_the_dense_null_vector_and_the_numpy_recursion(L, monkeypatch):
     fam = _family()
     (row,) = tracking.hill_sweep([fam], harmonics=L)
-    lam_s, _, b_s, ab_s, vy_s, _ = tracking._modal(fam)
+    lam_s, _, b_s, ab_s, vy_s, _ = tracking.modal_factors(fam)
     n2 = lam_s.shape[1]
     where = np.repeat(np.arange(fam.parameter_frequency.size), n2)
     # the hyper-vectors are taken at Newton-converged roots (S singular to ~1e-12): the
@@ -118,11 +118,11 @@ def test_hyper_vectors_equal_the_dense_null_vector_and_the_numpy_recursion(L, mo
     where, rho = where[conv], rho[conv]
     args = (fam, where, lam_s[where], b_s[where], ab_s[where], vy_s[where], rho, L)
     _kernel()
-    u_k, spill_k = tracking._hyper_vectors(*args)
+    u_k, spill_k = tracking.hyper_vectors(*args)
     monkeypatch.setattr(tracking, "_KERNEL", None)
-    u_np, spill_np = tracking._hyper_vectors(*args)
+    u_np, spill_np = tracking.hyper_vectors(*args)
     monkeypatch.setattr(tracking, "_tridiagonal_null_couplings", tracking._dense_null_couplings)
-    u_d, spill_d = tracking._hyper_vectors(*args)
+    u_d, spill_d = tracking.hyper_vectors(*args)
     for name, u, spill in (("dense null vector", u_d, spill_d), ("numpy recursion", u_np, spill_np)):
         np.testing.assert_allclose(u_k, _phase_aligned(u, u_k), rtol=0, atol=VECTOR_ATOL,
                                    err_msg=f"L = {L}: hyper-vectors, kernel vs {name}")
@@ -138,9 +138,9 @@ def test_a_roots_value_does_not_depend_on_its_batch():
     alone = np.array([_kernel_log_derivative(fam, where[k:k + 1], lam[k:k + 1], ab[k:k + 1], rho[k:k + 1], L)[0]
                       for k in range(rho.size)])
     np.testing.assert_array_equal(alone, together, err_msg="log-derivative: one root alone vs in a batch")
-    u, spill = tracking._hyper_vectors(fam, where, lam, b, ab, vy, rho, L)
+    u, spill = tracking.hyper_vectors(fam, where, lam, b, ab, vy, rho, L)
     for k in range(0, rho.size, 7):
-        u1, s1 = tracking._hyper_vectors(fam, where[k:k + 1], lam[k:k + 1], b[k:k + 1], ab[k:k + 1], vy[k:k + 1],
+        u1, s1 = tracking.hyper_vectors(fam, where[k:k + 1], lam[k:k + 1], b[k:k + 1], ab[k:k + 1], vy[k:k + 1],
                                          rho[k:k + 1], L)
         np.testing.assert_array_equal(u1[0], u[k], err_msg=f"hyper-vector of root {k}: alone vs in a batch")
         assert s1[0] == spill[k], (k, s1[0], spill[k])
@@ -173,9 +173,9 @@ def test_any_number_of_coupled_dofs(n, support, monkeypatch):
         np.testing.assert_allclose(got, tracking._batched_trace_solve(sm, dsm) + pole_sum, rtol=LOG_DERIVATIVE_RTOL,
                                    err_msg=f"p = {len(support)}, L = {L}: compiled vs dense S")
         args = (fam, where, lam, b, ab, vy, rho, L)
-        u_k, s_k = tracking._hyper_vectors(*args)
+        u_k, s_k = tracking.hyper_vectors(*args)
         monkeypatch.setattr(tracking, "_KERNEL", None)
-        u_n, s_n = tracking._hyper_vectors(*args)
+        u_n, s_n = tracking.hyper_vectors(*args)
         monkeypatch.undo()
         np.testing.assert_allclose(u_k, _phase_aligned(u_n, u_k), rtol=0, atol=VECTOR_ATOL,
                                    err_msg=f"p = {len(support)}, L = {L}: hyper-vectors, compiled vs numpy")
@@ -190,7 +190,7 @@ def test_a_root_on_a_pole_is_reported_not_finite():
     rho = lam[np.arange(rho.size), np.arange(rho.size) % lam.shape[1]].copy()  # s_L = rho = lambda_k
     L = 2
     assert not np.any(np.isfinite(_kernel_log_derivative(fam, where, lam, ab, rho, L)))
-    u, _ = tracking._hyper_vectors(fam, where, lam, b, ab, vy, rho, L)
+    u, _ = tracking.hyper_vectors(fam, where, lam, b, ab, vy, rho, L)
     assert not np.any(np.all(np.isfinite(u), axis=(1, 2)))
     _, conv = tracking._newton(fam, where, lam, ab, rho, L)
     assert not conv.any(), "a root seeded on a pole must not be reported converged"
@@ -204,7 +204,7 @@ def test_real_modal_factors_are_accepted(monkeypatch):
         np.tile(np.diag([1.0, 2.0]), (speeds, 1, 1)), (1,), np.zeros((speeds, 1, n, n), complex),
         np.zeros((speeds, 1, n, n), complex), np.tile(0.05 * np.array([[1, 0.3], [0.2, -1]], complex),
                                                       (speeds, 1, 1, 1)), np.arange(n))
-    assert tracking._modal(fam)[0].dtype == float
+    assert tracking.modal_factors(fam)[0].dtype == float
     _kernel()
     with_k = tracking.tracked_exponents(fam, 2)
     monkeypatch.setattr(tracking, "_KERNEL", None)
@@ -219,7 +219,7 @@ def test_wrong_sizes_and_indices_raise_instead_of_reading_past_an_array():
     k = _kernel()
     fam = _family(SPEEDS[:2])
     where, rho, (lam, _, ab, _) = _roots(fam)
-    kin = list(tracking._kernel_inputs(fam, where, lam, ab))
+    kin = list(tracking.kernel_inputs(fam, where, lam, ab))
     m, p = lam.shape[1], fam.support.size
     out = np.empty(rho.size, dtype=complex)
     idx = np.arange(rho.size, dtype=np.int64)
@@ -285,8 +285,38 @@ def test_a_stale_or_missing_kernel_is_not_used(monkeypatch):
     fake.ABI = tracking.KERNEL_ABI + 1
     monkeypatch.setitem(sys.modules, "_rotorstab_hill", fake)
     with pytest.warns(RuntimeWarning, match="stale build"):
-        assert tracking._load_kernel() is None
+        assert tracking.load_kernel() is None
     monkeypatch.setitem(sys.modules, "_rotorstab_hill", None)  # makes the import raise ImportError
-    assert tracking._load_kernel() is None
+    assert tracking.load_kernel() is None
     monkeypatch.delitem(sys.modules, "_rotorstab_hill")
-    assert tracking._load_kernel() is not None, "the installed kernel loads again"
+    assert tracking.load_kernel() is not None, "the installed kernel loads again"
+
+
+
+class _Called(Exception):
+    """Raised by the stand-in kernel: the solve called the kernel it was given."""
+
+
+class _StandInKernel:
+    def hyper_vectors(self, *args):
+        raise _Called
+
+
+def test_use_kernel_switches_the_path_and_restores_it():
+    """Inside ``use_kernel(k)`` the solve calls ``k`` (``None``: the numpy recursion, the same
+    hyper-vectors); the loaded kernel is back after the block, also when the block raises."""
+    kernel = _kernel()
+    fam = _family(SPEEDS[:2])
+    where, rho, (lam, b, ab, vy) = _roots(fam)
+    args = (fam, where, lam, b, ab, vy, rho, 2)
+    u_c, s_c = tracking.hyper_vectors(*args)
+    with tracking.use_kernel(None):
+        assert tracking.compiled_kernel() is None
+        u_n, s_n = tracking.hyper_vectors(*args)
+    assert tracking.compiled_kernel() is kernel
+    np.testing.assert_allclose(u_c, _phase_aligned(u_n, u_c), rtol=0, atol=VECTOR_ATOL,
+                               err_msg="hyper-vectors: loaded kernel vs numpy recursion under use_kernel(None)")
+    with pytest.raises(_Called):
+        with tracking.use_kernel(_StandInKernel()):
+            tracking.hyper_vectors(*args)
+    assert tracking.compiled_kernel() is kernel, "restored after an exception"

@@ -51,7 +51,7 @@ def _certified_point(fam):
     (row,) = tracking.hill_sweep([fam])
     j = CLOSE_SPEED
     sub = fam.take([j])
-    modal = tracking._modal(sub)
+    modal = tracking.modal_factors(sub)
     L = int(row.harmonics[j])
     rho, conv, u, spill, _ = tracking._solve_conjugate_half(sub, np.array([0]), modal, row.exponents[j - 1][None, :],
                                                             L, halve=False)
@@ -113,7 +113,7 @@ def test_compiled_kernel_numpy_recursion_and_dense_solve_find_the_same_roots(mon
     idx = np.arange(1, len(SPEEDS))
     seeds = row.exponents[idx - 1]  # the previous speed's roots: a few Newton steps from these
     L = int(np.max(row.harmonics))
-    kernel = tracking._KERNEL
+    kernel = tracking.compiled_kernel()
     assert kernel is not None, "the compiled kernel _rotorstab_hill is not built (pip install .)"
     got = {}
     # all compiled / all numpy block recursion / all dense evaluations of S
@@ -134,7 +134,7 @@ def test_a_roots_newton_result_does_not_depend_on_its_batch():
     fam = _family()
     (row,) = tracking.hill_sweep([fam])
     L = int(np.max(row.harmonics))
-    lam, _, _, ab, _, _ = tracking._modal(fam)
+    lam, _, _, ab, _, _ = tracking.modal_factors(fam)
     # every root of speeds 1..5, seeded by the previous speed: most converge in 2-3 steps,
     # so the batch shrinks to a few roots and single roots are evaluated alone at the end
     js = np.arange(1, len(SPEEDS))
@@ -150,13 +150,13 @@ def test_the_newton_function_of_a_root_does_not_depend_on_its_batch():
     """The block recursion's log-derivative for each root alone equals its value in a batch, bit for bit."""
     fam = _family()
     (row,) = tracking.hill_sweep([fam])
-    lam, _, _, ab, _, _ = tracking._modal(fam)
+    lam, _, _, ab, _, _ = tracking.modal_factors(fam)
     js = np.arange(1, len(SPEEDS))
     where = np.repeat(js, row.exponents.shape[1])
     rho = row.exponents[js - 1].ravel()  # off the roots: a generic value of the function
     for L in sorted(set(int(x) for x in row.harmonics)):
-        together, _ = tracking._tridiagonal_log_derivative(fam, where, lam[where], ab[where], rho, L)
-        alone = np.array([tracking._tridiagonal_log_derivative(fam, where[k:k + 1], lam[where[k:k + 1]],
+        together, _ = tracking.tridiagonal_log_derivative(fam, where, lam[where], ab[where], rho, L)
+        alone = np.array([tracking.tridiagonal_log_derivative(fam, where[k:k + 1], lam[where[k:k + 1]],
                                                                ab[where[k:k + 1]], rho[k:k + 1], L)[0][0]
                           for k in range(rho.size)])
         np.testing.assert_array_equal(alone, together, err_msg=f"L = {L}: one root alone vs in a batch")
