@@ -131,9 +131,27 @@ def test_unconverged_mode_warns():
         campbell(d.with_tube(elements_per_span=8), SPEEDS[:3], n_modes=3)
 
 
-def test_to_dict_keys():
-    r = campbell(default_description(), SPEEDS[:5], n_modes=1)
-    dd = r.to_dict()
+def test_to_dict_holds_the_closed_form_values():
+    """Through JSON, the dict carries the disc's whirl frequencies and critical speeds (closed
+    forms of ``test_disc_closed_form``) and the speed grid, not only the right keys."""
+    import json
+
+    d = _disc_description()
+    jd, je = d.rotor.mean_tilt_inertia_kg_m2, d.rotor.polar_inertia_kg_m2
+    k = _disc_tilt_stiffness(d)
+    dd = json.loads(json.dumps(campbell(d, SPEEDS, n_modes=1, warn_unconverged=False).to_dict()))
     assert set(dd) == {"speeds_rpm", "forward_hz", "backward_hz", "critical_speeds_rpm"}
-    assert set(dd["critical_speeds_rpm"][0]) == {"forward_1x", "backward_1x", "forward_2x", "backward_2x"}
-    assert np.asarray(dd["forward_hz"]).shape == (1, 5)
+    np.testing.assert_array_equal(dd["speeds_rpm"], SPEEDS, err_msg="speed grid through JSON")
+    w = SPEEDS * np.pi / 30.0
+    root = np.sqrt(je**2 * w**2 + 4 * jd * k)
+    np.testing.assert_allclose(dd["forward_hz"], [(je * w + root) / (2 * jd) / (2 * np.pi)], rtol=DISC_RTOL,
+                               err_msg="forward_hz in the dict vs the disc's closed form")
+    np.testing.assert_allclose(dd["backward_hz"], [(-je * w + root) / (2 * jd) / (2 * np.pi)], rtol=DISC_RTOL,
+                               err_msg="backward_hz in the dict vs the disc's closed form")
+    (crit,) = dd["critical_speeds_rpm"]
+    assert set(crit) == {"forward_1x", "backward_1x", "forward_2x", "backward_2x"}
+    assert crit["forward_1x"] == [], "J_e > J_d: the forward tilt whirl never meets the 1x line"
+    rpm = 30.0 / np.pi
+    for key, inertia in (("backward_1x", jd + je), ("forward_2x", 4 * jd - 2 * je), ("backward_2x", 4 * jd + 2 * je)):
+        np.testing.assert_allclose(crit[key], [np.sqrt(k / inertia) * rpm], rtol=DISC_RTOL,
+                                   err_msg=f"{key} in the dict vs the disc's closed form")

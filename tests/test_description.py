@@ -1,6 +1,7 @@
 """The shared physical description: parsing, validation, round trip."""
 
 import copy
+import dataclasses
 import math
 
 import pytest
@@ -93,5 +94,5 @@ def test_replacements_are_validated_and_frozen():
     assert d.with_asymmetry_factor(2.0).rotor.inertia_asymmetry_kg_m2 == pytest.approx(0.132)
     with pytest.raises(DescriptionError):
         d.with_damping_ratio(-0.1)
-    with pytest.raises(Exception):
-        d.tube.length_m = 1.0  # frozen
+    with pytest.raises(dataclasses.FrozenInstanceError, match="'length_m'"):
+        d.tube.length_m = 1.0

@@ -9,6 +9,7 @@ the constant gyroscopic system (dJ = 0), and a tight scipy.integrate.solve_ivp D
 
 from __future__ import annotations
 
+import dataclasses
 import json
 import sys
 
@@ -301,8 +302,8 @@ def test_result_fields_and_to_dict(desc):
     np.testing.assert_allclose(np.array(d["monodromy"]), res.monodromy, rtol=0, err_msg="to_dict monodromy")
     assert "monodromy" not in res.to_dict()
     assert d["stability"] == "stable" and d["marginal_tol"] == MARGINAL_TOL
-    with pytest.raises(Exception):
-        res.steps = 3  # frozen
+    with pytest.raises(dataclasses.FrozenInstanceError, match="'steps'"):
+        res.steps = 3
 
 
 def test_stability_classification():

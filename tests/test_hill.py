@@ -9,6 +9,7 @@ project's Floquet module (Magnus integrator, written independently).
 
 from __future__ import annotations
 
+import dataclasses
 import importlib
 import warnings
 
@@ -142,8 +143,8 @@ def test_result_is_frozen_and_json(desc):
     import json
 
     r = hill(glider_system(desc, 1000.0))
-    with pytest.raises(Exception):
-        r.harmonics = 3  # frozen
+    with pytest.raises(dataclasses.FrozenInstanceError, match="'harmonics'"):
+        r.harmonics = 3
     d = json.loads(json.dumps(r.to_dict()))
     assert len(d["exponents_1_s"]) == 20 and len(d["exponents_1_s"][0]) == 2
     np.testing.assert_allclose(r.multipliers, np.exp(r.exponents * r.period_s), rtol=EXP_ROUNDOFF_RTOL,
