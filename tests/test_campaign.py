@@ -21,7 +21,7 @@ import numpy as np
 import pytest
 
 from comparisons.campaign.plan import PlanError, TEMPLATE, load_plan, plan_from_dict
-from comparisons.campaign.results import campaign_results, export_rows
+from comparisons.campaign.summary import campaign_results, export_rows
 from comparisons.campaign.runner import CampaignInterrupted, run_campaign
 from comparisons.campaign.store import CampaignStore
 from comparisons.campaign.tasks import MAP, MBS, execute_task
@@ -282,7 +282,7 @@ def _wilson(k: int, n: int, z: float) -> tuple[float, float]:
 def test_instability_probability_is_the_unstable_fraction_with_the_wilson_interval():
     from scipy.stats import norm
 
-    from comparisons.campaign.results import CONFIDENCE_LEVEL, instability_probability
+    from comparisons.campaign.summary import CONFIDENCE_LEVEL, instability_probability
 
     p = instability_probability(_synthetic(3, 8))
     z = float(norm.ppf(0.5 + CONFIDENCE_LEVEL / 2))
@@ -296,7 +296,7 @@ def test_instability_probability_is_the_unstable_fraction_with_the_wilson_interv
 
 
 def test_sensitivity_of_monotone_trends_is_plus_or_minus_one():
-    from comparisons.campaign.results import sensitivities
+    from comparisons.campaign.summary import sensitivities
 
     (row,) = sensitivities(_synthetic(5, 6), ["x"])
     # lower edge falls, upper edge rises, peak falls with x: rank correlations -1, +1, -1

@@ -6,7 +6,7 @@ from __future__ import annotations
 import pytest
 
 from comparisons.campaign.plan import PlanError, plan_from_dict
-from comparisons.campaign.results import _variant_entry
+from comparisons.campaign.summary import _variant_entry
 from comparisons.campaign.store import StoredTask
 from comparisons.cli.options import LIMITS, MIN_PERIODIC_SPEED_RPM
 

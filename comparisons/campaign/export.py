@@ -5,7 +5,7 @@ from __future__ import annotations
 import csv
 from pathlib import Path
 
-from comparisons.campaign.results import export_rows
+from comparisons.campaign.summary import export_rows
 from comparisons.campaign.store import CampaignStore
 
 __all__ = ["ExportError", "export_table"]

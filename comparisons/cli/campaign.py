@@ -63,10 +63,10 @@ def cmd_campaign(args: argparse.Namespace) -> int:
     if args.plan is None:
         raise UsageError("PLAN: give a plan TOML file (rotorstab campaign --template writes an example)")
     from comparisons.campaign.plan import load_plan
-    from comparisons.campaign.results import campaign_results
+    from comparisons.campaign.summary import campaign_results
     from comparisons.campaign.runner import CampaignInterrupted, run_campaign
     from comparisons.campaign.store import STORE_NAME, CampaignStore
-    from comparisons.campaign.report import write_campaign_outputs
+    from comparisons.campaign.page import write_campaign_outputs
     from comparisons.harness.executor import open_executor
 
     plan = load_plan(args.plan)  # every variant is validated before anything runs

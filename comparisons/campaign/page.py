@@ -1,6 +1,7 @@
 """The campaign's outputs: ``results.json``, figures and one self-contained ``report.html``.
 
-Built like the validation report (:mod:`comparisons.report.html`): figures from the results
+Built like the validation report (:mod:`comparisons.report.validate_page`, rendered by
+:mod:`comparisons.report.html`): figures from the results
 dict (:func:`build_campaign_figures`, no I/O), sections as data
 (:func:`build_campaign_report`), then rendered and written (:func:`write_campaign_outputs`).
 """
