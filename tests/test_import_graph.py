@@ -310,3 +310,38 @@ def test_checker_finds_planted_private_attribute_access(tmp_path):
         ("linear_models.floquet", "_rotorstab_hill"),
         ("linear_models.hill", "linear_models.hill_tracking._modal"),
     ], private_imports(tmp_path)
+
+
+#: File names that every package has by design (a package's front door, ``python -m`` entry).
+SHARED_BASENAMES = frozenset({"__init__.py", "__main__.py"})
+
+
+def duplicate_basenames(root: Path = ROOT) -> dict[str, list[str]]:
+    """Module file names used more than once across :data:`LAYERS` (``__init__``/``__main__``
+    excepted), each with its paths relative to ``root``."""
+    seen: dict[str, list[str]] = {}
+    for pkg in LAYERS:
+        for p in sorted((root / pkg).rglob("*.py")):
+            if p.name not in SHARED_BASENAMES:
+                seen.setdefault(p.name, []).append(p.relative_to(root).as_posix())
+    return {name: paths for name, paths in seen.items() if len(paths) > 1}
+
+
+def test_module_file_names_are_unique_across_the_packages():
+    """One file name per concept: a reader who meets ``results.py`` knows which file is meant."""
+    dup = duplicate_basenames()
+    assert not dup, f"module file names used more than once: {dup}"
+
+
+def test_duplicate_basenames_finds_a_repeated_name(tmp_path):
+    """The check sees a name repeated in two packages and ignores the package files."""
+    for pkg in LAYERS:
+        (tmp_path / pkg / "sub").mkdir(parents=True)
+        (tmp_path / pkg / "__init__.py").write_text("")
+        (tmp_path / pkg / "sub" / "__init__.py").write_text("")
+    (tmp_path / "linear_models" / "results.py").write_text("")
+    (tmp_path / "comparisons" / "sub" / "results.py").write_text("")
+    (tmp_path / "comparisons" / "sub" / "__main__.py").write_text("")
+    (tmp_path / "mbs_models" / "__main__.py").write_text("")
+    assert duplicate_basenames(tmp_path) == {
+        "results.py": ["linear_models/results.py", "comparisons/sub/results.py"]}
