@@ -9,18 +9,44 @@ from __future__ import annotations
 
 import json
 
+import numpy as np
+
+from comparisons.harness.verdicts import judge_forced
+from comparisons.results.jsonio import finite_json
 from comparisons.report.html import render_html
 from comparisons.report.validate_page import build_validation_report
 from comparisons.harness.validate import _attach_forced
 
+# The hand errors (5e-3, 2e-2, 0.2 deg, -0.1 deg) computed from decimal inputs carry the
+# round-off of one division or subtraction of numbers ~1e-5 / ~170: ~1e-13 relative at most.
+HAND_RTOL = 1e-9
+
 
 def _payload():
     lin = [[[1e-5, None, 2e-5]] * 2] * 1
-    return {"schema": "rotorstab/2", "kind": "forced", "speeds_rpm": [600.0, 1299.0, 2200.0],
-            "sensors": [{"name": "rotor_end", "x_m": 3.8}], "directions": ["horizontal", "vertical"],
-            "unbalance_kg_m": 6.7e-5, "unstable": [False, True, False],
-            "amplitude_m": lin, "phase_deg": [[[10.0, None, -170.0]] * 2],
-            "mbs_amplitude_m": [[[1.005e-5, None, 2.04e-5]] * 2], "mbs_phase_deg": [[[10.2, None, -170.1]] * 2]}
+    p = {"schema": "rotorstab/2", "kind": "forced", "speeds_rpm": [600.0, 1299.0, 2200.0],
+         "sensors": [{"name": "rotor_end", "x_m": 3.8}], "directions": ["horizontal", "vertical"],
+         "unbalance_kg_m": 6.7e-5, "unstable": [False, True, False],
+         "amplitude_m": lin, "phase_deg": [[[10.0, None, -170.0]] * 2],
+         "mbs_amplitude_m": [[[1.005e-5, None, 2.04e-5]] * 2], "mbs_phase_deg": [[[10.2, None, -170.1]] * 2]}
+    # the harness's comparison of these hand values, as run_forced writes it
+    grid = {k: np.array(p[k], dtype=float) for k in ("amplitude_m", "phase_deg", "mbs_amplitude_m", "mbs_phase_deg")}
+    judged = judge_forced(grid["amplitude_m"], grid["phase_deg"], grid["mbs_amplitude_m"], grid["mbs_phase_deg"])
+    p.update({"mbs_relative_error": finite_json(judged.relative_error),
+              "mbs_phase_error_deg": finite_json(judged.phase_error_deg),
+              "mbs_verdict": judged.verdict.tolist(), "tolerances": judged.tolerances()})
+    return p
+
+
+def test_hand_payload_carries_the_harness_verdicts_of_the_stated_bounds():
+    """0.5 % / 0.2 deg agrees, 2 % (phase 0.1 deg) disagrees, the unstable speed has no steady state."""
+    p = _payload()
+    assert p["mbs_verdict"] == [[["agree", "no steady state", "disagree"]] * 2]
+    assert p["tolerances"] == {"amplitude_rtol": 0.01, "phase_deg": 1.0}
+    np.testing.assert_allclose(np.array(p["mbs_relative_error"][0][0], dtype=float), [5e-3, np.nan, 2e-2],
+                               rtol=HAND_RTOL, err_msg="relative amplitude errors of the hand values")
+    np.testing.assert_allclose(np.array(p["mbs_phase_error_deg"][0][0], dtype=float), [0.2, np.nan, -0.1],
+                               rtol=HAND_RTOL, err_msg="phase errors of the hand values, deg")
 
 
 def test_forced_section_marks_agreement_by_the_issue_bounds(tmp_path):

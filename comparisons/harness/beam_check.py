@@ -48,7 +48,8 @@ from scipy import linalg
 from physical_description import Description
 
 from comparisons.results.jsonio import cplx
-from comparisons.harness.validation import extrapolate_exponents, judge_leading_exponent
+from comparisons.harness.validation import extrapolate_exponents
+from comparisons.harness.verdicts import judge_leading_exponent
 
 __all__ = [
     "BeamCheckError",
@@ -110,7 +111,11 @@ class BeamCheckTolerances:
 
     leading_exponent_1_s : |Re rho_lead(MBS) - Re rho_lead(same-mesh Floquet)|, the same
         limit as ``validate``'s leading exponent (10x the measured identification error).
-    marginal_1_s : a predicted leading Re rho within this of zero gives no stability verdict.
+    marginal_1_s : the identification's sign resolution, 1/s (the JSON name is kept), as
+        ``validate``'s (:class:`comparisons.harness.validation.Tolerances`): both stability
+        words are :func:`linear_models.stability.classify` at the speed's T_P, and where the
+        predicted leading |Re rho| is <= this the identification cannot tell stable from
+        unstable, so the words are not compared (``predicted_stable`` None).
     """
 
     leading_exponent_1_s: float = 1e-3
@@ -339,7 +344,9 @@ class SpeedCheck:
         judged predicted ones; ``identified_max_real_all_1_s`` over every identified exponent.
     leading_difference_1_s : identified_leading - predicted_leading.
     max_matched_difference_1_s : max |Re difference| over the matched judged pairs.
-    predicted_stable : None if |predicted_leading| <= marginal tolerance.
+    predicted_stable : the one rule's verdict on predicted_leading at T_P ("stable": not
+        unstable), None if |predicted_leading| <= the sign resolution (not compared).
+    identified_stable : the same rule on identified_leading (False if it is NaN).
     agree : |leading_difference| <= tolerance, verdicts identical, leading mode matched.
     """
 
@@ -507,8 +514,8 @@ def _speed_check(desc: Description, lin, speed_rpm: float, role: str, *, dashpot
     wall_mbs = time.perf_counter() - t0
     ex = extrapolate_exponents(id1, id2, steps, tp, max_multiplier_distance=MATCH_MAX_MULTIPLIER_DISTANCE)
     mj = _match_judged(ex.exponents, ex.exponents_h2, pred)
-    verdict = judge_leading_exponent(pred.leading_1_s, mj["identified_leading"],
-                                     tolerance_1_s=tol.leading_exponent_1_s, marginal_1_s=tol.marginal_1_s)
+    verdict = judge_leading_exponent(pred.leading_1_s, mj["identified_leading"], period_s=tp,
+                                     tolerance_1_s=tol.leading_exponent_1_s, sign_resolution_1_s=tol.marginal_1_s)
     reasons = tuple(mj["reasons"]) + verdict.reasons
     return SpeedCheck(
         speed_rpm=float(speed_rpm), role=role, period_s=float(tp),

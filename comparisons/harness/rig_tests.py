@@ -13,7 +13,8 @@ and whatever the files need.
   the tachometer), 1x peaks next to the linear 1x critical speeds, and the linear amplification
   through the unstable bands along the same profile (:mod:`linear_models.ramp`).
 * :func:`run_forced`: the linear steady unbalance response (:mod:`linear_models.forced`), and with
-  ``mbs`` the multibody run at constant speed to steady state, 1x amplitude and phase per station.
+  ``mbs`` the multibody run at constant speed to steady state, 1x amplitude and phase per station,
+  judged against the harmonic balance by :func:`comparisons.harness.verdicts.judge_forced`.
 """
 
 from __future__ import annotations
@@ -27,6 +28,7 @@ import numpy as np
 
 from physical_description import Description
 
+from comparisons.harness.verdicts import judge_forced
 from comparisons.results.jsonio import finite_json
 from comparisons.testlab import (
     add_measurement_noise,
@@ -404,13 +406,16 @@ def run_forced(desc: Description, speeds_rpm: Sequence[float], *, unbalance_kg_m
         wall += rec.wall_time_s
         if progress:
             progress(j + 1, len(todo))
-    rel = m_amp / lin.amplitude_m - 1.0
-    dph = (m_ph - lin.phase_deg + 180.0) % 360.0 - 180.0
+    judged = judge_forced(lin.amplitude_m, lin.phase_deg, m_amp, m_ph)
+    rel, dph = judged.relative_error, judged.phase_error_deg
     payload.update({
         "mbs_amplitude_m": finite_json(m_amp), "mbs_phase_deg": finite_json(m_ph),
         "amplitude_rel_error": finite_json(rel), "phase_error_deg": finite_json(dph),
         "max_amplitude_rel_error": float(np.nanmax(np.abs(rel))) if np.any(np.isfinite(rel)) else None,
         "max_phase_error_deg": float(np.nanmax(np.abs(dph))) if np.any(np.isfinite(dph)) else None,
         "mbs_wall_time_s": wall, "interrupted": interrupted,
+        # the harness's verdict per [sensor][direction][speed] and the bounds it used (the report shows them)
+        "mbs_relative_error": finite_json(rel), "mbs_phase_error_deg": finite_json(dph),
+        "mbs_verdict": judged.verdict.tolist(), "tolerances": judged.tolerances(),
     })
     return payload

@@ -21,6 +21,7 @@ import numpy as np
 
 from physical_description import Description
 
+from comparisons.harness.verdicts import judge_leading_exponent
 from comparisons.results.jsonio import cplx
 
 __all__ = [
@@ -37,8 +38,6 @@ __all__ = [
     "align_imag",
     "StepExtrapolation",
     "extrapolate_exponents",
-    "StabilityJudgement",
-    "judge_leading_exponent",
     "n_trajectories",
     "fit_at_steps",
     "predicted_near_boundary",
@@ -56,9 +55,15 @@ class Tolerances:
     exponent_1_s : limit for every matched exponent with Re rho > exponent_window_1_s.
     exponent_window_1_s : exponents more damped than this are not judged (they decay to
         round-off within a few periods and carry little information in the response).
-    marginal_1_s : a predicted leading Re rho within this of zero makes the stability
-        verdict "marginal": it is not compared, since both sides are then within their
-        error of the stability boundary (edge points of a band are placed farther away).
+    marginal_1_s : the identification's sign resolution, 1/s (the JSON name is kept). The
+        stability words of both sides are the one rule,
+        :func:`linear_models.stability.classify` at the speed's T_P; but an identified
+        leading exponent is only known to about this much (the accepted leading-exponent
+        error), so where the *predicted* leading |Re rho| is <= ``marginal_1_s`` the
+        identification cannot tell stable from unstable and the two words are not compared
+        (``predicted_stable`` is null); the exponents themselves still are. This is not a
+        second "marginal" band of the stability rule (whose band is |g| <= MARGINAL_TOL,
+        1e-5 .. 1e-4 1/s on the glider); band-edge points are placed farther than it from zero.
     mode_mac_min : minimum modal assurance criterion between the identified monodromy
         eigenvector (DMD mode, full state) and the Floquet eigenvector, for every judged
         exponent. Exponents alone cannot see every model error: leaving dG(t) out changes
@@ -489,35 +494,6 @@ def extrapolate_exponents(id1: Any, id2: Any, step_s: tuple[float, float], perio
 
 
 @dataclass(frozen=True)
-class StabilityJudgement:
-    """Leading-exponent agreement and the two stability verdicts at one speed.
-
-    predicted_stable : None when the predicted leading Re rho is within the marginal band.
-    identified_stable : identified leading Re rho < 0.
-    reasons : why the two sides disagree (empty: they agree).
-    """
-
-    predicted_stable: bool | None
-    identified_stable: bool
-    reasons: tuple[str, ...]
-
-
-def judge_leading_exponent(predicted_1_s: float, identified_1_s: float, *, tolerance_1_s: float,
-                           marginal_1_s: float) -> StabilityJudgement:
-    """The harness's one verdict on the leading exponent (a NaN difference never agrees)."""
-    reasons = []
-    delta = identified_1_s - predicted_1_s
-    if not abs(delta) <= tolerance_1_s:
-        reasons.append(f"leading exponent differs by {delta:+.3e} 1/s (> {tolerance_1_s:g})")
-    pred_stable = None if abs(predicted_1_s) <= marginal_1_s else bool(predicted_1_s < 0)
-    id_stable = bool(identified_1_s < 0)
-    if pred_stable is not None and pred_stable != id_stable:
-        reasons.append(f"stability verdict differs: linear {'stable' if pred_stable else 'unstable'}, "
-                       f"multibody {'stable' if id_stable else 'unstable'}")
-    return StabilityJudgement(predicted_stable=pred_stable, identified_stable=id_stable, reasons=tuple(reasons))
-
-
-@dataclass(frozen=True)
 class PointComparison:
     """Judgement at one speed."""
 
@@ -593,8 +569,8 @@ def compare(pred: Prediction, identified_exponents: np.ndarray, tol: Tolerances 
     if window_delta > t.exponent_1_s:
         reasons.append(f"an exponent with Re > {t.exponent_window_1_s} 1/s differs by {window_delta:.3e} 1/s "
                        f"(> {t.exponent_1_s:g})")
-    judged = judge_leading_exponent(lead_pred, ident_max, tolerance_1_s=t.leading_exponent_1_s,
-                                    marginal_1_s=t.marginal_1_s)
+    judged = judge_leading_exponent(lead_pred, ident_max, period_s=pred.period_s,
+                                    tolerance_1_s=t.leading_exponent_1_s, sign_resolution_1_s=t.marginal_1_s)
     reasons.extend(judged.reasons)
     return PointComparison(
         min_mac=min_mac,
