@@ -52,13 +52,13 @@ def run(variant: str) -> tuple[float, int]:
             if o.get("objectType") == "ConnectorCoordinate" and o.get("velocityLevel"):
                 mbs.SetObjectParameter(i, "offsetUserFunction_t", lambda mbs_, t, itemNumber, lOffset: _count(omega))
         mbs.Assemble()
-    ss = em._quiet_settings(em.SolverSettings())
+    ss = em.quiet_settings(em.SolverSettings())
     n = STEPS_PER_PERIOD * PERIODS
     tp = math.pi / omega
     ss.timeIntegration.numberOfSteps = n
     ss.timeIntegration.endTime = PERIODS * tp
     t0 = time.perf_counter()
-    with em._quiet_exudyn():
+    with em.quiet_exudyn():
         ok = mbs.SolveDynamic(ss)
     if not ok:
         raise RuntimeError(f"{variant}: solver failed")

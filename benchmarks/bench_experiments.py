@@ -59,7 +59,7 @@ def _run(desc, drive: em.Drive, duration_s: float, *, python_drive: bool = False
         h.mbs.SetObjectParameter(_drive_connector(h.mbs), "offsetUserFunction_t", keep)
         h.mbs.Assemble()
     if two_per_rev_n:
-        keep = ex._add_two_per_rev(h, drive, two_per_rev_n)
+        keep = em.add_two_per_rev_force(h.mbs, h.part, drive, two_per_rev_n)
         h.mbs.Assemble()
     n = int(round(duration_s / STEP_S))
     run = em.solve(h, ex.OPERATION_SOLVER, n, STEP_S)

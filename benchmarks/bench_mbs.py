@@ -54,7 +54,8 @@ def bench_speed() -> None:
     for tube, n_el in (("generic_ode2", None), ("beam_elements", 24)):
         for n in (200, 400):
             kw = {"n_elements": n_el} if n_el else {}
-            r = em.simulate(desc, RPM, duration_s=20 * tp, steps_per_period=n, tube=tube, **kw)
+            r = em.simulate(desc, RPM, em.TimeGrid(duration_s=20 * tp, steps_per_period=n),
+                            em.ModelOptions(tube=tube, **kw))
             base = base or r.wall_time_s
             rows.append([tube + (f"({n_el})" if n_el else ""), f"T_P/{n}", f"{r.step_s:.3e}", str(r.n_steps),
                          f"{r.wall_time_s:.3f}", f"{r.steps_per_second:.0f}", f"{r.wall_time_s / base:.2f}"])
@@ -68,7 +69,7 @@ def bench_energy() -> None:
     tp = math.pi / em.speed_rad_s(RPM)
     rows = []
     for n in (100, 200, 400):
-        r = em.simulate(desc, RPM, duration_s=200 * tp, steps_per_period=n)
+        r = em.simulate(desc, RPM, em.TimeGrid(duration_s=200 * tp, steps_per_period=n))
         y, v = r.displacements, r.velocities
         e = 0.5 * np.einsum("ij,jk,ik->i", v, s.mass, v) + 0.5 * np.einsum("ij,jk,ik->i", y, s.stiffness, y)
         drift = np.polyfit(np.arange(e.size), np.log(e), 1)[0]
@@ -84,8 +85,8 @@ def _decay_rate(desc, n_per_t1: int) -> tuple[float, float, float]:
     w1 = math.sqrt(lam[0])
     mode = phi[:, 0] / np.max(np.abs(phi[:, 0])) * 1e-6
     h = 2 * math.pi / w1 / n_per_t1
-    r = em.simulate(desc, 0.01, duration_s=10 * 2 * math.pi / w1, step_s=h, initial_beam_state=(mode, 0 * mode),
-                    sample="every_step")
+    r = em.simulate(desc, 0.01, em.TimeGrid(duration_s=10 * 2 * math.pi / w1, step_s=h, sample="every_step"),
+                    initial_beam_state=(mode, 0 * mode))
     q = r.displacements @ s.mass @ phi[:, 0]
     qd = r.velocities @ s.mass @ phi[:, 0]
     z = np.vstack([q, qd])
@@ -128,7 +129,7 @@ def bench_floquet() -> None:
     rows = []
     res = []
     for n in (200, 400):
-        r = em.simulate(desc, RPM, duration_s=80 * tp, steps_per_period=n)
+        r = em.simulate(desc, RPM, em.TimeGrid(duration_s=80 * tp, steps_per_period=n))
         rho = _leading_exponent(r)
         res.append(rho)
         rows.append([f"T_P/{n}", f"{rho:+.6f}", f"{r.wall_time_s:.2f}"])

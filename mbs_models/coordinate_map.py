@@ -148,12 +148,13 @@ def _coordinate_map(node_x: Sequence[float], tube_node: Sequence[int], held: set
     )
 
 
-def fem_coordinate_map(desc: Any, tube_node_of_fem_node: Sequence[int]) -> CoordinateMap:
+def fem_coordinate_map(desc: Any, tube_node_of_fem_node: Sequence[int], *, dof_map: Any = None) -> CoordinateMap:
     """The linear model's beam coordinates (order and labels of :func:`linear_models.fem.build_dof_map`).
 
-    ``tube_node_of_fem_node[j]`` is the multibody tube node at fem node j.
+    ``tube_node_of_fem_node[j]`` is the multibody tube node at fem node j. ``dof_map`` is
+    ``build_dof_map(desc)`` if the caller has already built it (it is built here otherwise).
     """
-    dm = build_dof_map(desc)
+    dm = build_dof_map(desc) if dof_map is None else dof_map
     if len(tube_node_of_fem_node) != dm.n_nodes:
         raise CoordinateMapError(f"tube_node_of_fem_node: {len(tube_node_of_fem_node)} entries for "
                                  f"{dm.n_nodes} fem nodes")

@@ -41,9 +41,6 @@ from typing import Any, Sequence
 import numpy as np
 from scipy import signal
 
-import exudyn as exu
-import exudyn.itemInterface as eii
-
 from physical_description import Description
 from linear_models.fem import PLANES as DIRECTIONS
 
@@ -247,38 +244,6 @@ def simulate_hit(desc: Description, plane: int, *, blade_angle_rad: float | None
                          tacho_rad=None, step_s=h, n_steps=n, wall_time_s=run.wall_time_s)
 
 
-# --------------------------------------------------------------------------- 2/rev excitation
-def _two_per_rev_function(amplitude_n: float, drive: em.Drive, quadrature: bool) -> Any:
-    """F cos(2 psi(t)) (or sin) as a symbolic ``loadUserFunction``, psi(t) the ramp's closed form."""
-    esym = exu.symbolic
-    w0, dw, tr, p0 = drive.speed_rad_s, drive.final_speed_rad_s - drive.speed_rad_s, drive.ramp_s, drive.angle_rad
-
-    def load(mbs: Any, t: Any, load_value: Any) -> Any:
-        tc = esym.min(t, tr)
-        psi = p0 + w0 * t + dw * tc * tc / (2.0 * tr) + dw * (t - tc)
-        return amplitude_n * (esym.sin(2.0 * psi) if quadrature else esym.cos(2.0 * psi))
-
-    return load
-
-
-def _add_two_per_rev(handle: em.ModelHandle, drive: em.Drive, amplitude_n: float) -> tuple[Any, ...]:
-    """A tip force rotating at 2 psi: F (cos 2psi, sin 2psi) on (v, w), blade passing of two blades."""
-    from exudyn.advancedUtilities import CreateSymbolicUserFunction
-
-    mbs, part = handle.mbs, handle.part
-    bmap = part.layout.beam_map
-    keep = []
-    for plane, i in zip(_PLANES, bmap.tip_displacements):
-        node = part.tube_nodes[bmap.tube_node_of_dof[i]]
-        mk = mbs.AddMarker(eii.MarkerNodeCoordinate(nodeNumber=node, coordinate=bmap.coordinate_of_dof[i]))
-        ld = mbs.AddLoad(eii.LoadCoordinate(markerNumber=mk, load=0.0))
-        fn = _two_per_rev_function(bmap.sign_of_dof[i] * amplitude_n, drive, quadrature=bool(plane))
-        uf = CreateSymbolicUserFunction(mbs, fn, "loadUserFunction", ld)
-        mbs.SetLoadParameter(ld, "loadUserFunction", uf)
-        keep.append(uf)
-    return tuple(keep)
-
-
 # --------------------------------------------------------------------------- operation
 def _operating_record(desc: Description, drive: em.Drive, n_steps: int, h: float, oversampling: int,
                       sensors: tuple, unbalance_kg_m: float, two_per_rev_n: float, what: str,
@@ -286,7 +251,7 @@ def _operating_record(desc: Description, drive: em.Drive, n_steps: int, h: float
     (handle,) = em.build_copies(desc, drive, [None], accelerations=True, unbalance_kg_m=float(unbalance_kg_m))
     keep = ()
     if two_per_rev_n:
-        keep = _add_two_per_rev(handle, drive, float(two_per_rev_n))
+        keep = em.add_two_per_rev_force(handle.mbs, handle.part, drive, float(two_per_rev_n))
         handle.mbs.Assemble()
     run = _run(handle, n_steps, h, what, OPERATION_SOLVER)
     del keep  # the symbolic load functions had to outlive the run

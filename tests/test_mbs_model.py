@@ -101,7 +101,7 @@ def test_speed_must_be_positive():
     desc = default_description()
     for bad in (0.0, -100.0, float("nan")):
         with pytest.raises(ValueError, match="speed_rpm"):
-            em.simulate(desc, bad, duration_s=0.1, steps_per_period=10)
+            em.simulate(desc, bad, em.TimeGrid(duration_s=0.1, steps_per_period=10))
         with pytest.raises(ValueError, match="speed_rpm"):
             em.build_model(desc, bad)
 
@@ -114,8 +114,8 @@ def test_first_natural_frequency_at_rest(undamped_symmetric):
     f1 = math.sqrt(lam[0]) / (2 * math.pi)
     mode = phi[:, 0] / np.max(np.abs(phi[:, 0])) * 1e-6
     h = 1.0 / f1 / 400
-    r = em.simulate(desc, 0.01, duration_s=30.0 / f1, step_s=h, initial_beam_state=(mode, 0 * mode),
-                    sample="every_step")
+    r = em.simulate(desc, 0.01, em.TimeGrid(duration_s=30.0 / f1, step_s=h, sample="every_step"),
+                    initial_beam_state=(mode, 0 * mode))
     assert r.success, r.message
     tip = r.tip_displacement_m
     plane = int(np.argmax(np.abs(tip[0])))
@@ -158,7 +158,8 @@ def test_energy_conserved_without_damping(undamped_symmetric):
     """(c) zeta = 0, dJ = 0 at speed: no numerical damping over 100 periods."""
     desc = undamped_symmetric
     s = structure_matrices(desc)
-    r = em.simulate(desc, 1125.0, duration_s=100 * math.pi / em.speed_rad_s(1125.0), steps_per_period=200)
+    tp = math.pi / em.speed_rad_s(1125.0)
+    r = em.simulate(desc, 1125.0, em.TimeGrid(duration_s=100 * tp, steps_per_period=200))
     assert r.success, r.message
     y, v = r.displacements, r.velocities
     e = 0.5 * np.einsum("ij,jk,ik->i", v, s.mass, v) + 0.5 * np.einsum("ij,jk,ik->i", y, s.stiffness, y)
@@ -193,7 +194,8 @@ def test_forward_whirl_follows_closed_form_gyroscopic_model(undamped_symmetric):
         x0 = vec[:, k].real
         x0 = x0 / np.max(np.abs(x0[:n])) * 1e-6
         tp = math.pi / om
-        r = em.simulate(desc, rpm, duration_s=60 * tp, steps_per_period=400, initial_beam_state=(x0[:n], x0[n:]))
+        r = em.simulate(desc, rpm, em.TimeGrid(duration_s=60 * tp, steps_per_period=400),
+                        initial_beam_state=(x0[:n], x0[n:]))
         assert r.success, r.message
         exact = np.array([(linalg.expm(a * t) @ x0) for t in r.times_s])
         scale = np.max(np.abs(exact), axis=0)
@@ -205,7 +207,7 @@ def test_forward_whirl_follows_closed_form_gyroscopic_model(undamped_symmetric):
 def test_stroboscopic_sampling_and_mapping():
     desc = default_description()
     y0, yd0 = em.default_perturbation(desc)
-    r = em.simulate(desc, 1500.0, duration_s=0.2, step_s=1e-4, initial_beam_state=(y0, yd0))
+    r = em.simulate(desc, 1500.0, em.TimeGrid(duration_s=0.2, step_s=1e-4), initial_beam_state=(y0, yd0))
     assert r.success, r.message
     tp = math.pi / em.speed_rad_s(1500.0)
     np.testing.assert_allclose(r.parameter_period_s, tp, rtol=PERIOD_RTOL, err_msg="T_P")
@@ -232,11 +234,73 @@ def test_diverging_simulation_raises():
     hard = em.SolverSettings(max_newton_iterations=1, use_modified_newton=False,
                              newton_relative_tolerance=1e-16, newton_absolute_tolerance=1e-20)
     with pytest.raises(em.SimulationError, match=r"speed_rpm = 1125.*t = "):
-        em.simulate(desc, 1125.0, duration_s=0.05, steps_per_period=100, solver=hard)
+        em.simulate(desc, 1125.0, em.TimeGrid(duration_s=0.05, steps_per_period=100), em.ModelOptions(solver=hard))
+    grid, low_limit = em.TimeGrid(duration_s=0.05, steps_per_period=50), em.ModelOptions(growth_limit=0.1)
     with pytest.raises(em.SimulationError, match="amplitude grew"):
-        em.simulate(desc, 1125.0, duration_s=0.05, steps_per_period=50, growth_limit=0.1)
-    r = em.simulate(desc, 1125.0, duration_s=0.05, steps_per_period=50, growth_limit=0.1, raise_on_failure=False)
+        em.simulate(desc, 1125.0, grid, low_limit)
+    r = em.simulate(desc, 1125.0, grid, low_limit, raise_on_failure=False)
     assert not r.success and "amplitude" in r.message
+
+
+@pytest.mark.parametrize("grid, match", [
+    (dict(duration_s=0.1), "exactly one of step_s and steps_per_period"),
+    (dict(duration_s=0.1, step_s=1e-3, steps_per_period=10), "exactly one of step_s and steps_per_period"),
+    (dict(duration_s=0.1, steps_per_period=2.5), "steps_per_period = 2.5"),
+    (dict(duration_s=0.1, steps_per_period=True), "steps_per_period = True"),
+    (dict(duration_s=0.1, step_s=-1e-3), "step_s = -0.001"),
+    (dict(duration_s=float("inf"), steps_per_period=10), "duration_s = inf"),
+    (dict(duration_s=0.1, steps_per_period=10, sample="daily"), "sample = 'daily'"),
+    (dict(duration_s=0.1, steps_per_period=10, sample="every_step", store_every_step=False),
+     "store_every_step = False with sample = 'every_step'"),
+])
+def test_time_grid_names_the_bad_field(grid, match):
+    with pytest.raises(em.ModelInputError, match=match):
+        em.TimeGrid(**grid)
+
+
+@pytest.mark.parametrize("options, match", [
+    (dict(tube="shell"), "tube = 'shell'"),
+    (dict(n_elements=0), "n_elements = 0"),
+    (dict(n_elements=2.0), "n_elements = 2.0"),
+    (dict(lateral_dashpot_n_s_m=-1.0), "lateral_dashpot_n_s_m = -1.0"),
+    (dict(growth_limit=0.0), "growth_limit = 0.0"),
+    (dict(solver="fast"), "solver = 'fast'"),
+])
+def test_model_options_name_the_bad_field(options, match):
+    with pytest.raises(em.ModelInputError, match=match):
+        em.ModelOptions(**options)
+
+
+def test_model_options_pick_the_solver_of_the_tube():
+    assert em.ModelOptions().solver_settings() == em.SolverSettings()
+    assert em.ModelOptions(tube=em.TUBE_BEAM_ELEMENTS).solver_settings() == em.BEAM_ELEMENT_SOLVER
+    own = em.SolverSettings(max_newton_iterations=7)
+    assert em.ModelOptions(tube=em.TUBE_BEAM_ELEMENTS, solver=own).solver_settings() is own
+
+
+def test_a_layout_built_once_gives_the_same_run_and_must_match():
+    """A layout built once per description runs bit for bit like one built per run, and a layout
+    of another description or tube is an error (it would silently build another model)."""
+    desc = default_description()
+    opt = em.ModelOptions()
+    layout = opt.layout_for(desc)
+    grid = em.TimeGrid(duration_s=3 * math.pi / em.speed_rad_s(1125.0), steps_per_period=50, store_every_step=False)
+    y0 = em.default_perturbation(desc, 1e-6, seed=2, layout=layout)
+    np.testing.assert_array_equal(y0[0], em.default_perturbation(desc, 1e-6, seed=2)[0],
+                                  err_msg="perturbation from the layout's DOF map differs")
+    reused = em.simulate(desc, 1125.0, grid, opt, initial_beam_state=y0, layout=layout)
+    fresh = em.simulate(desc, 1125.0, grid, opt, initial_beam_state=y0)
+    np.testing.assert_array_equal(reused.states, fresh.states, err_msg="a reused layout changed the run")
+    other = desc.with_asymmetry_factor(0.0)
+    with pytest.raises(em.ModelInputError, match="another description"):
+        em.simulate(other, 1125.0, grid, opt, layout=layout)
+    with pytest.raises(em.ModelInputError, match="another description"):
+        em.default_perturbation(other, layout=layout)
+    with pytest.raises(em.ModelInputError, match="tube = 'generic_ode2'"):
+        em.simulate(desc, 1125.0, grid, em.ModelOptions(tube=em.TUBE_BEAM_ELEMENTS), layout=layout)
+    beams = em.ModelOptions(tube=em.TUBE_BEAM_ELEMENTS, n_elements=6).layout_for(desc)
+    with pytest.raises(em.ModelInputError, match="n_elements = 6"):
+        em.simulate(desc, 1125.0, grid, em.ModelOptions(tube=em.TUBE_BEAM_ELEMENTS, n_elements=12), layout=beams)
 
 
 def test_beam_element_tube_linearization():
@@ -267,8 +331,8 @@ def test_beam_element_tube_free_vibration_matches_its_linearization(undamped_sym
     f1 = math.sqrt(w[0]) / (2 * math.pi)
     mode = phi[:, 0] / np.max(np.abs(phi[:, 0])) * 1e-6  # the tube's own mode 1, lateral coords
     h = 1.0 / f1 / 200
-    r = em.simulate(desc, 0.01, duration_s=12.0 / f1, step_s=h, initial_beam_state=(mode, 0 * mode),
-                    sample="every_step", tube="beam_elements", n_elements=n_el)
+    r = em.simulate(desc, 0.01, em.TimeGrid(duration_s=12.0 / f1, step_s=h, sample="every_step"),
+                    em.ModelOptions(tube="beam_elements", n_elements=n_el), initial_beam_state=(mode, 0 * mode))
     assert r.success, r.message
     tip = r.tip_displacement_m[:, int(np.argmax(np.abs(r.tip_displacement_m[0])))]
     fm = _zero_crossing_frequency(r.tip_times_s, tip)
@@ -405,7 +469,7 @@ def test_import_rule_checker_catches_violations(tmp_path):
 def test_import_rules():
     """(d) mbs_models only uses linear_models.fem and never comparisons or matplotlib;
     linear_models never uses exudyn, mbs_models, comparisons or matplotlib."""
-    mbs_files = sorted((ROOT / "mbs_models").glob("*.py"))
+    mbs_files = sorted((ROOT / "mbs_models").rglob("*.py"))  # the exudyn_model package's modules too
     assert mbs_files
     for f in mbs_files:
         bad = _mbs_violations(f)

@@ -39,7 +39,7 @@ def test_station_at_the_tip_is_exudyns_tip_output():
     (h,) = em.build_copies(DESC, drive, [em.default_perturbation(DESC)], tip_sensors=True, accelerations=True)
     n, step = _steps()
     assert em.solve(h, em.SolverSettings(), n, step).ok
-    _, tip_d, tip_a = em._tip_history(h)
+    _, tip_d, tip_a = em.tip_history(h)
     tip_x = DESC.tube.span_ends_m[-1]
     for plane in (PLANE_HORIZONTAL, PLANE_VERTICAL):
         st = em.station_response(h, tip_x, plane)

@@ -1,4 +1,4 @@
-"""Sensors written once per T_P (``simulate(..., store_every_step=False)``), what validation identifies from.
+"""Sensors written once per T_P (``TimeGrid(store_every_step=False)``), what validation identifies from.
 
 The reference is the same run stored every step and sampled at k T_P: the solver does the
 same steps, only Exudyn's sensor write schedule differs.
@@ -24,13 +24,14 @@ def desc():
 
 @pytest.mark.parametrize("speed_rpm, steps", [(300.0, 100), (1297.367, 200)])
 def test_once_per_period_equals_every_step_sampled(desc, speed_rpm, steps):
-    from mbs_models.exudyn_model import default_perturbation, simulate
+    from mbs_models.exudyn_model import ModelOptions, TimeGrid, default_perturbation, simulate
 
     tp = math.pi / (speed_rpm * math.pi / 30.0)
     y0 = default_perturbation(desc, 1e-6, seed=3)
-    kw = dict(duration_s=7 * tp, steps_per_period=steps, initial_beam_state=y0, tip_sensors=True)
-    every = simulate(desc, speed_rpm, **kw)
-    strobe = simulate(desc, speed_rpm, store_every_step=False, **kw)
+    opt = ModelOptions(tip_sensors=True)
+    every = simulate(desc, speed_rpm, TimeGrid(duration_s=7 * tp, steps_per_period=steps), opt, initial_beam_state=y0)
+    strobe = simulate(desc, speed_rpm, TimeGrid(duration_s=7 * tp, steps_per_period=steps, store_every_step=False),
+                      opt, initial_beam_state=y0)
     assert strobe.times_s.shape == (8,) and not strobe.stored_every_step and every.stored_every_step
     np.testing.assert_allclose(strobe.times_s, tp * np.arange(8), rtol=0, atol=TIME_TOL_S,
                                err_msg="stroboscopic sample times are not k T_P")
@@ -43,10 +44,10 @@ def test_once_per_period_equals_every_step_sampled(desc, speed_rpm, steps):
 
 
 def test_once_per_period_bad_options_name_the_field(desc):
-    from mbs_models.exudyn_model import ModelInputError, simulate
+    from mbs_models.exudyn_model import ModelInputError, TimeGrid, simulate
 
     tp = math.pi / (1125.0 * math.pi / 30.0)
     with pytest.raises(ModelInputError, match="store_every_step = False with sample = 'every_step'"):
-        simulate(desc, 1125.0, duration_s=3 * tp, steps_per_period=50, sample="every_step", store_every_step=False)
+        TimeGrid(duration_s=3 * tp, steps_per_period=50, sample="every_step", store_every_step=False)
     with pytest.raises(ModelInputError, match="duration_s = .* whole number of parameter periods"):
-        simulate(desc, 1125.0, duration_s=2.5 * tp, steps_per_period=50, store_every_step=False)
+        simulate(desc, 1125.0, TimeGrid(duration_s=2.5 * tp, steps_per_period=50, store_every_step=False))

@@ -2,7 +2,7 @@
 
 The GenericODE2 validation (:mod:`comparisons.harness.validation`) shares the Euler-Bernoulli
 matrices of :mod:`linear_models.fem` between both sides. Here the tube is Exudyn's own
-``ObjectBeamGeometricallyExact`` (``simulate(..., tube="beam_elements")``): shear-flexible,
+``ObjectBeamGeometricallyExact`` (``ModelOptions(tube="beam_elements")``): shear-flexible,
 linear interpolation, converging to a first frequency ~0.6 % *below* Euler-Bernoulli.
 Because the unstable exponent is very sensitive to frequency (1 % -> ~8 %), it is compared
 not with the 3-element model but with a linear periodic model built on the *same* mesh and
@@ -460,14 +460,16 @@ def _same_mesh_prediction(desc: Description, lin, speed_rpm: float, judged_band_
 def _identify_beam_runs(desc: Description, speed_rpm: float, init, n_low: int, period_s: float, *, dashpot: float,
                         n_elements: int, periods: int, steps_per_period: tuple[int, int]):
     """Beam-element runs at the two steps, ERA of order ``n_low`` on the lateral fem-node channels."""
-    from mbs_models.exudyn_model import TUBE_BEAM_ELEMENTS, simulate
+    from mbs_models.exudyn_model import TUBE_BEAM_ELEMENTS, ModelOptions, TimeGrid, simulate
     from mbs_models.identification import identify_from_outputs
 
+    opt = ModelOptions(tube=TUBE_BEAM_ELEMENTS, n_elements=n_elements, lateral_dashpot_n_s_m=dashpot,
+                       tip_sensors=False)
+    layout = opt.layout_for(desc)  # one beam mesh for both step sizes
     ids, steps, amp = [], [], 0.0
     for n in steps_per_period:
-        r = simulate(desc, speed_rpm, duration_s=periods * period_s, steps_per_period=int(n),
-                     initial_beam_state=init, tube=TUBE_BEAM_ELEMENTS, n_elements=n_elements,
-                     lateral_dashpot_n_s_m=dashpot, tip_sensors=False)
+        r = simulate(desc, speed_rpm, TimeGrid(duration_s=periods * period_s, steps_per_period=int(n)), opt,
+                     initial_beam_state=init, layout=layout)
         ids.append(identify_from_outputs(r.displacements, r.parameter_period_s, order=n_low))
         steps.append(r.step_s)
         amp = max(amp, r.max_amplitude)

@@ -81,13 +81,13 @@ def _stab_payload(desc: Description, speed_rpm: float) -> dict:
 
 def _time_history_run(desc: Description, speed: float, st: SimulationSettings) -> tuple[np.ndarray, np.ndarray]:
     """The time-history simulation (a side job of the sweep): tip times and horizontal displacement."""
-    from mbs_models.exudyn_model import default_perturbation, simulate
+    from mbs_models.exudyn_model import ModelOptions, TimeGrid, default_perturbation, simulate
 
     # Long enough for the damped modes (Re rho ~ -2 1/s) to die out so that the leading
     # mode's envelope is visible; the figure needs no Richardson accuracy, so a coarser step.
-    r = simulate(desc, speed, duration_s=TIME_HISTORY_S, steps_per_period=TIME_HISTORY_STEPS,
-                 initial_beam_state=default_perturbation(desc, st.amplitude_m, seed=st.seed),
-                 sample="stroboscopic", tip_sensors=True)
+    grid = TimeGrid(duration_s=TIME_HISTORY_S, steps_per_period=TIME_HISTORY_STEPS, sample="stroboscopic")
+    r = simulate(desc, speed, grid, ModelOptions(tip_sensors=True),
+                 initial_beam_state=default_perturbation(desc, st.amplitude_m, seed=st.seed))
     return r.tip_times_s, r.tip_displacement_m[:, 0]
 
 

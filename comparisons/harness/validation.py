@@ -15,7 +15,7 @@ import math
 import time
 import warnings
 from dataclasses import asdict, dataclass
-from typing import Any, Callable
+from typing import TYPE_CHECKING, Any, Callable
 
 import numpy as np
 
@@ -23,6 +23,9 @@ from physical_description import Description
 
 from comparisons.harness.verdicts import judge_leading_exponent
 from comparisons.results.jsonio import cplx
+
+if TYPE_CHECKING:  # the multibody model is imported where it runs (exudyn loads only then)
+    from mbs_models.exudyn_model import ModelLayout, ModelOptions
 
 __all__ = [
     "Tolerances",
@@ -323,25 +326,34 @@ def n_trajectories(desc: Description, settings: SimulationSettings) -> int:
     return settings.n_trajectories(2 * build_dof_map(desc).n_dof)
 
 
-def _trajectories(desc: Description, speed_rpm: float, steps: int, settings: SimulationSettings, **sim_kw):
-    from mbs_models.exudyn_model import default_perturbation, simulate
+def _trajectories(desc: Description, speed_rpm: float, steps: int, settings: SimulationSettings, *,
+                  options: ModelOptions | None = None, layout: ModelLayout | None = None):
+    """One run per trajectory at ``steps`` per T_P, all on one model layout (built here if not given)."""
+    from mbs_models.exudyn_model import ModelOptions, TimeGrid, default_perturbation, simulate
 
     omega = speed_rpm * math.pi / 30.0
     tp = math.pi / omega
+    opt = ModelOptions() if options is None else options
+    layout = opt.layout_for(desc) if layout is None else layout
+    # identification reads x(k T_P) only: sensors written once per period (~3 % faster)
+    grid = TimeGrid(duration_s=settings.periods * tp, steps_per_period=steps, store_every_step=False)
     runs = []
     for k in range(n_trajectories(desc, settings)):
-        y0 = default_perturbation(desc, settings.amplitude_m, seed=settings.seed + k)
-        # identification reads x(k T_P) only: sensors written once per period (~3 % faster)
-        runs.append(simulate(desc, speed_rpm, duration_s=settings.periods * tp, steps_per_period=steps,
-                             initial_beam_state=y0, tip_sensors=True, store_every_step=False, **sim_kw))
+        y0 = default_perturbation(desc, settings.amplitude_m, seed=settings.seed + k, layout=layout)
+        runs.append(simulate(desc, speed_rpm, grid, opt, initial_beam_state=y0, layout=layout))
     return runs
 
 
-def fit_at_steps(desc: Description, speed_rpm: float, steps: int, st: SimulationSettings, **sim_kw):
-    """Runs at ``steps`` per T_P and their full-state identification: (identification, runs)."""
+def fit_at_steps(desc: Description, speed_rpm: float, steps: int, st: SimulationSettings, *,
+                 options: ModelOptions | None = None, layout: ModelLayout | None = None):
+    """Runs at ``steps`` per T_P and their full-state identification: (identification, runs).
+
+    ``options`` : the multibody model's options (default :class:`~mbs_models.exudyn_model.ModelOptions`);
+    ``layout`` : its layout of ``desc`` if the caller built it once (built here otherwise).
+    """
     from mbs_models.identification import identify_from_states
 
-    runs = _trajectories(desc, speed_rpm, steps, st, **sim_kw)
+    runs = _trajectories(desc, speed_rpm, steps, st, options=options, layout=layout)
     return identify_from_states([r.states for r in runs], runs[0].parameter_period_s), runs
 
 
@@ -352,7 +364,7 @@ def predicted_near_boundary(pred: Prediction, st: SimulationSettings) -> bool:
 
 
 def identify_mbs(desc: Description, speed_rpm: float, settings: SimulationSettings | None = None, *,
-                 refine: bool = False, **sim_kw) -> Identified:
+                 refine: bool = False, options: ModelOptions | None = None) -> Identified:
     """Simulate at two step sizes, identify, extrapolate (see module docstring).
 
     With ``settings.screen_pair`` (the default) the half-step pair (n1/2, n1) is run first;
@@ -362,22 +374,29 @@ def identify_mbs(desc: Description, speed_rpm: float, settings: SimulationSettin
     already knows to be near a stability boundary, where the screen's n1/2 runs (1/7 of
     the point's steps) would only be thrown away. It only ever adds accuracy: a point not
     flagged is still screened and refined on its own identified exponent.
+    ``options`` : the multibody model's options (default
+    :class:`~mbs_models.exudyn_model.ModelOptions`); its layout of ``desc`` is built once
+    here and serves every run of the point.
 
     Raises
     ------
     mbs_models.exudyn_model.SimulationError
         If a simulation diverges or the solver fails.
     """
+    from mbs_models.exudyn_model import ModelOptions
+
     st = settings or SimulationSettings()
     t0 = time.perf_counter()
+    opt = ModelOptions() if options is None else options
+    layout = opt.layout_for(desc)
     fits: dict[int, tuple[Any, list]] = {}
     pair = st.screen_pair if st.screen_pair is not None and not refine else st.steps_per_period
     for n in pair:
-        fits[n] = fit_at_steps(desc, speed_rpm, n, st, **sim_kw)
+        fits[n] = fit_at_steps(desc, speed_rpm, n, st, options=opt, layout=layout)
     ex = _extrapolate_pair(fits, pair)
     if pair == st.screen_pair and abs(float(ex.exponents.real[0])) < st.screen_margin_1_s:
         pair = st.steps_per_period
-        fits[pair[1]] = fit_at_steps(desc, speed_rpm, pair[1], st, **sim_kw)
+        fits[pair[1]] = fit_at_steps(desc, speed_rpm, pair[1], st, options=opt, layout=layout)
         ex = _extrapolate_pair(fits, pair)
     id2, runs = fits[pair[1]]
     tp = id2.period_s

@@ -1,0 +1,222 @@
+"""Where the tube's nodes and coordinates are, decided from the description before Exudyn is touched.
+
+:func:`tube_layout` places the multibody tube nodes (the fem mesh, or a refinement of it
+for the beam-element tube) and builds the coordinate maps
+(:mod:`mbs_models.coordinate_map`); :func:`initial_node_state` turns a beam state into
+node coordinates. :class:`ModelLayout` bundles everything that depends on the description
+and the tube only -- build it once per description and pass it on. No exudyn here.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+
+from physical_description import Description
+from linear_models.fem import DofMap, StructureMatrices, build_dof_map, structure_matrices
+
+from ..coordinate_map import CoordinateMap, fem_coordinate_map, lateral_coordinate_map
+from .model_inputs import DEFAULT_BEAM_ELEMENTS, TUBE_BEAM_ELEMENTS, TUBE_GENERIC_ODE2, TUBE_KINDS, ModelInputError
+
+__all__ = ["BeamCoordinateMap", "TubeLayout", "tube_layout", "initial_node_state", "ModelLayout"]
+
+#: The linear model's beam coordinates in the multibody model: one map class for the fem and
+#: the lateral coordinates (:class:`mbs_models.coordinate_map.CoordinateMap`).
+BeamCoordinateMap = CoordinateMap
+
+
+def _beam_mesh(dm: DofMap, n_elements: int) -> tuple[list[float], list[int]]:
+    """Beam-element node positions containing every fem node; returns (x, index of fem nodes)."""
+    fem_x = list(dm.node_x_m)
+    spans = list(zip(fem_x[:-1], fem_x[1:]))
+    total = fem_x[-1] - fem_x[0]
+    if n_elements < len(spans):
+        raise ModelInputError(
+            f"n_elements = {n_elements!r}: need at least one element per fem span ({len(spans)})"
+        )
+    counts = [max(1, int(round(n_elements * (b - a) / total))) for a, b in spans]
+    # fix rounding so that the counts sum to n_elements: adjust the longest elements
+    while sum(counts) != n_elements:
+        lens = [(b - a) / c for (a, b), c in zip(spans, counts)]
+        if sum(counts) < n_elements:
+            counts[int(np.argmax(lens))] += 1
+        else:
+            cand = [j for j in range(len(counts)) if counts[j] > 1]
+            counts[min(cand, key=lambda j: lens[j])] -= 1
+    xs = [fem_x[0]]
+    fem_idx = [0]
+    for (a, b), c in zip(spans, counts):
+        for j in range(1, c + 1):
+            xs.append(a + (b - a) * j / c)
+        fem_idx.append(len(xs) - 1)
+    return xs, fem_idx
+
+
+@dataclass(frozen=True)
+class TubeLayout:
+    """Geometry and coordinate maps of one tube, decided before anything is added to Exudyn.
+
+    Attributes
+    ----------
+    tube : ``"generic_ode2"`` or ``"beam_elements"``.
+    node_x_m : axial positions of the multibody tube nodes, m.
+    tube_node_of_fem_node : tube node at every fem node of :func:`linear_models.fem.build_dof_map`.
+    sleeve_nodes : tube nodes whose lateral translations are held.
+    beam_map : the linear model's beam coordinates (fem nodes).
+    lateral_map : every lateral coordinate of every tube node (fem ordering convention).
+    """
+
+    tube: str
+    node_x_m: tuple[float, ...]
+    tube_node_of_fem_node: tuple[int, ...]
+    sleeve_nodes: frozenset[int]
+    beam_map: CoordinateMap
+    lateral_map: CoordinateMap
+
+    @property
+    def n_nodes(self) -> int:
+        return len(self.node_x_m)
+
+
+def tube_layout(desc: Description, tube: str = TUBE_GENERIC_ODE2,
+                n_elements: int = DEFAULT_BEAM_ELEMENTS, *, dof_map: DofMap | None = None) -> TubeLayout:
+    """Tube nodes and coordinate maps: the fem mesh (GenericODE2) or a refinement of it (beam elements).
+
+    ``dof_map`` : :func:`linear_models.fem.build_dof_map` of ``desc`` if the caller has it
+    (:meth:`ModelLayout.build`); built here otherwise.
+    """
+    if tube not in TUBE_KINDS:
+        raise ModelInputError(f"tube = {tube!r}: expected one of {', '.join(TUBE_KINDS)}")
+    dm = build_dof_map(desc) if dof_map is None else dof_map
+    if tube == TUBE_GENERIC_ODE2:
+        node_x, fem_nodes = list(dm.node_x_m), list(range(dm.n_nodes))
+    else:
+        if isinstance(n_elements, bool) or not isinstance(n_elements, (int, np.integer)):
+            raise ModelInputError(f"n_elements = {n_elements!r}: expected a whole number")
+        node_x, fem_nodes = _beam_mesh(dm, int(n_elements))
+    sleeves = frozenset(fem_nodes[k] for k in dm.sleeve_nodes)
+    return TubeLayout(tube=tube, node_x_m=tuple(float(x) for x in node_x), tube_node_of_fem_node=tuple(fem_nodes),
+                      sleeve_nodes=sleeves, beam_map=fem_coordinate_map(desc, fem_nodes, dof_map=dm),
+                      lateral_map=lateral_coordinate_map(node_x, set(sleeves)))
+
+
+def _check_beam_state(state: Any, n: int) -> tuple[np.ndarray, np.ndarray]:
+    if state is None:
+        return np.zeros(n), np.zeros(n)
+    try:
+        y0, yd0 = state
+    except (TypeError, ValueError) as exc:
+        raise ModelInputError("initial state: expected a pair (y0, ydot0) of beam-coordinate vectors") from exc
+    y0 = np.asarray(y0, dtype=float).reshape(-1)
+    yd0 = np.asarray(yd0, dtype=float).reshape(-1)
+    if y0.shape != (n,) or yd0.shape != (n,):
+        raise ModelInputError(
+            f"initial state: y0 and ydot0 must have {n} beam coordinates, got {y0.shape[0]} and {yd0.shape[0]}"
+        )
+    if not (np.all(np.isfinite(y0)) and np.all(np.isfinite(yd0))):
+        raise ModelInputError("initial state: y0 and ydot0 must be finite")
+    return y0, yd0
+
+
+def initial_node_state(layout: TubeLayout, initial_state: Any) -> tuple[np.ndarray, np.ndarray]:
+    """Coordinates and velocities (6 per tube node) from a beam state.
+
+    ``initial_state`` is (y0, ydot0) in the beam coordinates, or -- beam-element tube only --
+    in the tube's own lateral coordinates (``layout.lateral_map``; e.g. an exact mode).
+    A beam state of the beam-element tube is interpolated linearly between the fem nodes
+    (enough for a tiny perturbation); sleeve translations stay zero.
+    """
+    bmap, lmap, n = layout.beam_map, layout.lateral_map, layout.n_nodes
+    lateral_given = (layout.tube == TUBE_BEAM_ELEMENTS and initial_state is not None
+                     and np.size(initial_state[0]) == lmap.n_dof != bmap.n_dof)
+    cmap = lmap if lateral_given else bmap
+    y0, yd0 = _check_beam_state(initial_state, cmap.n_dof)
+    smat = cmap.selection(n)
+    q0, qd0 = smat.T @ y0, smat.T @ yd0
+    if layout.tube == TUBE_BEAM_ELEMENTS and not lateral_given:
+        fem_x = [layout.node_x_m[k] for k in layout.tube_node_of_fem_node]
+        for c in (1, 2, 4, 5):
+            for vec in (q0, qd0):
+                vals = np.array([vec[6 * k + c] for k in layout.tube_node_of_fem_node])
+                vec[c::6] = np.interp(layout.node_x_m, fem_x, vals)
+        for k in layout.sleeve_nodes:
+            for vec in (q0, qd0):
+                vec[6 * k + 1] = vec[6 * k + 2] = 0.0
+    return q0, qd0
+
+
+@dataclass(frozen=True, eq=False)
+class ModelLayout:
+    """Everything the model takes from one description before Exudyn is touched; build it once.
+
+    The fem DOF map, the tube layout (nodes, sleeves, coordinate maps) and, for the
+    GenericODE2 tube, the structural matrices depend on the description and the tube only,
+    not on the speed, the drive, the initial state or the run. A caller that runs many
+    simulations of one description (the validate sweep: several trajectories at two or
+    three step sizes per speed) builds this once with :meth:`build` (or
+    :meth:`~mbs_models.exudyn_model.ModelOptions.layout_for`) and passes it to
+    :func:`~mbs_models.exudyn_model.default_perturbation`,
+    :func:`~mbs_models.exudyn_model.simulate` and
+    :func:`~mbs_models.exudyn_model.build_copies`; without it each of them decides the
+    layout again (before this class: :func:`linear_models.fem.build_dof_map` three to
+    four times per run).
+
+    What it saves is small. Measured (default description, one thread, ``timeit`` min of 5):
+    :meth:`build` takes 0.5 ms on an idle core (build_dof_map 20 us, tube_layout 117 us,
+    structure_matrices 332 us) and 1.2 ms on the shared, loaded machine, where passing it
+    took :func:`~mbs_models.exudyn_model.build_copies` from 4.4 to 2.7 ms and
+    :func:`~mbs_models.exudyn_model.default_perturbation` from 130 to 50 us per run;
+    one validate trajectory (11 periods of 100 steps) takes 120 ms idle, 300 ms loaded.
+    So ~0.5-1 % per run: the gain is one place where the layout of a description is
+    decided, not speed. Carrying it across processes would cost about as much in pickling
+    as rebuilding it, so each worker (each validated speed) builds its own.
+
+    Attributes
+    ----------
+    description : the description it was built from.
+    dof_map : :func:`linear_models.fem.build_dof_map` of it (the fem beam coordinates).
+    geometry : the :class:`TubeLayout` (tube nodes, sleeves, coordinate maps).
+    n_elements : beam elements of the beam-element tube (unused for the GenericODE2 tube).
+    structure : :func:`linear_models.fem.structure_matrices` for the GenericODE2 tube, else None.
+    """
+
+    description: Description
+    dof_map: DofMap
+    geometry: TubeLayout
+    n_elements: int
+    structure: StructureMatrices | None
+
+    @classmethod
+    def build(cls, desc: Description, tube: str = TUBE_GENERIC_ODE2,
+              n_elements: int = DEFAULT_BEAM_ELEMENTS) -> "ModelLayout":
+        """The layout of ``desc`` for ``tube`` (and ``n_elements`` beam elements)."""
+        dm = build_dof_map(desc)
+        geometry = tube_layout(desc, tube, n_elements, dof_map=dm)
+        structure = structure_matrices(desc) if tube == TUBE_GENERIC_ODE2 else None
+        return cls(description=desc, dof_map=dm, geometry=geometry, n_elements=n_elements, structure=structure)
+
+    @property
+    def tube(self) -> str:
+        """``generic_ode2`` or ``beam_elements``."""
+        return self.geometry.tube
+
+    @property
+    def n_beam_dof(self) -> int:
+        """Number of beam coordinates (the fem free DOFs)."""
+        return self.dof_map.n_dof
+
+    def require(self, desc: Description, tube: str | None = None, n_elements: int | None = None) -> None:
+        """Raise :class:`ModelInputError` unless this is the layout of ``desc`` (and ``tube``, ``n_elements``).
+
+        A layout passed in with another description or tube would build a different model
+        silently; this makes it an error that names the mismatch. ``None`` skips that check.
+        """
+        if self.description is not desc and self.description != desc:
+            raise ModelInputError("layout: built for another description than the one simulated")
+        if tube is not None and self.tube != tube:
+            raise ModelInputError(f"layout: built for tube = {self.tube!r}, the options ask for {tube!r}")
+        if n_elements is not None and self.tube == TUBE_BEAM_ELEMENTS and self.n_elements != n_elements:
+            raise ModelInputError(f"layout: built with n_elements = {self.n_elements!r}, the options ask for "
+                                  f"{n_elements!r}")

@@ -1,0 +1,191 @@
+"""The parts of one tube + rotor, each added to a ``MainSystem`` passed in.
+
+Ground, tube nodes, the tube itself (one ``ObjectGenericODE2`` or beam elements), its
+supports, the rigid rotor with its revolute joint and drive; :func:`add_tube_rotor` adds a
+complete independent copy (k copies may share one system and one solver loop).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+
+import exudyn as exu
+import exudyn.itemInterface as eii
+import exudyn.rigidBodyUtilities as erb
+
+from physical_description import Description
+from linear_models.fem import structure_matrices
+
+from .beam_section import beam_tube_section
+from .model_inputs import TUBE_GENERIC_ODE2, ModelInputError
+from .model_layout import TubeLayout, initial_node_state
+from .spin_drive import Drive, add_drive
+
+__all__ = [
+    "add_ground",
+    "add_tube_nodes",
+    "add_generic_ode2_tube",
+    "add_beam_element_tube",
+    "add_tube_supports",
+    "add_rotor",
+    "TubeRotorPart",
+    "add_tube_rotor",
+]
+
+#: Marker frame rotation: its columns are the marker axes in node coordinates; marker z
+#: is node x (the tube / spin axis), marker x = node y, marker y = node z (det = +1).
+_JOINT_FRAME = np.array([[0.0, 0.0, 1.0], [1.0, 0.0, 0.0], [0.0, 1.0, 0.0]])
+
+
+def _rotor_initial(tip_q: np.ndarray, tip_qd: np.ndarray, psi0: float, omega: float) -> tuple[list[float], list[float]]:
+    """Rotor node coordinates/velocities consistent with the revolute joint and the drive.
+
+    Orientation: R_rotor = R_tip R_x(psi0); translations equal the tip's. Velocities:
+    spin rate = tip r_x rate + omega (the drive constraint); the two remaining Tait-Bryan
+    rates make the relative angular velocity parallel to the joint axis R_tip e_x.
+    """
+    r_tip = erb.RotXYZ2RotationMatrix(tip_q[3:6])
+    r_rot = r_tip @ erb.RotXYZ2RotationMatrix([psi0, 0.0, 0.0])
+    ang = np.asarray(erb.RotationMatrix2RotXYZ(r_rot), dtype=float)
+    # keep the spin angle on the branch of psi0
+    ang[0] = psi0 + (ang[0] - psi0 + math.pi) % (2 * math.pi) - math.pi
+    w_tip = erb.RotXYZ2G(tip_q[3:6]) @ tip_qd[3:6]
+    g_rot = erb.RotXYZ2G(ang)
+    a_dot = tip_qd[3] + omega
+    perp = r_tip[:, 1:3]  # joint-perpendicular axes
+    lhs = perp.T @ g_rot[:, 1:3]
+    rhs = perp.T @ (w_tip - g_rot[:, 0] * a_dot)
+    bc_dot = np.linalg.solve(lhs, rhs)
+    q = [float(tip_q[0]), float(tip_q[1]), float(tip_q[2]), *map(float, ang)]
+    qd = [float(tip_qd[0]), float(tip_qd[1]), float(tip_qd[2]), float(a_dot), float(bc_dot[0]), float(bc_dot[1])]
+    return q, qd
+
+
+def add_ground(mbs: Any) -> int:
+    """A ground node and the coordinate marker every support and dashpot attaches to."""
+    ground = mbs.AddNode(eii.NodePointGround(referenceCoordinates=[0.0, 0.0, 0.0]))
+    return int(mbs.AddMarker(eii.MarkerNodeCoordinate(nodeNumber=ground, coordinate=0)))
+
+
+def add_tube_nodes(mbs: Any, layout: TubeLayout, q0: np.ndarray, qd0: np.ndarray) -> list[int]:
+    """One ``NodeRigidBodyRxyz`` per tube node with the given initial coordinates / velocities."""
+    return [int(mbs.AddNode(eii.NodeRigidBodyRxyz(
+        referenceCoordinates=[x, 0.0, 0.0, 0.0, 0.0, 0.0],
+        initialCoordinates=[float(v) for v in q0[6 * k:6 * k + 6]],
+        initialVelocities=[float(v) for v in qd0[6 * k:6 * k + 6]])))
+        for k, x in enumerate(layout.node_x_m)]
+
+
+def add_generic_ode2_tube(mbs: Any, desc: Description, layout: TubeLayout, nodes: list[int],
+                          include_damping: bool, structure: Any = None) -> int:
+    """The fem tube as one ``ObjectGenericODE2``: M, K, D of :func:`linear_models.fem.structure_matrices`, S^T X S.
+
+    ``structure`` may pass precomputed :class:`linear_models.fem.StructureMatrices` (e.g.
+    when k copies of the tube go into one system).
+    """
+    s = structure if structure is not None else structure_matrices(desc)
+    smat = layout.beam_map.selection(layout.n_nodes)
+    damping = s.damping if include_damping else np.zeros_like(s.damping)
+    return int(mbs.AddObject(eii.ObjectGenericODE2(
+        nodeNumbers=nodes, massMatrix=smat.T @ s.mass_tube @ smat, stiffnessMatrix=smat.T @ s.stiffness @ smat,
+        dampingMatrix=smat.T @ damping @ smat)))
+
+
+def add_beam_element_tube(mbs: Any, desc: Description, layout: TubeLayout, nodes: list[int], m_ground: int,
+                          lateral_dashpot_n_s_m: float) -> None:
+    """``ObjectBeamGeometricallyExact`` elements between the tube nodes, plus lumped lateral dashpots."""
+    sec = beam_tube_section(desc)
+    bs = exu.BeamSection()
+    bs.stiffnessMatrix = np.diag([sec.ea_n, sec.ga_n, sec.ga_n, sec.gj_n_m2, sec.ei_y_n_m2, sec.ei_z_n_m2])
+    bs.dampingMatrix = np.zeros((6, 6))
+    bs.massPerLength = sec.mass_per_length_kg_m
+    ri = sec.rotary_inertia_kg_m
+    bs.inertia = np.diag([2.0 * ri, ri, ri])
+    x = layout.node_x_m
+    for k in range(layout.n_nodes - 1):
+        mbs.AddObject(eii.ObjectBeamGeometricallyExact(
+            nodeNumbers=[nodes[k], nodes[k + 1]], length=x[k + 1] - x[k], sectionData=bs))
+    if lateral_dashpot_n_s_m > 0.0:
+        for k in range(layout.n_nodes):
+            if k in layout.sleeve_nodes:
+                continue
+            for c in (1, 2):
+                mk = mbs.AddMarker(eii.MarkerNodeCoordinate(nodeNumber=nodes[k], coordinate=c))
+                mbs.AddObject(eii.ObjectConnectorCoordinateSpringDamper(
+                    markerNumbers=[m_ground, mk], stiffness=0.0, damping=lateral_dashpot_n_s_m))
+
+
+def add_tube_supports(mbs: Any, layout: TubeLayout, nodes: list[int], m_ground: int) -> None:
+    """Hold axial translation and torsion of every tube node, lateral translations at the sleeves."""
+    for k, node in enumerate(nodes):
+        held = (0, 3, 1, 2) if k in layout.sleeve_nodes else (0, 3)
+        for c in held:
+            mk = mbs.AddMarker(eii.MarkerNodeCoordinate(nodeNumber=node, coordinate=c))
+            mbs.AddObject(eii.ObjectConnectorCoordinate(markerNumbers=[m_ground, mk]))
+
+
+def add_rotor(mbs: Any, desc: Description, layout: TubeLayout, tip_node: int, tip_q: np.ndarray,
+              tip_qd: np.ndarray, drive: Drive, unbalance_kg_m: float = 0.0) -> tuple[int, int, Any]:
+    """Rigid rotor on its own node, revolute joint to the tube tip and the spin drive.
+
+    Returns (rotor node, rotor body, the drive's symbolic user function or None). Principal
+    inertias (J_e, J_m - dJ, J_m + dJ) about the centre of mass; the joint frames are rotated
+    so that their local z is the node x axis (:data:`_JOINT_FRAME`).
+
+    ``unbalance_kg_m`` U = m e puts the centre of mass at e = U / m along the rotor's J1 axis
+    (local y, at angle psi from the tube's y): a static unbalance, the 1x forcing
+    m e omega^2. Exudyn takes the inertia about the node, so the parallel-axis terms
+    m e^2 are added to J_xx and J_zz.
+    """
+    r = desc.rotor
+    if not math.isfinite(unbalance_kg_m):
+        raise ModelInputError(f"unbalance_kg_m = {unbalance_kg_m!r}: must be finite")
+    rq, rqd = _rotor_initial(tip_q, tip_qd, float(drive.angle_rad), drive.spin_rate_rad_s)
+    rotor_node = int(mbs.AddNode(eii.NodeRigidBodyRxyz(
+        referenceCoordinates=[layout.node_x_m[-1], 0.0, 0.0, 0.0, 0.0, 0.0],
+        initialCoordinates=rq, initialVelocities=rqd)))
+    j1, j2 = r.tilt_inertias_kg_m2
+    body = {"nodeNumber": rotor_node, "mass": r.mass_kg, "inertia": [r.polar_inertia_kg_m2, j1, j2, 0.0, 0.0, 0.0]}
+    if unbalance_kg_m != 0.0:
+        e = float(unbalance_kg_m) / r.mass_kg
+        me2 = r.mass_kg * e * e
+        body.update(inertia=[r.polar_inertia_kg_m2 + me2, j1, j2 + me2, 0.0, 0.0, 0.0], centerOfMass=[0.0, e, 0.0])
+    rotor_body = int(mbs.AddObject(eii.ObjectRigidBody(**body)))
+    m_tip = mbs.AddMarker(eii.MarkerNodeRigid(nodeNumber=tip_node, localHT=exu.HT(rotation=_JOINT_FRAME)))
+    m_rot = mbs.AddMarker(eii.MarkerNodeRigid(nodeNumber=rotor_node, localHT=exu.HT(rotation=_JOINT_FRAME)))
+    mbs.AddObject(eii.ObjectJointRevoluteZ(markerNumbers=[m_tip, m_rot]))
+    _, user_function = add_drive(mbs, tip_node, rotor_node, drive, rq[3])
+    return rotor_node, rotor_body, user_function
+
+
+@dataclass(frozen=True)
+class TubeRotorPart:
+    """One tube + rotor added to a ``MainSystem`` (k copies may share one system and solver loop)."""
+
+    layout: TubeLayout
+    tube_nodes: tuple[int, ...]
+    rotor_node: int
+    rotor_body: int
+    user_functions: tuple[Any, ...] = ()  # symbolic functions the system uses: kept alive here
+
+
+def add_tube_rotor(mbs: Any, m_ground: int, desc: Description, layout: TubeLayout, initial_state: Any,
+                   drive: Drive, *, include_damping: bool = True, lateral_dashpot_n_s_m: float = 0.0,
+                   structure: Any = None, unbalance_kg_m: float = 0.0) -> TubeRotorPart:
+    """Add one complete tube with supports, rotor, joint and drive; independent of anything else in ``mbs``."""
+    if not (math.isfinite(lateral_dashpot_n_s_m) and lateral_dashpot_n_s_m >= 0):
+        raise ModelInputError(f"lateral_dashpot_n_s_m = {lateral_dashpot_n_s_m!r}: must be finite and >= 0")
+    q0, qd0 = initial_node_state(layout, initial_state)
+    nodes = add_tube_nodes(mbs, layout, q0, qd0)
+    if layout.tube == TUBE_GENERIC_ODE2:
+        add_generic_ode2_tube(mbs, desc, layout, nodes, include_damping, structure)
+    else:
+        add_beam_element_tube(mbs, desc, layout, nodes, m_ground, lateral_dashpot_n_s_m)
+    add_tube_supports(mbs, layout, nodes, m_ground)
+    rotor_node, rotor_body, uf = add_rotor(mbs, desc, layout, nodes[-1], q0[-6:], qd0[-6:], drive, unbalance_kg_m)
+    return TubeRotorPart(layout=layout, tube_nodes=tuple(nodes), rotor_node=rotor_node, rotor_body=rotor_body,
+                         user_functions=() if uf is None else (uf,))
