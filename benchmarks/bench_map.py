@@ -41,7 +41,7 @@ sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 from linear_models.fem import structure_matrices  # noqa: E402
 from linear_models.hill import hill_many  # noqa: E402
 from linear_models.rotor import glider_system  # noqa: E402
-from linear_models.stability_map import _bands, max_real_exponent_at, stability_map  # noqa: E402
+from linear_models.stability_map import bands_from_values, max_real_exponent_at, stability_map  # noqa: E402
 from physical_description import default_description  # noqa: E402
 
 ZETAS = (0.005, 0.02, 0.05)
@@ -103,7 +103,7 @@ def dense_map(d):
             st = structure_matrices(dd)
             res = hill_many([glider_system(dd, v, structure=st) for v in SPEEDS], harmonics=2, diagnostics=False)
             out[iz, ia] = [r.max_real_exponent for r in res]
-            bands.append(_bands(SPEEDS, out[iz, ia], lambda rpm, dd=dd: max_real_exponent_at(dd, rpm, "hill", 2),
+            bands.append(bands_from_values(SPEEDS, out[iz, ia], lambda rpm, dd=dd: max_real_exponent_at(dd, rpm, "hill", 2),
                                 0.05))
     return out, bands
 

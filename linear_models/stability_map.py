@@ -38,7 +38,7 @@ from .rotor import MIN_SPEED_RPM, glider_system, parameter_period_s
 from .methods import MethodError, get_method
 from .stability import unstable_margin
 
-__all__ = ["StabilityMap", "PointFailure", "stability_map", "max_real_exponent_at", "unstable_bands", "MapError",
+__all__ = ["StabilityMap", "PointFailure", "stability_map", "max_real_exponent_at", "unstable_bands", "bands_from_values", "MapError",
            "max_real_exponents_near"]
 
 # Band edges are refined until the bracketing interval is below this (rpm): 20x finer than
@@ -167,12 +167,17 @@ def unstable_bands(desc: Description, speeds_rpm: np.ndarray, values: np.ndarray
     def f(rpm: float) -> float:
         return max_real_exponent_at(desc, rpm, method, harmonics, system_builder)
 
-    return _bands(np.asarray(speeds_rpm, dtype=float), np.asarray(values, dtype=float), f, edge_tol_rpm)
+    return bands_from_values(np.asarray(speeds_rpm, dtype=float), np.asarray(values, dtype=float), f, edge_tol_rpm)
 
 
-def _bands(speeds_rpm: np.ndarray, values: np.ndarray, max_re: Callable[[float], float],
+def bands_from_values(speeds_rpm: np.ndarray, values: np.ndarray, max_re: Callable[[float], float],
            edge_tol_rpm: float) -> list[tuple[float, float]]:
-    """Runs of unstable grid points, each inner edge refined on ``max_re`` (see :func:`_bands_many`)."""
+    """Runs of unstable grid points, each inner edge refined on ``max_re`` (see :func:`_bands_many`).
+
+    The band finder of :func:`unstable_bands` for any exponent function: ``max_re(rpm)``
+    returns max Re rho (1/s) at a speed, so a caller with its own solver (a benchmark's
+    dense Hill loop) refines edges by the same rule and steps as the map.
+    """
     def margins(points):
         return np.array([float(unstable_margin(max_re(rpm), parameter_period_s(rpm))) for _, rpm in points])
 
@@ -469,7 +474,7 @@ def _refined_bands(sp, vals, max_re, refine_edges, edge_tol_rpm, z, fa, failures
     b = _grid_bands(sp, vals)
     if refine_edges:
         try:
-            b = _bands(sp, vals, max_re, edge_tol_rpm)
+            b = bands_from_values(sp, vals, max_re, edge_tol_rpm)
         except (ValueError, np.linalg.LinAlgError) as exc:
             # keep the grid-resolution bands and say why they were not refined
             failures.append(PointFailure(z, fa, float("nan"), f"band-edge refinement failed: {exc}"))
