@@ -14,8 +14,8 @@ import numpy as np
 from comparisons.harness.verdicts import judge_forced
 from comparisons.results.jsonio import finite_json
 from comparisons.report.html import render_html
-from comparisons.report.validate_page import build_validation_report
-from comparisons.harness.validate import _attach_forced
+from comparisons.report.validate_page import forced_section
+from comparisons.results.validate_results import ForcedRecord
 
 # The hand errors (5e-3, 2e-2, 0.2 deg, -0.1 deg) computed from decimal inputs carry the
 # round-off of one division or subtraction of numbers ~1e-5 / ~170: ~1e-13 relative at most.
@@ -49,14 +49,9 @@ def test_hand_payload_carries_the_harness_verdicts_of_the_stated_bounds():
                                rtol=HAND_RTOL, err_msg="phase errors of the hand values, deg")
 
 
-def test_forced_section_marks_agreement_by_the_issue_bounds(tmp_path):
-    (tmp_path / "forced.json").write_text(json.dumps(_payload()))
-    results: dict = {}
-    _attach_forced(results, tmp_path)
-    sections = build_validation_report(results, {})
-    (sec,) = [s for s in sections if s.title.startswith("Forced response")]
+def test_forced_section_shows_the_harness_verdicts():
+    sec = forced_section(ForcedRecord.from_dict(json.loads(json.dumps(_payload()))))  # as stored in forced.json
     (table,) = sec.tables
     verdicts = [r[-1] for r in table.rows]
-    assert verdicts == ["agree", "agree", "unstable: no steady state", "unstable: no steady state",
-                        "disagree", "disagree"], verdicts
-    assert "Forced response" in render_html(sections)
+    assert verdicts == ["agree", "agree", "no steady state", "no steady state", "disagree", "disagree"], verdicts
+    assert "Forced response" in render_html([sec])

@@ -7,7 +7,6 @@ other inputs are small synthetic dicts in the documented JSON shapes.
 
 from __future__ import annotations
 
-import math
 import re
 
 import numpy as np
@@ -17,7 +16,6 @@ from matplotlib import colors as mcolors
 from comparisons.report import figures as plotting
 from comparisons.report.figures import agreement_plots, linear_plots
 
-from comparisons.report import validate_page
 from comparisons.report.figures import PlotError
 
 #: Crossings of straight lines located by linear interpolation are exact up to round-off
@@ -241,22 +239,6 @@ def test_step_convergence_ticks_at_the_steps_used():
     fig.canvas.draw()
     minor = [t.get_text() for t in ax.xaxis.get_minorticklabels() if t.get_text()]
     assert minor == [], f"minor tick labels crowd the axis: {minor}"
-
-
-# ---------------------------------------------------------------------------------------
-# the report passes the described cell's band origins to the Campbell figure
-# ---------------------------------------------------------------------------------------
-def test_report_campbell_uses_the_band_origins_of_the_described_cell():
-    o = _origin()
-    other = _origin(crossing_rpm=900.0, band_rpm=[890.0, 910.0])
-    results = {"campbell": _campbell(), "config": {"damping": {"modal_damping_ratio": 0.02}},
-               "map": {"damping_ratios": [0.005, 0.02], "asymmetry_factors": [1.0, 2.0],
-                       "band_origins": [[[other], [other]], [[o], [other]]]}}
-    with pytest.warns(UserWarning, match="stability_map"):  # the map dict has no data: skipped
-        figs = validate_page.build_validation_figures(results)
-    stars = [ln for ln in figs["campbell"].axes[0].lines if ln.get_marker() == "*"]
-    assert [ln.get_xdata()[0] for ln in stars] == [o["crossing_rpm"]], "cell (2 %, f_dJ 1) expected"
-    assert math.isfinite(stars[0].get_ydata()[0])
 
 
 # ---------------------------------------------------------------------------------------

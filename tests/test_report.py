@@ -1,8 +1,9 @@
-"""Plotting and HTML report: structure of the figures and self-containedness of the page.
+"""Plotting and HTML report: structure of the figures, the page's reading of its typed input.
 
-Synthetic result dicts following the documented JSON schemas (no numerics are run). The
-checks are structural (number of panels, presence of the unit circle, escaping, files
-written), which is all these modules promise.
+Synthetic result dicts of the shape ``rotorstab validate`` writes (every one reads into
+:class:`comparisons.results.validate_results.ValidateResults`; no numerics are run). The
+figure checks are structural (number of panels, presence of the unit circle, files written);
+the page checks read back the values it shows, and that every verdict on it is the stored one.
 """
 
 from __future__ import annotations
@@ -21,7 +22,8 @@ from comparisons.report import figures as plotting
 
 from comparisons.report import html as report
 from comparisons.report import validate_page
-from comparisons.results.schema import SCHEMA
+from comparisons.results.schema import SCHEMA, check
+from comparisons.results.validate_results import ForcedRecord, ValidateResults
 from comparisons.report.figures import PlotError
 
 #: Distance tolerance for "this line is the unit circle" (the circle is drawn with 721
@@ -40,9 +42,9 @@ def _c(z):
 
 def stab_dict(speed=1125.0, mmax=1.0004):
     mu = np.array([mmax * np.exp(0.3j), mmax * np.exp(-0.3j), 0.9 * np.exp(2.0j), 0.9 * np.exp(-2.0j)])
-    return {"speed_rpm": speed, "method": "floquet", "multipliers": _c(mu),
-            "max_multiplier_modulus": float(np.max(np.abs(mu))),
-            "stability": "stable" if mmax < 1 else "unstable"}
+    return {"speed_rpm": speed, "method": "floquet", "multipliers": _c(mu), "exponents_1_s": _c(np.log(mu) / 0.1),
+            "max_real_exponent": float(np.log(mmax) / 0.1), "max_multiplier_modulus": float(np.max(np.abs(mu))),
+            "stable": mmax < 1, "stability": "stable" if mmax < 1 else "unstable"}
 
 
 def map_dict(n_d=3, n_a=4, n_s=12):
@@ -53,9 +55,9 @@ def map_dict(n_d=3, n_a=4, n_s=12):
     bands = [[[] for _ in range(n_a)] for _ in range(n_d)]
     bands[0][2] = [[float(speeds[3]), float(speeds[4])]]
     nested = [[[None if math.isnan(x) else float(x) for x in row] for row in plane] for plane in data]
-    return {"speeds_rpm": speeds.tolist(), "damping_ratios": [0.005, 0.02, 0.05][:n_d],
+    return {"method": "hill", "speeds_rpm": speeds.tolist(), "damping_ratios": [0.005, 0.02, 0.05][:n_d],
             "asymmetry_factors": [0.1, 0.5, 1.0, 2.0][:n_a], "max_real_exponent": nested,
-            "unstable_bands_rpm": bands}
+            "unstable_bands_rpm": bands, "failures": []}
 
 
 def campbell_dict():
@@ -70,22 +72,26 @@ def campbell_dict():
 
 
 def speed_entry(sp, status="ok", lead=-0.1):
-    ex = _c([lead + 120j, lead - 120j, -0.5 + 300j])
-    ent = {"speed_rpm": sp, "status": status, "message": "" if status == "ok" else "<b>diverged</b>",
-           "hill": {"exponents_1_s": ex, "max_real_exponent": lead},
-           "floquet": {"exponents_1_s": ex, "max_real_exponent": lead, "max_multiplier_modulus": 0.9999},
-           "identified": {"exponents_1_s": _c([lead + 2e-4 + 120j]), "max_real_exponent": lead + 2e-4,
-                          "error_estimate": 1e-4, "model_order": 4},
-           "matched": [{"predicted": ex[0], "identified": _c([lead + 2e-4 + 120j])[0],
-                        "delta_re_1_s": 2e-4}],
-           "leading_delta_re_1_s": 2e-4, "predicted_stable": True, "identified_stable": True,
-           "verdict": "agree" if status == "ok" else "failed",
-           "settings": {"step_s": 1e-4, "duration_s": 4.0, "amplitude_m": 1e-3, "periods": 40}}
+    """A per-speed entry as the sweep writes it; a failed one as a crashed worker leaves it."""
     if status == "failed":
-        ent["identified"] = {"exponents_1_s": [], "max_real_exponent": None, "error_estimate": None,
-                             "model_order": None}
-        ent["leading_delta_re_1_s"] = None
-    return ent
+        return {"speed_rpm": sp, "status": "failed", "verdict": "failed", "message": "<b>diverged</b>"}
+    ex = _c([lead + 120j, lead - 120j, -0.5 + 300j])
+    ident = _c([lead + 2e-4 + 120j])
+    return {"speed_rpm": sp, "status": status, "message": "",
+            "hill": {"exponents_1_s": ex, "max_real_exponent": lead, "max_edge_weight": 1e-9, "harmonics": 2},
+            "floquet": {"exponents_1_s": ex, "multipliers": ex, "max_real_exponent": lead,
+                        "max_multiplier_modulus": 0.9999},
+            "identified": {"modes": None, "exponents_1_s": ident, "exponents_h1_1_s": ident,
+                           "exponents_h2_1_s": ident, "max_real_exponent": lead + 2e-4, "error_estimate": 1e-4,
+                           "error_estimates": [1e-4], "model_order": 4, "residual": 1e-6, "as_measured": None,
+                           "steps_per_period": [200, 400], "leading_by_steps_1_s": {"200": lead, "400": lead}},
+            "leading_delta_re_1_s": 2e-4, "max_window_delta_re_1_s": 2e-4, "min_mac": 0.99999,
+            "matched": [{"predicted": ex[0], "identified": ident[0], "delta_re_1_s": 2e-4, "judged": True,
+                         "mac": 0.99999}],
+            "predicted_stable": True, "identified_stable": True, "verdict": "agree", "reasons": [],
+            "settings": {"step_s": [1e-4, 5e-5], "steps_per_period": [200, 400], "periods": 40, "duration_s": 4.0,
+                         "amplitude_m": 1e-3, "trajectories": 5, "max_amplitude_m": 1e-3, "richardson_order": 2,
+                         "wall_time_s": 1.0}}
 
 
 def history_dict():
@@ -97,7 +103,7 @@ def history_dict():
 
 def step_dict():
     h = np.array([4e-4, 2e-4, 1e-4, 5e-5])
-    return {"speed_rpm": 1125.0, "step_s": h.tolist(),
+    return {"speed_rpm": 1125.0, "step_s": h.tolist(), "steps_per_period": [50, 100, 200, 400],
             "leading_real_exponent_1_s": (-0.1 + 50.0 * h**2).tolist(),
             "extrapolated_1_s": -0.1, "reference_1_s": -0.10001}
 
@@ -109,9 +115,12 @@ def results_dict():
         "software": {"rotorstab": "0.1.0", "numpy": np.__version__, "scipy": "x", "exudyn": "1.13.6",
                      "python": "3.11"},
         "config": {"tube": {"length_m": 3.5}, "rotor": {"delta_j_kg_m2": 0.066},
-                   "damping": {"ratio": 0.02}},
-        "settings": {"speeds_rpm": [600, 1125, 1800, 2500]},
-        "tolerances": {"leading_exponent_1_s": 1e-3, "exponent_1_s": 1e-2, "exponent_window_1_s": -3.0},
+                   "damping": {"modal_damping_ratio": 0.02}},
+        "settings": {"periods": 40, "steps_per_period": [200, 400], "trajectories": None, "amplitude_m": 1e-3,
+                     "seed": 1, "screen_margin_1_s": 1.0, "harmonics": None, "workers": 2, "integrator": "Exudyn",
+                     "identification": "DMD", "reused_points": 0},
+        "tolerances": {"leading_exponent_1_s": 1e-3, "exponent_1_s": 1e-2, "exponent_window_1_s": -3.0,
+                       "marginal_1_s": 1e-3, "mode_mac_min": 0.9999},
         "summary": {"verdict": "not confirmed", "n_speeds": 4, "n_failed": 1, "n_agree": 3,
                     "max_leading_delta_1_s": 2e-4},
         "speeds": speeds,
@@ -122,9 +131,20 @@ def results_dict():
         "time_history": history_dict(),
         "step_convergence": step_dict(),
         "findings": ["<script>alert('x')</script> the paper's band is not reproduced"],
-        "mutations": [{"name": "no gyroscopic term", "flagged": True, "band_rpm": [[900.0, 1000.0]],
-                       "note": "a & b"}],
+        "mutations": [{"name": "no gyroscopic term", "flagged": True, "n_speeds_flagged": 3,
+                       "flagged_at_rpm": [600.0, 1125.0, 2500.0], "band_rpm": [[900.0, 1000.0]], "note": "a & b"}],
     }
+
+
+def sweep_only_dict():
+    """:func:`results_dict` as ``rotorstab validate --sweep-only`` writes it (no extras)."""
+    return {k: v for k, v in results_dict().items() if k not in ValidateResults.EXTRAS}
+
+
+def _table(sections, title, caption=None):
+    """The table of the section ``title`` (the one with ``caption`` if given)."""
+    (sec,) = [s for s in sections if s.title == title]
+    return [t for t in sec.tables if caption is None or t.caption == caption][0]
 
 
 def _is_unit_circle(line) -> bool:
@@ -234,29 +254,41 @@ def test_missing_required_key_raises_plot_error(fn, data, key):
     del bad[key]
     with pytest.raises(PlotError, match=re.escape(repr(key))):
         fn(bad)
-    assert issubclass(PlotError, ValueError)
 
 
-def test_optional_keys_may_be_missing():
+def test_optional_keys_may_be_missing_and_are_then_computed_or_left_out():
+    # without method, max |mu| and the stability word the title computes |mu| from the multipliers
     s = stab_dict()
     for k in ("method", "max_multiplier_modulus", "stability"):
         del s[k]
-    assert isinstance(plotting.plot_multipliers(s), Figure)
+    title = plotting.plot_multipliers(s).axes[0].get_title()
+    assert title == "Multipliers at 1125.0 rpm\nmax |\u03bc| = 1.000400 (UNSTABLE)", title
+    # without the stored bands the map outlines none (with them: the one band of panel 0)
     m = map_dict()
+    outlines = [sum(not p.get_fill() for p in ax.patches) for ax in plotting.plot_stability_map(m).axes]
+    assert outlines == [1, 0, 0, 0], outlines
     del m["unstable_bands_rpm"]
-    assert isinstance(plotting.plot_stability_map(m), Figure)
+    outlines = [sum(not p.get_fill() for p in ax.patches) for ax in plotting.plot_stability_map(m).axes]
+    assert outlines == [0, 0, 0, 0], outlines
+    # without the envelope the time history draws the signal alone
     h = {k: history_dict()[k] for k in ("speed_rpm", "t_s", "signal")}
-    assert isinstance(plotting.plot_time_history(h), Figure)
+    assert [ln.get_label() for ln in plotting.plot_time_history(h).axes[0].lines] == ["signal"]
 
 
 # ---------------------------------------------------------------------------------------
 # report
 # ---------------------------------------------------------------------------------------
+def test_synthetic_results_follow_the_schema_and_read_back():
+    res = results_dict()
+    check(res, "results_dict()")
+    assert ValidateResults.from_dict(res).to_dict() == res
+
+
 def test_full_report_is_self_contained_and_escaped():
     res = json.loads(json.dumps(results_dict()))  # exactly what results.json gives back
     figs = validate_page.build_validation_figures(res)
-    assert {"stability_map", "multipliers_1125", "multipliers_2500", "exponents_vs_speed",
-            "campbell", "time_history", "step_convergence"} <= set(figs)
+    assert list(figs) == ["stability_map", "multipliers_1125", "multipliers_2500", "exponents_vs_speed",
+                          "campbell", "time_history", "step_convergence", "mutations"]
     sections = validate_page.build_validation_report(res, figs)
     html = report.render_html(sections, title="rotorstab <validation>")
     assert html.startswith("<!DOCTYPE html>")
@@ -273,15 +305,49 @@ def test_full_report_is_self_contained_and_escaped():
     assert html.index("Verdict") < html.index("data:image/png")
 
 
-def test_report_skips_missing_optional_sections():
-    res = {"summary": {"verdict": "confirmed"}}
+def test_typed_and_dict_input_give_the_same_page():
+    res = results_dict()
+    typed = ValidateResults.from_dict(res)
+    a = report.render_html(validate_page.build_validation_report(res, {}))
+    b = report.render_html(validate_page.build_validation_report(typed, {}))
+    assert a == b
+
+
+def test_speed_table_shows_the_stored_values_and_verdicts():
+    res = results_dict()
+    res["speeds"][1]["verdict"] = "disagree"  # the page shows the harness's word, it does not judge
+    table = _table(validate_page.build_validation_report(res, {}), "Prediction vs identification per speed",
+                   "Leading characteristic exponent per speed")
+    assert [r[0] for r in table.rows] == ["600.0", "1125.0", "1800.0", "2500.0"], "sorted by speed"
+    assert [r[9] for r in table.rows] == ["agree", "disagree", "failed", "agree"]
+    assert table.row_classes == ("good", "bad", "failed", "good")
+    assert table.rows[0][1:7] == ("-0.1", "-0.1", "0.9999000", "-0.0998", "1.00e-04", "2.000e-04")
+    assert table.rows[2][1:9] == ("\u2014",) * 8, "a failed point has no values"
+    assert table.rows[2][10] == "<b>diverged</b>"  # escaped at render time (see the test above)
+
+
+def test_malformed_results_are_a_report_error_naming_the_key():
+    res = results_dict()
+    del res["speeds"][0]["identified"]["max_real_exponent"]
+    with pytest.raises(report.ReportError, match=re.escape("speeds/0/identified/max_real_exponent: missing")):
+        validate_page.build_validation_report(res, {})
+    res = results_dict()
+    res["summary"]["n_agree"] = "3"
+    with pytest.raises(report.ReportError, match=re.escape("summary/n_agree: expected an integer")):
+        validate_page.build_validation_figures(res)
+
+
+def test_sweep_only_report_has_no_extras_and_says_so():
+    res = sweep_only_dict()
     figs = validate_page.build_validation_figures(res)
-    assert figs == {}
+    assert list(figs) == ["exponents_vs_speed"]
     sections = validate_page.build_validation_report(res, figs)
-    titles = [s.title for s in sections]
-    assert titles == ["Summary"]
+    assert [s.title for s in sections] == ["Summary", "What is compared", "Prediction vs identification per speed",
+                                           "Figures", "Settings, tolerances and software"]
+    assert sections[0].paragraphs == ("Predicted unstable speed bands: 1100-1150 rpm.",
+                                      validate_page.SWEEP_ONLY_NOTE)
     html = report.render_html(sections, "t")
-    assert 'class="verdict good"' in html and "<img" not in html
+    assert 'class="verdict bad"' in html and html.count("<img") == 1
 
 
 def test_section_is_frozen_and_table_checks_width():
@@ -309,6 +375,24 @@ def test_save_figures_and_write_report(tmp_path):
     assert out == tmp_path / "report.html" and out.read_text(encoding="utf-8") == "<html></html>"
 
 
+def test_campbell_uses_the_band_origins_of_the_described_cell():
+    # map cells [damping][f_dJ]: the described rotor is zeta = 0.02 (config), f_dJ = 1
+    here = {"band_rpm": [1220.0, 1250.0], "kind": "forward-critical", "modes": [1], "order": 1,
+            "crossing_rpm": 1234.0, "exponent_imag_over_half_omega_p": 0.0}
+    other = {**here, "crossing_rpm": 900.0, "band_rpm": [890.0, 910.0]}
+    res = results_dict()
+    res["map"]["band_origins"] = [[[other] for _ in range(4)] for _ in range(3)]
+    res["map"]["band_origins"][1][2] = [here]
+    stars = [ln for ln in validate_page.build_validation_figures(res)["campbell"].axes[0].lines
+             if ln.get_marker() == "*"]
+    assert [ln.get_xdata()[0] for ln in stars] == [here["crossing_rpm"]], "cell (2 %, f_dJ 1) expected"
+    assert math.isfinite(stars[0].get_ydata()[0])
+    res["band_origins"] = [other]  # the results' own band origins come first
+    stars = [ln for ln in validate_page.build_validation_figures(res)["campbell"].axes[0].lines
+             if ln.get_marker() == "*"]
+    assert [ln.get_xdata()[0] for ln in stars] == [other["crossing_rpm"]]
+
+
 def test_beam_check_section_rendered_from_stored_dict():
     from comparisons.report.html import render_html
     from comparisons.report.validate_page import build_validation_report
@@ -317,19 +401,70 @@ def test_beam_check_section_rendered_from_stored_dict():
         "n_elements": 24, "dashpot_n_s_m": 6.0, "first_mode_damping_ratio": 0.0147,
         "band": {"lower_rpm": 1274.9, "upper_rpm": 1314.4},
         "speeds": [{"speed_rpm": 1125.0, "role": "stable", "predicted_leading_1_s": -1.619035,
-                    "identified_leading_1_s": -1.619036, "leading_difference_1_s": -1.1e-6, "agree": True}],
+                    "identified_leading_1_s": -1.619036, "leading_difference_1_s": -1.1e-6, "agree": False}],
         "convergence": {"rows": [{"n_elements": 24, "f1_hz": 19.69, "f2_hz": 91.2}]},
     }
-    html = render_html(build_validation_report({"summary": {"verdict": "confirmed"}, "beam_check": beam}, {}))
-    assert "Second tube: Exudyn beam elements" in html
-    assert "-1.619036" in html and "1274.90-1314.40" in html
+    sections = build_validation_report({**sweep_only_dict(), "beam_check": beam}, {})
+    table = _table(sections, "Second tube: Exudyn beam elements", "Leading exponent, beam-element tube")
+    assert table.rows == (("1125.00", "stable", "-1.619035", "-1.619036", "-1.10e-06", "disagree"),), \
+        "the stored agree flag, not a judgement of the page"
+    (para,) = [s for s in sections if s.title.startswith("Second tube")][0].paragraphs
+    assert "1.47 %" in para and "1274.90-1314.40 rpm" in para
+    assert "-1.619036" in render_html(sections)
+    del beam["speeds"][0]["agree"]
+    with pytest.raises(report.ReportError, match=re.escape("beam_check/speeds/0/agree: missing")):
+        build_validation_report({**sweep_only_dict(), "beam_check": beam}, {})
+
+
+def _forced_payload():
+    """A forced.json with the multibody runs and the harness's verdicts (one sensor, three speeds)."""
+    return {"schema": SCHEMA, "kind": "forced", "speeds_rpm": [600.0, 1299.0, 2200.0],
+            "sensors": [{"name": "rotor_end", "x_m": 3.8}], "directions": ["horizontal", "vertical"],
+            "unbalance_kg_m": 6.7e-5, "unstable": [False, True, False],
+            "amplitude_m": [[[1e-5, None, 2e-5]] * 2], "phase_deg": [[[10.0, None, -170.0]] * 2],
+            "mbs_amplitude_m": [[[1.005e-5, None, 2.04e-5]] * 2], "mbs_phase_deg": [[[10.2, None, -170.1]] * 2],
+            "mbs_relative_error": [[[5e-3, None, 2e-2]] * 2], "mbs_phase_error_deg": [[[0.2, None, -0.1]] * 2],
+            "mbs_verdict": [[["agree", "no steady state", "disagree"]] * 2],
+            "tolerances": {"amplitude_rtol": 0.01, "phase_deg": 1.0}}
+
+
+def test_forced_section_shows_the_stored_errors_and_verdicts():
+    f = _forced_payload()
+    sec = validate_page.forced_section(ForcedRecord.from_dict(f))
+    (table,) = sec.tables
+    assert [r[-1] for r in table.rows] == ["agree", "agree", "no steady state", "no steady state",
+                                           "disagree", "disagree"]
+    assert table.row_classes == ("good", "good", "failed", "failed", "bad", "bad")
+    assert table.rows[0][3:9] == ("1.0000e-05", "1.0050e-05", "5.00e-03", "10.000", "10.200", "0.200")
+    assert "amplitude 1 %, phase 1 deg" in sec.paragraphs[0]
+    # the verdict is read, not made: a stored "disagree" stays one whatever the errors say
+    f["mbs_verdict"][0][0][0] = "disagree"
+    (table,) = validate_page.forced_section(ForcedRecord.from_dict(f)).tables
+    assert table.rows[0][-1] == "disagree"
+    # and the page finds the section in the results
+    sections = validate_page.build_validation_report({**sweep_only_dict(), "forced_response": f}, {})
+    assert any(s.title == "Forced response: multibody vs harmonic balance" for s in sections)
+
+
+def test_forced_payload_without_the_verdicts_is_an_error_naming_the_key():
+    f = _forced_payload()
+    del f["mbs_verdict"]
+    with pytest.raises(ValueError, match=re.escape("forced_response/mbs_verdict: missing")):
+        ForcedRecord.from_dict(f, ("forced_response",))
+    f = _forced_payload()
+    f["mbs_verdict"][0][1] = ["agree", "maybe", "agree"]
+    with pytest.raises(ValueError, match=re.escape("mbs_verdict/0/1/1: expected one of")):
+        ForcedRecord.from_dict(f)
 
 
 def test_two_number_setting_is_a_list_not_a_complex_number():
     # steps_per_period = [200, 400] was shown as "200 + 400j": only matched exponents are complex
-    html = report.render_html(validate_page.build_validation_report(
-        {"summary": {"verdict": "confirmed"}, "settings": {"steps_per_period": [200, 400]}}, {}))
-    assert "200, 400" in html and "400j" not in html
+    sections = validate_page.build_validation_report(results_dict(), {})
+    table = _table(sections, "Settings, tolerances and software", "Settings")
+    assert ("steps_per_period", "200, 400") in table.rows
+    assert "400j" not in report.render_html(sections)
+    per_speed = _table(sections, "Settings, tolerances and software", "Time-integration settings per speed")
+    assert per_speed.rows[0] == ("600.0", "0.0001, 5e-05", "4", "0.001", "40")
 
 
 def test_section_ids_are_readable_unique_and_figures_are_in_the_contents():

@@ -85,14 +85,13 @@ def cmd_validate(args: argparse.Namespace) -> int:
                          scheduler=args.scheduler, extras=not args.sweep_only,
                          full_map=not args.quick)
     page = write_outputs(res, out)
-    s = res["summary"]
+    s = res.summary.to_dict()
     lines = [f"validation {s['verdict'].upper()}: {s['n_agree']}/{s['n_speeds']} speeds agree, "
              f"{s['n_failed']} failed, max |leading delta| = {s['max_leading_delta_1_s']} 1/s",
-             f"unstable bands (linear): {res['unstable_bands_rpm']}", f"report: {page}"]
-    for p in res["speeds"]:
-        if p.get("verdict") != "agree":
-            lines.append(f"  {p['speed_rpm']:.2f} rpm: {p.get('verdict')}: "
-                         f"{p.get('message') or '; '.join(p.get('reasons', []))}")
+             f"unstable bands (linear): {res.unstable_bands_rpm}", f"report: {page}"]
+    for p in res.speeds:
+        if p.verdict != "agree":
+            lines.append(f"  {p.speed_rpm:.2f} rpm: {p.verdict or None}: {p.message or '; '.join(p.reasons or [])}")
     emit(args, {"summary": s, "report": str(page), "results": str(out / "results.json")}, "\n".join(lines),
          kind="validate-summary")
     return 0 if s["verdict"] == "confirmed" else 1

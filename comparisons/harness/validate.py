@@ -1,9 +1,11 @@
 """The validation job: linear prediction, multibody sweep, extras and the written report.
 
-No argparse here: :func:`run_validation` takes a description and settings and returns
-the results dict (points are written under ``out`` as they finish, see
-:mod:`comparisons.harness.sweep`); :func:`write_outputs` writes ``results.json``, the figures and
-``report.html``; :func:`load_results` reads a stored ``results.json`` back.
+No argparse here: :func:`run_validation` takes a description and settings and returns the
+results as a :class:`comparisons.results.validate_results.ValidateResults` (points are written
+under ``out`` as they finish, see :mod:`comparisons.harness.sweep`), built from typed parts
+rather than by filling in a dict; :func:`write_outputs` writes its ``to_dict()`` as
+``results.json``, the figures and ``report.html``; :func:`load_results` reads a stored
+``results.json`` back into the same type.
 """
 
 from __future__ import annotations
@@ -15,8 +17,6 @@ import time
 import warnings
 from datetime import datetime, timezone
 from pathlib import Path
-from typing import Any
-
 import numpy as np
 
 from physical_description import Description
@@ -26,11 +26,16 @@ from linear_models.rotor import parameter_period_s
 from comparisons.results import defaults
 from comparisons.results.jsonio import cplx, write_json
 from comparisons.results.schema import SCHEMA, SchemaError, check
+from comparisons.results.validate_results import (VALIDATE_KIND, BeamCheckRecord, CampbellRecord, ForcedRecord, MapRecord,
+                                                  MultiplierSet, Mutation, SpeedPoint, StepConvergence, TimeHistory,
+                                                  ValidateResults, ValidateSettings, ValidateSummary,
+                                                  ValidateTolerances)
 from comparisons.harness.sweep import SideJob, SideResult, run_sweep, validation_speeds
 from comparisons.harness.validation import (SimulationSettings, Tolerances, compare, fit_at_steps, identify_mbs, predict,
                          predicted_near_boundary)
 
-__all__ = ["StoredResultsError", "run_validation", "write_outputs", "load_results", "rebuild_report"]
+__all__ = ["StoredResultsError", "run_validation", "attach_stored_files", "write_outputs", "load_results",
+           "rebuild_report"]
 
 
 
@@ -68,15 +73,16 @@ def _versions() -> dict:
 
 
 # -- validate -------------------------------------------------------------------------
-def _stab_payload(desc: Description, speed_rpm: float) -> dict:
+def _stab_payload(desc: Description, speed_rpm: float) -> MultiplierSet:
     from linear_models.floquet import floquet
     from linear_models.rotor import glider_system
 
     r = floquet(glider_system(desc, speed_rpm))
     mu = np.asarray(r.multipliers)
-    return {"speed_rpm": speed_rpm, "method": "floquet", "multipliers": cplx(mu), "exponents_1_s": cplx(r.exponents),
-            "max_real_exponent": float(r.max_real_exponent), "max_multiplier_modulus": float(np.max(np.abs(mu))),
-            "stable": not r.stability.is_unstable, "stability": r.stability.value}
+    return MultiplierSet(speed_rpm=speed_rpm, method="floquet", multipliers=cplx(mu), exponents_1_s=cplx(r.exponents),
+                         max_real_exponent=float(r.max_real_exponent),
+                         max_multiplier_modulus=float(np.max(np.abs(mu))), stable=not r.stability.is_unstable,
+                         stability=r.stability.value)
 
 
 def _time_history_run(desc: Description, speed: float, st: SimulationSettings) -> tuple[np.ndarray, np.ndarray]:
@@ -91,15 +97,15 @@ def _time_history_run(desc: Description, speed: float, st: SimulationSettings) -
     return r.tip_times_s, r.tip_displacement_m[:, 0]
 
 
-def _time_history(speed: float, t: np.ndarray, sig: np.ndarray, sigma: float) -> dict:
+def _time_history(speed: float, t: np.ndarray, sig: np.ndarray, sigma: float) -> TimeHistory:
     """The time-history payload: the signal and the envelope of the identified leading exponent."""
     # envelope a exp(sigma t) anchored on the last third of the record (leading mode dominant)
     k0 = 2 * len(t) // 3
     a = float(np.max(np.abs(sig[k0:]) * np.exp(-sigma * t[k0:]))) if len(t) else 0.0
     stride = max(1, len(t) // 4000)
-    return {"speed_rpm": speed, "t_s": t[::stride].tolist(), "signal": sig[::stride].tolist(),
-            "signal_label": "tip displacement v (horizontal) [m]", "envelope_t_s": t[::stride].tolist(),
-            "envelope": (a * np.exp(sigma * t[::stride])).tolist(), "identified_exponent_1_s": sigma}
+    return TimeHistory(speed_rpm=speed, t_s=t[::stride].tolist(), signal=sig[::stride].tolist(),
+                       signal_label="tip displacement v (horizontal) [m]", envelope_t_s=t[::stride].tolist(),
+                       envelope=(a * np.exp(sigma * t[::stride])).tolist(), identified_exponent_1_s=sigma)
 
 
 def _step_study_run(desc: Description, speed: float, st: SimulationSettings, steps: int) -> tuple[float, float]:
@@ -108,15 +114,15 @@ def _step_study_run(desc: Description, speed: float, st: SimulationSettings, ste
     return runs[0].step_s, float(idn.max_real_exponent)
 
 
-def _step_convergence(speed: float, by_steps: dict[int, tuple[float, float]], reference: float) -> dict:
+def _step_convergence(speed: float, by_steps: dict[int, tuple[float, float]], reference: float) -> StepConvergence:
     """Step study payload from (step, leading exponent) per step count (CONVERGENCE_STEPS, all present)."""
     from mbs_models.identification import richardson
 
     h = [by_steps[n][0] for n in CONVERGENCE_STEPS]
     lead = [by_steps[n][1] for n in CONVERGENCE_STEPS]
     ext = float(richardson(lead[-2], lead[-1], h[-2], h[-1], order=2))
-    return {"speed_rpm": speed, "step_s": h, "steps_per_period": list(CONVERGENCE_STEPS),
-            "leading_real_exponent_1_s": lead, "extrapolated_1_s": ext, "reference_1_s": reference}
+    return StepConvergence(speed_rpm=speed, step_s=h, steps_per_period=list(CONVERGENCE_STEPS),
+                           leading_real_exponent_1_s=lead, extrapolated_1_s=ext, reference_1_s=reference)
 
 
 def _mutation_predictions(desc: Description, name: str, speeds: list[float], harmonics: int | None,
@@ -133,31 +139,32 @@ def _mutation_predictions(desc: Description, name: str, speeds: list[float], har
     return preds, [list(b) for b in m.unstable_bands_rpm[0][0]]
 
 
-def _mutations(points: list[dict], tol: Tolerances, computed: dict[str, tuple[list, list]]) -> list[dict]:
+def _mutations(points: tuple[SpeedPoint, ...], tol: Tolerances,
+               computed: dict[str, tuple[list, list]]) -> tuple[Mutation, ...]:
     """Judge every ok point against each mutated model (``computed``: name -> predictions, bands)."""
     out = []
-    ok = [p for p in points if p.get("status") == "ok"]
+    ok = [p for p in points if p.ok]
     for name, (preds, band) in computed.items():
         by_speed = {round(pr.speed_rpm, 6): pr for pr in preds}
         flagged_at = []
         for p in ok:
-            pred = by_speed[round(float(p["speed_rpm"]), 6)]
-            ident = np.array(pairs_to_complex(p["identified"]["exponents_1_s"], field="identified.exponents_1_s"))
-            modes = p["identified"].get("modes")
+            pred = by_speed[round(float(p.speed_rpm), 6)]
+            ident = np.array(pairs_to_complex(p.identified.exponents_1_s, field="identified.exponents_1_s"))
+            modes = p.identified.modes
             modes = np.array([[complex(*z) for z in col] for col in modes]).T if modes else None
             if compare(pred, ident, tol, modes).verdict != "agree":
-                flagged_at.append(p["speed_rpm"])
-        out.append({"name": name, "flagged": bool(flagged_at), "n_speeds_flagged": len(flagged_at),
-                    "flagged_at_rpm": flagged_at,
-                    "band_rpm": band, "note": f"flagged at {len(flagged_at)} of {len(ok)} speeds; predicted "
-                    f"band {', '.join(f'{a:.1f}-{b:.1f}' for a, b in band) or 'none'} rpm"})
-    return out
+                flagged_at.append(p.speed_rpm)
+        out.append(Mutation(name=name, flagged=bool(flagged_at), n_speeds_flagged=len(flagged_at),
+                            flagged_at_rpm=flagged_at, band_rpm=band,
+                            note=f"flagged at {len(flagged_at)} of {len(ok)} speeds; predicted band "
+                            f"{', '.join(f'{a:.1f}-{b:.1f}' for a, b in band) or 'none'} rpm"))
+    return tuple(out)
 
 
 def run_validation(desc: Description, out: Path | None, *, settings: SimulationSettings, tol: Tolerances,
                    harmonics: int | None = None, workers: int = 2, speeds=None, resume: bool = False, progress=None,
-                   extras: bool = True, full_map: bool = True, scheduler: str | None = None) -> dict:
-    """The whole validation job; returns the results dict (points written to ``out`` as they finish).
+                   extras: bool = True, full_map: bool = True, scheduler: str | None = None) -> ValidateResults:
+    """The whole validation job; returns its results (points written to ``out`` as they finish).
 
     Steps: the linear band map at the description's own damping (which places the sweep
     speeds), the multibody sweep, then (``extras``) the paper-grid map, Campbell diagram,
@@ -182,13 +189,11 @@ def run_validation(desc: Description, out: Path | None, *, settings: SimulationS
                       workers=workers, resume=resume, progress=progress, side_jobs=side, scheduler=scheduler)
     timings["sweep_and_side_jobs_s"] = time.perf_counter() - t0
     timings.update({f"side_{k}_cpu_s": v.wall_time_s for k, v in sweep.side.items()})
-    results = _sweep_results(desc, sweep, settings, tol, harmonics, workers)
-    results["unstable_bands_rpm"] = bands
+    results = _sweep_results(desc, sweep, settings, tol, harmonics, workers, bands)
     if extras:
-        _add_extras(results, desc, own, sweep.side, show, settings, tol, harmonics, timings)
-    results["timings_s"] = timings
-    results["wall_time_s"] = time.perf_counter() - t_start
-    return results
+        results = dataclasses.replace(results, **_extras(results, desc, own, sweep.side, show, settings, tol,
+                                                         harmonics, timings))
+    return dataclasses.replace(results, timings_s=timings, wall_time_s=time.perf_counter() - t_start)
 
 
 def _submission_order(speeds, bands: list) -> list[float]:
@@ -254,139 +259,157 @@ def _side_jobs(desc: Description, speeds: list[float], show: float, st: Simulati
     return jobs
 
 
+#: How the multibody side is integrated and identified (written into the results' settings).
+INTEGRATOR_TEXT = ("Exudyn generalized-alpha in Newmark mode (trapezoidal, no numerical damping), "
+                   "index-2 constraints, modified Newton")
+IDENTIFICATION_TEXT = ("full-state DMD on stroboscopic samples x(k T_P), Richardson h^2 extrapolation "
+                       "from (n1/2, n1) steps per T_P, from (n1, n2) where the predicted or the "
+                       "screened leading |Re rho| < screen_margin_1_s (each point's "
+                       "identified.steps_per_period)")
+
+
 def _sweep_results(desc: Description, sweep, settings: SimulationSettings, tol: Tolerances, harmonics: int | None,
-                   workers: int) -> dict[str, Any]:
-    points = list(sweep.points)
-    ok = [p for p in points if p.get("status") == "ok"]
-    n_agree = sum(1 for p in ok if p.get("verdict") == "agree")
-    lead = [abs(p["leading_delta_re_1_s"]) for p in ok]
-    return {
-        "schema": SCHEMA,
-        "kind": "validate",
-        "created_utc": datetime.now(timezone.utc).isoformat(timespec="seconds"),
-        "software": _versions(),
-        "config": desc.to_dict(),
-        "settings": {**settings.to_dict(), "harmonics": harmonics, "workers": workers,
-                     "integrator": "Exudyn generalized-alpha in Newmark mode (trapezoidal, no numerical damping), "
-                                   "index-2 constraints, modified Newton",
-                     "identification": "full-state DMD on stroboscopic samples x(k T_P), Richardson h^2 extrapolation "
-                                       "from (n1/2, n1) steps per T_P, from (n1, n2) where the predicted or the "
-                                       "screened leading |Re rho| < screen_margin_1_s (each point's "
-                                       "identified.steps_per_period)",
-                     "reused_points": sweep.reused},
-        "tolerances": tol.to_dict(),
-        "summary": {
-            "verdict": "confirmed" if (ok and n_agree == len(points)) else "not confirmed",
-            "n_speeds": len(points), "n_failed": len(points) - len(ok), "n_agree": n_agree,
-            "max_leading_delta_1_s": max(lead) if lead else None,
-        },
-        "speeds": points,
-    }
+                   workers: int, bands: list) -> ValidateResults:
+    """The results of the sweep alone: inputs, settings, the per-speed points and the summary verdict.
+
+    The points come back from the workers as the JSON entries they wrote; reading them into
+    :class:`SpeedPoint` checks every one (a malformed entry is a ``SchemaError`` naming it).
+    """
+    points = tuple(SpeedPoint.from_dict(p, ("speeds", i)) for i, p in enumerate(sweep.points))
+    return ValidateResults(
+        created_utc=datetime.now(timezone.utc).isoformat(timespec="seconds"),
+        software=_versions(),
+        config=desc.to_dict(),
+        settings=ValidateSettings.from_dict({**settings.to_dict(), "harmonics": harmonics, "workers": workers,
+                                             "integrator": INTEGRATOR_TEXT, "identification": IDENTIFICATION_TEXT,
+                                             "reused_points": sweep.reused}, ("settings",)),
+        tolerances=ValidateTolerances.from_dict(tol.to_dict(), ("tolerances",)),
+        summary=ValidateSummary.from_points(points),
+        speeds=points,
+        unstable_bands_rpm=bands,
+    )
 
 
-def _add_extras(results: dict, desc: Description, own, side: dict[str, SideResult], show: float,
-                settings: SimulationSettings, tol: Tolerances, harmonics: int | None, timings: dict) -> None:
+def _extras(results: ValidateResults, desc: Description, own, side: dict[str, SideResult], show: float,
+            settings: SimulationSettings, tol: Tolerances, harmonics: int | None, timings: dict) -> dict:
+    """The extras' fields of :class:`ValidateResults` (map to findings), for ``dataclasses.replace``.
+
+    ``timings`` gets the extras' wall times (s).
+    """
     from linear_models.campbell import campbell
 
     from comparisons.harness.mutations import MUTATIONS
 
     mp = side["paper_grid_map"].get() if "paper_grid_map" in side else own
-    results["map"] = mp.to_dict()
     t0 = time.perf_counter()
     with warnings.catch_warnings(record=True) as caught:
         warnings.simplefilter("always")
-        results["campbell"] = campbell(desc, np.linspace(0.0, defaults.OPERATING_RANGE_RPM[1], 251)).to_dict()
-    results.setdefault("warnings", []).extend(str(w.message) for w in caught)
+        camp = campbell(desc, np.linspace(0.0, defaults.OPERATING_RANGE_RPM[1], 251)).to_dict()
+    notes = [str(w.message) for w in caught]
     s1125, s2500 = (_stab_payload(desc, s) for s in defaults.PAPER_SPEEDS_RPM)
-    results["multipliers"] = {f"{s:g}": p for s, p in zip(defaults.PAPER_SPEEDS_RPM, (s1125, s2500))}
     timings["campbell_and_multipliers_s"] = time.perf_counter() - t0
     t0 = time.perf_counter()
-    _add_time_history(results, desc, side, show, settings, harmonics)
+    shown = _time_history_and_steps(results.speeds, desc, side, show, settings, harmonics)
     timings["time_history_and_step_study_tail_s"] = time.perf_counter() - t0
+    if isinstance(shown, str):
+        notes.append(shown)
+        shown = {}
     computed = {name: side[f"mutation_{name}"].get() for name in MUTATIONS}
-    results["mutations"] = _mutations(results["speeds"], tol, computed)
-    _add_findings(results, desc, mp, s1125, s2500, harmonics)
+    mutations = _mutations(results.speeds, tol, computed)
+    return {"campbell": CampbellRecord.from_dict(camp, ("campbell",)), "warnings": tuple(notes),
+            "multipliers": {f"{s:g}": p for s, p in zip(defaults.PAPER_SPEEDS_RPM, (s1125, s2500))},
+            **shown, "mutations": mutations,
+            **_findings(results, desc, mp, s1125, s2500, mutations, harmonics)}
 
 
-def _add_findings(results: dict, desc: Description, mp, s1125: dict, s2500: dict, harmonics: int | None) -> None:
-    """Band origins (computed) and the findings built from them and from the measured comparison."""
+def _findings(results: ValidateResults, desc: Description, mp, s1125: MultiplierSet, s2500: MultiplierSet,
+              mutations: tuple[Mutation, ...], harmonics: int | None) -> dict:
+    """The map with its band origins, the band origins of the described rotor, and the findings built from them."""
     from linear_models.band_origin import band_origin, map_band_origins
 
     from comparisons.harness.findings import build_findings
 
-    origins = [band_origin(desc, b, harmonics=harmonics) for b in results["unstable_bands_rpm"]]
-    results["band_origins"] = [o.to_dict() for o in origins]
-    results["map"]["band_origins"] = map_band_origins(desc, mp).to_dict()["band_origins"]
-    found = build_findings(desc, results["unstable_bands_rpm"], s1125, s2500, results["speeds"],
-                           results["mutations"], origins=origins)
-    results["findings"] = [f.text for f in found]
-    results["findings_evidence"] = [f.to_dict() for f in found]
+    bands = results.unstable_bands_rpm
+    origins = [band_origin(desc, b, harmonics=harmonics) for b in bands]
+    map_data = {**mp.to_dict(), "band_origins": map_band_origins(desc, mp).to_dict()["band_origins"]}
+    found = build_findings(desc, bands, s1125.to_dict(), s2500.to_dict(), [p.to_dict() for p in results.speeds],
+                           [m.to_dict() for m in mutations], origins=origins)
+    return {"map": MapRecord.from_dict(map_data, ("map",)), "band_origins": [o.to_dict() for o in origins],
+            "findings": tuple(f.text for f in found), "findings_evidence": [f.to_dict() for f in found]}
 
 
-def _add_time_history(results: dict, desc: Description, side: dict[str, SideResult], show: float,
-                      settings: SimulationSettings, harmonics: int | None) -> None:
+def _time_history_and_steps(points: tuple[SpeedPoint, ...], desc: Description, side: dict[str, SideResult],
+                            show: float, settings: SimulationSettings, harmonics: int | None) -> dict | str:
     """Time history and step study at the band centre (or the paper's speed when there is no band).
 
     The runs were side jobs of the sweep; step counts the sweep's point at ``show`` computed
     are taken from it (the same runs: same speed, settings and seeds), any still missing
-    are run here.
+    are run here. Returns the ``time_history`` and ``step_convergence`` fields, or the
+    warning that says why they are missing.
     """
     from mbs_models.exudyn_model import SimulationError
     from mbs_models.identification import IdentificationError
 
-    ok = [p for p in results["speeds"] if p.get("status") == "ok"]
+    ok = [p for p in points if p.ok]
     ref = predict(desc, show, harmonics=harmonics)
-    near = min(ok, key=lambda p: abs(p["speed_rpm"] - show)) if ok else None
-    here = near if near is not None and abs(near["speed_rpm"] - show) < SAME_SPEED_RPM else None
+    near = min(ok, key=lambda p: abs(p.speed_rpm - show)) if ok else None
+    here = near if near is not None and abs(near.speed_rpm - show) < SAME_SPEED_RPM else None
     try:
         # the envelope uses the exponent identified from the multibody response at (or
         # nearest to) the shown speed, not the prediction
         if here is not None:
-            sigma = float(here["identified"]["max_real_exponent"])
+            sigma = float(here.identified.max_real_exponent)
         else:
             sigma = identify_mbs(desc, show, settings).max_real_exponent
-        results["time_history"] = _time_history(show, *side["time_history"].get(), sigma)
+        history = _time_history(show, *side["time_history"].get(), sigma)
         by_steps = {int(k.rsplit("_", 1)[1]): v.get() for k, v in side.items() if k.startswith("step_study_")}
         tp = float(parameter_period_s(show))
         study = _study_settings(settings)
         reusable = here if study is settings else None  # sweep runs of the same length only
-        for n, lead in ((reusable or {}).get("identified", {}).get("leading_by_steps_1_s") or {}).items():
+        stored = reusable.identified.leading_by_steps_1_s if reusable is not None else None
+        for n, lead in (stored or {}).items():
             by_steps[int(n)] = (tp / int(n), float(lead))
         for n in set(CONVERGENCE_STEPS) - set(by_steps):
             by_steps[n] = _step_study_run(desc, show, study, n)
-        results["step_convergence"] = _step_convergence(show, by_steps, ref.floquet_max_real_exponent)
+        return {"time_history": history,
+                "step_convergence": _step_convergence(show, by_steps, ref.floquet_max_real_exponent)}
     except (SimulationError, IdentificationError) as exc:  # a diverging run at the shown speed must not lose the sweep
-        results.setdefault("warnings", []).append(f"time history / step study at {show:g} rpm failed: {exc}")
+        return f"time history / step study at {show:g} rpm failed: {exc}"
 
 
-def _attach_file(results: dict, p: Path, key: str) -> None:
-    """Add the JSON file ``p`` to the results under ``key``, if present (unreadable: a warning)."""
-    if p.exists():
+#: Files a later command writes into the results directory, attached to the results when present:
+#: (file name, field of :class:`ValidateResults`, its type, the command that writes it).
+ATTACHED_FILES = (("beam_check.json", "beam_check", BeamCheckRecord, "rotorstab beam-check"),
+                  ("forced.json", "forced_response", ForcedRecord, "rotorstab forced --mbs --out DIR"))
+
+
+def attach_stored_files(results: ValidateResults, directory: Path) -> ValidateResults:
+    """``results`` with ``DIR/beam_check.json`` and ``DIR/forced.json`` attached, where present.
+
+    A file that cannot be read or does not follow its payload type is left out with a
+    warning in the results (the report is still written).
+    """
+    for name, field, kind, _command in ATTACHED_FILES:
+        p = Path(directory) / name
+        if not p.exists():
+            continue
         try:
-            results[key] = json.loads(p.read_text(encoding="utf-8"))
-        except (OSError, json.JSONDecodeError) as exc:
-            results.setdefault("warnings", []).append(f"{p} not readable: {exc}")
+            record = kind.from_dict(json.loads(p.read_text(encoding="utf-8")), (field,))
+        except (OSError, json.JSONDecodeError, UnicodeDecodeError, SchemaError) as exc:
+            results = results.with_warning(f"{p} not readable: {exc}")
+            continue
+        results = dataclasses.replace(results, **{field: record})
+    return results
 
 
-def _attach_beam_check(results: dict, out: Path) -> None:
-    """Add DIR/beam_check.json (written by ``rotorstab beam-check``) to the results, if present."""
-    _attach_file(results, out / "beam_check.json", "beam_check")
-
-
-def _attach_forced(results: dict, out: Path) -> None:
-    """Add DIR/forced.json (written by ``rotorstab forced --mbs --out DIR``) to the results, if present."""
-    _attach_file(results, out / "forced.json", "forced_response")
-
-
-def write_outputs(results: dict, out: Path) -> Path:
-    """results.json, figures (png + svg) and the self-contained report.html."""
-    _attach_beam_check(results, out)
-    _attach_forced(results, out)
-    write_json(out / "results.json", results)
+def write_outputs(results: ValidateResults, out: Path) -> Path:
+    """results.json, figures (png + svg) and the self-contained report.html (returns its path)."""
+    results = attach_stored_files(results, out)
+    write_json(out / "results.json", results.to_dict())
     return _render(results, out)
 
 
-def _render(results: dict, out: Path) -> Path:
+def _render(results: ValidateResults, out: Path) -> Path:
     from comparisons.report.html import render_html, save_figures, write_report
     from comparisons.report.validate_page import build_validation_figures, build_validation_report
 
@@ -395,7 +418,7 @@ def _render(results: dict, out: Path) -> Path:
     return write_report(out, render_html(build_validation_report(results, figs), "rotorstab validation report"))
 
 
-def load_results(directory: str | Path) -> dict:
+def load_results(directory: str | Path) -> ValidateResults:
     """Read ``DIR/results.json`` written by :func:`write_outputs`; :class:`StoredResultsError` if it is not one."""
     d = Path(directory)
     p = d / "results.json"
@@ -405,20 +428,17 @@ def load_results(directory: str | Path) -> dict:
         raise StoredResultsError(f"DIR = {str(d)!r}: cannot read {p.name} ({exc.strerror or exc})") from exc
     except (json.JSONDecodeError, UnicodeDecodeError) as exc:
         raise StoredResultsError(f"{p}: not valid JSON ({exc})") from exc
-    if not isinstance(res, dict) or res.get("schema") != SCHEMA or res.get("kind") != "validate":
+    if not isinstance(res, dict) or res.get("schema") != SCHEMA or res.get("kind") != VALIDATE_KIND:
         got = (res.get("schema"), res.get("kind")) if isinstance(res, dict) else type(res).__name__
-        raise StoredResultsError(f"{p}: (schema, kind) = {got!r}, expected ({SCHEMA!r}, 'validate')")
+        raise StoredResultsError(f"{p}: (schema, kind) = {got!r}, expected ({SCHEMA!r}, {VALIDATE_KIND!r})")
     try:
         check(res, str(p))
+        return ValidateResults.from_dict(res)
     except SchemaError as exc:
-        raise StoredResultsError(str(exc)) from exc
-    return res
+        raise StoredResultsError(f"{p}: {exc}" if str(p) not in str(exc) else str(exc)) from exc
 
 
 def rebuild_report(directory: str | Path) -> Path:
     """Figures and ``report.html`` again from a stored ``DIR/results.json`` (nothing recomputed)."""
     d = Path(directory)
-    res = load_results(d)
-    _attach_beam_check(res, d)
-    _attach_forced(res, d)
-    return _render(res, d)
+    return _render(attach_stored_files(load_results(d), d), d)

@@ -86,6 +86,16 @@ def _int_or_null(v: Any, p: KeyPath) -> int | None:
     return integer(v, p, null=True)
 
 
+#: Verdict words of a sweep point (``comparisons.harness.validation.compare``, or a failed point).
+POINT_VERDICTS = ("agree", "disagree", "failed")
+
+
+def _point_verdict(v: Any, p: KeyPath) -> str:
+    if string(v, p) not in POINT_VERDICTS:
+        raise fail(p, f"expected one of {POINT_VERDICTS}, got {v!r:.40}")
+    return v
+
+
 def _ints(v: Any, p: KeyPath) -> list:
     return [integer(x, p + (i,)) for i, x in enumerate(held_list(v, p))]
 
@@ -341,7 +351,7 @@ class SpeedPoint:
                 required(d, k, path)
         return cls(
             speed_rpm=_get(d, "speed_rpm", path, number), status=status, message=_get(d, "message", path, string),
-            verdict=_opt(d, "verdict", path, string),
+            verdict=_opt(d, "verdict", path, _point_verdict),
             hill=_opt(d, "hill", path, HillBlock.from_dict), floquet=_opt(d, "floquet", path, FloquetBlock.from_dict),
             identified=_opt(d, "identified", path, IdentifiedBlock.from_dict),
             leading_delta_re_1_s=_opt(d, "leading_delta_re_1_s", path, _num_or_null),
@@ -541,9 +551,16 @@ class MapRecord:
         d = held(d, path)
         for k in ("method", "speeds_rpm", "max_real_exponent", "unstable_bands_rpm", "failures"):
             required(d, k, path)
+        def origins(v, p):  # [damping][factor] -> the band origins of that cell (a list)
+            v = held_list(v, p)
+            for i, row in enumerate(v):
+                for j, cell in enumerate(held_list(row, p + (i,))):
+                    held_list(cell, p + (i, j))
+            return v
+
         return cls(data=d, damping_ratios=tuple(_get(d, "damping_ratios", path, numbers)),
                    asymmetry_factors=tuple(_get(d, "asymmetry_factors", path, numbers)),
-                   band_origins=_opt(d, "band_origins", path, held_list))
+                   band_origins=_opt(d, "band_origins", path, origins))
 
     def to_dict(self) -> dict:
         return held(self.data, ())
@@ -773,6 +790,9 @@ class ForcedRecord:
                       for i, s in enumerate(_get(d, "sensors", path, held_list)))
         dirs = tuple(_get(d, "directions", path, strings))
         speeds = tuple(_get(d, "speeds_rpm", path, numbers))
+        unstable = _get(d, "unstable", path, held_list)
+        for i, x in enumerate(unstable):
+            boolean(x, path + ("unstable", i))
         shape = (len(names), len(dirs), len(speeds))
 
         def grid(v, p, read=_num_or_null):
@@ -837,6 +857,9 @@ class ValidateResults:
         "unstable_bands_rpm", "map", "campbell", "warnings", "multipliers", "time_history", "step_convergence",
         "mutations", "band_origins", "findings", "findings_evidence", "timings_s", "wall_time_s", "beam_check",
         "forced_response")
+    #: The fields only a full validation run writes (``rotorstab validate --sweep-only`` writes none).
+    EXTRAS: ClassVar[tuple[str, ...]] = ("map", "campbell", "multipliers", "time_history", "step_convergence",
+                                         "findings", "mutations")
 
     created_utc: str
     software: dict
@@ -869,9 +892,8 @@ class ValidateResults:
 
     @property
     def sweep_only(self) -> bool:
-        """True when none of the extras was computed (``rotorstab validate --sweep-only``)."""
-        return all(getattr(self, k) is ABSENT for k in ("map", "campbell", "multipliers", "time_history",
-                                                        "step_convergence", "findings", "mutations"))
+        """True when none of the :data:`EXTRAS` was computed (``rotorstab validate --sweep-only``)."""
+        return all(getattr(self, k) is ABSENT for k in self.EXTRAS)
 
     def with_warning(self, text: str) -> ValidateResults:
         """A copy with ``text`` appended to ``warnings``."""
