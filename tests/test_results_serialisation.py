@@ -19,6 +19,7 @@ from hypothesis import strategies as st
 
 import physical_description.results as results_mod
 from comparisons.results import jsonio
+from comparisons.results.schema import SCHEMA, schema_document, stamp
 from linear_models.floquet import floquet
 from linear_models.reduction import reduction_effect
 from linear_models.rotating_frame import rotating_frame_exponents
@@ -84,9 +85,15 @@ def test_bad_payload_is_a_results_error_naming_field_and_index(bad, where):
         pairs_to_complex(bad, field="exponents")
 
 
-def test_one_implementation_and_a_schema_version():
+def test_one_implementation_and_one_schema_version():
     assert jsonio.cplx is complex_pairs, "comparisons.results.jsonio.cplx must be the shared function, not a copy"
-    assert isinstance(RESULTS_SCHEMA_VERSION, int) and RESULTS_SCHEMA_VERSION >= 1
+    # the shared vocabulary's version is the one every payload is stamped with and the one the
+    # shipped schema document accepts (a bump on one side only would reject every stored file)
+    doc = schema_document()
+    assert SCHEMA == f"rotorstab/{RESULTS_SCHEMA_VERSION}"
+    assert doc["properties"]["schema"] == {"const": SCHEMA}
+    assert doc["$id"] == f"urn:rotorstab:results:{RESULTS_SCHEMA_VERSION}"
+    assert stamp({"x": 1}, "map") == {"schema": SCHEMA, "kind": "map", "x": 1}
 
 
 def test_results_module_imports_stdlib_only():
