@@ -13,7 +13,8 @@ from __future__ import annotations
 import importlib
 from typing import Any
 
-__all__ = ["SimulationError", "SimulationResult", "SolverSettings", "build_model", "simulate"]
+__all__ = ["SimulationError", "SimulationResult", "SolverSettings", "ModelOptions", "TimeGrid", "ModelLayout",
+           "build_model", "simulate"]
 
 
 def __getattr__(name: str) -> Any:
