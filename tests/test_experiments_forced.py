@@ -52,11 +52,11 @@ def test_the_harness_judges_every_station_and_writes_its_bounds(forced):
     """run_forced carries the verdict (the report only shows it): all agree here, with the errors it judged."""
     assert forced["mbs_verdict"] == [[["agree"] * len(SPEEDS_RPM)] * 2] * len(forced["sensors"])
     assert forced["tolerances"] == {"amplitude_rtol": AMPLITUDE_RTOL, "phase_deg": PHASE_TOL_DEG}
-    rel = np.array(forced["mbs_relative_error"], dtype=float)
+    rel = np.array(forced["amplitude_rel_error"], dtype=float)
     lin_a, mbs_a = (np.array(forced[k], dtype=float) for k in ("amplitude_m", "mbs_amplitude_m"))
     np.testing.assert_array_equal(rel, mbs_a / lin_a - 1.0, err_msg="relative error = |A|_MBS / |A|_lin - 1")
     assert np.max(np.abs(rel)) <= AMPLITUDE_RTOL
-    assert np.max(np.abs(np.array(forced["mbs_phase_error_deg"], dtype=float))) <= PHASE_TOL_DEG
+    assert np.max(np.abs(np.array(forced["phase_error_deg"], dtype=float))) <= PHASE_TOL_DEG
 
 
 def test_isotropic_tube_steady_orbit_is_circular(forced):

@@ -32,8 +32,8 @@ def _payload():
     # the harness's comparison of these hand values, as run_forced writes it
     grid = {k: np.array(p[k], dtype=float) for k in ("amplitude_m", "phase_deg", "mbs_amplitude_m", "mbs_phase_deg")}
     judged = judge_forced(grid["amplitude_m"], grid["phase_deg"], grid["mbs_amplitude_m"], grid["mbs_phase_deg"])
-    p.update({"mbs_relative_error": finite_json(judged.relative_error),
-              "mbs_phase_error_deg": finite_json(judged.phase_error_deg),
+    p.update({"amplitude_rel_error": finite_json(judged.relative_error),
+              "phase_error_deg": finite_json(judged.phase_error_deg),
               "mbs_verdict": judged.verdict.tolist(), "tolerances": judged.tolerances()})
     return p
 
@@ -43,9 +43,9 @@ def test_hand_payload_carries_the_harness_verdicts_of_the_stated_bounds():
     p = _payload()
     assert p["mbs_verdict"] == [[["agree", "no steady state", "disagree"]] * 2]
     assert p["tolerances"] == {"amplitude_rtol": 0.01, "phase_deg": 1.0}
-    np.testing.assert_allclose(np.array(p["mbs_relative_error"][0][0], dtype=float), [5e-3, np.nan, 2e-2],
+    np.testing.assert_allclose(np.array(p["amplitude_rel_error"][0][0], dtype=float), [5e-3, np.nan, 2e-2],
                                rtol=HAND_RTOL, err_msg="relative amplitude errors of the hand values")
-    np.testing.assert_allclose(np.array(p["mbs_phase_error_deg"][0][0], dtype=float), [0.2, np.nan, -0.1],
+    np.testing.assert_allclose(np.array(p["phase_error_deg"][0][0], dtype=float), [0.2, np.nan, -0.1],
                                rtol=HAND_RTOL, err_msg="phase errors of the hand values, deg")
 
 

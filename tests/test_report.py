@@ -423,7 +423,7 @@ def _forced_payload():
             "unbalance_kg_m": 6.7e-5, "unstable": [False, True, False],
             "amplitude_m": [[[1e-5, None, 2e-5]] * 2], "phase_deg": [[[10.0, None, -170.0]] * 2],
             "mbs_amplitude_m": [[[1.005e-5, None, 2.04e-5]] * 2], "mbs_phase_deg": [[[10.2, None, -170.1]] * 2],
-            "mbs_relative_error": [[[5e-3, None, 2e-2]] * 2], "mbs_phase_error_deg": [[[0.2, None, -0.1]] * 2],
+            "amplitude_rel_error": [[[5e-3, None, 2e-2]] * 2], "phase_error_deg": [[[0.2, None, -0.1]] * 2],
             "mbs_verdict": [[["agree", "no steady state", "disagree"]] * 2],
             "tolerances": {"amplitude_rtol": 0.01, "phase_deg": 1.0}}
 

@@ -415,7 +415,6 @@ def run_forced(desc: Description, speeds_rpm: Sequence[float], *, unbalance_kg_m
         "max_phase_error_deg": float(np.nanmax(np.abs(dph))) if np.any(np.isfinite(dph)) else None,
         "mbs_wall_time_s": wall, "interrupted": interrupted,
         # the harness's verdict per [sensor][direction][speed] and the bounds it used (the report shows them)
-        "mbs_relative_error": finite_json(rel), "mbs_phase_error_deg": finite_json(dph),
         "mbs_verdict": judged.verdict.tolist(), "tolerances": judged.tolerances(),
     })
     return payload

@@ -383,7 +383,7 @@ def _settings_section(results: ValidateResults) -> Section:
 def forced_section(f: ForcedRecord) -> Section:
     """Steady 1x unbalance response: multibody at constant speed vs harmonic balance (``rotorstab forced --mbs``).
 
-    Errors and verdicts are the harness's (``mbs_relative_error``, ``mbs_phase_error_deg``,
+    Errors and verdicts are the harness's (``amplitude_rel_error``, ``phase_error_deg``,
     ``mbs_verdict`` and the ``tolerances`` they were judged with); this only shows them.
     """
     if not f.has_mbs:
@@ -398,9 +398,9 @@ def forced_section(f: ForcedRecord) -> Section:
                     rows.append((fmt(sp, ".1f"), esc(name), esc(dn), None, None, None, None, None, None, verdict))
                     continue
                 rows.append((fmt(sp, ".1f"), esc(name), esc(dn), fmt(f.amplitude_m[si][di][k], ".4e"),
-                             fmt(f.mbs_amplitude_m[si][di][k], ".4e"), fmt(f.mbs_relative_error[si][di][k], ".2e"),
+                             fmt(f.mbs_amplitude_m[si][di][k], ".4e"), fmt(f.amplitude_rel_error[si][di][k], ".2e"),
                              fmt(f.phase_deg[si][di][k], ".3f"), fmt(f.mbs_phase_deg[si][di][k], ".3f"),
-                             fmt(f.mbs_phase_error_deg[si][di][k], ".3f"), verdict))
+                             fmt(f.phase_error_deg[si][di][k], ".3f"), verdict))
     t = Table(columns=("speed [rpm]", "sensor", "direction", "linear |A| [m]", "multibody |A| [m]", "rel. error",
                        "linear phase [deg]", "multibody phase [deg]", "phase error [deg]", "verdict"),
               rows=tuple(rows), caption="1x unbalance response per station and direction", row_classes=tuple(classes))

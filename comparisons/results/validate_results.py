@@ -755,12 +755,12 @@ class ForcedRecord:
 
     Arrays are ``[sensor][direction][speed]`` with null where there is no steady state. With the
     multibody runs (``mbs_amplitude_m`` present) the harness's comparison is there too:
-    ``mbs_relative_error``, ``mbs_phase_error_deg``, ``mbs_verdict`` (one of
+    ``amplitude_rel_error``, ``phase_error_deg``, ``mbs_verdict`` (one of
     :data:`FORCED_VERDICTS`) and the ``tolerances`` they were judged with; the report shows them.
     """
 
     SCHEMA_DEF: ClassVar[str] = "forced"
-    MBS_KEYS: ClassVar[tuple[str, ...]] = ("mbs_phase_deg", "mbs_relative_error", "mbs_phase_error_deg",
+    MBS_KEYS: ClassVar[tuple[str, ...]] = ("mbs_phase_deg", "amplitude_rel_error", "phase_error_deg",
                                            "mbs_verdict", "tolerances")
 
     sensor_names: tuple[str, ...]
@@ -771,8 +771,8 @@ class ForcedRecord:
     phase_deg: list
     mbs_amplitude_m: list | Any
     mbs_phase_deg: list | Any
-    mbs_relative_error: list | Any
-    mbs_phase_error_deg: list | Any
+    amplitude_rel_error: list | Any
+    phase_error_deg: list | Any
     mbs_verdict: list | Any
     amplitude_rtol: float | Any
     phase_tol_deg: float | Any
@@ -823,8 +823,8 @@ class ForcedRecord:
             for k in cls.MBS_KEYS:
                 required(d, k, path)
             extra["mbs_phase_deg"] = _get(d, "mbs_phase_deg", path, grid)
-            extra["mbs_relative_error"] = _get(d, "mbs_relative_error", path, grid)
-            extra["mbs_phase_error_deg"] = _get(d, "mbs_phase_error_deg", path, grid)
+            extra["amplitude_rel_error"] = _get(d, "amplitude_rel_error", path, grid)
+            extra["phase_error_deg"] = _get(d, "phase_error_deg", path, grid)
             extra["mbs_verdict"] = _get(d, "mbs_verdict", path, lambda v, p: grid(v, p, verdict))
             tol = _get(d, "tolerances", path, mapping)
             rtol = _get(tol, "amplitude_rtol", path + ("tolerances",), number)
@@ -833,7 +833,7 @@ class ForcedRecord:
                    unbalance_kg_m=_opt(d, "unbalance_kg_m", path, _num_or_null),
                    amplitude_m=_get(d, "amplitude_m", path, grid), phase_deg=_get(d, "phase_deg", path, grid),
                    mbs_amplitude_m=mbs, mbs_phase_deg=extra["mbs_phase_deg"],
-                   mbs_relative_error=extra["mbs_relative_error"], mbs_phase_error_deg=extra["mbs_phase_error_deg"],
+                   amplitude_rel_error=extra["amplitude_rel_error"], phase_error_deg=extra["phase_error_deg"],
                    mbs_verdict=extra["mbs_verdict"], amplitude_rtol=rtol, phase_tol_deg=phase, data=d)
 
     def to_dict(self) -> dict:
