@@ -211,6 +211,11 @@ def test_hand_made_payload_round_trips_and_follows_the_schema():
     (lambda d: d["speeds"][0].update(verdict="fine"), "speeds/0/verdict: expected one of"),
     (lambda d: d["settings"].update(new_option=1), "settings/new_option: unknown key"),
     (lambda d: d["mutations"][0]["band_rpm"].append([2.0, 1.0]), "mutations/0/band_rpm/1: band [2.0, 1.0] has lo > hi"),
+    (lambda d: d["time_history"]["signal"].pop(), "time_history/signal: expected 4332 entries (one per entry of t_s)"),
+    (lambda d: d["time_history"]["envelope"].append(1.0),
+     "time_history/envelope: expected 4332 entries (one per entry of envelope_t_s), got 4333"),
+    (lambda d: d["step_convergence"]["leading_real_exponent_1_s"].pop(),
+     "step_convergence/leading_real_exponent_1_s: expected 5 entries (one per entry of step_s), got 4"),
 ])
 def test_malformed_key_is_a_schema_error_naming_its_path(edit, where):
     d = copy.deepcopy(VALIDATE)

@@ -15,8 +15,8 @@ cannot drift apart.
 
 A key the payload may leave out is a field whose value is :data:`ABSENT` when it is not there
 (``to_dict`` does not write it); a key that is present but JSON ``null`` is ``None``. Parts
-that are only drawn (the map, the Campbell curves, the time history, the mode shapes) are
-kept as the JSON data they are; the keys the report reads are typed fields.
+that are only drawn (the map, the Campbell curves, the mode shapes) are kept as the JSON data
+they are; the keys the report and the figures read are typed fields.
 """
 
 from __future__ import annotations
@@ -98,6 +98,14 @@ def _point_verdict(v: Any, p: KeyPath) -> str:
 
 def _ints(v: Any, p: KeyPath) -> list:
     return [integer(x, p + (i,)) for i, x in enumerate(held_list(v, p))]
+
+
+def _same_length(d: Mapping[str, Any], keys: tuple[str, ...], path: KeyPath) -> None:
+    """The lists ``d[k]`` of ``keys`` are one sample each (the JSON Schema cannot say so)."""
+    n = len(d[keys[0]])
+    for k in keys[1:]:
+        if len(d[k]) != n:
+            raise fail(path + (k,), f"expected {n} entries (one per entry of {keys[0]}), got {len(d[k])}")
 
 
 # ---------------------------------------------------------------------------- per speed
@@ -588,7 +596,11 @@ class CampbellRecord:
 
 @dataclass(frozen=True)
 class TimeHistory:
-    """The multibody tip response at the shown speed with the envelope of the identified leading exponent."""
+    """The multibody tip response at the shown speed with the envelope of the identified leading exponent.
+
+    ``signal`` has one value per ``t_s`` and ``envelope`` one per ``envelope_t_s`` (checked by
+    :meth:`from_dict`).
+    """
 
     SCHEMA_DEF: ClassVar[str] = "time_history"
     KEYS: ClassVar[tuple[str, ...]] = ("speed_rpm", "t_s", "signal", "signal_label", "envelope_t_s", "envelope",
@@ -606,10 +618,13 @@ class TimeHistory:
     def from_dict(cls, d: Any, path: KeyPath = ()) -> TimeHistory:
         d = mapping(d, path)
         _known(d, cls.KEYS, path)
-        return cls(speed_rpm=_get(d, "speed_rpm", path, number), t_s=_get(d, "t_s", path, numbers),
-                   signal=_get(d, "signal", path, numbers), signal_label=_get(d, "signal_label", path, string),
-                   envelope_t_s=_get(d, "envelope_t_s", path, numbers), envelope=_get(d, "envelope", path, numbers),
-                   identified_exponent_1_s=_get(d, "identified_exponent_1_s", path, number))
+        h = cls(speed_rpm=_get(d, "speed_rpm", path, number), t_s=_get(d, "t_s", path, numbers),
+                signal=_get(d, "signal", path, numbers), signal_label=_get(d, "signal_label", path, string),
+                envelope_t_s=_get(d, "envelope_t_s", path, numbers), envelope=_get(d, "envelope", path, numbers),
+                identified_exponent_1_s=_get(d, "identified_exponent_1_s", path, number))
+        _same_length(d, ("t_s", "signal"), path)
+        _same_length(d, ("envelope_t_s", "envelope"), path)
+        return h
 
     def to_dict(self) -> dict:
         return {k: (list(v) if isinstance(v, list) else v) for k, v in dataclasses.asdict(self).items()}
@@ -617,7 +632,11 @@ class TimeHistory:
 
 @dataclass(frozen=True)
 class StepConvergence:
-    """The identified leading exponent against the step, its Richardson limit and Floquet's value (1/s)."""
+    """The identified leading exponent against the step, its Richardson limit and Floquet's value (1/s).
+
+    ``step_s``, ``steps_per_period`` and ``leading_real_exponent_1_s`` have one entry per step
+    count (checked by :meth:`from_dict`).
+    """
 
     SCHEMA_DEF: ClassVar[str] = "step_convergence"
     KEYS: ClassVar[tuple[str, ...]] = ("speed_rpm", "step_s", "steps_per_period", "leading_real_exponent_1_s",
@@ -634,11 +653,13 @@ class StepConvergence:
     def from_dict(cls, d: Any, path: KeyPath = ()) -> StepConvergence:
         d = mapping(d, path)
         _known(d, cls.KEYS, path)
-        return cls(speed_rpm=_get(d, "speed_rpm", path, number), step_s=_get(d, "step_s", path, numbers),
-                   steps_per_period=_get(d, "steps_per_period", path, _ints),
-                   leading_real_exponent_1_s=_get(d, "leading_real_exponent_1_s", path, numbers),
-                   extrapolated_1_s=_get(d, "extrapolated_1_s", path, number),
-                   reference_1_s=_get(d, "reference_1_s", path, number))
+        s = cls(speed_rpm=_get(d, "speed_rpm", path, number), step_s=_get(d, "step_s", path, numbers),
+                steps_per_period=_get(d, "steps_per_period", path, _ints),
+                leading_real_exponent_1_s=_get(d, "leading_real_exponent_1_s", path, numbers),
+                extrapolated_1_s=_get(d, "extrapolated_1_s", path, number),
+                reference_1_s=_get(d, "reference_1_s", path, number))
+        _same_length(d, ("step_s", "steps_per_period", "leading_real_exponent_1_s"), path)
+        return s
 
     def to_dict(self) -> dict:
         return {k: (list(v) if isinstance(v, list) else v) for k, v in dataclasses.asdict(self).items()}
