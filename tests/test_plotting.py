@@ -2,12 +2,19 @@
 
 The Campbell inputs are straight whirl lines f = f0 +- a * s, whose crossings with the
 excitation lines f = k s / 60 are known in closed form, s = f0 / (k / 60 -+ a); the
-other inputs are small synthetic dicts in the documented JSON shapes.
+linear-model figures get small synthetic dicts in the documented JSON shapes. The agreement
+figures draw typed ``validate`` results: the real quick run of ``tests/data`` (the fixture of
+``tests/test_results_types.py``) with the part under test replaced by a constructed one.
 """
 
 from __future__ import annotations
 
+import copy
+import dataclasses
+import json
+import lzma
 import re
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -17,6 +24,12 @@ from comparisons.report import figures as plotting
 from comparisons.report.figures import agreement_plots, linear_plots
 
 from comparisons.report.figures import PlotError
+from comparisons.results.schema import SchemaError
+from comparisons.results.validate_results import (FloquetBlock, HillBlock, IdentifiedBlock, Mutation, SpeedPoint,
+                                                  StepConvergence, TimeHistory, ValidateResults)
+
+#: ``rotorstab validate --speeds-rpm 1125,1299 --quick`` as stored (see ``tests/test_results_types.py``).
+VALIDATE = json.loads(lzma.open(Path(__file__).parent / "data" / "validate_quick_1125_1299rpm.results.json.xz").read())
 
 #: Crossings of straight lines located by linear interpolation are exact up to round-off
 #: of the interpolation formula (values ~1e3 rpm).
@@ -200,28 +213,42 @@ def test_multiplier_axes_equal_aspect_and_the_unit_circle_is_round_on_screen():
     assert _legend_outside_axes(ax), "legend must not cover multipliers near the circle"
 
 
-def _speed(sp, lead):
-    ex = [[lead, 120.0], [lead, -120.0]]
-    return {"speed_rpm": sp, "status": "ok", "hill": {"exponents_1_s": ex}, "floquet": {"exponents_1_s": ex},
-            "identified": {"exponents_1_s": ex, "error_estimate": 1e-4}}
+def _results(**parts) -> ValidateResults:
+    """The real quick run's results with ``parts`` (fields of :class:`ValidateResults`) replaced."""
+    return dataclasses.replace(ValidateResults.from_dict(VALIDATE), **parts)
+
+
+def _speed(sp, ex):
+    """An agreeing point whose Hill, Floquet and identified exponents are ``ex``, leading values not stored."""
+    return SpeedPoint(speed_rpm=sp, status="ok", message="", verdict="agree",
+                      hill=HillBlock(exponents_1_s=ex, max_real_exponent=None, max_edge_weight=None),
+                      floquet=FloquetBlock(exponents_1_s=ex, multipliers=ex, max_real_exponent=None,
+                                           max_multiplier_modulus=None),
+                      identified=IdentifiedBlock(modes=None, exponents_1_s=ex, exponents_h1_1_s=ex,
+                                                 exponents_h2_1_s=ex, max_real_exponent=None, error_estimate=1e-4,
+                                                 error_estimates=[1e-4], model_order=2, residual=None,
+                                                 as_measured=None),
+                      leading_delta_re_1_s=None)
 
 
 def test_exponent_legends_outside_and_units_on_both_axes():
-    fig = plotting.plot_exponents_vs_speed({"speeds": [_speed(600.0, -1.0), _speed(1200.0, -0.5)],
-                                            "tolerances": {"leading_exponent_1_s": 1e-3}})
+    fig = plotting.plot_exponents_vs_speed(_results(speeds=(_speed(600.0, [[-1.0, 120.0], [-1.0, -120.0]]),
+                                                            _speed(1200.0, [[-0.5, 120.0], [-0.5, -120.0]]))))
     for ax in fig.axes:
         assert _legend_outside_axes(ax)
         assert "[1/s]" in ax.get_ylabel()
     assert fig.axes[1].get_xlabel() == "speed [rpm]"
     assert any("\u00b1" in str(p.get_label()) for p in fig.axes[1].patches), "tolerance shown as +-"
+    lead = next(ln for ln in fig.axes[0].lines if ln.get_label() == "Hill (leading)")
+    assert list(lead.get_xdata()) == [600.0, 1200.0] and list(lead.get_ydata()) == [-1.0, -0.5]
 
 
 def test_time_history_units_outside_the_absolute_value_bars():
     t = np.linspace(0.0, 1.0, 200)
-    fig = plotting.plot_time_history({"speed_rpm": 1125.0, "t_s": t.tolist(),
-                                      "signal": (np.exp(-t) * np.cos(60 * t)).tolist(),
-                                      "signal_label": "tip displacement w [m]",
-                                      "envelope_t_s": t.tolist(), "envelope": np.exp(-t).tolist()})
+    fig = plotting.plot_time_history(TimeHistory(speed_rpm=1125.0, t_s=t.tolist(),
+                                                 signal=(np.exp(-t) * np.cos(60 * t)).tolist(),
+                                                 signal_label="tip displacement w [m]", envelope_t_s=t.tolist(),
+                                                 envelope=np.exp(-t).tolist(), identified_exponent_1_s=-1.0))
     top, low = fig.axes
     assert top.get_ylabel() == "response [m]" and low.get_ylabel().startswith("|response| [m]")
     assert "tip displacement w" in top.get_title()
@@ -230,9 +257,10 @@ def test_time_history_units_outside_the_absolute_value_bars():
 
 def test_step_convergence_ticks_at_the_steps_used():
     h = [4.6e-4, 2.3e-4, 1.15e-4, 5.8e-5]
-    fig = plotting.plot_step_convergence({"speed_rpm": 1300.0, "step_s": h,
-                                          "leading_real_exponent_1_s": [0.1 + 50 * x**2 for x in h],
-                                          "reference_1_s": 0.1})
+    s = StepConvergence(speed_rpm=1300.0, step_s=h, steps_per_period=[50, 100, 200, 400],
+                        leading_real_exponent_1_s=[0.1 + 50 * x**2 for x in h], extrapolated_1_s=0.1,
+                        reference_1_s=0.1)
+    fig = plotting.plot_step_convergence(s)
     ax = fig.axes[0]
     np.testing.assert_allclose(sorted(ax.get_xticks()), sorted(h), rtol=SAME_VALUE_RTOL,
                                err_msg="major ticks exactly at the time steps")
@@ -245,12 +273,14 @@ def test_step_convergence_ticks_at_the_steps_used():
 # mutation tests
 # ---------------------------------------------------------------------------------------
 def test_mutations_one_row_each_coloured_by_flagged_and_bands_in_view():
-    v = {"unstable_bands_rpm": [[1291.6, 1306.9]],
-         "speeds": [{"speed_rpm": 1125.0}, {"speed_rpm": 1299.0}],
-         "mutations": [{"name": "flipped_gyroscopic", "flagged": True, "band_rpm": [[1087.4, 1093.9]],
-                        "flagged_at_rpm": [1125.0]},
-                       {"name": "harmless", "flagged": False, "band_rpm": [[1291.6, 1306.9]]},
-                       {"name": "no_band", "flagged": True, "band_rpm": []}]}
+    v = _results(unstable_bands_rpm=[[1291.6, 1306.9]],
+                 mutations=(Mutation(name="flipped_gyroscopic", flagged=True, n_speeds_flagged=1,
+                                     flagged_at_rpm=[1125.0], band_rpm=[[1087.4, 1093.9]], note=""),
+                            Mutation(name="harmless", flagged=False, n_speeds_flagged=0, flagged_at_rpm=[],
+                                     band_rpm=[[1291.6, 1306.9]], note=""),
+                            Mutation(name="no_band", flagged=True, n_speeds_flagged=0, flagged_at_rpm=[],
+                                     band_rpm=[], note="")))
+    assert [p.speed_rpm for p in v.speeds] == [1125.0, 1299.0], "the fixture's compared speeds"
     ax = plotting.plot_mutations(v).axes[0]
     assert [t.get_text() for t in ax.get_yticklabels()] == ["as described", "flipped_gyroscopic",
                                                             "harmless", "no_band"]
@@ -264,12 +294,16 @@ def test_mutations_one_row_each_coloured_by_flagged_and_bands_in_view():
     assert any(t.get_text() == "no unstable band" for t in ax.texts)
     crosses = [ln for ln in ax.lines if ln.get_marker() == "x"]
     assert [(c.get_xdata()[0], c.get_ydata()[0]) for c in crosses if len(c.get_xdata())] == [(1125.0, 1)]
+    compared = [ln.get_xdata()[0] for ln in ax.lines if ln.get_linestyle() == ":"]
+    assert compared == [1125.0, 1299.0], "both compared speeds lie in the view and are drawn"
     assert _legend_outside_axes(ax)
 
 
-def test_mutations_without_a_name_names_the_entry():
-    with pytest.raises(PlotError, match=r"mutations\[0\].*'name'"):
-        plotting.plot_mutations({"mutations": [{"flagged": True}]})
+def test_mutations_from_stored_json_without_a_name_name_the_key_path():
+    d = copy.deepcopy(VALIDATE)
+    del d["mutations"][1]["name"]
+    with pytest.raises(SchemaError, match=re.escape("at mutations/1/name: missing")):
+        plotting.plot_mutations(d)
 
 
 def test_stability_map_zooms_on_narrow_bands_and_the_window_holds_them():
@@ -298,9 +332,7 @@ def test_multiplier_title_carries_the_stored_word_or_the_one_rule():
 
 def test_exponents_read_under_the_schema_name():
     ex = [[-0.4, 120.0], [-0.4, -120.0], [-2.0, 300.0]]
-    entry = {"speed_rpm": 800.0, "status": "ok", "hill": {"exponents_1_s": ex},
-             "floquet": {"exponents_1_s": ex}, "identified": {"exponents_1_s": ex, "error_estimate": 1e-4}}
-    ax = plotting.plot_exponents_vs_speed({"speeds": [entry]}).axes[0]
+    ax = plotting.plot_exponents_vs_speed(_results(speeds=(_speed(800.0, ex),))).axes[0]
     assert ax.containers, "identified exponents (exponents_1_s) drawn with error bars"
     lead = next(ln for ln in ax.lines if ln.get_label() == "Floquet (leading)")
     assert lead.get_ydata()[0] == -0.4

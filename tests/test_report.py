@@ -22,7 +22,7 @@ from comparisons.report import figures as plotting
 
 from comparisons.report import html as report
 from comparisons.report import validate_page
-from comparisons.results.schema import SCHEMA, check
+from comparisons.results.schema import SCHEMA, SchemaError, check
 from comparisons.results.validate_results import ForcedRecord, ValidateResults
 from comparisons.report.figures import PlotError
 
@@ -244,15 +244,33 @@ def test_time_history_step_and_mesh_convergence():
         (plotting.plot_multipliers, stab_dict(), "multipliers"),
         (plotting.plot_stability_map, map_dict(), "damping_ratios"),
         (plotting.plot_campbell, campbell_dict(), "backward_hz"),
-        (plotting.plot_exponents_vs_speed, {"speeds": [speed_entry(600.0)]}, "speeds"),
-        (plotting.plot_time_history, history_dict(), "signal"),
-        (plotting.plot_step_convergence, step_dict(), "step_s"),
     ],
 )
 def test_missing_required_key_raises_plot_error(fn, data, key):
     bad = copy.deepcopy(data)
     del bad[key]
     with pytest.raises(PlotError, match=re.escape(repr(key))):
+        fn(bad)
+
+
+@pytest.mark.parametrize(
+    ("fn", "data", "edit", "where"),
+    [
+        (plotting.plot_exponents_vs_speed, results_dict(), lambda d: d.pop("speeds"), "at speeds: missing"),
+        (plotting.plot_exponents_vs_speed, results_dict(), lambda d: d["speeds"][2]["floquet"].pop("exponents_1_s"),
+         "at speeds/2/floquet/exponents_1_s: missing"),
+        (plotting.plot_mutations, results_dict(), lambda d: d["mutations"][0].update(flagged="yes"),
+         "at mutations/0/flagged: expected true or false"),
+        (plotting.plot_time_history, history_dict(), lambda d: d.pop("signal"), "at signal: missing"),
+        (plotting.plot_time_history, history_dict(), lambda d: d["envelope"].pop(),
+         "at envelope: expected 400 entries (one per entry of envelope_t_s), got 399"),
+        (plotting.plot_step_convergence, step_dict(), lambda d: d.pop("step_s"), "at step_s: missing"),
+    ],
+)
+def test_agreement_figures_read_stored_json_with_its_type_and_name_the_bad_key(fn, data, edit, where):
+    bad = copy.deepcopy(data)
+    edit(bad)
+    with pytest.raises(SchemaError, match=re.escape(where)):
         fn(bad)
 
 
@@ -270,9 +288,10 @@ def test_optional_keys_may_be_missing_and_are_then_computed_or_left_out():
     del m["unstable_bands_rpm"]
     outlines = [sum(not p.get_fill() for p in ax.patches) for ax in plotting.plot_stability_map(m).axes]
     assert outlines == [0, 0, 0, 0], outlines
-    # without the envelope the time history draws the signal alone
-    h = {k: history_dict()[k] for k in ("speed_rpm", "t_s", "signal")}
-    assert [ln.get_label() for ln in plotting.plot_time_history(h).axes[0].lines] == ["signal"]
+    # without a signal label the time history calls its signal "signal" (the envelope beside it)
+    h = dict(history_dict(), signal_label="")
+    assert [ln.get_label() for ln in plotting.plot_time_history(h).axes[0].lines][:2] == \
+        ["signal", "identified envelope (\u03c3 = -0.1 1/s)"]
 
 
 # ---------------------------------------------------------------------------------------

@@ -193,24 +193,24 @@ def build_validation_figures(results: ValidateResults | Mapping[str, Any]) -> di
         ``step_convergence``, ``mutations``, in the report order of :func:`ordered_figure_names`.
     """
     r = _typed(results)
-    data = r.to_dict()  # the figure functions draw the stored JSON form
+    # the agreement figures draw the typed parts; the linear-model figures draw the parts kept as data
     jobs: list[tuple[str, Any, Any]] = []
     if r.map is not ABSENT:
-        jobs.append(("stability_map", plotting.plot_stability_map, data["map"]))
+        jobs.append(("stability_map", plotting.plot_stability_map, r.map.to_dict()))
     if r.multipliers is not ABSENT:
-        for key in r.multipliers:
-            jobs.append((f"multipliers_{safe_name(key)}", plotting.plot_multipliers, data["multipliers"][key]))
+        for key, mset in r.multipliers.items():
+            jobs.append((f"multipliers_{safe_name(key)}", plotting.plot_multipliers, mset.to_dict()))
     if r.speeds:
-        jobs.append(("exponents_vs_speed", plotting.plot_exponents_vs_speed, data))
+        jobs.append(("exponents_vs_speed", plotting.plot_exponents_vs_speed, r))
     if r.campbell is not ABSENT:
         jobs.append(("campbell", partial(plotting.plot_campbell, band_origins=_campbell_band_origins(r)),
-                     data["campbell"]))
+                     r.campbell.to_dict()))
     if r.time_history is not ABSENT:
-        jobs.append(("time_history", plotting.plot_time_history, data["time_history"]))
+        jobs.append(("time_history", plotting.plot_time_history, r.time_history))
     if r.step_convergence is not ABSENT:
-        jobs.append(("step_convergence", plotting.plot_step_convergence, data["step_convergence"]))
+        jobs.append(("step_convergence", plotting.plot_step_convergence, r.step_convergence))
     if r.mutations:
-        jobs.append(("mutations", plotting.plot_mutations, data))
+        jobs.append(("mutations", plotting.plot_mutations, r))
 
     figures: dict[str, Figure] = {}
     for name, fn, part in jobs:

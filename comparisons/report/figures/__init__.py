@@ -11,7 +11,9 @@
 
 Every public ``plot_*`` function takes exactly the dict produced by the ``to_dict()`` of a
 result object (the same data stored in ``results.json``), so that ``rotorstab report DIR``
-can rebuild every figure without recomputing anything. Complex numbers are ``[re, im]``
+can rebuild every figure without recomputing anything; the agreement figures take the typed
+``validate`` results (:mod:`comparisons.results.validate_results`) and read that dict with
+the type's ``from_dict``. Complex numbers are ``[re, im]``
 lists; ``None`` and NaN are accepted wherever a float is expected and mean "failed / not
 available".
 
@@ -20,7 +22,8 @@ object-oriented API (``Figure()`` + ``FigureCanvasAgg``): no pyplot global state
 is shown, nothing is saved. Saving is the job of :mod:`comparisons.report.html`.
 
 A missing required key or malformed data raises :class:`PlotError` (a ``ValueError``)
-naming the key. Optional keys are simply skipped. The plot functions are re-exported here, so
+naming the key (for the agreement figures: :class:`~comparisons.results.schema.SchemaError`
+naming the key path). Optional keys are simply skipped. The plot functions are re-exported here, so
 ``from comparisons.report import figures; figures.plot_campbell(...)`` reads every family.
 """
 

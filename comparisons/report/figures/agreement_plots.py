@@ -2,16 +2,18 @@
 over speed, the time history with its identified envelope, the step convergence of the
 identified exponent and the mutation tests.
 
-Every ``plot_*`` function takes the JSON-able dict stored in ``results.json`` and returns a new
-figure (object-oriented API, nothing shown or saved); malformed input raises
-:class:`~comparisons.report.figures.style.PlotError` naming the key.
+Every ``plot_*`` function takes the typed part of the ``validate`` results it draws
+(:mod:`comparisons.results.validate_results`) and only renders it, returning a new figure
+(object-oriented API, nothing shown or saved). The stored JSON form of that part (as in
+``results.json``) is accepted too and read with the type's ``from_dict`` at the entry, so a
+malformed one is a :class:`~comparisons.results.schema.SchemaError` naming its key path.
 """
 
 from __future__ import annotations
 
 import math
 from collections.abc import Mapping, Sequence
-from typing import Any
+from typing import Any, TypeVar
 
 import numpy as np
 from matplotlib.figure import Figure
@@ -23,20 +25,17 @@ from comparisons.report.figures.style import (
     COLOR_HILL,
     COLOR_IDENTIFIED,
     COLOR_UNSTABLE,
-    PlotError,
     SPEED_LABEL,
-    as_float,
-    complexes,
-    floats,
     fmt,
     legend_outside,
     new_figure,
     readable_log_ticks,
-    require,
     shade_bands,
     speed_bands,
     style_axes,
 )
+from comparisons.results.validate_results import (ABSENT, FloquetBlock, HillBlock, IdentifiedBlock, SpeedPoint,
+                                                  StepConvergence, TimeHistory, ValidateResults)
 
 __all__ = [
     "COLOR_FLAGGED",
@@ -47,38 +46,52 @@ __all__ = [
     "plot_mutations",
 ]
 
+_Part = TypeVar("_Part", ValidateResults, TimeHistory, StepConvergence)
+
+
+def _read(part: _Part | Mapping[str, Any], kind: type[_Part]) -> _Part:
+    """``part`` as the type ``kind``; its stored JSON form is read with ``kind.from_dict`` (the one check)."""
+    return kind.from_dict(part) if isinstance(part, Mapping) else part
+
+
+def _value(x: float | None) -> float:
+    """A stored float, null (not available) as NaN."""
+    return math.nan if x is None else float(x)
+
+
 # ---------------------------------------------------------------------------------------
 # exponents over speed (validation)
 # ---------------------------------------------------------------------------------------
-def _exponents(block: Mapping[str, Any], where: str) -> np.ndarray:
-    """The exponent list of a per-speed block (the results schema's one name)."""
-    return complexes(block.get("exponents_1_s"), "exponents_1_s", where)
+_Block = HillBlock | FloquetBlock | IdentifiedBlock
 
 
-def _leading(block: Any) -> float:
-    if not isinstance(block, Mapping):
+def _exponents(block: _Block) -> np.ndarray:
+    """The exponents of a per-speed block as complex numbers (a null part is NaN)."""
+    return np.array([complex(_value(re), _value(im)) for re, im in block.exponents_1_s], dtype=complex)
+
+
+def _leading(block: _Block | Any) -> float:
+    """The stored leading real part of ``block``, else the largest finite real part; NaN if absent."""
+    if block is ABSENT:
         return math.nan
-    v = as_float(block.get("max_real_exponent"))
+    v = _value(block.max_real_exponent)
     if math.isfinite(v):
         return v
-    z = _exponents(block, "plot_exponents_vs_speed")
-    re = z.real[np.isfinite(z.real)]
+    re = _exponents(block).real
+    re = re[np.isfinite(re)]
     return float(re.max()) if re.size else math.nan
 
 
-def plot_exponents_vs_speed(v: Mapping[str, Any]) -> Figure:
+def plot_exponents_vs_speed(results: ValidateResults | Mapping[str, Any]) -> Figure:
     """Real parts of predicted (Hill, Floquet) and identified exponents over speed.
 
     Parameters
     ----------
-    v : dict
-        ``{"speeds": [{"speed_rpm", "status", "hill": {"exponents_1_s"}, "floquet":
-        {"exponents_1_s"}, "identified": {"exponents_1_s", "error_estimate"}} ...],
-        "unstable_bands_rpm": [[lo, hi]] (optional), "tolerances":
-        {"leading_exponent_1_s", "exponent_window_1_s"} (optional)}``. The full
-        ``results.json`` of ``rotorstab validate`` has this shape and can be passed directly.
-        Per-speed ``max_real_exponent`` and ``leading_delta_re_1_s`` are used when present,
-        otherwise computed from the exponents.
+    results : ValidateResults or dict
+        The ``validate`` results (or their ``results.json`` object): the per-speed points,
+        the unstable bands and the tolerances are drawn. A point's stored
+        ``max_real_exponent`` and ``leading_delta_re_1_s`` are used when not null, otherwise
+        computed from its exponents.
 
     Returns
     -------
@@ -89,21 +102,11 @@ def plot_exponents_vs_speed(v: Mapping[str, Any]) -> Figure:
         crosses on the zero line. ``axes[1]``: leading difference identified - Floquet with
         the +-tolerance band shaded.
     """
-    where = "plot_exponents_vs_speed"
-    entries = require(v, "speeds", where)
-    if not isinstance(entries, Sequence):
-        raise PlotError(f"{where}: key 'speeds' must be a list of per-speed dicts")
-    tol = v.get("tolerances") or {}
-    tol_lead = as_float(tol.get("leading_exponent_1_s")) if isinstance(tol, Mapping) else math.nan
-    window = as_float(tol.get("exponent_window_1_s")) if isinstance(tol, Mapping) else math.nan
-
-    rows = []
-    for i, e in enumerate(entries):
-        sp = as_float(require(e, "speed_rpm", f"{where}: speeds[{i}]"))
-        rows.append((sp, e))
-    rows.sort(key=lambda r: r[0])
-    series = _exponent_series(rows, where)
-    bands = speed_bands(v.get("unstable_bands_rpm"))
+    r = _read(results, ValidateResults)
+    tol_lead = float(r.tolerances.leading_exponent_1_s)
+    window = float(r.tolerances.exponent_window_1_s)
+    series = _exponent_series(sorted(r.speeds, key=lambda p: p.speed_rpm))
+    bands = speed_bands(r.unstable_bands_rpm)
 
     fig = new_figure((10.0, 6.5))
     ax, axd = fig.subplots(2, 1, sharex=True, height_ratios=[2.2, 1.0])
@@ -112,36 +115,36 @@ def plot_exponents_vs_speed(v: Mapping[str, Any]) -> Figure:
     return fig
 
 
-def _exponent_series(rows: Sequence[tuple[float, Mapping[str, Any]]], where: str) -> dict[str, Any]:
-    """Per-speed leading values, all real parts and failed speeds of sorted ``(speed, entry)``."""
+def _exponent_series(points: Sequence[SpeedPoint]) -> dict[str, Any]:
+    """Per-speed leading values, all real parts and failed speeds of the points sorted by speed."""
     lead: dict[str, list[float]] = {"hill": [], "floquet": [], "identified": []}
     pts: dict[str, tuple[list[float], list[float]]] = {"hill": ([], []), "floquet": ([], [])}
     idp: tuple[list[float], list[float], list[float]] = ([], [], [])
     failed, delta = [], []
-    for sp, e in rows:
-        ok = str(e.get("status", "ok")) != "failed"
+    for p in points:
+        sp = float(p.speed_rpm)
         for name in ("hill", "floquet"):
-            blk = e.get(name)
+            blk = getattr(p, name)
             lead[name].append(_leading(blk))
-            if isinstance(blk, Mapping):
-                for re_part in _exponents(blk, where).real:
+            if blk is not ABSENT:
+                for re_part in _exponents(blk).real:
                     pts[name][0].append(sp)
                     pts[name][1].append(re_part)
-        blk = e.get("identified")
-        lead["identified"].append(_leading(blk) if ok else math.nan)
-        if isinstance(blk, Mapping) and ok:
-            err = as_float(blk.get("error_estimate"))
-            for re_part in _exponents(blk, where).real:
+        blk = p.identified
+        lead["identified"].append(_leading(blk) if p.ok else math.nan)
+        if blk is not ABSENT and p.ok:
+            err = _value(blk.error_estimate)
+            for re_part in _exponents(blk).real:
                 idp[0].append(sp)
                 idp[1].append(re_part)
                 idp[2].append(err if math.isfinite(err) else 0.0)
-        if not ok:
+        if not p.ok:
             failed.append(sp)
-        d = as_float(e.get("leading_delta_re_1_s"))
-        if not math.isfinite(d) and ok:
+        d = math.nan if p.leading_delta_re_1_s is ABSENT else _value(p.leading_delta_re_1_s)
+        if not math.isfinite(d) and p.ok:
             d = lead["identified"][-1] - lead["floquet"][-1]
-        delta.append(d if ok else math.nan)
-    return {"speeds": np.array([r[0] for r in rows], dtype=float), "lead": lead, "points": pts,
+        delta.append(d if p.ok else math.nan)
+    return {"speeds": np.array([p.speed_rpm for p in points], dtype=float), "lead": lead, "points": pts,
             "identified": idp, "failed": failed, "delta": delta}
 
 
@@ -190,15 +193,15 @@ def _draw_leading_delta(axd, series: Mapping[str, Any], bands: list[tuple[float,
 _TIME_HISTORY_LOG_DECADES_BELOW = 1e-2
 
 
-def plot_time_history(h: Mapping[str, Any]) -> Figure:
+def plot_time_history(h: TimeHistory | Mapping[str, Any]) -> Figure:
     """Simulated response with the +- identified exponential envelope.
 
     Parameters
     ----------
-    h : dict
-        ``{"speed_rpm": float, "t_s": [...], "signal": [...], "signal_label": str
-        (optional), "envelope_t_s": [...] (optional), "envelope": [...] (optional,
-        a*exp(sigma t)), "identified_exponent_1_s": float (optional)}``.
+    h : TimeHistory or dict
+        The ``time_history`` of the ``validate`` results (or its stored JSON object): the
+        signal over ``t_s`` and the envelope a exp(sigma t) over ``envelope_t_s``. An empty
+        ``signal_label`` is shown as "signal".
 
     Returns
     -------
@@ -206,27 +209,22 @@ def plot_time_history(h: Mapping[str, Any]) -> Figure:
         ``axes[0]``: signal and +-envelope (linear); ``axes[1]``: |signal| and envelope on a
         log scale (a straight envelope line = a single exponential).
     """
-    where = "plot_time_history"
-    speed = as_float(require(h, "speed_rpm", where))
-    t = floats(require(h, "t_s", where), "t_s", where)
-    y = floats(require(h, "signal", where), "signal", where)
-    if t.size != y.size:
-        raise PlotError(f"{where}: 't_s' ({t.size}) and 'signal' ({y.size}) differ in length")
-    label = str(h.get("signal_label") or "signal")
-    sigma = as_float(h.get("identified_exponent_1_s"))
-    et = floats(h["envelope_t_s"], "envelope_t_s", where) if h.get("envelope_t_s") is not None else None
-    ev = floats(h["envelope"], "envelope", where) if h.get("envelope") is not None else None
-    if et is not None and ev is not None and et.size != ev.size:
-        et = ev = None
+    h = _read(h, TimeHistory)
+    speed = float(h.speed_rpm)
+    t = np.array(h.t_s, dtype=float)
+    y = np.array(h.signal, dtype=float)
+    label = h.signal_label or "signal"
+    sigma = float(h.identified_exponent_1_s)
+    et = np.array(h.envelope_t_s, dtype=float)
+    ev = np.array(h.envelope, dtype=float)
 
     fig = new_figure((10.0, 6.0))
     ax, axl = fig.subplots(2, 1, sharex=True)
     name, unit = _split_unit(label)
     ax.plot(t, y, "-", color="tab:blue", lw=0.7, label=name)
     env_lab = "identified envelope" + (f" (\u03c3 = {sigma:.4g} 1/s)" if math.isfinite(sigma) else "")
-    if et is not None:
-        ax.plot(et, ev, "-", color=COLOR_UNSTABLE, lw=1.3, label=env_lab)
-        ax.plot(et, -ev, "-", color=COLOR_UNSTABLE, lw=1.3)
+    ax.plot(et, ev, "-", color=COLOR_UNSTABLE, lw=1.3, label=env_lab)
+    ax.plot(et, -ev, "-", color=COLOR_UNSTABLE, lw=1.3)
     unit_txt = f" [{unit}]" if unit else ""
     style_axes(ax, ylabel="response" + unit_txt, title=f"Time history at {fmt(speed, '.1f')} rpm: {name}")
     legend_outside(ax)
@@ -234,15 +232,14 @@ def plot_time_history(h: Mapping[str, Any]) -> Figure:
     ay = np.abs(y)
     ay = np.where(ay > 0, ay, np.nan)
     axl.plot(t, ay, "-", color="tab:blue", lw=0.6, label=f"|{name}|")
-    if et is not None:
-        ev_pos = np.where(np.abs(ev) > 0, np.abs(ev), np.nan)
-        axl.plot(et, ev_pos, "-", color=COLOR_UNSTABLE, lw=1.3, label=env_lab)
-    if np.isfinite(ay).any() or (et is not None and np.isfinite(ev).any()):
+    ev_pos = np.where(np.abs(ev) > 0, np.abs(ev), np.nan)
+    axl.plot(et, ev_pos, "-", color=COLOR_UNSTABLE, lw=1.3, label=env_lab)
+    if np.isfinite(ay).any() or np.isfinite(ev).any():
         axl.set_yscale("log")
         # zero crossings give arbitrarily deep dips: keep the view on the envelope decades
         tops = [np.nanmax(ay)] if np.isfinite(ay).any() else []
         lows = list(tops)
-        if et is not None and np.isfinite(ev_pos).any():
+        if np.isfinite(ev_pos).any():
             tops.append(np.nanmax(ev_pos))
             lows.append(np.nanmin(ev_pos))
         axl.set_ylim(bottom=_TIME_HISTORY_LOG_DECADES_BELOW * min(lows), top=2.0 * max(tops))
@@ -262,15 +259,14 @@ def _split_unit(label: str) -> tuple[str, str]:
 # ---------------------------------------------------------------------------------------
 # step convergence
 # ---------------------------------------------------------------------------------------
-def plot_step_convergence(s: Mapping[str, Any]) -> Figure:
+def plot_step_convergence(s: StepConvergence | Mapping[str, Any]) -> Figure:
     """Error of the identified leading real exponent against the time step, log-log.
 
     Parameters
     ----------
-    s : dict
-        ``{"speed_rpm": float, "step_s": [...], "leading_real_exponent_1_s": [...],
-        "extrapolated_1_s": float (optional, Richardson), "reference_1_s": float
-        (optional, Floquet)}``.
+    s : StepConvergence or dict
+        The ``step_convergence`` of the ``validate`` results (or its stored JSON object): the
+        leading real exponent per step, its Richardson limit and Floquet's value.
 
     Returns
     -------
@@ -279,15 +275,12 @@ def plot_step_convergence(s: Mapping[str, Any]) -> Figure:
         step with a slope-2 guide anchored at the finest step. Non-positive errors are
         dropped from the log plot.
     """
-    where = "plot_step_convergence"
-    speed = as_float(require(s, "speed_rpm", where))
-    h = floats(require(s, "step_s", where), "step_s", where)
-    val = floats(require(s, "leading_real_exponent_1_s", where), "leading_real_exponent_1_s", where)
-    if h.size != val.size:
-        raise PlotError(f"{where}: 'step_s' ({h.size}) and 'leading_real_exponent_1_s' "
-                        f"({val.size}) differ in length")
-    ext = as_float(s.get("extrapolated_1_s"))
-    ref = as_float(s.get("reference_1_s"))
+    s = _read(s, StepConvergence)
+    speed = float(s.speed_rpm)
+    h = np.array(s.step_s, dtype=float)
+    val = np.array(s.leading_real_exponent_1_s, dtype=float)
+    ext = float(s.extrapolated_1_s)
+    ref = float(s.reference_1_s)
 
     fig = new_figure((8.0, 4.8))
     ax = fig.subplots()
@@ -335,29 +328,15 @@ _MUTATION_PAD_FRACTION = 0.15
 _MUTATION_MIN_PAD_RPM = 20.0
 
 
-def _mutation_rows(v: Mapping[str, Any], where: str) -> list[tuple[str, list[tuple[float, float]], Any, list[float]]]:
-    entries = require(v, "mutations", where)
-    if not isinstance(entries, Sequence) or isinstance(entries, (str, bytes)):
-        raise PlotError(f"{where}: key 'mutations' must be a list of dicts")
-    rows = []
-    for i, e in enumerate(entries):
-        at = f"{where}: mutations[{i}]"
-        name = str(require(e, "name", at))
-        flagged_at = [x for x in (as_float(r) for r in (e.get("flagged_at_rpm") or [])) if math.isfinite(x)]
-        rows.append((name, speed_bands(e.get("band_rpm")), e.get("flagged"), flagged_at))
-    return rows
-
-
-def plot_mutations(v: Mapping[str, Any]) -> Figure:
+def plot_mutations(results: ValidateResults | Mapping[str, Any]) -> Figure:
     """Unstable bands of each deliberately broken model next to the model as described.
 
     Parameters
     ----------
-    v : dict
-        ``{"mutations": [{"name": str, "flagged": bool, "band_rpm": [[lo, hi], ...],
-        "flagged_at_rpm": [...] (optional)}], "unstable_bands_rpm": [[lo, hi]] (optional,
-        the described model), "speeds": [{"speed_rpm"}, ...] (optional, the compared
-        speeds)}``; the ``results.json`` of ``rotorstab validate`` has this shape.
+    results : ValidateResults or dict
+        The ``validate`` results (or their ``results.json`` object): the mutations (none
+        after ``--sweep-only``: then only the described row), the described model's unstable
+        bands and the compared speeds are drawn.
 
     Returns
     -------
@@ -367,11 +346,12 @@ def plot_mutations(v: Mapping[str, Any]) -> Figure:
         compared speeds as dotted vertical lines (crosses where a mutation was flagged).
         The speed axis spans the bands with a margin.
     """
-    where = "plot_mutations"
-    rows = _mutation_rows(v, where)
-    nominal = speed_bands(v.get("unstable_bands_rpm"))
-    compared = [as_float(e.get("speed_rpm")) for e in (v.get("speeds") or []) if isinstance(e, Mapping)]
-    labels = ["as described"] + [r[0] for r in rows]
+    r = _read(results, ValidateResults)
+    rows = [(m.name, speed_bands(m.band_rpm), m.flagged,
+             [x for x in (float(a) for a in m.flagged_at_rpm) if math.isfinite(x)]) for m in (r.mutations or ())]
+    nominal = speed_bands(r.unstable_bands_rpm)
+    compared = [float(p.speed_rpm) for p in r.speeds]
+    labels = ["as described"] + [row[0] for row in rows]
     fig = new_figure((9.0, 1.6 + 0.45 * len(labels)))
     ax = fig.subplots()
     shade_bands(ax, nominal, label="described band")
