@@ -233,3 +233,14 @@ def test_load_results_returns_the_type_and_names_a_malformed_key(tmp_path):
     (tmp_path / "results.json").write_text(json.dumps(d), encoding="utf-8")
     with pytest.raises(StoredResultsError, match=re.escape("speeds/0/surprise: unknown key")):
         load_results(tmp_path)
+
+
+def test_the_schema_lists_the_verdict_words_the_harness_writes():
+    """The schema document's verdict enums are the words of ``verdict_words`` (one vocabulary)."""
+    from comparisons.results.schema import schema_document
+    from comparisons.results.verdict_words import FORCED_VERDICTS, POINT_VERDICTS
+
+    defs = schema_document()["$defs"]
+    assert tuple(defs["speed_point"]["properties"]["verdict"]["enum"]) == POINT_VERDICTS
+    forced = defs["forced"]["properties"]["mbs_verdict"]["items"]["items"]["items"]["enum"]
+    assert tuple(forced) == FORCED_VERDICTS

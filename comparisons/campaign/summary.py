@@ -20,6 +20,7 @@ from typing import Any, Iterable
 import numpy as np
 
 from comparisons.results.schema import stamp
+from comparisons.results.verdict_words import AGREE
 from comparisons.campaign.plan import CampaignPlan
 from comparisons.campaign.runner import CampaignOutcome
 from comparisons.campaign.store import CampaignStore, StoredTask
@@ -48,7 +49,7 @@ def _variant_entry(vid: str, params: dict, tasks: list[StoredTask]) -> dict:
     p = m.payload if m is not None and m.payload is not None else {}
     # agree: null unless the check ran to the end (a failed or pending check neither agrees nor disagrees)
     mbs = [{"speed_rpm": t.speed_rpm, "status": t.status,
-            "agree": (t.payload or {}).get("verdict") == "agree" if t.status == "done" else None,
+            "agree": (t.payload or {}).get("verdict") == AGREE if t.status == "done" else None,
             "delta_leading_1_s": (t.payload or {}).get("leading_delta_re_1_s"),
             "error": _first_line(t.error) if t.status == "failed" else None}
            for t in sorted((t for t in tasks if t.kind == MBS), key=lambda t: t.speed_rpm)]

@@ -10,6 +10,7 @@ import numpy as np
 from comparisons.harness import baseline as bl
 from comparisons.results.jsonio import cplx, write_json
 from comparisons.results.schema import stamp
+from comparisons.results.verdict_words import AGREE
 from comparisons.cli.options import (
     LIMITS,
     MIN_PERIODIC_SPEED_RPM,
@@ -90,7 +91,7 @@ def cmd_validate(args: argparse.Namespace) -> int:
              f"{s['n_failed']} failed, max |leading delta| = {s['max_leading_delta_1_s']} 1/s",
              f"unstable bands (linear): {res.unstable_bands_rpm}", f"report: {page}"]
     for p in res.speeds:
-        if p.verdict != "agree":
+        if p.verdict != AGREE:
             lines.append(f"  {p.speed_rpm:.2f} rpm: {p.verdict or None}: {p.message or '; '.join(p.reasons or [])}")
     emit(args, {"summary": s, "report": str(page), "results": str(out / "results.json")}, "\n".join(lines),
          kind="validate-summary")

@@ -26,6 +26,7 @@ from linear_models.rotor import parameter_period_s
 from comparisons.results import defaults
 from comparisons.results.jsonio import cplx, write_json
 from comparisons.results.schema import SCHEMA, SchemaError, check
+from comparisons.results.verdict_words import AGREE
 from comparisons.results.validate_results import (VALIDATE_KIND, BeamCheckRecord, CampbellRecord, ForcedRecord, MapRecord,
                                                   MultiplierSet, Mutation, SpeedPoint, StepConvergence, TimeHistory,
                                                   ValidateResults, ValidateSettings, ValidateSummary,
@@ -152,7 +153,7 @@ def _mutations(points: tuple[SpeedPoint, ...], tol: Tolerances,
             ident = np.array(pairs_to_complex(p.identified.exponents_1_s, field="identified.exponents_1_s"))
             modes = p.identified.modes
             modes = np.array([[complex(*z) for z in col] for col in modes]).T if modes else None
-            if compare(pred, ident, tol, modes).verdict != "agree":
+            if compare(pred, ident, tol, modes).verdict != AGREE:
                 flagged_at.append(p.speed_rpm)
         out.append(Mutation(name=name, flagged=bool(flagged_at), n_speeds_flagged=len(flagged_at),
                             flagged_at_rpm=flagged_at, band_rpm=band,

@@ -23,6 +23,7 @@ from physical_description import Description
 
 from comparisons.harness.verdicts import judge_leading_exponent
 from comparisons.results.jsonio import cplx
+from comparisons.results.verdict_words import AGREE, DISAGREE
 
 if TYPE_CHECKING:  # the multibody model is imported where it runs (exudyn loads only then)
     from mbs_models.exudyn_model import ModelLayout, ModelOptions
@@ -595,7 +596,7 @@ def compare(pred: Prediction, identified_exponents: np.ndarray, tol: Tolerances 
         min_mac=min_mac,
         leading_delta_re_1_s=lead_delta, max_window_delta_re_1_s=window_delta, matched=tuple(matched),
         predicted_stable=judged.predicted_stable, identified_stable=judged.identified_stable,
-        verdict="agree" if not reasons else "disagree", reasons=tuple(reasons),
+        verdict=AGREE if not reasons else DISAGREE, reasons=tuple(reasons),
     )
 
 

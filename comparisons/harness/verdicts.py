@@ -20,15 +20,13 @@ from dataclasses import dataclass
 import numpy as np
 
 from linear_models.stability import Stability, classify
+from comparisons.results.verdict_words import AGREE, DISAGREE, NO_STEADY_STATE
 
 __all__ = [
     "StabilityJudgement",
     "judge_leading_exponent",
     "FORCED_AMPLITUDE_RTOL",
     "FORCED_PHASE_TOL_DEG",
-    "FORCED_AGREE",
-    "FORCED_DISAGREE",
-    "FORCED_NO_STEADY_STATE",
     "ForcedComparison",
     "forced_errors",
     "judge_forced",
@@ -100,12 +98,6 @@ def judge_leading_exponent(predicted_1_s: float, identified_1_s: float, *, perio
 FORCED_AMPLITUDE_RTOL = 0.01
 FORCED_PHASE_TOL_DEG = 1.0
 
-#: The forced-response verdict words (one per sensor, direction and speed).
-FORCED_AGREE = "agree"
-FORCED_DISAGREE = "disagree"
-#: No steady state to compare: the linear response is unstable there (no multibody run is
-#: made inside an unstable band) or the multibody run is missing.
-FORCED_NO_STEADY_STATE = "no steady state"
 
 
 @dataclass(frozen=True)
@@ -116,8 +108,8 @@ class ForcedComparison:
     ----------
     relative_error : |A|_MBS / |A|_linear - 1 (NaN where there is no steady state).
     phase_error_deg : phase_MBS - phase_linear wrapped to [-180, 180) deg (NaN likewise).
-    verdict : str array of :data:`FORCED_AGREE`, :data:`FORCED_DISAGREE` or
-        :data:`FORCED_NO_STEADY_STATE`.
+    verdict : str array of the words of
+        :data:`comparisons.results.verdict_words.FORCED_VERDICTS`.
     amplitude_rtol, phase_tol_deg : the bounds judged with.
     """
 
@@ -163,6 +155,6 @@ def judge_forced(linear_amplitude_m, linear_phase_deg, mbs_amplitude_m, mbs_phas
     present = np.isfinite(np.asarray(linear_amplitude_m, dtype=float)) & np.isfinite(
         np.asarray(mbs_amplitude_m, dtype=float))
     ok = (np.abs(rel) <= amplitude_rtol) & (np.abs(dph) <= phase_tol_deg)
-    verdict = np.where(present, np.where(ok, FORCED_AGREE, FORCED_DISAGREE), FORCED_NO_STEADY_STATE)
+    verdict = np.where(present, np.where(ok, AGREE, DISAGREE), NO_STEADY_STATE)
     return ForcedComparison(relative_error=rel, phase_error_deg=dph, verdict=verdict,
                             amplitude_rtol=float(amplitude_rtol), phase_tol_deg=float(phase_tol_deg))

@@ -41,6 +41,7 @@ from comparisons.report.html import (
     safe_name,
 )
 from comparisons.results.schema import SchemaError
+from comparisons.results.verdict_words import AGREE, DISAGREE, FAILED, NO_STEADY_STATE
 from comparisons.results.validate_results import (ABSENT, VALIDATE_KIND, BeamCheckRecord, ForcedRecord, Mutation,
                                                   SpeedPoint, ValidateResults, ValidateSettings, ValidateTolerances)
 
@@ -230,7 +231,7 @@ SWEEP_EXTRAS = ValidateResults.EXTRAS
 SWEEP_ONLY_NOTE = ("Sweep only (rotorstab validate --sweep-only): the paper-grid map, Campbell diagram, "
                    "multipliers, time history, step study, findings and mutation tests were not computed.")
 #: Row class of each verdict word the harness stores (per speed, per forced-response cell).
-VERDICT_CLASS = {"agree": "good", "disagree": "bad", "failed": "failed", "no steady state": "failed"}
+VERDICT_CLASS = {AGREE: "good", DISAGREE: "bad", FAILED: "failed", NO_STEADY_STATE: "failed"}
 
 
 def _verdict_section(results: ValidateResults) -> Section:
@@ -345,7 +346,7 @@ def beam_section(beam: BeamCheckRecord) -> Section:
     """
     rows = [(fmt(p.speed_rpm, ".2f"), esc(p.role), fmt(p.predicted_leading_1_s, ".6f"),
              fmt(p.identified_leading_1_s, ".6f"), fmt(p.leading_difference_1_s, ".2e"),
-             "agree" if p.agree else "disagree") for p in beam.speeds]
+             AGREE if p.agree else DISAGREE) for p in beam.speeds]
     t1 = Table(columns=("speed [rpm]", "role", "Floquet same mesh [1/s]", "identified [1/s]", "difference [1/s]",
                         "verdict"), rows=tuple(rows), caption="Leading exponent, beam-element tube")
     crow = [(esc(str(n)), fmt(f1, ".4f"), fmt(f2, ".4f")) for n, f1, f2 in beam.convergence_rows]
@@ -394,7 +395,7 @@ def forced_section(f: ForcedRecord) -> Section:
             for di, dn in enumerate(f.directions):
                 verdict = f.mbs_verdict[si][di][k]
                 classes.append(VERDICT_CLASS.get(verdict, ""))
-                if verdict == "no steady state":
+                if verdict == NO_STEADY_STATE:
                     rows.append((fmt(sp, ".1f"), esc(name), esc(dn), None, None, None, None, None, None, verdict))
                     continue
                 rows.append((fmt(sp, ".1f"), esc(name), esc(dn), fmt(f.amplitude_m[si][di][k], ".4e"),

@@ -30,6 +30,7 @@ from comparisons.results.payload_fields import (ABSENT, KeyPath, bands, boolean,
                                                 mapping, number, numbers, optional, pairs, required, string,
                                                 strings)
 from comparisons.results.schema import SCHEMA
+from comparisons.results.verdict_words import AGREE, FORCED_VERDICTS, POINT_VERDICTS
 
 __all__ = ["ABSENT", "VALIDATE_KIND", "HillBlock", "FloquetBlock", "IdentifiedBlock", "MatchedPair", "PointSettings",
            "SpeedPoint", "ValidateSettings", "ValidateTolerances", "ValidateSummary", "MultiplierSet", "MapRecord",
@@ -86,8 +87,6 @@ def _int_or_null(v: Any, p: KeyPath) -> int | None:
     return integer(v, p, null=True)
 
 
-#: Verdict words of a sweep point (``comparisons.harness.validation.compare``, or a failed point).
-POINT_VERDICTS = ("agree", "disagree", "failed")
 
 
 def _point_verdict(v: Any, p: KeyPath) -> str:
@@ -484,7 +483,7 @@ class ValidateSummary:
     def from_points(cls, points: tuple[SpeedPoint, ...]) -> ValidateSummary:
         """The summary of a sweep: confirmed when there are computed points and every point agrees."""
         ok = [p for p in points if p.ok]
-        n_agree = sum(1 for p in ok if p.verdict == "agree")
+        n_agree = sum(1 for p in ok if p.verdict == AGREE)
         lead = [abs(p.leading_delta_re_1_s) for p in ok]
         return cls(verdict="confirmed" if (ok and n_agree == len(points)) else "not confirmed",
                    n_speeds=len(points), n_failed=len(points) - len(ok), n_agree=n_agree,
@@ -766,8 +765,6 @@ class BeamCheckRecord:
         return held(self.data, ())
 
 
-#: Verdict words of the forced-response comparison (made by the harness, one per sensor, direction, speed).
-FORCED_VERDICTS = ("agree", "disagree", "no steady state")
 
 
 @dataclass(frozen=True)

@@ -16,6 +16,7 @@ from typing import Any
 import numpy as np
 from matplotlib.figure import Figure
 
+from comparisons.results.verdict_words import AGREE, DISAGREE, FAILED
 from comparisons.report.figures.style import (
     COLOR_FAILED,
     COLOR_HILL,
@@ -37,7 +38,7 @@ __all__ = [
 ]
 
 #: Colours of the multibody checks per verdict.
-_CAMPAIGN_VERDICT_COLORS = {"agree": COLOR_IDENTIFIED, "disagree": COLOR_UNSTABLE, "failed": COLOR_FAILED}
+_CAMPAIGN_VERDICT_COLORS = {AGREE: COLOR_IDENTIFIED, DISAGREE: COLOR_UNSTABLE, FAILED: COLOR_FAILED}
 #: Smallest |delta| shown on the log axis of the agreement figure (1/s): an exact match
 #: would otherwise vanish from a log scale.
 _CAMPAIGN_DELTA_FLOOR_1_S = 1e-9
@@ -99,7 +100,7 @@ def plot_campaign_mbs_agreement(variants: Sequence[Mapping[str, Any]], tolerance
     seen: set[str] = set()
     for i, v in enumerate(variants):
         for m in v.get("mbs") or []:
-            verdict = "failed" if m.get("status") != "done" else ("agree" if m.get("agree") else "disagree")
+            verdict = FAILED if m.get("status") != "done" else (AGREE if m.get("agree") else DISAGREE)
             d = abs(as_float(m.get("delta_leading_1_s")))
             y = max(d, _CAMPAIGN_DELTA_FLOOR_1_S) if math.isfinite(d) else tolerance_1_s
             ax.plot(i, y, "x" if verdict == "failed" else "o", color=_CAMPAIGN_VERDICT_COLORS[verdict], ms=5,
