@@ -1,4 +1,4 @@
-"""The validate report's forced-response section : built from a ``forced --mbs`` payload.
+"""The validate report's forced-response section: built from a ``forced --mbs`` payload.
 
 The payload is written by hand here (values chosen so the verdict is known: 0.5 % / 0.2 deg
 agrees, 2 % disagrees, an unstable speed has no steady state), so the test checks the section
@@ -55,3 +55,29 @@ def test_forced_section_shows_the_harness_verdicts():
     verdicts = [r[-1] for r in table.rows]
     assert verdicts == ["agree", "agree", "no steady state", "no steady state", "disagree", "disagree"], verdicts
     assert "Forced response" in render_html([sec])
+
+
+def test_a_forced_file_written_before_the_stored_verdicts_is_judged_and_shown(tmp_path):
+    """``rotorstab report DIR`` on a ``forced.json`` without ``mbs_verdict`` / ``tolerances``
+    (as ``forced --mbs`` wrote them before the harness stored its verdicts): the section is
+    shown, with the harness's verdicts of the stated bounds, not left out."""
+    import lzma
+    from pathlib import Path
+
+    from comparisons.cli import main
+    from comparisons.harness.verdicts import with_forced_verdicts
+
+    data = Path(__file__).parent / "data"
+    current = json.loads((data / "forced_mbs_600_1299rpm.json").read_text(encoding="utf-8"))
+    old = {k: v for k, v in current.items() if k not in ("mbs_verdict", "tolerances")}
+    assert with_forced_verdicts(old)["mbs_verdict"] == current["mbs_verdict"]
+    assert with_forced_verdicts(current) is current  # a file with its verdicts is read as written
+    (tmp_path / "results.json").write_bytes(lzma.open(data / "validate_quick_1125_1299rpm.results.json.xz").read())
+    (tmp_path / "forced.json").write_text(json.dumps(old), encoding="utf-8")
+    assert main(["report", str(tmp_path), "-q"]) == 0
+    page = (tmp_path / "report.html").read_text(encoding="utf-8")
+    assert "Forced response: multibody vs harmonic balance" in page
+    section = page.rsplit("Forced response: multibody vs harmonic balance", 1)[1].split("<h2", 1)[0]  # past the TOC
+    stored = [v for per_sensor in current["mbs_verdict"] for per_dir in per_sensor for v in per_dir]
+    for word in set(stored):
+        assert section.count(f">{word}</td>") == stored.count(word), (word, stored)

@@ -32,6 +32,7 @@ from comparisons.results.validate_results import (VALIDATE_KIND, BeamCheckRecord
                                                   ValidateResults, ValidateSettings, ValidateSummary,
                                                   ValidateTolerances)
 from comparisons.harness.sweep import SideJob, SideResult, run_sweep, validation_speeds
+from comparisons.harness.verdicts import with_forced_verdicts
 from comparisons.harness.validation import (SimulationSettings, Tolerances, compare, fit_at_steps, identify_mbs, predict,
                          predicted_near_boundary)
 
@@ -388,16 +389,23 @@ def attach_stored_files(results: ValidateResults, directory: Path) -> ValidateRe
     """``results`` with ``DIR/beam_check.json`` and ``DIR/forced.json`` attached, where present.
 
     A file that cannot be read or does not follow its payload type is left out with a
-    warning in the results (the report is still written).
+    warning (shown by the command, and kept in the results; the report is still written).
+    A ``forced.json`` written before the harness stored its verdicts is judged on reading
+    (:func:`comparisons.harness.verdicts.with_forced_verdicts`).
     """
     for name, field, kind, _command in ATTACHED_FILES:
         p = Path(directory) / name
         if not p.exists():
             continue
         try:
-            record = kind.from_dict(json.loads(p.read_text(encoding="utf-8")), (field,))
+            payload = json.loads(p.read_text(encoding="utf-8"))
+            if kind is ForcedRecord and isinstance(payload, dict):
+                payload = with_forced_verdicts(payload)  # a file from before the harness stored them
+            record = kind.from_dict(payload, (field,))
         except (OSError, json.JSONDecodeError, UnicodeDecodeError, SchemaError) as exc:
-            results = results.with_warning(f"{p} not readable: {exc}")
+            note = f"{p} not readable: {exc}"
+            warnings.warn(note, RuntimeWarning, stacklevel=2)
+            results = results.with_warning(note)
             continue
         results = dataclasses.replace(results, **{field: record})
     return results

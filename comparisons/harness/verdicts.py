@@ -30,6 +30,7 @@ __all__ = [
     "ForcedComparison",
     "forced_errors",
     "judge_forced",
+    "with_forced_verdicts",
 ]
 
 
@@ -158,3 +159,34 @@ def judge_forced(linear_amplitude_m, linear_phase_deg, mbs_amplitude_m, mbs_phas
     verdict = np.where(present, np.where(ok, AGREE, DISAGREE), NO_STEADY_STATE)
     return ForcedComparison(relative_error=rel, phase_error_deg=dph, verdict=verdict,
                             amplitude_rtol=float(amplitude_rtol), phase_tol_deg=float(phase_tol_deg))
+
+
+def with_forced_verdicts(payload: dict) -> dict:
+    """A stored ``forced.json`` payload with the harness's verdicts, judging it if they are missing.
+
+    ``rotorstab forced --mbs`` has written ``mbs_verdict`` and ``tolerances`` (and the errors)
+    since the verdict moved into the harness; a file written before holds the multibody
+    amplitudes and phases but no verdict. Such a file is judged here, by :func:`judge_forced`
+    with the default bounds, so that ``rotorstab report`` shows the same section for it
+    as the report showed before (it judged with the same bounds). A payload without the
+    multibody runs, or with its verdicts, is returned unchanged (not copied).
+    """
+    if "mbs_amplitude_m" not in payload or ("mbs_verdict" in payload and "tolerances" in payload):
+        return payload
+
+    def grid(key: str) -> np.ndarray:
+        return np.array([[[math.nan if x is None else x for x in row] for row in per_dir]
+                         for per_dir in payload[key]], dtype=float)
+
+    judged = judge_forced(grid("amplitude_m"), grid("phase_deg"), grid("mbs_amplitude_m"), grid("mbs_phase_deg"))
+    out = dict(payload)
+    out.setdefault("amplitude_rel_error", _nulls(judged.relative_error))
+    out.setdefault("phase_error_deg", _nulls(judged.phase_error_deg))
+    out["mbs_verdict"] = judged.verdict.tolist()
+    out["tolerances"] = judged.tolerances()
+    return out
+
+
+def _nulls(a: np.ndarray) -> list:
+    """Nested lists with null where not finite (the payload's convention)."""
+    return [[[float(x) if math.isfinite(x) else None for x in row] for row in per_dir] for per_dir in a]
