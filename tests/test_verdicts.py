@@ -70,9 +70,16 @@ def test_no_identified_exponent_never_agrees():
                          "stability verdict differs: linear stable, multibody not identified")
 
 
-def test_no_verdict_on_a_failed_prediction():
-    with pytest.raises(StabilityError, match="no verdict on NaN"):
-        _judge(float("nan"), -0.5)
+def test_a_failed_prediction_disagrees_with_its_reason():
+    j = _judge(float("nan"), -0.5)
+    assert j.predicted is None and j.predicted_stable is None
+    assert j.identified is Stability.STABLE and j.identified_stable is True
+    assert j.reasons == ("no linear prediction: the predicted leading exponent is NaN",)
+
+
+def test_no_verdict_on_a_period_that_is_not_positive():
+    with pytest.raises(StabilityError, match="period_s"):
+        judge_leading_exponent(-0.5, -0.5, period_s=0.0, tolerance_1_s=1e-3, sign_resolution_1_s=1e-3)
 
 
 def test_forced_verdicts_follow_the_named_bounds():

@@ -45,13 +45,13 @@ class StabilityJudgement:
         is within the identification's sign resolution of zero (not compared).
     identified_stable : the same rule on the identified leading Re rho (False when the
         identification gave no number: a failed identification is never reported stable).
-    predicted, identified : the words themselves (``identified`` None when it is NaN).
+    predicted, identified : the words themselves (None where that side's exponent is NaN).
     reasons : why the two sides disagree (empty: they agree).
     """
 
     predicted_stable: bool | None
     identified_stable: bool
-    predicted: Stability
+    predicted: Stability | None
     identified: Stability | None
     reasons: tuple[str, ...]
 
@@ -73,15 +73,25 @@ def judge_leading_exponent(predicted_1_s: float, identified_1_s: float, *, perio
         the identification: its verdict is not compared (``predicted_stable`` None); the
         exponents themselves still are, with ``tolerance_1_s``.
 
+    A NaN ``predicted_1_s`` (a model the linear side could not solve) is a disagreement
+    with that reason, so a sweep of mutated models records it and goes on.
+
     Raises
     ------
     linear_models.stability.StabilityError
-        If ``predicted_1_s`` is NaN or ``period_s`` is not > 0 (no verdict on a failed prediction).
+        If ``period_s`` is not > 0 (a caller's bug, not a numerical outcome).
     """
     reasons = []
     delta = identified_1_s - predicted_1_s
     if not abs(delta) <= tolerance_1_s:
         reasons.append(f"leading exponent differs by {delta:+.3e} 1/s (> {tolerance_1_s:g})")
+    if math.isnan(predicted_1_s):
+        # a linear model without a number (a mutated model Floquet could not solve): nothing
+        # to agree with, reported as a disagreement with its reason, never as a crash of the job
+        identified = None if math.isnan(identified_1_s) else classify(identified_1_s, period_s)
+        return StabilityJudgement(predicted_stable=None, identified_stable=identified is not None
+                                  and not identified.is_unstable, predicted=None, identified=identified,
+                                  reasons=("no linear prediction: the predicted leading exponent is NaN",))
     predicted = classify(predicted_1_s, period_s)
     identified = None if math.isnan(identified_1_s) else classify(identified_1_s, period_s)
     pred_stable = None if abs(predicted_1_s) <= sign_resolution_1_s else not predicted.is_unstable
