@@ -228,10 +228,12 @@ def test_load_results_returns_the_type_and_names_a_malformed_key(tmp_path):
     (tmp_path / "results.json").write_text(json.dumps(VALIDATE), encoding="utf-8")
     assert load_results(tmp_path) == ValidateResults.from_dict(VALIDATE)
     d = copy.deepcopy(VALIDATE)
-    d["speeds"][0]["surprise"] = 1  # the schema lets it through, the type does not drop it silently
-    check(d, "with an unknown key")
+    d["speeds"][0]["surprise"] = 1  # neither the schema nor the type lets an unknown key through
+    with pytest.raises(SchemaError, match=re.escape("at speeds/0: Additional properties are not allowed")):
+        check(d, "with an unknown key")
     (tmp_path / "results.json").write_text(json.dumps(d), encoding="utf-8")
-    with pytest.raises(StoredResultsError, match=re.escape("speeds/0/surprise: unknown key")):
+    with pytest.raises(StoredResultsError, match=re.escape("at speeds/0: Additional properties are not allowed "
+                                                           "('surprise' was unexpected)")):
         load_results(tmp_path)
 
 

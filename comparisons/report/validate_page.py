@@ -357,7 +357,7 @@ def beam_section(beam: BeamCheckRecord) -> Section:
     lo, hi = beam.band_rpm if beam.band_rpm is not None else (None, None)
     zeta = num(beam.first_mode_damping_ratio)
     para = (f"{beam.n_elements} ObjectBeamGeometricallyExact elements, lumped lateral dashpots "
-            f"{beam.dashpot_n_s_m} N s/m (first-mode damping {100 * zeta:.2f} %); same-mesh unstable band "
+            f"{beam.dashpot_n_s_m} N s/m (first-mode damping {fmt(100 * zeta, '.2f')} %); same-mesh unstable band "
             f"{fmt(lo, '.2f')}-{fmt(hi, '.2f')} rpm.")
     return Section("Second tube: Exudyn beam elements", paragraphs=(para,), tables=tuple(tables))
 
