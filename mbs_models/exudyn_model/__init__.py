@@ -75,8 +75,6 @@ exactly so that stroboscopic samples fall on steps.
 
 from __future__ import annotations
 
-from __future__ import annotations
-
 from .beam_section import POISSON_RATIO, THIN_TUBE_SHEAR_FACTOR, BeamTubeSection, beam_tube_section
 from .linearisation import BeamTubeLinearization, LinearizedBeamSystem, beam_tube_linearization, linearized_beam_system
 from .loads import add_point_force, add_two_per_rev_force
