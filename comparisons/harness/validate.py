@@ -379,10 +379,16 @@ def _time_history_and_steps(points: tuple[SpeedPoint, ...], desc: Description, s
         return f"time history / step study at {show:g} rpm failed: {exc}"
 
 
-#: Files a later command writes into the results directory, attached to the results when present:
-#: (file name, field of :class:`ValidateResults`, its type, the command that writes it).
-ATTACHED_FILES = (("beam_check.json", "beam_check", BeamCheckRecord, "rotorstab beam-check"),
-                  ("forced.json", "forced_response", ForcedRecord, "rotorstab forced --mbs --out DIR"))
+def _as_written(payload: dict) -> dict:
+    return payload
+
+
+#: Files a later command writes into the results directory (``rotorstab beam-check``,
+#: ``rotorstab forced --mbs --out DIR``), attached to the results when present: (file name,
+#: field of :class:`ValidateResults`, its type, what reading adds to a file of an older
+#: version before the type reads it).
+ATTACHED_FILES = (("beam_check.json", "beam_check", BeamCheckRecord, _as_written),
+                  ("forced.json", "forced_response", ForcedRecord, with_forced_verdicts))
 
 
 def attach_stored_files(results: ValidateResults, directory: Path) -> ValidateResults:
@@ -393,15 +399,13 @@ def attach_stored_files(results: ValidateResults, directory: Path) -> ValidateRe
     A ``forced.json`` written before the harness stored its verdicts is judged on reading
     (:func:`comparisons.harness.verdicts.with_forced_verdicts`).
     """
-    for name, field, kind, _command in ATTACHED_FILES:
+    for name, field, kind, upgrade in ATTACHED_FILES:
         p = Path(directory) / name
         if not p.exists():
             continue
         try:
             payload = json.loads(p.read_text(encoding="utf-8"))
-            if kind is ForcedRecord and isinstance(payload, dict):
-                payload = with_forced_verdicts(payload)  # a file from before the harness stored them
-            record = kind.from_dict(payload, (field,))
+            record = kind.from_dict(upgrade(payload) if isinstance(payload, dict) else payload, (field,))
         except (OSError, json.JSONDecodeError, UnicodeDecodeError, SchemaError) as exc:
             note = f"{p} not readable: {exc}"
             warnings.warn(note, RuntimeWarning, stacklevel=2)

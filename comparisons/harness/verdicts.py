@@ -20,6 +20,8 @@ from dataclasses import dataclass
 import numpy as np
 
 from linear_models.stability import Stability, classify
+
+from comparisons.results.jsonio import finite_json
 from comparisons.results.verdict_words import AGREE, DISAGREE, NO_STEADY_STATE
 
 __all__ = [
@@ -184,19 +186,12 @@ def with_forced_verdicts(payload: dict) -> dict:
     if "mbs_amplitude_m" not in payload or ("mbs_verdict" in payload and "tolerances" in payload):
         return payload
 
-    def grid(key: str) -> np.ndarray:
-        return np.array([[[math.nan if x is None else x for x in row] for row in per_dir]
-                         for per_dir in payload[key]], dtype=float)
-
-    judged = judge_forced(grid("amplitude_m"), grid("phase_deg"), grid("mbs_amplitude_m"), grid("mbs_phase_deg"))
+    grid = {k: np.array(payload[k], dtype=float) for k in ("amplitude_m", "phase_deg", "mbs_amplitude_m",
+                                                           "mbs_phase_deg")}  # null -> NaN
+    judged = judge_forced(grid["amplitude_m"], grid["phase_deg"], grid["mbs_amplitude_m"], grid["mbs_phase_deg"])
     out = dict(payload)
-    out.setdefault("amplitude_rel_error", _nulls(judged.relative_error))
-    out.setdefault("phase_error_deg", _nulls(judged.phase_error_deg))
+    out.setdefault("amplitude_rel_error", finite_json(judged.relative_error))
+    out.setdefault("phase_error_deg", finite_json(judged.phase_error_deg))
     out["mbs_verdict"] = judged.verdict.tolist()
     out["tolerances"] = judged.tolerances()
     return out
-
-
-def _nulls(a: np.ndarray) -> list:
-    """Nested lists with null where not finite (the payload's convention)."""
-    return [[[float(x) if math.isfinite(x) else None for x in row] for row in per_dir] for per_dir in a]
