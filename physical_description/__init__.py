@@ -29,6 +29,7 @@ from __future__ import annotations
 import dataclasses
 import json
 import math
+import numbers
 from dataclasses import dataclass
 from importlib import resources
 from pathlib import Path
@@ -63,6 +64,39 @@ class DescriptionError(ValueError):
         self.value = value
 
 
+def _plain(value: Any, annotation: str) -> Any:
+    """``value`` as the plain Python type its field is declared as, when it is one in disguise.
+
+    A user's script passes numpy scalars (``np.float64``, ``np.float32``, ``np.int64``) and numpy
+    arrays or lists where the fields hold ``float``, ``int`` and tuples; they are stored as
+    ``float``, ``int`` and tuples of those, so the description writes itself as plain TOML and
+    compares equal to what is read back. Duck-typed (``numbers`` and ``tolist``): this package
+    does not import numpy. Anything that is not a number in disguise is left as it is, for the
+    validation to refuse with the key and the value (a bool, a string, ``None``).
+    """
+    if hasattr(value, "tolist") and hasattr(value, "ndim"):  # a numpy array or scalar
+        value = value.tolist()
+    if annotation.startswith("tuple") and isinstance(value, (list, tuple)):
+        return tuple(_plain(v, "str" if "str" in annotation else "float") for v in value)
+    if isinstance(value, bool) or value is None:
+        return value
+    if annotation.startswith("float") and isinstance(value, numbers.Real):
+        return float(value)
+    if annotation == "int" and isinstance(value, numbers.Integral):
+        return int(value)
+    if annotation == "str" and isinstance(value, str):
+        return str(value)
+    return value
+
+
+class _PlainFields:
+    """Mixin of the frozen specs: the constructor stores every field as a plain Python type."""
+
+    def __post_init__(self) -> None:
+        for f in dataclasses.fields(self):  # type: ignore[arg-type]
+            object.__setattr__(self, f.name, _plain(getattr(self, f.name), str(f.type)))
+
+
 # Plausibility windows: far wider than any real tube, but they catch values given in
 # the wrong unit (GPa for Pa, mm for m, g/cm^3 for kg/m^3). A value outside its window
 # is rejected with the expected unit in the message.
@@ -82,7 +116,7 @@ _PLAUSIBLE: dict[str, tuple[float, float, str]] = {
 
 
 @dataclass(frozen=True)
-class TubeSpec:
+class TubeSpec(_PlainFields):
     """Thin-walled circular tube held laterally in sleeves, rotor at its free end.
 
     Attributes
@@ -147,7 +181,7 @@ class TubeSpec:
 
 
 @dataclass(frozen=True)
-class RotorSpec:
+class RotorSpec(_PlainFields):
     """Rigid two-blade rotor lumped at the tube's free end.
 
     Attributes
@@ -171,7 +205,7 @@ class RotorSpec:
 
 
 @dataclass(frozen=True)
-class DampingSpec:
+class DampingSpec(_PlainFields):
     """Modal damping of the non-rotating structure (rotor locked, dJ = 0).
 
     Attributes
@@ -190,7 +224,7 @@ DEFAULT_UNBALANCE_KG_M = 6.7e-5
 
 
 @dataclass(frozen=True)
-class RigSpec:
+class RigSpec(_PlainFields):
     """The test rig of the paper's experiments (Sec. 2.2 tap test, Sec. 2.3 run-up).
 
     Optional table ``[rig]``; every key has a default that works for the embedded glider.
@@ -300,7 +334,7 @@ def _fmt(value: Any) -> str:
 
 
 def _number(key: str, value: Any) -> float:
-    if isinstance(value, bool) or not isinstance(value, (int, float)):
+    if isinstance(value, bool) or not isinstance(value, numbers.Real):
         hint = ""
         if isinstance(value, str):
             hint = " (give a bare number in the unit named by the key, e.g. 0.08 for 80 mm)"
@@ -501,6 +535,8 @@ def description_from_dict(data: Mapping[str, Any], source: str = "<dict>") -> De
                     continue
                 raise DescriptionError(f"missing key '{dotted}' in {source}", dotted, None)
             v = table[name]
+            if hasattr(v, "tolist") and hasattr(v, "ndim"):  # a numpy array or scalar from a script
+                v = v.tolist()
             if name == "sensor_names":
                 if not isinstance(v, (list, tuple)) or not all(isinstance(x, str) for x in v):
                     raise DescriptionError(f"{dotted} = {v!r}: expected a list of strings", dotted, v)
@@ -553,14 +589,18 @@ def default_description() -> Description:
 
 
 def _toml_value(v: Any) -> str:
+    """One value as TOML; numpy scalars and arrays are written as the plain numbers they hold
+    (``repr`` of a numpy scalar is ``np.float64(...)``, which is not TOML)."""
+    if hasattr(v, "tolist") and hasattr(v, "ndim"):
+        v = v.tolist()
     if isinstance(v, bool):
         return "true" if v else "false"
-    if isinstance(v, int):
-        return str(v)
-    if isinstance(v, float):
-        return repr(v)
+    if isinstance(v, numbers.Integral):
+        return str(int(v))
+    if isinstance(v, numbers.Real):
+        return float.__repr__(float(v))
     if isinstance(v, str):
-        return json.dumps(v)  # a JSON string is a valid TOML basic string
+        return json.dumps(str(v))  # a JSON string is a valid TOML basic string
     if isinstance(v, (list, tuple)):
         return "[" + ", ".join(_toml_value(x) for x in v) + "]"
     raise TypeError(f"cannot write {v!r} as TOML")
