@@ -4,7 +4,12 @@ A record is a plain dict (the JSON-able form used by the experiments)::
 
     {"kind": "frf" | "time", "name": str, "response_node": int, "response_dir": int,
      "reference_node": int, "reference_dir": int, "x": (m,) abscissa (Hz or s, increasing),
-     "data": (m,) complex (frf) or real (time) ordinate}
+     "data": (m,) complex (frf) or real (time) ordinate,
+     "load_case_id": int (optional on write, default 0), "unit": str (write only)}
+
+:func:`read_uff58` adds ``"ordinate_type"``, the UFF specific data type of the ordinate
+(8 displacement, 11 velocity, 12 acceleration, 13 force, 0 unknown), and ``"load_case_id"``
+(the spin test groups the records of one hit by it: ``docs/spintest.md``).
 
 Direction codes follow UFF: 1..3 = +X, +Y, +Z (here 2 = horizontal y, 3 = vertical z).
 UFF function types: 1 = time response, 4 = frequency response function. Records are written
@@ -41,6 +46,13 @@ class UffError(ValueError):
 _ORDINATE_TYPES = {"m": (8, 1, 0), "m/s": (11, 1, 0), "m/s^2": (12, 1, 0), "N": (13, 0, 1), "rad": (0, 0, 0)}
 
 
+def _load_case(rec: dict, i: int) -> int:
+    v = rec.get("load_case_id", 0)
+    if isinstance(v, bool) or not isinstance(v, (int, np.integer)) or not 0 <= int(v) < 10**9:
+        raise UffError(f"records[{i}].load_case_id = {v!r}: expected a whole number in [0, 1e9)")
+    return int(v)
+
+
 def _prepare(rec: dict, i: int):
     import pyuff
 
@@ -63,7 +75,7 @@ def _prepare(rec: dict, i: int):
         rsp_node=int(rec.get("response_node", 1)), rsp_dir=int(rec.get("response_dir", 2)),
         ref_node=int(rec.get("reference_node", 0)), ref_dir=int(rec.get("reference_dir", 0)),
         binary=1, data=data, x=x, abscissa_spacing=0, abscissa_min=float(x[0]), abscissa_inc=float(dx[0]),
-        ord_data_type=6 if kind == "frf" else 4, num_pts=int(x.size), load_case_id=0, ver_num=0,
+        ord_data_type=6 if kind == "frf" else 4, num_pts=int(x.size), load_case_id=_load_case(rec, i), ver_num=0,
         # UFF specific data types: 17 time, 18 frequency; the ordinate's follows its unit
         abscissa_spec_data_type=17 if kind == "time" else 18, abscissa_len_unit_exp=0, abscissa_force_unit_exp=0,
         abscissa_temp_unit_exp=0, abscissa_axis_units_lab="s" if kind == "time" else "Hz",
@@ -102,6 +114,9 @@ def write_uff58(path: str | Path, records: Iterable[dict]) -> Path:
 def read_uff58(path: str | Path) -> list[dict]:
     """Read every dataset 58 record of ``path``.
 
+    Even and uneven abscissae, ASCII and binary (58b) sets are read alike (``x`` is always
+    the abscissa value by value).
+
     Raises
     ------
     UffError
@@ -136,6 +151,8 @@ def read_uff58(path: str | Path) -> list[dict]:
             "reference_node": int(s["ref_node"]), "reference_dir": int(s["ref_dir"]),
             "x": np.asarray(s["x"], dtype=float),
             "data": data.astype(complex) if kind == "frf" else data.real.astype(float),
+            "load_case_id": int(s.get("load_case_id", 0)),
+            "ordinate_type": int(s.get("ordinate_spec_data_type", 0)),
         })
     return out
 

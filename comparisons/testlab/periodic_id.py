@@ -1,0 +1,421 @@
+"""Floquet exponents of a linear periodic system from sampled sensor data (a spin test).
+
+A rotor spinning at constant speed omega makes the tube a linear *periodic* system of
+period ``T_P`` (for two blades ``T_P = pi / omega``: the rotor angle psi advances by pi).
+Its free response, sampled at the same phase of every period, obeys
+``x_{k+1} = Phi x_k`` with the monodromy matrix Phi; its eigenvalues are the Floquet
+multipliers mu, the exponents are ``rho = ln(mu) / T_P`` (``Re rho`` unique, ``Im rho``
+modulo ``Omega_P = 2 pi / T_P``). Stability is the sign of the largest ``Re rho``.
+
+Method and why
+--------------
+Three published routes identify a periodic system from output data:
+
+* **Lifting + ERA / Kung** (Markovsky, Goos, Usevich & Pintelon, *Automatica* 2014 -- the
+  lifted representation of a periodic system and its identification by a shift-invariant
+  realisation): the m samples of one period at fixed phases are stacked into one vector,
+  ``Y_k = [y(t_k + 0), y(t_k + T_P/m), ...]``; the lifted sequence is the output of a
+  *time-invariant* system whose state matrix is Phi. A block Hankel matrix of ``Y_k``
+  factors as (observability) x (states), and Kung's shift invariance of the observability
+  factor gives Phi.
+* **Covariance-driven subspace identification of the monodromy** (Jhinaoui, Mevel &
+  Morlier, IFAC SYSID 2012): the same shift invariance on a Hankel matrix of the *lifted
+  output covariances* -- output-only, for ambient (unmeasured random) excitation.
+* **Harmonic power spectra** (Allen, Sracic, Chauhan & Hansen, *MSSP* 2011): an OMA on the
+  harmonic transfer function's spectra; it needs many periods of stationary response and
+  fits peaks in the frequency domain, which for a damping estimate near zero (the
+  stability boundary, the quantity we want) is the least accurate route.
+
+This module uses the first two, one for each kind of test, on the same lifted data and the
+same Kung step: hammer hits give free decays (:func:`identify_free_decays`, ERA on the
+stacked decays of all hits), ambient excitation gives stationary response
+(:func:`identify_ambient`, covariance-driven). The multi-blade coordinate transform (MBC),
+the usual way to make a rotor time-invariant, needs three or more blades and does not
+apply to two.
+
+Phase locking. The samples of a rig are not an integer number per period; the rotor angle
+psi(t) is recorded, so each period is resampled at the m phases ``psi = pi (k + j / m)``
+(times from psi, values by a cubic spline of each channel: :func:`lift`). Only periods that
+start after the excitation ends are used (the free decay).
+
+Model order from the data (stabilisation). The realisation is computed at every even order
+2, 4, ..., ``max_order``; a pole of order n is *stable* if order n - 2 has a pole within
+:data:`STABLE_MU_TOL` (relative, on the multiplier). The leading exponent at each order is
+the largest ``Re rho`` among its stable poles; the longest run of consecutive orders whose
+leading exponents agree within the same tolerance (at least :data:`STABLE_ORDERS` orders)
+is the stable region, and the model order is the one with the run's median leading value.
+
+Standard deviation from the data. A delete-one jackknife over the independent pieces of
+data -- the hits (free decays) or the record's segments (ambient) -- repeats the fit
+without each piece at the chosen order; ``std = sqrt((g-1)/g sum (theta_i - mean)^2)``
+(Efron & Stein 1981) estimates the spread of the all-data estimate, noise and
+hit-to-hit differences included.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from typing import Sequence
+
+import numpy as np
+
+__all__ = [
+    "PeriodicIdError", "LiftedRecord", "PeriodicIdentification", "lift", "identify_free_decays",
+    "identify_ambient", "MAX_PHASES", "STABLE_MU_TOL", "STABLE_RE_TOL_1_S", "STABLE_ORDERS",
+    "DEFAULT_MAX_ORDER", "METHOD_FREE_DECAY", "METHOD_AMBIENT",
+]
+
+METHOD_FREE_DECAY = "lifted ERA/Kung, stabilisation over orders, jackknife over hits"
+METHOD_AMBIENT = "lifted covariance-driven SSI, stabilisation over orders, jackknife over segments"
+
+#: Phases per period kept by the lifting. The lifted output has m x channels entries; m = 16
+#: samples the glider's response up to 8 Omega_P (>= 300 Hz at 1125 rpm) per period, far
+#: above the first bending modes (20 Hz) that decide stability, and keeps the Hankel SVD
+#: small (4 channels: 64 rows per block); more phases add rows, not information on Phi.
+MAX_PHASES = 16
+#: Relative distance of two multipliers at neighbouring orders for a pole to be stable:
+#: 1e-3 of |mu| is ~1e-3 / T_P = 0.04 1/s in Re rho at 1125 rpm, well inside the spread of
+#: noise-driven poles (which move by O(1) between orders) and above the noise jitter of the
+#: physical ones at 1 % noise (measured ~1e-4).
+STABLE_MU_TOL = 2e-3
+#: Floor of the leading exponent's tolerance across orders, 1/s (the pole tolerance in Re rho,
+#: STABLE_MU_TOL / T_P, is larger at every speed of the glider's range).
+STABLE_RE_TOL_1_S = 2e-3
+#: Fewest consecutive orders over which the leading exponent must hold.
+STABLE_ORDERS = 3
+#: Highest order tried: the glider's 2 x 5 lowest bending modes give 20 states per plane
+#: pair, of which the sensors see fewer; 30 leaves room for the noise subspace.
+DEFAULT_MAX_ORDER = 30
+#: Block rows of the Hankel matrix of lifted outputs (>= 2 for Kung's shift); with 64 rows
+#: per block, 6 block rows (384 rows) exceed every order tried.
+DEFAULT_BLOCK_ROWS = 6
+#: Multipliers above this modulus are not physical for a test that survives (growth by e^5
+#: per period); they are fit artefacts and never a leading pole.
+MAX_MULTIPLIER = 150.0
+#: Stabilisation tolerances of an ambient record: its estimates scatter far more than a
+#: free decay's (relative std ~ 1 / sqrt(2 zeta omega T_record), ~0.1 1/s at 60 s), so poles
+#: of neighbouring orders agree to ~1e-2 of |mu| and leading values to ~0.05 1/s.
+AMBIENT_MU_TOL = 1e-2
+#: Segments of an ambient record for the jackknife (each must hold many correlation times).
+AMBIENT_SEGMENTS = 8
+#: Covariance lags of the ambient Hankel matrix (block rows = block columns).
+AMBIENT_BLOCK_ROWS = 8
+
+
+class PeriodicIdError(ValueError):
+    """The data cannot give Floquet exponents; the message names the record and the reason."""
+
+
+@dataclass(frozen=True)
+class LiftedRecord:
+    """One record resampled at fixed phases of every period.
+
+    Attributes
+    ----------
+    data : (K, m * p) lifted outputs, row k = period k, columns phase-major
+        ``[ch_0(phase 0), ..., ch_{p-1}(phase 0), ch_0(phase 1), ...]``.
+    start_s : time of the first lifted sample (phase 0 of period 0), s.
+    period_s : T_P, s.
+    phases : m.
+    """
+
+    data: np.ndarray
+    start_s: float
+    period_s: float
+    phases: int
+
+
+@dataclass(frozen=True)
+class PeriodicIdentification:
+    """Floquet exponents identified from lifted records.
+
+    Attributes
+    ----------
+    method : the method's one-line name.
+    period_s : T_P, s.
+    records : independent pieces the std was estimated from (hits or ambient segments).
+    model_order : the order chosen by stabilisation.
+    exponents : (n,) complex exponents at that order, 1/s, sorted by decreasing real part.
+    leading : the leading exponent, 1/s.
+    leading_std_1_s : its jackknife standard deviation (real part), 1/s.
+    jackknife_1_s : (g,) the leave-one-out leading real parts, 1/s.
+    orders : (o,) orders of the stabilisation diagram.
+    diagram : per order, (exponents, stable flags).
+    singular_values : of the Hankel matrix (normalised to the first).
+    envelope_t_s, envelope : per-period norm of the lifted data (first record or segment
+        average) for the decay figure; the identified envelope is ``exp(Re leading t)``.
+    """
+
+    method: str
+    period_s: float
+    records: int
+    model_order: int
+    exponents: np.ndarray
+    leading: complex
+    leading_std_1_s: float
+    jackknife_1_s: np.ndarray
+    orders: np.ndarray
+    diagram: tuple
+    singular_values: np.ndarray
+    envelope_t_s: np.ndarray
+    envelope: np.ndarray
+
+    def to_dict(self) -> dict:
+        return {
+            "method": self.method, "period_s": self.period_s, "records": self.records,
+            "model_order": self.model_order,
+            "exponents_1_s": [[float(z.real), float(z.imag)] for z in self.exponents],
+            "leading": {"real_1_s": float(self.leading.real), "imag_1_s": float(self.leading.imag),
+                        "std_1_s": float(self.leading_std_1_s)},
+            "jackknife_1_s": [float(x) for x in self.jackknife_1_s],
+            "stabilisation": [{"order": int(n), "exponents_1_s": [[float(z.real), float(z.imag)] for z in e],
+                               "stable": [bool(s) for s in st]} for n, (e, st) in zip(self.orders, self.diagram)],
+            "singular_values": [float(s) for s in self.singular_values],
+            "envelope_t_s": [float(t) for t in self.envelope_t_s],
+            "envelope": [float(v) for v in self.envelope],
+        }
+
+
+# --------------------------------------------------------------------------- lifting
+def lift(times_s: np.ndarray, psi_rad: np.ndarray, signals: np.ndarray, *, start_s: float,
+         phase_period_rad: float = math.pi, phases: int | None = None, name: str = "record") -> LiftedRecord:
+    """Resample ``signals`` at fixed rotor phases of every period after ``start_s``.
+
+    Parameters
+    ----------
+    times_s : (n,) strictly increasing sample times, s (even or uneven).
+    psi_rad : (n,) rotor angle at those times, rad, increasing (unwrapped).
+    signals : (p, n) channels.
+    start_s : the first period starts at the first phase boundary at or after this time, s.
+    phase_period_rad : angle per period (pi for two blades).
+    phases : m phases per period (default: samples per period, at most :data:`MAX_PHASES`).
+    name : the record's name for error messages.
+    """
+    from scipy.interpolate import CubicSpline
+
+    t = np.asarray(times_s, dtype=float)
+    psi = np.asarray(psi_rad, dtype=float)
+    y = np.atleast_2d(np.asarray(signals, dtype=float))
+    if t.ndim != 1 or t.size < 4 or np.any(np.diff(t) <= 0):
+        raise PeriodicIdError(f"{name}: time axis must be strictly increasing with >= 4 samples")
+    if psi.shape != t.shape or y.shape[-1] != t.size:
+        raise PeriodicIdError(f"{name}: rotor angle {psi.shape} / signals {y.shape} do not match the time axis "
+                              f"({t.size} samples)")
+    if not (np.all(np.isfinite(psi)) and np.all(np.isfinite(y))):
+        raise PeriodicIdError(f"{name}: NaN or infinite samples")
+    if np.any(np.diff(psi) <= 0):
+        raise PeriodicIdError(f"{name}: the rotor angle does not increase (the rotor must spin forward)")
+    period_s = phase_period_rad / ((psi[-1] - psi[0]) / (t[-1] - t[0]))
+    per_period = period_s / float(np.median(np.diff(t)))
+    m = int(min(MAX_PHASES, math.floor(per_period))) if phases is None else int(phases)
+    if m < 1:
+        raise PeriodicIdError(f"{name}: fewer than one sample per period ({per_period:.3g}); sample faster")
+    psi_start = float(np.interp(start_s, t, psi)) if start_s > t[0] else float(psi[0])
+    k0 = math.ceil(psi_start / phase_period_rad - 1e-12)
+    k_end = math.floor(psi[-1] / phase_period_rad) - 1  # last complete period
+    n_per = k_end - k0 + 1
+    if n_per < 1:
+        raise PeriodicIdError(f"{name}: shorter than one period ({period_s:.4g} s) after the excitation")
+    targets = phase_period_rad * (k0 + np.arange(n_per)[:, None] + np.arange(m)[None, :] / m)
+    tt = np.interp(targets.ravel(), psi, t)
+    vals = CubicSpline(t, y, axis=-1)(tt)  # (p, K m)
+    data = vals.reshape(y.shape[0], n_per, m).transpose(1, 2, 0).reshape(n_per, m * y.shape[0])
+    return LiftedRecord(data=data, start_s=float(tt[0]), period_s=float(period_s), phases=m)
+
+
+# --------------------------------------------------------------------------- realisation
+def _hankel(seq: np.ndarray, rows: int) -> np.ndarray:
+    """Block Hankel (rows x q, K - rows + 1 columns) of a (K, q) sequence."""
+    k, q = seq.shape
+    cols = k - rows + 1
+    return np.concatenate([seq[i:i + cols].T for i in range(rows)], axis=0)
+
+
+def _kung(u: np.ndarray, s: np.ndarray, order: int, q: int) -> np.ndarray:
+    """Multipliers of the order-``order`` realisation from the left singular vectors (shift invariance)."""
+    obs = u[:, :order] * np.sqrt(s[:order])
+    a = np.linalg.lstsq(obs[:-q], obs[q:], rcond=None)[0]
+    return np.linalg.eigvals(a)
+
+
+def _stable_flags(mu: np.ndarray, previous: np.ndarray | None, mu_tol: float) -> np.ndarray:
+    if previous is None or previous.size == 0:
+        return np.zeros(mu.size, dtype=bool)
+    d = np.min(np.abs(mu[:, None] - previous[None, :]), axis=1)
+    return d <= mu_tol * np.maximum(np.abs(mu), 1e-12)
+
+
+def _exponents(mu: np.ndarray, period_s: float) -> np.ndarray:
+    return np.log(mu.astype(complex)) / period_s
+
+
+def _leading(mu: np.ndarray, stable: np.ndarray, period_s: float) -> complex | None:
+    ok = stable & (np.abs(mu) < MAX_MULTIPLIER) & (np.abs(mu) > 0)
+    if not np.any(ok):
+        return None
+    e = _exponents(mu[ok], period_s)
+    return complex(e[np.argmax(e.real)])
+
+
+@dataclass(frozen=True)
+class _Fit:
+    orders: np.ndarray
+    multipliers: tuple
+    stable: tuple
+    singular_values: np.ndarray
+
+
+def _fit_orders(h: np.ndarray, q: int, max_order: int, mu_tol: float) -> _Fit:
+    u, s, _ = np.linalg.svd(h, full_matrices=False)
+    top = min(max_order, s.size - 1, h.shape[0] - q)
+    orders = np.arange(2, top + 1, 2)
+    if orders.size == 0:
+        raise PeriodicIdError("too little data for a realisation of order 2")
+    mus, flags, prev = [], [], None
+    for n in orders:
+        mu = _kung(u, s, int(n), q)
+        flags.append(_stable_flags(mu, prev, mu_tol))
+        mus.append(mu)
+        prev = mu
+    return _Fit(orders=orders, multipliers=tuple(mus), stable=tuple(flags), singular_values=s / s[0])
+
+
+def _choose_order(fit: _Fit, period_s: float, what: str, mu_tol: float) -> int:
+    """Index into ``fit.orders`` of the model order (see the module docstring: stabilisation).
+
+    The longest run of consecutive orders whose leading exponents lie within the pole
+    tolerance (``mu_tol`` of |mu|, i.e. ``mu_tol / T_P`` in Re rho, at least
+    :data:`STABLE_RE_TOL_1_S`); in it, the order whose leading exponent is the run's median.
+    """
+    lead = [_leading(mu, st, period_s) for mu, st in zip(fit.multipliers, fit.stable)]
+    re = np.array([np.nan if z is None else z.real for z in lead])
+    tol = max(STABLE_RE_TOL_1_S, mu_tol / period_s)
+    best = (0, 0)
+    for i in range(re.size):
+        j = i
+        while j < re.size and np.isfinite(re[j]) and np.ptp(re[i:j + 1]) <= tol:
+            j += 1
+        if j - i > best[1] - best[0]:
+            best = (i, j)
+    if best[1] - best[0] < STABLE_ORDERS:
+        raise PeriodicIdError(f"{what}: no leading exponent is stable over {STABLE_ORDERS} consecutive model orders "
+                              f"(within {tol:.3g} 1/s, orders 2-{int(fit.orders[-1])}); the records are too "
+                              "noisy or too short")
+    run = np.arange(*best)
+    return int(run[np.argsort(re[run])[(run.size - 1) // 2]])
+
+
+def _leading_at(h: np.ndarray, q: int, order: int, target: complex, period_s: float) -> float:
+    """Real part of the pole of an order-``order`` realisation closest to ``target`` (jackknife)."""
+    u, s, _ = np.linalg.svd(h, full_matrices=False)
+    mu = _kung(u, s, order, q)
+    mu_t = np.exp(target * period_s)
+    return float(_exponents(mu[[int(np.argmin(np.abs(mu - mu_t)))]], period_s)[0].real)
+
+
+def _jackknife_std(values: np.ndarray) -> float:
+    g = values.size
+    return float(math.sqrt((g - 1) / g * float(np.sum((values - values.mean()) ** 2))))
+
+
+def _result(method: str, fit: _Fit, i: int, period_s: float, records: int, jack: np.ndarray,
+            env_t: np.ndarray, env: np.ndarray) -> PeriodicIdentification:
+    mu = fit.multipliers[i]
+    st = fit.stable[i]
+    e = _exponents(mu, period_s)
+    order = np.argsort(-e.real)
+    lead = _leading(mu, st, period_s)
+    diagram = tuple((_exponents(m, period_s), f) for m, f in zip(fit.multipliers, fit.stable))
+    return PeriodicIdentification(method=method, period_s=float(period_s), records=int(records),
+                                  model_order=int(fit.orders[i]), exponents=e[order], leading=complex(lead),
+                                  leading_std_1_s=_jackknife_std(jack), jackknife_1_s=jack,
+                                  orders=fit.orders, diagram=diagram, singular_values=fit.singular_values,
+                                  envelope_t_s=env_t, envelope=env)
+
+
+def _check_records(records: Sequence[LiftedRecord], need: int, what: str) -> tuple[float, int]:
+    if len(records) < need:
+        raise PeriodicIdError(f"{what}: {len(records)} record(s); the std from the data needs >= {need}")
+    q = records[0].data.shape[1]
+    period = records[0].period_s
+    for j, r in enumerate(records):
+        if r.data.shape[1] != q:
+            raise PeriodicIdError(f"{what}: record {j + 1} has {r.data.shape[1]} lifted channels, record 1 has {q}")
+    return period, q
+
+
+def identify_free_decays(records: Sequence[LiftedRecord], *, max_order: int = DEFAULT_MAX_ORDER,
+                         block_rows: int = DEFAULT_BLOCK_ROWS) -> PeriodicIdentification:
+    """Exponents from the lifted free decays of several hits (ERA / Kung, all hits in one Hankel matrix).
+
+    Each hit contributes the block Hankel matrix of its own lifted decay as columns (a
+    different initial state per hit; the shift invariance holds row-wise for all of them).
+    The std is the delete-one-hit jackknife at the chosen order.
+
+    Raises
+    ------
+    PeriodicIdError
+        Fewer than 2 records, records shorter than ``block_rows + 1`` periods, or no leading
+        exponent stable across orders.
+    """
+    period, q = _check_records(records, 2, "free decays")
+    rows = int(block_rows)
+    for j, r in enumerate(records):
+        if r.data.shape[0] < rows + 2:
+            raise PeriodicIdError(f"hit {j + 1}: {r.data.shape[0]} periods of free decay, need >= {rows + 2} "
+                                  f"(record longer than {(rows + 2) * period:.3g} s after the hit)")
+    # each hit scaled to unit energy: a hard and a soft hit weigh alike in the subspace
+    blocks = [_hankel(r.data / np.linalg.norm(r.data), rows) for r in records]
+    h = np.concatenate(blocks, axis=1)
+    fit = _fit_orders(h, q, int(max_order), STABLE_MU_TOL)
+    i = _choose_order(fit, period, "free decays", STABLE_MU_TOL)
+    lead = _leading(fit.multipliers[i], fit.stable[i], period)
+    n = int(fit.orders[i])
+    jack = np.array([_leading_at(np.concatenate(blocks[:j] + blocks[j + 1:], axis=1), q, n, lead, period)
+                     for j in range(len(blocks))])
+    d0 = records[0].data
+    env = np.linalg.norm(d0, axis=1)
+    return _result(METHOD_FREE_DECAY, fit, i, period, len(records), jack, np.arange(env.size) * period, env)
+
+
+def _covariances(seq: np.ndarray, lags: int) -> np.ndarray:
+    """Output covariances R_1 .. R_lags (lags, q, q) of a (K, q) lifted sequence (zero mean)."""
+    k = seq.shape[0]
+    return np.array([seq[i:].T @ seq[:k - i] / (k - i) for i in range(1, lags + 1)])
+
+
+def _cov_hankel(r: np.ndarray, rows: int) -> np.ndarray:
+    """Block Hankel [R_{i+j+1}] of covariances, rows x rows blocks."""
+    return np.block([[r[i + j] for j in range(rows)] for i in range(rows)])
+
+
+def identify_ambient(record: LiftedRecord, *, segments: int = AMBIENT_SEGMENTS, max_order: int = DEFAULT_MAX_ORDER,
+                     block_rows: int = AMBIENT_BLOCK_ROWS) -> PeriodicIdentification:
+    """Exponents from one lifted record of stationary response to unmeasured random forces.
+
+    The covariances of the lifted outputs, ``R_i = E[Y_{k+i} Y_k^T] = C Phi^{i-1} G``, form a
+    block Hankel matrix with the same shift-invariant observability factor as a free decay
+    (covariance-driven SSI on the lifted system). The record is cut into ``segments``
+    pieces; the covariances are their average, and the std is the delete-one-segment
+    jackknife at the chosen order.
+    """
+    data = record.data - record.data.mean(axis=0)
+    rows = int(block_rows)
+    seg = data.shape[0] // int(segments)
+    if segments < 2 or seg < 4 * (2 * rows):
+        raise PeriodicIdError(f"ambient record: {data.shape[0]} periods, need >= {8 * rows * max(segments, 2)} "
+                              f"({segments} segments of >= {8 * rows} periods; record longer than "
+                              f"{8 * rows * max(segments, 2) * record.period_s:.3g} s)")
+    q = data.shape[1]
+    covs = [_covariances(data[g * seg:(g + 1) * seg], 2 * rows) for g in range(segments)]
+    mean = np.mean(covs, axis=0)
+    fit = _fit_orders(_cov_hankel(mean, rows), q, int(max_order), AMBIENT_MU_TOL)
+    i = _choose_order(fit, record.period_s, "ambient record", AMBIENT_MU_TOL)
+    lead = _leading(fit.multipliers[i], fit.stable[i], record.period_s)
+    n = int(fit.orders[i])
+    jack = np.array([_leading_at(_cov_hankel((mean * segments - covs[g]) / (segments - 1), rows), q, n, lead,
+                                 record.period_s) for g in range(segments)])
+    env = np.linalg.norm(data[:seg], axis=1)
+    return _result(METHOD_AMBIENT, fit, i, record.period_s, int(segments), jack,
+                   np.arange(env.size) * record.period_s, env)
