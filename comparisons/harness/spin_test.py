@@ -44,6 +44,7 @@ __all__ = [
     "SpinTestError", "SpinIdentification", "HitRecords", "records_to_hits", "identify_hits", "identify_records",
     "identify_file", "spintest_records", "run_spintest", "SPEED_TOL", "MODEL_TOL_1_S", "VERDICT_SIGMAS",
     "STABLE", "UNSTABLE", "UNDECIDED", "SPIN_VERDICTS", "CONFIGURED", "predicted_leading", "verdict_of", "judge",
+    "spin_point", "run_spin_sweep", "plan_rows", "point_file_name",
 ]
 
 #: Ordinate types of the record contract (UFF specific data types).
@@ -349,3 +350,101 @@ def run_spintest(desc: Description, speed_rpm: float, *, hits: int = 6, record_s
     nr = desc.rig.noise_ratio if noise_ratio is None else float(noise_ratio)
     return spintest_records(desc, sim, nr, rng)
 
+
+
+# --------------------------------------------------------------------------- sweep and planning
+def spin_point(desc: Description, speed_rpm: float, uff_path: str, *, hits: int, record_s: float,
+               noise_ratio: float | None, seed: int) -> dict:
+    """One speed of a spin-test sweep: simulate, write ``uff_path`` (the contract), identify it from the file.
+
+    Returns the ``identify`` payload with ``"uff"`` (the file). Top-level so an executor's
+    worker can run it.
+    """
+    from comparisons.testlab.uff import write_uff58
+
+    write_uff58(uff_path, run_spintest(desc, speed_rpm, hits=hits, record_s=record_s, noise_ratio=noise_ratio,
+                                       seed=seed))
+    return {**identify_file(desc, uff_path, speed_rpm).to_dict(), "uff": str(uff_path)}
+
+
+def point_file_name(speed_rpm: float) -> str:
+    """``points/<rpm>.json`` name of a speed at 1e-3 rpm resolution (what resume matches on)."""
+    return f"{speed_rpm:011.3f}rpm.json"
+
+
+def run_spin_sweep(desc: Description, speeds_rpm: Sequence[float], directory: Path, *, hits: int, record_s: float,
+                   noise_ratio: float | None, seed: int, executor=None, resume: bool = False,
+                   progress: Callable[[int, int], None] | None = None) -> list[dict]:
+    """Every speed's :func:`spin_point`, in parallel on ``executor`` (None: in this process).
+
+    Each finished speed is written at once to ``directory/points/<rpm>.json`` (its UFF to
+    ``directory/uff/<rpm>.uff``); with ``resume`` the speeds already written are read back
+    instead of run again. Returns the points in speed order.
+    """
+    import json
+    from concurrent.futures import as_completed
+
+    from comparisons.results.jsonio import write_json
+
+    pts_dir, uff_dir = directory / "points", directory / "uff"
+    pts_dir.mkdir(parents=True, exist_ok=True)
+    uff_dir.mkdir(parents=True, exist_ok=True)
+    done: dict[float, dict] = {}
+    todo = []
+    for s in speeds_rpm:
+        f = pts_dir / point_file_name(s)
+        if resume and f.is_file():
+            try:
+                done[float(s)] = json.loads(f.read_text(encoding="utf-8"))
+                continue
+            except (OSError, json.JSONDecodeError) as exc:
+                raise SpinTestError(f"--resume: {f}: cannot be read back ({exc}); delete it to run the speed again") from exc
+        todo.append(float(s))
+    total, finished = len(speeds_rpm), len(done)
+    if progress is not None:
+        progress(finished, total)
+
+    def store(s: float, payload: dict) -> None:
+        nonlocal finished
+        write_json(pts_dir / point_file_name(s), payload)
+        done[s] = payload
+        finished += 1
+        if progress is not None:
+            progress(finished, total)
+
+    kw = dict(hits=hits, record_s=record_s, noise_ratio=noise_ratio, seed=seed)
+    if executor is None:
+        for s in todo:
+            store(s, spin_point(desc, s, str(uff_dir / point_file_name(s).replace(".json", ".uff")), **kw))
+    else:
+        futs = {executor.submit(spin_point, desc, s, str(uff_dir / point_file_name(s).replace(".json", ".uff")),
+                                **kw): s for s in todo}
+        for fut in as_completed(futs):
+            store(futs[fut], fut.result())
+    return [done[float(s)] for s in sorted(set(float(x) for x in speeds_rpm))]
+
+
+def plan_rows(points: Sequence[dict], *, hits: int, record_s: float) -> list[dict]:
+    """Planning the rig test from the identified std's scaling, one row per speed.
+
+    The jackknife std of independent hits scales as 1/sqrt(hits) (at a fixed record
+    length), so ``n`` hits give ``std_n = std * sqrt(hits / n)``. A decided verdict needs
+    |leading| > 3 std_n; rejecting the flipped-gyroscope model needs
+    |predicted_flipped - leading| > 3 std_n + MODEL_TOL_1_S (never, if the two models are closer
+    than the tolerance). Inside a band the response grows by exp(Re rho t) during a record.
+    """
+    rows = []
+    for p in points:
+        lead, std = float(p["leading"]["real_1_s"]), float(p["leading"]["std_1_s"])
+        flipped = next((m for m in p["models"] if m["name"] == "flipped_gyroscopic"), None)
+
+        def need(margin: float) -> int | None:
+            if margin <= 0:
+                return None
+            return max(1, math.ceil(hits * (VERDICT_SIGMAS * std / margin) ** 2))
+
+        gap = abs(flipped["predicted_leading_1_s"] - lead) - MODEL_TOL_1_S if flipped else -1.0
+        rows.append({"speed_rpm": float(p["speed_rpm"]), "leading_1_s": lead, "std_1_s": std,
+                     "hits_for_verdict": need(abs(lead)), "hits_to_reject_flipped": need(gap),
+                     "growth_per_record": math.exp(max(lead, 0.0) * record_s)})
+    return rows
