@@ -110,6 +110,19 @@ _MIN_COARSE_STEPS = 8
 _MATRIX_CONVERGED_FRACTION = 1e-2
 # Default cap on the finest number of steps per period.
 _DEFAULT_MAX_STEPS = 1 << 16
+# A mode whose averaged exponent lies this far (times the period) below the leading one is
+# "dead" over a period: exp(-36.04) = 2.2e-16 is double round-off, so the monodromy holds
+# none of its multiplier. It sets no accuracy step; see _MAX_DECAY_PER_STEP.
+_DEAD_DECAY_PER_PERIOD = 36.04
+# Multipliers below this fraction of the largest are taken from the factored product of
+# the finest level's step propagators (periodic Schur deflation, _factored_log_multipliers)
+# instead of the eigenvalues of the monodromy, which carry an absolute round-off of
+# ~1e-16 |mu_max| cond: at 1e-6 |mu_max| that is already 1e-10 relative.
+_FACTORED_BELOW = 1e-6
+# On the finest level, one step lets a dead mode decay by at most exp(-15) against the
+# leading ones, so every factor of the product keeps it at >= 3e-7 of its norm: a
+# relative round-off of ~1e-16 * 3.3e6 = 3e-10 per factor in the dead multiplier.
+_MAX_DECAY_PER_STEP = 15.0
 # Taylor degree and the 1-norm up to which it is accurate to double precision:
 # theta^(m+1) / (m+1)! <= 1e-16 for m = 16 gives theta = 0.82.
 _TAYLOR_DEGREE = 16
@@ -254,12 +267,19 @@ class _Batch:
         a_mean = self.state_matrices(np.linspace(0.0, 1.0, 2 * kmax + 3, endpoint=False)).mean(axis=1)
         self.scale = np.empty((b, 2 * n))
         self.kappa = np.empty(b)
+        self.dead_decay = np.zeros(b)
         from scipy import linalg  # lazily: ~0.25 s of a process start, which a Hill map's workers need not pay
 
         for i in range(b):
             bal, (sc, _) = linalg.matrix_balance(a_mean[i], permute=False, separate=True)
             self.scale[i] = sc
-            self.kappa[i] = float(np.max(np.abs(np.linalg.eigvals(bal)))) * self.periods[i]
+            lam = np.linalg.eigvals(bal) * self.periods[i]
+            # modes that decay below round-off against the slowest one within a period are dead for
+            # the monodromy: they set no accuracy step (their exponents come from the factored product)
+            gap = float(np.max(lam.real)) - lam.real
+            dead = gap > _DEAD_DECAY_PER_PERIOD
+            self.kappa[i] = float(np.max(np.abs(lam[~dead])))
+            self.dead_decay[i] = float(np.max(gap[dead])) if np.any(dead) else 0.0
         self.bal_factor = self.scale[:, None, :] / self.scale[:, :, None]  # B = D^-1 A D
 
     def _fourier(self, coef: np.ndarray, tau: np.ndarray) -> np.ndarray:
@@ -298,46 +318,56 @@ class _Batch:
         return a
 
 
+def _step_exponentials(batch: _Batch, sel: np.ndarray, steps: int, js: np.ndarray) -> np.ndarray:
+    """Balanced one-step propagators exp(Omega_j), shape (len(sel), len(js), 2n, 2n), of steps ``js`` of ``steps``."""
+    n2 = 2 * batch.n
+    k2, k3 = np.sqrt(15.0) / 3.0, 10.0 / 3.0
+    h = batch.periods[sel] / steps
+    # node-major order: tau[q, j]
+    tau = ((js[None, :] + _GL3[:, None]) / steps).ravel()
+    a = batch.state_matrices(tau, sel, balanced=True, factor=h).reshape(len(sel), 3, len(js), n2, n2)
+    a = np.moveaxis(a, 1, 0)  # (3, b, nb, n2, n2) views
+    aa, a1, ac = a[0], a[1], a[2]
+    a2 = ac - aa
+    a2 *= k2
+    a3 = ac + aa
+    a3 -= 2.0 * a1
+    a3 *= k3
+    c1 = _comm(a1, a2)
+    u = a3 * 2.0
+    u += c1
+    c2 = _comm(a1, u)
+    c2 *= -1.0 / 60.0
+    c2 += a2  # w = a2 + C2
+    v = a1 * -20.0
+    v -= a3
+    v += c1
+    om = _comm(v, c2)
+    om *= 1.0 / 240.0
+    om += a1
+    a3 *= 1.0 / 12.0
+    om += a3
+    return _expm_taylor(om)
+
+
+def _work_matrices(n2: int) -> int:
+    return max(1, int(_WORK_MATRICES_20 * (20.0 / n2) ** 2))
+
+
 def _magnus_level(batch: _Batch, idx: np.ndarray, steps: int) -> np.ndarray:
     """Balanced monodromy (b, 2n, 2n) of systems ``idx`` with ``steps`` Magnus-6 steps per period."""
     n2 = 2 * batch.n
     b = len(idx)
-    work = max(1, int(_WORK_MATRICES_20 * (20.0 / n2) ** 2))
+    work = _work_matrices(n2)
     out = np.empty((b, n2, n2))
     chunk = max(1, min(b, work))
-    k2, k3 = np.sqrt(15.0) / 3.0, 10.0 / 3.0
     for c0 in range(0, b, chunk):
         sel = idx[c0 : c0 + chunk]
         nb = max(1, work // len(sel))  # steps per block
-        h = batch.periods[sel] / steps
         phi = np.broadcast_to(np.eye(n2), (len(sel), n2, n2)).copy()
         for j0 in range(0, steps, nb):
             js = np.arange(j0, min(steps, j0 + nb))
-            # node-major order: tau[q, j]
-            tau = ((js[None, :] + _GL3[:, None]) / steps).ravel()
-            a = batch.state_matrices(tau, sel, balanced=True, factor=h).reshape(len(sel), 3, len(js), n2, n2)
-            a = np.moveaxis(a, 1, 0)  # (3, b, nb, n2, n2) views
-            aa, a1, ac = a[0], a[1], a[2]
-            a2 = ac - aa
-            a2 *= k2
-            a3 = ac + aa
-            a3 -= 2.0 * a1
-            a3 *= k3
-            c1 = _comm(a1, a2)
-            u = a3 * 2.0
-            u += c1
-            c2 = _comm(a1, u)
-            c2 *= -1.0 / 60.0
-            c2 += a2  # w = a2 + C2
-            v = a1 * -20.0
-            v -= a3
-            v += c1
-            om = _comm(v, c2)
-            om *= 1.0 / 240.0
-            om += a1
-            a3 *= 1.0 / 12.0
-            om += a3
-            phi = _tree_product(_expm_taylor(om)) @ phi
+            phi = _tree_product(_step_exponentials(batch, sel, steps, js)) @ phi
         out[c0 : c0 + chunk] = phi
     return out
 
@@ -442,8 +472,9 @@ def floquet_many(
         levels = [[int(np.ceil(nfin / 4)), int(np.ceil(nfin / 2)), nfin] for _ in range(nsys)]
     else:
         levels = []
-        for kap in batch.kappa:
-            n1 = _nice(max(_MIN_COARSE_STEPS, kap / _COARSE_H_RHO))
+        for kap, dead in zip(batch.kappa, batch.dead_decay):
+            # finest level (4 n1 steps): a dead mode decays by at most _MAX_DECAY_PER_STEP per step
+            n1 = _nice(max(_MIN_COARSE_STEPS, kap / _COARSE_H_RHO, dead / (4.0 * _MAX_DECAY_PER_STEP)))
             levels.append([n1, 2 * n1, 4 * n1])
     phis: list[dict[int, np.ndarray]] = [dict() for _ in range(nsys)]
     done = np.zeros(nsys, dtype=bool)
@@ -493,13 +524,125 @@ def floquet_many(
     for i, s in enumerate(systems):
         rbc, est, nc = final[i]
         phi = rbc / batch.bal_factor[i]  # back to x = [y, y']: A = D B D^-1
-        out.append(_result(phi, s.period_s, nc, est))
+        mu = np.linalg.eigvals(phi).astype(complex)
+        log_mu = None
+        mod = np.abs(mu)
+        if batch.dead_decay[i] > 0 or np.min(mod) < _FACTORED_BELOW * np.max(mod):
+            log_mu = _factored_log_multipliers(batch, i, nc, rbc)
+        out.append(_result(phi, s.period_s, nc, est, mu, log_mu))
     return out
 
 
-def _result(phi: np.ndarray, period: float, steps: int, est: float) -> FloquetResult:
-    mu = _sort_multipliers(np.linalg.eigvals(phi).astype(complex))
-    expo = np.log(mu) / period
+# --------------------------------------------------------------------------------------
+# multipliers below round-off of the monodromy: periodic Schur deflation of the factors
+# --------------------------------------------------------------------------------------
+def _scaled_product(factors: Sequence[np.ndarray]) -> tuple[np.ndarray, float]:
+    """(P, s) with F_last ... F_1 = e^s P and max |P| = 1 (no under- or overflow)."""
+    p = np.eye(factors[0].shape[0], dtype=complex)
+    s = 0.0
+    for f in factors:
+        p = f @ p
+        nrm = float(np.max(np.abs(p)))
+        p /= nrm
+        s += np.log(nrm)
+    return p, s
+
+
+def _deflate(factors: Sequence[np.ndarray], z: np.ndarray, k: int) -> tuple[list[np.ndarray], float]:
+    """Factors of the quotient map on the complement of span z[:, :k] (invariant for the product).
+
+    One pass of the product QR, Q_j R_j = F_j Q_{j-1} with Q_0 = z: then
+    z^H (F_N ... F_1) z = W R_N ... R_1 with W = z^H Q_N, and the small eigenvalues are
+    those of the Schur complement (W22 - W21 W11^-1 W12) R22_N ... R22_1, in which the
+    coupling blocks R12 (as large as the leading multipliers) cancel exactly; W21 is the
+    non-invariance of z, so the error is second order in it. Every factor is returned
+    divided by its largest entry (the returned log scale is the sum of the logs of those
+    divisors). Consecutive R22 are merged while the merged diagonal (the product's, as both
+    are triangular) spans at most exp(_MAX_DECAY_PER_STEP), which bounds the memory by the
+    decay, not the step count.
+    """
+    q = z
+    out: list[np.ndarray] = []
+    scale = 0.0
+    group, group_scale = None, 0.0
+
+    def emit(x, x_scale):
+        nonlocal scale
+        nrm = float(np.max(np.abs(x)))
+        out.append(x / nrm)
+        scale += x_scale + np.log(nrm)
+
+    for f in factors:
+        q, r = np.linalg.qr(f @ q)
+        r22 = r[k:, k:]
+        if group is not None:
+            merged = r22 @ group
+            nrm = float(np.max(np.abs(merged)))
+            merged /= nrm
+            d = np.log(np.abs(np.diag(merged)))
+            if np.max(d) - np.min(d) <= _MAX_DECAY_PER_STEP:
+                group, group_scale = merged, group_scale + np.log(nrm)
+                continue
+            emit(group, group_scale)
+        group, group_scale = r22, 0.0
+    emit(group, group_scale)
+    w = z.conj().T @ q
+    emit(w[k:, k:] - w[k:, :k] @ np.linalg.solve(w[:k, :k], w[:k, k:]), 0.0)
+    return out, scale
+
+
+def _log_eigs_of_product(factors: Sequence[np.ndarray]) -> np.ndarray:
+    """log of every eigenvalue of F_last ... F_1, however widely their moduli spread.
+
+    The scaled product gives the eigenvalues within _FACTORED_BELOW of the largest to
+    round-off; the rest are the eigenvalues of the quotient map on the complement of their
+    invariant subspace (:func:`_deflate`), found the same way, until none is left.
+    """
+    from scipy import linalg
+
+    p, s = _scaled_product(factors)
+    lam = np.linalg.eigvals(p)
+    thr = _FACTORED_BELOW * float(np.max(np.abs(lam)))
+    t, z, k = linalg.schur(p, output="complex", sort=lambda x: abs(x) >= thr)
+    big = np.log(np.diag(t)[:k]) + s
+    if k == p.shape[0]:
+        return big
+    rest, scale = _deflate(factors, z, k)
+    return np.concatenate([big, _log_eigs_of_product(rest) + scale])
+
+
+def _factored_log_multipliers(batch: _Batch, i: int, steps: int, monodromy: np.ndarray) -> np.ndarray:
+    """log of every multiplier of system ``i``: the leading ones from the (Richardson) monodromy,
+    the ones it cannot hold from the finest level's ``steps`` step propagators in factored form.
+    """
+    from scipy import linalg
+
+    n2 = 2 * batch.n
+    mu = np.linalg.eigvals(monodromy)
+    thr = _FACTORED_BELOW * float(np.max(np.abs(mu)))
+    t, z, k = linalg.schur(monodromy.astype(complex), output="complex", sort=lambda x: abs(x) >= thr)
+    big = np.log(np.diag(t)[:k])
+    if k == n2:
+        return big
+    nb = _work_matrices(n2)
+    factors = []
+    for j0 in range(0, steps, nb):
+        js = np.arange(j0, min(steps, j0 + nb))
+        factors.extend(_step_exponentials(batch, np.array([i]), steps, js)[0].astype(complex))
+    rest, scale = _deflate(factors, z, k)
+    return np.concatenate([big, _log_eigs_of_product(rest) + scale])
+
+
+def _result(phi: np.ndarray, period: float, steps: int, est: float, mu: np.ndarray,
+            log_mu: np.ndarray | None = None) -> FloquetResult:
+    if log_mu is None:
+        mu = _sort_multipliers(mu)
+        expo = np.log(mu) / period
+    else:  # factored: sort on log|mu| (the smallest moduli underflow to 0)
+        order = np.lexsort((-log_mu.imag, -np.round(log_mu.real, _SORT_DECIMALS)))
+        log_mu = log_mu[order]
+        expo = log_mu / period
+        mu = np.exp(log_mu)
     mod = float(np.max(np.abs(mu)))
     max_re = float(np.max(expo.real))
     for a in (mu, expo, phi):
