@@ -30,8 +30,10 @@ import warnings  # noqa: E402
 from typing import Sequence  # noqa: E402
 
 from comparisons.cli.options import Parser, UsageError, parse_speeds  # noqa: E402
+from physical_description import DescriptionError  # noqa: E402
 
-__all__ = ["main", "build_parser", "UsageError", "parse_speeds", "COMMAND_MODULES", "EXIT_INTERNAL_ERROR"]
+__all__ = ["main", "build_parser", "UsageError", "parse_speeds", "COMMAND_MODULES", "EXIT_INTERNAL_ERROR",
+           "INPUT_ERRORS"]
 
 #: Command-group modules (``comparisons.cli.<name>``), each with ``register(subparsers)``.
 COMMAND_MODULES = ("linear", "multibody", "campaign", "rig")
@@ -39,42 +41,16 @@ COMMAND_MODULES = ("linear", "multibody", "campaign", "rig")
 #: Exit status of an internal error (a bug in rotorstab, not the user's input).
 EXIT_INTERNAL_ERROR = 3
 
-#: Exception types that mean "the input was wrong": each message names the field or option
-#: and its value. Resolved lazily (``module``, ``class``): an exception can only be of a class
-#: whose module is already imported, so no module is imported just to check.
-INPUT_ERRORS = (
-    ("physical_description", "DescriptionError"),
-    ("physical_description.results", "ResultsError"),
-    ("comparisons.results.schema", "SchemaError"),
-    ("comparisons.harness.executor", "ExecutorError"),
-    ("comparisons.campaign.plan", "PlanError"),
-    ("comparisons.campaign.store", "StoreError"),
-    ("comparisons.campaign.export", "ExportError"),
-    ("comparisons.harness.rig_tests", "ExperimentError"),
-    ("comparisons.testlab.frf", "FrfError"),
-    ("comparisons.testlab.uff", "UffError"),
-    ("comparisons.testlab.ema", "EmaError"),
-    ("comparisons.testlab.orders", "OrderError"),
-    ("linear_models.forced", "ForcedResponseError"),
-    ("linear_models.ramp", "RampError"),
-    ("comparisons.results.limits", "UsageError"),
-    ("comparisons.harness.validate", "StoredResultsError"),
-    ("comparisons.harness.baseline", "BaselineError"),
-    ("comparisons.harness.beam_check", "BeamCheckError"),
-    ("comparisons.report.figures", "PlotError"),
-    ("comparisons.report.html", "ReportError"),
-    # raised on a value the user chose that only the numerics can judge (modes beyond the
-    # mesh, an unreachable calibration target); the numerics' other argument errors would
-    # mean the CLI passed something it did not check: a bug, exit 3
-    ("linear_models.campbell", "CampbellError"),
-    ("linear_models.calibration", "CalibrationError"),
-    ("linear_models.reduction", "ReductionError"),
-    # a diverging or unidentifiable multibody run at the requested settings (names speed and time)
-    ("mbs_models.exudyn_model", "SimulationError"),
-    ("mbs_models.exudyn_model", "ModelInputError"),
-    ("mbs_models.coordinate_map", "CoordinateMapError"),
-    ("mbs_models.experiments", "ExperimentInputError"),
-)
+def __getattr__(name: str):
+    """``INPUT_ERRORS``: the classes of bad input, from :mod:`comparisons.cli.input_errors`.
+
+    Imported on first use (its modules import scipy, matplotlib and exudyn), not with the CLI.
+    """
+    if name == "INPUT_ERRORS":
+        from comparisons.cli.input_errors import INPUT_ERRORS
+
+        return INPUT_ERRORS
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
 
 
 def _version() -> str:
@@ -106,13 +82,11 @@ def build_parser() -> Parser:
 
 def _is_input_error(exc: BaseException) -> bool:
     """True for the typed bad-input errors and for file-system refusals (the message names the path)."""
-    if isinstance(exc, OSError):
+    if isinstance(exc, (OSError, UsageError, DescriptionError)):  # the common ones, without the registry's imports
         return True
-    for module, name in INPUT_ERRORS:
-        cls = getattr(sys.modules.get(module), name, None)
-        if cls is not None and isinstance(exc, cls):
-            return True
-    return False
+    from comparisons.cli.input_errors import INPUT_ERRORS
+
+    return isinstance(exc, INPUT_ERRORS)
 
 
 def _internal_error(command: str, exc: BaseException) -> int:
