@@ -197,7 +197,7 @@ def test_hand_made_payload_round_trips_and_follows_the_schema():
     check(d, "hand-made results")
     assert ValidateResults.from_dict(d) == x
     assert x.summary == ValidateSummary(verdict="not confirmed", n_speeds=2, n_failed=1, n_agree=1,
-                                        max_leading_delta_1_s=2e-4)
+                                        max_leading_delta_1_s=2e-4, n_not_resolved=0)
     assert "campbell" not in d and "hill" not in d["speeds"][1], "absent parts are not written"
     assert x.speeds[1].hill is ABSENT and x.map is ABSENT
 

@@ -73,23 +73,52 @@ def test_validation_speeds_cover_band_and_paper_points():
     assert np.all(np.diff(sp) > 0)
 
 
-def test_sweep_records_failures_and_resumes(tmp_path):
+def _diverges_at(speed_rpm: float, real):
+    """``identify_mbs`` that fails numerically (a SimulationError, as a diverging run does) at one speed."""
+    from mbs_models.exudyn_model import SimulationError
+
+    def fake(desc, s, *args, **kwargs):
+        if s == speed_rpm:
+            raise SimulationError(f"simulation at {s} rpm diverged (made to, by the test)")
+        return real(desc, s, *args, **kwargs)
+    return fake
+
+
+def test_sweep_records_failures_and_resumes(tmp_path, monkeypatch):
+    import comparisons.harness.validation as validation
+
+    monkeypatch.setattr(validation, "identify_mbs", _diverges_at(300.0, validation.identify_mbs))
     d = default_description()
     st = SimulationSettings(periods=25, steps_per_period=(40, 80), trajectories=2)  # 48 pairs >= 2 x 20 states
-    out = run_sweep(d, [-5.0, 2500.0], tmp_path, settings=st, tolerances=TOL, workers=1)
+    out = run_sweep(d, [300.0, 2500.0], tmp_path, settings=st, tolerances=TOL, workers=1)
     by = {p["speed_rpm"]: p for p in out.points}
-    assert by[-5.0]["status"] == "failed" and "speed" in by[-5.0]["message"]
+    assert by[300.0]["status"] == "failed" and "diverged" in by[300.0]["message"]
+    assert "SimulationError" in by[300.0]["traceback"], "the failed point keeps its traceback"
     assert by[2500.0]["status"] == "ok"
     files = sorted((tmp_path / "points").glob("*.json"))
     assert len(files) == 2 and all(json.loads(f.read_text())["run_hash"] for f in files)
-    again = run_sweep(d, [-5.0, 2500.0], tmp_path, settings=st, tolerances=TOL, workers=1, resume=True)
+    again = run_sweep(d, [300.0, 2500.0], tmp_path, settings=st, tolerances=TOL, workers=1, resume=True)
     assert again.reused == 1  # the finished point; the failed one is retried
     by2 = {p["speed_rpm"]: p for p in again.points}
-    assert by2[2500.0]["identified"] == by[2500.0]["identified"] and by2[-5.0]["status"] == "failed"
+    assert by2[2500.0]["identified"] == by[2500.0]["identified"] and by2[300.0]["status"] == "failed"
     # other settings -> other hash -> nothing reused
     st2 = SimulationSettings(periods=26, steps_per_period=(40, 80), trajectories=2)
     assert load_points(tmp_path, "0" * 16) == {}
     assert run_sweep(d, [2500.0], tmp_path, settings=st2, tolerances=TOL, workers=1, resume=True).reused == 0
+
+
+def test_a_bug_at_a_speed_propagates_instead_of_becoming_a_failed_point(tmp_path, monkeypatch):
+    """Only numerical failures are failed points; a programming error (here a TypeError) reaches the
+    caller, so the command exits 3 with its traceback instead of reporting a failed speed."""
+    import comparisons.harness.validation as validation
+
+    def broken(*args, **kwargs):
+        raise TypeError("a bug, made by the test")
+
+    monkeypatch.setattr(validation, "identify_mbs", broken)
+    st = SimulationSettings(periods=25, steps_per_period=(40, 80), trajectories=2)
+    with pytest.raises(TypeError, match="made by the test"):
+        run_sweep(default_description(), [2500.0], tmp_path, settings=st, tolerances=TOL, workers=1)
 
 
 # Accuracy target for the leading exponent, a tenth of the acceptance tolerance: the screened step pair

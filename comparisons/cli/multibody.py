@@ -88,6 +88,7 @@ def cmd_validate(args: argparse.Namespace) -> int:
     page = write_outputs(res, out)
     s = res.summary.to_dict()
     lines = [f"validation {s['verdict'].upper()}: {s['n_agree']}/{s['n_speeds']} speeds agree, "
+             f"{s.get('n_not_resolved', 0)} not resolved, "
              f"{s['n_failed']} failed, max |leading delta| = {s['max_leading_delta_1_s']} 1/s",
              f"unstable bands (linear): {res.unstable_bands_rpm}", f"report: {page}"]
     for p in res.speeds:

@@ -16,7 +16,7 @@ from __future__ import annotations
 import hashlib
 import json
 import time
-from concurrent.futures import as_completed
+from concurrent.futures import BrokenExecutor, as_completed
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, Callable, Iterable, Mapping, Sequence
@@ -27,6 +27,7 @@ from physical_description import Description
 
 from comparisons.results import defaults
 from comparisons.results.jsonio import write_json
+from comparisons.results.verdict_words import FAILED
 from comparisons.harness.validation import SimulationSettings, Tolerances, validate_speed
 
 __all__ = ["validation_speeds", "run_sweep", "description_hash", "point_path", "load_points", "write_json",
@@ -158,8 +159,10 @@ def run_sweep(desc: Description, speeds_rpm: Iterable[float], directory: Path | 
     """Validate every speed; write each finished point under ``directory`` (if given).
 
     Returns the per-speed entries sorted by speed and the outcome of every side job
-    (:class:`SideResult`, keyed as ``side_jobs``). A failing point is recorded with its
-    message (``status = "failed"``) and the sweep goes on. ``scheduler`` selects the executor
+    (:class:`SideResult`, keyed as ``side_jobs``). A point that fails numerically
+    (:func:`comparisons.harness.validation.numerical_failures`) or whose worker process dies
+    is recorded with its message (``status = "failed"``) and the sweep goes on; any other
+    exception is a bug and propagates (the queued points are dropped). ``scheduler`` selects the executor
     of :func:`comparisons.harness.executor.open_executor` (None: local processes); with
     ``workers <= 1`` everything runs here, one point after the other, each written at once.
     """
@@ -216,8 +219,9 @@ def _run_pool(workers: int, side_jobs: Mapping[str, SideJob], points: list[tuple
                     side[key] = SideResult(error=exc)
                 continue
             try:
-                finish(fut.result())
-            except Exception as exc:  # noqa: BLE001 - a crashed worker is a failed point, not a lost sweep
-                finish({"speed_rpm": key, "status": "failed", "verdict": "failed",
-                        "message": f"worker crashed: {type(exc).__name__}: {exc}"})
+                entry = fut.result()
+            except BrokenExecutor as exc:  # a worker process died: a failed point, not a lost sweep
+                entry = {"speed_rpm": key, "status": "failed", "verdict": FAILED,
+                         "message": f"worker crashed: {type(exc).__name__}: {exc}"}
+            finish(entry)  # any other exception is a bug in the point's code and propagates (exit 3)
     return side

@@ -11,8 +11,10 @@ the caller decides what to write.
 
 from __future__ import annotations
 
+import logging
 import math
 import time
+import traceback
 import warnings
 from dataclasses import asdict, dataclass
 from typing import TYPE_CHECKING, Any, Callable
@@ -23,7 +25,7 @@ from physical_description import Description
 
 from comparisons.harness.verdicts import judge_leading_exponent
 from comparisons.results.jsonio import cplx
-from comparisons.results.verdict_words import AGREE, DISAGREE
+from comparisons.results.verdict_words import AGREE, DISAGREE, FAILED, NOT_RESOLVED
 
 if TYPE_CHECKING:  # the multibody model is imported where it runs (exudyn loads only then)
     from mbs_models.exudyn_model import ModelLayout, ModelOptions
@@ -45,9 +47,14 @@ __all__ = [
     "n_trajectories",
     "fit_at_steps",
     "predicted_near_boundary",
+    "StepPlan",
+    "step_plan",
+    "numerical_failures",
 ]
 
 SystemBuilder = Callable[[Description, float], Any]
+
+logger = logging.getLogger(__name__)
 
 
 @dataclass(frozen=True)
@@ -110,6 +117,44 @@ MIN_PAIRS_PER_STATE = 2
 #: once (:func:`predicted_near_boundary`): the same 12 speeds, the same results, 1/7 fewer
 #: of their steps.
 SCREEN_MARGIN_1_S = 1.0
+#: Steps per cycle of the fastest mode a point must resolve, at the coarse step of its
+#: Richardson pair (the floor beside the T_P-based pair). Measured at 300 rpm on the glider
+#: with zeta 0.5 % (fastest judged mode 632 rad/s, the second bending pair): at 20 steps per
+#: cycle (200 per T_P) the trapezoidal rule's frequency error (~(omega h)^2 / 12, 1.7 rad/s)
+#: is of the order of the 3 rad/s between the forward and backward branches of that pair, the
+#: identified exponents swap partners and the h^2 pair is outside its asymptotic range
+#: (successive step halvings changed Re rho by -9.9e-2 then +1.7e-2, not a factor 4); from
+#: 40 steps per cycle on the changes are 1.71e-2, 4.29e-3, 1.07e-3 (ratio 3.99, 4.01), and
+#: Richardson from (40, 80) steps per cycle leaves 2e-5 1/s; 25 and 30 steps per cycle still
+#: swapped them (-1.3e-1 and -1.5e-1 1/s at 250 and 300 per T_P).
+STEPS_PER_MODE_CYCLE = 40
+#: Modes this much (1/s) below the judged window are resolved too: the fit does not know the
+#: window, and a judged exponent can swap partners with a close unjudged one (at 300 rpm,
+#: zeta 0.5 %, the judged -2.99 1/s branch at 632 rad/s with the -3.18 1/s one at 629 rad/s,
+#: 0.19 1/s below the window). Farther modes need not be: there the -3.50 1/s branch at
+#: 713 rad/s, left at 36 steps per cycle, did not disturb the judged ones (they agreed to 1e-6).
+RESOLVE_MARGIN_1_S = 0.25
+#: The Richardson limit's error relative to its h^2 correction |extrapolated - fine|, per
+#: (omega h_fine)^2: the trapezoidal rule maps an exponent lambda to
+#: lambda + lambda^3 h^2 / 12 + lambda^5 h^4 / 80 + ..., and the (h, h/2) limit keeps
+#: -4 lambda^5 h_fine^4 / 80 of it, i.e. 4 (12 / 80) (|lambda| h_fine)^2 = 0.6 (|lambda| h_fine)^2
+#: times the correction. With omega the fastest resolved mode this predicted 1.5e-5 1/s for the
+#: -2.99 1/s exponent at 300 rpm, zeta 0.5 %, (403, 806) steps; a third step measured 2e-5.
+TRAPEZOID_LIMIT_RATIO = 0.6
+#: A third step (twice the finer one) checks the pair where a judged exponent's estimated
+#: error (the limit's, :data:`TRAPEZOID_LIMIT_RATIO`, plus the fit's sigma) reaches this
+#: fraction of its tolerance, or where the extrapolation itself moves a judged exponent by
+#: more than the exponent tolerance (the verdict then rests on the h^2 model, which the third
+#: step verifies): half the tolerance leaves the estimate a factor 2 of room before a verdict
+#: could depend on it.
+CHECK_FRACTION = 0.5
+#: Three steps h, h/2, h/4 are in the h^2 asymptotic range where the two changes of an
+#: exponent have the ratio 4 within this (measured 3.99 and 4.01 in range at 300 rpm, zeta
+#: 0.5 %; -5.8 outside it, where the pair had swapped partners).
+ASYMPTOTIC_RATIO_TOL = 1.0
+#: Changes of an exponent between steps below this (1/s) are identification noise, not a
+#: step error, and say nothing about the asymptotic range (a hundredth of the leading tolerance).
+STEP_CHANGE_FLOOR_1_S = 1e-5
 
 @dataclass(frozen=True)
 class SimulationSettings:
@@ -278,6 +323,9 @@ class Identified:
         :func:`identify_mbs`).
     leading_by_steps_1_s : identified (not extrapolated) leading Re rho at every step count
         run, 1/s (steps per T_P -> value; the step study reuses them).
+    check_steps_per_period : the third step count that checked the pair (None: not needed);
+        ``steps_per_period`` is then the finer pair it gave.
+    resolve_rad_s : the fastest mode the step was chosen to resolve (rad/s; None: no plan).
     """
 
     speed_rpm: float
@@ -296,6 +344,8 @@ class Identified:
     as_measured: dict | None = None
     steps_per_period: tuple[int, int] | None = None
     leading_by_steps_1_s: dict[int, float] | None = None
+    check_steps_per_period: int | None = None
+    resolve_rad_s: float | None = None
 
     @property
     def max_real_exponent(self) -> float:
@@ -358,6 +408,73 @@ def fit_at_steps(desc: Description, speed_rpm: float, steps: int, st: Simulation
     return identify_from_states([r.states for r in runs], runs[0].parameter_period_s), runs
 
 
+@dataclass(frozen=True)
+class StepPlan:
+    """How a point's multibody step is chosen from the modes its verdict judges.
+
+    resolve_rad_s : frequency of the fastest mode to resolve (rad/s): the fastest Hill
+        exponent |Im rho| with Re rho above the judged window less :data:`RESOLVE_MARGIN_1_S`
+        (0: none, the T_P-based pair alone).
+    min_coarse_steps : steps per T_P the coarse step of the pair needs for
+        :data:`STEPS_PER_MODE_CYCLE` steps per cycle of that mode.
+    window_1_s, exponent_tolerance_1_s, leading_tolerance_1_s : what the verdict judges
+        (:class:`Tolerances`), for the third-step check (:data:`CHECK_FRACTION`).
+    """
+
+    resolve_rad_s: float = 0.0
+    min_coarse_steps: int = 0
+    window_1_s: float = Tolerances.exponent_window_1_s
+    exponent_tolerance_1_s: float = Tolerances.exponent_1_s
+    leading_tolerance_1_s: float = Tolerances.leading_exponent_1_s
+
+    def steps_per_mode_cycle(self, coarse_steps: int, period_s: float) -> float | None:
+        """Steps per cycle of the resolved mode at ``coarse_steps`` per T_P (None: no mode to resolve)."""
+        if self.resolve_rad_s <= 0:
+            return None
+        return coarse_steps * 2 * math.pi / (self.resolve_rad_s * period_s)
+
+    def needs_check(self, exponents: np.ndarray, errors: np.ndarray, corrections: np.ndarray) -> bool:
+        """True if an exponent in the window (the leading one included) has an estimated error of
+        at least CHECK_FRACTION of the tolerance it is judged with, or an h^2 correction larger
+        than the exponent tolerance (see :data:`CHECK_FRACTION`)."""
+        ex = np.asarray(exponents, dtype=complex)
+        err = np.asarray(errors, dtype=float)
+        corr = np.asarray(corrections, dtype=float)
+        if ex.size == 0:
+            return False
+        lead = int(np.argmax(ex.real))
+        if not (err[lead] < CHECK_FRACTION * self.leading_tolerance_1_s):
+            return True
+        judged = ex.real > self.window_1_s
+        return bool(np.any(~(err[judged] < CHECK_FRACTION * self.exponent_tolerance_1_s))
+                    or np.any(~(corr[judged] <= self.exponent_tolerance_1_s)))
+
+    def limit_errors(self, corrections: np.ndarray, sigma: np.ndarray, fine_step_s: float) -> np.ndarray:
+        """Estimated error of each Richardson limit (1/s) from its h^2 correction and the fit's sigma.
+
+        :data:`TRAPEZOID_LIMIT_RATIO` (omega h)^2 of the correction (at most the correction
+        itself), omega the fastest resolved mode; without one, the correction itself.
+        """
+        ratio = min(1.0, TRAPEZOID_LIMIT_RATIO * (self.resolve_rad_s * fine_step_s) ** 2) if self.resolve_rad_s > 0 \
+            else 1.0
+        return np.asarray(corrections, dtype=float) * ratio + np.asarray(sigma, dtype=float)
+
+
+def step_plan(pred: Prediction, tol: Tolerances | None = None) -> StepPlan:
+    """The :class:`StepPlan` of a point from its linear prediction and the tolerances it is judged with.
+
+    The fastest mode is read from the Hill exponents, whose imaginary parts are the modes'
+    own frequencies (the Floquet exponents' are folded into one parameter frequency).
+    """
+    t = tol or Tolerances()
+    h = np.asarray(pred.hill_exponents, dtype=complex)
+    keep = np.isfinite(h) & (h.real > t.exponent_window_1_s - RESOLVE_MARGIN_1_S)
+    omega = float(np.max(np.abs(h.imag[keep]))) if np.any(keep) else 0.0
+    need = math.ceil(STEPS_PER_MODE_CYCLE * omega * pred.period_s / (2 * math.pi)) if omega > 0 else 0
+    return StepPlan(resolve_rad_s=omega, min_coarse_steps=int(need), window_1_s=t.exponent_window_1_s,
+                    exponent_tolerance_1_s=t.exponent_1_s, leading_tolerance_1_s=t.leading_exponent_1_s)
+
+
 def predicted_near_boundary(pred: Prediction, st: SimulationSettings) -> bool:
     """True if the linear prediction puts the speed within ``st.screen_margin_1_s`` of a stability
     boundary, where the step screen would refine anyway (:func:`identify_mbs` ``refine``)."""
@@ -365,8 +482,9 @@ def predicted_near_boundary(pred: Prediction, st: SimulationSettings) -> bool:
 
 
 def identify_mbs(desc: Description, speed_rpm: float, settings: SimulationSettings | None = None, *,
-                 refine: bool = False, options: ModelOptions | None = None) -> Identified:
-    """Simulate at two step sizes, identify, extrapolate (see module docstring).
+                 refine: bool = False, options: ModelOptions | None = None,
+                 plan: StepPlan | None = None) -> Identified:
+    """Simulate at two step sizes (a third where needed), identify, extrapolate (see module docstring).
 
     With ``settings.screen_pair`` (the default) the half-step pair (n1/2, n1) is run first;
     if its extrapolated leading exponent is within ``screen_margin_1_s`` of zero, n2 is run
@@ -375,6 +493,15 @@ def identify_mbs(desc: Description, speed_rpm: float, settings: SimulationSettin
     already knows to be near a stability boundary, where the screen's n1/2 runs (1/7 of
     the point's steps) would only be thrown away. It only ever adds accuracy: a point not
     flagged is still screened and refined on its own identified exponent.
+
+    ``plan`` (:func:`step_plan`, from the modes the verdict judges) raises the pair where
+    its coarse step would give fewer than :data:`STEPS_PER_MODE_CYCLE` steps per cycle of
+    the fastest mode to resolve (the pair keeps its ratio), and runs a third step, twice the
+    finer one, where an estimated error reaches :data:`CHECK_FRACTION` of its tolerance:
+    the limit is then extrapolated from the two finer steps, and its error estimate is the
+    larger of its distance to the finest step's exponent and to the coarser pair's limit.
+    Without ``plan`` the steps are the T_P-based pair alone.
+
     ``options`` : the multibody model's options (default
     :class:`~mbs_models.exudyn_model.ModelOptions`); its layout of ``desc`` is built once
     here and serves every run of the point.
@@ -391,18 +518,41 @@ def identify_mbs(desc: Description, speed_rpm: float, settings: SimulationSettin
     opt = ModelOptions() if options is None else options
     layout = opt.layout_for(desc)
     fits: dict[int, tuple[Any, list]] = {}
-    pair = st.screen_pair if st.screen_pair is not None and not refine else st.steps_per_period
+
+    def run(n: int) -> None:
+        if n not in fits:
+            fits[n] = fit_at_steps(desc, speed_rpm, n, st, options=opt, layout=layout)
+
+    screened = st.screen_pair is not None and not refine
+    pair = st.screen_pair if screened else st.steps_per_period
+    floor = plan.min_coarse_steps if plan is not None else 0
+    if pair[0] < floor:  # the mode criterion, not T_P, sets the step; the pair keeps its ratio
+        pair = (floor, math.ceil(floor * pair[1] / pair[0]))
     for n in pair:
-        fits[n] = fit_at_steps(desc, speed_rpm, n, st, options=opt, layout=layout)
+        run(n)
     ex = _extrapolate_pair(fits, pair)
-    if pair == st.screen_pair and abs(float(ex.exponents.real[0])) < st.screen_margin_1_s:
-        pair = st.steps_per_period
-        fits[pair[1]] = fit_at_steps(desc, speed_rpm, pair[1], st, options=opt, layout=layout)
+    if screened and abs(float(ex.exponents.real[0])) < st.screen_margin_1_s:
+        n1, n2 = st.steps_per_period
+        pair = (pair[1], max(n2, math.ceil(pair[1] * n2 / n1)))
+        run(pair[1])
         ex = _extrapolate_pair(fits, pair)
+    err = _pair_error(fits, pair, ex)
+    check = None
+    if plan is not None:
+        tp0 = fits[pair[1]][0].period_s
+        corr = _correction(ex)
+        err = plan.limit_errors(corr, _fit_sigma(fits, pair, ex), tp0 / pair[1])
+        if plan.needs_check(ex.exponents, err, corr):
+            check = 2 * pair[1]
+            run(check)
+            coarse = ex
+            pair = (pair[1], check)
+            ex = _extrapolate_pair(fits, pair)
+            err = (plan.limit_errors(_correction(ex), _fit_sigma(fits, pair, ex), tp0 / pair[1])
+                   + _outside_asymptotic(coarse, ex))
     id2, runs = fits[pair[1]]
     tp = id2.period_s
     j2 = [j for _, j in ex.pairs]
-    err = np.abs(np.real(ex.exponents - ex.exponents_h2)) + np.asarray(id2.exponent_errors)[j2]
     return Identified(
         as_measured=_as_measured(runs, tp),
         modes=np.asarray(id2.modes)[:, j2],
@@ -413,12 +563,56 @@ def identify_mbs(desc: Description, speed_rpm: float, settings: SimulationSettin
         max_amplitude_m=max(r.max_amplitude for _, rs in fits.values() for r in rs),
         steps_per_period=(int(pair[0]), int(pair[1])),
         leading_by_steps_1_s={int(n): float(f.max_real_exponent) for n, (f, _) in sorted(fits.items())},
+        check_steps_per_period=check,
+        resolve_rad_s=plan.resolve_rad_s if plan is not None else None,
     )
+
+
+def _fit_sigma(fits: dict, pair: tuple[int, int], ex: "StepExtrapolation") -> np.ndarray:
+    """The finer identification's one-sigma error of each extrapolated exponent (1/s)."""
+    return np.asarray(fits[pair[1]][0].exponent_errors)[[j for _, j in ex.pairs]]
+
+
+def _correction(ex: "StepExtrapolation") -> np.ndarray:
+    """|Re(extrapolated - fine)|: how far the h^2 extrapolation moved each exponent (1/s)."""
+    return np.abs(np.real(ex.exponents - ex.exponents_h2))
+
+
+def _pair_error(fits: dict, pair: tuple[int, int], ex: "StepExtrapolation") -> np.ndarray:
+    """|Re(extrapolated - fine)| + the fit's sigma: the finer step's error, an upper bound of the
+    limit's (1/s); the estimate without a :class:`StepPlan`."""
+    return _correction(ex) + _fit_sigma(fits, pair, ex)
 
 
 def _extrapolate_pair(fits: dict, pair: tuple[int, int]) -> "StepExtrapolation":
     (id1, r1), (id2, r2) = fits[pair[0]], fits[pair[1]]
     return extrapolate_exponents(id1, id2, (r1[0].step_s, r2[0].step_s), id2.period_s)
+
+
+def _outside_asymptotic(coarse: "StepExtrapolation", fine: "StepExtrapolation") -> np.ndarray:
+    """Per exponent of ``fine``: 0 where the steps h, h/2, h/4 change it in the ratio 4 of the h^2
+    range (:data:`ASYMPTOTIC_RATIO_TOL`; changes below :data:`STEP_CHANGE_FLOOR_1_S` count as in
+    range), else |Re| of the change of the limit from the coarser pair to the finer (1/s), an
+    error bound that does not assume the range; inf where the exponent has no coarser partner.
+
+    The two pairs share the middle identification (the finer of ``coarse``, the coarser of
+    ``fine``), so an exponent is followed through its index there.
+    """
+    by_middle = {j: k for k, (_, j) in enumerate(coarse.pairs)}
+    out = np.full(len(fine.exponents), np.inf)
+    for m, (i, _) in enumerate(fine.pairs):
+        k = by_middle.get(i)
+        if k is None:
+            continue
+        d12 = float(np.real(coarse.exponents_h1[k] - coarse.exponents_h2[k]))
+        d23 = float(np.real(fine.exponents_h1[m] - fine.exponents_h2[m]))
+        if abs(d23) < STEP_CHANGE_FLOOR_1_S and abs(d12) < 4 * (1 + ASYMPTOTIC_RATIO_TOL) * STEP_CHANGE_FLOOR_1_S:
+            out[m] = 0.0
+        elif abs(d23) > 0 and abs(d12 / d23 - 4.0) <= ASYMPTOTIC_RATIO_TOL:
+            out[m] = 0.0
+        else:
+            out[m] = abs(float(np.real(fine.exponents[m] - coarse.exponents[k])))
+    return out
 
 
 #: "As measured" exponents whose one-sigma error estimate exceeds this (1/s) are treated as
@@ -525,9 +719,13 @@ class PointComparison:
     identified_stable: bool
     verdict: str
     reasons: tuple[str, ...]
+    n_judged: int = 0
+    n_not_resolved: int = 0
 
     def to_dict(self) -> dict:
         return {
+            "n_judged": self.n_judged,
+            "n_not_resolved": self.n_not_resolved,
             "leading_delta_re_1_s": self.leading_delta_re_1_s,
             "max_window_delta_re_1_s": self.max_window_delta_re_1_s,
             "min_mac": self.min_mac,
@@ -545,24 +743,42 @@ def mac(a: np.ndarray, b: np.ndarray) -> float:
 
 
 def compare(pred: Prediction, identified_exponents: np.ndarray, tol: Tolerances | None = None,
-            identified_modes: np.ndarray | None = None) -> PointComparison:
+            identified_modes: np.ndarray | None = None,
+            error_estimates: np.ndarray | None = None) -> PointComparison:
     """Match identified exponents (1/s) to the Floquet exponents and judge agreement.
 
     With ``identified_modes`` (columns aligned with the exponents, full state [y, y'])
     the eigenvectors of every judged pair are compared too (``Tolerances.mode_mac_min``).
+    With ``error_estimates`` (1/s, aligned with the exponents) a judged exponent whose
+    estimate exceeds the tolerance it is judged with (``exponent_1_s``; the leading pair
+    ``leading_exponent_1_s``) is *not resolved*: unless its difference exceeds the tolerance
+    plus its estimate (more than the identification's error could explain: then it is
+    judged, and disagrees), it counts neither as agreeing nor as disagreeing (its delta, mode
+    shape and, for the leading pair, the stability words are not judged), and a point where
+    nothing judged disagrees but something is not resolved has the verdict
+    :data:`~comparisons.results.verdict_words.NOT_RESOLVED`.
     """
     from mbs_models.identification import match_exponents
 
     t = tol or Tolerances()
     ident_exp = np.asarray(identified_exponents, dtype=complex)
+    est = (np.zeros(len(ident_exp)) if error_estimates is None
+           else np.asarray(error_estimates, dtype=float).reshape(-1))
     m = match_exponents(ident_exp, pred.floquet_exponents, pred.period_s)
     lead_pred = pred.floquet_max_real_exponent
-    ident_max = float(np.max(ident_exp.real))
+    i_lead = int(np.argmax(ident_exp.real))
+    ident_max = float(ident_exp.real[i_lead])
     lead_delta = float(ident_max - lead_pred)
+    lead_limit = t.leading_exponent_1_s
+    lead_resolved = bool(est[i_lead] <= lead_limit or abs(lead_delta) > lead_limit + est[i_lead])
+    twins = {i_lead} | {int(k) for k in np.flatnonzero(np.abs(ident_exp - np.conj(ident_exp[i_lead]))
+                                                         <= 1e-9 * max(1.0, abs(ident_exp[i_lead])))}
     matched = []
     window_delta = 0.0
     min_mac = 1.0
     reasons = []
+    n_judged = n_not_resolved = 0
+    lead_counted = False
     if identified_modes is None and t.mode_mac_min > 0:
         reasons.append("no identified mode shapes to compare (the MAC check cannot be skipped)")
     for (i, j), dre in zip(m.pairs, m.real_differences):
@@ -572,8 +788,19 @@ def compare(pred: Prediction, identified_exponents: np.ndarray, tol: Tolerances 
                "delta_re_1_s": float(dre), "judged": bool(p.real > t.exponent_window_1_s)}
         if identified_modes is not None and pred.floquet_modes is not None:
             row["mac"] = mac(np.asarray(identified_modes)[:, i], pred.floquet_modes[:, j])
-        matched.append(row)
+        if error_estimates is not None:
+            row["error_estimate_1_s"] = float(est[i])
+        beyond = False
         if row["judged"]:
+            n_judged += 1
+            limit = lead_limit if i in twins else t.exponent_1_s
+            row["resolved"] = bool(est[i] <= limit)
+            beyond = abs(float(dre)) > limit + est[i]  # more than the estimate could explain
+            if not row["resolved"] and not beyond:
+                n_not_resolved += 1
+                lead_counted = lead_counted or i in twins
+        matched.append(row)
+        if row["judged"] and (row["resolved"] or beyond):
             window_delta = max(window_delta, abs(float(dre)))
             if "mac" in row:
                 min_mac = row["mac"] if not np.isfinite(row["mac"]) else min(min_mac, row["mac"])
@@ -591,12 +818,20 @@ def compare(pred: Prediction, identified_exponents: np.ndarray, tol: Tolerances 
                        f"(> {t.exponent_1_s:g})")
     judged = judge_leading_exponent(lead_pred, ident_max, period_s=pred.period_s,
                                     tolerance_1_s=t.leading_exponent_1_s, sign_resolution_1_s=t.marginal_1_s)
-    reasons.extend(judged.reasons)
+    if lead_resolved:
+        reasons.extend(judged.reasons)
+    elif not lead_counted:
+        n_not_resolved += 1
+    verdict = DISAGREE if reasons else NOT_RESOLVED if n_not_resolved else AGREE
+    if verdict == NOT_RESOLVED:
+        reasons.append(f"{n_not_resolved} judged exponent(s) not resolved: the identification's error estimate "
+                       "exceeds the tolerance (a finer step or a longer record would resolve them)")
     return PointComparison(
         min_mac=min_mac,
         leading_delta_re_1_s=lead_delta, max_window_delta_re_1_s=window_delta, matched=tuple(matched),
-        predicted_stable=judged.predicted_stable, identified_stable=judged.identified_stable,
-        verdict=AGREE if not reasons else DISAGREE, reasons=tuple(reasons),
+        predicted_stable=judged.predicted_stable if lead_resolved else None,
+        identified_stable=judged.identified_stable,
+        verdict=verdict, reasons=tuple(reasons), n_judged=n_judged, n_not_resolved=n_not_resolved,
     )
 
 
@@ -617,25 +852,49 @@ def validate_speed(desc: Description, speed_rpm: float, settings: SimulationSett
     return entry
 
 
+def numerical_failures() -> tuple[type[BaseException], ...]:
+    """The numerical failures a sweep point may end in: the multibody integration
+    (:class:`mbs_models.exudyn_model.SimulationError`) and the identification
+    (:class:`mbs_models.identification.IdentificationError`).
+
+    Such a point is recorded as failed, with its message and traceback (``traceback`` of the
+    entry, kept in ``DIR/points/`` and ``results.json``), and the sweep goes on. Anything
+    else is a bug and propagates: the command exits 3 with its traceback.
+    """
+    from mbs_models.exudyn_model import SimulationError
+    from mbs_models.identification import IdentificationError
+
+    return (SimulationError, IdentificationError)
+
+
 def _validate_into(entry: dict, desc: Description, speed_rpm: float, st: SimulationSettings,
                    tolerances: Tolerances | None, harmonics: int | None) -> None:
     try:
         pred = predict(desc, speed_rpm, harmonics=harmonics)
         entry.update(pred.to_dict())
-        ident = identify_mbs(desc, speed_rpm, st, refine=predicted_near_boundary(pred, st))
+        plan = step_plan(pred, tolerances)
+        ident = identify_mbs(desc, speed_rpm, st, refine=predicted_near_boundary(pred, st), plan=plan)
         entry["identified"] = ident.to_dict()
-        cmp_ = compare(pred, ident.exponents, tolerances, ident.modes)
+        t = tolerances or Tolerances()
+        cmp_ = compare(pred, ident.exponents, t, ident.modes, ident.error_estimate)
+        entry["tolerances"] = t.to_dict()
         entry.update(cmp_.to_dict())
         am = ident.as_measured or {}
         if am.get("max_real_exponent") is not None:
             entry["as_measured_delta_re_1_s"] = am["max_real_exponent"] - pred.floquet_max_real_exponent
+        per_cycle = plan.steps_per_mode_cycle(ident.steps_per_period[0], ident.period_s)
         entry["settings"] = {
             "step_s": list(ident.step_s), "steps_per_period": list(ident.steps_per_period), "periods": st.periods, "duration_s": st.periods * ident.period_s,
             "amplitude_m": st.amplitude_m, "trajectories": n_trajectories(desc, st),
             "max_amplitude_m": ident.max_amplitude_m, "richardson_order": 2,
             "wall_time_s": ident.wall_time_s,
+            "resolve_rad_s": plan.resolve_rad_s,
+            "steps_per_mode_cycle": per_cycle,
+            "check_steps_per_period": ident.check_steps_per_period,
         }
-    except Exception as exc:  # noqa: BLE001 - a sweep records why a point failed and goes on
+    except numerical_failures() as exc:  # a sweep records why a point failed and goes on; a bug propagates
+        logger.info("validate point at %g rpm failed", float(speed_rpm), exc_info=True)
         entry["status"] = "failed"
-        entry["verdict"] = "failed"
+        entry["verdict"] = FAILED
         entry["message"] = f"{type(exc).__name__}: {exc}"
+        entry["traceback"] = "".join(traceback.format_exception(type(exc), exc, exc.__traceback__))

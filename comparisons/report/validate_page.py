@@ -41,7 +41,7 @@ from comparisons.report.html import (
     safe_name,
 )
 from comparisons.results.schema import SchemaError
-from comparisons.results.verdict_words import AGREE, DISAGREE, FAILED, NO_STEADY_STATE
+from comparisons.results.verdict_words import AGREE, DISAGREE, FAILED, NO_STEADY_STATE, NOT_RESOLVED
 from comparisons.results.validate_results import (ABSENT, VALIDATE_KIND, BeamCheckRecord, ForcedRecord, Mutation,
                                                   SpeedPoint, ValidateResults, ValidateSettings, ValidateTolerances)
 
@@ -231,14 +231,15 @@ SWEEP_EXTRAS = ValidateResults.EXTRAS
 SWEEP_ONLY_NOTE = ("Sweep only (rotorstab validate --sweep-only): the paper-grid map, Campbell diagram, "
                    "multipliers, time history, step study, findings and mutation tests were not computed.")
 #: Row class of each verdict word the harness stores (per speed, per forced-response cell).
-VERDICT_CLASS = {AGREE: "good", DISAGREE: "bad", FAILED: "failed", NO_STEADY_STATE: "failed"}
+VERDICT_CLASS = {AGREE: "good", DISAGREE: "bad", NOT_RESOLVED: "failed", FAILED: "failed", NO_STEADY_STATE: "failed"}
 
 
 def _verdict_section(results: ValidateResults) -> Section:
     summary = results.summary
     cls = {"confirmed": "good", "not confirmed": "bad"}.get(summary.verdict, "unknown")
-    facts = [f"{label}: {esc(fmt(v))}" for label, v in (("speeds", summary.n_speeds), ("agree", summary.n_agree),
-                                                          ("failed", summary.n_failed))]
+    counts = (("speeds", summary.n_speeds), ("agree", summary.n_agree), ("not resolved", _present(summary.n_not_resolved)),
+              ("failed", summary.n_failed))
+    facts = [f"{label}: {esc(fmt(v))}" for label, v in counts if v is not None]
     if summary.max_leading_delta_1_s is not None:
         t = results.tolerances.leading_exponent_1_s
         facts.append(f"max |&Delta; leading Re &rho;|: {esc(fmt(num(summary.max_leading_delta_1_s), '.3e'))} 1/s "
@@ -265,12 +266,14 @@ def _leading(block: Any, name: str) -> Any:
 def _speed_table(speeds: tuple[SpeedPoint, ...]) -> tuple[Table, Table | None]:
     cols = ("speed [rpm]", "Hill max Re \u03c1 [1/s]", "Floquet max Re \u03c1 [1/s]", "max |\u03bc|",
             "identified max Re \u03c1 [1/s]", "id. error est. [1/s]", "\u0394 lead (id \u2212 Floquet) [1/s]",
-            "predicted stable", "identified stable", "verdict", "message")
+            "predicted stable", "identified stable", "verdict", "message", "judged window [1/s]",
+            "tolerance lead / others [1/s]", "judged / not resolved")
     rows, classes, matched_rows = [], [], []
     entries = sorted(speeds, key=lambda e: e.speed_rpm if math.isfinite(e.speed_rpm) else math.inf)
     for e in entries:
         verdict = e.status if e.verdict is ABSENT else e.verdict
         sp = num(e.speed_rpm)
+        tol = _present(e.tolerances)
         rows.append((
             fmt(sp, ".1f"),
             fmt(num(_leading(e.hill, "max_real_exponent"))),
@@ -283,16 +286,22 @@ def _speed_table(speeds: tuple[SpeedPoint, ...]) -> tuple[Table, Table | None]:
             fmt(_present(e.identified_stable)),
             verdict,
             e.message,
+            f"Re \u03c1 > {fmt(tol.exponent_window_1_s)}" if tol is not None else None,
+            f"{fmt(tol.leading_exponent_1_s)} / {fmt(tol.exponent_1_s)}" if tol is not None else None,
+            (f"{e.n_judged} / {e.n_not_resolved}" if _present(e.n_judged) is not None else None),
         ))
         classes.append(VERDICT_CLASS.get(verdict, ""))
         for mt in e.matched or ():
+            resolved = _present(mt.resolved)
             matched_rows.append((fmt(sp, ".1f"), fmt_complex(mt.predicted), fmt_complex(mt.identified),
-                                 fmt(num(mt.delta_re_1_s), ".3e")))
+                                 fmt(num(mt.delta_re_1_s), ".3e"), fmt(mt.judged),
+                                 fmt(num(_present(mt.error_estimate_1_s)), ".2e"),
+                                 None if resolved is None else ("yes" if resolved else NOT_RESOLVED)))
     main = Table(cols, rows, caption="Leading characteristic exponent per speed", row_classes=classes)
     matched = None
     if matched_rows:
         matched = Table(("speed [rpm]", "predicted \u03c1 [1/s]", "identified \u03c1 [1/s]",
-                         "\u0394 Re \u03c1 [1/s]"), matched_rows,
+                         "\u0394 Re \u03c1 [1/s]", "judged", "id. error est. [1/s]", "resolved"), matched_rows,
                         caption="Matched exponents (predicted Floquet vs identified)", collapsed=True)
     return main, matched
 

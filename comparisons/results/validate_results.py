@@ -30,7 +30,7 @@ from comparisons.results.payload_fields import (ABSENT, KeyPath, bands, boolean,
                                                 mapping, number, numbers, optional, pairs, required, string,
                                                 strings)
 from comparisons.results.schema import SCHEMA
-from comparisons.results.verdict_words import AGREE, FORCED_VERDICTS, POINT_VERDICTS
+from comparisons.results.verdict_words import AGREE, FORCED_VERDICTS, NOT_RESOLVED, POINT_VERDICTS
 
 __all__ = ["ABSENT", "VALIDATE_KIND", "HillBlock", "FloquetBlock", "IdentifiedBlock", "MatchedPair", "PointSettings",
            "SpeedPoint", "ValidateSettings", "ValidateTolerances", "ValidateSummary", "MultiplierSet", "MapRecord",
@@ -234,16 +234,24 @@ class IdentifiedBlock:
 
 @dataclass(frozen=True)
 class MatchedPair:
-    """One predicted (Floquet) exponent matched to an identified one, 1/s, with its MAC and whether it was judged."""
+    """One predicted (Floquet) exponent matched to an identified one, 1/s, with its MAC and whether it was judged.
+
+    ``error_estimate_1_s`` is the identified exponent's error estimate and ``resolved``
+    (judged pairs only) whether it is within the tolerance the pair is judged with; both
+    are :data:`ABSENT` in files written before the verdict knew "not resolved".
+    """
 
     SCHEMA_DEF: ClassVar[str] = "matched_pair"
-    KEYS: ClassVar[tuple[str, ...]] = ("predicted", "identified", "delta_re_1_s", "judged", "mac")
+    KEYS: ClassVar[tuple[str, ...]] = ("predicted", "identified", "delta_re_1_s", "judged", "mac",
+                                       "error_estimate_1_s", "resolved")
 
     predicted: list
     identified: list
     delta_re_1_s: float | None
     judged: bool
     mac: float | None | Any = ABSENT
+    error_estimate_1_s: float | None | Any = ABSENT
+    resolved: bool | Any = ABSENT
 
     @classmethod
     def from_dict(cls, d: Any, path: KeyPath = ()) -> MatchedPair:
@@ -256,12 +264,16 @@ class MatchedPair:
 
         return cls(predicted=_get(d, "predicted", path, one), identified=_get(d, "identified", path, one),
                    delta_re_1_s=_get(d, "delta_re_1_s", path, _num_or_null),
-                   judged=_get(d, "judged", path, boolean), mac=_opt(d, "mac", path, _num_or_null))
+                   judged=_get(d, "judged", path, boolean), mac=_opt(d, "mac", path, _num_or_null),
+                   error_estimate_1_s=_opt(d, "error_estimate_1_s", path, _num_or_null),
+                   resolved=_opt(d, "resolved", path, boolean))
 
     def to_dict(self) -> dict:
         out = {"predicted": list(self.predicted), "identified": list(self.identified),
                "delta_re_1_s": self.delta_re_1_s, "judged": self.judged}
         _put(out, "mac", self.mac)
+        _put(out, "error_estimate_1_s", self.error_estimate_1_s)
+        _put(out, "resolved", self.resolved)
         return out
 
 
@@ -269,12 +281,17 @@ class MatchedPair:
 class PointSettings:
     """The time integration of one speed: steps (s and per T_P), periods, duration, amplitude, runs, wall time.
 
-    ``steps_per_period`` is :data:`ABSENT` in files written before the step screening.
+    ``steps_per_period`` is :data:`ABSENT` in files written before the step screening;
+    ``resolve_rad_s`` (the fastest mode the step resolves), ``steps_per_mode_cycle`` (the
+    coarse step's steps per cycle of it, null without one) and ``check_steps_per_period``
+    (the third step that checked the pair, null if not needed) in files written before the
+    step was chosen from the judged modes.
     """
 
     SCHEMA_DEF: ClassVar[str] = "point_settings"
     KEYS: ClassVar[tuple[str, ...]] = ("step_s", "steps_per_period", "periods", "duration_s", "amplitude_m",
-                                       "trajectories", "max_amplitude_m", "richardson_order", "wall_time_s")
+                                       "trajectories", "max_amplitude_m", "richardson_order", "wall_time_s",
+                                       "resolve_rad_s", "steps_per_mode_cycle", "check_steps_per_period")
 
     step_s: list
     periods: int
@@ -285,6 +302,9 @@ class PointSettings:
     richardson_order: int
     wall_time_s: float
     steps_per_period: list | Any = ABSENT
+    resolve_rad_s: float | Any = ABSENT
+    steps_per_mode_cycle: float | None | Any = ABSENT
+    check_steps_per_period: int | None | Any = ABSENT
 
     @classmethod
     def from_dict(cls, d: Any, path: KeyPath = ()) -> PointSettings:
@@ -296,12 +316,17 @@ class PointSettings:
                    trajectories=_get(d, "trajectories", path, integer),
                    max_amplitude_m=_get(d, "max_amplitude_m", path, _num_or_null),
                    richardson_order=_get(d, "richardson_order", path, integer),
-                   wall_time_s=_get(d, "wall_time_s", path, number))
+                   wall_time_s=_get(d, "wall_time_s", path, number),
+                   resolve_rad_s=_opt(d, "resolve_rad_s", path, number),
+                   steps_per_mode_cycle=_opt(d, "steps_per_mode_cycle", path, _num_or_null),
+                   check_steps_per_period=_opt(d, "check_steps_per_period", path, _int_or_null))
 
     def to_dict(self) -> dict:
         out = {"step_s": list(self.step_s)}
         _put(out, "steps_per_period", list(self.steps_per_period) if self.steps_per_period is not ABSENT else ABSENT)
-        out.update({k: getattr(self, k) for k in self.KEYS[2:]})
+        out.update({k: getattr(self, k) for k in self.KEYS[2:9]})
+        for k in self.KEYS[9:]:
+            _put(out, k, getattr(self, k))
         return out
 
 
@@ -310,15 +335,20 @@ class SpeedPoint:
     """One speed of the sweep: prediction, identification and the harness's verdict.
 
     ``status`` is ``"ok"`` or ``"failed"`` (then ``message`` says why and the parts not
-    reached are :data:`ABSENT`). ``verdict`` is the harness's (``comparisons.harness.validation.
-    compare``): ``"agree"``, ``"disagree"`` or ``"failed"``; the report shows it as is.
+    reached are :data:`ABSENT`; ``traceback`` the failure's). ``verdict`` is the harness's
+    (``comparisons.harness.validation.compare``): one of
+    :data:`~comparisons.results.verdict_words.POINT_VERDICTS`; the report shows it as is.
+    ``tolerances`` (the limits and judged window the point was judged with), ``n_judged`` and
+    ``n_not_resolved`` (judged exponents, and those whose error estimate exceeds their
+    tolerance) are :data:`ABSENT` in files written before the verdict knew "not resolved".
     """
 
     SCHEMA_DEF: ClassVar[str] = "speed_point"
     KEYS: ClassVar[tuple[str, ...]] = ("speed_rpm", "status", "message", "hill", "floquet", "identified",
+                                       "tolerances", "n_judged", "n_not_resolved",
                                        "leading_delta_re_1_s", "max_window_delta_re_1_s", "min_mac", "matched",
                                        "predicted_stable", "identified_stable", "verdict", "reasons",
-                                       "as_measured_delta_re_1_s", "settings", "warnings", "run_hash")
+                                       "as_measured_delta_re_1_s", "settings", "traceback", "warnings", "run_hash")
     #: Keys an ``ok`` point must hold (a failed point needs only speed, status and message).
     OK_REQUIRED: ClassVar[tuple[str, ...]] = ("hill", "floquet", "identified", "leading_delta_re_1_s", "verdict")
 
@@ -340,6 +370,10 @@ class SpeedPoint:
     settings: PointSettings | Any = ABSENT
     warnings: tuple[str, ...] | Any = ABSENT
     run_hash: str | Any = ABSENT
+    tolerances: ValidateTolerances | Any = ABSENT
+    n_judged: int | Any = ABSENT
+    n_not_resolved: int | Any = ABSENT
+    traceback: str | Any = ABSENT
 
     @property
     def ok(self) -> bool:
@@ -361,6 +395,8 @@ class SpeedPoint:
             verdict=_opt(d, "verdict", path, _point_verdict),
             hill=_opt(d, "hill", path, HillBlock.from_dict), floquet=_opt(d, "floquet", path, FloquetBlock.from_dict),
             identified=_opt(d, "identified", path, IdentifiedBlock.from_dict),
+            tolerances=_opt(d, "tolerances", path, ValidateTolerances.from_dict),
+            n_judged=_opt(d, "n_judged", path, integer), n_not_resolved=_opt(d, "n_not_resolved", path, integer),
             leading_delta_re_1_s=_opt(d, "leading_delta_re_1_s", path, _num_or_null),
             max_window_delta_re_1_s=_opt(d, "max_window_delta_re_1_s", path, _num_or_null),
             min_mac=_opt(d, "min_mac", path, _num_or_null),
@@ -371,6 +407,7 @@ class SpeedPoint:
             reasons=_opt(d, "reasons", path, lambda v, p: tuple(strings(v, p))),
             as_measured_delta_re_1_s=_opt(d, "as_measured_delta_re_1_s", path, _num_or_null),
             settings=_opt(d, "settings", path, PointSettings.from_dict),
+            traceback=_opt(d, "traceback", path, string),
             warnings=_opt(d, "warnings", path, lambda v, p: tuple(strings(v, p))),
             run_hash=_opt(d, "run_hash", path, string))
 
@@ -380,6 +417,9 @@ class SpeedPoint:
         for k in ("hill", "floquet", "identified"):
             v = getattr(self, k)
             _put(out, k, v.to_dict() if v is not ABSENT else ABSENT)
+        _put(out, "tolerances", self.tolerances.to_dict() if self.tolerances is not ABSENT else ABSENT)
+        _put(out, "n_judged", self.n_judged)
+        _put(out, "n_not_resolved", self.n_not_resolved)
         _put(out, "leading_delta_re_1_s", self.leading_delta_re_1_s)
         _put(out, "max_window_delta_re_1_s", self.max_window_delta_re_1_s)
         _put(out, "min_mac", self.min_mac)
@@ -390,6 +430,7 @@ class SpeedPoint:
         _put(out, "reasons", list(self.reasons) if self.reasons is not ABSENT else ABSENT)
         _put(out, "as_measured_delta_re_1_s", self.as_measured_delta_re_1_s)
         _put(out, "settings", self.settings.to_dict() if self.settings is not ABSENT else ABSENT)
+        _put(out, "traceback", self.traceback)
         _put(out, "warnings", list(self.warnings) if self.warnings is not ABSENT else ABSENT)
         _put(out, "run_hash", self.run_hash)
         return out
@@ -467,10 +508,17 @@ class ValidateTolerances:
 
 @dataclass(frozen=True)
 class ValidateSummary:
-    """The job's verdict (``"confirmed"`` when every speed agrees) and its counts."""
+    """The job's verdict (``"confirmed"`` when every speed agrees) and its counts.
+
+    ``n_not_resolved`` counts the speeds whose verdict is "not resolved" (nothing judged
+    disagrees there, but the identification could not resolve every judged exponent within
+    its tolerance): they are not agreements, so the job is then not confirmed, and the
+    verdict line says how many. :data:`ABSENT` in files written before that verdict existed.
+    """
 
     SCHEMA_DEF: ClassVar[str] = "validate_summary_block"
-    KEYS: ClassVar[tuple[str, ...]] = ("verdict", "n_speeds", "n_failed", "n_agree", "max_leading_delta_1_s")
+    KEYS: ClassVar[tuple[str, ...]] = ("verdict", "n_speeds", "n_failed", "n_agree", "max_leading_delta_1_s",
+                                       "n_not_resolved")
     VERDICTS: ClassVar[tuple[str, ...]] = ("confirmed", "not confirmed")
 
     verdict: str
@@ -478,6 +526,7 @@ class ValidateSummary:
     n_failed: int
     n_agree: int
     max_leading_delta_1_s: float | None
+    n_not_resolved: int | Any = ABSENT
 
     @classmethod
     def from_points(cls, points: tuple[SpeedPoint, ...]) -> ValidateSummary:
@@ -487,7 +536,8 @@ class ValidateSummary:
         lead = [abs(p.leading_delta_re_1_s) for p in ok]
         return cls(verdict="confirmed" if (ok and n_agree == len(points)) else "not confirmed",
                    n_speeds=len(points), n_failed=len(points) - len(ok), n_agree=n_agree,
-                   max_leading_delta_1_s=max(lead) if lead else None)
+                   max_leading_delta_1_s=max(lead) if lead else None,
+                   n_not_resolved=sum(1 for p in ok if p.verdict == NOT_RESOLVED))
 
     @classmethod
     def from_dict(cls, d: Any, path: KeyPath = ()) -> ValidateSummary:
@@ -498,10 +548,13 @@ class ValidateSummary:
             raise fail(path + ("verdict",), f"expected one of {cls.VERDICTS}, got {verdict!r}")
         return cls(verdict=verdict, n_speeds=_get(d, "n_speeds", path, integer),
                    n_failed=_get(d, "n_failed", path, integer), n_agree=_get(d, "n_agree", path, integer),
-                   max_leading_delta_1_s=_get(d, "max_leading_delta_1_s", path, _num_or_null))
+                   max_leading_delta_1_s=_get(d, "max_leading_delta_1_s", path, _num_or_null),
+                   n_not_resolved=_opt(d, "n_not_resolved", path, integer))
 
     def to_dict(self) -> dict:
-        return dataclasses.asdict(self)
+        out = {k: getattr(self, k) for k in self.KEYS[:-1]}
+        _put(out, "n_not_resolved", self.n_not_resolved)
+        return out
 
 
 @dataclass(frozen=True)

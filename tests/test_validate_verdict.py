@@ -1,0 +1,161 @@
+"""The verdict a user can trust on any description: the step chosen from the judged modes, the
+"not resolved" verdict for an exponent the identification cannot resolve, and bugs that are not
+turned into failed points.
+
+Reference values are closed forms (steps per cycle of a given frequency, exponents built by hand
+with a known difference), never outputs of the code under test.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from comparisons.harness.validation import (CHECK_FRACTION, RESOLVE_MARGIN_1_S, STEPS_PER_MODE_CYCLE, Prediction,
+                                            StepPlan, Tolerances, compare, step_plan)
+from comparisons.results.validate_results import SpeedPoint, ValidateSummary
+from comparisons.results.verdict_words import AGREE, DISAGREE, NOT_RESOLVED
+
+TOL = Tolerances()
+#: Parameter period of the hand-made prediction (s): 300 rpm, T_P = 30 / rpm.
+PERIOD_S = 0.1
+
+
+def _prediction(exponents: np.ndarray, hill: np.ndarray | None = None) -> Prediction:
+    """A prediction with the given Floquet exponents (Hill: the same unless given); no mode shapes."""
+    e = np.asarray(exponents, dtype=complex)
+    return Prediction(speed_rpm=300.0, period_s=PERIOD_S, floquet_exponents=e, floquet_multipliers=np.exp(e * PERIOD_S),
+                      hill_exponents=e if hill is None else np.asarray(hill, dtype=complex),
+                      hill_max_real_exponent=float(np.max(e.real)), hill_edge_weight=0.0)
+
+
+# two judged pairs (the leading at -0.6 1/s, one at -2.5 1/s) and one outside the window
+EXPONENTS = np.array([-0.6 + 4.0j, -0.6 - 4.0j, -2.5 + 3.0j, -2.5 - 3.0j, -9.0 + 1.0j, -9.0 - 1.0j])
+NO_MAC = Tolerances(mode_mac_min=0.0)  # hand-made exponents carry no mode shapes
+#: The difference put on the second judged pair: five times the exponent tolerance.
+SHIFT_1_S = 5 * TOL.exponent_1_s
+
+
+def _shifted() -> np.ndarray:
+    ident = EXPONENTS.copy()
+    ident[2:4] += SHIFT_1_S
+    return ident
+
+
+def test_a_difference_within_the_error_estimate_is_not_resolved_never_disagree():
+    pred = _prediction(EXPONENTS)
+    est = np.full(len(EXPONENTS), 1e-6)
+    est[2:4] = SHIFT_1_S  # the identification cannot resolve this pair within its tolerance
+    c = compare(pred, _shifted(), NO_MAC, None, est)
+    assert c.verdict == NOT_RESOLVED, c.reasons
+    assert (c.n_judged, c.n_not_resolved) == (4, 2)
+    rows = [r for r in c.matched if r["judged"]]
+    assert sorted(r["resolved"] for r in rows) == [False, False, True, True]
+    assert c.max_window_delta_re_1_s < TOL.exponent_1_s, "an unresolved exponent's delta is not judged"
+
+
+def test_a_resolved_difference_beyond_the_tolerance_disagrees():
+    pred = _prediction(EXPONENTS)
+    c = compare(pred, _shifted(), NO_MAC, None, np.full(len(EXPONENTS), 1e-6))
+    assert c.verdict == DISAGREE and c.n_not_resolved == 0
+    assert math.isclose(c.max_window_delta_re_1_s, SHIFT_1_S, rel_tol=1e-9)
+    assert compare(pred, EXPONENTS, NO_MAC, None, np.full(len(EXPONENTS), 1e-6)).verdict == AGREE
+
+
+def test_an_unresolved_leading_pair_is_not_judged_unless_it_differs_beyond_its_estimate():
+    pred = _prediction(EXPONENTS)
+    ident = EXPONENTS.copy()
+    ident[:2] += 2 * TOL.leading_exponent_1_s  # twice the leading tolerance
+    est = np.full(len(EXPONENTS), 1e-6)
+    est[:2] = 2 * TOL.leading_exponent_1_s  # ... and the identification's estimate as large
+    c = compare(pred, ident, NO_MAC, None, est)
+    assert c.verdict == NOT_RESOLVED and c.predicted_stable is None, c.reasons
+    assert c.n_not_resolved == 2, "both exponents of the leading pair are judged with the leading tolerance"
+    ident[:2] = EXPONENTS[:2] + 0.9  # identified unstable (+0.3 1/s): more than any estimate explains
+    assert compare(pred, ident, NO_MAC, None, est).verdict == DISAGREE
+    est[:2] = 1e-6
+    assert compare(pred, EXPONENTS, NO_MAC, None, est).verdict == AGREE
+
+
+def test_step_plan_resolves_the_fastest_judged_mode_at_the_named_steps_per_cycle():
+    # folded Floquet exponents, Hill exponents at the modes' own frequencies (rad/s)
+    omega_judged, omega_below, omega_far = 632.0, 629.0, 900.0
+    hill = np.array([-0.6 + 120j, -2.99 + omega_judged * 1j, TOL.exponent_window_1_s - RESOLVE_MARGIN_1_S / 2
+                     + omega_below * 1j, -4.0 + omega_far * 1j])
+    plan = step_plan(_prediction(EXPONENTS, hill), TOL)
+    assert plan.resolve_rad_s == omega_judged, "a mode just below the window is resolved, a far one is not"
+    want = math.ceil(STEPS_PER_MODE_CYCLE * omega_judged * PERIOD_S / (2 * math.pi))
+    assert plan.min_coarse_steps == want
+    assert math.isclose(plan.steps_per_mode_cycle(want, PERIOD_S), STEPS_PER_MODE_CYCLE, rel_tol=1e-2)
+
+
+def test_the_third_step_runs_only_where_an_estimate_nears_its_tolerance():
+    plan = StepPlan(resolve_rad_s=632.0, min_coarse_steps=403)
+    low = np.full(len(EXPONENTS), 1e-7)
+    assert not plan.needs_check(EXPONENTS, low, low)
+    near = low.copy()
+    near[2] = CHECK_FRACTION * TOL.exponent_1_s
+    assert plan.needs_check(EXPONENTS, near, low)
+    far_out = low.copy()
+    far_out[4] = 10 * TOL.exponent_1_s  # outside the window: not judged, no check
+    assert not plan.needs_check(EXPONENTS, far_out, far_out)
+    big_step = low.copy()
+    big_step[3] = 2 * TOL.exponent_1_s  # the extrapolation moved a judged exponent by more than the tolerance
+    assert plan.needs_check(EXPONENTS, low, big_step)
+
+
+def test_summary_counts_the_points_not_resolved_and_is_not_confirmed():
+    pts = (SpeedPoint(speed_rpm=300.0, status="ok", message="", verdict=NOT_RESOLVED, leading_delta_re_1_s=1e-6),
+           SpeedPoint(speed_rpm=600.0, status="ok", message="", verdict=AGREE, leading_delta_re_1_s=2e-6))
+    s = ValidateSummary.from_points(pts)
+    assert (s.verdict, s.n_agree, s.n_not_resolved) == ("not confirmed", 1, 1)
+
+
+def test_a_bug_in_the_point_code_exits_3_not_a_failed_point(tmp_path, monkeypatch, capsys):
+    import comparisons.harness.validation as validation
+    from comparisons.cli import main
+
+    def broken(*args, **kwargs):
+        raise TypeError("a bug, made by the test")
+
+    monkeypatch.setattr(validation, "identify_mbs", broken)
+    rc = main(["validate", "--sweep-only", "--speeds-rpm", "2500", "--workers", "1", "--periods", "9",
+               "--out", str(tmp_path / "out")])
+    err = capsys.readouterr().err
+    assert rc == 3, err
+    assert not (tmp_path / "out" / "points").exists() or not any((tmp_path / "out" / "points").iterdir()), \
+        "no failed point was written for a bug"
+
+
+#: Descriptions the paper discusses (lower damping, anisotropic supports, a larger asymmetry) on
+#: which the two models agree: validate must confirm them at every default speed.
+CONSISTENT_DESCRIPTIONS = ("glider_zeta_0p5pct.toml", "glider_stiffness_z_0p8_zeta_0p5pct.toml",
+                           "glider_stiffness_z_0p9_zeta_1pct_dj_0p132.toml")
+#: The lowest default sweep speed, where the step set by T_P alone was too coarse for the judged modes.
+LOWEST_SPEED_RPM = 300.0
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("name", CONSISTENT_DESCRIPTIONS)
+def test_validate_confirms_consistent_descriptions_at_every_speed(name, tmp_path, capsys):
+    import json
+    from pathlib import Path
+
+    from comparisons.cli import main
+
+    cfg = Path(__file__).parent / "data" / name
+    out = tmp_path / "out"
+    rc = main(["validate", "--config", str(cfg), "--sweep-only", "--out", str(out)])
+    text = capsys.readouterr().out
+    res = json.loads((out / "results.json").read_text())
+    bad = [(p["speed_rpm"], p.get("verdict"), p.get("reasons") or p.get("message")) for p in res["speeds"]
+           if p.get("verdict") != AGREE]
+    assert rc == 0 and not bad, (text, bad)
+    assert LOWEST_SPEED_RPM in [p["speed_rpm"] for p in res["speeds"]]
+    t = res["tolerances"]
+    for p in res["speeds"]:
+        for m in p["matched"]:
+            if m["judged"]:
+                assert m["resolved"] and abs(m["delta_re_1_s"]) <= t["exponent_1_s"], (p["speed_rpm"], m)
