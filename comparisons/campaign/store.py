@@ -19,6 +19,11 @@ Tables
 
 A ``done`` task is never overwritten (so a task Dask reran after a worker died is recorded
 once); a ``failed`` one is retried by the next run.
+
+One client writes a store at a time: the first write takes ``DIR/.campaign.lock``
+(:class:`comparisons.results.dir_lock.DirectoryLock`, held until :meth:`CampaignStore.close`),
+so a second ``campaign --out DIR`` is refused before it records anything; readers
+(``campaign-export``, the report) take no lock.
 """
 
 from __future__ import annotations
@@ -30,6 +35,7 @@ from datetime import datetime, timezone
 from pathlib import Path
 from typing import Any, Iterator, Mapping
 
+from comparisons.results.dir_lock import DirectoryLock
 from comparisons.results.jsonio import finite_json, json_default
 from comparisons.campaign.plan import CampaignPlan, content_hash
 from comparisons.campaign.tasks import TaskSpec
@@ -97,6 +103,7 @@ class CampaignStore:
     def __init__(self, directory: str | Path):
         self.directory = Path(directory)
         self.path = self.directory / STORE_NAME
+        self._lock: DirectoryLock | None = None
         try:
             self.directory.mkdir(parents=True, exist_ok=True)
             self._db = sqlite3.connect(self.path, isolation_level=None)  # explicit transactions only
@@ -115,6 +122,13 @@ class CampaignStore:
 
     def close(self) -> None:
         self._db.close()
+        if self._lock is not None:
+            self._lock.release()
+
+    def _writing(self) -> None:
+        """Before the first write: hold the directory's lock (a second writing client is refused)."""
+        if self._lock is None:
+            self._lock = DirectoryLock(self.directory, "campaign", guards=STORE_NAME)
 
     def __enter__(self) -> "CampaignStore":
         return self
@@ -124,6 +138,7 @@ class CampaignStore:
 
     # -- writing (client only) ------------------------------------------------------------
     def _tx(self, statements: list[tuple[str, tuple]]) -> None:
+        self._writing()
         with self._db:  # BEGIN ... COMMIT, or ROLLBACK on error
             self._db.execute("BEGIN")
             for sql, params in statements:
@@ -152,6 +167,7 @@ class CampaignStore:
         return int(row[0])
 
     def begin_run(self, plan_id: int, scheduler: str, versions: Mapping[str, str]) -> int:
+        self._writing()
         cur = self._db.execute("INSERT INTO runs (plan_id, started_utc, status, scheduler) VALUES (?, ?, 'running', ?)",
                                (plan_id, _now(), scheduler))
         rid = int(cur.lastrowid)
@@ -159,6 +175,7 @@ class CampaignStore:
         return rid
 
     def end_run(self, run_id: int, status: str, *, computed: int, reused: int, failed: int) -> None:
+        self._writing()
         self._db.execute("UPDATE runs SET finished_utc = ?, status = ?, computed = ?, reused = ?, failed = ? "
                          "WHERE id = ?", (_now(), status, computed, reused, failed, run_id))
 
@@ -176,6 +193,7 @@ class CampaignStore:
         """
         if status not in ("done", "failed"):
             raise ValueError(f"status = {status!r}: expected 'done' or 'failed'")
+        self._writing()
         text = None if payload is None else dumps_payload(payload)
         cur = self._db.execute(
             "INSERT INTO tasks (id, variant_id, kind, speed_rpm, status, payload, error, seconds, worker, attempts, "

@@ -24,6 +24,7 @@ from comparisons.harness.spin_test import SpinTestError
 from comparisons.harness.validate import StoredResultsError
 from comparisons.report.figures.style import PlotError
 from comparisons.report.html import ReportError
+from comparisons.results.dir_lock import DirectoryLockedError
 from comparisons.results.limits import UsageError
 from comparisons.results.schema import SchemaError
 from comparisons.testlab.ema import EmaError
@@ -69,6 +70,7 @@ INPUT_ERRORS: tuple[type[Exception], ...] = (
     BeamCheckError,
     PlotError,
     ReportError,
+    DirectoryLockedError,
     # raised on a value the user chose that only the numerics can judge (modes beyond the
     # mesh, an unreachable calibration target); the numerics' other argument errors would
     # mean the CLI passed something it did not check: a bug, exit 3

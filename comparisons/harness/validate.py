@@ -175,8 +175,14 @@ def run_validation(desc: Description, out: Path | None, *, settings: SimulationS
     study reuses the sweep's own runs at the shown speed. ``scheduler`` picks the executor
     (:func:`comparisons.harness.executor.open_executor`; None: local processes).
     """
+    from contextlib import nullcontext
+
     from linear_models.stability_map import stability_map
 
+    from comparisons.results.dir_lock import DirectoryLock
+
+    # one validate writes DIR/points/ at a time: a second one is refused here, before any work
+    lock = DirectoryLock(out, "validate", guards="points/") if out is not None else nullcontext()
     t_start = time.perf_counter()
     timings: dict[str, float] = {}
     own = stability_map(desc, [desc.damping.modal_damping_ratio], [1.0], defaults.map_speeds_rpm(),
@@ -187,8 +193,10 @@ def run_validation(desc: Description, out: Path | None, *, settings: SimulationS
     show = _show_speed(bands)
     side = _side_jobs(desc, [float(x) for x in sp], show, settings, harmonics, full_map) if extras else {}
     t0 = time.perf_counter()
-    sweep = run_sweep(desc, _submission_order(sp, bands), out, settings=settings, tolerances=tol, harmonics=harmonics,
-                      workers=workers, resume=resume, progress=progress, side_jobs=side, scheduler=scheduler)
+    with lock:  # released once the sweep has written its last point
+        sweep = run_sweep(desc, _submission_order(sp, bands), out, settings=settings, tolerances=tol,
+                          harmonics=harmonics, workers=workers, resume=resume, progress=progress, side_jobs=side,
+                          scheduler=scheduler)
     timings["sweep_and_side_jobs_s"] = time.perf_counter() - t0
     timings.update({f"side_{k}_cpu_s": v.wall_time_s for k, v in sweep.side.items()})
     results = _sweep_results(desc, sweep, settings, tol, harmonics, workers, bands)
