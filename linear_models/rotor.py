@@ -107,6 +107,13 @@ def rotor_terms(desc: Description, omega_rad_s: float, n_dof: int, tip_slopes: t
     return RotorTerms(gyroscopic=g, mass_1=dm1, damping_1=1j * om_p * dm1, parameter_frequency=om_p)
 
 
+def check_periodic_speed(speed_rpm: float) -> None:
+    """Raise ValueError unless ``speed_rpm`` >= MIN_SPEED_RPM (the periodic model's speeds)."""
+    if not np.isfinite(speed_rpm) or speed_rpm < MIN_SPEED_RPM:
+        raise ValueError(f"speed_rpm = {speed_rpm!r}: must be >= {MIN_SPEED_RPM} rpm (> 0; below this the "
+                         "parameter period T_P = 30/rpm s makes the periodic analysis meaningless and unbounded in cost)")
+
+
 def glider_system(desc: Description, speed_rpm: float, *, rotor_angle_rad: float = 0.0,
                   structure: StructureMatrices | None = None) -> PeriodicSystem:
     """(M + dM(t)) y'' + (B + G + dG(t)) y' + K y = 0 as a :class:`PeriodicSystem`.
@@ -118,9 +125,7 @@ def glider_system(desc: Description, speed_rpm: float, *, rotor_angle_rad: float
     rotor_angle_rad : rotor angle psi_0 at t = 0 (the exponents do not depend on it).
     structure : precomputed :func:`structure_matrices` of ``desc`` (to save work in sweeps).
     """
-    if not np.isfinite(speed_rpm) or speed_rpm < MIN_SPEED_RPM:
-        raise ValueError(f"speed_rpm = {speed_rpm!r}: must be >= {MIN_SPEED_RPM} rpm (> 0; below this the "
-                         "parameter period T_P = 30/rpm s makes the periodic analysis meaningless and unbounded in cost)")
+    check_periodic_speed(speed_rpm)
     s = structure if structure is not None else structure_matrices(desc)
     om = speed_rad_s(speed_rpm)
     r = rotor_terms(desc, om, s.mass.shape[0], s.dofs.tip_slopes, rotor_angle_rad)

@@ -503,10 +503,11 @@ def _family(d: Description, sp: np.ndarray, system_builder):
     from .hill_tracking import CoefficientFamily
 
     build = system_builder or glider_system
-    st = structure_matrices(d)
+    # a builder that keeps its own (reduced) structure is not handed the full-size one
+    st = structure_matrices(d) if getattr(build, "needs_structure", True) else None
     fails: list[tuple[float, str]] = []
     ok = np.ones(len(sp), dtype=bool)
-    if system_builder is None:
+    if system_builder is None or getattr(system_builder, "affine_in_speed", False):  # affine in speed
         ok = sp >= MIN_SPEED_RPM
         for rpm in sp[~ok]:
             try:

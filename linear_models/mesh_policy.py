@@ -1,0 +1,350 @@
+"""One policy for fine meshes: above a size, solve on the lowest modes per plane and state the error.
+
+Why
+---
+The fast paths (the tracked Hill map, the dense Hill and Floquet solves) cost a power of
+the DOF count: a 32-elements-per-span tube has 382 DOF, its Floquet steps are set by its
+highest bending mode (kHz) and its dense Hill problem has size (2L+1) 764. The leading
+exponents belong to the lowest bending modes, so above :data:`FINE_MESH_DOF` every
+command solves the periodic system projected on the m lowest bending modes per plane at
+rest (:func:`linear_models.reduction.reduce_periodic_system`, an exact Galerkin
+projection of every Fourier coefficient; the basis depends on M and K only, so one basis
+serves every speed, damping ratio and inertia asymmetry of a description). The basis grows
+(m -> 2m) until two bases agree to a stated tolerance, and the difference is returned as
+the error estimate with the result.
+
+Below the threshold nothing changes: the callers use the full system as before.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+from scipy import linalg
+
+from physical_description import Description
+
+from .fem import StructureMatrices, build_dof_map, modal_damping_matrix, structure_matrices
+from .periodic import PeriodicSystem
+from .reduction import PLANE_COUPLING_TOL, reduce_periodic_system
+from .rotor import check_periodic_speed, rotor_terms, speed_rad_s
+
+__all__ = [
+    "FINE_MESH_DOF",
+    "START_MODES_PER_PLANE",
+    "MeshPolicyError",
+    "ModalBuilder",
+    "is_fine",
+    "modal_builder",
+    "basis_ladder",
+    "ReducedMap",
+    "band_edge_errors",
+    "converged_map",
+    "EDGE_AGREE_RPM",
+    "MAX_MODES_PER_PLANE",
+]
+
+#: Above this many DOF the periodic system is solved on a modal basis: the 1- and 2-element-
+#: per-span tubes (10 and 22 DOF) keep their full, exact solves; at 46 DOF (4 per span) the
+#: full map costs 15x the 10-DOF one, the reduced one about as much as the paper mesh.
+FINE_MESH_DOF = 60
+#: First basis: 4 modes per plane cover the first three whirl modes and their 2x lines.
+START_MODES_PER_PLANE = 4
+
+
+class MeshPolicyError(ValueError):
+    """A reduction request the mesh cannot meet (bad mode count)."""
+
+
+def is_fine(desc: Description) -> bool:
+    """True when ``desc``'s mesh has more than :data:`FINE_MESH_DOF` DOF (the reduction applies)."""
+    return build_dof_map(desc).n_dof > FINE_MESH_DOF
+
+
+@dataclass(frozen=True, eq=False)
+class ModalBuilder:
+    """``builder(desc, speed_rpm, structure=None) -> PeriodicSystem`` on a fixed modal basis.
+
+    A drop-in for :func:`linear_models.rotor.glider_system` wherever a ``system_builder`` is
+    taken (the map, its band refinement): the glider at ``speed_rpm`` projected on ``basis``.
+    Picklable (a top-level class holding arrays), so pooled maps can use it. The projection
+    is linear, so its coefficients are affine in the speed like the glider's.
+
+    M and K do not depend on the damping ratio or the inertia asymmetry dJ, and the modal
+    damping matrix is linear in the ratio (B = 2 zeta M (M^-1 K)^(1/2)), so the projected
+    Phi^T M Phi, Phi^T K Phi and Phi^T B Phi / zeta are kept: a call for a description that
+    differs from the basis's only in zeta and dJ costs no full-size structure assembly. Any
+    other description is assembled and projected in full.
+
+    Attributes
+    ----------
+    basis : (n, r) Craig-Bampton basis (:func:`modal_builder`), horizontal plane first.
+    modes_per_plane : interior modes per plane.
+    full_n_dof : n.
+    key : what M and K depend on (tube, rotor mass, mean tilt inertia) of the basis's description.
+    mass, stiffness, damping_per_zeta : the projected (r, r) structure matrices.
+    """
+
+    basis: np.ndarray
+    modes_per_plane: int
+    full_n_dof: int
+    key: tuple
+    mass: np.ndarray
+    stiffness: np.ndarray
+    damping_per_zeta: np.ndarray
+
+    affine_in_speed = True
+    needs_structure = False
+
+    def __call__(self, desc: Description, speed_rpm: float, *, structure: StructureMatrices | None = None,
+                 rotor_angle_rad: float = 0.0) -> PeriodicSystem:
+        """Phi^T X_k Phi of every coefficient of :func:`~linear_models.rotor.glider_system` (same arguments)."""
+        check_periodic_speed(speed_rpm)
+        phi = self.basis
+
+        def proj(x):
+            return phi.T @ x @ phi
+
+        if _structure_key(desc) == self.key:
+            m, k = self.mass, self.stiffness
+            b = desc.damping.modal_damping_ratio * self.damping_per_zeta
+            dofs = self.key[0]
+        else:
+            s = structure if structure is not None else structure_matrices(desc)
+            if s.mass.shape[0] != phi.shape[0]:
+                raise MeshPolicyError(f"basis of {phi.shape[0]} DOF does not fit a mesh of {s.mass.shape[0]} DOF")
+            m, k, b, dofs = proj(s.mass), proj(s.stiffness), proj(s.damping), s.dofs
+        r = rotor_terms(desc, speed_rad_s(speed_rpm), phi.shape[0], dofs.tip_slopes, rotor_angle_rad)
+        return PeriodicSystem(
+            r.parameter_frequency,
+            mass={0: m, 1: proj(r.mass_1)},
+            damping={0: b + proj(r.gyroscopic), 1: proj(r.damping_1)},
+            stiffness={0: k},
+        )
+
+
+def _structure_key(desc: Description) -> tuple:
+    """What M and K of ``desc`` depend on (not zeta, not dJ); the DOF map comes first."""
+    return (build_dof_map(desc), desc.tube, desc.rotor.mass_kg, desc.rotor.mean_tilt_inertia_kg_m2)
+
+
+def _plane_sets(structure: StructureMatrices) -> list[np.ndarray]:
+    """Free-DOF index sets of the planes (horizontal first), or one set if M or K couples them."""
+    m, k = structure.mass, structure.stiffness
+    n = m.shape[0]
+    n_h = sum(1 for i in range(2 * structure.dofs.n_nodes) if structure.dofs.free[i] >= 0)
+    sets = [np.arange(n_h), np.arange(n_h, n)]
+    cross = max(np.max(np.abs(x[np.ix_(sets[0], sets[1])])) / np.max(np.abs(x)) for x in (m, k))
+    return sets if cross <= PLANE_COUPLING_TOL else [np.arange(n)]
+
+
+def _periodic_support(structure: StructureMatrices) -> np.ndarray:
+    """DOFs the glider's k >= 1 coefficients touch: the rotor's tip slopes (``rotor_terms``)."""
+    return np.array(structure.dofs.tip_slopes, dtype=int)
+
+
+def _max_modes(desc: Description, structure: StructureMatrices | None = None) -> int:
+    s = structure if structure is not None else structure_matrices(desc)
+    support = _periodic_support(s)
+    sets = _plane_sets(s)
+    per_set = min(ii.size - np.isin(ii, support).sum() for ii in sets)
+    return int(per_set // (2 // len(sets)) if len(sets) == 1 else per_set)
+
+
+def modal_builder(desc: Description, modes_per_plane: int, structure: StructureMatrices | None = None) -> ModalBuilder:
+    """The :class:`ModalBuilder` of ``desc`` with ``modes_per_plane`` interior modes per plane.
+
+    The basis is Craig-Bampton's, plane by plane: the DOFs that carry the periodic terms
+    (the rotor's tip slopes, where dM and dG act) stay
+    physical through their static constraint modes [I; -K_ii^-1 K_ib], and the interior is
+    spanned by its ``modes_per_plane`` lowest fixed-interface modes (K_ii, M_ii), mass-
+    normalised. The periodic coefficients of the projected system then stay on those few
+    coordinates, so the map's tracked Hill solve (which needs the periodic terms on a small
+    part of the DOFs) runs on it, which a projection on the free modes at rest (every
+    coordinate coupled) would not allow. The span contains the static response of the tip,
+    so the first bending modes converge fast with ``modes_per_plane``.
+
+    Raises
+    ------
+    MeshPolicyError
+        If ``modes_per_plane`` is not in 1..(interior DOFs of a plane).
+    """
+    s = structure if structure is not None else structure_matrices(desc)
+    support = _periodic_support(s)
+    sets = _plane_sets(s)
+    n = s.mass.shape[0]
+    n_max = _max_modes(desc, s)
+    if isinstance(modes_per_plane, bool) or not 1 <= int(modes_per_plane) <= n_max:
+        raise MeshPolicyError(f"modes_per_plane = {modes_per_plane!r}: must be in 1..{n_max} for this mesh")
+    m = int(modes_per_plane) * (2 // len(sets))  # a joint set (coupled planes) keeps 2 m modes
+    cols = []
+    for ii in sets:
+        b = ii[np.isin(ii, support)]
+        i = ii[~np.isin(ii, support)]
+        k_ii, m_ii = s.stiffness[np.ix_(i, i)], s.mass[np.ix_(i, i)]
+        block = np.zeros((n, b.size + m))
+        if b.size:
+            block[b, np.arange(b.size)] = 1.0
+            block[np.ix_(i, np.arange(b.size))] = -linalg.solve(k_ii, s.stiffness[np.ix_(i, b)], assume_a="pos")
+        _, phi = linalg.eigh(k_ii, m_ii, subset_by_index=[0, m - 1])
+        block[np.ix_(i, np.arange(b.size, b.size + m))] = phi
+        cols.append(block)
+    basis = np.hstack(cols)
+    b1 = modal_damping_matrix(s.mass, s.stiffness, 1.0)
+    arrays = [basis, basis.T @ s.mass @ basis, basis.T @ s.stiffness @ basis, basis.T @ b1 @ basis]
+    for a in arrays:
+        a.setflags(write=False)
+    return ModalBuilder(arrays[0], int(modes_per_plane), n, _structure_key(desc), *arrays[1:])
+
+
+def basis_ladder(desc: Description, start: int = START_MODES_PER_PLANE,
+                 structure: StructureMatrices | None = None) -> tuple[int, ...]:
+    """Interior modes per plane tried in turn: start, 2 start, ... up to all of them (then exact)."""
+    n_max = _max_modes(desc, structure)
+    m = min(int(start), n_max)
+    out = [m]
+    while m < n_max:
+        m = min(2 * m, n_max)
+        out.append(m)
+    return tuple(out)
+
+
+# -- the map on a fine mesh --------------------------------------------------------------
+#: Two bases agree when every inner band edge moves by at most this, rpm: the map's own edge
+#: tolerance (stability_map.DEFAULT_EDGE_TOL_RPM) is of this order, and the bands of the
+#: 8- and 32-element tubes must agree to 0.05 rpm.
+EDGE_AGREE_RPM = 0.02
+#: Secant step of the check of an edge on the next basis, rpm (the edge moves by ~1e-3 to
+#: 1e-2 rpm between bases 4 and 8, so the margin is linear over this step).
+EDGE_CHECK_STEP_RPM = 0.01
+#: The basis grows at most to this many interior modes per plane (beyond it the reduced map
+#: costs as much as the full one of a 4-element-per-span tube).
+MAX_MODES_PER_PLANE = 32
+
+
+@dataclass(frozen=True)
+class ReducedMap:
+    """A stability map computed on a modal basis, with the error of its band edges.
+
+    Attributes
+    ----------
+    map : the :class:`~linear_models.stability_map.StabilityMap` on ``modes_per_plane``.
+    modes_per_plane : interior modes per plane of the map's basis.
+    check_modes_per_plane : the next basis, on which every inner band edge was checked
+        (0 if the map's basis is already complete, then the projection is exact).
+    full_n_dof, reduced_n_dof : DOF of the mesh and of the reduced system.
+    band_edge_error_rpm : [damping][asymmetry] -> per band (lower, upper) |edge on the
+        next basis - edge|, rpm (NaN for an edge at the grid's end: not an edge).
+    edge_agree_rpm : the tolerance the two bases had to meet.
+    converged : every checked edge within ``edge_agree_rpm``.
+    """
+
+    map: object
+    modes_per_plane: int
+    check_modes_per_plane: int
+    full_n_dof: int
+    reduced_n_dof: int
+    band_edge_error_rpm: tuple
+    edge_agree_rpm: float
+    converged: bool
+
+    @property
+    def max_band_edge_error_rpm(self) -> float:
+        vals = [e for row in self.band_edge_error_rpm for bands in row for pair in bands for e in pair
+                if np.isfinite(e)]
+        return float(max(vals)) if vals else 0.0
+
+    def to_dict(self) -> dict:
+        """The reduction's part of a map payload (the map itself is ``map.to_dict()``)."""
+        return {
+            "modes_per_plane": int(self.modes_per_plane),
+            "check_modes_per_plane": int(self.check_modes_per_plane),
+            "full_n_dof": int(self.full_n_dof),
+            "reduced_n_dof": int(self.reduced_n_dof),
+            "band_edge_error_rpm": [[[[None if not np.isfinite(e) else float(e) for e in pair] for pair in bands]
+                                     for bands in row] for row in self.band_edge_error_rpm],
+            "max_band_edge_error_rpm": self.max_band_edge_error_rpm,
+            "edge_agree_rpm": float(self.edge_agree_rpm),
+            "converged": bool(self.converged),
+        }
+
+
+def _edge_shift(desc: Description, edge_rpm: float, builder, method: str,
+                harmonics: int | None) -> float:
+    """|edge on ``builder``'s basis - ``edge_rpm``|, rpm: a secant step of the margin from the edge."""
+    from .stability import unstable_margin
+    from .stability_map import max_real_exponent_at
+    from .rotor import parameter_period_s
+
+    x0, x1 = float(edge_rpm), float(edge_rpm) + EDGE_CHECK_STEP_RPM
+    f0, f1 = (float(unstable_margin(max_real_exponent_at(desc, x, method, harmonics, builder),
+                                    parameter_period_s(x))) for x in (x0, x1))
+    if f1 == f0:  # flat margin: the edge is not located by it
+        return float("inf")
+    return abs(f0 * (x1 - x0) / (f1 - f0))
+
+
+def band_edge_errors(desc: Description, smap, builder: ModalBuilder, *, method: str = "hill",
+                     harmonics: int | None = None) -> tuple:
+    """Per band edge of ``smap``, its shift on ``builder``'s basis, rpm (NaN at the grid's ends)."""
+    sp = smap.speeds_rpm
+    out = []
+    for iz, z in enumerate(smap.damping_ratios):
+        row = []
+        for ia, fa in enumerate(smap.asymmetry_factors):
+            d = desc.with_damping_ratio(float(z)).with_asymmetry_factor(float(fa))
+            bands = []
+            for lo, hi in smap.unstable_bands_rpm[iz][ia]:
+                bands.append(tuple(float("nan") if e in (float(sp[0]), float(sp[-1]))
+                                   else _edge_shift(d, e, builder, method, harmonics) for e in (lo, hi)))
+            row.append(tuple(bands))
+        out.append(tuple(row))
+    return tuple(out)
+
+
+def converged_map(desc: Description, damping_ratios, asymmetry_factors, speeds_rpm, *, method: str = "hill",
+                  harmonics: int | None = None, progress=None, executor=None,
+                  edge_agree_rpm: float = EDGE_AGREE_RPM,
+                  start_modes_per_plane: int = START_MODES_PER_PLANE) -> ReducedMap:
+    """The stability map of a (fine) mesh on a modal basis, grown until two bases agree on every band edge.
+
+    The map (the tracked Hill sweep or the Floquet rows, edges refined by the map's own rule)
+    runs on the Craig-Bampton basis of :func:`modal_builder`; every inner band edge is then
+    checked on the next basis of :func:`basis_ladder` (a secant step of the stability margin
+    from the edge, two solves per edge). If an edge moves by more than ``edge_agree_rpm`` the
+    map is recomputed on the next basis, at most up to :data:`MAX_MODES_PER_PLANE` modes.
+
+    Parameters
+    ----------
+    desc, damping_ratios, asymmetry_factors, speeds_rpm, method, harmonics, progress, executor :
+        as :func:`linear_models.stability_map.stability_map`.
+    edge_agree_rpm : tolerance on every band edge between two bases, rpm (> 0).
+    start_modes_per_plane : first basis.
+
+    Raises
+    ------
+    MeshPolicyError
+        If ``edge_agree_rpm`` is not a positive number.
+    """
+    from .stability_map import stability_map
+
+    if not (isinstance(edge_agree_rpm, (int, float)) and np.isfinite(edge_agree_rpm) and edge_agree_rpm > 0):
+        raise MeshPolicyError(f"edge_agree_rpm = {edge_agree_rpm!r}: must be a finite number > 0")
+    s = structure_matrices(desc)
+    ladder = [m for m in basis_ladder(desc, start_modes_per_plane, s) if m <= MAX_MODES_PER_PLANE]
+    for i, m in enumerate(ladder):
+        b = modal_builder(desc, m, s)
+        smap = stability_map(desc, damping_ratios, asymmetry_factors, speeds_rpm, method=method,
+                             harmonics=harmonics, progress=progress, system_builder=b, executor=executor)
+        red_n = int(b.basis.shape[1])
+        if m == _max_modes(desc, s):  # complete basis: the projection is exact
+            zero = tuple(tuple(tuple((0.0, 0.0) for _ in bands) for bands in row) for row in smap.unstable_bands_rpm)
+            return ReducedMap(smap, m, 0, b.full_n_dof, red_n, zero, float(edge_agree_rpm), True)
+        nxt = ladder[i + 1] if i + 1 < len(ladder) else min(2 * m, _max_modes(desc, s))
+        errs = band_edge_errors(desc, smap, modal_builder(desc, nxt, s), method=method, harmonics=harmonics)
+        flat = [e for row in errs for bands in row for pair in bands for e in pair if not np.isnan(e)]
+        ok = all(e <= edge_agree_rpm for e in flat)
+        if ok or i + 1 == len(ladder):
+            return ReducedMap(smap, m, nxt, b.full_n_dof, red_n, errs, float(edge_agree_rpm), ok)
+    raise RuntimeError("the basis ladder is empty")  # basis_ladder returns at least one basis
