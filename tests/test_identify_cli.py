@@ -90,7 +90,7 @@ def _run(capsys, *argv):
 
 def test_identify_reads_another_tools_ascii_file_and_reports_the_contract_keys(tmp_path, capsys):
     f = _write(tmp_path / "rig.uff", _floquet_records())
-    code, out, err = _run(capsys, "identify", str(f), "--json", "--out", str(tmp_path / "id"))
+    code, out, err = _run(capsys, "identify", str(f), "--json")
     payload = json.loads(out)
     assert set(payload) == KEYS, set(payload) ^ KEYS
     check(payload, "identify --json")
@@ -104,10 +104,6 @@ def test_identify_reads_another_tools_ascii_file_and_reports_the_contract_keys(t
     assert set(models) == {"configured", "flipped_gyroscopic", "no_delta_g", "doubled_delta_j",
                            "damping_from_omega1"}
     assert not models["configured"]["agree"] and code == 1, (code, err)
-    stored = json.loads((tmp_path / "id" / "results.json").read_text())
-    assert stored == payload, "results.json is the printed payload"
-    for name in ("stabilisation", "lifted_decay", "models"):
-        assert (tmp_path / "id" / f"{name}.png").stat().st_size > 1000
 
 
 def _drop(kind):
@@ -141,7 +137,7 @@ def _drift(sets):  # the speed rises by 2 % during the first hit
     (None, ("--speed-rpm", "1140"), "--speed-rpm = 1140: differs"),
 ], ids=["no-acc", "no-tacho", "sensor", "time-axes", "drift", "speed-mismatch"])
 def test_bad_records_exit_2_with_one_line_naming_file_and_record(tmp_path, capsys, tamper, extra, message):
-    f = _write(tmp_path / "bad.uff", _floquet_records(hits=2, record_s=0.5, tamper=tamper))
+    f = _write(tmp_path / "bad.uff", _floquet_records(hits=2, record_s=0.3, tamper=tamper))
     code, out, err = _run(capsys, "identify", str(f), *extra)
     assert code == 2, (code, out, err)
     assert len(err.strip().splitlines()) == 1 and "Traceback" not in err, err

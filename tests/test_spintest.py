@@ -1,0 +1,181 @@
+"""``rotorstab spintest`` and the spin test's accuracy (the issue's "Done when" numbers).
+
+Two sources of data:
+
+* the project's own ``spintest`` (multibody model, hammer hits at random rotor angles,
+  1 % noise), its ``spintest.uff`` read back by ``identify``;
+* a different tool writing the record contract: the linear periodic model (configured or
+  mutated) integrated by scipy's ``solve_ivp`` from an ideal hammer impulse (the
+  fundamental matrix over one period, the monodromy's powers beyond it), the tip
+  accelerations written as ASCII dataset 58 with an even abscissa by pyuff directly. The
+  exponents it must reproduce are the Floquet prediction of the same model; the code under
+  test (lifting, ERA/Kung, jackknife) never sees the model.
+
+The accuracy checks at 6 hits x 3 s are slow (marked); one short ``spintest`` runs by default.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+
+import numpy as np
+import pytest
+from scipy.integrate import solve_ivp
+
+from comparisons.cli import main
+from comparisons.results.schema import check
+
+#: The issue's accuracy: leading exponent within this of the linear prediction, 1/s ...
+LEAD_TOL_1_S = 0.01
+#: ... with |error| <= 3 std + this, 1/s ...
+SIGMA_FLOOR_1_S = 0.003
+#: ... and a std no larger than this, 1/s.
+MAX_STD_1_S = 0.02
+#: The band peak of the configured model and the flipped-gyroscope model's own, rpm.
+BAND_PEAK_RPM = 1299.2855
+FLIPPED_PEAK_RPM = 1090.63
+#: Integration tolerance of the different tool (far below the 1 % measurement noise).
+RTOL = 1e-10
+FS, PRE_S = 2048.0, 1.0 / 32.0
+
+
+def _ascii_set(name, node, direction, ordinate_type, t0, data, load_case):
+    import pyuff
+
+    zero = dict.fromkeys(
+        ["abscissa_len_unit_exp", "abscissa_force_unit_exp", "abscissa_temp_unit_exp", "ordinate_len_unit_exp",
+         "ordinate_force_unit_exp", "ordinate_temp_unit_exp", "orddenom_spec_data_type", "orddenom_len_unit_exp",
+         "orddenom_force_unit_exp", "orddenom_temp_unit_exp", "z_axis_spec_data_type", "z_axis_len_unit_exp",
+         "z_axis_force_unit_exp", "z_axis_temp_unit_exp"], 0)
+    return pyuff.prepare_58(
+        func_type=1, id1=name, rsp_node=node, rsp_dir=direction, ref_node=0, ref_dir=0, binary=0,
+        data=np.asarray(data, dtype=float), abscissa_spacing=1, abscissa_min=float(t0), abscissa_inc=1.0 / FS,
+        x=t0 + np.arange(len(data)) / FS, num_pts=len(data), ord_data_type=4, load_case_id=load_case, ver_num=0,
+        ordinate_spec_data_type=ordinate_type, abscissa_spec_data_type=17, abscissa_axis_units_lab="s",
+        ordinate_axis_units_lab="", orddenom_axis_units_lab="", z_axis_axis_units_lab="", z_axis_value=0.0, **zero)
+
+
+def _linear_tool_file(path, builder, speed_rpm, *, hits=6, record_s=3.0, noise=0.01, seed=0):
+    """Tip accelerations (sensor 1 = rotor end, y and z) of ideal hammer impulses on ``builder``'s model."""
+    import pyuff
+
+    from linear_models.fem import build_dof_map
+    from physical_description import default_description
+
+    desc = default_description()
+    sysm = builder(desc, speed_rpm)
+    n, tp = sysm.n_dof, sysm.period_s
+    omega = speed_rpm * math.pi / 30.0
+    tip = build_dof_map(desc).tip_displacements
+    rng = np.random.default_rng(seed)
+    t_rel = np.arange(int(round((record_s + PRE_S) * FS))) / FS - PRE_S
+    hit_times = rng.uniform(0.0, 2 * tp, hits)  # psi = omega t: random rotor angles
+    taus = np.concatenate([np.mod(th + t_rel[t_rel >= 0], tp) for th in hit_times] + [np.mod(hit_times, tp)])
+    grid, inverse = np.unique(np.concatenate([taus, [tp]]), return_inverse=True)
+    sol = solve_ivp(lambda t, x: (sysm.state_matrix_at(t) @ x.reshape(2 * n, 2 * n)).ravel(), (0.0, tp),
+                    np.eye(2 * n).ravel(), t_eval=grid, rtol=RTOL, atol=1e-13, method="DOP853")
+    every = sol.y.T.reshape(-1, 2 * n, 2 * n)
+    fund = every[inverse[:-1]]
+    mono = every[-1]
+    sets, at, n_after = [], 0, int(np.sum(t_rel >= 0))
+    for j, th in enumerate(hit_times):
+        plane = j % 2
+        x0 = np.zeros(2 * n)
+        x0[n:] = np.linalg.solve(sysm.mass_at(th), np.eye(n)[tip[plane]] * 0.1)  # impulse 0.1 N s at the tip
+        k_h = int(th // tp)
+        z = np.linalg.solve(fund[taus.size - hits + j] @ np.linalg.matrix_power(mono, k_h), x0)
+        t_abs = th + t_rel[t_rel >= 0]
+        ks = (t_abs // tp).astype(int)
+        acc = np.zeros((2, t_rel.size))
+        powers = {k: np.linalg.matrix_power(mono, k) @ z for k in np.unique(ks)}
+        for i, (ta, k) in enumerate(zip(t_abs, ks)):
+            x = fund[at + i] @ powers[k]
+            acc[:, t_rel.size - n_after + i] = (sysm.state_matrix_at(ta) @ x)[n:][list(tip)]
+        at += n_after
+        acc += noise * np.sqrt(np.mean(acc**2, axis=1, keepdims=True)) * rng.normal(size=acc.shape)
+        force = np.where((t_rel >= 0) & (t_rel < 1e-3), 0.1 * math.pi / 2e-3 * np.sin(math.pi * t_rel / 1e-3), 0.0)
+        lc = j + 1
+        t0 = float(t_rel[0])
+        sets.append(_ascii_set("tacho psi", 0, 1, 0, t0, omega * (th + t_rel), lc))
+        sets.append(_ascii_set("force", 3, 2 + plane, 13, t0, force, lc))
+        for d in range(2):
+            sets.append(_ascii_set(f"acc rotor_end {d}", 1, 2 + d, 12, t0, acc[d], lc))
+    pyuff.UFF(str(path)).write_sets(sets, mode="add", force_double=True)
+    return path
+
+
+def _identify(capsys, path, *extra):
+    code = main(["identify", str(path), "--json", *extra])
+    out = capsys.readouterr()
+    return code, json.loads(out.out), out.err
+
+
+def _models(payload):
+    return {m["name"]: m for m in payload["models"]}
+
+
+def _assert_accuracy(payload, predicted):
+    lead = payload["leading"]
+    err = abs(lead["real_1_s"] - predicted)
+    assert err <= LEAD_TOL_1_S, (lead, predicted)
+    assert err <= 3 * lead["std_1_s"] + SIGMA_FLOOR_1_S, (lead, predicted)
+    assert lead["std_1_s"] <= MAX_STD_1_S, lead
+
+
+def test_short_spintest_writes_the_contract_and_identify_reads_it_back(tmp_path, capsys):
+    """spintest's spintest.uff is read back by identify, which repeats spintest's own identification."""
+    out = tmp_path / "spin"
+    code = main(["spintest", "--speed-rpm", "1125", "--hits", "2", "--record-s", "0.5", "--out", str(out), "--json"])
+    res = json.loads(capsys.readouterr().out)
+    check(res, "spintest --json")
+    assert code in (0, 1) and len(res["points"]) == 1
+    assert (out / "report.html").stat().st_size > 10_000 and (out / "results.json").is_file()
+    stored = json.loads((out / "results.json").read_text())
+    assert stored["points"] == res["points"]
+    code2, again, err = _identify(capsys, out / "spintest.uff")
+    assert code2 == code, err
+    point = {k: v for k, v in res["points"][0].items() if k != "uff"}
+    assert {k: v for k, v in again.items() if k not in ("schema", "kind")} == point
+    assert again["speed_rpm"] == pytest.approx(1125.0, rel=1e-9)
+    # the short record's leading exponent is already near the linear prediction (-2.263 1/s)
+    assert abs(again["leading"]["real_1_s"] - _models(again)["configured"]["predicted_leading_1_s"]) < 0.1
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("speed_rpm, verdict", [(1125.0, "stable"), (BAND_PEAK_RPM, "unstable")])
+def test_own_spintest_meets_the_accuracy(tmp_path, capsys, speed_rpm, verdict):
+    out = tmp_path / "spin"
+    code = main(["spintest", "--speed-rpm", str(speed_rpm), "--out", str(out), "--json"])
+    res = json.loads(capsys.readouterr().out)
+    p = res["points"][0]
+    _assert_accuracy(p, _models(p)["configured"]["predicted_leading_1_s"])
+    assert p["verdict"] == verdict and code == 0
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("speed_rpm, verdict", [(1125.0, "stable"), (BAND_PEAK_RPM, "unstable")])
+def test_another_tools_file_meets_the_accuracy(tmp_path, capsys, speed_rpm, verdict):
+    from linear_models.rotor import glider_system
+
+    f = _linear_tool_file(tmp_path / "linear.uff", glider_system, speed_rpm)
+    code, p, err = _identify(capsys, f)
+    _assert_accuracy(p, _models(p)["configured"]["predicted_leading_1_s"])
+    assert p["verdict"] == verdict and code == 0, err
+
+
+@pytest.mark.slow
+def test_flipped_gyroscope_data_rejects_the_configured_model(tmp_path, capsys):
+    """Data of the flipped-gyroscope model at its own band peak (+0.030 1/s): the configured
+    model (-2.27 1/s there) disagrees, flipped_gyroscopic agrees, exit 1."""
+    from comparisons.harness.mutations import MUTATIONS
+
+    f = _linear_tool_file(tmp_path / "flipped.uff", MUTATIONS["flipped_gyroscopic"], FLIPPED_PEAK_RPM)
+    code, p, err = _identify(capsys, f, "--out", str(tmp_path / "id"))
+    assert json.loads((tmp_path / "id" / "results.json").read_text()) == p, "results.json is the printed payload"
+    for name in ("stabilisation", "lifted_decay", "models"):
+        assert (tmp_path / "id" / f"{name}.png").stat().st_size > 1000
+    m = _models(p)
+    _assert_accuracy(p, m["flipped_gyroscopic"]["predicted_leading_1_s"])
+    assert m["flipped_gyroscopic"]["agree"] and not m["configured"]["agree"], m
+    assert code == 1, err
