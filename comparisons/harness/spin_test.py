@@ -67,6 +67,8 @@ VERDICT_SIGMAS = 3.0
 POST_PULSE_S = 0.01
 #: The blow ends where the force falls below this fraction of its peak.
 FORCE_END_FRACTION = 0.01
+#: Fewest hits of a test: the jackknife std needs two.
+MIN_HITS = 2
 #: Fewest periods of free decay per hit that the identification accepts.
 MIN_PERIODS = 8
 #: Largest file ``identify`` reads, bytes (refused before parsing): 6 hits x 3 s x 5
@@ -441,7 +443,7 @@ def plan_rows(points: Sequence[dict], *, hits: int, record_s: float) -> list[dic
         def need(margin: float) -> int | None:
             if margin <= 0:
                 return None
-            return max(1, math.ceil(hits * (VERDICT_SIGMAS * std / margin) ** 2))
+            return max(MIN_HITS, math.ceil(hits * (VERDICT_SIGMAS * std / margin) ** 2))
 
         gap = abs(flipped["predicted_leading_1_s"] - lead) - MODEL_TOL_1_S if flipped else -1.0
         rows.append({"speed_rpm": float(p["speed_rpm"]), "leading_1_s": lead, "std_1_s": std,
