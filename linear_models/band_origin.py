@@ -298,6 +298,12 @@ def _builder_averaged(desc: Description, build: SystemBuilder, speeds_rpm: Seque
                 and np.allclose(np.real(p.coefficient("stiffness", 0)), k0, rtol=AFFINE_RTOL, atol=0.0)):
             raise BandOriginError("system_builder: its averaged mass or stiffness depends on the speed")
     lam, phi = linalg.eigh(k0, m0)
+    pairs = getattr(build, "plane_pairs", None)  # a builder in its own (reduced) coordinates pairs them itself
+    if pairs is not None:
+        base = dataclasses.replace(base, horizontal=np.asarray(pairs[0]), vertical=np.asarray(pairs[1]))
+    elif m0.shape[0] != base.n_dof:
+        raise BandOriginError(f"system_builder: its {m0.shape[0]} coordinates are not the mesh's {base.n_dof} DOFs "
+                              "and it names no plane pairs (plane_pairs) for the whirl senses")
     return dataclasses.replace(
         base, mass=m0, damping=b, stiffness=k0, gyroscopic_per_rad_s=g1, modal_basis=phi,
         modal_omega_rad_s=np.sqrt(np.clip(lam, 0.0, None)), modal_damping=phi.T @ b @ phi,
@@ -575,11 +581,15 @@ def _campbell_crossings(desc: Description, lo: float, hi: float,
     return tuple(c for c in table if lo <= c.speed_rpm <= hi)
 
 
-def _campbell_table(desc: Description, max_speed_rpm: float) -> tuple[CampbellCrossing, ...]:
-    """Every 1x, 2x crossing of :func:`critical_speeds` whose undamped speed is <= ``max_speed_rpm``, sorted."""
+def _campbell_table(desc: Description, max_speed_rpm: float,
+                    system: GyroscopicSystem | None = None) -> tuple[CampbellCrossing, ...]:
+    """Every 1x, 2x crossing of :func:`critical_speeds` whose undamped speed is <= ``max_speed_rpm``, sorted.
+
+    ``system``: the averaged system to take them from (default: the description's own).
+    """
     out = []
     for order in ORDERS:
-        cs = critical_speeds(desc, order, max_speed_rpm=max_speed_rpm)
+        cs = critical_speeds(desc, order, max_speed_rpm=max_speed_rpm, system=system)
         for whirl, per_mode in (("forward", cs.forward_rpm), ("backward", cs.backward_rpm)):
             out += [CampbellCrossing(whirl, m + 1, order, float(x)) for m, xs in enumerate(per_mode) for x in xs]
     return tuple(sorted(out, key=lambda c: c.speed_rpm))
@@ -751,7 +761,9 @@ def map_band_origins(desc: Description, smap: StabilityMap, *,
             float(smap.asymmetry_factors[ia]))
         if iz not in shared:
             top = max(hi for jz, _, (_, hi) in cells if jz == iz)
-            shared[iz] = (gyroscopic_system(d) if system_builder is None else None, _campbell_table(d, top))
+            own = getattr(system_builder, "gyroscopic_system", None)  # a builder with its own averaged system
+            avg = own(d) if own is not None else None
+            shared[iz] = (gyroscopic_system(d) if system_builder is None else avg, _campbell_table(d, top, avg))
         found.setdefault((iz, ia), []).append(_analyse(d, _check_band(b), None, smap.method, smap.harmonics,
                                                        system_builder, peak=pk, averaged=shared[iz][0],
                                                        campbell=shared[iz][1]))

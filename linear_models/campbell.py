@@ -637,7 +637,8 @@ class CriticalSpeeds:
 
 
 def critical_speeds(desc: Description, order: int = 1, n_modes: int | None = None, *,
-                    damped: bool = True, max_speed_rpm: float = np.inf) -> CriticalSpeeds:
+                    damped: bool = True, max_speed_rpm: float = np.inf,
+                    system: GyroscopicSystem | None = None) -> CriticalSpeeds:
     """Critical speeds for the line f = order * n / 60 without a speed grid.
 
     The undamped crossings solve K y = omega^2 (r^2 M - i r G_1) y (Hermitian, K positive
@@ -651,10 +652,12 @@ def critical_speeds(desc: Description, order: int = 1, n_modes: int | None = Non
     n_modes : keep modes 0..n_modes-1 (None: all).
     damped : refine onto the damped whirl frequencies (as :func:`campbell` reports them).
     max_speed_rpm : drop crossings above this speed.
+    system : the averaged system to use instead of :func:`gyroscopic_system` of ``desc``
+        (e.g. a fine mesh's modal basis, :func:`linear_models.mesh_policy.gyroscopic_system_on`).
     """
     if order < 1:
         raise CampbellError(f"order = {order!r}: must be >= 1")
-    sys = gyroscopic_system(desc)
+    sys = system if system is not None else gyroscopic_system(desc)
     r = float(order)
     h = r * r * sys.mass - 1j * r * sys.gyroscopic_per_rad_s
     sigma, y = linalg.eigh(h, sys.stiffness)

@@ -1,19 +1,20 @@
-"""Leading Hill exponent of a finely meshed tube by modal reduction with an a-posteriori check.
+"""Leading exponent of a finely meshed tube at one speed, by modal reduction with an a-posteriori check.
 
 Why
 ---
 The dense Hill problem of a 32-elements-per-span tube (382 DOF) has size 764 (2L+1) and
-costs ~42 s per speed at L = 2 (and more at the L the anisotropic tube needs). The
-leading exponents belong to the lowest bending modes; the parametric terms act on the
-tip slopes only and couple modes whose frequencies differ by multiples of Omega_P, so
-high modes change the leading exponent little. The model is therefore projected on the
-m lowest bending modes per plane (:func:`linear_models.reduction.reduce_system`, exact
-Galerkin projection of every Fourier coefficient), solved densely with the truncation L
-chosen by the edge-weight criterion (:func:`linear_models.hill.hill_auto`), and m is
-doubled until two successive bases agree on max Re rho to ``abs_tol_per_s``: the
-difference is reported as the error estimate (the modal truncation error falls
-monotonically with m: measured 1.6e-2, 9.7e-5, 1.9e-6, 4e-8 1/s for m = 2, 4, 8, 16 at
-1125 rpm on the anisotropic 32-element tube). When m reaches the plane's DOF count the projection is exact.
+cost ~42 s per speed at L = 2 (minutes at the L a band's peak needs). The leading exponents
+belong to the lowest bending modes, so the model is solved on the Craig-Bampton basis of
+:func:`linear_models.mesh_policy.modal_builder` (the tip slopes kept, m interior modes per
+plane), densely with the truncation L chosen by the edge-weight criterion
+(:func:`linear_models.hill.hill_auto`), and m is doubled until two successive bases agree
+on max Re rho to ``abs_tol_per_s``: the difference is reported as the error estimate. The
+basis stops growing at :data:`linear_models.mesh_policy.MAX_MODES_PER_PLANE` modes (the
+reduced system then has 66 DOF, so even L = 8 is a dense problem of size 2244, seconds):
+the cost is bounded by the reduced size, not by the mesh. Measured on the default glider
+(32 elements per span): max Re rho at 1299.2855 rpm 0.095993, 0.095513, 0.095474, 0.095473
+1/s for m = 2, 4, 8, 16 (L = 2 each), i.e. differences 4.8e-4, 3.9e-5, 5.7e-7 1/s; at
+1125 rpm 3.9e-5, 6.5e-6, 1.2e-7 1/s.
 """
 
 from __future__ import annotations
@@ -22,19 +23,18 @@ from dataclasses import dataclass
 
 from physical_description import Description
 
+from .fem import structure_matrices
 from .hill import HillResult, hill_auto
-from .reduction import ReductionError, plane_modes, reduce_system
+from .mesh_policy import MAX_MODES_PER_PLANE, START_MODES_PER_PLANE, basis_ladder, modal_builder
 
 __all__ = ["ReducedLeadingExponent", "leading_exponent", "FineMeshError", "DEFAULT_ABS_TOL_PER_S",
            "START_MODES_PER_PLANE"]
 
 # Two successive bases must agree on max Re rho to this, 1/s: the validation's tolerance
-# on the leading exponent. The modal error falls ~50x per doubling of m (measured on the
-# anisotropic 32-element tube at 1299 rpm: 3e-3, 5.9e-5, 1.2e-6 1/s for m = 4 -> 8 -> 16 -> 32),
-# so the returned value is ~50x closer to the complete basis than the estimate says.
+# on the leading exponent. The modal error falls ~10-70x per doubling of m (module
+# docstring), so the returned value is that much closer to the complete basis than the
+# estimate says.
 DEFAULT_ABS_TOL_PER_S = 1e-4
-# First basis: 4 modes per plane cover the first three whirl modes and their 2x lines.
-START_MODES_PER_PLANE = 4
 
 
 class FineMeshError(ValueError):
@@ -50,9 +50,11 @@ class ReducedLeadingExponent:
     speed_rpm : rotor speed, rpm.
     max_real_exponent : max Re rho of the largest basis, 1/s.
     error_estimate_per_s : |difference to the previous basis|, 1/s (0 if the basis is complete).
-    modes_per_plane : modes per plane of the largest basis.
+    modes_per_plane : interior modes per plane of the largest basis.
     full_n_dof : DOFs of the unreduced model.
     hill : :class:`~linear_models.hill.HillResult` of the largest reduced model.
+    converged : the two last bases agreed to the tolerance (or the basis is complete);
+        False when the basis reached MAX_MODES_PER_PLANE first.
     """
 
     speed_rpm: float
@@ -61,6 +63,7 @@ class ReducedLeadingExponent:
     modes_per_plane: int
     full_n_dof: int
     hill: HillResult
+    converged: bool = True
 
     def to_dict(self) -> dict:
         return {
@@ -69,38 +72,46 @@ class ReducedLeadingExponent:
             "error_estimate_per_s": float(self.error_estimate_per_s),
             "modes_per_plane": int(self.modes_per_plane),
             "full_n_dof": int(self.full_n_dof),
+            "converged": bool(self.converged),
             "hill": self.hill.to_dict(),
         }
 
 
 def leading_exponent(desc: Description, speed_rpm: float, *, abs_tol_per_s: float = DEFAULT_ABS_TOL_PER_S,
-                     start_modes_per_plane: int = START_MODES_PER_PLANE) -> ReducedLeadingExponent:
+                     start_modes_per_plane: int = START_MODES_PER_PLANE,
+                     harmonics: int | None = None) -> ReducedLeadingExponent:
     """max Re rho of the glider at ``speed_rpm`` on any mesh; see the module docstring.
+
+    Parameters
+    ----------
+    harmonics : fixed Hill truncation L, or None (default) to choose it by the edge-weight
+        criterion at every basis.
 
     Raises
     ------
     FineMeshError
         If ``abs_tol_per_s`` is not positive or ``start_modes_per_plane`` < 1.
     """
+    from .hill import hill
+
     if not abs_tol_per_s > 0:
         raise FineMeshError(f"abs_tol_per_s = {abs_tol_per_s!r}: must be > 0")
     if isinstance(start_modes_per_plane, bool) or int(start_modes_per_plane) < 1:
         raise FineMeshError(f"start_modes_per_plane = {start_modes_per_plane!r}: must be an integer >= 1")
-    pm = plane_modes(desc)
-    m_max = min(f.size for f in pm.frequencies_hz)
-    full = int(pm.shapes[0].shape[0])
-    m = min(int(start_modes_per_plane), m_max)
+    s = structure_matrices(desc)
+    full_ladder = basis_ladder(desc, int(start_modes_per_plane), s)
+    ladder = [m for m in full_ladder if m <= MAX_MODES_PER_PLANE] or [full_ladder[0]]
     prev = None
-    while True:
-        try:
-            red = reduce_system(desc, speed_rpm, m)
-        except ReductionError as exc:  # cannot happen for m <= m_max: a bug, keep it visible
-            raise RuntimeError(f"reduction to {m} modes per plane failed") from exc
-        r = hill_auto(red.system, diagnostics=False)
-        if m == m_max:  # complete basis: the projection is exact
+    for m in ladder:
+        b = modal_builder(desc, m, s)
+        sys_ = b(desc, speed_rpm, structure=s)
+        r = hill_auto(sys_, diagnostics=False) if harmonics is None else hill(sys_, harmonics)
+        full = b.full_n_dof
+        if m == full_ladder[-1]:  # complete basis: the projection is exact
             return ReducedLeadingExponent(float(speed_rpm), r.max_real_exponent, 0.0, m, full, r)
         if prev is not None and abs(r.max_real_exponent - prev) <= abs_tol_per_s:
             return ReducedLeadingExponent(float(speed_rpm), r.max_real_exponent, abs(r.max_real_exponent - prev), m,
                                           full, r)
+        est = abs(r.max_real_exponent - prev) if prev is not None else float("inf")
         prev = r.max_real_exponent
-        m = min(2 * m, m_max)
+    return ReducedLeadingExponent(float(speed_rpm), r.max_real_exponent, est, m, full, r, converged=False)

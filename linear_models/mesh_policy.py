@@ -21,13 +21,11 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
-from scipy import linalg
 
 from physical_description import Description
 
 from .fem import StructureMatrices, build_dof_map, modal_damping_matrix, structure_matrices
 from .periodic import PeriodicSystem
-from .reduction import PLANE_COUPLING_TOL, reduce_periodic_system
 from .rotor import check_periodic_speed, rotor_terms, speed_rad_s
 
 __all__ = [
@@ -84,6 +82,9 @@ class ModalBuilder:
     full_n_dof : n.
     key : what M and K depend on (tube, rotor mass, mean tilt inertia) of the basis's description.
     mass, stiffness, damping_per_zeta : the projected (r, r) structure matrices.
+    plane_pairs : (horizontal, vertical) reduced coordinates that pair up as v and w of
+        the same shape (the whirl pairing of :class:`~linear_models.campbell.GyroscopicSystem`),
+        or None if the planes are coupled (one joint basis).
     """
 
     basis: np.ndarray
@@ -93,6 +94,7 @@ class ModalBuilder:
     mass: np.ndarray
     stiffness: np.ndarray
     damping_per_zeta: np.ndarray
+    plane_pairs: tuple | None = None
 
     affine_in_speed = True
     needs_structure = False
@@ -124,6 +126,29 @@ class ModalBuilder:
         )
 
 
+    def gyroscopic_system(self, desc: Description):
+        """The averaged (dJ = 0) :class:`~linear_models.campbell.GyroscopicSystem` of ``desc`` on this basis.
+
+        Its whirl pairing is :attr:`plane_pairs`; the Campbell crossings and band origins of a
+        fine mesh are computed on it (the low whirls a band involves are converged on the
+        basis as its exponents are).
+        """
+        from scipy import linalg
+
+        from .campbell import GyroscopicSystem
+
+        if self.plane_pairs is None:
+            raise MeshPolicyError("a joint basis (coupled planes) has no whirl pairing of its coordinates")
+        p0 = self(desc, 1000.0)  # k = 0 terms: M, B + omega G_1, K
+        m, k = np.real(p0.coefficient("mass", 0)), np.real(p0.coefficient("stiffness", 0))
+        dofs = self.key[0] if _structure_key(desc) == self.key else build_dof_map(desc)
+        g1 = self.basis.T @ rotor_terms(desc, 1.0, self.full_n_dof, dofs.tip_slopes).gyroscopic @ self.basis
+        b = np.real(p0.coefficient("damping", 0)) - speed_rad_s(1000.0) * g1
+        lam, phi = linalg.eigh(k, m)
+        return GyroscopicSystem(m, b, k, g1, np.asarray(self.plane_pairs[0]), np.asarray(self.plane_pairs[1]),
+                                phi, np.sqrt(np.clip(lam, 0.0, None)), phi.T @ b @ phi, phi.T @ g1 @ phi)
+
+
 def _structure_key(desc: Description) -> tuple:
     """What M and K of ``desc`` depend on (not zeta, not dJ); the DOF map comes first."""
     return (build_dof_map(desc), desc.tube, desc.rotor.mass_kg, desc.rotor.mean_tilt_inertia_kg_m2)
@@ -131,6 +156,8 @@ def _structure_key(desc: Description) -> tuple:
 
 def _plane_sets(structure: StructureMatrices) -> list[np.ndarray]:
     """Free-DOF index sets of the planes (horizontal first), or one set if M or K couples them."""
+    from .reduction import PLANE_COUPLING_TOL  # lazily: reduction imports scipy
+
     m, k = structure.mass, structure.stiffness
     n = m.shape[0]
     n_h = sum(1 for i in range(2 * structure.dofs.n_nodes) if structure.dofs.free[i] >= 0)
@@ -170,6 +197,8 @@ def modal_builder(desc: Description, modes_per_plane: int, structure: StructureM
     MeshPolicyError
         If ``modes_per_plane`` is not in 1..(interior DOFs of a plane).
     """
+    from scipy import linalg  # lazily: the coarse-mesh callers only ask is_fine
+
     s = structure if structure is not None else structure_matrices(desc)
     support = _periodic_support(s)
     sets = _plane_sets(s)
@@ -188,14 +217,23 @@ def modal_builder(desc: Description, modes_per_plane: int, structure: StructureM
             block[b, np.arange(b.size)] = 1.0
             block[np.ix_(i, np.arange(b.size))] = -linalg.solve(k_ii, s.stiffness[np.ix_(i, b)], assume_a="pos")
         _, phi = linalg.eigh(k_ii, m_ii, subset_by_index=[0, m - 1])
+        # sign: largest entry positive, so that the planes' like modes pair with like signs
+        peak = np.argmax(np.abs(phi), axis=0)
+        phi = phi * np.sign(phi[peak, np.arange(m)])
         block[np.ix_(i, np.arange(b.size, b.size + m))] = phi
         cols.append(block)
     basis = np.hstack(cols)
-    b1 = modal_damping_matrix(s.mass, s.stiffness, 1.0)
+    zeta = desc.damping.modal_damping_ratio
+    # B is linear in zeta: reuse the assembled one (an eigen-solve of the full pencil) unless zeta = 0
+    b1 = s.damping / zeta if zeta > 0 else modal_damping_matrix(s.mass, s.stiffness, 1.0)
     arrays = [basis, basis.T @ s.mass @ basis, basis.T @ s.stiffness @ basis, basis.T @ b1 @ basis]
     for a in arrays:
         a.setflags(write=False)
-    return ModalBuilder(arrays[0], int(modes_per_plane), n, _structure_key(desc), *arrays[1:])
+    pairs = None
+    if len(cols) == 2 and cols[0].shape[1] == cols[1].shape[1]:
+        r = cols[0].shape[1]
+        pairs = (np.arange(r), np.arange(r, 2 * r))
+    return ModalBuilder(arrays[0], int(modes_per_plane), n, _structure_key(desc), *arrays[1:], plane_pairs=pairs)
 
 
 def basis_ladder(desc: Description, start: int = START_MODES_PER_PLANE,
@@ -238,6 +276,7 @@ class ReducedMap:
         next basis - edge|, rpm (NaN for an edge at the grid's end: not an edge).
     edge_agree_rpm : the tolerance the two bases had to meet.
     converged : every checked edge within ``edge_agree_rpm``.
+    builder : the :class:`ModalBuilder` of the map's basis (band origins, peaks: same system).
     """
 
     map: object
@@ -248,6 +287,7 @@ class ReducedMap:
     band_edge_error_rpm: tuple
     edge_agree_rpm: float
     converged: bool
+    builder: ModalBuilder
 
     @property
     def max_band_edge_error_rpm(self) -> float:
@@ -340,11 +380,11 @@ def converged_map(desc: Description, damping_ratios, asymmetry_factors, speeds_r
         red_n = int(b.basis.shape[1])
         if m == _max_modes(desc, s):  # complete basis: the projection is exact
             zero = tuple(tuple(tuple((0.0, 0.0) for _ in bands) for bands in row) for row in smap.unstable_bands_rpm)
-            return ReducedMap(smap, m, 0, b.full_n_dof, red_n, zero, float(edge_agree_rpm), True)
+            return ReducedMap(smap, m, 0, b.full_n_dof, red_n, zero, float(edge_agree_rpm), True, b)
         nxt = ladder[i + 1] if i + 1 < len(ladder) else min(2 * m, _max_modes(desc, s))
         errs = band_edge_errors(desc, smap, modal_builder(desc, nxt, s), method=method, harmonics=harmonics)
         flat = [e for row in errs for bands in row for pair in bands for e in pair if not np.isnan(e)]
         ok = all(e <= edge_agree_rpm for e in flat)
         if ok or i + 1 == len(ladder):
-            return ReducedMap(smap, m, nxt, b.full_n_dof, red_n, errs, float(edge_agree_rpm), ok)
+            return ReducedMap(smap, m, nxt, b.full_n_dof, red_n, errs, float(edge_agree_rpm), ok, b)
     raise RuntimeError("the basis ladder is empty")  # basis_ladder returns at least one basis

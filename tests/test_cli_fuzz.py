@@ -7,6 +7,7 @@ Work that would exhaust memory or time is refused up front, quickly, with the li
 
 from __future__ import annotations
 
+import json
 import math
 import time
 
@@ -158,12 +159,15 @@ def test_sizes_that_would_exhaust_the_machine_are_refused_at_once(capsys, argv, 
 def test_fine_mesh_hill_refused_with_the_memory_limit(tmp_path, capsys):
     p = tmp_path / "fine.toml"
     p.write_text(dumps_description(default_description().with_tube(elements_per_span=200)))
-    # a map solves the dense Hill problem at every speed (one speed goes through the modal
-    # reduction instead, see test_cli.py)
-    rc = main(["map", "--speeds-rpm", "1000,1100", "--damping-ratios", "0.02", "--asymmetry-factors", "1",
-               "--config", str(p)])
-    _, err = capsys.readouterr()
-    assert rc == 2 and "GiB" in err and "tube.elements_per_span" in err, err
+    # a Hill map of a fine mesh is not refused: it is solved on the modal basis
+    # (linear_models.mesh_policy), whose size, not the mesh's, bounds the Hill problem
+    fine = tmp_path / "fine8.toml"
+    fine.write_text(dumps_description(default_description().with_tube(elements_per_span=8)))
+    rc = main(["map", "--speeds-rpm", "1000,1100,1200", "--damping-ratios", "0.02", "--asymmetry-factors", "1",
+               "--config", str(fine), "--json", "--workers", "1"])
+    out, err = capsys.readouterr()
+    assert rc == 0, err
+    assert json.loads(out)["fine_mesh_reduction"]["full_n_dof"] == 94
     rc = main(["stability", "--speed-rpm", "1000", "--method", "floquet", "--config", str(p)])
     _, err = capsys.readouterr()
     assert rc == 2 and str(LIMITS["floquet_dof"]) in err, err

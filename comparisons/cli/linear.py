@@ -200,7 +200,10 @@ def cmd_stability(args: argparse.Namespace) -> int:
         payload["harmonics_chosen"] = args.harmonics is None
         if reduced is not None:
             payload["fine_mesh_reduction"] = {"modes_per_plane": reduced.modes_per_plane,
-                                              "error_estimate_1_s": reduced.error_estimate_per_s}
+                                              "error_estimate_1_s": reduced.error_estimate_per_s,
+                                              "full_n_dof": reduced.full_n_dof,
+                                              "reduced_n_dof": int(r.exponents.size // 2),
+                                              "converged": reduced.converged}
         payload["max_edge_weight"] = float(np.max(r.edge_weight)) if np.size(r.edge_weight) else 0.0
         payload["residual_eq35"] = r.residual_eq35.to_dict() if r.residual_eq35 is not None else None
         payload["certified_exact"] = bool(r.certified_exact)
@@ -213,6 +216,11 @@ def cmd_stability(args: argparse.Namespace) -> int:
     payload["origin"] = None  # filled with the computed band origin when unstable
     if not payload["stable"]:
         text.append(_origin_line(d, args, payload))
+    if method.takes_harmonics and reduced is not None:
+        text.append(f"fine mesh ({reduced.full_n_dof} DOF): solved on {reduced.modes_per_plane} modes per plane + tip "
+                    f"slopes ({payload['fine_mesh_reduction']['reduced_n_dof']} DOF), max Re rho within "
+                    f"{reduced.error_estimate_per_s:.1e} 1/s of the next smaller basis"
+                    + ("" if reduced.converged else " (NOT converged: the basis reached its limit)"))
     if method.takes_harmonics:
         res35 = payload["residual_eq35"] or {}
         text.append(f"truncation L = {r.harmonics}{' (chosen by the edge-weight criterion)' if args.harmonics is None else ''}: max edge-block weight {payload['max_edge_weight']:.2e}; "
@@ -238,25 +246,39 @@ def _origin_line(d, args: argparse.Namespace, payload: dict) -> str:
     return f"origin (band {o.band_rpm[0]:.2f}-{o.band_rpm[1]:.2f} rpm, {o.kind}): {origin_clause(o)}"
 
 
-#: Above this many DOF the leading exponent at one speed comes from the modal reduction with
-#: its a-posteriori check (``linear_models.fine_mesh``): the dense Hill problem of 382 DOF took
-#: 42 s (255 s under load), the reduction 1.0-1.7 s with the same max Re rho to 1e-4 1/s.
-FINE_MESH_DOF = 60
-
-
 def _hill_at(d, args: argparse.Namespace, method):
-    """(Hill result, fine-mesh reduction or None) at ``--speed-rpm`` (``method``: the registry's Hill)."""
-    from linear_models.fem import build_dof_map
+    """(Hill result, fine-mesh reduction or None) at ``--speed-rpm`` (``method``: the registry's Hill).
+
+    A mesh above ``linear_models.mesh_policy.FINE_MESH_DOF`` is solved on its modal basis
+    (``linear_models.fine_mesh``), with the error estimate of the last basis step.
+    """
+    from linear_models.mesh_policy import is_fine
     from linear_models.rotor import glider_system
 
-    if build_dof_map(d).n_dof > FINE_MESH_DOF:
+    if is_fine(d):
         from linear_models.fine_mesh import leading_exponent
 
-        red = leading_exponent(d, args.speed_rpm)
+        _check_reduced_hill_size(args.harmonics)
+        red = leading_exponent(d, args.speed_rpm, harmonics=args.harmonics)
         return red.hill, red
     check_hill_size(d, args.harmonics)
     sys_ = glider_system(d, args.speed_rpm)
     return method.solve(sys_, harmonics=args.harmonics), None
+
+
+def _check_reduced_hill_size(harmonics: int | None) -> None:
+    """Refuse a user's ``--harmonics`` whose Hill problem on the largest modal basis would not fit in memory."""
+    from linear_models.hill import HARMONICS_LADDER
+    from linear_models.mesh_policy import MAX_MODES_PER_PLANE
+
+    L = max(HARMONICS_LADDER) if harmonics is None else int(harmonics)
+    n = 2 * (MAX_MODES_PER_PLANE + 1)  # interior modes plus the tip slope, two planes
+    size = (2 * L + 1) * 2 * n
+    need = 3 * 16 * size * size
+    if need > LIMITS["hill_bytes"]:
+        raise UsageError(f"--harmonics = {L}: the Hill hyper-matrix on the fine mesh's largest modal basis "
+                         f"({n} DOF) has size {size} and needs ~{need / 2**30:.1f} GiB, above the limit "
+                         f"{LIMITS['hill_bytes'] / 2**30:.0f} GiB; use a smaller --harmonics")
 
 
 def _reduction(d, args: argparse.Namespace, payload: dict) -> str:
@@ -293,8 +315,14 @@ def _map_inputs(args: argparse.Namespace):
     if points > LIMITS["map_points"]:
         raise UsageError(f"--damping-ratios x --asymmetry-factors x --speeds-rpm = {points} points, more than the "
                          f"limit {LIMITS['map_points']}")
+    from linear_models.mesh_policy import is_fine
+
+    fine = is_fine(d)
     if get_method(args.method).takes_harmonics:
-        check_hill_size(d, args.harmonics)
+        if fine:  # solved on the modal basis (linear_models.mesh_policy): its size is what counts
+            _check_reduced_hill_size(args.harmonics)
+        else:
+            check_hill_size(d, args.harmonics)
     else:
         check_floquet_size(d)
     return d, zs, fs, sp, writable_dir(args.out) if args.out else None
@@ -317,26 +345,47 @@ def _run_map(args: argparse.Namespace, inputs, ex) -> int:
     inline = isinstance(ex, InlineExecutor)
     if not inline:  # band origins need scipy (~0.3 s to import): import it while this process waits for the workers
         threading.Thread(target=_prefetch, args=("linear_models.band_origin",), daemon=True).start()
+    from linear_models.mesh_policy import converged_map, is_fine
+
     # one process: no executor, so that all rows are swept as one task (stability_map.HILL_ROWS_PER_TASK)
-    m = stability_map(d, zs, fs, sp, method=args.method, harmonics=args.harmonics,
-                      progress=progress("map", args), executor=None if inline else ex)
+    reduced = None
+    if is_fine(d):  # on the modal basis, every band edge checked on the next one
+        reduced = converged_map(d, zs, fs, sp, method=args.method, harmonics=args.harmonics,
+                                progress=progress("map", args), executor=None if inline else ex)
+        m = reduced.map
+    else:
+        m = stability_map(d, zs, fs, sp, method=args.method, harmonics=args.harmonics,
+                          progress=progress("map", args), executor=None if inline else ex)
     from linear_models.band_origin import map_band_origins
 
     from comparisons.harness.findings import origin_clause
 
-    origins = map_band_origins(d, m)
+    origins = map_band_origins(d, m, system_builder=None if reduced is None else reduced.builder)
     payload = m.to_dict()
+    if reduced is not None:
+        payload["fine_mesh_reduction"] = reduced.to_dict()
     payload["band_origins"] = origins.to_dict()["band_origins"]
     lines = [f"stability map ({args.method}), {len(zs)} x {len(fs)} x {len(sp)} points"
              + (f", L per point {sorted(set(np.ravel(payload['harmonics_used']).tolist()))} (edge-weight criterion)"
                 if payload.get("harmonics_used") is not None else "")
              + (f", {payload['tracked_points']} tracked" if payload.get("tracked_points") is not None else "")]
+    if reduced is not None:
+        lines.append(f"  fine mesh ({reduced.full_n_dof} DOF): solved on {reduced.modes_per_plane} modes per plane + tip "
+                     f"slopes ({reduced.reduced_n_dof} DOF); every band edge checked on {reduced.check_modes_per_plane} "
+                     f"modes per plane: moved by at most {reduced.max_band_edge_error_rpm:.3f} rpm"
+                     + ("" if reduced.converged else f" (NOT within {reduced.edge_agree_rpm:g} rpm: the basis reached "
+                                                    "its limit)"))
     any_unstable = False
     for iz, z in enumerate(zs):
         for ia, f in enumerate(fs):
             b = m.unstable_bands_rpm[iz][ia]
             any_unstable |= bool(b)
-            bs = ", ".join(f"{lo:.2f}-{hi:.2f}" for lo, hi in b) or "none"
+            if reduced is not None:  # each edge with its shift on the next basis
+                errs = reduced.band_edge_error_rpm[iz][ia]
+                bs = ", ".join(f"{lo:.2f}-{hi:.2f} (edges +-{_err_text(elo)}/{_err_text(ehi)} rpm)"
+                               for (lo, hi), (elo, ehi) in zip(b, errs)) or "none"
+            else:
+                bs = ", ".join(f"{lo:.2f}-{hi:.2f}" for lo, hi in b) or "none"
             lines.append(f"  zeta = {z:.3g}, f_dJ = {f:g}: unstable bands [rpm]: {bs}")
             lines += [f"    {lo:.2f}-{hi:.2f}: {o.kind}: {origin_clause(o)}"
                       for (lo, hi), o in zip(b, origins.origins[iz][ia])]
@@ -350,6 +399,11 @@ def _run_map(args: argparse.Namespace, inputs, ex) -> int:
         write_json(out / "map.json", stamp(payload, "map"))
     emit(args, payload, "\n".join(lines))
     return 1 if (args.fail_on_unstable and any_unstable) else 0
+
+
+def _err_text(e: float) -> str:
+    """A band edge's error estimate, a dash for an edge at the grid's end (not checked)."""
+    return "-" if not np.isfinite(e) else f"{e:.3f}"
 
 
 # -- campbell ---------------------------------------------------------------------------
