@@ -159,3 +159,20 @@ def test_validate_confirms_consistent_descriptions_at_every_speed(name, tmp_path
         for m in p["matched"]:
             if m["judged"]:
                 assert m["resolved"] and abs(m["delta_re_1_s"]) <= t["exponent_1_s"], (p["speed_rpm"], m)
+
+
+def test_a_campaign_checks_the_band_edges_and_the_listed_speeds():
+    """``mbs_speeds = ["band-edges", 300, 2500]``: validate's sweep at few speeds, per variant."""
+    from comparisons.campaign.plan import MBS_BAND_EDGES, plan_from_dict
+    from comparisons.campaign.tasks import mbs_speeds_for
+    from comparisons.harness.sweep import EDGE_OFFSET_RPM
+
+    plan = plan_from_dict({"grid": {"damping.modal_damping_ratio": [0.02]},
+                           "run": {"mbs_speeds": [MBS_BAND_EDGES, 300, 2500]}})
+    band, peak = (1290.0, 1310.0), 1300.0
+    payload = {"speeds_rpm": [300.0, peak, 2500.0], "max_real_exponent": [-2.0, 0.1, -1.0],
+               "unstable_bands_rpm": [list(band)], "peak_speed_rpm": peak}
+    want = [300.0, band[0] + EDGE_OFFSET_RPM, peak, band[1] - EDGE_OFFSET_RPM, 2500.0]
+    assert mbs_speeds_for(plan.run, payload) == want
+    payload.update(unstable_bands_rpm=[], max_real_exponent=[-2.0, -0.1, -1.0])
+    assert mbs_speeds_for(plan.run, payload) == [300.0, 2500.0], "no band: the listed speeds only"

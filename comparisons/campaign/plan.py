@@ -9,7 +9,8 @@ A plan is TOML (see :data:`TEMPLATE` and ``rotorstab campaign --template``)::
     [run]
     speeds_rpm = "LO:HI:N"                # the linear map per variant (or a list of rpm; default
                                           # comparisons.results.defaults.MAP_SPEEDS_SPEC, the operating range)
-    mbs_speeds = "band-edges"             # multibody check: "band-edges", a list of rpm, or "none"
+    mbs_speeds = "band-edges"             # multibody check: "band-edges", a list of rpm, or "none";
+                                          # ["band-edges", 300, 2500]: both (validate's sweep, few speeds)
 
 or, instead of ``[grid]``, ``[samples]`` with ``n``, ``seed`` and per key a range
 ``{ low = 0.9, high = 1.1 }`` or a normal distribution ``{ dist = "normal", mean = 1.0,
@@ -85,6 +86,10 @@ class RunSpec:
 
     speeds_rpm : the linear map's grid, rpm.
     mbs_speeds : ``"band-edges"`` (edges and peak of every unstable band; the least stable
+        grid speed if there is none), ``"none"``, explicit speeds in rpm, or ``("band-edges",
+        *speeds)``: the band edges and peaks and these speeds (a multibody check at every
+        speed of a ``validate``-like sweep, with few uniform speeds). The first form's
+        fallback: the least stable
         grid speed if there is none), ``"none"``, or explicit speeds in rpm.
     method, harmonics : linear stability method of the map (a name of
         :data:`linear_models.methods.METHODS`, ``hill`` or ``floquet``) and the
@@ -254,6 +259,9 @@ def _run(table: Mapping[str, Any]) -> RunSpec:
     if isinstance(mbs, str):
         if mbs not in (MBS_BAND_EDGES, MBS_NONE):
             raise PlanError(f"plan [run] mbs_speeds = {mbs!r}: expected {MBS_BAND_EDGES!r}, {MBS_NONE!r} or a list of rpm")
+    elif isinstance(mbs, list) and MBS_BAND_EDGES in mbs:  # the band edges and these speeds, like validate's sweep
+        rest = [v for v in mbs if v != MBS_BAND_EDGES]
+        mbs = (MBS_BAND_EDGES,) + (_speeds(rest, "mbs_speeds") if rest else ())
     else:
         mbs = _speeds(mbs, "mbs_speeds")
     method = table.get("method", "hill")

@@ -2,7 +2,8 @@
 
 ``results.json`` (the results schema, kind ``campaign-results``) has ``variants``: one entry per variant
 of the plan, ``{"id", "parameters", "unstable_bands_rpm", "max_real_exponent_peak",
-"mbs": [{"speed_rpm", "agree", "delta_leading_1_s"}, ...]}`` plus the map itself and the
+"mbs": [{"speed_rpm", "agree", "verdict", "delta_leading_1_s"}, ...]}`` (``verdict`` the
+harness's word, e.g. "not resolved", where ``agree`` is false) plus the map itself and the
 task status, and ``analysis``:
 
 * grid and samples: per varied parameter, band edges and peak growth per variant;
@@ -50,6 +51,7 @@ def _variant_entry(vid: str, params: dict, tasks: list[StoredTask]) -> dict:
     # agree: null unless the check ran to the end (a failed or pending check neither agrees nor disagrees)
     mbs = [{"speed_rpm": t.speed_rpm, "status": t.status,
             "agree": (t.payload or {}).get("verdict") == AGREE if t.status == "done" else None,
+            "verdict": (t.payload or {}).get("verdict") if t.status == "done" else None,
             "delta_leading_1_s": (t.payload or {}).get("leading_delta_re_1_s"),
             "error": _first_line(t.error) if t.status == "failed" else None}
            for t in sorted((t for t in tasks if t.kind == MBS), key=lambda t: t.speed_rpm)]

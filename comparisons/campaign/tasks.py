@@ -88,7 +88,8 @@ def mbs_speeds_for(run: RunSpec, map_payload: Mapping[str, Any]) -> list[float]:
 
     ``"band-edges"``: both edges of every unstable band and its peak (the grid speed of the
     largest Re rho inside it); a variant without a band gets its least stable grid speed,
-    so that every variant is checked at least once. The edge checks sit
+    so that every variant is checked at least once. ``("band-edges", *speeds)``: the same
+    band speeds and the listed ones (then no fallback: the listed speeds check every variant). The edge checks sit
     ``EDGE_OFFSET_RPM`` inside the band (the centre of a band narrower than twice that),
     as in ``validate``: exactly at an edge two multipliers coincide, the identification is
     ill-conditioned (measured: a leading-exponent error of 2.8e-3 1/s at a Hill edge,
@@ -96,8 +97,9 @@ def mbs_speeds_for(run: RunSpec, map_payload: Mapping[str, Any]) -> list[float]:
     """
     if run.mbs_speeds == MBS_NONE:
         return []
-    if run.mbs_speeds != MBS_BAND_EDGES:
-        return sorted({round(float(s), SPEED_DECIMALS) for s in run.mbs_speeds})
+    listed = [] if isinstance(run.mbs_speeds, str) else [s for s in run.mbs_speeds if s != MBS_BAND_EDGES]
+    if run.mbs_speeds != MBS_BAND_EDGES and MBS_BAND_EDGES not in run.mbs_speeds:
+        return sorted({round(float(s), SPEED_DECIMALS) for s in listed})
     sp = np.asarray(map_payload["speeds_rpm"], dtype=float)
     v = np.array([np.nan if x is None else x for x in map_payload["max_real_exponent"]], dtype=float)
     out = set()
@@ -106,9 +108,9 @@ def mbs_speeds_for(run: RunSpec, map_payload: Mapping[str, Any]) -> list[float]:
         out |= band_edge_speeds(lo, hi)
         if inside.any():
             out.add(float(sp[inside][np.argmax(v[inside])]))
-    if not out and map_payload.get("peak_speed_rpm") is not None:
+    if not out and not listed and map_payload.get("peak_speed_rpm") is not None:
         out.add(map_payload["peak_speed_rpm"])
-    return sorted({round(float(s), SPEED_DECIMALS) for s in out})
+    return sorted({round(float(s), SPEED_DECIMALS) for s in out | {float(s) for s in listed}})
 
 
 def _run_map(desc, settings: Mapping[str, Any]) -> dict:

@@ -26,15 +26,16 @@ from linear_models.rotor import parameter_period_s
 from comparisons.results import defaults
 from comparisons.results.jsonio import cplx, write_json
 from comparisons.results.schema import SCHEMA, SchemaError, check
-from comparisons.results.verdict_words import AGREE
+from comparisons.results.verdict_words import DISAGREE
 from comparisons.results.validate_results import (VALIDATE_KIND, BeamCheckRecord, CampbellRecord, ForcedRecord, MapRecord,
                                                   MultiplierSet, Mutation, SpeedPoint, StepConvergence, TimeHistory,
                                                   ValidateResults, ValidateSettings, ValidateSummary,
                                                   ValidateTolerances)
 from comparisons.harness.sweep import SideJob, SideResult, run_sweep, validation_speeds
 from comparisons.harness.verdicts import with_forced_verdicts
-from comparisons.harness.validation import (SimulationSettings, Tolerances, compare, fit_at_steps, identify_mbs, predict,
-                         predicted_near_boundary)
+from comparisons.harness.validation import (CHECK_FRACTION, RESOLVE_MARGIN_1_S, STEPS_PER_MODE_CYCLE,
+                                            SimulationSettings, Tolerances, compare, fit_at_steps, identify_mbs,
+                                            predict, predicted_near_boundary)
 
 __all__ = ["StoredResultsError", "run_validation", "attach_stored_files", "write_outputs", "load_results",
            "rebuild_report"]
@@ -154,7 +155,10 @@ def _mutations(points: tuple[SpeedPoint, ...], tol: Tolerances,
             ident = np.array(pairs_to_complex(p.identified.exponents_1_s, field="identified.exponents_1_s"))
             modes = p.identified.modes
             modes = np.array([[complex(*z) for z in col] for col in modes]).T if modes else None
-            if compare(pred, ident, tol, modes).verdict != AGREE:
+            est = np.array([np.inf if e is None else e for e in p.identified.error_estimates], dtype=float)
+            # rejected where it disagrees; an exponent the identification did not resolve
+            # rejects nothing (the same estimate makes it "not resolved" for the real model)
+            if compare(pred, ident, tol, modes, est).verdict == DISAGREE:
                 flagged_at.append(p.speed_rpm)
         out.append(Mutation(name=name, flagged=bool(flagged_at), n_speeds_flagged=len(flagged_at),
                             flagged_at_rpm=flagged_at, band_rpm=band,
@@ -274,8 +278,11 @@ INTEGRATOR_TEXT = ("Exudyn generalized-alpha in Newmark mode (trapezoidal, no nu
                    "index-2 constraints, modified Newton")
 IDENTIFICATION_TEXT = ("full-state DMD on stroboscopic samples x(k T_P), Richardson h^2 extrapolation "
                        "from (n1/2, n1) steps per T_P, from (n1, n2) where the predicted or the "
-                       "screened leading |Re rho| < screen_margin_1_s (each point's "
-                       "identified.steps_per_period)")
+                       "screened leading |Re rho| < screen_margin_1_s; the pair raised (same ratio) to "
+                       f"{STEPS_PER_MODE_CYCLE} steps per cycle of the fastest mode with Re rho above the judged "
+                       f"window less {RESOLVE_MARGIN_1_S:g} 1/s, and checked by a third step (twice the finer) "
+                       f"where an error estimate reaches {CHECK_FRACTION:g} of its tolerance (each point's "
+                       "identified.steps_per_period and settings)")
 
 
 def _sweep_results(desc: Description, sweep, settings: SimulationSettings, tol: Tolerances, harmonics: int | None,

@@ -152,6 +152,11 @@ CHECK_FRACTION = 0.5
 #: exponent have the ratio 4 within this (measured 3.99 and 4.01 in range at 300 rpm, zeta
 #: 0.5 %; -5.8 outside it, where the pair had swapped partners).
 ASYMPTOTIC_RATIO_TOL = 1.0
+#: At most this many third steps (each twice the previous finest): where three steps are not
+#: yet in the h^2 range, one more halving tells whether the finer pair is. Measured at 300 rpm,
+#: stiffness_factor_z 0.8, zeta 0.5 %: (425, 850, 1700) per T_P were not in range for the
+#: second bending pair while (850, 1700) agreed with Floquet to 4e-5 1/s.
+MAX_CHECK_STEPS = 2
 #: Changes of an exponent between steps below this (1/s) are identification noise, not a
 #: step error, and say nothing about the asymptotic range (a hundredth of the leading tolerance).
 STEP_CHANGE_FLOOR_1_S = 1e-5
@@ -542,20 +547,23 @@ def identify_mbs(desc: Description, speed_rpm: float, settings: SimulationSettin
         tp0 = fits[pair[1]][0].period_s
         corr = _correction(ex)
         err = plan.limit_errors(corr, _fit_sigma(fits, pair, ex), tp0 / pair[1])
-        if plan.needs_check(ex.exponents, err, corr):
+        for _ in range(MAX_CHECK_STEPS):
+            if not plan.needs_check(ex.exponents, err, corr):
+                break
             check = 2 * pair[1]
             run(check)
             coarse = ex
             pair = (pair[1], check)
             ex = _extrapolate_pair(fits, pair)
-            err = (plan.limit_errors(_correction(ex), _fit_sigma(fits, pair, ex), tp0 / pair[1])
+            corr = _correction(ex)
+            err = (plan.limit_errors(corr, _fit_sigma(fits, pair, ex), tp0 / pair[1])
                    + _outside_asymptotic(coarse, ex))
     id2, runs = fits[pair[1]]
     tp = id2.period_s
     j2 = [j for _, j in ex.pairs]
     return Identified(
         as_measured=_as_measured(runs, tp),
-        modes=np.asarray(id2.modes)[:, j2],
+        modes=_extrapolate_modes(fits, pair, ex),
         speed_rpm=float(speed_rpm), period_s=tp, exponents=ex.exponents, exponents_h1=ex.exponents_h1,
         exponents_h2=ex.exponents_h2, error_estimate=err, model_order=int(id2.model_order),
         residual=float(id2.residual), settings=st, step_s=(tp / pair[0], tp / pair[1]),
@@ -566,6 +574,28 @@ def identify_mbs(desc: Description, speed_rpm: float, settings: SimulationSettin
         check_steps_per_period=check,
         resolve_rad_s=plan.resolve_rad_s if plan is not None else None,
     )
+
+
+def _extrapolate_modes(fits: dict, pair: tuple[int, int], ex: "StepExtrapolation") -> np.ndarray:
+    """The identified mode shapes (columns, aligned with ``ex.exponents``), Richardson-extrapolated like
+    the exponents: the coarse step's shape scaled onto the fine one's (complex least squares), then
+    v2 + (v2 - v1) / ((h1 / h2)^2 - 1).
+
+    The trapezoidal rule's O(h^2) error is in the eigenvectors too: measured at 1969 rpm on the
+    anisotropic tube (stiffness_factor_z 0.8, zeta 0.5 %) the leading mode's 1 - MAC against
+    Floquet was 2.0e-3 at T_P/200, 1.1e-4 at T_P/400 (over the 1e-4 the MAC tolerance allows)
+    and 2.1e-6 extrapolated.
+    """
+    (id1, _), (id2, _) = fits[pair[0]], fits[pair[1]]
+    m1, m2 = np.asarray(id1.modes), np.asarray(id2.modes)
+    r = (pair[1] / pair[0]) ** 2 - 1.0
+    out = np.empty((m2.shape[0], len(ex.pairs)), dtype=complex)
+    for k, (i, j) in enumerate(ex.pairs):
+        v1, v2 = m1[:, i], m2[:, j]
+        n1 = np.vdot(v1, v1)
+        v1 = v1 * (np.vdot(v1, v2) / n1) if abs(n1) > 0 else v1
+        out[:, k] = v2 + (v2 - v1) / r
+    return out
 
 
 def _fit_sigma(fits: dict, pair: tuple[int, int], ex: "StepExtrapolation") -> np.ndarray:
