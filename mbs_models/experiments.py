@@ -36,7 +36,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
-from typing import Any, Sequence
+from typing import Any, Callable, Sequence
 
 import numpy as np
 from scipy import signal
@@ -50,6 +50,9 @@ from .coordinate_map import PLANE_HORIZONTAL, PLANE_VERTICAL
 __all__ = [
     "ExperimentInputError",
     "SampledRecord",
+    "RampChunk",
+    "RAMP_CHUNKS",
+    "ramp_chunk_steps",
     "DEFAULT_OVERSAMPLING",
     "OPERATION_SOLVER",
     "TAPTEST_RECORD_S",
@@ -90,6 +93,15 @@ OPERATION_SOLVER = em.SolverSettings(use_newmark=False, use_index2_constraints=F
 
 class ExperimentInputError(ValueError):
     """Bad input to a simulated experiment; the message names the option and its value."""
+
+
+#: Chunks of a ramp: each is a fresh model started from the previous chunk's end state (the
+#: beam coordinates and their rates; the rotor's state follows from the tip's and the drive's),
+#: so a long ramp shows its progress, and what is finished can be kept and continued from
+#: (:func:`simulate_ramp`). Twenty: a tick per 3 s of the default 60 s ramp; a restart costs
+#: one model build (~0.05 s) and resets generalized alpha's algorithmic accelerations to the
+#: consistent ones, a change of the records far below their noise (measured in docs/testing.md).
+RAMP_CHUNKS = 20
 
 
 @dataclass(frozen=True)
@@ -133,6 +145,46 @@ class SampledRecord:
             out[k] = v.tolist() if isinstance(v, np.ndarray) else list(v) if isinstance(v, tuple) else v
         out["steps_per_second"] = self.steps_per_second
         return out
+
+
+@dataclass(frozen=True)
+class RampChunk:
+    """One finished chunk of a ramp: its samples and the state the next chunk starts from.
+
+    Attributes
+    ----------
+    index, n_chunks : this chunk's number (from 0) and how many the ramp has.
+    first_step, last_step : its first and last integration step (global numbering); the last
+        is the next chunk's first, whose sample that chunk records.
+    times_s : (m,) its sample times, s (global steps first_step, first_step + oversampling, ...
+        before last_step; the final chunk includes last_step when it falls on a sample).
+    acceleration_m_s2, displacement_m : (s, 2, m) at the stations.
+    tacho_rad : (m,) rotor angle psi, rad.
+    end_state : (y, y') in the beam coordinates at last_step: the next chunk's initial state.
+    wall_time_s : solver wall time of the chunk, s.
+    """
+
+    index: int
+    n_chunks: int
+    first_step: int
+    last_step: int
+    times_s: np.ndarray
+    acceleration_m_s2: np.ndarray
+    displacement_m: np.ndarray
+    tacho_rad: np.ndarray
+    end_state: tuple[np.ndarray, np.ndarray]
+    wall_time_s: float
+
+
+def ramp_chunk_steps(n_steps: int, oversampling: int, n_chunks: int = RAMP_CHUNKS) -> list[int]:
+    """Chunk boundaries (global step numbers, first 0, last ``n_steps``), each on a sample.
+
+    Fewer chunks than asked when the ramp has fewer samples than ``n_chunks``.
+    """
+    n_samples = n_steps // oversampling
+    k = max(1, min(int(n_chunks), n_samples))
+    bounds = [int(round(i * n_samples / k)) * oversampling for i in range(k)] + [int(n_steps)]
+    return sorted(set(bounds))
 
 
 def _positive(name: str, value: Any) -> float:
@@ -266,7 +318,9 @@ def _operating_record(desc: Description, drive: em.Drive, n_steps: int, h: float
 def simulate_ramp(desc: Description, from_rpm: float, to_rpm: float, duration_s: float, *,
                   unbalance_kg_m: float | None = None, two_per_rev_n: float = 0.0,
                   sensors: Sequence[dict] | None = None, oversampling: int = 2,
-                  blade_angle_rad: float = 0.0) -> SampledRecord:
+                  blade_angle_rad: float = 0.0, n_chunks: int = RAMP_CHUNKS,
+                  done: Sequence[RampChunk] = (),
+                  on_chunk: Callable[[RampChunk], None] | None = None) -> SampledRecord:
     """Run-up (``from < to``) or run-down: linear speed ramp, static unbalance, optional 2/rev force.
 
     The drive prescribes psi(t) = psi_0 + int omega dt through a symbolic user function
@@ -277,6 +331,13 @@ def simulate_ramp(desc: Description, from_rpm: float, to_rpm: float, duration_s:
     modes is tiny in operation, so no anti-aliasing filter is applied here -- it would smear
     the start of the record).
 
+    The ramp is integrated in ``n_chunks`` chunks (:func:`ramp_chunk_steps`): each builds the
+    model afresh with the drive's speed and angle at the chunk's start (the closed form
+    :meth:`~mbs_models.exudyn_model.Drive.angle_at`) and the previous chunk's end state, so a
+    chunk depends only on that state and its step numbers: the chunks of an interrupted run
+    (``done``, in order) and a continued one give the records of one uninterrupted run bit
+    for bit.
+
     Parameters
     ----------
     from_rpm, to_rpm : speeds, rpm (> 0, different).
@@ -284,6 +345,9 @@ def simulate_ramp(desc: Description, from_rpm: float, to_rpm: float, duration_s:
     unbalance_kg_m : U = m e, kg m (default ``desc.rig.unbalance_kg_m``).
     two_per_rev_n : amplitude of a tip force rotating at 2 psi (blade passing), N; 0 = none.
     oversampling : steps per sample (2: h = 1 / 4096 s at the default rate; 1e5 steps for 60 s).
+    n_chunks : chunks of the integration (see above).
+    done : chunks finished earlier (the first ones, in order), e.g. read back from disk.
+    on_chunk : called with each chunk this call finishes (to store it, to show progress).
     """
     start, end = em.check_speed_rpm(from_rpm), em.check_speed_rpm(to_rpm)
     if start == end:
@@ -301,7 +365,59 @@ def simulate_ramp(desc: Description, from_rpm: float, to_rpm: float, duration_s:
                      final_speed_rad_s=em.speed_rad_s(end), ramp_s=dur)
     n = int(round(dur / h))
     what = f"{'run-up' if end > start else 'run-down'} {start:g} -> {end:g} rpm in {dur:g} s"
-    return _operating_record(desc, drive, n, h, ov, _sensors(desc, sensors), u, two_per_rev_n, what, fs)
+    bounds = ramp_chunk_steps(n, ov, _whole("n_chunks", n_chunks))
+    sens = _sensors(desc, sensors)
+    chunks = list(done)
+    for i, c in enumerate(chunks):
+        if c.index != i or c.n_chunks != len(bounds) - 1 or (c.first_step, c.last_step) != (bounds[i], bounds[i + 1]):
+            raise ExperimentInputError(f"done[{i}]: chunk {c.index} of {c.n_chunks} (steps {c.first_step}.."
+                                       f"{c.last_step}) is not chunk {i} of this ramp's {len(bounds) - 1}")
+    for i in range(len(chunks), len(bounds) - 1):
+        state = chunks[-1].end_state if chunks else None
+        chunk = _ramp_chunk(desc, drive, i, bounds, h, ov, sens, u, two_per_rev_n, state,
+                            f"{what}, chunk {i + 1} of {len(bounds) - 1}")
+        chunks.append(chunk)
+        if on_chunk is not None:
+            on_chunk(chunk)
+    cat = np.concatenate
+    return SampledRecord(sample_rate_hz=fs, times_s=cat([c.times_s for c in chunks]), sensors=sens,
+                         directions=tuple(DIRECTIONS),
+                         acceleration_m_s2=cat([c.acceleration_m_s2 for c in chunks], axis=-1),
+                         displacement_m=cat([c.displacement_m for c in chunks], axis=-1), force_n=None,
+                         tacho_rad=cat([c.tacho_rad for c in chunks]), step_s=h, n_steps=n,
+                         wall_time_s=float(sum(c.wall_time_s for c in chunks)))
+
+
+def _ramp_chunk(desc: Description, drive: em.Drive, index: int, bounds: list[int], h: float, ov: int,
+                sensors: tuple, unbalance_kg_m: float, two_per_rev_n: float, state: Any, what: str) -> RampChunk:
+    """Chunk ``index`` of the ramp ``drive``: steps bounds[index]..bounds[index + 1] from ``state``."""
+    s0, s1 = bounds[index], bounds[index + 1]
+    t0, t1 = s0 * h, s1 * h
+    w0, dw, tr = drive.speed_rad_s, drive.final_speed_rad_s - drive.speed_rad_s, drive.ramp_s
+
+    def speed(t: float) -> float:
+        return w0 + dw * min(t / tr, 1.0)
+
+    local = em.Drive(em.DRIVE_SPEED_RAMP, speed(t0), float(drive.angle_at(t0)), final_speed_rad_s=speed(t1),
+                     ramp_s=t1 - t0)
+    (handle,) = em.build_copies(desc, local, [state], accelerations=True, unbalance_kg_m=float(unbalance_kg_m))
+    keep = ()
+    if two_per_rev_n:
+        keep = em.add_two_per_rev_force(handle.mbs, handle.part, local, float(two_per_rev_n))
+        handle.mbs.Assemble()
+    run = _run(handle, s1 - s0, h, what, OPERATION_SOLVER)
+    del keep  # the symbolic load functions had to outlive the run
+    _, disp, acc = _stations(handle, sensors)
+    psi = _spin(handle)
+    final = index == len(bounds) - 2
+    local_steps = np.arange(0, s1 - s0 + (1 if final else 0), ov)
+    y, yd = handle.beam_state()
+    return RampChunk(index=index, n_chunks=len(bounds) - 1, first_step=s0, last_step=s1,
+                     # C order, as the chunks read back from disk have it: a later FFT or mean then
+                     # takes the same path (and rounding) for a resumed and an uninterrupted run
+                     times_s=(s0 + local_steps) * h, acceleration_m_s2=np.ascontiguousarray(acc[..., local_steps]),
+                     displacement_m=np.ascontiguousarray(disp[..., local_steps]), tacho_rad=psi[local_steps],
+                     end_state=(np.array(y, dtype=float), np.array(yd, dtype=float)), wall_time_s=run.wall_time_s)
 
 
 def steady_record_steps(speed_rpm: float, settle_s: float, revolutions: int,

@@ -123,8 +123,9 @@ def main(argv: Sequence[str] | None = None) -> int:
         return rc
     except KeyboardInterrupt:
         out = getattr(args, "out", None)
-        hint = (f"; finished speeds are kept in {out}/points, continue with --resume"
-                if args.command == "validate" else "")
+        hint = {"validate": f"; finished speeds are kept in {out}/points, continue with --resume",
+                "runup": f"; finished chunks are kept in {out}/runup_chunks, continue with --resume"}.get(
+                    args.command, "") if out else ""
         sys.stderr.write(f"rotorstab {args.command}: interrupted{hint}\n")
         return 130
     except Exception as exc:  # noqa: BLE001 - sorted into bad input (exit 2) or a visible bug (exit 3)

@@ -126,7 +126,7 @@ def cmd_taptest(args: argparse.Namespace) -> int:
 
 # -- runup ------------------------------------------------------------------------------
 def cmd_runup(args: argparse.Namespace) -> int:
-    from comparisons.harness.rig_tests import run_runup
+    from comparisons.harness.rig_tests import RUNUP_CHUNK_DIR, RampChunkStore, run_runup
     from comparisons.report.figures.rig_plots import plot_order_cuts, plot_waterfall
     from comparisons.testlab import write_uff58
     if args.from_rpm == args.to_rpm:
@@ -135,14 +135,19 @@ def cmd_runup(args: argparse.Namespace) -> int:
     if d.rig.unbalance_kg_m == 0 and args.two_per_rev_n == 0:
         raise UsageError("--unbalance-kg-m = 0 (or rig.unbalance_kg_m = 0) with --two-per-rev-n = 0: nothing "
                          "excites the ramp, every record would be zero; give a U > 0 or a 2/rev force")
+    if args.resume and not args.out:
+        raise UsageError("--resume needs --out DIR: the finished chunks of an interrupted run are kept there")
     out = writable_dir(args.out) if args.out else None
+    chunks = out / RUNUP_CHUNK_DIR if out is not None else None
     run = run_runup(d, args.from_rpm, args.to_rpm, args.duration_s, two_per_rev_n=args.two_per_rev_n,
-                    noise_ratio=args.noise_ratio, seed=args.seed)
+                    noise_ratio=args.noise_ratio, seed=args.seed, chunk_dir=chunks, resume=args.resume,
+                    progress=progress("runup", args))
     payload = run.payload
     if out is not None:
         write_json(out / "results.json", stamp({**payload, "figure_data": run.figure_data}, "runup"))
         write_uff58(out / "timeseries.uff", run.uff_records)
         _save(out, {"waterfall": plot_waterfall(run.figure_data), "order_cuts": plot_order_cuts(run.figure_data)})
+        RampChunkStore(chunks, {}).clear()  # the results hold everything the chunks did
     cs = payload["critical_speeds_rpm"]
     kind = "run-up" if args.to_rpm > args.from_rpm else "run-down"
     lines = [f"{kind} {args.from_rpm:g} -> {args.to_rpm:g} rpm in {args.duration_s:g} s "
@@ -231,6 +236,8 @@ def register(sub) -> None:
     s.add_argument("--two-per-rev-n", type=positive_float("--two-per-rev-n", allow_zero=True), default=0.0,
                    help="amplitude of a 2/rev tip force rotating with 2 psi (blade passing), N")
     _noise_options(s)
+    s.add_argument("--resume", action="store_true",
+                   help="continue an interrupted run from the chunks kept in --out DIR/runup_chunks")
     s.set_defaults(func=cmd_runup)
 
     s = sub.add_parser("forced", help="steady 1x unbalance response vs speed (linear; --mbs: multibody beside)",

@@ -11,7 +11,10 @@ and whatever the files need.
   Or the same identification on a measured UFF file.
 * :func:`run_runup` (Sec. 2.3, Fig. 4): the ramp, order analysis (window-averaged speed from
   the tachometer), 1x peaks next to the linear 1x critical speeds, and the linear amplification
-  through the unstable bands along the same profile (:mod:`linear_models.ramp`).
+  through the unstable bands along the same profile (:mod:`linear_models.ramp`). The ramp is
+  integrated in chunks (:data:`mbs_models.experiments.RAMP_CHUNKS`); with a ``chunk_dir`` each
+  finished chunk is kept on disk (:class:`RampChunkStore`) and ``resume`` continues from them,
+  bit for bit the records of one uninterrupted run.
 * :func:`run_forced`: the linear steady unbalance response (:mod:`linear_models.forced`), and with
   ``mbs`` the multibody run at constant speed to steady state, 1x amplitude and phase per station,
   judged against the harmonic balance by :func:`comparisons.harness.verdicts.judge_forced`.
@@ -19,7 +22,10 @@ and whatever the files need.
 
 from __future__ import annotations
 
+import json
 import math
+import os
+import shutil
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, Callable, Sequence
@@ -51,6 +57,8 @@ __all__ = [
     "run_taptest",
     "taptest_from_uff",
     "RunupRun",
+    "RampChunkStore",
+    "RUNUP_CHUNK_DIR",
     "run_runup",
     "run_forced",
     "HIT_FORCE_SPREAD",
@@ -82,6 +90,9 @@ RUNUP_WINDOW_S = 1.0
 PLANE_FRACTION_TOL = 0.1
 #: Overlap of neighbouring order-analysis windows (the test lab's default).
 RUNUP_OVERLAP = 0.75
+#: Folder of ``runup --out DIR`` that keeps the finished chunks of the ramp until the results
+#: are written (``--resume`` reads them back; removed after a complete run).
+RUNUP_CHUNK_DIR = "runup_chunks"
 #: Shortest ramp, s: one analysis window plus one hop, so the record holds two whole windows
 #: (the order analysis needs a complete window; a peak needs more than one speed).
 MIN_RUNUP_DURATION_S = RUNUP_WINDOW_S * (2.0 - RUNUP_OVERLAP)
@@ -324,12 +335,85 @@ def _ramp_records(rec, sensors) -> list[dict]:
     return out
 
 
+class RampChunkStore:
+    """The finished chunks of one ramp on disk: ``DIR/settings.json`` and ``DIR/chunk_NNN.npz``.
+
+    ``settings`` are the simulation's inputs (description, speeds, duration, forces, chunks);
+    chunks are only continued by a run of the same settings. Every file is written to a
+    temporary name and renamed, so an interrupt leaves whole chunks only.
+    """
+
+    def __init__(self, directory: str | Path, settings: dict):
+        self.directory = Path(directory)
+        self.settings = json.loads(json.dumps(settings))  # the form it has when read back
+
+    def _chunk_path(self, index: int) -> Path:
+        return self.directory / f"chunk_{index:03d}.npz"
+
+    def load(self) -> list:
+        """The chunks stored for these settings, in order (none when there are none).
+
+        Raises
+        ------
+        ExperimentError
+            If the stored chunks belong to other settings (names the first that differs).
+        """
+        from mbs_models.experiments import RampChunk
+
+        meta = self.directory / "settings.json"
+        if not meta.is_file():
+            return []
+        stored = json.loads(meta.read_text(encoding="utf-8"))
+        for key in sorted(set(stored) | set(self.settings)):
+            if stored.get(key) != self.settings.get(key):
+                raise ExperimentError(f"--resume: {self.directory} holds the chunks of another run ({key} = "
+                                      f"{stored.get(key)!r} there, {self.settings.get(key)!r} now); run without "
+                                      "--resume to start over")
+        chunks = []
+        while self._chunk_path(len(chunks)).is_file():
+            with np.load(self._chunk_path(len(chunks)), allow_pickle=False) as z:
+                chunks.append(RampChunk(
+                    index=int(z["index"]), n_chunks=int(z["n_chunks"]), first_step=int(z["first_step"]),
+                    last_step=int(z["last_step"]), times_s=z["times_s"], acceleration_m_s2=z["acceleration_m_s2"],
+                    displacement_m=z["displacement_m"], tacho_rad=z["tacho_rad"],
+                    end_state=(z["end_y"], z["end_ydot"]), wall_time_s=float(z["wall_time_s"])))
+        return chunks
+
+    def save(self, chunk) -> None:
+        """Write one finished chunk (the settings with the first)."""
+        self.directory.mkdir(parents=True, exist_ok=True)
+        meta = self.directory / "settings.json"
+        if not meta.is_file():
+            tmp = meta.with_name("settings.json.tmp")
+            tmp.write_text(json.dumps(self.settings, indent=1, sort_keys=True), encoding="utf-8")
+            os.replace(tmp, meta)
+        path = self._chunk_path(chunk.index)
+        tmp = path.with_name(path.name + ".tmp")
+        with tmp.open("wb") as fh:
+            np.savez(fh, index=chunk.index, n_chunks=chunk.n_chunks, first_step=chunk.first_step,
+                     last_step=chunk.last_step, times_s=chunk.times_s, acceleration_m_s2=chunk.acceleration_m_s2,
+                     displacement_m=chunk.displacement_m, tacho_rad=chunk.tacho_rad, end_y=chunk.end_state[0],
+                     end_ydot=chunk.end_state[1], wall_time_s=chunk.wall_time_s)
+        os.replace(tmp, path)
+
+    def clear(self) -> None:
+        """Remove the stored chunks (a complete run's results are written)."""
+        shutil.rmtree(self.directory, ignore_errors=True)
+
+
 def run_runup(desc: Description, from_rpm: float, to_rpm: float, duration_s: float, *,
               unbalance_kg_m: float | None = None, two_per_rev_n: float = 0.0, noise_ratio: float | None = None,
-              seed: int = 0, window_s: float = RUNUP_WINDOW_S, band_grid_step_rpm: float | None = None) -> RunupRun:
-    """Simulated run-up / run-down, its order analysis, and the linear model's view of the same ramp."""
+              seed: int = 0, window_s: float = RUNUP_WINDOW_S, band_grid_step_rpm: float | None = None,
+              chunk_dir: str | Path | None = None, resume: bool = False, n_chunks: int | None = None,
+              progress: Callable[[int, int], None] | None = None) -> RunupRun:
+    """Simulated run-up / run-down, its order analysis, and the linear model's view of the same ramp.
+
+    ``chunk_dir``: keep each finished chunk of the ramp there (:class:`RampChunkStore`);
+    ``resume``: continue from the chunks found there (else they are replaced). ``progress``
+    is called ``(chunks done, chunks)`` after each chunk.
+    """
     from linear_models.ramp import DEFAULT_GRID_STEP_RPM, band_amplification, linear_ramp
-    from mbs_models.experiments import simulate_ramp
+    from mbs_models.experiments import RAMP_CHUNKS, simulate_ramp
 
     noise = desc.rig.noise_ratio if noise_ratio is None else float(noise_ratio)
     if not (math.isfinite(noise) and noise >= 0):
@@ -339,8 +423,27 @@ def run_runup(desc: Description, from_rpm: float, to_rpm: float, duration_s: flo
         raise ExperimentError(f"--duration-s = {duration_s!r}: shorter than {min_s:g} s, one order-analysis "
                               f"window of {window_s:g} s plus one hop; the waterfall needs two whole windows")
     times, speeds = linear_ramp(from_rpm, to_rpm, duration_s)
+    chunks = RAMP_CHUNKS if n_chunks is None else int(n_chunks)
+    store = None
+    if chunk_dir is not None:
+        store = RampChunkStore(chunk_dir, {
+            "description": desc.to_dict(), "from_rpm": float(from_rpm), "to_rpm": float(to_rpm),
+            "duration_s": float(duration_s), "unbalance_kg_m": unbalance_kg_m, "two_per_rev_n": float(two_per_rev_n),
+            "n_chunks": chunks})
+        if not resume:
+            store.clear()
+    done = store.load() if store is not None else []
+
+    def finished(chunk) -> None:
+        if store is not None:
+            store.save(chunk)
+        if progress is not None:
+            progress(chunk.index + 1, chunk.n_chunks)
+
+    if progress is not None and done:
+        progress(len(done), done[0].n_chunks)
     rec = simulate_ramp(desc, from_rpm, to_rpm, duration_s, unbalance_kg_m=unbalance_kg_m,
-                        two_per_rev_n=two_per_rev_n)
+                        two_per_rev_n=two_per_rev_n, n_chunks=chunks, done=done, on_chunk=finished)
     rng = np.random.default_rng(seed)
     disp = add_measurement_noise(rec.displacement_m, noise, rng)
     sensors = list(rec.sensors)
