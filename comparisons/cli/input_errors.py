@@ -96,6 +96,7 @@ NOT_INPUT_ERRORS: dict[str, str] = {
     "MethodError": "a method name from the CLI's choices (a plan's is re-raised as PlanError)",
     "FloquetError": "Floquet sizes and steps are checked by the CLI's limits first",
     "FineMeshError": "tolerances and start sizes the command sets, the mesh size checked by its limit",
+    "MeshPolicyError": "mode counts from the fine-mesh policy's own basis ladder, never the user's",
     "IdentificationError": "an unidentifiable response; validate records it as a failed point",
     "ModelStructureError": "the Exudyn model built wrongly: a bug in the model builder",
 }
