@@ -95,8 +95,9 @@ def _numbers(path):
 
 @pytest.mark.slow
 def test_runup_interrupted_at_half_and_resumed_writes_the_same_results(tmp_path, monkeypatch, capsys):
-    argv = ["runup", "--from-rpm", "1000", "--to-rpm", "1300", "--duration-s", "2", "-q"]
+    argv = ["runup", "--from-rpm", "1000", "--to-rpm", "1300", "--duration-s", "2"]
     assert main([*argv, "--out", str(tmp_path / "one")]) == 0
+    assert "runup [" not in capsys.readouterr().err, "no progress bar when stderr is not a terminal"
     original, calls = RampChunkStore.save, []
 
     def save_then_ctrl_c(self, chunk):
@@ -113,7 +114,11 @@ def test_runup_interrupted_at_half_and_resumed_writes_the_same_results(tmp_path,
     kept = sorted(p.name for p in (out / RUNUP_CHUNK_DIR).glob("chunk_*.npz"))
     assert len(kept) == len(calls) and not (out / "results.json").exists()
     monkeypatch.setattr(RampChunkStore, "save", original)
+    monkeypatch.setenv("ROTORSTAB_PROGRESS", "1")  # the bar a terminal shows (stderr is none here)
     assert main([*argv, "--out", str(out), "--resume"]) == 0
+    bar, total = capsys.readouterr().err.split("\r"), 2 * len(calls)
+    assert any(f"{len(calls)}/{total}" in b for b in bar), bar  # the kept chunks count as done at once
+    assert f"{total}/{total}" in bar[-1], bar
     assert _numbers(out / "results.json") == _numbers(tmp_path / "one" / "results.json")
     assert (out / "timeseries.uff").read_bytes() == (tmp_path / "one" / "timeseries.uff").read_bytes()
     assert not (out / RUNUP_CHUNK_DIR).exists(), "a complete run leaves no chunks behind"

@@ -108,7 +108,7 @@ def cmd_beam_check(args: argparse.Namespace) -> int:
     speeds = (positive_speeds(parse_speeds(args.speeds_rpm), "--speeds-rpm", MIN_PERIODIC_SPEED_RPM).tolist()
               if args.speeds_rpm else None)
     out = writable_dir(args.out)
-    r = beam_element_check(d, speeds, n_elements=args.n_elements).to_dict()
+    r = beam_element_check(d, speeds, n_elements=args.n_elements, progress=progress("beam-check", args)).to_dict()
     write_json(out / "beam_check.json", stamp(r, "beam-check"))
     lines = [f"beam-element tube ({r['n_elements']} elements): {'AGREES' if r['all_agree'] else 'DISAGREES'}; "
              f"max |leading difference| = {r['max_abs_leading_difference_1_s']:.2e} 1/s"]
@@ -141,7 +141,7 @@ def cmd_regress(args: argparse.Namespace) -> int:
                 "model; give --baseline PATH")
     if args.update and args.linear_only:
         raise UsageError("--update rewrites the whole baseline; it cannot be combined with --linear-only")
-    current = bl.compute_baseline(d, include_mbs=not args.linear_only)
+    current = bl.compute_baseline(d, include_mbs=not args.linear_only, progress=progress("regress", args))
     if args.update:
         old = bl.load_baseline(path) if path.exists() else None
         bl.write_baseline(path, current)

@@ -52,8 +52,8 @@ def default_baseline_path() -> Path:
     return Path(str(resources.files("comparisons.harness").joinpath("baselines", "glider.json")))
 
 
-def compute_baseline(desc: Description, *, include_mbs: bool = True) -> dict:
-    """Recompute the key numbers of ``desc``."""
+def compute_baseline(desc: Description, *, include_mbs: bool = True, progress=None) -> dict:
+    """Recompute the key numbers of ``desc``; ``progress(done, total)`` after each multibody speed."""
     from linear_models.campbell import campbell
     from linear_models.fem import modes_at_rest
     from linear_models.stability_map import stability_map
@@ -74,8 +74,13 @@ def compute_baseline(desc: Description, *, include_mbs: bool = True) -> dict:
     c = campbell(desc, np.linspace(0.0, defaults.OPERATING_RANGE_RPM[1], 126), n_modes=1).to_dict()
     q["critical_speeds_1x_rpm"] = {f"mode{i + 1}_{k}": v for i, cs in enumerate(c["critical_speeds_rpm"])
                                    for k, v in cs.items() if k.endswith("1x")}
-    if include_mbs:
-        q["mbs_max_real_exponent_1_s"] = {f"{s:g}": identify_mbs(desc, s).max_real_exponent for s in MBS_SPEEDS_RPM}
+    if include_mbs:  # the multibody runs are what takes long (the linear part is ~1 s)
+        mbs = {}
+        for s in MBS_SPEEDS_RPM:
+            mbs[f"{s:g}"] = identify_mbs(desc, s).max_real_exponent
+            if progress is not None:
+                progress(len(mbs), len(MBS_SPEEDS_RPM))
+        q["mbs_max_real_exponent_1_s"] = mbs
     return stamp({"regenerate": "rotorstab regress --update", "config": desc.to_dict(), "quantities": q}, "baseline")
 
 

@@ -40,7 +40,7 @@ from __future__ import annotations
 import math
 import time
 from dataclasses import asdict, dataclass
-from typing import Any, Sequence
+from typing import Any, Callable, Sequence
 
 import numpy as np
 from scipy import linalg
@@ -580,7 +580,8 @@ def beam_element_check(desc: Description, speeds_rpm: Sequence[float] | None = N
                        steps_per_period: tuple[int, int] = (200, 400), *, amplitude_m: float = 1e-6,
                        seed: int = 3, judged_band_hz: float = DEFAULT_JUDGED_BAND_HZ,
                        convergence_elements: Sequence[int] = (6, 12, 24, 48),
-                       tolerances: BeamCheckTolerances | None = None) -> BeamCheckResult:
+                       tolerances: BeamCheckTolerances | None = None,
+                       progress: Callable[[int, int], None] | None = None) -> BeamCheckResult:
     """Validate the beam-element tube against its same-mesh linear periodic model.
 
     Parameters
@@ -597,6 +598,7 @@ def beam_element_check(desc: Description, speeds_rpm: Sequence[float] | None = N
     judged_band_hz : bending modes at rest below this are excited and judged.
     convergence_elements : meshes of the convergence table.
     tolerances : acceptance limits.
+    progress : called ``(steps done, steps)`` after each speed and the convergence table.
 
     Raises
     ------
@@ -621,13 +623,17 @@ def beam_element_check(desc: Description, speeds_rpm: Sequence[float] | None = N
         plan = [(float(v), "given") for v in speeds_rpm]
         if not plan:
             raise BeamCheckError("speeds_rpm: empty")
-    checks = tuple(
-        _speed_check(desc, lin, v, role, dashpot=dashpot_n_s_m, n_elements=n_elements, periods=int(periods),
-                     steps_per_period=(a, b), amplitude_m=amplitude_m, seed=seed, judged_band_hz=judged_band_hz,
-                     tol=tol)
-        for v, role in plan
-    )
+    checks = []
+    for v, role in plan:
+        checks.append(_speed_check(desc, lin, v, role, dashpot=dashpot_n_s_m, n_elements=n_elements,
+                                   periods=int(periods), steps_per_period=(a, b), amplitude_m=amplitude_m, seed=seed,
+                                   judged_band_hz=judged_band_hz, tol=tol))
+        if progress is not None:
+            progress(len(checks), len(plan) + 1)
+    checks = tuple(checks)
     conv = beam_convergence(desc, convergence_elements)
+    if progress is not None:
+        progress(len(plan) + 1, len(plan) + 1)
     lead = [abs(c.leading_difference_1_s) for c in checks]
     return BeamCheckResult(
         n_elements=int(n_elements), dashpot_n_s_m=float(dashpot_n_s_m), first_mode_damping_ratio=zeta1,
