@@ -26,12 +26,12 @@ Three published routes identify a periodic system from output data:
   fits peaks in the frequency domain, which for a damping estimate near zero (the
   stability boundary, the quantity we want) is the least accurate route.
 
-This module uses the first two, one for each kind of test, on the same lifted data and the
-same Kung step: hammer hits give free decays (:func:`identify_free_decays`, ERA on the
-stacked decays of all hits), ambient excitation gives stationary response
-(:func:`identify_ambient`, covariance-driven). The multi-blade coordinate transform (MBC),
-the usual way to make a rotor time-invariant, needs three or more blades and does not
-apply to two.
+This module uses the first: hammer hits give free decays, and ERA/Kung on the stacked
+lifted decays of all hits (:func:`identify_free_decays`) uses them directly, with the model
+order from the data. The second is the route for ambient (output-only) tests on the same
+lifted data and the same Kung step; it is not built here (``docs/spintest.md`` says what
+was measured with it). The multi-blade coordinate transform (MBC), the usual way to make
+a rotor time-invariant, needs three or more blades and does not apply to two.
 
 Phase locking. The samples of a rig are not an integer number per period; the rotor angle
 psi(t) is recorded, so each period is resampled at the m phases ``psi = pi (k + j / m)``
@@ -46,8 +46,7 @@ leading exponents agree within the same tolerance (at least :data:`STABLE_ORDERS
 is the stable region, and the model order is the one with the run's median leading value.
 
 Standard deviation from the data. A delete-one jackknife over the independent pieces of
-data -- the hits (free decays) or the record's segments (ambient) -- repeats the fit
-without each piece at the chosen order; ``std = sqrt((g-1)/g sum (theta_i - mean)^2)``
+data -- the hits -- repeats the fit without each piece at the chosen order; ``std = sqrt((g-1)/g sum (theta_i - mean)^2)``
 (Efron & Stein 1981) estimates the spread of the all-data estimate, noise and
 hit-to-hit differences included.
 """
@@ -62,12 +61,11 @@ import numpy as np
 
 __all__ = [
     "PeriodicIdError", "LiftedRecord", "PeriodicIdentification", "lift", "identify_free_decays",
-    "identify_ambient", "MAX_PHASES", "STABLE_MU_TOL", "STABLE_RE_TOL_1_S", "STABLE_ORDERS",
-    "DEFAULT_MAX_ORDER", "METHOD_FREE_DECAY", "METHOD_AMBIENT",
+    "MAX_PHASES", "STABLE_MU_TOL", "STABLE_RE_TOL_1_S", "STABLE_ORDERS", "DEFAULT_MAX_ORDER",
+    "METHOD_FREE_DECAY",
 ]
 
 METHOD_FREE_DECAY = "lifted ERA/Kung, stabilisation over orders, jackknife over hits"
-METHOD_AMBIENT = "lifted covariance-driven SSI, stabilisation over orders, jackknife over segments"
 
 #: Phases per period kept by the lifting. The lifted output has m x channels entries; m = 16
 #: samples the glider's response up to 8 Omega_P (>= 300 Hz at 1125 rpm) per period, far
@@ -93,15 +91,6 @@ DEFAULT_BLOCK_ROWS = 6
 #: Multipliers above this modulus are not physical for a test that survives (growth by e^5
 #: per period); they are fit artefacts and never a leading pole.
 MAX_MULTIPLIER = 150.0
-#: Stabilisation tolerances of an ambient record: its estimates scatter far more than a
-#: free decay's (relative std ~ 1 / sqrt(2 zeta omega T_record), ~0.1 1/s at 60 s), so poles
-#: of neighbouring orders agree to ~1e-2 of |mu| and leading values to ~0.05 1/s.
-AMBIENT_MU_TOL = 1e-2
-#: Segments of an ambient record for the jackknife (each must hold many correlation times).
-AMBIENT_SEGMENTS = 8
-#: Covariance lags of the ambient Hankel matrix (block rows = block columns).
-AMBIENT_BLOCK_ROWS = 8
-
 
 class PeriodicIdError(ValueError):
     """The data cannot give Floquet exponents; the message names the record and the reason."""
@@ -134,7 +123,7 @@ class PeriodicIdentification:
     ----------
     method : the method's one-line name.
     period_s : T_P, s.
-    records : independent pieces the std was estimated from (hits or ambient segments).
+    records : independent pieces the std was estimated from (the hits).
     model_order : the order chosen by stabilisation.
     exponents : (n,) complex exponents at that order, 1/s, sorted by decreasing real part.
     leading : the leading exponent, 1/s.
@@ -143,8 +132,8 @@ class PeriodicIdentification:
     orders : (o,) orders of the stabilisation diagram.
     diagram : per order, (exponents, stable flags).
     singular_values : of the Hankel matrix (normalised to the first).
-    envelope_t_s, envelope : per-period norm of the lifted data (first record or segment
-        average) for the decay figure; the identified envelope is ``exp(Re leading t)``.
+    envelope_t_s, envelope : per-period norm of the first record's lifted data for the decay
+        figure; the identified envelope is ``exp(Re leading t)``.
     """
 
     method: str
@@ -377,45 +366,3 @@ def identify_free_decays(records: Sequence[LiftedRecord], *, max_order: int = DE
     d0 = records[0].data
     env = np.linalg.norm(d0, axis=1)
     return _result(METHOD_FREE_DECAY, fit, i, period, len(records), jack, np.arange(env.size) * period, env)
-
-
-def _covariances(seq: np.ndarray, lags: int) -> np.ndarray:
-    """Output covariances R_1 .. R_lags (lags, q, q) of a (K, q) lifted sequence (zero mean)."""
-    k = seq.shape[0]
-    return np.array([seq[i:].T @ seq[:k - i] / (k - i) for i in range(1, lags + 1)])
-
-
-def _cov_hankel(r: np.ndarray, rows: int) -> np.ndarray:
-    """Block Hankel [R_{i+j+1}] of covariances, rows x rows blocks."""
-    return np.block([[r[i + j] for j in range(rows)] for i in range(rows)])
-
-
-def identify_ambient(record: LiftedRecord, *, segments: int = AMBIENT_SEGMENTS, max_order: int = DEFAULT_MAX_ORDER,
-                     block_rows: int = AMBIENT_BLOCK_ROWS) -> PeriodicIdentification:
-    """Exponents from one lifted record of stationary response to unmeasured random forces.
-
-    The covariances of the lifted outputs, ``R_i = E[Y_{k+i} Y_k^T] = C Phi^{i-1} G``, form a
-    block Hankel matrix with the same shift-invariant observability factor as a free decay
-    (covariance-driven SSI on the lifted system). The record is cut into ``segments``
-    pieces; the covariances are their average, and the std is the delete-one-segment
-    jackknife at the chosen order.
-    """
-    data = record.data - record.data.mean(axis=0)
-    rows = int(block_rows)
-    seg = data.shape[0] // int(segments)
-    if segments < 2 or seg < 4 * (2 * rows):
-        raise PeriodicIdError(f"ambient record: {data.shape[0]} periods, need >= {8 * rows * max(segments, 2)} "
-                              f"({segments} segments of >= {8 * rows} periods; record longer than "
-                              f"{8 * rows * max(segments, 2) * record.period_s:.3g} s)")
-    q = data.shape[1]
-    covs = [_covariances(data[g * seg:(g + 1) * seg], 2 * rows) for g in range(segments)]
-    mean = np.mean(covs, axis=0)
-    fit = _fit_orders(_cov_hankel(mean, rows), q, int(max_order), AMBIENT_MU_TOL)
-    i = _choose_order(fit, record.period_s, "ambient record", AMBIENT_MU_TOL)
-    lead = _leading(fit.multipliers[i], fit.stable[i], record.period_s)
-    n = int(fit.orders[i])
-    jack = np.array([_leading_at(_cov_hankel((mean * segments - covs[g]) / (segments - 1), rows), q, n, lead,
-                                 record.period_s) for g in range(segments)])
-    env = np.linalg.norm(data[:seg], axis=1)
-    return _result(METHOD_AMBIENT, fit, i, record.period_s, int(segments), jack,
-                   np.arange(env.size) * record.period_s, env)
