@@ -36,7 +36,7 @@ __all__ = ["main", "build_parser", "UsageError", "parse_speeds", "COMMAND_MODULE
            "INPUT_ERRORS"]
 
 #: Command-group modules (``comparisons.cli.<name>``), each with ``register(subparsers)``.
-COMMAND_MODULES = ("linear", "multibody", "campaign", "rig")
+COMMAND_MODULES = ("linear", "multibody", "campaign", "rig", "spin")
 
 #: Exit status of an internal error (a bug in rotorstab, not the user's input).
 EXIT_INTERNAL_ERROR = 3
