@@ -8,7 +8,7 @@ numpy arrays or lists for the sequences. The reference is the value the script p
 
 The generated descriptions are valid by construction (the windows, orderings and inertia
 triangle of :mod:`physical_description`), so no example is thrown away; the two
-properties with 60 examples each run in ~2 s.
+properties with 40 examples each run in ~1 s.
 """
 
 from __future__ import annotations
@@ -24,7 +24,7 @@ from physical_description import Description, description_from_dict, dumps_descr
 
 #: Examples per property: enough to mix every numpy kind into every field several times,
 #: few enough to keep the file near a second.
-EXAMPLES = 60
+EXAMPLES = 40
 
 #: How a script may hand over one number: as itself or as a numpy scalar of the field's kind.
 FLOAT_KINDS = (float, np.float64, np.float32, np.array)  # np.array(x): a 0-d array

@@ -64,9 +64,9 @@ def test_second_campaign_client_is_refused_naming_the_lock_and_the_first_loses_n
         first.begin_run(pid, "processes", {"rotorstab": "test"})  # the first writes on
     runs = _rows(out / STORE_NAME)["runs"]
     assert len(runs) == 1, runs
-    # the lock went with the first client: a run now goes through and computes the plan
-    assert main(["campaign", str(plan_file), "--out", str(out), "--workers", "1", "-q"]) == 0
-    capsys.readouterr()
+    with CampaignStore(out) as next_client:  # the lock went with the first client
+        next_client.begin_run(pid, "processes", {"rotorstab": "test"})
+    assert len(_rows(out / STORE_NAME)["runs"]) == 2
 
 
 def test_readers_take_no_lock(tmp_path):

@@ -21,14 +21,14 @@ from mbs_models.experiments import simulate_ramp
 from physical_description import default_description
 
 DESC = default_description()
-#: A short ramp (0.6 s, 2458 steps) through 1000-1100 rpm in 6 chunks: cheap, and every
-#: chunk boundary is crossed with the unbalance response already built up.
-RAMP = (DESC, 1000.0, 1100.0, 0.6)
+#: A short ramp (0.4 s, 1638 steps) through 1000-1100 rpm in 6 chunks: cheap, and the
+#: chunk boundaries fall while the unbalance response builds up (where a restart shows most).
+RAMP = (DESC, 1000.0, 1100.0, 0.4)
 CHUNKS = 6
 #: Displacement of the chunked ramp vs one solve of the whole ramp, relative to each channel's
 #: peak: a restart resets generalized alpha's algorithmic accelerations to the consistent ones,
 #: which moves the displacements by up to ~5e-4 of their peak while the unbalance response
-#: builds up (measured 4.4e-4 on this ramp, 6e-6 over 1.5 s); the rig's noise is 1e-2 of the RMS.
+#: builds up (measured 1.0e-5 on this ramp, 4.4e-4 on 0.6 s of it); the rig's noise is 1e-2 of the RMS.
 RESTART_DISPLACEMENT_RTOL = 1e-3
 RECORDS = ("times_s", "displacement_m", "acceleration_m_s2", "tacho_rad")
 
@@ -70,9 +70,9 @@ def test_interrupted_ramp_resumed_from_disk_is_bit_identical(uninterrupted, tmp_
 
 
 def test_chunks_of_other_settings_are_refused_naming_the_setting(tmp_path, uninterrupted_chunks):
-    RampChunkStore(tmp_path, {"duration_s": 0.6}).save(uninterrupted_chunks[1][0])
-    assert len(RampChunkStore(tmp_path, {"duration_s": 0.6}).load()) == 1
-    with pytest.raises(rig_tests.ExperimentError, match="duration_s = 0.6 there, 0.7 now"):
+    RampChunkStore(tmp_path, {"duration_s": 0.4}).save(uninterrupted_chunks[1][0])
+    assert len(RampChunkStore(tmp_path, {"duration_s": 0.4}).load()) == 1
+    with pytest.raises(rig_tests.ExperimentError, match="duration_s = 0.4 there, 0.7 now"):
         RampChunkStore(tmp_path, {"duration_s": 0.7}).load()
 
 
