@@ -557,7 +557,7 @@ def identify_mbs(desc: Description, speed_rpm: float, settings: SimulationSettin
             ex = _extrapolate_pair(fits, pair)
             corr = _correction(ex)
             err = (plan.limit_errors(corr, _fit_sigma(fits, pair, ex), tp0 / pair[1])
-                   + _outside_asymptotic(coarse, ex))
+                   + _order_uncertainty(coarse, ex))
     id2, runs = fits[pair[1]]
     tp = id2.period_s
     j2 = [j for _, j in ex.pairs]
@@ -619,14 +619,20 @@ def _extrapolate_pair(fits: dict, pair: tuple[int, int]) -> "StepExtrapolation":
     return extrapolate_exponents(id1, id2, (r1[0].step_s, r2[0].step_s), id2.period_s)
 
 
-def _outside_asymptotic(coarse: "StepExtrapolation", fine: "StepExtrapolation") -> np.ndarray:
-    """Per exponent of ``fine``: 0 where the steps h, h/2, h/4 change it in the ratio 4 of the h^2
-    range (:data:`ASYMPTOTIC_RATIO_TOL`; changes below :data:`STEP_CHANGE_FLOOR_1_S` count as in
-    range), else |Re| of the change of the limit from the coarser pair to the finer (1/s), an
-    error bound that does not assume the range; inf where the exponent has no coarser partner.
+def _order_uncertainty(coarse: "StepExtrapolation", fine: "StepExtrapolation") -> np.ndarray:
+    """Per exponent of ``fine``, what its h^2 limit may be off because the steps h, h/2, h/4 do
+    not change it in the ratio 4 of the h^2 range (1/s).
 
-    The two pairs share the middle identification (the finer of ``coarse``, the coarser of
-    ``fine``), so an exponent is followed through its index there.
+    With the observed ratio r = (e1 - e2) / (e2 - e3) > 1 (the changes shrink) the limit at the
+    observed rate, e3 - (e2 - e3) / (r - 1), differs from the h^2 limit e3 - (e2 - e3) / 3 by
+    |e2 - e3| |1/3 - 1/(r - 1)|: zero in the h^2 range (taken as r = 4 within
+    :data:`ASYMPTOTIC_RATIO_TOL`), small where a pre-asymptotic coarse
+    step made r larger (measured 8.0 at 1265 rpm, zeta 0.32 %: 8e-3 1/s where the limit was
+    2e-3 from Floquet and the change of the limit 5.6e-2). Where the changes do not shrink
+    (r <= 1, or a sign change) the change of the limit from the coarser pair is taken; changes
+    below :data:`STEP_CHANGE_FLOOR_1_S` are noise and add nothing; inf where the exponent has no
+    coarser partner. The two pairs share the middle identification (the finer of ``coarse``,
+    the coarser of ``fine``), so an exponent is followed through its index there.
     """
     by_middle = {j: k for k, (_, j) in enumerate(coarse.pairs)}
     out = np.full(len(fine.exponents), np.inf)
@@ -636,10 +642,12 @@ def _outside_asymptotic(coarse: "StepExtrapolation", fine: "StepExtrapolation") 
             continue
         d12 = float(np.real(coarse.exponents_h1[k] - coarse.exponents_h2[k]))
         d23 = float(np.real(fine.exponents_h1[m] - fine.exponents_h2[m]))
-        if abs(d23) < STEP_CHANGE_FLOOR_1_S and abs(d12) < 4 * (1 + ASYMPTOTIC_RATIO_TOL) * STEP_CHANGE_FLOOR_1_S:
+        if abs(d23) < STEP_CHANGE_FLOOR_1_S and abs(d12) < 4 * STEP_CHANGE_FLOOR_1_S:
             out[m] = 0.0
-        elif abs(d23) > 0 and abs(d12 / d23 - 4.0) <= ASYMPTOTIC_RATIO_TOL:
+        elif d23 != 0 and abs(d12 / d23 - 4.0) <= ASYMPTOTIC_RATIO_TOL:
             out[m] = 0.0
+        elif d23 != 0 and d12 / d23 > 1.0:
+            out[m] = abs(d23) * abs(1.0 / 3.0 - 1.0 / (d12 / d23 - 1.0))
         else:
             out[m] = abs(float(np.real(fine.exponents[m] - coarse.exponents[k])))
     return out
