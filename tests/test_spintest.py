@@ -140,6 +140,11 @@ def test_short_spintest_writes_the_contract_and_identify_reads_it_back(tmp_path,
     assert again["speed_rpm"] == pytest.approx(1125.0, rel=1e-9)
     # the short record's leading exponent is already near the linear prediction (-2.263 1/s)
     assert abs(again["leading"]["real_1_s"] - _models(again)["configured"]["predicted_leading_1_s"]) < 0.1
+    # --resume reads the stored point back (DIR/points) instead of simulating again
+    code3 = main(["spintest", "--speed-rpm", "1125", "--hits", "2", "--record-s", "0.5", "--out", str(out), "--json",
+                  "--resume"])
+    resumed = json.loads(capsys.readouterr().out)
+    assert code3 == code and resumed["points"] == res["points"], resumed["points"]
 
 
 @pytest.mark.slow

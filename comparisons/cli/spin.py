@@ -107,10 +107,10 @@ def cmd_spintest(args: argparse.Namespace) -> int:
             points = run_spin_sweep(d, speeds, out, hits=args.hits, record_s=args.record_s,
                                     noise_ratio=args.noise_ratio, seed=args.seed, executor=ex, resume=args.resume,
                                     progress=cb)
-    if len(speeds) == 1:  # one speed: its file is DIR/spintest.uff
-        src = Path(points[0]["uff"])
-        dst = out / "spintest.uff"
-        src.replace(dst)
+    if len(speeds) == 1:  # one speed: its file is DIR/spintest.uff (already there when resumed)
+        src, dst = Path(points[0]["uff"]), out / "spintest.uff"
+        if src.is_file():
+            src.replace(dst)
         points[0]["uff"] = str(dst)
     nr = d.rig.noise_ratio if args.noise_ratio is None else args.noise_ratio
     payload = {"excitation": "hammer", "hits": args.hits, "record_s": args.record_s, "noise_ratio": nr,
