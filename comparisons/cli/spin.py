@@ -95,7 +95,7 @@ def cmd_spintest(args: argparse.Namespace) -> int:
     if args.hits < 2:
         raise UsageError(f"--hits = {args.hits}: the std from the data needs >= 2 hits")
     d = load(args)
-    out = writable_dir(args.out or "rotorstab-spintest")
+    out = writable_dir(args.out)
     cb = progress("spintest", args)
     if len(speeds) == 1 or args.workers == 1:
         points = run_spin_sweep(d, speeds, out, hits=args.hits, record_s=args.record_s, noise_ratio=args.noise_ratio,
@@ -150,7 +150,7 @@ def register(sub) -> None:
                                    "identified by the code of 'identify'. Several speeds run in parallel, "
                                    "resume, and give report.html with the planning of the rig test.")
     add_common(s, out="results.json, report.html, figures/, spintest.uff (one speed) or uff/, points/",
-               out_default=None)
+               out_default="rotorstab-spintest")
     s.add_argument("--speed-rpm", default=None, help="one rotor speed, rpm",
                    type=positive_float("--speed-rpm", minimum=MIN_PERIODIC_SPEED_RPM, reason=SPEED_REASON,
                                        maximum=MAX_SPEED_RPM))
