@@ -12,7 +12,8 @@ All rows in one run:
   (d) one hit of :func:`mbs_models.spin_hits.simulate_spin_hits` (the same run with the
       symbolic hammer load -- no Python callback in the solver loop -- and the decimation).
 Prints the wall time of each row, its ratio to its baseline, and the spin test's cost per
-simulated second (row d / record_s). Timings on a shared machine vary by 2x; compare the
+simulated second (row d / record_s). Row (d)'s ~5x is the load's, not the symbolic
+function's: a constant ``LoadCoordinate`` costs the same (measured separately). Timings on a shared machine vary by 2x; compare the
 ratios within one run.
 """
 
