@@ -27,6 +27,8 @@ RHO = (-1.2 + 2 * math.pi * 20.0j, -3.5 + 2 * math.pi * 27.0j)
 FS, RECORD_S = 2048.0, 2.0
 #: Identification accuracy asked of clean-form data with 1 % noise: 3 std plus this, 1/s.
 FLOOR_1_S = 3e-3
+#: Largest std accepted from 4 hits of 2 s at 1 % noise, 1/s (measured ~2e-3).
+MAX_STD_1_S = 0.05
 #: Keys of the identify JSON, exactly (the issue's contract).
 KEYS = {"schema", "kind", "speed_rpm", "hits", "method", "exponents_1_s", "leading", "verdict", "models"}
 
@@ -97,7 +99,7 @@ def test_identify_reads_another_tools_ascii_file_and_reports_the_contract_keys(t
     np.testing.assert_allclose(payload["speed_rpm"], SPEED_RPM, rtol=1e-5, err_msg="speed from the rotor angle")
     lead = payload["leading"]
     assert abs(lead["real_1_s"] - RHO[0].real) <= 3 * lead["std_1_s"] + FLOOR_1_S, lead
-    assert 0 < lead["std_1_s"] < 0.05, lead
+    assert 0 < lead["std_1_s"] < MAX_STD_1_S, lead
     assert payload["verdict"] == "stable" and payload["hits"] == 4
     # the glider's configured model predicts -2.26 1/s at 1125 rpm, not -1.2: it disagrees -> exit 1
     models = {m["name"]: m for m in payload["models"]}

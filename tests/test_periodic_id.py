@@ -29,6 +29,11 @@ RTOL = 1e-9
 SIGMAS = 3.0
 #: ... plus this floor, 1/s: the spline resampling and the 1e-10 integration error (~1e-4).
 FLOOR_1_S = 1e-3
+#: Largest std accepted from 6 decays of 8 s at 1 % noise, 1/s (measured ~1e-3; a fit that
+#: does not resolve the leading pair scatters by O(0.1) between hits).
+MAX_STD_1_S = 0.05
+#: The pumped system's growth rate must exceed this, 1/s (scipy gives +0.090).
+MIN_GROWTH_1_S = 0.05
 #: Lifting of a smooth function of the angle: the cubic spline's error bound
 #: 5/384 (omega h)^4 at 11.5 samples per wave of the 4th harmonic of psi and the largest
 #: jittered gap (1.6 / fs) is 7.6e-3 (measured 1.8e-3); a sample off by one phase step
@@ -94,7 +99,7 @@ def test_leading_exponent_matches_the_monodromy_within_its_std(eps_k, skew_k):
     res = identify_free_decays(_decays(a, 6, 8.0, 0.01, seed=1))
     err = abs(res.leading.real - truth)
     assert err <= SIGMAS * res.leading_std_1_s + FLOOR_1_S, (res.leading, truth, res.leading_std_1_s)
-    assert 0 < res.leading_std_1_s < 0.05, res.leading_std_1_s
+    assert 0 < res.leading_std_1_s < MAX_STD_1_S, res.leading_std_1_s
     assert res.records == 6 and res.jackknife_1_s.size == 6
 
 
@@ -105,7 +110,7 @@ def test_unstable_system_is_identified_unstable():
     period = 2 * math.pi / omega_p
     a = _system(0.1, 0.0, omega_p)
     truth = _true_leading(a, period)
-    assert truth > 0.05, truth  # the reference itself must be unstable, or the test proves nothing
+    assert truth > MIN_GROWTH_1_S, truth  # the reference itself must be unstable, or the test proves nothing
     res = identify_free_decays(_decays(a, 6, 8.0, 0.01, seed=2, period=period))
     assert res.leading.real > 0
     assert abs(res.leading.real - truth) <= SIGMAS * res.leading_std_1_s + FLOOR_1_S, (res.leading, truth)

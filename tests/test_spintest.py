@@ -35,6 +35,12 @@ MAX_STD_1_S = 0.02
 #: The band peak of the configured model and the flipped-gyroscope model's own, rpm.
 BAND_PEAK_RPM = 1299.2855
 FLIPPED_PEAK_RPM = 1090.63
+#: The short default run (2 hits x 0.5 s): its leading exponent within this of the
+#: prediction, 1/s (measured 0.005; its std is ~0.8 with two hits, so only a loose check).
+SHORT_TOL_1_S = 0.1
+#: A page with an embedded figure, and a figure PNG, are at least this large, bytes (an
+#: empty page is ~3 kB, an empty PNG ~1 kB).
+MIN_PAGE_BYTES, MIN_FIGURE_BYTES = 10_000, 1_000
 #: Integration tolerance of the different tool (far below the 1 % measurement noise).
 RTOL = 1e-10
 FS, PRE_S = 2048.0, 1.0 / 32.0
@@ -130,7 +136,7 @@ def test_short_spintest_writes_the_contract_and_identify_reads_it_back(tmp_path,
     res = json.loads(capsys.readouterr().out)
     check(res, "spintest --json")
     assert code in (0, 1) and len(res["points"]) == 1
-    assert (out / "report.html").stat().st_size > 10_000 and (out / "results.json").is_file()
+    assert (out / "report.html").stat().st_size > MIN_PAGE_BYTES and (out / "results.json").is_file()
     stored = json.loads((out / "results.json").read_text())
     assert stored["points"] == res["points"]
     code2, again, err = _identify(capsys, out / "spintest.uff")
@@ -139,7 +145,7 @@ def test_short_spintest_writes_the_contract_and_identify_reads_it_back(tmp_path,
     assert {k: v for k, v in again.items() if k not in ("schema", "kind")} == point
     assert again["speed_rpm"] == pytest.approx(1125.0, rel=1e-9)
     # the short record's leading exponent is already near the linear prediction (-2.263 1/s)
-    assert abs(again["leading"]["real_1_s"] - _models(again)["configured"]["predicted_leading_1_s"]) < 0.1
+    assert abs(again["leading"]["real_1_s"] - _models(again)["configured"]["predicted_leading_1_s"]) < SHORT_TOL_1_S
     # --resume reads the stored point back (DIR/points) instead of simulating again
     code3 = main(["spintest", "--speed-rpm", "1125", "--hits", "2", "--record-s", "0.5", "--out", str(out), "--json",
                   "--resume"])
@@ -179,7 +185,7 @@ def test_flipped_gyroscope_data_rejects_the_configured_model(tmp_path, capsys):
     code, p, err = _identify(capsys, f, "--out", str(tmp_path / "id"))
     assert json.loads((tmp_path / "id" / "results.json").read_text()) == p, "results.json is the printed payload"
     for name in ("stabilisation", "lifted_decay", "models"):
-        assert (tmp_path / "id" / f"{name}.png").stat().st_size > 1000
+        assert (tmp_path / "id" / f"{name}.png").stat().st_size > MIN_FIGURE_BYTES
     m = _models(p)
     _assert_accuracy(p, m["flipped_gyroscopic"]["predicted_leading_1_s"])
     assert m["flipped_gyroscopic"]["agree"] and not m["configured"]["agree"], m
