@@ -18,6 +18,7 @@ Below the threshold nothing changes: the callers use the full system as before.
 
 from __future__ import annotations
 
+import dataclasses
 from dataclasses import dataclass
 
 import numpy as np
@@ -45,8 +46,9 @@ __all__ = [
 
 #: Above this many DOF the periodic system is solved on a modal basis: the 1- and 2-element-
 #: per-span tubes (10 and 22 DOF) keep their full, exact solves; at 46 DOF (4 per span) the
-#: full map costs 15x the 10-DOF one, the reduced one about as much as the paper mesh.
-FINE_MESH_DOF = 60
+#: full map of 200 speeds cost 27.8 s against 1.8 s at 10 DOF (15x), the reduced map (10 DOF)
+#: costs about what the paper mesh does.
+FINE_MESH_DOF = 30
 #: First basis: 4 modes per plane cover the first three whirl modes and their 2x lines.
 START_MODES_PER_PLANE = 4
 
@@ -310,19 +312,103 @@ class ReducedMap:
         }
 
 
-def _edge_shift(desc: Description, edge_rpm: float, builder, method: str,
-                harmonics: int | None) -> float:
-    """|edge on ``builder``'s basis - ``edge_rpm``|, rpm: a secant step of the margin from the edge."""
+def _edge_shift(desc: Description, edge_rpm: float, builder, method: str, harmonics: int | None,
+                tol_rpm: float = EDGE_AGREE_RPM) -> float:
+    """|edge on ``builder``'s basis - ``edge_rpm``|, rpm.
+
+    A secant step of the stability margin from the edge (two solves). Where the margin is
+    not linear over the step (measured: an edge where two exponents' branches meet, the
+    secant said 4 rpm for an edge that moved by 6e-5 rpm between bases), the margin is
+    also evaluated at ``edge_rpm`` -+ ``tol_rpm``: a sign change there puts the edge within
+    ``tol_rpm``, and the regula-falsi point of that bracket is returned; without one the
+    secant's value stands (the edge moved further).
+    """
+    from .rotor import parameter_period_s
     from .stability import unstable_margin
     from .stability_map import max_real_exponent_at
-    from .rotor import parameter_period_s
+
+    def margin(x):
+        return float(unstable_margin(max_real_exponent_at(desc, x, method, harmonics, builder), parameter_period_s(x)))
 
     x0, x1 = float(edge_rpm), float(edge_rpm) + EDGE_CHECK_STEP_RPM
-    f0, f1 = (float(unstable_margin(max_real_exponent_at(desc, x, method, harmonics, builder),
-                                    parameter_period_s(x))) for x in (x0, x1))
-    if f1 == f0:  # flat margin: the edge is not located by it
-        return float("inf")
-    return abs(f0 * (x1 - x0) / (f1 - f0))
+    f0, f1 = margin(x0), margin(x1)
+    shift = abs(f0 * (x1 - x0) / (f1 - f0)) if f1 != f0 else float("inf")
+    if shift <= tol_rpm:
+        return shift
+    a, b = x0 - tol_rpm, x0 + tol_rpm
+    fa, fb = margin(a), margin(b)
+    if fa * fb < 0.0:
+        return abs(a - fa * (b - a) / (fb - fa) - x0)
+    return shift
+
+
+#: Edge of a dense re-solve inside the grid bracket (Brent), rpm.
+REPAIR_XTOL_RPM = 1e-3
+#: The dense re-solve looks for the sign change this many grid intervals either side of the
+#: map's edge (the measured misplaced edge was 3.9 rpm = 0.7 intervals of the paper grid off).
+REPAIR_GRID_REACH = 2
+
+
+def _dense_edge(desc: Description, edge_rpm: float, speeds_rpm: np.ndarray, builder, method: str,
+                harmonics: int | None) -> float | None:
+    """The sign change of the margin (dense solves on ``builder``) on the grid next to ``edge_rpm``.
+
+    The grid intervals within REPAIR_GRID_REACH of the edge are searched; the sign change
+    nearest the edge is refined by Brent's method. None if the dense margin changes sign in
+    none of them.
+    """
+    from scipy import optimize
+
+    from .rotor import parameter_period_s
+    from .stability import unstable_margin
+    from .stability_map import max_real_exponent_at
+
+    def margin(x):
+        return float(unstable_margin(max_real_exponent_at(desc, x, method, harmonics, builder), parameter_period_s(x)))
+
+    k = int(np.searchsorted(speeds_rpm, edge_rpm))
+    xs = [float(x) for x in speeds_rpm[max(k - REPAIR_GRID_REACH, 0):k + REPAIR_GRID_REACH]]
+    fs = [margin(x) for x in xs]
+    changes = [j for j in range(len(xs) - 1) if fs[j] * fs[j + 1] < 0.0]
+    if not changes:
+        return None
+    j = min(changes, key=lambda q: abs(0.5 * (xs[q] + xs[q + 1]) - edge_rpm))
+    return float(optimize.brentq(margin, xs[j], xs[j + 1], xtol=REPAIR_XTOL_RPM))
+
+
+def _repair_edges(desc: Description, smap, errs, builder: ModalBuilder, nxt: ModalBuilder, method: str,
+                  harmonics: int | None, tol_rpm: float):
+    """Edges the next basis moves by more than ``tol_rpm``, re-located by a dense solve on the map's basis.
+
+    A shift that does not shrink as the basis grows is not the modal truncation but the
+    map's own edge (measured: an edge of the anisotropic tube at zeta 0.5 %, where the
+    exponent falls almost vertically, refined to 1309.02 rpm on every basis while the dense
+    solve puts it at 1312.9): such an edge is found again by Brent's method on the dense
+    margin inside its grid interval, on the map's basis, and checked on the next basis.
+    Returns (bands, errors, repaired count).
+    """
+    sp = smap.speeds_rpm
+    bands_out, errs_out, repaired = [], [], 0
+    for iz, z in enumerate(smap.damping_ratios):
+        brow, erow = [], []
+        for ia, fa in enumerate(smap.asymmetry_factors):
+            d = desc.with_damping_ratio(float(z)).with_asymmetry_factor(float(fa))
+            bb, ee = [], []
+            for (lo, hi), (elo, ehi) in zip(smap.unstable_bands_rpm[iz][ia], errs[iz][ia]):
+                edges, shifts = [lo, hi], [elo, ehi]
+                for q in (0, 1):
+                    if np.isfinite(shifts[q]) and shifts[q] > tol_rpm:
+                        x = _dense_edge(d, edges[q], sp, builder, method, harmonics)
+                        if x is not None:
+                            edges[q], shifts[q] = x, _edge_shift(d, x, nxt, method, harmonics, tol_rpm)
+                            repaired += 1
+                bb.append((float(edges[0]), float(edges[1])))
+                ee.append((float(shifts[0]), float(shifts[1])))
+            brow.append(tuple(bb))
+            erow.append(tuple(ee))
+        bands_out.append(tuple(brow))
+        errs_out.append(tuple(erow))
+    return tuple(bands_out), tuple(errs_out), repaired
 
 
 def band_edge_errors(desc: Description, smap, builder: ModalBuilder, *, method: str = "hill",
@@ -382,8 +468,14 @@ def converged_map(desc: Description, damping_ratios, asymmetry_factors, speeds_r
             zero = tuple(tuple(tuple((0.0, 0.0) for _ in bands) for bands in row) for row in smap.unstable_bands_rpm)
             return ReducedMap(smap, m, 0, b.full_n_dof, red_n, zero, float(edge_agree_rpm), True, b)
         nxt = ladder[i + 1] if i + 1 < len(ladder) else min(2 * m, _max_modes(desc, s))
-        errs = band_edge_errors(desc, smap, modal_builder(desc, nxt, s), method=method, harmonics=harmonics)
+        b_next = modal_builder(desc, nxt, s)
+        errs = band_edge_errors(desc, smap, b_next, method=method, harmonics=harmonics)
         flat = [e for row in errs for bands in row for pair in bands for e in pair if not np.isnan(e)]
+        if not all(e <= edge_agree_rpm for e in flat):  # the map's own edge may be the one that is off
+            bands, errs, repaired = _repair_edges(desc, smap, errs, b, b_next, method, harmonics, edge_agree_rpm)
+            if repaired:
+                smap = dataclasses.replace(smap, unstable_bands_rpm=bands)
+            flat = [e for row in errs for bands in row for pair in bands for e in pair if not np.isnan(e)]
         ok = all(e <= edge_agree_rpm for e in flat)
         if ok or i + 1 == len(ladder):
             return ReducedMap(smap, m, nxt, b.full_n_dof, red_n, errs, float(edge_agree_rpm), ok, b)

@@ -45,8 +45,9 @@ def _mesh(eps: int):
 
 def test_threshold_splits_the_paper_mesh_from_fine_meshes():
     assert not is_fine(default_description())
-    assert is_fine(_mesh(8))
-    assert FINE_MESH_DOF < 94
+    assert not is_fine(_mesh(2))  # 22 DOF: the full model is as cheap as the paper's
+    assert is_fine(_mesh(4))  # 46 DOF
+    assert 22 <= FINE_MESH_DOF < 46
 
 
 def test_complete_basis_gives_the_full_exponents():

@@ -623,3 +623,35 @@ def plot_convergence_table(c: Mapping[str, Any]) -> Figure:
                 title="Mesh convergence", log_grid=True)
     legend_outside(ax)
     return fig
+
+
+def plot_mesh_cost(c: Mapping[str, Any]) -> Figure:
+    """CPU time of the linear commands against the mesh (``benchmarks/bench_mesh.py``).
+
+    Parameters
+    ----------
+    c : dict
+        ``{"elements_per_span": [n_mesh], "cpu_s": {command: [n_mesh]}}``.
+
+    Returns
+    -------
+    Figure
+        One log-x axes, one line per command.
+    """
+    where = "plot_mesh_cost"
+    n = floats(require(c, "elements_per_span", where), "elements_per_span", where)
+    cost = require(c, "cpu_s", where)
+    if not isinstance(cost, Mapping) or not cost:
+        raise PlotError(f"{where}: key 'cpu_s' must map command names to one time per mesh")
+    fig = new_figure((6.5, 4.2))
+    ax = fig.subplots()
+    for name, vals in cost.items():
+        v = floats(vals, f"cpu_s.{name}", where)
+        if v.size != n.size:
+            raise PlotError(f"{where}: key 'cpu_s.{name}' has {v.size} values for {n.size} meshes")
+        ax.plot(n, v, "o-", label=str(name))
+    ax.set_xscale("log", base=2)
+    ax.set_ylim(bottom=0.0)
+    style_axes(ax, xlabel="elements per span", ylabel="CPU time [s]", title="Cost against the mesh")
+    legend_outside(ax)
+    return fig

@@ -1,0 +1,176 @@
+"""Cost and answers of the linear commands against the mesh: fine meshes at the paper mesh's cost.
+
+Run:  python benchmarks/bench_mesh.py [--meshes 1,2,4,8,16,32] [--figure PATH] [--skip-table]
+
+Every row runs the command a user runs (``python -m comparisons ... --json`` in a fresh
+interpreter, one BLAS thread, ``--workers 1``) on the default glider with
+``tube.elements_per_span`` set, and reports wall time and the child's CPU time (user + sys,
+the number to compare on a shared machine). The baseline of every ratio is the 1-element
+(paper) mesh, measured in the same invocation:
+
+1. the paper grid (3 x 4 x 400, robust Hill, band origins; ``rotorstab map``) on 1, 8 and
+   32 elements per span: CPU ratio against 1 element, exit status, warnings on stderr, and
+   the zeta 2 %, f_dJ 1 band on 8 and 32 elements per span (must agree within 0.05 rpm);
+2. at that band's peak on 8 elements per span (from the map's band origins), the map's
+   max Re rho against the exact exponent of the full, unreduced 94-DOF model
+   (``linear_models.rotating_frame``: the isotropic tube is time-invariant in the rotor
+   frame, so its exponents are eigenvalues, no truncation, no reduction);
+3. ``rotorstab stability --method hill`` on 32 elements per span at 1299.2855 rpm and at
+   10 speeds across 300-2500 rpm, each against the exact exponent;
+4. ``rotorstab model --meshes 1,2,4,8,16,32``;
+5. the cost-versus-mesh table (map of one damping ratio and asymmetry at 200 speeds, as
+   the issue measured it; stability at 1299.2855 rpm; model with the meshes up to that
+   one) and its figure (``--figure``, default docs/figures/mesh_cost.png).
+"""
+
+import os
+
+for _v in ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS"):
+    os.environ[_v] = "1"
+os.environ.setdefault("MPLBACKEND", "Agg")
+
+import argparse  # noqa: E402
+import json  # noqa: E402
+import subprocess  # noqa: E402
+import sys  # noqa: E402
+import tempfile  # noqa: E402
+import time  # noqa: E402
+from pathlib import Path  # noqa: E402
+
+import numpy as np  # noqa: E402
+
+ROOT = Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(ROOT))
+
+from physical_description import default_description, dumps_description  # noqa: E402
+
+PAPER_MESHES = (8, 32)
+BAND_AGREE_RPM = 0.05  # the issue's demand on the zeta 2 %, f_dJ 1 band between 8 and 32 el/span
+PEAK_AGREE_PER_S = 1e-4  # map value at the band peak vs the full model
+PEAK_STAB_RPM = 1299.2855
+LEADING_EXPECTED, LEADING_TOL = 0.0975, 0.01  # the issue's converged leading exponent at the peak, 1/s
+STABILITY_SPEEDS = np.linspace(300.0, 2500.0, 10)
+
+
+def run(args: list[str]) -> tuple[float, float, int, dict | None, str]:
+    """(wall s, child CPU s, exit status, JSON payload or None, stderr) of one command."""
+    cmd = [sys.executable, "-m", "comparisons", *args]
+    env = {**os.environ, "PYTHONPATH": str(ROOT)}
+    with tempfile.TemporaryFile() as out, tempfile.TemporaryFile() as err:
+        t = time.perf_counter()
+        p = subprocess.Popen(cmd, cwd=ROOT, env=env, stdout=out, stderr=err)
+        _, status, ru = os.wait4(p.pid, 0)
+        wall = time.perf_counter() - t
+        rc = os.waitstatus_to_exitcode(status)
+        out.seek(0)
+        err.seek(0)
+        text, etext = out.read().decode(), err.read().decode()
+    try:
+        payload = json.loads(text) if text.strip() else None
+    except json.JSONDecodeError:
+        payload = None
+    return wall, ru.ru_utime + ru.ru_stime, rc, payload, etext.strip()
+
+
+def config(tmp: Path, eps: int) -> Path:
+    p = tmp / f"glider_{eps}.toml"
+    if not p.exists():
+        p.write_text(dumps_description(default_description().with_tube(elements_per_span=eps)), encoding="utf-8")
+    return p
+
+
+def band(payload: dict, zeta: float = 0.02, f_dj: float = 1.0):
+    iz = payload["damping_ratios"].index(zeta)
+    ia = payload["asymmetry_factors"].index(f_dj)
+    return payload["unstable_bands_rpm"][iz][ia], payload["band_origins"][iz][ia]
+
+
+def exact_leading(eps: int, rpm: float) -> float:
+    from linear_models.rotating_frame import rotating_frame_exponents
+
+    d = default_description().with_tube(elements_per_span=eps)
+    return float(rotating_frame_exponents(d, rpm).max_real_exponent)
+
+
+def paper_grid(tmp: Path) -> None:
+    print("== paper grid (3 x 4 x 400, robust Hill, band origins), rotorstab map --workers 1 ==")
+    print(f"{'el/span':>7s} {'wall s':>7s} {'CPU s':>7s} {'CPU/1 el':>8s} {'exit':>4s}  zeta 2 %, f_dJ 1 band [rpm]"
+          f"  max edge shift [rpm]  stderr")
+    bands, base = {}, None
+    for eps in (1, *PAPER_MESHES):
+        wall, cpu, rc, pl, err = run(["map", "--config", str(config(tmp, eps)), "--workers", "1", "--json"])
+        base = cpu if eps == 1 else base
+        b, origins = band(pl)
+        bands[eps] = (b, origins)
+        red = (pl.get("fine_mesh_reduction") or {}).get("max_band_edge_error_rpm")
+        print(f"{eps:7d} {wall:7.2f} {cpu:7.2f} {cpu / base:8.2f} {rc:4d}  "
+              + ", ".join(f"{lo:.3f}-{hi:.3f}" for lo, hi in b)
+              + f"  {'-' if red is None else f'{red:.4f}':>20s}  {err.splitlines()[-1] if err else '(none)'}")
+    (b8, o8), (b32, _) = bands[8], bands[32]
+    diff = max(abs(x - y) for p, q in zip(b8, b32) for x, y in zip(p, q))
+    print(f"band 8 vs 32 el/span: max edge difference {diff:.4f} rpm (demand <= {BAND_AGREE_RPM})")
+    pk = o8[0]
+    exact = exact_leading(8, pk["peak_rpm"])
+    print(f"peak on 8 el/span at {pk['peak_rpm']:.3f} rpm: map {pk['peak_real_exponent_1_s']:.7f} 1/s, full "
+          f"94-DOF model (exact, rotating frame) {exact:.7f} 1/s, difference "
+          f"{abs(pk['peak_real_exponent_1_s'] - exact):.2e} (demand <= {PEAK_AGREE_PER_S:g})")
+
+
+def stability_rows(tmp: Path) -> None:
+    print("\n== rotorstab stability --method hill on 32 el/span (382 DOF) ==")
+    print(f"{'rpm':>10s} {'wall s':>7s} {'CPU s':>7s} {'max Re rho':>12s} {'exact':>12s} {'est. err':>9s}")
+    for rpm in (PEAK_STAB_RPM, *STABILITY_SPEEDS):
+        wall, cpu, rc, pl, err = run(["stability", "--config", str(config(tmp, 32)), "--speed-rpm", f"{rpm:.4f}",
+                                      "--method", "hill", "--json"])
+        if rc != 0:
+            raise SystemExit(f"stability at {rpm} rpm: exit {rc}: {err}")
+        est = pl["fine_mesh_reduction"]["error_estimate_1_s"]
+        print(f"{rpm:10.4f} {wall:7.2f} {cpu:7.2f} {pl['max_real_exponent']:+12.6f} {exact_leading(32, rpm):+12.6f}"
+              f" {est:9.1e}")
+    print(f"(demand at {PEAK_STAB_RPM} rpm: <= 5 s and {LEADING_EXPECTED:+.4f} +- {LEADING_TOL} 1/s)")
+
+
+def cost_table(tmp: Path, meshes: tuple[int, ...], figure: Path | None) -> None:
+    print("\n== cost against the mesh (CPU s of the command; map: zeta 2 %, f_dJ 1, 300:2500:200) ==")
+    print(f"{'el/span':>7s} {'DOF':>5s} {'map':>7s} {'stability':>9s} {'model':>7s}  model --meshes")
+    rows = {"map": [], "stability": [], "model": []}
+    for eps in meshes:
+        cfg = str(config(tmp, eps))
+        cm = run(["map", "--config", cfg, "--damping-ratios", "0.02", "--asymmetry-factors", "1",
+                  "--speeds-rpm", "300:2500:200", "--workers", "1", "--json"])
+        cs = run(["stability", "--config", cfg, "--speed-rpm", str(PEAK_STAB_RPM), "--method", "hill", "--json"])
+        upto = ",".join(str(m) for m in meshes if m <= eps)
+        cmod = run(["model", "--meshes", upto, "--json"])
+        for name, r in (("map", cm), ("stability", cs), ("model", cmod)):
+            if r[2] != 0:
+                raise SystemExit(f"{name} on {eps} el/span: exit {r[2]}: {r[4]}")
+            rows[name].append(r[1])
+        print(f"{eps:7d} {cs[3]['fine_mesh_reduction']['full_n_dof'] if cs[3].get('fine_mesh_reduction') else '':>5} "
+              f"{cm[1]:7.2f} {cs[1]:9.2f} {cmod[1]:7.2f}  {upto}")
+    print(f"model --meshes {','.join(str(m) for m in meshes)} CPU {rows['model'][-1]:.2f} s (demand <= 10 s)")
+    if figure is not None:
+        from comparisons.report.figures.linear_plots import plot_mesh_cost
+
+        fig = plot_mesh_cost({"elements_per_span": list(meshes), "cpu_s": rows})
+        figure.parent.mkdir(parents=True, exist_ok=True)
+        fig.savefig(figure, dpi=110)
+        print(f"figure: {figure}")
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--meshes", default="1,2,4,8,16,32", help="elements per span of the cost table")
+    ap.add_argument("--figure", default=str(ROOT / "docs" / "figures" / "mesh_cost.png"),
+                    help="cost-versus-mesh figure to write ('' for none)")
+    ap.add_argument("--skip-table", action="store_true", help="only the paper grid and stability rows")
+    args = ap.parse_args()
+    with tempfile.TemporaryDirectory() as tmp:
+        paper_grid(Path(tmp))
+        stability_rows(Path(tmp))
+        if not args.skip_table:
+            cost_table(Path(tmp), tuple(int(x) for x in args.meshes.split(",")),
+                       Path(args.figure) if args.figure else None)
+
+
+if __name__ == "__main__":
+    main()
