@@ -667,7 +667,14 @@ def _analyse(desc: Description, band: tuple[float, float], speed_rpm: float | No
         peak_real_exponent_1_s=peak_re, participation=best.participation if best else float("nan"),
         dominant_whirls=tuple(sorted(((w, m, e) for (w, m), e in part.items() if e >= PARTICIPATION_EACH_MIN),
                                      key=lambda t: -t[2])),
-        conditions=tuple(conds), campbell_crossings=_campbell_crossings(desc, lo, hi, campbell))
+        conditions=tuple(conds), campbell_crossings=_campbell_crossings(desc, lo, hi, campbell if campbell is not None
+                                                                        else _builder_campbell(desc, hi, system_builder)))
+
+
+def _builder_campbell(desc: Description, hi: float, system_builder) -> tuple[CampbellCrossing, ...] | None:
+    """The Campbell table on a builder's own averaged system (a fine mesh's modal basis), None without one."""
+    own = getattr(system_builder, "gyroscopic_system", None)
+    return None if own is None else _campbell_table(desc, hi, own(desc))
 
 
 def band_origin(desc: Description, band_rpm: Sequence[float], *, method: str = "hill", harmonics: int | None = None,

@@ -239,7 +239,13 @@ def _origin_line(d, args: argparse.Namespace, payload: dict) -> str:
 
     from comparisons.harness.findings import origin_clause
 
-    o = exponent_origin(d, args.speed_rpm, method=args.method, harmonics=args.harmonics)
+    reduced = payload.get("fine_mesh_reduction")
+    builder = None
+    if reduced is not None:  # the band and its whirls on the fine mesh's first basis (its edges within ~0.01 rpm)
+        from linear_models.mesh_policy import START_MODES_PER_PLANE, modal_builder
+
+        builder = modal_builder(d, min(reduced["modes_per_plane"], START_MODES_PER_PLANE))
+    o = exponent_origin(d, args.speed_rpm, method=args.method, harmonics=args.harmonics, system_builder=builder)
     payload["origin"] = o.to_dict() if o is not None else None
     if o is None:
         return "origin: the leading exponent is within the band search's stability threshold"
