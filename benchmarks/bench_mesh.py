@@ -42,6 +42,7 @@ import numpy as np  # noqa: E402
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
+from linear_models.fem import build_dof_map  # noqa: E402
 from physical_description import default_description, dumps_description  # noqa: E402
 
 PAPER_MESHES = (8, 32)
@@ -145,7 +146,7 @@ def cost_table(tmp: Path, meshes: tuple[int, ...], figure: Path | None) -> None:
             if r[2] != 0:
                 raise SystemExit(f"{name} on {eps} el/span: exit {r[2]}: {r[4]}")
             rows[name].append(r[1])
-        print(f"{eps:7d} {cs[3]['fine_mesh_reduction']['full_n_dof'] if cs[3].get('fine_mesh_reduction') else '':>5} "
+        print(f"{eps:7d} {build_dof_map(default_description().with_tube(elements_per_span=eps)).n_dof:5d} "
               f"{cm[1]:7.2f} {cs[1]:9.2f} {cmod[1]:7.2f}  {upto}")
     print(f"model --meshes {','.join(str(m) for m in meshes)} CPU {rows['model'][-1]:.2f} s (demand <= 10 s)")
     if figure is not None:
