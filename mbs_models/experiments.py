@@ -38,6 +38,7 @@ import math
 from dataclasses import dataclass
 from typing import Any, Callable, Sequence
 
+import exudyn as exu
 import numpy as np
 from scipy import signal
 
@@ -52,6 +53,7 @@ __all__ = [
     "SampledRecord",
     "RampChunk",
     "RAMP_CHUNKS",
+    "RAMP_RESTART_STATE",
     "ramp_chunk_steps",
     "DEFAULT_OVERSAMPLING",
     "OPERATION_SOLVER",
@@ -95,13 +97,14 @@ class ExperimentInputError(ValueError):
     """Bad input to a simulated experiment; the message names the option and its value."""
 
 
-#: Chunks of a ramp: each is a fresh model started from the previous chunk's end state (the
-#: beam coordinates and their rates; the rotor's state follows from the tip's and the drive's),
-#: so a long ramp shows its progress, and what is finished can be kept and continued from
-#: (:func:`simulate_ramp`). Twenty: a tick per 3 s of the default 60 s ramp; a restart costs
-#: one model build (~0.05 s) and resets generalized alpha's algorithmic accelerations to the
-#: consistent ones, a change of the records far below their noise (measured in docs/testing.md).
+#: Chunks of a ramp: each is a fresh model started from the previous chunk's end state (every
+#: ODE2 coordinate, its rate and its acceleration), so a long ramp shows its progress, and what
+#: is finished can be kept and continued from (:func:`simulate_ramp`). Twenty: a tick per 3 s
+#: of the default 60 s ramp; a restart costs one model build (~0.05 s).
 RAMP_CHUNKS = 20
+#: What a chunk's end state holds (stored with kept chunks, so chunks of an older format are
+#: not continued from).
+RAMP_RESTART_STATE = "ode2 q, q_t, q_tt"
 
 
 @dataclass(frozen=True)
@@ -160,7 +163,8 @@ class RampChunk:
         before last_step; the final chunk includes last_step when it falls on a sample).
     acceleration_m_s2, displacement_m : (s, 2, m) at the stations.
     tacho_rad : (m,) rotor angle psi, rad.
-    end_state : (y, y') in the beam coordinates at last_step: the next chunk's initial state.
+    end_state : (q, q', q'') of every ODE2 coordinate of the model at last_step (Exudyn's
+        order): the next chunk's initial state, accelerations included (:func:`simulate_ramp`).
     wall_time_s : solver wall time of the chunk, s.
     """
 
@@ -172,7 +176,7 @@ class RampChunk:
     acceleration_m_s2: np.ndarray
     displacement_m: np.ndarray
     tacho_rad: np.ndarray
-    end_state: tuple[np.ndarray, np.ndarray]
+    end_state: tuple[np.ndarray, np.ndarray, np.ndarray]
     wall_time_s: float
 
 
@@ -212,8 +216,8 @@ def _sensors(desc: Description, sensors: Sequence[dict] | None) -> tuple:
 
 
 def _run(handle: em.ModelHandle, n_steps: int, step_s: float, what: str,
-         solver: em.SolverSettings | None = None) -> em.RunStatus:
-    run = em.solve(handle, solver or em.SolverSettings(), n_steps, step_s)
+         solver: em.SolverSettings | None = None, given_accelerations: bool = False) -> em.RunStatus:
+    run = em.solve(handle, solver or em.SolverSettings(), n_steps, step_s, given_accelerations=given_accelerations)
     if not run.ok:
         raise em.SimulationError(f"{what}: failed at t = {run.t_reached_s:.6g} s of {n_steps * step_s:.6g} s: "
                                  f"{run.message}") from run.cause
@@ -338,6 +342,17 @@ def simulate_ramp(desc: Description, from_rpm: float, to_rpm: float, duration_s:
     (``done``, in order) and a continued one give the records of one uninterrupted run bit
     for bit.
 
+    A chunk starts from the previous chunk's positions, velocities and accelerations of all
+    ODE2 coordinates (tube and rotor), so the solver does not recompute the accelerations
+    (Exudyn's computed initial accelerations leave out the constraints' explicit time
+    dependence, here the drive's angular acceleration: restarts from the beam coordinates
+    with computed accelerations showed a transient of up to 2 % of a channel's peak
+    acceleration after every boundary). What a restart still changes is
+    generalized alpha's algorithmic acceleration, which Exudyn starts equal to the
+    acceleration (it is not settable through ``SolveDynamic``): against one solve of the whole
+    ramp, the chunked records differ by ~1e-4 of a channel's peak acceleration and ~1e-6 of
+    its peak displacement (docs/testing.md), far below the rig's noise (1e-2 of the RMS).
+
     Parameters
     ----------
     from_rpm, to_rpm : speeds, rpm (> 0, different).
@@ -398,26 +413,34 @@ def _ramp_chunk(desc: Description, drive: em.Drive, index: int, bounds: list[int
     def speed(t: float) -> float:
         return w0 + dw * min(t / tr, 1.0)
 
-    local = em.Drive(em.DRIVE_SPEED_RAMP, speed(t0), float(drive.angle_at(t0)), final_speed_rad_s=speed(t1),
-                     ramp_s=t1 - t0)
-    (handle,) = em.build_copies(desc, local, [state], accelerations=True, unbalance_kg_m=float(unbalance_kg_m))
+    # the ramp ends at tr, which can fall inside the last chunk (n h = tr to h / 2): the local
+    # drive ramps to tr and holds, as the whole ramp's drive does
+    t_end = min(t1, tr)
+    local = em.Drive(em.DRIVE_SPEED_RAMP, speed(t0), float(drive.angle_at(t0)), final_speed_rad_s=speed(t_end),
+                     ramp_s=t_end - t0)
+    (handle,) = em.build_copies(desc, local, [None], accelerations=True, unbalance_kg_m=float(unbalance_kg_m))
     keep = ()
     if two_per_rev_n:
         keep = em.add_two_per_rev_force(handle.mbs, handle.part, local, float(two_per_rev_n))
         handle.mbs.Assemble()
-    run = _run(handle, s1 - s0, h, what, OPERATION_SOLVER)
+    sd = handle.mbs.systemData
+    if state is not None:  # after the last Assemble, which sets the initial state from the nodes
+        for values, put in zip(state, (sd.SetODE2Coordinates, sd.SetODE2Coordinates_t, sd.SetODE2Coordinates_tt)):
+            put(values.tolist(), exu.ConfigurationType.Initial)
+    run = _run(handle, s1 - s0, h, what, OPERATION_SOLVER, given_accelerations=state is not None)
     del keep  # the symbolic load functions had to outlive the run
     _, disp, acc = _stations(handle, sensors)
     psi = _spin(handle)
     final = index == len(bounds) - 2
     local_steps = np.arange(0, s1 - s0 + (1 if final else 0), ov)
-    y, yd = handle.beam_state()
+    end = tuple(np.array(get(), dtype=float) for get in (sd.GetODE2Coordinates, sd.GetODE2Coordinates_t,
+                                                         sd.GetODE2Coordinates_tt))
     return RampChunk(index=index, n_chunks=len(bounds) - 1, first_step=s0, last_step=s1,
                      # C order, as the chunks read back from disk have it: a later FFT or mean then
                      # takes the same path (and rounding) for a resumed and an uninterrupted run
                      times_s=(s0 + local_steps) * h, acceleration_m_s2=np.ascontiguousarray(acc[..., local_steps]),
                      displacement_m=np.ascontiguousarray(disp[..., local_steps]), tacho_rad=psi[local_steps],
-                     end_state=(np.array(y, dtype=float), np.array(yd, dtype=float)), wall_time_s=run.wall_time_s)
+                     end_state=end, wall_time_s=run.wall_time_s)
 
 
 def steady_record_steps(speed_rpm: float, settle_s: float, revolutions: int,

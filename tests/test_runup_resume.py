@@ -25,11 +25,14 @@ DESC = default_description()
 #: chunk boundaries fall while the unbalance response builds up (where a restart shows most).
 RAMP = (DESC, 1000.0, 1100.0, 0.4)
 CHUNKS = 6
-#: Displacement of the chunked ramp vs one solve of the whole ramp, relative to each channel's
-#: peak: a restart resets generalized alpha's algorithmic accelerations to the consistent ones,
-#: which moves the displacements by up to ~5e-4 of their peak while the unbalance response
-#: builds up (measured 1.0e-5 on this ramp, 4.4e-4 on 0.6 s of it); the rig's noise is 1e-2 of the RMS.
-RESTART_DISPLACEMENT_RTOL = 1e-3
+#: The chunked ramp vs one solve of the whole ramp, relative to each channel's peak. A chunk
+#: starts from the previous one's positions, velocities and accelerations; what a restart
+#: still changes is generalized alpha's algorithmic acceleration, which Exudyn starts equal to
+#: the acceleration: measured 9.7e-7 (displacement) and 1.2e-4 (acceleration) on this ramp.
+#: Ten and eight times that: restarting from the beam coordinates with computed accelerations
+#: gave 1.0e-5 and 1.8e-2 here (4.4e-4 and 2.1e-2 on 0.6 s of it). The rig's noise is 1e-2 of the RMS.
+RESTART_DISPLACEMENT_RTOL = 1e-5
+RESTART_ACCELERATION_RTOL = 1e-3
 RECORDS = ("times_s", "displacement_m", "acceleration_m_s2", "tacho_rad")
 
 
@@ -79,9 +82,11 @@ def test_chunks_of_other_settings_are_refused_naming_the_setting(tmp_path, unint
 def test_chunked_ramp_matches_one_solve_of_the_whole_ramp(uninterrupted):
     whole = simulate_ramp(*RAMP, n_chunks=1)
     np.testing.assert_allclose(uninterrupted.times_s, whole.times_s, rtol=1e-12, atol=0, err_msg="sample times")
-    peak = np.abs(whole.displacement_m).max(axis=-1, keepdims=True)
-    np.testing.assert_allclose(uninterrupted.displacement_m / peak, whole.displacement_m / peak, rtol=0,
-                               atol=RESTART_DISPLACEMENT_RTOL, err_msg="displacement, chunked vs one solve")
+    for name, bound in (("displacement_m", RESTART_DISPLACEMENT_RTOL),
+                        ("acceleration_m_s2", RESTART_ACCELERATION_RTOL)):
+        peak = np.abs(getattr(whole, name)).max(axis=-1, keepdims=True)
+        np.testing.assert_allclose(getattr(uninterrupted, name) / peak, getattr(whole, name) / peak, rtol=0,
+                                   atol=bound, err_msg=f"{name}, chunked vs one solve")
 
 
 # -- the command: Ctrl-C at 50 %, --resume, the same results.json ------------------------------------------

@@ -376,7 +376,7 @@ class RampChunkStore:
                     index=int(z["index"]), n_chunks=int(z["n_chunks"]), first_step=int(z["first_step"]),
                     last_step=int(z["last_step"]), times_s=z["times_s"], acceleration_m_s2=z["acceleration_m_s2"],
                     displacement_m=z["displacement_m"], tacho_rad=z["tacho_rad"],
-                    end_state=(z["end_y"], z["end_ydot"]), wall_time_s=float(z["wall_time_s"])))
+                    end_state=(z["end_q"], z["end_q_t"], z["end_q_tt"]), wall_time_s=float(z["wall_time_s"])))
         return chunks
 
     def save(self, chunk) -> None:
@@ -392,8 +392,8 @@ class RampChunkStore:
         with tmp.open("wb") as fh:
             np.savez(fh, index=chunk.index, n_chunks=chunk.n_chunks, first_step=chunk.first_step,
                      last_step=chunk.last_step, times_s=chunk.times_s, acceleration_m_s2=chunk.acceleration_m_s2,
-                     displacement_m=chunk.displacement_m, tacho_rad=chunk.tacho_rad, end_y=chunk.end_state[0],
-                     end_ydot=chunk.end_state[1], wall_time_s=chunk.wall_time_s)
+                     displacement_m=chunk.displacement_m, tacho_rad=chunk.tacho_rad, end_q=chunk.end_state[0],
+                     end_q_t=chunk.end_state[1], end_q_tt=chunk.end_state[2], wall_time_s=chunk.wall_time_s)
         os.replace(tmp, path)
 
     def clear(self) -> None:
@@ -413,7 +413,7 @@ def run_runup(desc: Description, from_rpm: float, to_rpm: float, duration_s: flo
     is called ``(chunks done, chunks)`` after each chunk.
     """
     from linear_models.ramp import DEFAULT_GRID_STEP_RPM, band_amplification, linear_ramp
-    from mbs_models.experiments import RAMP_CHUNKS, simulate_ramp
+    from mbs_models.experiments import RAMP_CHUNKS, RAMP_RESTART_STATE, simulate_ramp
 
     noise = desc.rig.noise_ratio if noise_ratio is None else float(noise_ratio)
     if not (math.isfinite(noise) and noise >= 0):
@@ -429,7 +429,7 @@ def run_runup(desc: Description, from_rpm: float, to_rpm: float, duration_s: flo
         store = RampChunkStore(chunk_dir, {
             "description": desc.to_dict(), "from_rpm": float(from_rpm), "to_rpm": float(to_rpm),
             "duration_s": float(duration_s), "unbalance_kg_m": unbalance_kg_m, "two_per_rev_n": float(two_per_rev_n),
-            "n_chunks": chunks})
+            "n_chunks": chunks, "restart_state": RAMP_RESTART_STATE})
         if not resume:
             store.clear()
     done = store.load() if store is not None else []

@@ -134,8 +134,13 @@ STROBOSCOPIC_WRITE_SHORTFALL = 1e-9
 
 
 def solve(handle: ModelHandle, solver: SolverSettings, n_steps: int, h: float, *,
-          write_period_s: float | None = None) -> RunStatus:
+          write_period_s: float | None = None, given_accelerations: bool = False) -> RunStatus:
     """Run ``SolveDynamic`` for ``n_steps`` steps of ``h``.
+
+    ``given_accelerations``: start from the initial accelerations set in the model
+    (``SetODE2Coordinates_tt`` with ``ConfigurationType.Initial``, e.g. a previous run's end
+    state) instead of computing them from the equations of motion, which neglect the
+    constraints' explicit time dependence (a speed ramp's angular acceleration).
 
     Sensors are stored every step, or every ``write_period_s`` (the first step at or after
     each scheduled write; see :data:`STROBOSCOPIC_WRITE_SHORTFALL`). Storing the eleven
@@ -150,6 +155,9 @@ def solve(handle: ModelHandle, solver: SolverSettings, n_steps: int, h: float, *
     ti.startTime = 0.0
     ti.initialStepSize = h
     ti.minimumStepSize = h * 1e-3
+    if given_accelerations:
+        ti.generalizedAlpha.computeInitialAccelerations = False
+        ti.generalizedAlpha.resetAccelerations = False
     # h / 2: every step (Exudyn writes at most once per step)
     ss.solution.sensors.writePeriod = h * 0.5 if write_period_s is None else float(write_period_s)
     mbs = handle.mbs
