@@ -41,7 +41,8 @@ from . import exudyn_model as em
 from .coordinate_map import PLANE_HORIZONTAL, PLANE_VERTICAL
 from .experiments import HAMMER_PEAK_N, OPERATION_SOLVER, PRETRIGGER_S, ExperimentInputError
 
-__all__ = ["SpinHit", "SPIN_OVERSAMPLING", "simulate_spin_hits"]
+__all__ = ["SpinHit", "AmbientRecord", "SPIN_OVERSAMPLING", "AMBIENT_CORNER_HZ", "AMBIENT_RMS_N", "band_limited_noise",
+           "simulate_spin_hits", "simulate_ambient"]
 
 #: Integration steps per rig sample (8192 Hz at 2048 Hz): the generalized-alpha period error
 #: (omega h)^2 / 12 is 2e-5 at the 20 Hz first modes, and the 1 ms pulse spans 8 steps.
@@ -75,6 +76,117 @@ class SpinHit:
     psi_rad: np.ndarray
     n_steps: int
     wall_time_s: float
+
+
+#: Corner of the ambient force's low-pass, Hz: above the first bending modes (16-22 Hz) and
+#: their lower parametric combinations (up to ~60 Hz at the glider's speeds). A 4th-order
+#: Butterworth on white noise has a correlation time of a few ms, far below one period
+#: T_P >= 12 ms, so the lifted force is white across periods (what the covariance-driven
+#: identification assumes at lags >= 1 period); an FFT brick-wall band would leave sinc
+#: tails of the correlation decaying only as 1/lag.
+AMBIENT_CORNER_HZ = 100.0
+#: RMS of each ambient force, N: small enough that the growing response at a band peak
+#: (x350 over 60 s at +0.0975 1/s) stays in the linear range (at 1 N the tip reached ~6 cm of
+#: amplitude and the growth rate fell by 15 % over the record: the model's geometric
+#: nonlinearity); the identification is scale-free and the noise is relative.
+AMBIENT_RMS_N = 0.01
+
+
+@dataclass(frozen=True)
+class AmbientRecord:
+    """A constant-speed run under random forces at the rotor end (clean; noise is the caller's).
+
+    Attributes
+    ----------
+    times_s : (n,) sample times, s.
+    acceleration_m_s2 : (s, 2, n) accelerations at the stations.
+    force_n : (2, n) the forces in y and z, N.
+    psi_rad : (n,) rotor angle, rad.
+    n_steps, wall_time_s : integration steps and solver wall time.
+    """
+
+    times_s: np.ndarray
+    acceleration_m_s2: np.ndarray
+    force_n: np.ndarray
+    psi_rad: np.ndarray
+    n_steps: int
+    wall_time_s: float
+
+
+def band_limited_noise(n: int, step_s: float, corner_hz: float, rms: float,
+                       rng: np.random.Generator) -> np.ndarray:
+    """(n,) stationary Gaussian noise: white noise through a 4th-order Butterworth low-pass, RMS ``rms``.
+
+    The filter starts from its steady state for the first sample (no switch-on transient).
+    """
+    sos = signal.butter(4, corner_hz, fs=1.0 / step_s, output="sos")
+    w = rng.standard_normal(n + 4096)
+    x = signal.sosfilt(sos, w)[4096:]  # 4096 steps (>= 0.25 s) settle the filter's start
+    return rms * x / np.sqrt(np.mean(x**2))
+
+
+def simulate_ambient(desc: Description, speed_rpm: float, *, record_s: float, rng: np.random.Generator,
+                     rms_force_n: float = AMBIENT_RMS_N, sensors: Sequence[dict] | None = None,
+                     oversampling: int = 2, corner_hz: float = AMBIENT_CORNER_HZ) -> AmbientRecord:
+    """Constant speed, a band-limited random force in y and z at the rotor end.
+
+    The forces are stationary Gaussian noise low-passed at ``corner_hz`` (independent in y
+    and z, RMS ``rms_force_n``: :func:`band_limited_noise`), held over each step and applied
+    to the tip's displacement coordinates by one ``LoadCoordinate`` per direction whose value
+    a pre-step user function sets from the table. This is the one Python callback in a
+    solver loop of the project, and why: a symbolic user function cannot index a table
+    (``exudyn.symbolic.Vector`` takes only a Python int), and a random process written as a
+    symbolic sum of sines needs ~1000 lines to look random over a minute (a few lines are not
+    random: each line's response is an undamped sinusoid, which an output-only
+    identification takes for an undamped mode). ``benchmarks/bench_spintest.py`` measures
+    the callback against the same loads held constant. The tube starts at rest; the caller
+    drops the start-up transient. ``oversampling`` 2 (4096 Hz steps, every 2nd kept): the
+    force is 24 dB per octave down above its corner, so little is left to alias at 1024 Hz.
+    """
+    import exudyn.itemInterface as eii
+
+    omega = em.speed_rad_s(em.check_speed_rpm(speed_rpm))
+    if not (math.isfinite(record_s) and record_s > 0):
+        raise ExperimentInputError(f"record_s = {record_s!r}: must be a finite number > 0")
+    rig = desc.rig
+    sens = tuple({"name": str(s["name"]), "x_m": float(s["x_m"])} for s in (rig.sensors if sensors is None
+                                                                                 else sensors))
+    ov = int(oversampling)
+    fs = float(rig.sample_rate_hz)
+    h = 1.0 / (fs * ov)
+    n = int(round(record_s / h))
+    drive = em.Drive(em.DRIVE_CONSTANT_SPEED, omega, float(rng.uniform(0.0, 2.0 * math.pi)))
+    (handle,) = em.build_copies(desc, drive, [None], accelerations=True)
+    bmap = handle.part.layout.beam_map
+    table = np.array([band_limited_noise(n + 2, h, corner_hz, rms_force_n, rng) for _ in range(2)])
+    loads, signs = [], []
+    for i in bmap.tip_displacements:
+        node = handle.part.tube_nodes[bmap.tube_node_of_dof[i]]
+        mk = handle.mbs.AddMarker(eii.MarkerNodeCoordinate(nodeNumber=node, coordinate=bmap.coordinate_of_dof[i]))
+        loads.append(handle.mbs.AddLoad(eii.LoadCoordinate(markerNumber=mk, load=0.0)))
+        signs.append(float(bmap.sign_of_dof[i]))
+    fy, fz = (signs[0] * table[0]).tolist(), (signs[1] * table[1]).tolist()
+    ly, lz = loads
+
+    def pre_step(mbs, t):  # the force of the step starting at t (zero-order hold)
+        k = int(t / h + 0.5)
+        mbs.SetLoadParameter(ly, "load", fy[k])
+        mbs.SetLoadParameter(lz, "load", fz[k])
+        return True
+
+    handle.mbs.SetPreStepUserFunction(pre_step)
+    handle.mbs.Assemble()
+    t0 = time.perf_counter()
+    run = em.solve(handle, OPERATION_SOLVER, n, h)
+    if not run.ok:
+        raise em.SimulationError(f"ambient spin test at {speed_rpm:g} rpm: failed at t = {run.t_reached_s:.6g} s of "
+                                 f"{n * h:.6g} s: {run.message}") from run.cause
+    sl = slice(0, -1, ov)
+    acc = np.array([[em.station_response(handle, s["x_m"], p).acceleration_m_s2[sl] for p in _PLANES] for s in sens])
+    t = em.station_response(handle, sens[0]["x_m"], 0).times_s[sl]
+    force = table[:, : n + 1][:, sl]
+    return AmbientRecord(times_s=t, acceleration_m_s2=acc, force_n=force, psi_rad=drive.angle_rad + omega * t,
+                         n_steps=n, wall_time_s=time.perf_counter() - t0)
 
 
 def _decimate(x: np.ndarray, factor: int) -> np.ndarray:

@@ -14,7 +14,7 @@ import numpy as np
 import pytest
 from scipy.integrate import solve_ivp
 
-from comparisons.testlab.periodic_id import PeriodicIdError, identify_free_decays, lift
+from comparisons.testlab.periodic_id import PeriodicIdError, identify_ambient, identify_free_decays, lift
 
 #: Natural frequencies (rad/s), damping ratio and parameter frequency of the test system.
 W = 2 * math.pi * np.array([3.0, 4.1])
@@ -39,6 +39,23 @@ MIN_GROWTH_1_S = 0.05
 #: jittered gap (1.6 / fs) is 7.6e-3 (measured 1.8e-3); a sample off by one phase step
 #: (2 pi / 16 of a period) would be wrong by O(1).
 SPLINE_TOL = 8e-3
+#: Time scale of the ambient test system: the two-DOF system run 5 x faster (modes at 15 and
+#: 20.5 Hz, Re rho ~ -1.8 1/s, parameter frequency 36.5 Hz), as the glider's first modes, so
+#: a minute holds as many periods (~2200) and decay times as a rig's ambient record.
+AMBIENT_TIME_SCALE = 5.0
+#: Steps per period of the ambient simulation (exact transition matrices between steps).
+AMBIENT_STEPS = 32
+#: Ambient records, s: the long one and a quarter of it.
+AMBIENT_LONG_S, AMBIENT_SHORT_S = 60.0, 15.0
+#: The jackknife std of an output-only damping estimate against the theory's
+#: sqrt(|Re rho| / (2 T)) (relative std 1 / sqrt(2 zeta omega T)): covariance-driven SSI is
+#: not the maximum-likelihood estimate, measured 1.8-2.2 x the theory on this system (three
+#: seeds); a std off by 3 x either way is a wrong std or a wrong estimator.
+AMBIENT_STD_RATIO = (1.0 / 3.0, 3.0)
+#: The std of a record 4 x longer must shrink by sqrt(4) = 2 (measured 1.95-2.04); this
+#: accepts the jackknife's own scatter (8 segments: ~25 % each) and refuses a std that does
+#: not shrink (ratio 1) or that comes from a fixed number of pieces of a different size.
+AMBIENT_SHRINK = (1.4, 2.9)
 
 
 def _jittered(duration_s: float, fs: float, rng) -> np.ndarray:
@@ -141,3 +158,70 @@ def test_bad_data_is_refused_with_the_record_named():
     rec = lift(ts, 20 * ts, np.sin(ts)[None], start_s=0.0)
     with pytest.raises(PeriodicIdError, match="needs >= 2"):
         identify_free_decays([rec])
+
+
+def _ambient(a, period: float, duration_s: float, noise: float, seed: int):
+    """Response of ``a`` to white random velocity kicks on both DOF at every step, sampled at the steps.
+
+    Exact transition matrices between the AMBIENT_STEPS steps of a period (one scipy
+    integration of the fundamental matrix over one period); the displacements are the outputs,
+    with measurement noise ``noise`` of each channel's RMS.
+    """
+    grid = np.arange(AMBIENT_STEPS + 1) * period / AMBIENT_STEPS
+    fund = solve_ivp(lambda t, x: (a(t) @ x.reshape(4, 4)).ravel(), (0, period), np.eye(4).ravel(), t_eval=grid,
+                     rtol=RTOL, atol=1e-12, method="DOP853").y.T.reshape(-1, 4, 4)
+    steps = [fund[j + 1] @ np.linalg.inv(fund[j]) for j in range(AMBIENT_STEPS)]
+    rng = np.random.default_rng(seed)
+    n = int(duration_s / period) * AMBIENT_STEPS
+    kicks = np.zeros((n, 4))
+    kicks[:, 2:] = rng.standard_normal((n, 2))
+    x, y = np.zeros(4), np.empty((n, 2))
+    for k in range(n):
+        y[k] = x[:2]
+        x = steps[k % AMBIENT_STEPS] @ (x + kicks[k])
+    y = y.T + noise * np.sqrt(np.mean(y.T**2, axis=1, keepdims=True)) * rng.normal(size=(2, n))
+    return np.arange(n) * period / AMBIENT_STEPS, y
+
+
+def _fast(a):
+    """The system run AMBIENT_TIME_SCALE x faster: y(t) = x(s t) obeys y' = s A(s t) y."""
+    return lambda t: AMBIENT_TIME_SCALE * a(AMBIENT_TIME_SCALE * t)
+
+
+def test_ambient_estimate_and_its_std_follow_the_output_only_theory():
+    """Output-only, 1 % noise: the truth (scipy monodromy) within 3 std at 60 s, the std near
+    sqrt(|Re rho| / 2T) and shrinking by ~2 from 15 s to 60 s."""
+    period = PERIOD / AMBIENT_TIME_SCALE
+    a = _fast(_system(0.15, 20.0))
+    truth = _true_leading(a, period)
+    t, y = _ambient(a, period, AMBIENT_LONG_S, 0.01, seed=0)
+    psi = math.pi * t / period
+    long = identify_ambient(lift(t, psi, y, start_s=0.0))
+    short_n = t < AMBIENT_SHORT_S
+    short = identify_ambient(lift(t[short_n], psi[short_n], y[:, short_n], start_s=0.0))
+    assert abs(long.leading.real - truth) <= SIGMAS * long.leading_std_1_s, (long.leading, truth, long.leading_std_1_s)
+    theory = math.sqrt(abs(truth) / (2 * AMBIENT_LONG_S))
+    assert AMBIENT_STD_RATIO[0] <= long.leading_std_1_s / theory <= AMBIENT_STD_RATIO[1], (long.leading_std_1_s, theory)
+    shrink = short.leading_std_1_s / long.leading_std_1_s
+    assert AMBIENT_SHRINK[0] <= shrink <= AMBIENT_SHRINK[1], (short.leading_std_1_s, long.leading_std_1_s)
+
+
+def test_ambient_growing_response_is_identified_unstable():
+    """Inside the parametric resonance the ambient response grows (e^13 over 30 s); the
+    covariance factorisation still holds and the growth rate comes out within 3 std."""
+    omega_p = 2 * W[0]
+    period = 2 * math.pi / omega_p / AMBIENT_TIME_SCALE
+    a = _fast(_system(0.1, 0.0, omega_p))
+    truth = _true_leading(a, period)
+    assert truth > MIN_GROWTH_1_S, truth
+    t, y = _ambient(a, period, 30.0, 0.01, seed=1)
+    res = identify_ambient(lift(t, math.pi * t / period, y, start_s=0.0))
+    assert res.leading.real > 0
+    assert abs(res.leading.real - truth) <= SIGMAS * res.leading_std_1_s + FLOOR_1_S, (res.leading, truth)
+
+
+def test_ambient_record_too_short_is_refused():
+    period = PERIOD / AMBIENT_TIME_SCALE
+    t, y = _ambient(_fast(_system(0.15, 20.0)), period, 3.0, 0.01, seed=0)
+    with pytest.raises(PeriodicIdError, match="ambient record: .* periods, need >="):
+        identify_ambient(lift(t, math.pi * t / period, y, start_s=0.0))

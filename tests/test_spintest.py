@@ -12,6 +12,12 @@ Two sources of data:
   test (lifting, ERA/Kung, jackknife) never sees the model.
 
 The accuracy checks at 6 hits x 3 s are slow (marked); one short ``spintest`` runs by default.
+
+Ambient (output-only) tests, slow: a 60 s ``spintest --excitation ambient`` at 1125 rpm and at
+the band peak, and the same record length made by the linear model under white random
+kicks at the tip (exact transition matrices between 64 steps per period), written by pyuff
+without a force record. The truth is the Floquet prediction; the std's theory for a
+stationary response is sqrt(|Re rho| / 2T) (relative 1 / sqrt(2 zeta omega T)).
 """
 
 from __future__ import annotations
@@ -24,7 +30,9 @@ import pytest
 from scipy.integrate import solve_ivp
 
 from comparisons.cli import main
+from comparisons.harness.spin_test import plan_rows
 from comparisons.results.schema import check
+from comparisons.testlab.periodic_id import ambient_min_periods
 
 #: The issue's accuracy: leading exponent within this of the linear prediction, 1/s ...
 LEAD_TOL_1_S = 0.01
@@ -44,6 +52,15 @@ MIN_PAGE_BYTES, MIN_FIGURE_BYTES = 10_000, 1_000
 #: Integration tolerance of the different tool (far below the 1 % measurement noise).
 RTOL = 1e-10
 FS, PRE_S = 2048.0, 1.0 / 32.0
+#: Ambient record of the accuracy checks, s (the issue's 60 s).
+AMBIENT_S = 60.0
+#: The ambient std against the output-only theory sqrt(|Re rho| / 2T) at a stable speed:
+#: measured 1.4 x on average (jackknife over 8 segments; the spread of estimates over 10
+#: seeds of the linear model at 1125 rpm equals the theory, 0.149 vs 0.137 1/s); more than
+#: 3 x would be an estimator far from the theory's efficiency.
+AMBIENT_STD_OVER_THEORY = 3.0
+#: Steps per period of the linear model's ambient run.
+AMBIENT_STEPS = 64
 
 
 def _ascii_set(name, node, direction, ordinate_type, t0, data, load_case):
@@ -139,6 +156,9 @@ def test_short_spintest_writes_the_contract_and_identify_reads_it_back(tmp_path,
     assert (out / "report.html").stat().st_size > MIN_PAGE_BYTES and (out / "results.json").is_file()
     stored = json.loads((out / "results.json").read_text())
     assert stored["points"] == res["points"]
+    # the speed's point names the file where it is now (moved from uff/ to DIR/spintest.uff)
+    kept = json.loads(next((out / "points").glob("*.json")).read_text())
+    assert kept["uff"] == str(out / "spintest.uff") and (out / "spintest.uff").is_file(), kept["uff"]
     code2, again, err = _identify(capsys, out / "spintest.uff")
     assert code2 == code, err
     point = {k: v for k, v in res["points"][0].items() if k != "uff"}
@@ -190,3 +210,108 @@ def test_flipped_gyroscope_data_rejects_the_configured_model(tmp_path, capsys):
     _assert_accuracy(p, m["flipped_gyroscopic"]["predicted_leading_1_s"])
     assert m["flipped_gyroscopic"]["agree"] and not m["configured"]["agree"], m
     assert code == 1, err
+
+
+def _ambient_linear_file(path, speed_rpm, record_s, *, noise=0.01, seed=0):
+    """Tip accelerations of the linear model under white random kicks at the tip (y, z), no force record."""
+    import pyuff
+
+    from linear_models.fem import build_dof_map
+    from linear_models.rotor import glider_system
+    from physical_description import default_description
+
+    desc = default_description()
+    sysm = glider_system(desc, speed_rpm)
+    n, tp = sysm.n_dof, sysm.period_s
+    tip = list(build_dof_map(desc).tip_displacements)
+    grid = np.arange(AMBIENT_STEPS + 1) * tp / AMBIENT_STEPS
+    fund = solve_ivp(lambda t, x: (sysm.state_matrix_at(t) @ x.reshape(2 * n, 2 * n)).ravel(), (0.0, tp),
+                     np.eye(2 * n).ravel(), t_eval=grid, rtol=RTOL, atol=1e-13, method="DOP853").y.T
+    fund = fund.reshape(-1, 2 * n, 2 * n)
+    steps = [fund[j + 1] @ np.linalg.inv(fund[j]) for j in range(AMBIENT_STEPS)]
+    kick = [np.vstack([np.zeros((n, 2)), np.linalg.solve(sysm.mass_at(grid[j]), np.eye(n)[:, tip])])
+            for j in range(AMBIENT_STEPS)]
+    out = [sysm.state_matrix_at(grid[j])[n:][tip] for j in range(AMBIENT_STEPS)]
+    rng = np.random.default_rng(seed)
+    settle = int(round(2.0 / tp)) * AMBIENT_STEPS  # 2 s from rest dropped (the stable modes settle)
+    total = settle + int(record_s / tp) * AMBIENT_STEPS
+    f = rng.standard_normal((total, 2))
+    x, acc = np.zeros(2 * n), np.empty((total, 2))
+    for k in range(total):
+        j = k % AMBIENT_STEPS
+        acc[k] = out[j] @ x
+        x = steps[j] @ (x + kick[j] @ f[k])
+    acc = acc[settle:].T
+    acc += noise * np.sqrt(np.mean(acc**2, axis=1, keepdims=True)) * rng.normal(size=acc.shape)
+    t = (settle + np.arange(acc.shape[1])) * tp / AMBIENT_STEPS
+    omega = speed_rpm * math.pi / 30.0
+    zero = dict.fromkeys(
+        ["abscissa_len_unit_exp", "abscissa_force_unit_exp", "abscissa_temp_unit_exp", "ordinate_len_unit_exp",
+         "ordinate_force_unit_exp", "ordinate_temp_unit_exp", "orddenom_spec_data_type", "orddenom_len_unit_exp",
+         "orddenom_force_unit_exp", "orddenom_temp_unit_exp", "z_axis_spec_data_type", "z_axis_len_unit_exp",
+         "z_axis_force_unit_exp", "z_axis_temp_unit_exp"], 0)
+
+    def rec(name, node, direction, ordinate_type, data):  # binary dataset 58, even abscissa
+        return pyuff.prepare_58(
+            func_type=1, id1=name, rsp_node=node, rsp_dir=direction, ref_node=0, ref_dir=0, binary=1,
+            data=np.asarray(data, dtype=float), abscissa_spacing=1, abscissa_min=float(t[0]),
+            abscissa_inc=float(tp / AMBIENT_STEPS), x=t, num_pts=t.size, ord_data_type=4, load_case_id=1, ver_num=0,
+            ordinate_spec_data_type=ordinate_type, abscissa_spec_data_type=17, abscissa_axis_units_lab="s",
+            ordinate_axis_units_lab="", orddenom_axis_units_lab="", z_axis_axis_units_lab="", z_axis_value=0.0,
+            **zero)
+
+    sets = [rec("tacho psi", 0, 1, 0, omega * t)] + [rec(f"acc rotor_end {d}", 1, 2 + d, 12, acc[d]) for d in range(2)]
+    pyuff.UFF(str(path)).write_sets(sets, mode="add", force_double=True)
+    return path
+
+
+def _assert_ambient(p, verdict):
+    truth = _models(p)["configured"]["predicted_leading_1_s"]
+    lead = p["leading"]
+    assert abs(lead["real_1_s"] - truth) <= 3 * lead["std_1_s"], (lead, truth)
+    if truth < 0:  # the theory is a stationary response's
+        assert lead["std_1_s"] <= AMBIENT_STD_OVER_THEORY * math.sqrt(abs(truth) / (2 * AMBIENT_S)), lead
+    assert p["verdict"] == verdict and p["hits"] == 1 and p["method"].startswith("covariance-driven SSI"), p
+
+
+def test_ambient_planner_scales_the_record_as_one_over_sqrt_length():
+    """std 0.2 1/s from 60 s: +-0.05 1/s at 3 std needs 60 (3 x 0.2 / 0.05)^2 = 8640 s; a verdict on
+    -2.3 1/s needs less than the shortest record identify accepts, which is then the answer."""
+    point = {"speed_rpm": 1125.0, "leading": {"real_1_s": -2.3, "imag_1_s": 113.6, "std_1_s": 0.2},
+             "models": [{"name": "configured", "predicted_leading_1_s": -2.26, "agree": True},
+                        {"name": "flipped_gyroscopic", "predicted_leading_1_s": -2.0, "agree": False}]}
+    (row,) = plan_rows([point], hits=1, record_s=60.0, excitation="ambient")
+    assert row["record_s_for_target"] == pytest.approx(8640.0)
+    assert row["record_s_for_verdict"] == pytest.approx(ambient_min_periods() * 30.0 / 1125.0)
+    assert row["record_s_to_reject_flipped"] == pytest.approx(60.0 * (0.6 / (0.3 - 0.003)) ** 2)
+    assert row["hits_for_verdict"] is None and row["growth_per_record"] == 1.0
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("speed_rpm, verdict", [(1125.0, "stable"), (BAND_PEAK_RPM, "unstable")])
+def test_own_ambient_spintest_meets_the_accuracy(tmp_path, capsys, speed_rpm, verdict):
+    """60 s of band-limited random force, 1 % noise: the truth within 3 std, the planner's record length."""
+    out = tmp_path / "amb"
+    code = main(["spintest", "--speed-rpm", str(speed_rpm), "--excitation", "ambient", "--record-s", str(AMBIENT_S),
+                 "--out", str(out), "--json"])
+    res = json.loads(capsys.readouterr().out)
+    check(res, "spintest --json")
+    p = res["points"][0]
+    _assert_ambient(p, verdict)
+    assert code == 0 and res["excitation"] == "ambient"
+    (row,) = res["planning"]
+    # the record for +-0.05 1/s at 3 std, from the 1/sqrt(T) law and this record's std (never
+    # below the shortest record the identification accepts)
+    law = AMBIENT_S * (3 * p["leading"]["std_1_s"] / 0.05) ** 2
+    assert row["record_s_for_target"] == pytest.approx(max(law, ambient_min_periods() * 30.0 / speed_rpm))
+    code2, again, err = _identify(capsys, out / "spintest.uff")
+    assert code2 == code and again["leading"] == p["leading"], err
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("speed_rpm, verdict", [(1125.0, "stable"), (BAND_PEAK_RPM, "unstable")])
+def test_another_tools_ambient_file_meets_the_accuracy(tmp_path, capsys, speed_rpm, verdict):
+    f = _ambient_linear_file(tmp_path / "ambient.uff", speed_rpm, AMBIENT_S)
+    code, p, err = _identify(capsys, f)
+    _assert_ambient(p, verdict)
+    assert code == 0, err

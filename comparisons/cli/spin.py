@@ -79,7 +79,7 @@ def cmd_identify(args: argparse.Namespace) -> int:
 
 # -- spintest ---------------------------------------------------------------------------
 def cmd_spintest(args: argparse.Namespace) -> int:
-    from comparisons.harness.spin_test import plan_rows, run_spin_sweep
+    from comparisons.harness.spin_test import plan_rows, point_file_name, run_spin_sweep
     from comparisons.report.html import render_html, save_figures, write_report
     from comparisons.report.spin_page import build_spin_figures, build_spin_report
 
@@ -92,30 +92,32 @@ def cmd_spintest(args: argparse.Namespace) -> int:
         if sp.size > MAX_SPIN_SPEEDS:
             raise UsageError(f"--speeds-rpm: {sp.size} speeds, more than the limit {MAX_SPIN_SPEEDS}")
         speeds = [float(s) for s in sp]
-    if args.hits < 2:
+    if args.hits < 2 and args.excitation == "hammer":
         raise UsageError(f"--hits = {args.hits}: the std from the data needs >= 2 hits")
     d = load(args)
     out = writable_dir(args.out)
     cb = progress("spintest", args)
     if len(speeds) == 1 or args.workers == 1:
         points = run_spin_sweep(d, speeds, out, hits=args.hits, record_s=args.record_s, noise_ratio=args.noise_ratio,
-                                seed=args.seed, resume=args.resume, progress=cb)
+                                seed=args.seed, excitation=args.excitation, resume=args.resume, progress=cb)
     else:
         from comparisons.harness.executor import open_executor
 
         with open_executor(args.scheduler, args.workers) as ex:
             points = run_spin_sweep(d, speeds, out, hits=args.hits, record_s=args.record_s,
-                                    noise_ratio=args.noise_ratio, seed=args.seed, executor=ex, resume=args.resume,
-                                    progress=cb)
+                                    noise_ratio=args.noise_ratio, seed=args.seed, excitation=args.excitation,
+                                    executor=ex, resume=args.resume, progress=cb)
     if len(speeds) == 1:  # one speed: its file is DIR/spintest.uff (already there when resumed)
         src, dst = Path(points[0]["uff"]), out / "spintest.uff"
         if src.is_file():
             src.replace(dst)
         points[0]["uff"] = str(dst)
+        write_json(out / "points" / point_file_name(speeds[0]), points[0])  # its point names the moved file
     nr = d.rig.noise_ratio if args.noise_ratio is None else args.noise_ratio
-    payload = {"excitation": "hammer", "hits": args.hits, "record_s": args.record_s, "noise_ratio": nr,
+    hits = 1 if args.excitation == "ambient" else args.hits  # ambient: one record per speed
+    payload = {"excitation": args.excitation, "hits": hits, "record_s": args.record_s, "noise_ratio": nr,
                "seed": args.seed, "points": points,
-               "planning": plan_rows(points, hits=args.hits, record_s=args.record_s)}
+               "planning": plan_rows(points, hits=hits, record_s=args.record_s, excitation=args.excitation)}
     write_json(out / "results.json", stamp(payload, "spintest"))
     figs = build_spin_figures(payload)
     save_figures(figs, out / "figures")
@@ -156,7 +158,11 @@ def register(sub) -> None:
                                        maximum=MAX_SPEED_RPM))
     s.add_argument("--speeds-rpm", default=None, help="several speeds: LO:HI:N or a comma list, rpm")
     s.add_argument("--hits", type=count("--hits", 1, MAX_SPIN_HITS), default=6, help="hammer hits per speed")
-    s.add_argument("--record-s", type=_record_s, default=3.0, help="record length after each blow, s")
+    s.add_argument("--record-s", type=_record_s, default=3.0,
+                   help="record length after each blow, s (ambient: of the one record per speed, e.g. 60)")
+    s.add_argument("--excitation", choices=("hammer", "ambient"), default="hammer",
+                   help="hammer hits, or a band-limited random force at the rotor end in y and z for --record-s "
+                        "(output-only identification; --hits is then unused)")
     s.add_argument("--noise-ratio", type=positive_float("--noise-ratio", allow_zero=True), default=None,
                    help="measurement noise std / channel RMS (default rig.noise_ratio)")
     s.add_argument("--seed", type=count("--seed", 0, 2**32 - 1), default=0, help="seed of rotor angles and noise")

@@ -18,6 +18,10 @@ Record contract (UFF dataset 58, function type 1 = time response)
 * rotor angle psi(t), rad (ordinate type 0, name ``tacho psi``, as ``runup`` writes it);
 * the records of one hit share ``load_case_id`` (1, 2, ...) and one time axis, which may
   start before the blow (pre-trigger).
+
+A file of **one** load case without a hammer force, or whose force is on for more than
+half of the record (:data:`AMBIENT_FORCE_FRACTION`), is an ambient test: its exponents are
+identified output-only (covariance-driven, :func:`comparisons.testlab.periodic_id.identify_ambient`).
 """
 
 from __future__ import annotations
@@ -35,6 +39,8 @@ from comparisons.testlab.frf import add_measurement_noise
 from comparisons.testlab.periodic_id import (
     PeriodicIdError,
     PeriodicIdentification,
+    ambient_min_periods,
+    identify_ambient,
     identify_free_decays,
     lift,
 )
@@ -44,7 +50,8 @@ __all__ = [
     "SpinTestError", "SpinIdentification", "HitRecords", "records_to_hits", "identify_hits", "identify_records",
     "identify_file", "spintest_records", "run_spintest", "SPEED_TOL", "MODEL_TOL_1_S", "VERDICT_SIGMAS",
     "STABLE", "UNSTABLE", "UNDECIDED", "SPIN_VERDICTS", "CONFIGURED", "predicted_leading", "verdict_of", "judge",
-    "spin_point", "run_spin_sweep", "plan_rows", "point_file_name",
+    "spin_point", "run_spin_sweep", "plan_rows", "point_file_name", "is_ambient", "ambient_records",
+    "AMBIENT_TARGET_1_S",
 ]
 
 #: Ordinate types of the record contract (UFF specific data types).
@@ -67,6 +74,14 @@ VERDICT_SIGMAS = 3.0
 POST_PULSE_S = 0.01
 #: The blow ends where the force falls below this fraction of its peak.
 FORCE_END_FRACTION = 0.01
+#: Share of the record in which the force exceeds FORCE_END_FRACTION of its peak above which
+#: the excitation is ambient (a hammer blow is on for 1 ms of seconds).
+AMBIENT_FORCE_FRACTION = 0.5
+#: Start-up transient dropped from a simulated ambient run, s: the tube starts at rest and
+#: its least damped modes (Re rho ~ -2.2 1/s outside the band) settle to 1 % in 2 s.
+AMBIENT_SETTLE_S = 2.0
+#: Half-width (3 std) of the leading exponent the ambient planner sizes the record for, 1/s.
+AMBIENT_TARGET_1_S = 0.05
 #: Fewest hits of a test: the jackknife std needs two.
 MIN_HITS = 2
 #: Fewest periods of free decay per hit that the identification accepts.
@@ -239,10 +254,33 @@ def _free_decay_start(h: HitRecords) -> float:
     return float(end + POST_PULSE_S)
 
 
+def is_ambient(hits: list[HitRecords]) -> bool:
+    """One load case without a hammer force, or with a force on for most of the record."""
+    if len(hits) != 1:
+        return False
+    f = hits[0].force_n
+    if f is None or not np.max(np.abs(f)) > 0:
+        return True
+    f = np.abs(f)
+    return float(np.mean(f >= FORCE_END_FRACTION * f.max())) > AMBIENT_FORCE_FRACTION
+
+
 def identify_hits(hits: list[HitRecords], speed_rpm: float | None, source: str) -> tuple[float, PeriodicIdentification]:
-    """(speed rpm, identification) of the grouped hits."""
+    """(speed rpm, identification) of the grouped hits (or of one ambient record)."""
     speed = _speed(hits, speed_rpm, source)
     omega = speed * math.pi / 30.0
+    if is_ambient(hits):
+        h = hits[0]
+        psi = np.unwrap(h.psi_rad) if h.psi_rad is not None else omega * h.times_s
+        name = f"{source}: load case {h.hit} (ambient)"
+        try:
+            rec = lift(h.times_s, psi, h.acceleration_m_s2, start_s=float(h.times_s[0]), name=name)
+        except PeriodicIdError as exc:
+            raise SpinTestError(str(exc)) from exc
+        try:
+            return speed, identify_ambient(rec)
+        except PeriodicIdError as exc:
+            raise SpinTestError(f"{name}: {exc}") from exc
     lifted = []
     for h in hits:
         psi = np.unwrap(h.psi_rad) if h.psi_rad is not None else omega * h.times_s
@@ -287,13 +325,19 @@ def verdict_of(leading_1_s: float, std_1_s: float) -> str:
     return UNSTABLE if leading_1_s > 0 else STABLE
 
 
-def judge(desc: Description, speed_rpm: float, ident: PeriodicIdentification) -> SpinIdentification:
-    """The verdict and every model's agreement with the identified leading exponent."""
+def judge(desc: Description, speed_rpm: float, ident: PeriodicIdentification,
+          hits: int | None = None) -> SpinIdentification:
+    """The verdict and every model's agreement with the identified leading exponent.
+
+    ``hits`` : the test's hits (default the identification's records: for an ambient record
+    those are its jackknife segments, so the caller passes 1).
+    """
     lead, std = float(ident.leading.real), float(ident.leading_std_1_s)
     bound = VERDICT_SIGMAS * std + MODEL_TOL_1_S
     models = tuple({"name": n, "predicted_leading_1_s": p, "agree": bool(abs(lead - p) <= bound)}
                    for n, p in predicted_leading(desc, speed_rpm).items())
-    return SpinIdentification(speed_rpm=float(speed_rpm), hits=int(ident.records), identification=ident,
+    return SpinIdentification(speed_rpm=float(speed_rpm), hits=int(ident.records if hits is None else hits),
+                              identification=ident,
                               verdict=verdict_of(lead, std), models=models)
 
 
@@ -302,7 +346,7 @@ def identify_records(desc: Description, records: Sequence[dict], source: str,
     """Identify and judge UFF records in the contract (see the module docstring)."""
     hits = records_to_hits(records, desc, source)
     speed, ident = identify_hits(hits, speed_rpm, source)
-    return judge(desc, speed, ident)
+    return judge(desc, speed, ident, hits=len(hits))
 
 
 def identify_file(desc: Description, path: str | Path, speed_rpm: float | None = None) -> SpinIdentification:
@@ -335,28 +379,59 @@ def spintest_records(desc: Description, hits, noise_ratio: float, rng: np.random
     return out
 
 
-def run_spintest(desc: Description, speed_rpm: float, *, hits: int = 6, record_s: float = 3.0,
-                 noise_ratio: float | None = None, seed: int = 0,
-                 progress: Callable[[int, int], None] | None = None) -> list[dict]:
-    """Simulate a hammer spin test on the multibody model; returns its UFF records (the contract).
+def ambient_records(desc: Description, rec, noise_ratio: float, rng: np.random.Generator) -> list[dict]:
+    """UFF records of a simulated ambient run (one load case, forces in y and z) with noise."""
+    t = rec.times_s
+    out = [{"kind": "time", "name": TACHO_NAME, "response_node": 0, "response_dir": 1, "x": t, "data": rec.psi_rad,
+            "unit": "rad", "load_case_id": 1}]
+    force = add_measurement_noise(rec.force_n, noise_ratio, rng)
+    for d, dname in enumerate(("horizontal", "vertical")):
+        out.append({"kind": "time", "name": f"ambient force rotor end:{dname}", "response_node": len(desc.rig.sensors) + 1,
+                    "response_dir": DIRECTION_CODES[dname], "x": t, "data": force[d], "unit": "N", "load_case_id": 1})
+    acc = add_measurement_noise(rec.acceleration_m_s2, noise_ratio, rng)
+    for s, sen in enumerate(desc.rig.sensors):
+        for d, dname in enumerate(("horizontal", "vertical")):
+            out.append({"kind": "time", "name": f"acc {sen['name']}:{dname}", "response_node": s + 1,
+                        "response_dir": DIRECTION_CODES[dname], "x": t, "data": acc[s, d], "unit": "m/s^2",
+                        "load_case_id": 1})
+    return out
 
-    Hits at random rotor angles (seeded), alternately y and z, at the rotor end; noise
+
+def run_spintest(desc: Description, speed_rpm: float, *, hits: int = 6, record_s: float = 3.0,
+                 noise_ratio: float | None = None, seed: int = 0, excitation: str = "hammer",
+                 progress: Callable[[int, int], None] | None = None) -> list[dict]:
+    """Simulate a spin test on the multibody model; returns its UFF records (the contract).
+
+    ``hammer``: hits at random rotor angles (seeded), alternately y and z, at the rotor end.
+    ``ambient``: one run of ``record_s`` (after :data:`AMBIENT_SETTLE_S` dropped) under the
+    band-limited random force of :func:`mbs_models.spin_hits.simulate_ambient`. Noise
     ``noise_ratio`` (default ``desc.rig.noise_ratio``) of each channel's RMS.
     """
-    from mbs_models.spin_hits import simulate_spin_hits
+    from mbs_models.spin_hits import simulate_ambient, simulate_spin_hits
 
     rng = np.random.default_rng(seed)
+    nr = desc.rig.noise_ratio if noise_ratio is None else float(noise_ratio)
+    if excitation == "ambient":
+        rec = simulate_ambient(desc, speed_rpm, record_s=float(record_s) + AMBIENT_SETTLE_S, rng=rng)
+        keep = rec.times_s >= AMBIENT_SETTLE_S
+        rec = type(rec)(times_s=rec.times_s[keep], acceleration_m_s2=rec.acceleration_m_s2[..., keep],
+                        force_n=rec.force_n[:, keep], psi_rad=rec.psi_rad[keep], n_steps=rec.n_steps,
+                        wall_time_s=rec.wall_time_s)
+        if progress is not None:
+            progress(1, 1)
+        return ambient_records(desc, rec, nr, rng)
+    if excitation != "hammer":
+        raise SpinTestError(f"excitation = {excitation!r}: expected 'hammer' or 'ambient'")
     angles = rng.uniform(0.0, 2.0 * math.pi, int(hits))
     planes = [j % 2 for j in range(int(hits))]
     sim = simulate_spin_hits(desc, speed_rpm, angles, planes, record_s=record_s, progress=progress)
-    nr = desc.rig.noise_ratio if noise_ratio is None else float(noise_ratio)
     return spintest_records(desc, sim, nr, rng)
 
 
 
 # --------------------------------------------------------------------------- sweep and planning
 def spin_point(desc: Description, speed_rpm: float, uff_path: str, *, hits: int, record_s: float,
-               noise_ratio: float | None, seed: int) -> dict:
+               noise_ratio: float | None, seed: int, excitation: str = "hammer") -> dict:
     """One speed of a spin-test sweep: simulate, write ``uff_path`` (the contract), identify it from the file.
 
     Returns the ``identify`` payload with ``"uff"`` (the file). Top-level so an executor's
@@ -365,7 +440,7 @@ def spin_point(desc: Description, speed_rpm: float, uff_path: str, *, hits: int,
     from comparisons.testlab.uff import write_uff58
 
     write_uff58(uff_path, run_spintest(desc, speed_rpm, hits=hits, record_s=record_s, noise_ratio=noise_ratio,
-                                       seed=seed))
+                                       seed=seed, excitation=excitation))
     return {**identify_file(desc, uff_path, speed_rpm).to_dict(), "uff": str(uff_path)}
 
 
@@ -375,8 +450,8 @@ def point_file_name(speed_rpm: float) -> str:
 
 
 def run_spin_sweep(desc: Description, speeds_rpm: Sequence[float], directory: Path, *, hits: int, record_s: float,
-                   noise_ratio: float | None, seed: int, executor=None, resume: bool = False,
-                   progress: Callable[[int, int], None] | None = None) -> list[dict]:
+                   noise_ratio: float | None, seed: int, excitation: str = "hammer", executor=None,
+                   resume: bool = False, progress: Callable[[int, int], None] | None = None) -> list[dict]:
     """Every speed's :func:`spin_point`, in parallel on ``executor`` (None: in this process).
 
     Each finished speed is written at once to ``directory/points/<rpm>.json`` (its UFF to
@@ -414,7 +489,7 @@ def run_spin_sweep(desc: Description, speeds_rpm: Sequence[float], directory: Pa
         if progress is not None:
             progress(finished, total)
 
-    kw = dict(hits=hits, record_s=record_s, noise_ratio=noise_ratio, seed=seed)
+    kw = dict(hits=hits, record_s=record_s, noise_ratio=noise_ratio, seed=seed, excitation=excitation)
     if executor is None:
         for s in todo:
             store(s, spin_point(desc, s, str(uff_dir / point_file_name(s).replace(".json", ".uff")), **kw))
@@ -426,7 +501,7 @@ def run_spin_sweep(desc: Description, speeds_rpm: Sequence[float], directory: Pa
     return [done[float(s)] for s in sorted(set(float(x) for x in speeds_rpm))]
 
 
-def plan_rows(points: Sequence[dict], *, hits: int, record_s: float) -> list[dict]:
+def plan_rows(points: Sequence[dict], *, hits: int, record_s: float, excitation: str = "hammer") -> list[dict]:
     """Planning the rig test from the identified std's scaling, one row per speed.
 
     The jackknife std of independent hits scales as 1/sqrt(hits) (at a fixed record
@@ -434,6 +509,15 @@ def plan_rows(points: Sequence[dict], *, hits: int, record_s: float) -> list[dic
     |leading| > 3 std_n; rejecting the flipped-gyroscope model needs
     |predicted_flipped - leading| > 3 std_n + MODEL_TOL_1_S (never, if the two models are closer
     than the tolerance). Inside a band the response grows by exp(Re rho t) during a record.
+    Ambient (one record per speed): the std of a stationary response's estimate scales as
+    1/sqrt(record length) (output-only damping estimates, relative std ~ 1/sqrt(2 zeta omega
+    T)), so ``record_s_for_target`` = T (3 std / :data:`AMBIENT_TARGET_1_S`)^2 is the record
+    for +-0.05 1/s at 3 std, and ``record_s_for_verdict`` / ``record_s_to_reject_flipped``
+    the same with the margins above. Inside a band the response grows and the std falls
+    faster than 1/sqrt(T) (measured on the linear model at 1299.2855 rpm: 0.0117, 0.0017,
+    0.0004 1/s at 15, 30, 58 s), so there these lengths are upper bounds, and the growth
+    factor over the record says whether the rig survives it. No length is shorter than the
+    shortest record the identification accepts (:func:`ambient_min_periods` periods).
     """
     rows = []
     for p in points:
@@ -446,7 +530,18 @@ def plan_rows(points: Sequence[dict], *, hits: int, record_s: float) -> list[dic
             return max(MIN_HITS, math.ceil(hits * (VERDICT_SIGMAS * std / margin) ** 2))
 
         gap = abs(flipped["predicted_leading_1_s"] - lead) - MODEL_TOL_1_S if flipped else -1.0
-        rows.append({"speed_rpm": float(p["speed_rpm"]), "leading_1_s": lead, "std_1_s": std,
-                     "hits_for_verdict": need(abs(lead)), "hits_to_reject_flipped": need(gap),
-                     "growth_per_record": math.exp(max(lead, 0.0) * record_s)})
+        row = {"speed_rpm": float(p["speed_rpm"]), "leading_1_s": lead, "std_1_s": std,
+               "hits_for_verdict": need(abs(lead)), "hits_to_reject_flipped": need(gap),
+               "growth_per_record": math.exp(max(lead, 0.0) * record_s)}
+        if excitation == "ambient":
+
+            shortest = ambient_min_periods() * 30.0 / float(p["speed_rpm"])  # T_P = pi / omega = 30 / rpm
+
+            def need_s(margin: float) -> float | None:
+                return None if margin <= 0 else max(shortest, record_s * (VERDICT_SIGMAS * std / margin) ** 2)
+
+            row["hits_for_verdict"] = row["hits_to_reject_flipped"] = None
+            row.update(record_s_for_target=need_s(AMBIENT_TARGET_1_S), record_s_for_verdict=need_s(abs(lead)),
+                       record_s_to_reject_flipped=need_s(gap))
+        rows.append(row)
     return rows

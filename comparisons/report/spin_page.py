@@ -56,16 +56,30 @@ def build_spin_report(payload: Mapping[str, Any], figures: Mapping[str, Figure])
     out = [summary]
     if payload.get("planning"):
         plan = payload["planning"]
-        out.append(Section(
-            "Planning the rig test",
-            paragraphs=("Hits of the tested record length needed for a decided verdict and for rejecting the "
-                        "flipped-gyroscope model, from the identified std's 1/sqrt(hits) scaling; the growth "
-                        "factor of the response during one record inside an unstable band (the rig must survive "
-                        "it).",),
-            tables=(Table(("speed rpm", "std 1/s", "hits for a verdict", "hits to reject flipped_gyroscopic",
+        if payload.get("excitation") == "ambient":
+            text = ("Record length (one ambient record per speed) needed for +-0.05 1/s at 3 std, for a decided "
+                    "verdict and for rejecting the flipped-gyroscope model, from the identified std's "
+                    "1/sqrt(record length) scaling (a stationary response's; inside an unstable band the std "
+                    "falls faster, so these are upper bounds there); the growth factor of the response over "
+                    "the record (the rig must survive it).")
+            table = Table(("speed rpm", "std 1/s", "record s for +-0.05 1/s", "record s for a verdict",
+                           "record s to reject flipped_gyroscopic", "growth per record"),
+                          [(r["speed_rpm"], r["std_1_s"], r.get("record_s_for_target"), r.get("record_s_for_verdict"),
+                            r.get("record_s_to_reject_flipped"), r["growth_per_record"]) for r in plan],
+                          caption="planning")
+        else:
+            text = ("Hits of the tested record length needed for a decided verdict and for rejecting the "
+                    "flipped-gyroscope model, from the identified std's 1/sqrt(hits) scaling; the growth "
+                    "factor of the response during one record inside an unstable band (the rig must survive "
+                    "it).")
+            table = Table(("speed rpm", "std 1/s", "hits for a verdict", "hits to reject flipped_gyroscopic",
                            "growth per record"),
                           [(r["speed_rpm"], r["std_1_s"], r["hits_for_verdict"], r["hits_to_reject_flipped"],
-                            r["growth_per_record"]) for r in plan], caption="planning"),),
+                            r["growth_per_record"]) for r in plan], caption="planning")
+        out.append(Section(
+            "Planning the rig test",
+            paragraphs=(text,),
+            tables=(table,),
             figures=tuple(embed_figure(figures[n], n) for n in ("spin_planning",) if n in figures),
         ))
     return out

@@ -26,11 +26,13 @@ Three published routes identify a periodic system from output data:
   fits peaks in the frequency domain, which for a damping estimate near zero (the
   stability boundary, the quantity we want) is the least accurate route.
 
-This module uses the first: hammer hits give free decays, and ERA/Kung on the stacked
-lifted decays of all hits (:func:`identify_free_decays`) uses them directly, with the model
-order from the data. The second is the route for ambient (output-only) tests on the same
-lifted data and the same Kung step; it is not built here (``docs/spintest.md`` says what
-was measured with it). The multi-blade coordinate transform (MBC), the usual way to make
+This module uses the first for hammer hits: they give free decays, and ERA/Kung on the
+stacked lifted decays of all hits (:func:`identify_free_decays`) uses them directly, with
+the model order from the data. For ambient (output-only) tests it uses the second
+(:func:`identify_ambient`): the lifted process is stationary when the rotor speed is
+constant, its covariances at lags of whole periods are ``R_i = C Phi^(i-1) G``, a free
+decay of the lifted system, and the same Kung step on their block Hankel gives Phi. The
+multi-blade coordinate transform (MBC), the usual way to make
 a rotor time-invariant, needs three or more blades and does not apply to two.
 
 Phase locking. The samples of a rig are not an integer number per period; the rotor angle
@@ -62,10 +64,13 @@ import numpy as np
 __all__ = [
     "PeriodicIdError", "LiftedRecord", "PeriodicIdentification", "lift", "identify_free_decays",
     "MAX_PHASES", "STABLE_MU_TOL", "STABLE_RE_TOL_1_S", "STABLE_ORDERS", "DEFAULT_MAX_ORDER",
-    "METHOD_FREE_DECAY",
+    "METHOD_FREE_DECAY", "METHOD_AMBIENT", "identify_ambient", "ambient_min_periods", "AMBIENT_BLOCK_ROWS",
+    "AMBIENT_SEGMENTS", "AMBIENT_MU_TOL",
 ]
 
 METHOD_FREE_DECAY = "lifted ERA/Kung, stabilisation over orders, jackknife over hits"
+METHOD_AMBIENT = ("covariance-driven SSI on the lifted outputs, order from the singular-value gap checked by "
+                  "stabilisation, jackknife over record segments")
 
 #: Phases per period kept by the lifting. The lifted output has m x channels entries; m = 16
 #: samples the glider's response up to 8 Omega_P (>= 300 Hz at 1125 rpm) per period, far
@@ -91,6 +96,22 @@ DEFAULT_BLOCK_ROWS = 6
 #: Multipliers above this modulus are not physical for a test that survives (growth by e^5
 #: per period); they are fit artefacts and never a leading pole.
 MAX_MULTIPLIER = 150.0
+
+#: Block rows (= block columns) of the ambient covariance Hankel: lags 1 .. 2 x 5 - 1 = 9
+#: periods (0.24 s at 1125 rpm, half a decay time of the least damped modes). Deeper Hankels
+#: add covariances whose relative error grows with the lag: measured on the linear model's
+#: ambient response at 1125 rpm (60 s, 1 % noise, three seeds), 5 rows gave a std of
+#: 0.17-0.29 1/s, 10 rows 0.21-0.31, 20 rows 0.22-0.54.
+AMBIENT_BLOCK_ROWS = 5
+#: Segments of an ambient record for the jackknife (each must hold many correlation times:
+#: 60 s / 8 = 7.5 s, 17 decay times of the least damped stable mode).
+AMBIENT_SEGMENTS = 8
+#: Relative distance of the leading multiplier at the next orders for it to be stable
+#: (ambient): the covariance estimate's scatter is larger than a free decay's (relative std
+#: of Re rho ~ 1 / sqrt(2 |Re rho| T_record)), so the leading pole moves by ~1e-3 of |mu|
+#: between orders; noise poles move by O(1e-1).
+AMBIENT_MU_TOL = 1e-2
+
 
 class PeriodicIdError(ValueError):
     """The data cannot give Floquet exponents; the message names the record and the reason."""
@@ -366,3 +387,107 @@ def identify_free_decays(records: Sequence[LiftedRecord], *, max_order: int = DE
     d0 = records[0].data
     env = np.linalg.norm(d0, axis=1)
     return _result(METHOD_FREE_DECAY, fit, i, period, len(records), jack, np.arange(env.size) * period, env)
+
+
+def _covariance_sums(data: np.ndarray, lags: int, segments: int) -> list[np.ndarray]:
+    """Per segment, the lifted output covariances ``R_i = mean_k Y_(k+i) Y_k^T``, i = 1 .. lags."""
+    d = data - data.mean(axis=0)
+    n = (d.shape[0] - lags) // segments
+    out = []
+    for g in range(segments):
+        k = np.arange(g * n, (g + 1) * n)
+        out.append(np.array([d[k + i].T @ d[k] for i in range(1, lags + 1)]) / n)
+    return out
+
+
+def _cov_hankel(cov: np.ndarray, rows: int) -> np.ndarray:
+    """Block Hankel ``H_ab = R_(a+b+1)`` (a, b = 0 .. rows-1) of covariances ``cov[i-1] = R_i``."""
+    return np.block([[cov[a + b] for b in range(rows)] for a in range(rows)])
+
+
+def ambient_min_periods(block_rows: int = AMBIENT_BLOCK_ROWS, segments: int = AMBIENT_SEGMENTS) -> int:
+    """Fewest lifted periods :func:`identify_ambient` accepts: each segment holds 4 x the Hankel's lags.
+
+    (A covariance at lag i from n periods has a relative error ~ 1/sqrt(n - i); below 4 x the
+    longest lag the segments' jackknife std is dominated by that error, not by the record.)
+    """
+    lags = 2 * int(block_rows) - 1
+    return int(segments) * 4 * lags + lags
+
+
+def identify_ambient(record: LiftedRecord, *, block_rows: int = AMBIENT_BLOCK_ROWS,
+                     segments: int = AMBIENT_SEGMENTS, max_order: int = DEFAULT_MAX_ORDER) -> PeriodicIdentification:
+    """Exponents from one lifted record under unmeasured random excitation (output-only).
+
+    Covariance-driven subspace identification of the monodromy (Jhinaoui, Mevel & Morlier
+    2012) on the lifted data: the covariances at lags of whole periods, ``R_i = C Phi^(i-1)
+    G`` (the lifted force is white across periods), fill a block Hankel matrix whose column
+    space is the lifted observability matrix; Kung's shift gives Phi. The factorisation
+    holds for the sample sums themselves, not only for their expectations of a stationary
+    process: ``E[x_(k+i) Y_k^T] = Phi^(i-1) E[x_(k+1) Y_k^T]`` for every k, because the force
+    after period k is independent of the past. So a growing response (inside an unstable
+    band) is identified too, its leading multiplier the more sharply the more it grows.
+
+    Order: covariance-driven realisations of every order above the true one make noise poles,
+    often near the unit circle, which a "largest stable Re rho" rule takes for the leading
+    mode (measured at 1125 rpm: spurious +0.2 .. +1.3 1/s poles at orders >= 8, stable over
+    neighbouring orders). The order is therefore the singular-value gap of the Hankel (the
+    largest ratio ``s_n / s_(n+1)``, n <= ``max_order``), and the leading pole of that order
+    must be stable: present within :data:`AMBIENT_MU_TOL` at one of the next two orders.
+
+    Std: delete-one-segment jackknife over :data:`AMBIENT_SEGMENTS` consecutive segments of
+    the record, at the chosen order. Output-only damping estimates have a relative std of
+    about ``1 / sqrt(2 zeta omega T)`` (~0.06 of 2.26 1/s at 60 s and 1125 rpm); the
+    covariance-driven estimate is near it (``docs/spintest.md``).
+
+    Raises
+    ------
+    PeriodicIdError
+        Too short a record for the Hankel and the segments, or a leading pole that is not
+        stable across orders.
+    """
+    rows, g = int(block_rows), int(segments)
+    lags = 2 * rows - 1
+    k, q = record.data.shape
+    need = ambient_min_periods(rows, g)
+    if k < need:
+        raise PeriodicIdError(f"ambient record: {k} periods, need >= {need} (longer than {need * record.period_s:.3g} s)")
+    sums = _covariance_sums(record.data, lags, g)
+    mean = np.mean(sums, axis=0)
+    h = _cov_hankel(mean, rows)
+    u, s, _ = np.linalg.svd(h, full_matrices=False)
+    top = int(min(max_order, s.size - 2, h.shape[0] - q))
+    if top < 1 or not s[0] > 0:
+        raise PeriodicIdError("ambient record: too little data (or no response) for a realisation")
+    ratio = s[:top] / np.maximum(s[1:top + 1], np.finfo(float).tiny)
+    n = int(np.argmax(ratio)) + 1
+    orders = np.arange(1, top + 1)  # the whole diagram, for the figure
+    mus = [_kung(u, s, int(o), q) for o in orders]
+    flags = [np.zeros(mus[0].size, dtype=bool)] + [_stable_flags(mus[j], mus[j - 1], AMBIENT_MU_TOL)
+                                                    for j in range(1, len(mus))]
+    mu = mus[n - 1]
+    ok = (np.abs(mu) < MAX_MULTIPLIER) & (np.abs(mu) > 0)
+    if not np.any(ok):
+        raise PeriodicIdError(f"ambient record: no physical pole at the order {n} of the singular-value gap")
+    e = _exponents(mu, record.period_s)
+    j = int(np.argmax(np.where(ok, e.real, -np.inf)))
+    lead = complex(e[j])
+    mu_lead = mu[j]
+    later = [m for m in mus[n:n + 2]]
+    if later and not any(np.min(np.abs(m - mu_lead)) <= AMBIENT_MU_TOL * abs(mu_lead) for m in later):
+        raise PeriodicIdError(f"ambient record: the leading pole of order {n} (Re rho {lead.real:.4g} 1/s) is not "
+                              f"stable at orders {n + 1}-{n + len(later)} (within {AMBIENT_MU_TOL:g} of |mu|); "
+                              "the record is too short or too noisy")
+    flags[n - 1] = flags[n - 1].copy()
+    flags[n - 1][j] = True
+    jack = np.array([_leading_at(_cov_hankel((mean * g - sums[i]) / (g - 1), rows), q, n, lead, record.period_s)
+                     for i in range(g)])
+    fit = _Fit(orders=orders, multipliers=tuple(mus), stable=tuple(flags), singular_values=s / s[0])
+    order = np.argsort(-e.real)
+    diagram = tuple((_exponents(m, record.period_s), f) for m, f in zip(fit.multipliers, fit.stable))
+    env = np.linalg.norm(record.data, axis=1)
+    return PeriodicIdentification(method=METHOD_AMBIENT, period_s=float(record.period_s), records=g, model_order=n,
+                                  exponents=e[order], leading=lead, leading_std_1_s=_jackknife_std(jack),
+                                  jackknife_1_s=jack, orders=orders, diagram=diagram,
+                                  singular_values=fit.singular_values,
+                                  envelope_t_s=np.arange(env.size) * record.period_s, envelope=env)

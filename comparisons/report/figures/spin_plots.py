@@ -117,13 +117,21 @@ def plot_spin_sweep(points: Sequence[Mapping[str, Any]]) -> Figure:
 
 
 def plot_planning(rows: Sequence[Mapping[str, Any]]) -> Figure:
-    """Hits needed per speed for a decided verdict and for rejecting the flipped-gyroscope model."""
+    """Hits (hammer) or record length (ambient) needed per speed for a decided verdict and for rejecting the
+    flipped-gyroscope model (ambient also: for +-0.05 1/s at 3 std)."""
     fig = new_figure((8.0, 4.2))
     ax = fig.add_subplot(111)
     sp = [as_float(r["speed_rpm"]) for r in rows]
-    for key, label in (("hits_for_verdict", "decided verdict"), ("hits_to_reject_flipped", "reject flipped_gyroscopic")):
-        ax.semilogy(sp, [as_float(r.get(key)) for r in rows], "o-", label=label)
-    style_axes(ax, xlabel=SPEED_LABEL, ylabel="hits needed (of the tested record length)",
-               title="planning the rig test")
+    if any(r.get("record_s_for_target") is not None for r in rows):  # ambient: record length
+        for key, label in (("record_s_for_target", "+-0.05 1/s at 3 std"), ("record_s_for_verdict", "decided verdict"),
+                           ("record_s_to_reject_flipped", "reject flipped_gyroscopic")):
+            ax.semilogy(sp, [as_float(r.get(key)) for r in rows], "o-", label=label)
+        ylabel = "record length needed, s"
+    else:
+        for key, label in (("hits_for_verdict", "decided verdict"),
+                           ("hits_to_reject_flipped", "reject flipped_gyroscopic")):
+            ax.semilogy(sp, [as_float(r.get(key)) for r in rows], "o-", label=label)
+        ylabel = "hits needed (of the tested record length)"
+    style_axes(ax, xlabel=SPEED_LABEL, ylabel=ylabel, title="planning the rig test")
     ax.legend(fontsize=8)
     return fig
