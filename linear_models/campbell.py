@@ -467,7 +467,7 @@ class CampbellResult:
 
 
 def campbell(desc: Description, speeds_rpm: Sequence[float], n_modes: int | None = None, *,
-             warn_unconverged: bool = True) -> CampbellResult:
+             warn_unconverged: bool = True, system: GyroscopicSystem | None = None) -> CampbellResult:
     """Campbell diagram of the averaged gyroscopic system (dJ = 0) with tracked branches.
 
     Parameters
@@ -478,6 +478,8 @@ def campbell(desc: Description, speeds_rpm: Sequence[float], n_modes: int | None
     n_modes : number of whirl modes (forward/backward pairs) to return; None: all.
     warn_unconverged : emit :class:`NotConvergedWarning` if a returned mode is not
         converged with the current mesh (see :func:`linear_models.mesh_modes.converged_modes`).
+    system : the averaged system to use instead of :func:`gyroscopic_system` of ``desc``
+        (a fine mesh's modal basis: :func:`linear_models.mesh_policy.converged_campbell`).
 
     Returns
     -------
@@ -494,7 +496,7 @@ def campbell(desc: Description, speeds_rpm: Sequence[float], n_modes: int | None
     speeds = np.asarray(speeds_rpm, dtype=float)
     if speeds.ndim != 1 or speeds.size < 2 or np.any(np.diff(speeds) <= 0) or speeds[0] < 0:
         raise CampbellError("speeds_rpm: need >= 2 strictly increasing speeds >= 0 rpm")
-    sys = gyroscopic_system(desc)
+    sys = system if system is not None else gyroscopic_system(desc)
     freq, whirl, vecs = _track(sys, speeds)
     fwd, bwd = _family_split(freq, whirl, speeds)
     n_all = fwd.size

@@ -42,6 +42,8 @@ __all__ = [
     "converged_map",
     "EDGE_AGREE_RPM",
     "MAX_MODES_PER_PLANE",
+    "ReducedCampbell",
+    "converged_campbell",
 ]
 
 #: Above this many DOF the periodic system is solved on a modal basis: the 1- and 2-element-
@@ -480,3 +482,110 @@ def converged_map(desc: Description, damping_ratios, asymmetry_factors, speeds_r
         if ok or i + 1 == len(ladder):
             return ReducedMap(smap, m, nxt, b.full_n_dof, red_n, errs, float(edge_agree_rpm), ok, b)
     raise RuntimeError("the basis ladder is empty")  # basis_ladder returns at least one basis
+
+
+# -- the Campbell diagram on a fine mesh ---------------------------------------------------
+#: Two bases agree on a whirl mode when its forward and backward frequencies differ by at
+#: most this (relative, at every speed): the model's own convergence tolerance on frequencies
+#: (``rotorstab model`` calls a mode converged within 1e-3; this is 10x tighter).
+CAMPBELL_RTOL = 1e-4
+#: Modes a Campbell diagram of a fine mesh returns at least when none are asked for: as many
+#: as the paper mesh has per plane (5), so the default diagram shows what it showed there.
+CAMPBELL_DEFAULT_MODES = 5
+
+
+@dataclass(frozen=True)
+class ReducedCampbell:
+    """A Campbell diagram computed on a modal basis, with the modes two bases agree on.
+
+    Attributes
+    ----------
+    campbell : :class:`~linear_models.campbell.CampbellResult` of the basis, its modes cut to
+        ``n_modes``.
+    modes_per_plane, check_modes_per_plane : the basis and the next one it was checked on
+        (0: the basis is complete).
+    full_n_dof, reduced_n_dof : DOF of the mesh and of the reduced system.
+    frequency_rel_error : per returned mode, max over speeds and both whirls of the relative
+        difference to the next basis.
+    converged_modes : leading modes within ``rtol`` (all returned ones when ``converged``).
+    rtol : the tolerance.
+    converged : the requested modes (or, for all, at least one) are within ``rtol``.
+    """
+
+    campbell: object
+    modes_per_plane: int
+    check_modes_per_plane: int
+    full_n_dof: int
+    reduced_n_dof: int
+    frequency_rel_error: tuple[float, ...]
+    converged_modes: int
+    rtol: float
+    converged: bool
+
+    def to_dict(self) -> dict:
+        return {"modes_per_plane": int(self.modes_per_plane), "check_modes_per_plane": int(self.check_modes_per_plane),
+                "full_n_dof": int(self.full_n_dof), "reduced_n_dof": int(self.reduced_n_dof),
+                "frequency_rel_error": [float(x) for x in self.frequency_rel_error],
+                "converged_modes": int(self.converged_modes), "rtol": float(self.rtol),
+                "converged": bool(self.converged)}
+
+
+def converged_campbell(desc: Description, speeds_rpm, n_modes: int | None = None, *, rtol: float = CAMPBELL_RTOL,
+                       start_modes_per_plane: int = START_MODES_PER_PLANE) -> ReducedCampbell:
+    """The Campbell diagram of a (fine) mesh on a modal basis, grown until the modes asked for agree.
+
+    Each basis's diagram (:func:`linear_models.campbell.campbell` on
+    :meth:`ModalBuilder.gyroscopic_system`) is compared with the next basis's mode by mode;
+    the basis grows until the ``n_modes`` leading modes agree to ``rtol`` (None: at least
+    :data:`CAMPBELL_DEFAULT_MODES`, and every leading mode that agrees is returned; the top
+    modes of a basis are its least accurate), at most to :data:`MAX_MODES_PER_PLANE`.
+
+    Raises
+    ------
+    MeshPolicyError
+        If ``rtol`` is not a positive number or ``n_modes`` < 1.
+    """
+    from .campbell import campbell
+
+    if not (isinstance(rtol, (int, float)) and np.isfinite(rtol) and rtol > 0):
+        raise MeshPolicyError(f"rtol = {rtol!r}: must be a finite number > 0")
+    if n_modes is not None and (isinstance(n_modes, bool) or int(n_modes) < 1):
+        raise MeshPolicyError(f"n_modes = {n_modes!r}: must be an integer >= 1 (or None)")
+    s = structure_matrices(desc)
+    full = basis_ladder(desc, start_modes_per_plane, s)
+    ladder = [m for m in full if m <= MAX_MODES_PER_PLANE] or [full[0]]
+    want = None if n_modes is None else int(n_modes)
+
+    def diagram(m):
+        b = modal_builder(desc, m, s)
+        return b, campbell(desc, speeds_rpm, None, warn_unconverged=False, system=b.gyroscopic_system(desc))
+
+    b, cur = diagram(ladder[0])
+    for i, m in enumerate(ladder):
+        red_n = int(b.basis.shape[1])
+        if m == full[-1]:  # complete basis: exact
+            n = cur.n_modes if want is None else min(want, cur.n_modes)
+            return ReducedCampbell(_cut(cur, n), m, 0, b.full_n_dof, red_n, (0.0,) * n, n, float(rtol), True)
+        nxt_m = ladder[i + 1] if i + 1 < len(ladder) else full[full.index(m) + 1]
+        b_next, nxt = diagram(nxt_m)
+        k = min(cur.n_modes, nxt.n_modes)
+        err = [max(float(np.max(np.abs(cur.forward_hz[j] - nxt.forward_hz[j]) / np.abs(nxt.forward_hz[j]).clip(1e-300))),
+                   float(np.max(np.abs(cur.backward_hz[j] - nxt.backward_hz[j]) / np.abs(nxt.backward_hz[j]).clip(1e-300))))
+               for j in range(k)]
+        good = next((j for j, e in enumerate(err) if not e <= rtol), k)
+        last = i + 1 == len(ladder)
+        target = CAMPBELL_DEFAULT_MODES if want is None else want
+        if good >= target or last:
+            n = max(good, 1) if want is None else min(want, cur.n_modes)
+            ok = good >= min(target, k)
+            return ReducedCampbell(_cut(cur, n), m, nxt_m, b.full_n_dof, red_n, tuple(err[:n]), good, float(rtol), ok)
+        b, cur = b_next, nxt
+    raise RuntimeError("the basis ladder is empty")  # basis_ladder returns at least one basis
+
+
+def _cut(c, n: int):
+    """A CampbellResult with its first ``n`` modes."""
+    return dataclasses.replace(c, forward_hz=c.forward_hz[:n], backward_hz=c.backward_hz[:n],
+                               forward_whirl_ratio=c.forward_whirl_ratio[:n],
+                               backward_whirl_ratio=c.backward_whirl_ratio[:n],
+                               critical_speeds_rpm=tuple(c.critical_speeds_rpm[:n]))

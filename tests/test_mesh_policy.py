@@ -51,7 +51,7 @@ def test_threshold_splits_the_paper_mesh_from_fine_meshes():
 
 
 def test_complete_basis_gives_the_full_exponents():
-    d = _mesh(2)
+    d = _mesh(1)
     m_max = basis_ladder(d)[-1]
     b = modal_builder(d, m_max)
     full = floquet(glider_system(d, 1299.0))
@@ -102,3 +102,27 @@ def test_reduced_map_bands_match_the_full_map_within_the_stated_error():
     for g, w, e in zip(got, want, err):
         assert abs(g - w) <= e + EDGE_SLACK_RPM, f"edge {g} vs full {w}, stated error {e}"
     assert red.to_dict()["max_band_edge_error_rpm"] == max(err)
+
+
+# The reduced modes' frequencies differ from the full mesh's by about their stated shift to
+# the next basis (the error falls ~10x per basis doubling, so the next basis is close to
+# complete): twice the stated value bounds it, plus the eigen-solves' round-off.
+CAMPBELL_SLACK = 2.0
+CAMPBELL_ROUNDOFF = 1e-9
+
+
+def test_reduced_campbell_matches_the_full_diagram_within_the_stated_error():
+    from linear_models.campbell import campbell
+    from linear_models.mesh_policy import converged_campbell
+
+    d = _mesh(3)
+    sp = np.linspace(0.0, 2500.0, 26)
+    red = converged_campbell(d, sp, 3)
+    full = campbell(d, sp, 3, warn_unconverged=False)
+    assert red.converged and red.campbell.n_modes == 3 and red.reduced_n_dof < red.full_n_dof
+    for j in range(3):
+        for got, want in ((red.campbell.forward_hz[j], full.forward_hz[j]), (red.campbell.backward_hz[j],
+                                                                             full.backward_hz[j])):
+            rel = float(np.max(np.abs(got - want) / np.abs(want)))
+            assert rel <= CAMPBELL_SLACK * red.frequency_rel_error[j] + CAMPBELL_ROUNDOFF, (j, rel,
+                                                                                           red.frequency_rel_error)

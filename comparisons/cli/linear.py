@@ -422,12 +422,25 @@ def cmd_campbell(args: argparse.Namespace) -> int:
     sp = parse_speeds(args.speeds_rpm)
     if np.any(sp < 0):
         raise UsageError(f"--speeds-rpm: speed {float(sp[sp < 0][0])!r} rpm must be >= 0")
+    from linear_models.mesh_policy import converged_campbell, is_fine
+
+    fine = is_fine(d)
     with warnings.catch_warnings(record=True) as caught:
         warnings.simplefilter("always")
-        c = campbell(d, sp, n_modes=args.n_modes)
+        if fine:  # on the modal basis, the modes two bases agree on (linear_models.mesh_policy)
+            reduced = converged_campbell(d, sp, args.n_modes)
+            c = reduced.campbell
+        else:
+            c = campbell(d, sp, n_modes=args.n_modes)
     payload = c.to_dict()
     payload["warnings"] = [str(w.message) for w in caught]
     lines = ["critical speeds [rpm] (crossings with 1x and 2x running speed):"]
+    if fine:
+        payload["fine_mesh_reduction"] = reduced.to_dict()
+        lines.insert(0, f"fine mesh ({reduced.full_n_dof} DOF): whirl modes on {reduced.modes_per_plane} modes per plane "
+                        f"+ tip slopes ({reduced.reduced_n_dof} DOF), {c.n_modes} mode(s) within "
+                        f"{max(reduced.frequency_rel_error):.1e} (relative) of the next basis"
+                        + ("" if reduced.converged else f" (NOT all within {reduced.rtol:g}: the basis reached its limit)"))
     for i, cs in enumerate(payload["critical_speeds_rpm"]):
         parts = [f"{k}: " + (", ".join(f"{x:.2f}" for x in v) or "-") for k, v in cs.items()]
         lines.append(f"  mode {i + 1}: " + "; ".join(parts))
@@ -436,8 +449,15 @@ def cmd_campbell(args: argparse.Namespace) -> int:
         from linear_models.band_origin import band_origin
         from linear_models.stability_map import stability_map
 
-        own = stability_map(d, [d.damping.modal_damping_ratio], [1.0], sp[sp > 0])
-        payload["band_origins"] = [band_origin(d, b).to_dict() for b in own.unstable_bands_rpm[0][0]]
+        if fine:
+            from linear_models.mesh_policy import converged_map
+
+            red_map = converged_map(d, [d.damping.modal_damping_ratio], [1.0], sp[sp > 0])
+            own, builder = red_map.map, red_map.builder
+        else:
+            own, builder = stability_map(d, [d.damping.modal_damping_ratio], [1.0], sp[sp > 0]), None
+        payload["band_origins"] = [band_origin(d, b, system_builder=builder).to_dict()
+                                   for b in own.unstable_bands_rpm[0][0]]
     if args.out:
         from comparisons.report.figures import plot_campbell
 
