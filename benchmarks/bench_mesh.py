@@ -17,7 +17,7 @@ the number to compare on a shared machine). The baseline of every ratio is the 1
    frame, so its exponents are eigenvalues, no truncation, no reduction);
 3. ``rotorstab stability --method hill`` on 32 elements per span at 1299.2855 rpm and at
    10 speeds across 300-2500 rpm, each against the exact exponent;
-4. ``rotorstab model --meshes 1,2,4,8,16,32``;
+4. ``rotorstab campbell`` (default speeds) on 32 elements per span against 1 element;
 5. the cost-versus-mesh table (map of one damping ratio and asymmetry at 200 speeds, as
    the issue measured it; stability at 1299.2855 rpm; model with the meshes up to that
    one) and its figure (``--figure``, default docs/figures/mesh_cost.png).
@@ -131,6 +131,19 @@ def stability_rows(tmp: Path) -> None:
     print(f"(demand at {PEAK_STAB_RPM} rpm: <= 5 s and {LEADING_EXPECTED:+.4f} +- {LEADING_TOL} 1/s)")
 
 
+def campbell_rows(tmp: Path) -> None:
+    print("\n== rotorstab campbell (default speeds) ==")
+    print(f"{'el/span':>7s} {'wall s':>7s} {'CPU s':>7s} {'CPU/1 el':>8s} {'modes':>5s}  fwd 1x mode 1 [rpm]")
+    base = None
+    for eps in (1, 32):
+        wall, cpu, rc, pl, err = run(["campbell", "--config", str(config(tmp, eps)), "--json"])
+        if rc != 0:
+            raise SystemExit(f"campbell on {eps} el/span: exit {rc}: {err}")
+        base = cpu if eps == 1 else base
+        print(f"{eps:7d} {wall:7.2f} {cpu:7.2f} {cpu / base:8.2f} {len(pl['forward_hz']):5d}  "
+              f"{pl['critical_speeds_rpm'][0]['forward_1x']}")
+
+
 def cost_table(tmp: Path, meshes: tuple[int, ...], figure: Path | None) -> None:
     print("\n== cost against the mesh (CPU s of the command; map: zeta 2 %, f_dJ 1, 300:2500:200) ==")
     print(f"{'el/span':>7s} {'DOF':>5s} {'map':>7s} {'stability':>9s} {'model':>7s}  model --meshes")
@@ -168,6 +181,7 @@ def main() -> None:
     with tempfile.TemporaryDirectory() as tmp:
         paper_grid(Path(tmp))
         stability_rows(Path(tmp))
+        campbell_rows(Path(tmp))
         if not args.skip_table:
             cost_table(Path(tmp), tuple(int(x) for x in args.meshes.split(",")),
                        Path(args.figure) if args.figure else None)
