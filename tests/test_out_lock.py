@@ -9,6 +9,8 @@ after the refusal, and by the first client writing on afterwards.
 
 from __future__ import annotations
 
+import json
+import lzma
 import sqlite3
 import subprocess
 import sys
@@ -39,6 +41,7 @@ sys.stdin.read()
 """
 #: How long the holder may take to import and lock on a loaded 2-core machine, s.
 HOLDER_START_S = 60.0
+DATA = Path(__file__).parent / "data"
 
 
 def _rows(db: Path) -> dict[str, list[tuple]]:
@@ -109,3 +112,42 @@ def test_a_lock_is_one_holder_even_in_one_process(tmp_path):
         with pytest.raises(DirectoryLockedError, match="points/"):
             DirectoryLock(tmp_path, "validate", guards="points/")
     DirectoryLock(tmp_path, "validate", guards="points/").release()  # free again after the block
+
+
+def test_validate_holds_its_lock_through_the_extras_and_the_written_report(tmp_path, monkeypatch, capsys):
+    """The first validate is past its sweep (computing the extras, then writing results.json and the
+    report): a second client on its --out is refused at both moments. The first client's job is the
+    stored results of a real run (tests/data), so only the command's own locking runs."""
+    from comparisons.harness import validate
+    from comparisons.results.validate_results import ValidateResults
+
+    stored = ValidateResults.from_dict(json.loads(lzma.open(DATA / "validate_quick_1125_1299rpm.results.json.xz")
+                                                  .read()))
+    out, jobs, refused = tmp_path / "val", [], []
+    argv = ["validate", "--speeds-rpm", "1125", "--sweep-only", "--workers", "1", "--out", str(out)]
+
+    def second_client(when: str) -> None:
+        rc = main(argv)
+        refused.append((when, rc, capsys.readouterr().err))
+
+    def job_in_its_extras(desc, directory, **kw):
+        jobs.append(directory)
+        if len(jobs) == 1:  # the first client's job (a second client that got through lands here too)
+            second_client("extras")
+        return stored
+
+    def writing(results, directory):
+        if len(refused) == 1:  # the first client's write
+            second_client("writing")
+        return directory / "report.html"
+
+    monkeypatch.setattr(validate, "run_validation", job_in_its_extras)
+    monkeypatch.setattr(validate, "write_outputs", writing)
+    assert main(argv) in (0, 1)
+    capsys.readouterr()
+    assert [(when, rc) for when, rc, _ in refused] == [("extras", 2), ("writing", 2)], refused
+    assert len(jobs) == 1, "the second client's job ran"
+    for _, _, err in refused:
+        assert len(err.strip().splitlines()) == 1 and str(lock_path(out, "validate")) in err, err
+    with DirectoryLock(out, "validate", guards="points/") as lock:  # released when the first finished
+        assert lock.held

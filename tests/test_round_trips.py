@@ -13,6 +13,7 @@ from __future__ import annotations
 
 import json
 import shutil
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -23,6 +24,7 @@ from comparisons.testlab import read_uff58
 from physical_description import default_description, dumps_description, load_description
 
 DESC = default_description()
+DATA = Path(__file__).parent / "data"
 #: Stiffness ratio EI_z / EI_y of the tube the tap test measures (its horizontal mode ~9 % up).
 ANISOTROPIC_FACTOR_Z = 1.2
 #: A frequency of the calibrated description vs the same frequency of the tube it was fitted
@@ -99,6 +101,7 @@ def test_taptest_calibration_file_is_read_by_model(taptest_dir, tmp_path, capsys
 def test_measured_uff_gives_the_modes_the_run_stored(taptest_dir, capsys):
     cfg, out = taptest_dir
     stored = json.loads((out / "results.json").read_text(encoding="utf-8"))
+    check(stored, "taptest results.json")  # the written file, not only the --json payload
     again = _json(capsys, ["taptest", "--config", str(cfg), "--measured", str(out / "frf.uff")])
     for a, b in zip(sorted(again["modes"], key=lambda m: m["plane"]), sorted(stored["modes"], key=lambda m: m["plane"])):
         assert a["plane"] == b["plane"]
@@ -176,11 +179,45 @@ def test_validate_forced_and_beam_check_files_make_one_page_again(tmp_path):
     assert main(["report", str(out), "-q"]) == 0
     html = (out / "report.html").read_text(encoding="utf-8")
     stored_forced = json.loads((out / "forced.json").read_text(encoding="utf-8"))
-    check(stored_forced, "forced.json")  # (beam_check.json is read by its type only: see the report)
+    # every file written follows its own schema: the beam check's exponent lists once had an old name
+    check(stored_forced, "forced.json")
+    check(json.loads((out / "beam_check.json").read_text(encoding="utf-8")), "beam_check.json")
+    # validate again (the point reused): results.json now carries both attached files
+    assert main(["validate", "--speeds-rpm", "1125", "--sweep-only", "--workers", "1", "--resume", "--out", str(out),
+                 "-q"]) == 0
+    results = json.loads((out / "results.json").read_text(encoding="utf-8"))
+    assert results.get("beam_check") is not None and results.get("forced_response") is not None
+    check(results, "results.json")
     assert "Forced response: multibody vs harmonic balance" in html
     assert "Second tube: Exudyn beam elements" in html
     for verdict in {v for rows in stored_forced["mbs_verdict"] for cols in rows for v in cols}:
         assert verdict in html, verdict
+
+
+def test_a_beam_check_file_with_the_old_exponent_names_is_attached_under_the_current_ones(tmp_path):
+    """beam_check.json files written before the rename are still read, and results.json follows the schema."""
+    import lzma
+
+    from comparisons.harness.validate import attach_stored_files
+    from comparisons.results.schema import SchemaError
+    from comparisons.results.validate_results import ValidateResults
+
+    stored = json.loads(lzma.open(DATA / "validate_quick_1125_1299rpm.results.json.xz").read())
+    old = {"schema": "rotorstab/2", "kind": "beam-check", "n_elements": 6, "dashpot_n_s_m": 6.0,
+           "first_mode_damping_ratio": 0.0147, "band": None,
+           "speeds": [{"speed_rpm": 1125.0, "role": "stable", "predicted_leading_1_s": -1.62,
+                       "identified_leading_1_s": -1.61, "leading_difference_1_s": 0.01, "agree": True,
+                       "identified_exponents": [[-1.61, 123.4]], "identified_exponents_h1": [[-1.6, 123.4]],
+                       "identified_exponents_h2": [[-1.61, 123.4]], "predicted_exponents": [[-1.62, 123.4]]}],
+           "convergence": {"rows": [{"n_elements": 6, "f1_hz": 19.7, "f2_hz": 91.2}]}}
+    with pytest.raises(SchemaError, match="old name"):
+        check(old, "old beam_check.json")
+    (tmp_path / "beam_check.json").write_text(json.dumps(old), encoding="utf-8")
+    results = attach_stored_files(ValidateResults.from_dict(stored), tmp_path).to_dict()
+    check(results, "results.json with the old file attached")
+    speed = results["beam_check"]["speeds"][0]
+    assert speed["identified_exponents_1_s"] == [[-1.61, 123.4]]
+    assert speed["predicted_exponents_1_s"] == [[-1.62, 123.4]]
 
 
 # -- regress --update -> regress --------------------------------------------------------------

@@ -73,7 +73,7 @@ def cmd_simulate(args: argparse.Namespace) -> int:
 
 # -- validate ---------------------------------------------------------------------------
 def cmd_validate(args: argparse.Namespace) -> int:
-    from comparisons.harness.validate import run_validation, write_outputs
+    from comparisons.harness.validate import run_validation, validate_lock, write_outputs
     from comparisons.harness.validation import Tolerances
 
     d = load(args)
@@ -81,11 +81,12 @@ def cmd_validate(args: argparse.Namespace) -> int:
     speeds = (positive_speeds(parse_speeds(args.speeds_rpm), "--speeds-rpm", MIN_PERIODIC_SPEED_RPM)
               if args.speeds_rpm else None)
     out = writable_dir(args.out)
-    res = run_validation(d, out, settings=st, tol=Tolerances(), harmonics=args.harmonics, workers=args.workers,
-                         speeds=speeds, resume=args.resume, progress=progress("validate", args),
-                         scheduler=args.scheduler, extras=not args.sweep_only,
-                         full_map=not args.quick)
-    page = write_outputs(res, out)
+    with validate_lock(out):  # one client writes DIR, from its first point to its report
+        res = run_validation(d, out, settings=st, tol=Tolerances(), harmonics=args.harmonics, workers=args.workers,
+                             speeds=speeds, resume=args.resume, progress=progress("validate", args),
+                             scheduler=args.scheduler, extras=not args.sweep_only,
+                             full_map=not args.quick, lock_held=True)
+        page = write_outputs(res, out)
     s = res.summary.to_dict()
     lines = [f"validation {s['verdict'].upper()}: {s['n_agree']}/{s['n_speeds']} speeds agree, "
              f"{s.get('n_not_resolved', 0)} not resolved, "

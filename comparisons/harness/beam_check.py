@@ -60,6 +60,8 @@ __all__ = [
     "BeamElementConvergence",
     "UnstableBand",
     "SpeedCheck",
+    "SPEED_CHECK_JSON_NAMES",
+    "with_current_names",
     "BeamCheckResult",
     "beam_linear_system",
     "first_mode_damping_ratio",
@@ -386,6 +388,7 @@ class SpeedCheck:
     def to_dict(self) -> dict:
         out: dict[str, Any] = {}
         for k, v in self.__dict__.items():
+            k = SPEED_CHECK_JSON_NAMES.get(k, k)
             if isinstance(v, np.ndarray):
                 out[k] = cplx(v)
             elif isinstance(v, tuple):
@@ -393,6 +396,23 @@ class SpeedCheck:
             else:
                 out[k] = v
         return out
+
+
+#: JSON names of :class:`SpeedCheck`'s exponent lists: the results schema's vocabulary (an
+#: exponent list is ``..._1_s``; ``identified_exponents`` is one of its forbidden old names).
+SPEED_CHECK_JSON_NAMES = {"predicted_exponents": "predicted_exponents_1_s",
+                          "identified_exponents": "identified_exponents_1_s",
+                          "identified_exponents_h1": "identified_exponents_h1_1_s",
+                          "identified_exponents_h2": "identified_exponents_h2_1_s"}
+
+
+def with_current_names(payload: Any) -> Any:
+    """A ``beam_check.json`` payload with the exponent lists of an older file under their JSON names."""
+    if not isinstance(payload, dict) or not isinstance(payload.get("speeds"), list):
+        return payload
+    speeds = [{SPEED_CHECK_JSON_NAMES.get(k, k): v for k, v in s.items()} if isinstance(s, dict) else s
+              for s in payload["speeds"]]
+    return {**payload, "speeds": speeds}
 
 
 def _low_mode_mask(lin, monodromy_vectors: np.ndarray, judged_band_hz: float) -> np.ndarray:

@@ -31,14 +31,15 @@ from comparisons.results.validate_results import (VALIDATE_KIND, BeamCheckRecord
                                                   MultiplierSet, Mutation, SpeedPoint, StepConvergence, TimeHistory,
                                                   ValidateResults, ValidateSettings, ValidateSummary,
                                                   ValidateTolerances)
+from comparisons.harness.beam_check import with_current_names
 from comparisons.harness.sweep import SideJob, SideResult, run_sweep, validation_speeds
 from comparisons.harness.verdicts import with_forced_verdicts
 from comparisons.harness.validation import (CHECK_FRACTION, RESOLVE_MARGIN_1_S, STEPS_PER_MODE_CYCLE,
                                             SimulationSettings, Tolerances, compare, fit_at_steps, identify_mbs,
                                             predict, predicted_near_boundary)
 
-__all__ = ["StoredResultsError", "run_validation", "attach_stored_files", "write_outputs", "load_results",
-           "rebuild_report"]
+__all__ = ["StoredResultsError", "run_validation", "validate_lock", "attach_stored_files", "write_outputs",
+           "load_results", "rebuild_report"]
 
 
 
@@ -167,9 +168,39 @@ def _mutations(points: tuple[SpeedPoint, ...], tol: Tolerances,
     return tuple(out)
 
 
+def validate_lock(out: Path):
+    """The lock of one validate writing ``out`` (:class:`~comparisons.results.dir_lock.DirectoryLock`).
+
+    Held from before the sweep until results.json and the report are written, so a second
+    client on ``out`` is refused (exit 2, naming the lock) for the whole first run.
+    """
+    from comparisons.results.dir_lock import DirectoryLock
+
+    return DirectoryLock(out, "validate", guards="work (points/, results.json, the report)")
+
+
 def run_validation(desc: Description, out: Path | None, *, settings: SimulationSettings, tol: Tolerances,
                    harmonics: int | None = None, workers: int = 2, speeds=None, resume: bool = False, progress=None,
-                   extras: bool = True, full_map: bool = True, scheduler: str | None = None) -> ValidateResults:
+                   extras: bool = True, full_map: bool = True, scheduler: str | None = None,
+                   lock_held: bool = False) -> ValidateResults:
+    """The whole validation job (:func:`_validation_job`, same keywords) with ``out`` locked.
+
+    One validate writes ``out`` at a time: a second one is refused here, before any work
+    (:func:`validate_lock`), and the lock is held for the whole job, extras included;
+    ``lock_held``: the caller holds it already, for longer (the command: until results.json
+    and the report are written).
+    """
+    from contextlib import nullcontext
+
+    with validate_lock(out) if out is not None and not lock_held else nullcontext():
+        return _validation_job(desc, out, settings=settings, tol=tol, harmonics=harmonics, workers=workers,
+                               speeds=speeds, resume=resume, progress=progress, extras=extras, full_map=full_map,
+                               scheduler=scheduler)
+
+
+def _validation_job(desc: Description, out: Path | None, *, settings: SimulationSettings, tol: Tolerances,
+                    harmonics: int | None = None, workers: int = 2, speeds=None, resume: bool = False, progress=None,
+                    extras: bool = True, full_map: bool = True, scheduler: str | None = None) -> ValidateResults:
     """The whole validation job; returns its results (points written to ``out`` as they finish).
 
     Steps: the linear band map at the description's own damping (which places the sweep
@@ -179,14 +210,8 @@ def run_validation(desc: Description, out: Path | None, *, settings: SimulationS
     study reuses the sweep's own runs at the shown speed. ``scheduler`` picks the executor
     (:func:`comparisons.harness.executor.open_executor`; None: local processes).
     """
-    from contextlib import nullcontext
-
     from linear_models.stability_map import stability_map
 
-    from comparisons.results.dir_lock import DirectoryLock
-
-    # one validate writes DIR/points/ at a time: a second one is refused here, before any work
-    lock = DirectoryLock(out, "validate", guards="points/") if out is not None else nullcontext()
     t_start = time.perf_counter()
     timings: dict[str, float] = {}
     own = stability_map(desc, [desc.damping.modal_damping_ratio], [1.0], defaults.map_speeds_rpm(),
@@ -197,10 +222,9 @@ def run_validation(desc: Description, out: Path | None, *, settings: SimulationS
     show = _show_speed(bands)
     side = _side_jobs(desc, [float(x) for x in sp], show, settings, harmonics, full_map) if extras else {}
     t0 = time.perf_counter()
-    with lock:  # released once the sweep has written its last point
-        sweep = run_sweep(desc, _submission_order(sp, bands), out, settings=settings, tolerances=tol,
-                          harmonics=harmonics, workers=workers, resume=resume, progress=progress, side_jobs=side,
-                          scheduler=scheduler)
+    sweep = run_sweep(desc, _submission_order(sp, bands), out, settings=settings, tolerances=tol,
+                      harmonics=harmonics, workers=workers, resume=resume, progress=progress, side_jobs=side,
+                      scheduler=scheduler)
     timings["sweep_and_side_jobs_s"] = time.perf_counter() - t0
     timings.update({f"side_{k}_cpu_s": v.wall_time_s for k, v in sweep.side.items()})
     results = _sweep_results(desc, sweep, settings, tol, harmonics, workers, bands)
@@ -394,15 +418,11 @@ def _time_history_and_steps(points: tuple[SpeedPoint, ...], desc: Description, s
         return f"time history / step study at {show:g} rpm failed: {exc}"
 
 
-def _as_written(payload: dict) -> dict:
-    return payload
-
-
 #: Files a later command writes into the results directory (``rotorstab beam-check``,
 #: ``rotorstab forced --mbs --out DIR``), attached to the results when present: (file name,
 #: field of :class:`ValidateResults`, its type, what reading adds to a file of an older
 #: version before the type reads it).
-ATTACHED_FILES = (("beam_check.json", "beam_check", BeamCheckRecord, _as_written),
+ATTACHED_FILES = (("beam_check.json", "beam_check", BeamCheckRecord, with_current_names),
                   ("forced.json", "forced_response", ForcedRecord, with_forced_verdicts))
 
 
