@@ -125,14 +125,17 @@ def test_validate_records_failed_point_and_exits_1(tmp_path, capsys):
     out = tmp_path / "out"
     # --sweep-only: the failure handling is the sweep's; the extras (paper-grid map, step study,
     # mutations) are covered by the fixture above and would triple this test's time
-    rc, _, _ = _run(capsys, "validate", "--config", str(cfg), "--speeds-rpm", "2500,1300", "--sweep-only",
-                    "--workers", "2", "--periods", "100", "--steps-per-period", "20,40", "--out", str(out))
+    # the failing speed only: an undamped tube has every mode in the judged window, so the step
+    # resolves the fastest (463 Hz) and an ok point would cost minutes; that the sweep goes on past
+    # a failed point is checked in process (tests/test_validation.py)
+    rc, _, _ = _run(capsys, "validate", "--config", str(cfg), "--speeds-rpm", "1300", "--sweep-only",
+                    "--workers", "1", "--periods", "100", "--steps-per-period", "20,40", "--out", str(out))
     assert rc == 1
     res = json.loads((out / "results.json").read_text())
     check(res, "results.json")
     by = {p["speed_rpm"]: p for p in res["speeds"]}
     assert by[1300.0]["status"] == "failed" and "speed_rpm = 1300" in by[1300.0]["message"]
-    assert by[2500.0]["status"] != "failed", "the sweep goes on past a failed point"
+    assert "SimulationError" in by[1300.0]["traceback"], "a failed point keeps its traceback"
     assert res["summary"]["verdict"] == "not confirmed" and res["summary"]["n_failed"] >= 1
     assert not any(k in res for k in SWEEP_EXTRAS), "--sweep-only computed an extra"
     html = (out / "report.html").read_text()
