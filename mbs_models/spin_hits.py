@@ -22,6 +22,9 @@ per rig sample; the records are low-pass filtered and decimated to the rig's rat
 zero-phase FIR (a test-lab ADC's anti-aliasing), the same for force and responses. Its
 numerical damping is O((omega h)^3) ~ 1e-6 of the first modes' at 4 x 2048 Hz.
 
+Ambient test (:func:`simulate_ambient`): one run at constant speed under a stationary
+random force at the rotor end in y and z, for the output-only identification.
+
 Nothing here uses the linear package's rotor terms, periodic matrices or stability code.
 """
 
