@@ -225,3 +225,18 @@ def test_ambient_record_too_short_is_refused():
     t, y = _ambient(_fast(_system(0.15, 20.0)), period, 3.0, 0.01, seed=0)
     with pytest.raises(PeriodicIdError, match="ambient record: .* periods, need >="):
         identify_ambient(lift(t, math.pi * t / period, y, start_s=0.0))
+
+
+@pytest.mark.parametrize("seed", range(5))
+def test_ambient_noise_alone_never_gives_a_decided_exponent(seed):
+    """Measurement noise without a system (white, two channels, 20 s): the identification
+    refuses it (no pole stable across orders) or its std leaves 0 within 3 std."""
+    rng = np.random.default_rng(seed)
+    t = np.arange(0.0, 20.0, 1.0 / 640.0)
+    rec = lift(t, math.pi * t / 0.05, rng.normal(size=(2, t.size)), start_s=0.0)
+    try:
+        res = identify_ambient(rec)
+    except PeriodicIdError as exc:
+        assert "not stable at orders" in str(exc), exc
+        return
+    assert abs(res.leading.real) <= SIGMAS * res.leading_std_1_s, (res.leading, res.leading_std_1_s)

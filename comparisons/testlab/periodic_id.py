@@ -457,9 +457,10 @@ def identify_ambient(record: LiftedRecord, *, block_rows: int = AMBIENT_BLOCK_RO
     h = _cov_hankel(mean, rows)
     u, s, _ = np.linalg.svd(h, full_matrices=False)
     top = int(min(max_order, s.size - 2, h.shape[0] - q))
-    if top < 1 or not s[0] > 0:
+    if top < 3 or not s[0] > 0:
         raise PeriodicIdError("ambient record: too little data (or no response) for a realisation")
-    ratio = s[:top] / np.maximum(s[1:top + 1], np.finfo(float).tiny)
+    gap_top = top - 2  # the two orders above the gap's must exist for its stabilisation check
+    ratio = s[:gap_top] / np.maximum(s[1:gap_top + 1], np.finfo(float).tiny)
     n = int(np.argmax(ratio)) + 1
     orders = np.arange(1, top + 1)  # the whole diagram, for the figure
     mus = [_kung(u, s, int(o), q) for o in orders]
@@ -473,8 +474,8 @@ def identify_ambient(record: LiftedRecord, *, block_rows: int = AMBIENT_BLOCK_RO
     j = int(np.argmax(np.where(ok, e.real, -np.inf)))
     lead = complex(e[j])
     mu_lead = mu[j]
-    later = [m for m in mus[n:n + 2]]
-    if later and not any(np.min(np.abs(m - mu_lead)) <= AMBIENT_MU_TOL * abs(mu_lead) for m in later):
+    later = mus[n:n + 2]
+    if not any(np.min(np.abs(m - mu_lead)) <= AMBIENT_MU_TOL * abs(mu_lead) for m in later):
         raise PeriodicIdError(f"ambient record: the leading pole of order {n} (Re rho {lead.real:.4g} 1/s) is not "
                               f"stable at orders {n + 1}-{n + len(later)} (within {AMBIENT_MU_TOL:g} of |mu|); "
                               "the record is too short or too noisy")
