@@ -42,7 +42,10 @@ MAX_SPIN_SPEEDS = 200
 
 def _lines(p: dict) -> list[str]:
     lead = p["leading"]
-    out = [f"spin test at {p['speed_rpm']:.2f} rpm, {p['hits']} hits ({p['method']}):",
+    from comparisons.testlab.periodic_id import METHOD_AMBIENT
+
+    what = "one ambient record" if p["method"] == METHOD_AMBIENT else f"{p['hits']} hits"
+    out = [f"spin test at {p['speed_rpm']:.2f} rpm, {what} ({p['method']}):",
            f"  leading exponent {lead['real_1_s']:+.5f} +- {lead['std_1_s']:.5f} 1/s "
            f"(Im {lead['imag_1_s']:.3f} rad/s): {p['verdict']}"]
     for m in p["models"]:
