@@ -146,6 +146,28 @@ def _assert_accuracy(payload, predicted):
     assert lead["std_1_s"] <= MAX_STD_1_S, lead
 
 
+def _assert_pyuff_reads_like_ours(path):
+    """pyuff's own reader sees the same records (contract fields, abscissa, ordinate) as ours."""
+    import pyuff
+
+    from comparisons.testlab.uff import read_uff58
+
+    theirs = pyuff.UFF(str(path)).read_sets()
+    theirs = [theirs] if isinstance(theirs, dict) else theirs
+    ours = read_uff58(path)
+    assert len(ours) == len(theirs) > 0
+    kinds = set()
+    for r, t in zip(ours, theirs):
+        assert int(t["func_type"]) == 1, t["id1"]  # time responses, as the contract says
+        assert (r["response_node"], r["response_dir"], r["load_case_id"], r["ordinate_type"]) == (
+            int(t["rsp_node"]), int(t["rsp_dir"]), int(t["load_case_id"]), int(t["ordinate_spec_data_type"])), t["id1"]
+        kinds.add(int(t["ordinate_spec_data_type"]))
+        np.testing.assert_array_equal(r["x"], np.asarray(t["x"], dtype=float), err_msg=f"{t['id1']}: abscissa")
+        np.testing.assert_array_equal(r["data"], np.asarray(t["data"]).real.astype(float), err_msg=f"{t['id1']}: ordinate")
+    # acceleration (12), force (13) and the rotor angle (0) are all in the file
+    assert {0, 12, 13} <= kinds, kinds
+
+
 def test_short_spintest_writes_the_contract_and_identify_reads_it_back(tmp_path, capsys):
     """spintest's spintest.uff is read back by identify, which repeats spintest's own identification."""
     out = tmp_path / "spin"
@@ -159,6 +181,7 @@ def test_short_spintest_writes_the_contract_and_identify_reads_it_back(tmp_path,
     # the speed's point names the file where it is now (moved from uff/ to DIR/spintest.uff)
     kept = json.loads(next((out / "points").glob("*.json")).read_text())
     assert kept["uff"] == str(out / "spintest.uff") and (out / "spintest.uff").is_file(), kept["uff"]
+    _assert_pyuff_reads_like_ours(out / "spintest.uff")
     code2, again, err = _identify(capsys, out / "spintest.uff")
     assert code2 == code, err
     point = {k: v for k, v in res["points"][0].items() if k != "uff"}
