@@ -56,6 +56,8 @@ __all__ = [
     "unbalance_response",
     "sensor_matrix",
     "DEFAULT_HARMONICS",
+    "ForcedReduction",
+    "FORCED_REDUCTION_RTOL",
 ]
 
 #: Harmonics L each side. Measured at 300-2500 rpm (outside the band) on an anisotropic tube
@@ -65,6 +67,46 @@ __all__ = [
 DEFAULT_HARMONICS = 4
 #: Orders (multiples of omega) reported by :func:`unbalance_response`.
 REPORTED_ORDERS = (1, 3)
+#: On a fine mesh two modal bases agree when every 1x amplitude (complex, per sensor and
+#: direction) differs by at most this, relative to the largest amplitude at its speed: 100x
+#: below the harness's amplitude tolerance against the multibody model (1 %).
+FORCED_REDUCTION_RTOL = 1e-4
+
+
+@dataclass(frozen=True)
+class ForcedReduction:
+    """How a fine mesh's forced response was reduced (:mod:`linear_models.mesh_policy`).
+
+    Attributes
+    ----------
+    modes_per_plane, check_modes_per_plane : the basis solved on and the next one it was
+        checked on (0: the basis is complete, the projection is exact).
+    full_n_dof, reduced_n_dof : DOF of the mesh and of the reduced system.
+    amplitude_rel_error : per speed, max over sensors and directions of |A_next - A| /
+        max |A| at that speed (NaN at unstable speeds).
+    rtol : the tolerance the two bases had to meet.
+    converged : every stable speed within ``rtol`` and both bases agree on which are unstable.
+    """
+
+    modes_per_plane: int
+    check_modes_per_plane: int
+    full_n_dof: int
+    reduced_n_dof: int
+    amplitude_rel_error: tuple[float, ...]
+    rtol: float
+    converged: bool
+
+    @property
+    def max_amplitude_rel_error(self) -> float:
+        v = [e for e in self.amplitude_rel_error if np.isfinite(e)]
+        return float(max(v)) if v else 0.0
+
+    def to_dict(self) -> dict:
+        return {"modes_per_plane": int(self.modes_per_plane), "check_modes_per_plane": int(self.check_modes_per_plane),
+                "full_n_dof": int(self.full_n_dof), "reduced_n_dof": int(self.reduced_n_dof),
+                "amplitude_rel_error": [float(e) if np.isfinite(e) else None for e in self.amplitude_rel_error],
+                "max_amplitude_rel_error": self.max_amplitude_rel_error, "rtol": float(self.rtol),
+                "converged": bool(self.converged)}
 
 
 class ForcedResponseError(ValueError):
@@ -230,6 +272,7 @@ class UnbalanceResponse:
     unstable : (m,) no steady state there.
     max_real_exponent : (m,) Hill max Re rho, 1/s.
     harmonics : L used.
+    reduction : how a fine mesh was reduced, with its error (None: the full mesh was solved).
     """
 
     speeds_rpm: np.ndarray
@@ -243,11 +286,13 @@ class UnbalanceResponse:
     unstable: np.ndarray
     max_real_exponent: np.ndarray
     harmonics: int = field(default=DEFAULT_HARMONICS)
+    reduction: ForcedReduction | None = None
 
     def to_dict(self) -> dict:
         """Plain floats and lists; NaN (unstable speeds) stays NaN -- the JSON writers turn it
-        into null (:func:`comparisons.results.jsonio.finite_json`, the one place that does)."""
-        return {
+        into null (:func:`comparisons.results.jsonio.finite_json`, the one place that does).
+        A fine mesh adds ``fine_mesh_reduction`` (:meth:`ForcedReduction.to_dict`)."""
+        out = {
             "speeds_rpm": self.speeds_rpm.tolist(),
             "sensors": list(self.sensors),
             "directions": list(self.directions),
@@ -259,6 +304,9 @@ class UnbalanceResponse:
             "max_real_exponent": self.max_real_exponent.tolist(),
             "harmonics": self.harmonics,
         }
+        if self.reduction is not None:
+            out["fine_mesh_reduction"] = self.reduction.to_dict()
+        return out
 
 
 def unbalance_response(desc: Description, speeds_rpm: Sequence[float], *, unbalance_kg_m: float | None = None,
@@ -276,6 +324,13 @@ def unbalance_response(desc: Description, speeds_rpm: Sequence[float], *, unbala
     rotor_angle_rad : blade angle psi0 at t = 0 (dM(t) phase), rad.
     unbalance_angle_rad : angle of the unbalance from the blade axis, rad.
     harmonics : L of the balance.
+
+    On a fine mesh (:func:`linear_models.mesh_policy.is_fine`) the balance is solved on the
+    Craig-Bampton bases of :func:`linear_models.mesh_policy.basis_ladder` (force projected,
+    sensors read through the basis), each basis checked on the next one, until every 1x
+    amplitude agrees to :data:`FORCED_REDUCTION_RTOL` (at most
+    :data:`linear_models.mesh_policy.MAX_MODES_PER_PLANE` modes per plane); ``reduction``
+    holds the basis and the error.
     """
     sp = np.atleast_1d(np.asarray(speeds_rpm, dtype=float))
     if sp.ndim != 1 or sp.size == 0 or not np.all(np.isfinite(sp)):
@@ -285,24 +340,81 @@ def unbalance_response(desc: Description, speeds_rpm: Sequence[float], *, unbala
         raise ForcedResponseError(f"unbalance_kg_m = {unbalance_kg_m!r}: must be >= 0 (kg m)")
     sens = tuple(desc.rig.sensors if sensors is None else ({"name": str(s["name"]), "x_m": float(s["x_m"])}
                                                            for s in sensors))
+    from .mesh_policy import is_fine
+
     st = structure_matrices(desc)
     smat = sensor_matrix(st.dofs, [s["x_m"] for s in sens])
-    ns = len(sens)
-    amp = {o: np.full((ns, 2, sp.size), np.nan + 0j) for o in REPORTED_ORDERS}
-    unst = np.zeros(sp.size, dtype=bool)
-    mre = np.zeros(sp.size)
-    for k, rpm in enumerate(sp):
-        system = glider_system(desc, rpm, rotor_angle_rad=rotor_angle_rad, structure=st)
-        om = speed_rad_s(rpm)
-        f = unbalance_force(st.mass.shape[0], st.dofs.tip_displacements, u, om, rotor_angle_rad + unbalance_angle_rad)
-        r = harmonic_response(system, om, f, harmonics=harmonics)
-        unst[k], mre[k] = r.unstable, r.max_real_exponent
-        if not r.unstable:
-            for o in REPORTED_ORDERS:
-                amp[o][:, :, k] = smat @ order_amplitude(r, o)
+    args = (desc, sp, st, smat, u, rotor_angle_rad, unbalance_angle_rad, int(harmonics))
+    reduction = None
+    if is_fine(desc):
+        amp, unst, mre, reduction = _reduced_responses(*args)
+    else:
+        amp, unst, mre = _responses(*args, None)
     a1 = amp[1]
     return UnbalanceResponse(
         speeds_rpm=sp, sensors=sens, directions=PLANES, unbalance_kg_m=u,
         amplitude_m=np.abs(a1), phase_deg=np.degrees(np.angle(a1)), complex_amplitude_m=a1,
         order3_amplitude_m=np.abs(amp[3]), unstable=unst, max_real_exponent=mre, harmonics=int(harmonics),
+        reduction=reduction,
     )
+
+
+def _responses(desc, sp, st, smat, u, rotor_angle_rad, unbalance_angle_rad, harmonics, builder, known_mre=None):
+    """Complex order amplitudes at the sensors, unstable flags and max Re rho per speed.
+
+    ``builder`` : a :class:`~linear_models.mesh_policy.ModalBuilder` to solve on its basis
+    (force Phi^T f, sensors S Phi), or None for the full mesh. ``known_mre`` : max Re rho per
+    speed if already known (the stability check is then skipped).
+    """
+    ns = len(smat)
+    amp = {o: np.full((ns, 2, sp.size), np.nan + 0j) for o in REPORTED_ORDERS}
+    unst = np.zeros(sp.size, dtype=bool)
+    mre = np.zeros(sp.size)
+    phi = None if builder is None else builder.basis
+    sens = smat if phi is None else smat @ phi
+    for k, rpm in enumerate(sp):
+        if phi is None:
+            system = glider_system(desc, rpm, rotor_angle_rad=rotor_angle_rad, structure=st)
+        else:
+            system = builder(desc, rpm, structure=st, rotor_angle_rad=rotor_angle_rad)
+        om = speed_rad_s(rpm)
+        f = unbalance_force(st.mass.shape[0], st.dofs.tip_displacements, u, om, rotor_angle_rad + unbalance_angle_rad)
+        r = harmonic_response(system, om, f if phi is None else phi.T @ f, harmonics=harmonics,
+                              max_real_exponent=None if known_mre is None else float(known_mre[k]))
+        unst[k], mre[k] = r.unstable, r.max_real_exponent
+        if not r.unstable:
+            for o in REPORTED_ORDERS:
+                amp[o][:, :, k] = sens @ order_amplitude(r, o)
+    return amp, unst, mre
+
+
+def _reduced_responses(desc, sp, st, smat, u, rotor_angle_rad, unbalance_angle_rad, harmonics):
+    """:func:`_responses` on a modal basis, checked on the next one (see :func:`unbalance_response`).
+
+    The check solves the balance on the next basis with the stability found on this one
+    (the Floquet check of a larger basis costs the most: its step is set by the basis's
+    highest mode), so it compares amplitudes only; an amplitude that a stability boundary
+    near the speed makes sensitive to the basis shows as a large difference.
+    """
+    from .mesh_policy import MAX_MODES_PER_PLANE, basis_ladder, modal_builder
+
+    full = basis_ladder(desc, structure=st)
+    ladder = [m for m in full if m <= MAX_MODES_PER_PLANE] or [full[0]]
+    rest = (desc, sp, st, smat, u, rotor_angle_rad, unbalance_angle_rad, harmonics)
+    for i, m in enumerate(ladder):
+        b = modal_builder(desc, m, st)
+        amp, unst, mre = _responses(*rest, b)
+        red_n = int(b.basis.shape[1])
+        if m == full[-1]:  # complete basis: the projection is exact
+            zero = tuple(float("nan") if x else 0.0 for x in unst)
+            return amp, unst, mre, ForcedReduction(m, 0, b.full_n_dof, red_n, zero, FORCED_REDUCTION_RTOL, True)
+        nxt = ladder[i + 1] if i + 1 < len(ladder) else full[full.index(m) + 1]
+        check, _, _ = _responses(*rest, modal_builder(desc, nxt, st), known_mre=mre)
+        a, c = amp[1], check[1]
+        scale = np.max(np.abs(a), axis=(0, 1))
+        err = np.where(unst, np.nan, np.max(np.abs(a - c), axis=(0, 1)) / np.where(scale > 0, scale, 1.0))
+        ok = bool(np.all(np.nan_to_num(err, nan=0.0) <= FORCED_REDUCTION_RTOL))
+        if ok or i + 1 == len(ladder):
+            return amp, unst, mre, ForcedReduction(m, nxt, b.full_n_dof, red_n, tuple(float(e) for e in err),
+                                                   FORCED_REDUCTION_RTOL, ok)
+    raise RuntimeError("the basis ladder is empty")  # basis_ladder returns at least one basis

@@ -254,6 +254,11 @@ class Prediction:
     hill_edge_weight: float
     floquet_modes: np.ndarray | None = None
     hill_harmonics: int | None = None  # the truncation L the Hill result used
+    # a fine mesh (linear_models.mesh_policy): interior modes per plane of the basis solved on,
+    # and the basis's error estimate on max Re rho, 1/s (None: the full mesh was solved). Not
+    # written by to_dict: results.json's speed point has no key for it (its schema is closed).
+    modes_per_plane: int | None = None
+    reduction_error_1_s: float | None = None
 
     @property
     def floquet_max_real_exponent(self) -> float:
@@ -288,12 +293,22 @@ def predict(desc: Description, speed_rpm: float, *, harmonics: int | None = None
     ``harmonics`` : Hill truncation L, or None to choose it by the edge-weight criterion
     (:func:`linear_models.hill.hill_auto`; a fixed L = 2 is under-resolved on anisotropic
     tubes, which need L ~ 4).
+
+    On a fine mesh (:func:`linear_models.mesh_policy.is_fine`) without ``system_builder``,
+    both methods solve the glider on the Craig-Bampton basis the fine-mesh policy converges
+    (:func:`linear_models.mesh_policy.converged_basis`); the exponents are the reduced
+    system's, the Floquet modes are expanded to the full state [y, y'], and
+    ``reduction_error_1_s`` carries the basis's error estimate.
     """
     from linear_models.floquet import floquet
     from linear_models.hill import hill, hill_auto
+    from linear_models.mesh_policy import converged_basis, is_fine
     from linear_models.rotor import glider_system
 
-    build = system_builder or glider_system
+    basis = None
+    if system_builder is None and is_fine(desc):
+        basis = converged_basis(desc, float(speed_rpm), harmonics=harmonics)
+    build = system_builder or (basis.builder if basis is not None else glider_system)
     s = build(desc, float(speed_rpm))
     f = floquet(s)
     h = hill_auto(s) if harmonics is None else hill(s, harmonics=harmonics)
@@ -303,6 +318,8 @@ def predict(desc: Description, speed_rpm: float, *, harmonics: int | None = None
 
     r, c = linear_sum_assignment(np.abs(mu[:, None] - w[None, :]))
     modes = v[:, c[np.argsort(r)]]
+    if basis is not None:
+        modes = basis.expand_state(modes)
     ew = getattr(h, "edge_weight", None)
     return Prediction(
         speed_rpm=float(speed_rpm),
@@ -314,6 +331,8 @@ def predict(desc: Description, speed_rpm: float, *, harmonics: int | None = None
         hill_edge_weight=float(np.max(ew)) if ew is not None and np.size(ew) else float("nan"),
         floquet_modes=modes,
         hill_harmonics=int(h.harmonics),
+        modes_per_plane=None if basis is None else basis.modes_per_plane,
+        reduction_error_1_s=None if basis is None else basis.error_estimate_1_s,
     )
 
 
