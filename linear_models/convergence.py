@@ -22,7 +22,8 @@ from .fem import structure_matrices
 from .mesh_modes import DEFAULT_REL_TOL, REFERENCE_ELEMENTS_PER_SPAN, converged_modes, plane_frequencies_hz
 from .reduction import plane_modes
 
-__all__ = ["ConvergenceTable", "mesh_convergence", "converged_modes", "band_edge_hook", "DEFAULT_REL_TOL",
+__all__ = ["ConvergenceTable", "mesh_convergence", "converged_modes", "band_edge_hook", "BandEdgeHook",
+           "DEFAULT_REL_TOL",
            "REFERENCE_ELEMENTS_PER_SPAN", "BAND_EDGE_TOL_RPM", "EDGE_WINDOW_RPM", "EDGE_WINDOW_MAX_RPM",
            "EDGE_MODES_PER_PLANE", "BAND_SEARCH_RPM"]
 
@@ -41,6 +42,9 @@ class ConvergenceTable:
     forward_1x_rpm, backward_1x_rpm : (n_mesh, critical_modes) lowest 1x crossing of each
         mode's forward/backward branch (damped), rpm; NaN if none.
     band_edges : per mesh the output of the optional ``band_edges`` hook (else None).
+    band_edge_error_rpm : per mesh, per band (lower, upper) error estimate of the edge, rpm,
+        from a hook that states one (:class:`BandEdgeHook`; NaN: an edge at the search
+        range's end), else None.
     """
 
     elements_per_span: tuple[int, ...]
@@ -51,6 +55,7 @@ class ConvergenceTable:
     forward_1x_rpm: np.ndarray
     backward_1x_rpm: np.ndarray
     band_edges: tuple | None = None
+    band_edge_error_rpm: tuple | None = None
 
     def to_dict(self) -> dict:
         def nan_list(a):
@@ -67,6 +72,9 @@ class ConvergenceTable:
             "band_edges": None if self.band_edges is None else [
                 [[float(a), float(b)] for a, b in edges] for edges in self.band_edges
             ],
+            **({} if self.band_edge_error_rpm is None else {"band_edge_error_rpm": [
+                [[None if not np.isfinite(x) else float(x) for x in pair] for pair in mesh]
+                for mesh in self.band_edge_error_rpm]}),
         }
 
 
@@ -101,6 +109,7 @@ def mesh_convergence(desc: Description, elements_per_span: Sequence[int] = (1, 2
             edges.append(tuple(tuple(float(x) for x in be) for be in band_edges(d)))
     f = np.array(freqs)
     rel = (f - f[-1]) / f[-1]
+    errs = getattr(band_edges, "edge_error_rpm", None)
     return ConvergenceTable(
         elements_per_span=meshes,
         n_dof=tuple(dofs),
@@ -110,6 +119,7 @@ def mesh_convergence(desc: Description, elements_per_span: Sequence[int] = (1, 2
         forward_1x_rpm=np.array(fw),
         backward_1x_rpm=np.array(bw),
         band_edges=tuple(edges) if band_edges is not None else None,
+        band_edge_error_rpm=None if errs is None else tuple(errs),
     )
 
 
@@ -431,7 +441,38 @@ def _refine(g, x: float, slope: float | None, lower: bool, lo: float, hi: float)
     return got if got is not None else _edge_near(g, x, lower, lo, hi)
 
 
-def band_edge_hook(desc: Description) -> Callable[[Description], list[tuple[float, float]]]:
+class BandEdgeHook:
+    """The callable :func:`band_edge_hook` returns: ``hook(desc) -> [(lo_rpm, hi_rpm), ...]``.
+
+    Attributes
+    ----------
+    edge_error_rpm : per mesh called so far, per band (lower, upper) error estimate of the
+        reduced model's edge, rpm: the fine-mesh policy's check of an edge
+        (:func:`linear_models.mesh_policy.edge_shift`) on the mesh policy's next basis
+        (Craig-Bampton, 2 EDGE_MODES_PER_PLANE modes per plane or the complete basis); 0 where
+        the model was not reduced, NaN at the search range's end.
+    """
+
+    def __init__(self, fn: Callable[[Description], list[tuple[float, float]]], errors: list):
+        self._fn = fn
+        self.edge_error_rpm = errors
+
+    def __call__(self, d: Description) -> list[tuple[float, float]]:
+        return self._fn(d)
+
+
+def _edge_errors(d: Description, f: "_ReducedMaxRe", bands: list[tuple[float, float]], lo: float, hi: float) -> tuple:
+    """Per band (lower, upper) shift of the edge on the policy's next basis (see :class:`BandEdgeHook`)."""
+    from .mesh_policy import basis_ladder, edge_shift, modal_builder
+
+    if not f.reduces:
+        return tuple((0.0, 0.0) for _ in bands)
+    check = modal_builder(d, basis_ladder(d, 2 * EDGE_MODES_PER_PLANE)[0])
+    return tuple(tuple(float("nan") if x in (lo, hi) else edge_shift(d, x, check, "hill", None) for x in band)
+                 for band in bands)
+
+
+def band_edge_hook(desc: Description) -> BandEdgeHook:
     """Band edges per mesh for :func:`mesh_convergence` (``band_edges=band_edge_hook(desc)``).
 
     Unstable bands at the description's damping ratio and asymmetry. The first (coarsest)
@@ -444,10 +485,12 @@ def band_edge_hook(desc: Description) -> Callable[[Description], list[tuple[floa
     each edge's solve seeded from the previous mesh's exponents at that edge. No 400-speed
     map per mesh: memory is bounded by one reduced eigenproblem. A band edge at the search
     range's end is kept there. The hook must be called for the meshes in ascending order.
+    Each edge of a reduced model carries its error estimate (:class:`BandEdgeHook`).
     """
     lo, hi, n = BAND_SEARCH_RPM
     # per band and side: (edge, slope of the margin, exponents and L there) of the last mesh
     previous: list[list[tuple]] = []
+    errors: list[tuple] = []
 
     def hook(d: Description) -> list[tuple[float, float]]:
         f = _ReducedMaxRe(d)
@@ -470,6 +513,8 @@ def band_edge_hook(desc: Description) -> Callable[[Description], list[tuple[floa
             if None not in ends and ends[1][0] > ends[0][0]:
                 found.append(tuple(ends))
         previous.append(found)
-        return [(float(a[0]), float(b[0])) for a, b in found]
+        out = [(float(a[0]), float(b[0])) for a, b in found]
+        errors.append(_edge_errors(d, f, out, lo, hi))
+        return out
 
-    return hook
+    return BandEdgeHook(hook, errors)

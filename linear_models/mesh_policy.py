@@ -46,6 +46,7 @@ __all__ = [
     "converged_campbell",
     "ConvergedBasis",
     "converged_basis",
+    "edge_shift",
 ]
 
 #: Above this many DOF the periodic system is solved on a modal basis: the 1- and 2-element-
@@ -362,7 +363,7 @@ class ReducedMap:
         }
 
 
-def _edge_shift(desc: Description, edge_rpm: float, builder, method: str, harmonics: int | None,
+def edge_shift(desc: Description, edge_rpm: float, builder, method: str, harmonics: int | None,
                 tol_rpm: float = EDGE_AGREE_RPM) -> float:
     """|edge on ``builder``'s basis - ``edge_rpm``|, rpm.
 
@@ -450,7 +451,7 @@ def _repair_edges(desc: Description, smap, errs, builder: ModalBuilder, nxt: Mod
                     if np.isfinite(shifts[q]) and shifts[q] > tol_rpm:
                         x = _dense_edge(d, edges[q], sp, builder, method, harmonics)
                         if x is not None:
-                            edges[q], shifts[q] = x, _edge_shift(d, x, nxt, method, harmonics, tol_rpm)
+                            edges[q], shifts[q] = x, edge_shift(d, x, nxt, method, harmonics, tol_rpm)
                             repaired += 1
                 bb.append((float(edges[0]), float(edges[1])))
                 ee.append((float(shifts[0]), float(shifts[1])))
@@ -473,7 +474,7 @@ def band_edge_errors(desc: Description, smap, builder: ModalBuilder, *, method: 
             bands = []
             for lo, hi in smap.unstable_bands_rpm[iz][ia]:
                 bands.append(tuple(float("nan") if e in (float(sp[0]), float(sp[-1]))
-                                   else _edge_shift(d, e, builder, method, harmonics) for e in (lo, hi)))
+                                   else edge_shift(d, e, builder, method, harmonics) for e in (lo, hi)))
             row.append(tuple(bands))
         out.append(tuple(row))
     return tuple(out)

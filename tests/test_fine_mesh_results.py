@@ -7,14 +7,19 @@ time-invariant system) and the harmonic balance of the full, unreduced mesh.
 
 import numpy as np
 import pytest
+from scipy.optimize import brentq
 
 from comparisons.harness.validation import predict
+from linear_models import convergence as cv
 from linear_models import forced
 from linear_models.fem import structure_matrices
 from linear_models.fine_mesh import DEFAULT_ABS_TOL_PER_S
+from linear_models.hill import hill_auto
 from linear_models.mesh_policy import is_fine
+from linear_models.reduction import plane_modes, reduce_periodic_system
 from linear_models.rotating_frame import rotating_frame_exponents
-from linear_models.rotor import glider_system, speed_rad_s, unbalance_force
+from linear_models.rotor import glider_system, parameter_period_s, speed_rad_s, unbalance_force
+from linear_models.stability import unstable_margin
 from physical_description import default_description
 
 #: The 4-element-per-span tube (46 DOF) is the smallest fine mesh: its full solves are cheap
@@ -25,6 +30,11 @@ PEAK_RPM = 1299.2855  # inside the zeta 2 %, f_dJ 1 band (the leading exponent i
 #: the full mesh): measured 1.01-1.04 on this tube (the next basis is ~50x closer to the full
 #: mesh), so a factor 2 holds with margin and still fails an estimate that is off in order.
 ESTIMATE_FACTOR = 2.0
+#: The model table's stated edge error against the true one (the reduced model's edge vs the
+#: exact full-mesh edge, both found to EDGE_XTOL_RPM): measured within 1 % (3.4e-4 and 1.4e-3
+#: rpm on this tube), so 25 % fails an estimate that is off in order but not its round-off.
+EDGE_ESTIMATE_RTOL = 0.25
+EDGE_XTOL_RPM = 1e-6
 
 
 def test_predict_on_a_fine_mesh_is_the_reduced_one_with_its_error():
@@ -76,6 +86,37 @@ def test_forced_on_a_fine_mesh_matches_the_full_balance():
 def test_forced_below_the_threshold_writes_no_reduction():
     r = forced.unbalance_response(default_description(), [1125.0])
     assert r.reduction is None and "fine_mesh_reduction" not in r.to_dict()
+
+
+def test_model_table_states_the_reduced_edges_error():
+    d = default_description().with_tube(elements_per_span=FINE)
+    hook = cv.band_edge_hook(d)
+    bands = hook(d)
+    (errs,) = hook.edge_error_rpm
+    table = cv.ConvergenceTable((FINE,), (46,), np.zeros((1, 2, 1)), np.zeros((1, 2, 1)), 1, np.zeros((1, 1)),
+                                np.zeros((1, 1)), (tuple(bands),), (errs,))
+    assert table.to_dict()["band_edge_error_rpm"] == [[list(p) for p in errs]]
+    # the table's reduced model (its first EDGE_MODES_PER_PLANE modes per plane), unrotated and
+    # solved densely: a rotation inside the span changes its eigenvalues by round-off only
+    pm = plane_modes(d)
+    basis = np.hstack([sh[:, :cv.EDGE_MODES_PER_PLANE] for sh in pm.shapes])
+
+    def reduced(x):
+        return hill_auto(reduce_periodic_system(glider_system(d, x), basis), diagnostics=False).max_real_exponent
+
+    def margin(f):
+        return lambda x: unstable_margin(f(x), parameter_period_s(x))
+
+    def exact(x):
+        return rotating_frame_exponents(d, x).max_real_exponent
+
+    for band, band_err in zip(bands, errs):
+        for x, stated in zip(band, band_err):
+            x_red = brentq(margin(reduced), x - 0.05, x + 0.05, xtol=EDGE_XTOL_RPM)
+            x_full = brentq(margin(exact), x - 0.05, x + 0.05, xtol=EDGE_XTOL_RPM)
+            true = abs(x_red - x_full)
+            np.testing.assert_allclose(stated, true, rtol=EDGE_ESTIMATE_RTOL,
+                                       err_msg=f"stated vs true error of the edge at {x:.3f} rpm")
 
 
 if __name__ == "__main__":  # pragma: no cover

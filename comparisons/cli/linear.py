@@ -101,6 +101,12 @@ def _meshes(text: str) -> list[int]:
     return meshes
 
 
+def _edge_error_text(pair) -> str:
+    """`` (+-x rpm)``: a band's largest stated edge error (the reduced model's), or "" if none."""
+    vals = [x for x in (pair or []) if x is not None]
+    return f" (+-{max(vals):.1e})" if vals and max(vals) > 0 else ""
+
+
 def format_convergence(c: dict) -> list[str]:
     """Mesh-convergence table as text lines (frequencies per plane 0, critical speeds, bands)."""
     f = np.array(c["frequencies_hz"], dtype=float)[:, 0, :]
@@ -112,7 +118,8 @@ def format_convergence(c: dict) -> list[str]:
         fs = " ".join(f"{x:10.3f}" if np.isfinite(x) else f"{'-':>10s}" for x in f[k])
         fw, bw = c["forward_1x_rpm"][k][0], c["backward_1x_rpm"][k][0]
         bands = c["band_edges"][k] if c.get("band_edges") else []
-        bs = ", ".join(f"{a:.2f}-{b:.2f}" for a, b in bands) or "none"
+        errs = c["band_edge_error_rpm"][k] if c.get("band_edge_error_rpm") else [None] * len(bands)
+        bs = ", ".join(f"{a:.2f}-{b:.2f}" + _edge_error_text(e) for (a, b), e in zip(bands, errs)) or "none"
         lines.append(f"{e:6d} {c['n_dof'][k]:4d} {fs} {fw if fw is not None else float('nan'):9.2f} "
                      f"{bw if bw is not None else float('nan'):9.2f}  {bs}")
     rel = np.array(c["relative_error"], dtype=float)[0, 0, :]
