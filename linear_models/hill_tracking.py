@@ -59,8 +59,13 @@ Floquet classes (no two equal within COPY_RTOL, and no two a whole copy i m Omeg
 within COPY_RTOL whose shifted hyper-vectors agree -- the dense solve's copy rule), (iii) are
 well resolved (edge weight <= EDGE_RESOLVED_TOL for every exponent within
 DECISIVE_MARGIN_PER_S of the leading one, <= EDGE_WARN_TOL for the others, any weight
-for an exact solution with no spill beyond the truncation) and (iv) have independent
-periodic parts, cond U(0) < CERTIFY_COND_MAX.
+for an exact solution with no spill beyond the truncation), (iv) have independent
+periodic parts, cond U(0) < CERTIFY_COND_MAX, and (v) are closed under conjugation modulo
+i Omega within COPY_RTOL (the system is real). Measured without (v): on the reduced
+anisotropic 8-element-per-span tube at zeta 0.5 %, 1309.02 rpm, the tracked set lost the
+unstable member (+0.682 1/s) of the pair that splits on the Omega/2 line for a root
+(-3.448 - 127.17i 1/s) with no conjugate in the set, passed (i)-(iv), and the map put that
+band's upper edge at 1309.02 rpm instead of 1311.86.
 Then they are 2n independent approximate Floquet solutions: the monodromy is
 U(0) e^{diag(rho) T} U(0)^{-1} up to the truncation residual, so they are the complete
 set of exponents and max Re rho is theirs -- the same argument that certifies the exact
@@ -822,7 +827,15 @@ def _certify(rho, u, om, edge_tol=EDGE_RESOLVED_TOL, spill=None):
     ok = (max_edge <= edge_tol) & (_cond2(u0) < CERTIFY_COND_MAX)
     for k in np.nonzero(ok & np.any(close, axis=(1, 2)))[0]:  # the vector test only where it can decide
         ok[k] = _distinct_classes(rho[k], u[k], om[k], scale[k], close[k], shift[k])
+    ok &= _conjugate_closed(rho, om, scale)
     return ok, max_edge
+
+
+def _conjugate_closed(rho, om, scale):
+    """Per speed: every conj(rho_i) is some rho_j + i m Omega within COPY_RTOL x scale (rho (S, m))."""
+    d = np.conj(rho)[:, :, None] - rho[:, None, :]
+    dist = np.abs(d - 1j * np.rint(d.imag / om[:, None, None]) * om[:, None, None])
+    return np.all(np.min(dist, axis=2) <= COPY_RTOL * scale[:, None], axis=1)
 
 
 def _cond2(a):

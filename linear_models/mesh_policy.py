@@ -432,10 +432,13 @@ def _repair_edges(desc: Description, smap, errs, builder: ModalBuilder, nxt: Mod
     """Edges the next basis moves by more than ``tol_rpm``, re-located by a dense solve on the map's basis.
 
     A shift that does not shrink as the basis grows is not the modal truncation but the
-    map's own edge (measured: an edge of the anisotropic tube at zeta 0.5 %, where the
-    exponent falls almost vertically, refined to 1309.02 rpm on every basis while the dense
-    solve puts it at 1312.9): such an edge is found again by Brent's method on the dense
-    margin inside its grid interval, on the map's basis, and checked on the next basis.
+    map's own edge (measured: an edge of the anisotropic tube at zeta 0.5 % that the tracked
+    sweep put at 1309.02 rpm on every basis, the dense solve at 1311.86, from a certified
+    tracked set that had lost the unstable root; the tracking certificate now refuses such
+    a set (:mod:`linear_models.hill_tracking`, condition (v)), and this repair stays as the
+    safeguard for an edge the map misplaces): such an edge is found again by Brent's method
+    on the dense margin inside its grid interval, on the map's basis, and checked on the
+    next basis.
     Returns (bands, errors, repaired count).
     """
     sp = smap.speeds_rpm

@@ -15,11 +15,12 @@ from linear_models import forced
 from linear_models.fem import structure_matrices
 from linear_models.fine_mesh import DEFAULT_ABS_TOL_PER_S
 from linear_models.hill import hill_auto
-from linear_models.mesh_policy import is_fine
+from linear_models.mesh_policy import is_fine, modal_builder
 from linear_models.reduction import plane_modes, reduce_periodic_system
 from linear_models.rotating_frame import rotating_frame_exponents
 from linear_models.rotor import glider_system, parameter_period_s, speed_rad_s, unbalance_force
 from linear_models.stability import unstable_margin
+from linear_models.stability_map import DEFAULT_EDGE_TOL_RPM, max_real_exponent_at, stability_map
 from physical_description import default_description
 
 #: The 4-element-per-span tube (46 DOF) is the smallest fine mesh: its full solves are cheap
@@ -117,6 +118,23 @@ def test_model_table_states_the_reduced_edges_error():
             true = abs(x_red - x_full)
             np.testing.assert_allclose(stated, true, rtol=EDGE_ESTIMATE_RTOL,
                                        err_msg=f"stated vs true error of the edge at {x:.3f} rpm")
+
+
+def test_tracked_map_keeps_the_unstable_root_where_a_pair_splits_on_the_half_frequency_line():
+    # the reduced anisotropic tube where the tracked set once lost the unstable root at
+    # 1309.02 rpm (a certified set not closed under conjugation) and the edge came out there
+    d = (default_description().with_tube(elements_per_span=8, stiffness_factor_z=0.95)
+         .with_damping_ratio(0.005))
+    b = modal_builder(d, 4)
+    sp = np.linspace(300.0, 2500.0, 400)
+    m = stability_map(d, [0.005], [1.0], sp, method="hill", system_builder=b)
+
+    def margin(x):  # dense robust Hill on the same reduced system: no tracking
+        return unstable_margin(max_real_exponent_at(d, x, "hill", None, b), parameter_period_s(x))
+
+    (lo, hi), = [band for band in m.unstable_bands_rpm[0][0] if band[0] < 1300.0 < band[1]]
+    ref = brentq(margin, 1309.5, 1314.0, xtol=EDGE_XTOL_RPM)
+    np.testing.assert_allclose(hi, ref, atol=2 * DEFAULT_EDGE_TOL_RPM, err_msg="upper band edge, tracked vs dense")
 
 
 if __name__ == "__main__":  # pragma: no cover
