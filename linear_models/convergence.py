@@ -461,15 +461,31 @@ class BandEdgeHook:
         return self._fn(d)
 
 
-def _edge_errors(d: Description, f: "_ReducedMaxRe", bands: list[tuple[float, float]], lo: float, hi: float) -> tuple:
-    """Per band (lower, upper) shift of the edge on the policy's next basis (see :class:`BandEdgeHook`)."""
+def _edge_errors(d: Description, f: "_ReducedMaxRe", found: list[tuple], lo: float, hi: float) -> tuple:
+    """Per band (lower, upper) shift of the edge on the policy's next basis (see :class:`BandEdgeHook`).
+
+    ``found``: per band the (edge, margin slope, seed) of both ends. Where the reduced
+    model's margin slope at the edge is known, the shift is one Newton step of the next
+    basis's margin from the edge, |g_next(x) / g'(x)| (one solve; the two margins' slopes
+    differ by the modal error, a second-order change of the shift); elsewhere
+    :func:`linear_models.mesh_policy.edge_shift` (a secant, two solves).
+    """
     from .mesh_policy import basis_ladder, edge_shift, modal_builder
+    from .stability_map import max_real_exponent_at
 
     if not f.reduces:
-        return tuple((0.0, 0.0) for _ in bands)
+        return tuple((0.0, 0.0) for _ in found)
     check = modal_builder(d, basis_ladder(d, 2 * EDGE_MODES_PER_PLANE)[0])
-    return tuple(tuple(float("nan") if x in (lo, hi) else edge_shift(d, x, check, "hill", None) for x in band)
-                 for band in bands)
+    g_check = _margin(lambda rpm: max_real_exponent_at(d, rpm, "hill", None, check))
+
+    def shift(x, slope):
+        if x in (lo, hi):
+            return float("nan")
+        if slope is not None and np.isfinite(slope) and slope != 0.0:
+            return abs(g_check(x) / slope)
+        return edge_shift(d, x, check, "hill", None)
+
+    return tuple(tuple(shift(float(end[0]), end[1]) for end in band) for band in found)
 
 
 def band_edge_hook(desc: Description) -> BandEdgeHook:
@@ -513,8 +529,7 @@ def band_edge_hook(desc: Description) -> BandEdgeHook:
             if None not in ends and ends[1][0] > ends[0][0]:
                 found.append(tuple(ends))
         previous.append(found)
-        out = [(float(a[0]), float(b[0])) for a, b in found]
-        errors.append(_edge_errors(d, f, out, lo, hi))
-        return out
+        errors.append(_edge_errors(d, f, found, lo, hi))
+        return [(float(a[0]), float(b[0])) for a, b in found]
 
     return BandEdgeHook(hook, errors)
