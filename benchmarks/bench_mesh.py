@@ -14,7 +14,9 @@ the number to compare on a shared machine). The baseline of every ratio is the 1
 2. at that band's peak on 8 elements per span (from the map's band origins), the map's
    max Re rho against the exact exponent of the full, unreduced 94-DOF model
    (``linear_models.rotating_frame``: the isotropic tube is time-invariant in the rotor
-   frame, so its exponents are eigenvalues, no truncation, no reduction);
+   frame, so its exponents are eigenvalues, no truncation, no reduction) and against a full
+   Floquet solve of that model (``linear_models.floquet`` in a fresh interpreter, its CPU
+   time and peak memory; ``--skip-full-floquet`` leaves it out: ~2.3 min CPU, 1.8 GB);
 3. ``rotorstab stability --method hill`` on 32 elements per span at 1299.2855 rpm and at
    10 speeds across 300-2500 rpm, each against the exact exponent;
 4. ``rotorstab campbell`` (default speeds) on 32 elements per span against 1 element;
@@ -93,7 +95,32 @@ def exact_leading(eps: int, rpm: float) -> float:
     return float(rotating_frame_exponents(d, rpm).max_real_exponent)
 
 
-def paper_grid(tmp: Path) -> None:
+FULL_FLOQUET = """
+import numpy as np
+from linear_models.floquet import floquet
+from linear_models.rotor import glider_system
+from physical_description import default_description
+print(float(np.max(floquet(glider_system(default_description().with_tube(elements_per_span={eps}), {rpm!r})).exponents.real)))
+"""
+
+
+def full_floquet(eps: int, rpm: float) -> tuple[float, float, float, float]:
+    """(max Re rho, wall s, CPU s, peak RSS MB) of the full, unreduced Floquet solve in a fresh interpreter."""
+    env = {**os.environ, "PYTHONPATH": str(ROOT)}
+    with tempfile.TemporaryFile() as out, tempfile.TemporaryFile() as err:
+        t = time.perf_counter()
+        p = subprocess.Popen([sys.executable, "-W", "error::RuntimeWarning", "-c", FULL_FLOQUET.format(eps=eps, rpm=rpm)],
+                             cwd=ROOT, env=env, stdout=out, stderr=err)
+        _, status, ru = os.wait4(p.pid, 0)
+        wall = time.perf_counter() - t
+        out.seek(0)
+        err.seek(0)
+        if os.waitstatus_to_exitcode(status) != 0:
+            raise SystemExit(f"full Floquet on {eps} el/span: {err.read().decode().strip()}")
+        return float(out.read().decode()), wall, ru.ru_utime + ru.ru_stime, ru.ru_maxrss / 1024.0
+
+
+def paper_grid(tmp: Path, with_full_floquet: bool = True) -> None:
     print("== paper grid (3 x 4 x 400, robust Hill, band origins), rotorstab map --workers 1 ==")
     print(f"{'el/span':>7s} {'wall s':>7s} {'CPU s':>7s} {'CPU/1 el':>8s} {'exit':>4s}  zeta 2 %, f_dJ 1 band [rpm]"
           f"  max edge shift [rpm]  stderr")
@@ -115,6 +142,10 @@ def paper_grid(tmp: Path) -> None:
     print(f"peak on 8 el/span at {pk['peak_rpm']:.3f} rpm: map {pk['peak_real_exponent_1_s']:.7f} 1/s, full "
           f"94-DOF model (exact, rotating frame) {exact:.7f} 1/s, difference "
           f"{abs(pk['peak_real_exponent_1_s'] - exact):.2e} (demand <= {PEAK_AGREE_PER_S:g})")
+    if with_full_floquet:
+        fq, wall, cpu, rss = full_floquet(8, pk["peak_rpm"])
+        print(f"  full 94-DOF Floquet: {fq:.7f} 1/s, map - Floquet {abs(pk['peak_real_exponent_1_s'] - fq):.2e}, "
+              f"Floquet - exact {abs(fq - exact):.2e}; {wall:.1f} s wall, {cpu:.1f} s CPU, {rss:.0f} MB")
 
 
 def stability_rows(tmp: Path) -> None:
@@ -177,9 +208,11 @@ def main() -> None:
     ap.add_argument("--figure", default=str(ROOT / "docs" / "figures" / "mesh_cost.png"),
                     help="cost-versus-mesh figure to write ('' for none)")
     ap.add_argument("--skip-table", action="store_true", help="only the paper grid and stability rows")
+    ap.add_argument("--skip-full-floquet", action="store_true",
+                    help="leave out the full 94-DOF Floquet solve at the band peak (~2.3 min CPU, 1.8 GB)")
     args = ap.parse_args()
     with tempfile.TemporaryDirectory() as tmp:
-        paper_grid(Path(tmp))
+        paper_grid(Path(tmp), with_full_floquet=not args.skip_full_floquet)
         stability_rows(Path(tmp))
         campbell_rows(Path(tmp))
         if not args.skip_table:
