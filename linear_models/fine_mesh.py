@@ -21,14 +21,16 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
+import numpy as np
+
 from physical_description import Description
 
 from .fem import structure_matrices
 from .hill import HillResult, hill_auto
-from .mesh_policy import MAX_MODES_PER_PLANE, START_MODES_PER_PLANE, basis_ladder, modal_builder
+from .mesh_policy import MAX_MODES_PER_PLANE, START_MODES_PER_PLANE, ModalBuilder, basis_ladder, modal_builder
 
 __all__ = ["ReducedLeadingExponent", "leading_exponent", "FineMeshError", "DEFAULT_ABS_TOL_PER_S",
-           "START_MODES_PER_PLANE"]
+           "START_MODES_PER_PLANE", "ConvergedBasis", "converged_basis"]
 
 # Two successive bases must agree on max Re rho to this, 1/s: the validation's tolerance
 # on the leading exponent. The modal error falls ~10-70x per doubling of m (module
@@ -115,3 +117,47 @@ def leading_exponent(desc: Description, speed_rpm: float, *, abs_tol_per_s: floa
         est = abs(r.max_real_exponent - prev) if prev is not None else float("inf")
         prev = r.max_real_exponent
     return ReducedLeadingExponent(float(speed_rpm), r.max_real_exponent, est, m, full, r, converged=False)
+
+
+@dataclass(frozen=True)
+class ConvergedBasis:
+    """The modal basis on which one speed's leading exponent is converged (the point-wise policy).
+
+    Attributes
+    ----------
+    builder : the :class:`ModalBuilder` of the basis.
+    modes_per_plane : its interior modes per plane.
+    error_estimate_1_s : |max Re rho on this basis - on the previous one|, 1/s (0 if the basis
+        is complete: the projection is exact).
+    converged : the two bases agreed to the tolerance (or the basis is complete).
+    """
+
+    builder: ModalBuilder
+    modes_per_plane: int
+    error_estimate_1_s: float
+    converged: bool
+
+    def expand(self, v: np.ndarray) -> np.ndarray:
+        """Full-mesh coordinates Phi v of reduced coordinates ``v`` (rows: the reduced DOFs)."""
+        return self.builder.basis @ np.asarray(v)
+
+    def expand_state(self, v: np.ndarray) -> np.ndarray:
+        """Full state [Phi p; Phi p'] of reduced states [p; p'] (columns of ``v``)."""
+        v = np.asarray(v)
+        r = self.builder.basis.shape[1]
+        return np.concatenate([self.expand(v[:r]), self.expand(v[r:])], axis=0)
+
+
+def converged_basis(desc: Description, speed_rpm: float, *, harmonics: int | None = None,
+                    abs_tol_per_s: float | None = None) -> ConvergedBasis:
+    """The basis of :func:`leading_exponent` at ``speed_rpm``, for other solves.
+
+    Every point-wise command (``stability``, validate's predictions) uses this one rule: the
+    basis doubles until two bases agree on max Re rho (Hill) to ``abs_tol_per_s`` (default
+    :data:`DEFAULT_ABS_TOL_PER_S`); Floquet and its modes are then solved on the basis that
+    rule picked (the forced response checks its own amplitudes: :mod:`linear_models.forced`).
+    """
+    tol = DEFAULT_ABS_TOL_PER_S if abs_tol_per_s is None else abs_tol_per_s
+    red = leading_exponent(desc, speed_rpm, abs_tol_per_s=tol, harmonics=harmonics)
+    return ConvergedBasis(modal_builder(desc, red.modes_per_plane), int(red.modes_per_plane),
+                          float(red.error_estimate_per_s), bool(red.converged))

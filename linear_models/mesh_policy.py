@@ -44,8 +44,6 @@ __all__ = [
     "MAX_MODES_PER_PLANE",
     "ReducedCampbell",
     "converged_campbell",
-    "ConvergedBasis",
-    "converged_basis",
     "edge_shift",
 ]
 
@@ -253,52 +251,6 @@ def basis_ladder(desc: Description, start: int = START_MODES_PER_PLANE,
         m = min(2 * m, n_max)
         out.append(m)
     return tuple(out)
-
-
-@dataclass(frozen=True)
-class ConvergedBasis:
-    """The modal basis on which one speed's leading exponent is converged (the point-wise policy).
-
-    Attributes
-    ----------
-    builder : the :class:`ModalBuilder` of the basis.
-    modes_per_plane : its interior modes per plane.
-    error_estimate_1_s : |max Re rho on this basis - on the previous one|, 1/s (0 if the basis
-        is complete: the projection is exact).
-    converged : the two bases agreed to the tolerance (or the basis is complete).
-    """
-
-    builder: ModalBuilder
-    modes_per_plane: int
-    error_estimate_1_s: float
-    converged: bool
-
-    def expand(self, v: np.ndarray) -> np.ndarray:
-        """Full-mesh coordinates Phi v of reduced coordinates ``v`` (rows: the reduced DOFs)."""
-        return self.builder.basis @ np.asarray(v)
-
-    def expand_state(self, v: np.ndarray) -> np.ndarray:
-        """Full state [Phi p; Phi p'] of reduced states [p; p'] (columns of ``v``)."""
-        v = np.asarray(v)
-        r = self.builder.basis.shape[1]
-        return np.concatenate([self.expand(v[:r]), self.expand(v[r:])], axis=0)
-
-
-def converged_basis(desc: Description, speed_rpm: float, *, harmonics: int | None = None,
-                    abs_tol_per_s: float | None = None) -> ConvergedBasis:
-    """The basis of :func:`linear_models.fine_mesh.leading_exponent` at ``speed_rpm``, for other solves.
-
-    Every point-wise command (``stability``, validate's predictions) uses this one rule: the
-    basis doubles until two bases agree on max Re rho (Hill) to ``abs_tol_per_s`` (default
-    :data:`linear_models.fine_mesh.DEFAULT_ABS_TOL_PER_S`); Floquet, modes and forced
-    responses are then solved on the basis that rule picked.
-    """
-    from .fine_mesh import DEFAULT_ABS_TOL_PER_S, leading_exponent
-
-    tol = DEFAULT_ABS_TOL_PER_S if abs_tol_per_s is None else abs_tol_per_s
-    red = leading_exponent(desc, speed_rpm, abs_tol_per_s=tol, harmonics=harmonics)
-    return ConvergedBasis(modal_builder(desc, red.modes_per_plane), int(red.modes_per_plane),
-                          float(red.error_estimate_per_s), bool(red.converged))
 
 
 # -- the map on a fine mesh --------------------------------------------------------------

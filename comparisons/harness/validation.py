@@ -296,13 +296,14 @@ def predict(desc: Description, speed_rpm: float, *, harmonics: int | None = None
 
     On a fine mesh (:func:`linear_models.mesh_policy.is_fine`) without ``system_builder``,
     both methods solve the glider on the Craig-Bampton basis the fine-mesh policy converges
-    (:func:`linear_models.mesh_policy.converged_basis`); the exponents are the reduced
+    (:func:`linear_models.fine_mesh.converged_basis`); the exponents are the reduced
     system's, the Floquet modes are expanded to the full state [y, y'], and
     ``reduction_error_1_s`` carries the basis's error estimate.
     """
     from linear_models.floquet import floquet
     from linear_models.hill import hill, hill_auto
-    from linear_models.mesh_policy import converged_basis, is_fine
+    from linear_models.fine_mesh import converged_basis
+    from linear_models.mesh_policy import is_fine
     from linear_models.rotor import glider_system
 
     basis = None
