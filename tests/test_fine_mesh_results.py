@@ -35,7 +35,7 @@ ESTIMATE_FACTOR = 2.0
 #: exact full-mesh edge, both found to EDGE_XTOL_RPM): measured within 1 % (3.4e-4 and 1.4e-3
 #: rpm on this tube), so 25 % fails an estimate that is off in order but not its round-off.
 EDGE_ESTIMATE_RTOL = 0.25
-EDGE_XTOL_RPM = 1e-6
+EDGE_XTOL_RPM = 1e-5  # 30x below the smallest stated error (3.4e-4 rpm)
 
 
 def test_predict_on_a_fine_mesh_is_the_reduced_one_with_its_error():
@@ -113,8 +113,8 @@ def test_model_table_states_the_reduced_edges_error():
 
     for band, band_err in zip(bands, errs):
         for x, stated in zip(band, band_err):
-            x_red = brentq(margin(reduced), x - 0.05, x + 0.05, xtol=EDGE_XTOL_RPM)
-            x_full = brentq(margin(exact), x - 0.05, x + 0.05, xtol=EDGE_XTOL_RPM)
+            x_red = brentq(margin(reduced), x - 0.02, x + 0.02, xtol=EDGE_XTOL_RPM)
+            x_full = brentq(margin(exact), x - 0.02, x + 0.02, xtol=EDGE_XTOL_RPM)
             true = abs(x_red - x_full)
             np.testing.assert_allclose(stated, true, rtol=EDGE_ESTIMATE_RTOL,
                                        err_msg=f"stated vs true error of the edge at {x:.3f} rpm")
@@ -126,7 +126,8 @@ def test_tracked_map_keeps_the_unstable_root_where_a_pair_splits_on_the_half_fre
     d = (default_description().with_tube(elements_per_span=8, stiffness_factor_z=0.95)
          .with_damping_ratio(0.005))
     b = modal_builder(d, 4)
-    sp = np.linspace(300.0, 2500.0, 400)
+    sp = np.linspace(300.0, 2500.0, 400)  # the paper grid's speeds around the band (the lost root's grid)
+    sp = sp[(sp > 1250.0) & (sp < 1350.0)]
     m = stability_map(d, [0.005], [1.0], sp, method="hill", system_builder=b)
 
     def margin(x):  # dense robust Hill on the same reduced system: no tracking
