@@ -14,7 +14,9 @@ DIR is resumed, so a second invocation only re-reads it), then judges from the c
   shapes and error estimates); where its unstable bands differ from the variant's own on the
   map grid (an edge moved by more than ``comparisons.harness.findings.MOVED_BAND_RPM``, or a
   band more or less), it must be rejected (``disagree``) at one speed at least; a miss is
-  counted. Mutations whose bands do not differ are reported too (rejected or not).
+  counted. Mutations whose bands do not differ are reported too (rejected or not). A mutated
+  model whose Floquet monodromy overflows (a wildly unstable mutation of a lightly damped
+  design: numpy's LinAlgError) is rejected at that speed.
 
 Printed: the counts, the variants with a false alarm or a miss, and the cost (wall and CPU
 of the campaign, per variant and per multibody check).
@@ -82,7 +84,11 @@ def judge_variant(desc_dict: dict, map_speeds: list, own_bands: list, checks: li
         bands = [list(map(float, b)) for b in m.unstable_bands_rpm[0][0]]
         rejected_at = []
         for e in checks:
-            pred = predict(desc, e["speed_rpm"], harmonics=harmonics, system_builder=builder)
+            try:
+                pred = predict(desc, e["speed_rpm"], harmonics=harmonics, system_builder=builder)
+            except np.linalg.LinAlgError:  # the mutated model's monodromy overflows: it is rejected there
+                rejected_at.append(e["speed_rpm"])
+                continue
             ident = np.array([complex(*z) for z in e["identified"]["exponents_1_s"]])
             modes = e["identified"]["modes"]
             modes = np.array([[complex(*z) for z in col] for col in modes]).T if modes else None
