@@ -366,7 +366,6 @@ class Identified:
     wall_time_s: float
     max_amplitude_m: float
     modes: np.ndarray | None = None
-    as_measured: dict | None = None
     steps_per_period: tuple[int, int] | None = None
     leading_by_steps_1_s: dict[int, float] | None = None
     check_steps_per_period: int | None = None
@@ -388,7 +387,6 @@ class Identified:
             "error_estimates": [float(x) for x in self.error_estimate],
             "model_order": self.model_order,
             "residual": self.residual,
-            "as_measured": self.as_measured,
             "steps_per_period": list(self.steps_per_period) if self.steps_per_period else None,
             "leading_by_steps_1_s": ({str(k): v for k, v in self.leading_by_steps_1_s.items()}
                                      if self.leading_by_steps_1_s else None),
@@ -582,7 +580,6 @@ def identify_mbs(desc: Description, speed_rpm: float, settings: SimulationSettin
     tp = id2.period_s
     j2 = [j for _, j in ex.pairs]
     return Identified(
-        as_measured=_as_measured(runs, tp),
         modes=_extrapolate_modes(fits, pair, ex),
         speed_rpm=float(speed_rpm), period_s=tp, exponents=ex.exponents, exponents_h1=ex.exponents_h1,
         exponents_h2=ex.exponents_h2, error_estimate=err, model_order=int(id2.model_order),
@@ -671,46 +668,6 @@ def _order_uncertainty(coarse: "StepExtrapolation", fine: "StepExtrapolation") -
         else:
             out[m] = abs(float(np.real(fine.exponents[m] - coarse.exponents[k])))
     return out
-
-
-#: "As measured" exponents whose one-sigma error estimate exceeds this (1/s) are treated as
-#: fit artefacts when picking the leading one (on the glider the spurious ERA modes have
-#: sigma ~ 0.7 1/s, the physical ones < 0.01 1/s).
-AS_MEASURED_SIGMA_MAX_1_S = 0.1
-
-
-#: The multibody tip response carries a tiny component locked to the rotor revolution
-#: (about 1e-4 of the free response, multiplier exactly -1: one revolution is two T_P), a
-#: forced second-order effect, not a free mode. ERA on two tip channels picks it up as
-#: rho = i Omega_P / 2 with zero damping (and its 2x twin at mu = +1); multipliers within this of -1 or +1 are excluded from
-#: the "as measured" leading exponent. The full-state fit is not affected.
-REVOLUTION_LOCKED_TOL = 1e-6
-
-
-def _as_measured(runs, period_s: float) -> dict:
-    """Leading exponent from tip sensors only, by ERA (the paper's accelerometers' view).
-
-    Two channels -- the tip displacements in y and z -- sampled at t = k T_P from the
-    finer-step runs. Reported for information (no Richardson extrapolation, fewer
-    observable modes); the verdict uses the full-state fit. Tip accelerations were tried
-    as well: they weight the poorly resolved high modes and gave spurious leading modes.
-    """
-    from mbs_models.identification import IdentificationError, identify_from_outputs
-
-    sig = [r.tip_stroboscopic_m for r in runs]
-    try:
-        res = identify_from_outputs(sig, runs[0].parameter_period_s)
-    except IdentificationError as exc:
-        return {"success": False, "message": str(exc)}
-    mu = np.exp(res.exponents * period_s)
-    locked = (np.abs(mu + 1.0) < REVOLUTION_LOCKED_TOL) | (np.abs(mu - 1.0) < REVOLUTION_LOCKED_TOL)
-    good = np.flatnonzero((np.asarray(res.exponent_errors) < AS_MEASURED_SIGMA_MAX_1_S) & ~locked)
-    if good.size == 0:
-        return {"success": False, "message": "no exponent identified with a small error estimate"}
-    i = int(good[np.argmax(res.exponents.real[good])])
-    return {"success": bool(res.success), "message": res.message, "channels": "tip u_y, u_z",
-            "model_order": int(res.model_order), "max_real_exponent": float(res.exponents[i].real),
-            "error_estimate": float(res.exponent_errors[i]), "exponents_1_s": cplx(res.exponents)}
 
 
 def align_imag(e1: np.ndarray, e2: np.ndarray, tp: float) -> np.ndarray:
@@ -937,9 +894,6 @@ def _validate_into(entry: dict, desc: Description, speed_rpm: float, st: Simulat
         cmp_ = compare(pred, ident.exponents, t, ident.modes, ident.error_estimate)
         entry["tolerances"] = t.to_dict()
         entry.update(cmp_.to_dict())
-        am = ident.as_measured or {}
-        if am.get("max_real_exponent") is not None:
-            entry["as_measured_delta_re_1_s"] = am["max_real_exponent"] - pred.floquet_max_real_exponent
         per_cycle = plan.steps_per_mode_cycle(ident.steps_per_period[0], ident.period_s)
         entry["settings"] = {
             "step_s": list(ident.step_s), "steps_per_period": list(ident.steps_per_period), "periods": st.periods, "duration_s": st.periods * ident.period_s,

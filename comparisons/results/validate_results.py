@@ -169,9 +169,11 @@ class IdentifiedBlock:
     """Exponents identified from the multibody response (``comparisons.harness.validation.Identified``).
 
     ``modes`` (full-state DMD eigenvectors, one ``[re, im]`` list per exponent) and
-    ``as_measured`` (the sensor-only identification) are kept as data; they are only drawn
-    or listed. ``steps_per_period`` and ``leading_by_steps_1_s`` are :data:`ABSENT` in files
-    written before the step screening (always the fixed pair then).
+    ``as_measured`` (a sensor-only identification files written before the spin test's
+    periodic identification still carry; it is no longer written, see ``docs/spintest.md``)
+    are kept as data; they are only drawn or listed. ``steps_per_period`` and
+    ``leading_by_steps_1_s`` are :data:`ABSENT` in files written before the step screening
+    (always the fixed pair then); ``as_measured`` is :data:`ABSENT` in files written since.
     """
 
     SCHEMA_DEF: ClassVar[str] = "identified_block"
@@ -188,9 +190,9 @@ class IdentifiedBlock:
     error_estimates: list
     model_order: int
     residual: float | None
-    as_measured: dict | None
     steps_per_period: list | None | Any = ABSENT
     leading_by_steps_1_s: dict | None | Any = ABSENT
+    as_measured: dict | None | Any = ABSENT
 
     @classmethod
     def from_dict(cls, d: Any, path: KeyPath = ()) -> IdentifiedBlock:
@@ -215,7 +217,7 @@ class IdentifiedBlock:
                    error_estimates=_get(d, "error_estimates", path, lambda v, p: numbers(v, p, null=True)),
                    model_order=_get(d, "model_order", path, integer),
                    residual=_get(d, "residual", path, _num_or_null),
-                   as_measured=_get(d, "as_measured", path, _nullable(held)),
+                   as_measured=_opt(d, "as_measured", path, _nullable(held)),
                    steps_per_period=_opt(d, "steps_per_period", path, _nullable(_ints)),
                    leading_by_steps_1_s=_opt(d, "leading_by_steps_1_s", path, _nullable(by_steps)))
 
@@ -226,9 +228,10 @@ class IdentifiedBlock:
                 "exponents_h2_1_s": [list(z) for z in self.exponents_h2_1_s],
                 "max_real_exponent": self.max_real_exponent, "error_estimate": self.error_estimate,
                 "error_estimates": list(self.error_estimates), "model_order": self.model_order,
-                "residual": self.residual, "as_measured": held(self.as_measured, ()) if self.as_measured else
-                self.as_measured,
-                **_written({"steps_per_period": self.steps_per_period,
+                "residual": self.residual,
+                **_written({"as_measured": held(self.as_measured, ()) if isinstance(self.as_measured, dict)
+                            else self.as_measured,
+                            "steps_per_period": self.steps_per_period,
                             "leading_by_steps_1_s": self.leading_by_steps_1_s})}
 
 
