@@ -231,7 +231,7 @@ def register(sub) -> None:
                                   ("--to-rpm", OPERATING_RANGE_RPM[1], "end speed, rpm (below --from-rpm: a run-down)")):
         s.add_argument(option, default=default, help=text,
                        type=positive_float(option, minimum=MIN_PERIODIC_SPEED_RPM, reason=SPEED_REASON))
-    s.add_argument("--duration-s", type=_duration, default=60.0, help="ramp duration, s")
+    s.add_argument("--duration-s", type=positive_float("--duration-s", maximum=MAX_RAMP_S), default=60.0, help="ramp duration, s")
     _unbalance_option(s)
     s.add_argument("--two-per-rev-n", type=positive_float("--two-per-rev-n", allow_zero=True), default=0.0,
                    help="amplitude of a 2/rev tip force rotating with 2 psi (blade passing), N")
@@ -249,13 +249,6 @@ def register(sub) -> None:
     _unbalance_option(s)
     s.add_argument("--mbs", action="store_true", help="also run the multibody model to steady state at each speed")
     s.set_defaults(func=cmd_forced)
-
-
-def _duration(text: str) -> float:
-    v = positive_float("--duration-s")(text)
-    if v > MAX_RAMP_S:
-        raise UsageError(f"--duration-s = {text!r}: above the limit {MAX_RAMP_S:g} s")
-    return v
 
 
 __all__ = ["register", "cmd_taptest", "cmd_runup", "cmd_forced"]

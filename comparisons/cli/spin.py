@@ -161,7 +161,7 @@ def register(sub) -> None:
                                        maximum=MAX_SPEED_RPM))
     s.add_argument("--speeds-rpm", default=None, help="several speeds: LO:HI:N or a comma list, rpm")
     s.add_argument("--hits", type=count("--hits", 1, MAX_SPIN_HITS), default=6, help="hammer hits per speed")
-    s.add_argument("--record-s", type=_record_s, default=3.0,
+    s.add_argument("--record-s", type=positive_float("--record-s", maximum=MAX_RECORD_S), default=3.0,
                    help="record length after each blow, s (ambient: of the one record per speed, e.g. 60)")
     s.add_argument("--excitation", choices=("hammer", "ambient"), default="hammer",
                    help="hammer hits, or a band-limited random force at the rotor end in y and z for --record-s "
@@ -172,10 +172,3 @@ def register(sub) -> None:
     s.add_argument("--resume", action="store_true", help="keep the speeds already in DIR/points")
     add_executor_options(s)
     s.set_defaults(func=cmd_spintest)
-
-
-def _record_s(text: str) -> float:
-    v = positive_float("--record-s")(text)
-    if v > MAX_RECORD_S:
-        raise UsageError(f"--record-s = {text!r}: above the limit {MAX_RECORD_S:g} s")
-    return v
