@@ -16,7 +16,7 @@ DIR is resumed, so a second invocation only re-reads it), then judges from the c
   band more or less), it must be rejected (``disagree``) at one speed at least; a miss is
   counted. Mutations whose bands do not differ are reported too (rejected or not). A mutated
   model whose Floquet monodromy overflows (a wildly unstable mutation of a lightly damped
-  design: numpy's LinAlgError) is rejected at that speed.
+  design: :class:`~comparisons.harness.validation.PredictionError`) is rejected at that speed.
 
 Printed: the counts, the variants with a false alarm or a miss, and the cost (wall and CPU
 of the campaign, per variant and per multibody check).
@@ -72,7 +72,7 @@ def judge_variant(desc_dict: dict, map_speeds: list, own_bands: list, checks: li
 
     from comparisons.harness.findings import MOVED_BAND_RPM
     from comparisons.harness.mutations import MUTATIONS
-    from comparisons.harness.validation import Tolerances, compare, predict
+    from comparisons.harness.validation import PredictionError, Tolerances, compare, predict
     from comparisons.results.verdict_words import DISAGREE
 
     desc = description_from_dict(desc_dict, source="validator variant")
@@ -86,14 +86,16 @@ def judge_variant(desc_dict: dict, map_speeds: list, own_bands: list, checks: li
         for e in checks:
             try:
                 pred = predict(desc, e["speed_rpm"], harmonics=harmonics, system_builder=builder)
-            except np.linalg.LinAlgError:  # the mutated model's monodromy overflows: it is rejected there
+            except PredictionError:  # the mutated model's monodromy is not finite: it is rejected there
                 rejected_at.append(e["speed_rpm"])
                 continue
             ident = np.array([complex(*z) for z in e["identified"]["exponents_1_s"]])
             modes = e["identified"]["modes"]
             modes = np.array([[complex(*z) for z in col] for col in modes]).T if modes else None
             est = np.array([np.inf if x is None else x for x in e["identified"]["error_estimates"]], dtype=float)
-            if compare(pred, ident, tol, modes, est).verdict == DISAGREE:
+            mest = e["identified"].get("mode_error_estimates")
+            mest = None if mest is None else np.array([np.inf if x is None else x for x in mest], dtype=float)
+            if compare(pred, ident, tol, modes, est, mest).verdict == DISAGREE:
                 rejected_at.append(e["speed_rpm"])
         out[name] = {"band_differs": _bands_differ(bands, own_bands, MOVED_BAND_RPM), "bands_rpm": bands,
                      "rejected_at_rpm": rejected_at}

@@ -8,6 +8,7 @@ with a known difference), never outputs of the code under test.
 
 from __future__ import annotations
 
+import dataclasses
 import math
 
 import numpy as np
@@ -176,3 +177,88 @@ def test_a_campaign_checks_the_band_edges_and_the_listed_speeds():
     assert mbs_speeds_for(plan.run, payload) == want
     payload.update(unstable_bands_rpm=[], max_real_exponent=[-2.0, -0.1, -1.0])
     assert mbs_speeds_for(plan.run, payload) == [300.0, 2500.0], "no band: the listed speeds only"
+
+
+# -- mode shapes: their own error estimate -----------------------------------------------------
+
+#: 1 - MAC put on the second judged pair's identified shapes: three times the MAC tolerance.
+MODE_OFF = 3 * (1 - TOL.mode_mac_min)
+
+
+def _modes_with_prediction(one_minus_mac: float):
+    """A prediction carrying unit mode shapes, and identified shapes with exactly ``one_minus_mac``
+    on the second judged pair (rotated by theta toward an orthogonal vector: MAC = cos^2 theta)."""
+    rng = np.random.default_rng(7)
+    n = len(EXPONENTS)
+    v = np.linalg.qr(rng.normal(size=(n, n)) + 1j * rng.normal(size=(n, n)))[0]
+    pred = dataclasses.replace(_prediction(EXPONENTS), floquet_modes=v)
+    theta = math.asin(math.sqrt(one_minus_mac))
+    ident = v.copy()
+    for k, w in ((2, 5), (3, 4)):  # rotate toward a column orthogonal to it
+        ident[:, k] = math.cos(theta) * v[:, k] + math.sin(theta) * v[:, w]
+    return pred, ident
+
+
+def test_a_mode_shape_within_its_error_estimate_is_not_resolved_never_disagree():
+    pred, modes = _modes_with_prediction(MODE_OFF)
+    est = np.full(len(EXPONENTS), 1e-6)
+    assert compare(pred, EXPONENTS, TOL, modes, est, np.full(len(EXPONENTS), 1e-6)).verdict == DISAGREE
+    unresolved = np.full(len(EXPONENTS), 1e-6)
+    unresolved[2:4] = 2 * MODE_OFF  # the shape's estimate exceeds the MAC tolerance and covers 1 - MAC
+    c = compare(pred, EXPONENTS, TOL, modes, est, unresolved)
+    assert c.verdict == NOT_RESOLVED and c.n_not_resolved == 2, c.reasons
+    assert sorted(r["mode_resolved"] for r in c.matched if r["judged"]) == [False, False, True, True]
+    assert c.min_mac > TOL.mode_mac_min, "an unresolved shape's MAC is not judged"
+
+
+def test_a_mode_shape_beyond_tolerance_plus_estimate_still_disagrees():
+    pred, modes = _modes_with_prediction(10 * MODE_OFF)
+    est = np.full(len(EXPONENTS), 1e-6)
+    mest = np.full(len(EXPONENTS), 1e-6)
+    mest[2:4] = MODE_OFF  # above the tolerance, but 1 - MAC exceeds tolerance + estimate
+    c = compare(pred, EXPONENTS, TOL, modes, est, mest)
+    assert c.verdict == DISAGREE and c.n_not_resolved == 0, c.reasons
+    assert math.isclose(1 - c.min_mac, 10 * MODE_OFF, rel_tol=1e-6)
+
+
+def test_an_unresolved_mode_shape_asks_for_the_third_step():
+    plan = StepPlan(resolve_rad_s=600.0, min_coarse_steps=100)
+    low = np.full(len(EXPONENTS), 1e-7)
+    mode_err = np.zeros(len(EXPONENTS))
+    assert not plan.needs_check(EXPONENTS, low, low, mode_err)
+    mode_err[3] = 2 * (1 - TOL.mode_mac_min)
+    assert plan.needs_check(EXPONENTS, low, low, mode_err)
+    mode_err[3], mode_err[4] = 0.0, 1.0  # outside the window: not judged, no check
+    assert not plan.needs_check(EXPONENTS, low, low, mode_err)
+
+
+# -- a mutated model that cannot be solved ----------------------------------------------------
+
+#: A one-DOF runaway model: stiffness -1e8 N/m on 1 kg, rho = 1e4 1/s, e^(rho T_P) = e^1000 at
+#: 300 rpm (T_P = 0.1 s), past the float range (e^709): its Floquet monodromy is not finite.
+RUNAWAY_STIFFNESS = -1e8
+
+
+def _runaway(desc, speed_rpm, **kw):
+    from linear_models.periodic import PeriodicSystem
+
+    return PeriodicSystem(2 * math.pi / PERIOD_S, {0: np.eye(1)}, {0: np.zeros((1, 1))},
+                          {0: RUNAWAY_STIFFNESS * np.eye(1)})
+
+
+def test_an_unsolvable_model_is_a_typed_prediction_failure_and_a_rejected_mutation():
+    import warnings
+
+    from comparisons.harness.validate import FailedPrediction, judge_mutations
+    from comparisons.harness.validation import PredictionError, numerical_failures, predict
+    from physical_description import default_description
+
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")  # the Floquet accuracy warning of a runaway model is expected
+        with pytest.raises(PredictionError, match="300 rpm"):
+            predict(default_description(), 300.0, system_builder=_runaway)
+    assert PredictionError in numerical_failures()
+    pts = (SpeedPoint(speed_rpm=300.0, status="ok", message="", verdict=AGREE, leading_delta_re_1_s=1e-6),)
+    (m,) = judge_mutations(pts, TOL, {"runaway": ([FailedPrediction(300.0, "monodromy not finite")], [])})
+    assert m.flagged and m.flagged_at_rpm == [300.0], m
+    assert "rejected: prediction failed at 1 speed(s) (monodromy not finite)" in m.note

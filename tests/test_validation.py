@@ -48,7 +48,10 @@ def test_harness_flags_every_mutation(points, name):
     for s, e in points.items():
         ident = np.array([complex(*z) for z in e["identified"]["exponents_1_s"]])
         modes = np.array([[complex(*z) for z in col] for col in e["identified"]["modes"]]).T
-        c = compare(predict(d, s, system_builder=MUTATIONS[name]), ident, TOL, modes)
+        # judged as validate judges it: with the exponents' and the mode shapes' error estimates
+        est = np.asarray(e["identified"]["error_estimates"], dtype=float)
+        mest = np.asarray(e["identified"]["mode_error_estimates"], dtype=float)
+        c = compare(predict(d, s, system_builder=MUTATIONS[name]), ident, TOL, modes, est, mest)
         flagged.append(c.verdict == "disagree")
     assert all(flagged), f"mutation {name} not caught at every speed: {flagged}"
 

@@ -25,6 +25,7 @@ from linear_models.rotor import parameter_period_s
 
 from comparisons.results import defaults
 from comparisons.results.jsonio import cplx, write_json
+from comparisons.results.payload_fields import ABSENT
 from comparisons.results.schema import SCHEMA, SchemaError, check
 from comparisons.results.verdict_words import DISAGREE
 from comparisons.results.validate_results import (VALIDATE_KIND, BeamCheckRecord, CampbellRecord, ForcedRecord, MapRecord,
@@ -35,11 +36,11 @@ from comparisons.harness.beam_check import with_current_names
 from comparisons.harness.sweep import SideJob, SideResult, run_sweep, validation_speeds
 from comparisons.harness.verdicts import with_forced_verdicts
 from comparisons.harness.validation import (CHECK_FRACTION, RESOLVE_MARGIN_1_S, STEPS_PER_MODE_CYCLE,
-                                            SimulationSettings, Tolerances, compare, fit_at_steps, identify_mbs,
-                                            predict, predicted_near_boundary)
+                                            PredictionError, SimulationSettings, Tolerances, compare, fit_at_steps,
+                                            identify_mbs, predict, predicted_near_boundary)
 
 __all__ = ["StoredResultsError", "run_validation", "validate_lock", "attach_stored_files", "write_outputs",
-           "load_results", "rebuild_report"]
+           "load_results", "rebuild_report", "judge_mutations", "FailedPrediction"]
 
 
 
@@ -131,40 +132,71 @@ def _step_convergence(speed: float, by_steps: dict[int, tuple[float, float]], re
 
 def _mutation_predictions(desc: Description, name: str, speeds: list[float], harmonics: int | None,
                           speeds_grid: np.ndarray) -> tuple[list, list]:
-    """A side job: the mutated model's predictions at the sweep speeds and its band map."""
+    """A side job: the mutated model's predictions at the sweep speeds and its band map.
+
+    A speed where the mutated model cannot be solved (:class:`PredictionError`: its monodromy
+    is not finite) has the error's message in place of its prediction.
+    """
     from linear_models.stability_map import stability_map
 
     from comparisons.harness.mutations import MUTATIONS
 
     builder = MUTATIONS[name]
-    preds = [predict(desc, s, harmonics=harmonics, system_builder=builder) for s in speeds]
+    preds = []
+    for s in speeds:
+        try:
+            preds.append(predict(desc, s, harmonics=harmonics, system_builder=builder))
+        except PredictionError as exc:  # the mutated model, not the harness: judged at that speed
+            preds.append(FailedPrediction(speed_rpm=float(s), reason=str(exc)))
     m = stability_map(desc, [desc.damping.modal_damping_ratio], [1.0], speeds_grid, method="hill",
                       harmonics=harmonics, system_builder=builder)
     return preds, [list(b) for b in m.unstable_bands_rpm[0][0]]
 
 
-def _mutations(points: tuple[SpeedPoint, ...], tol: Tolerances,
-               computed: dict[str, tuple[list, list]]) -> tuple[Mutation, ...]:
-    """Judge every ok point against each mutated model (``computed``: name -> predictions, bands)."""
+@dataclasses.dataclass(frozen=True)
+class FailedPrediction:
+    """A mutated model's prediction that could not be computed at one speed (:class:`PredictionError`)."""
+
+    speed_rpm: float
+    reason: str
+
+
+def judge_mutations(points: tuple[SpeedPoint, ...], tol: Tolerances,
+                    computed: dict[str, tuple[list, list]]) -> tuple[Mutation, ...]:
+    """Judge every ok point against each mutated model (``computed``: name -> predictions, bands).
+
+    A speed where the mutated model could not be solved (:class:`FailedPrediction`) rejects it
+    there: a model that cannot predict the measured, finite response is not consistent with it
+    (the note says "prediction failed" and why)."""
     out = []
     ok = [p for p in points if p.ok]
     for name, (preds, band) in computed.items():
         by_speed = {round(pr.speed_rpm, 6): pr for pr in preds}
         flagged_at = []
+        failed = []
         for p in ok:
             pred = by_speed[round(float(p.speed_rpm), 6)]
+            if isinstance(pred, FailedPrediction):
+                flagged_at.append(p.speed_rpm)
+                failed.append(pred)
+                continue
             ident = np.array(pairs_to_complex(p.identified.exponents_1_s, field="identified.exponents_1_s"))
             modes = p.identified.modes
             modes = np.array([[complex(*z) for z in col] for col in modes]).T if modes else None
             est = np.array([np.inf if e is None else e for e in p.identified.error_estimates], dtype=float)
-            # rejected where it disagrees; an exponent the identification did not resolve
-            # rejects nothing (the same estimate makes it "not resolved" for the real model)
-            if compare(pred, ident, tol, modes, est).verdict == DISAGREE:
+            mest = p.identified.mode_error_estimates
+            mest = None if mest is ABSENT or mest is None else np.array(
+                [np.inf if e is None else e for e in mest], dtype=float)
+            # rejected where it disagrees; an exponent or mode shape the identification did not
+            # resolve rejects nothing (the same estimate makes it "not resolved" for the real model)
+            if compare(pred, ident, tol, modes, est, mest).verdict == DISAGREE:
                 flagged_at.append(p.speed_rpm)
         out.append(Mutation(name=name, flagged=bool(flagged_at), n_speeds_flagged=len(flagged_at),
                             flagged_at_rpm=flagged_at, band_rpm=band,
                             note=f"flagged at {len(flagged_at)} of {len(ok)} speeds; predicted band "
-                            f"{', '.join(f'{a:.1f}-{b:.1f}' for a, b in band) or 'none'} rpm"))
+                            f"{', '.join(f'{a:.1f}-{b:.1f}' for a, b in band) or 'none'} rpm"
+                            + (f"; rejected: prediction failed at {len(failed)} speed(s) ({failed[0].reason})"
+                               if failed else "")))
     return tuple(out)
 
 
@@ -356,7 +388,7 @@ def _extras(results: ValidateResults, desc: Description, own, side: dict[str, Si
         notes.append(shown)
         shown = {}
     computed = {name: side[f"mutation_{name}"].get() for name in MUTATIONS}
-    mutations = _mutations(results.speeds, tol, computed)
+    mutations = judge_mutations(results.speeds, tol, computed)
     return {"campbell": CampbellRecord.from_dict(camp, ("campbell",)), "warnings": tuple(notes),
             "multipliers": {f"{s:g}": p for s, p in zip(defaults.PAPER_SPEEDS_RPM, (s1125, s2500))},
             **shown, "mutations": mutations,

@@ -128,6 +128,14 @@ SCREEN_MARGIN_1_S = 1.0
 #: Richardson from (40, 80) steps per cycle leaves 2e-5 1/s; 25 and 30 steps per cycle still
 #: swapped them (-1.3e-1 and -1.5e-1 1/s at 250 and 300 per T_P).
 STEPS_PER_MODE_CYCLE = 40
+#: Error estimate of an extrapolated mode shape, in 1 - MAC units, as a fraction of its h^2
+#: correction 1 - MAC(extrapolated, finer step's shape). Two steps give no better bound than the
+#: correction; the fraction is measured (a mode shape has no fit sigma of its own): at 2500 rpm on
+#: the lightly damped anisotropic corner design (zeta 0.41 %, stiffness_factor_z 0.77, dJ 0.135
+#: kg m^2) the extrapolated shapes' 1 - MAC against Floquet was 0.02-0.26 of their corrections
+#: (2.7e-4 of 1.2e-3 for the mode at -2.59 +- 58.8i 1/s, next to a -12.7 1/s neighbour, the
+#: campaign's false alarm; 1.1e-5 of 1.2e-4 for the one at -2.43 1/s); 0.5 keeps a factor 2.
+MODE_LIMIT_RATIO = 0.5
 #: Modes this much (1/s) below the judged window are resolved too: the fit does not know the
 #: window, and a judged exponent can swap partners with a close unjudged one (at 300 rpm,
 #: zeta 0.5 %, the judged -2.99 1/s branch at 632 rad/s with the -3.18 1/s one at 629 rad/s,
@@ -281,6 +289,15 @@ class Prediction:
         }
 
 
+class PredictionError(ArithmeticError):
+    """The linear model's Floquet solution is not finite at a speed (its monodromy overflows).
+
+    Raised by :func:`predict` in place of numpy's ``LinAlgError`` ("Array must not contain infs
+    or NaNs") from the monodromy's eigenvalues: a wildly unstable model (a mutation whose tilt
+    inertia changes sign, exponents ~1e3 1/s) grows past the float range within one T_P.
+    """
+
+
 def _by_real(e: np.ndarray) -> np.ndarray:
     e = np.asarray(e)
     return e[np.argsort(-e.real, kind="stable")]
@@ -299,6 +316,11 @@ def predict(desc: Description, speed_rpm: float, *, harmonics: int | None = None
     (:func:`linear_models.fine_mesh.converged_basis`); the exponents are the reduced
     system's, the Floquet modes are expanded to the full state [y, y'], and
     ``reduction_error_1_s`` carries the basis's error estimate.
+
+    Raises
+    ------
+    PredictionError
+        If the Floquet monodromy is not finite (the model grows past the float range in one T_P).
     """
     from linear_models.floquet import floquet
     from linear_models.hill import hill, hill_auto
@@ -311,7 +333,10 @@ def predict(desc: Description, speed_rpm: float, *, harmonics: int | None = None
         basis = converged_basis(desc, float(speed_rpm), harmonics=harmonics)
     build = system_builder or (basis.builder if basis is not None else glider_system)
     s = build(desc, float(speed_rpm))
-    f = floquet(s)
+    try:
+        f = floquet(s)
+    except np.linalg.LinAlgError as exc:  # non-finite monodromy: the model is not solvable here
+        raise PredictionError(f"Floquet monodromy not finite at {float(speed_rpm):g} rpm ({exc})") from exc
     h = hill_auto(s) if harmonics is None else hill(s, harmonics=harmonics)
     mu = np.asarray(f.multipliers)
     w, v = np.linalg.eig(np.asarray(f.monodromy))
@@ -344,6 +369,8 @@ class Identified:
     exponents : Richardson-extrapolated exponents (1/s), one per identified multiplier.
     exponents_h1, exponents_h2 : identified at the coarse and fine step.
     error_estimate : per exponent, |extrapolated - fine| + the fit's one-sigma error (1/s).
+    mode_error_estimate : per exponent, the estimated 1 - MAC of its extrapolated mode shape
+        against the h -> 0 shape (:data:`MODE_LIMIT_RATIO` of its h^2 correction; None without modes).
     steps_per_period : the (n1, n2) pair per T_P that was extrapolated (screened: see
         :func:`identify_mbs`).
     leading_by_steps_1_s : identified (not extrapolated) leading Re rho at every step count
@@ -370,6 +397,7 @@ class Identified:
     leading_by_steps_1_s: dict[int, float] | None = None
     check_steps_per_period: int | None = None
     resolve_rad_s: float | None = None
+    mode_error_estimate: np.ndarray | None = None
 
     @property
     def max_real_exponent(self) -> float:
@@ -385,6 +413,8 @@ class Identified:
             "max_real_exponent": self.max_real_exponent,
             "error_estimate": float(self.error_estimate[i]),
             "error_estimates": [float(x) for x in self.error_estimate],
+            "mode_error_estimates": ([float(x) for x in self.mode_error_estimate]
+                                     if self.mode_error_estimate is not None else None),
             "model_order": self.model_order,
             "residual": self.residual,
             "steps_per_period": list(self.steps_per_period) if self.steps_per_period else None,
@@ -449,6 +479,7 @@ class StepPlan:
     window_1_s: float = Tolerances.exponent_window_1_s
     exponent_tolerance_1_s: float = Tolerances.exponent_1_s
     leading_tolerance_1_s: float = Tolerances.leading_exponent_1_s
+    mode_tolerance: float = 1.0 - Tolerances.mode_mac_min
 
     def steps_per_mode_cycle(self, coarse_steps: int, period_s: float) -> float | None:
         """Steps per cycle of the resolved mode at ``coarse_steps`` per T_P (None: no mode to resolve)."""
@@ -456,11 +487,17 @@ class StepPlan:
             return None
         return coarse_steps * 2 * math.pi / (self.resolve_rad_s * period_s)
 
-    def needs_check(self, exponents: np.ndarray, errors: np.ndarray, corrections: np.ndarray) -> bool:
+    def needs_check(self, exponents: np.ndarray, errors: np.ndarray, corrections: np.ndarray,
+                    mode_errors: np.ndarray | None = None) -> bool:
         """True if an exponent in the window (the leading one included) has an estimated error of
         at least CHECK_FRACTION of the tolerance it is judged with, or an h^2 correction larger
-        than the exponent tolerance (see :data:`CHECK_FRACTION`)."""
+        than the exponent tolerance (see :data:`CHECK_FRACTION`), or its mode shape's estimated
+        1 - MAC (``mode_errors``) exceeds the MAC tolerance (it would not be resolved)."""
         ex = np.asarray(exponents, dtype=complex)
+        if mode_errors is not None and ex.size:
+            me = np.asarray(mode_errors, dtype=float)
+            if np.any(~(me[ex.real > self.window_1_s] <= self.mode_tolerance)):
+                return True
         err = np.asarray(errors, dtype=float)
         corr = np.asarray(corrections, dtype=float)
         if ex.size == 0:
@@ -495,7 +532,8 @@ def step_plan(pred: Prediction, tol: Tolerances | None = None) -> StepPlan:
     omega = float(np.max(np.abs(h.imag[keep]))) if np.any(keep) else 0.0
     need = math.ceil(STEPS_PER_MODE_CYCLE * omega * pred.period_s / (2 * math.pi)) if omega > 0 else 0
     return StepPlan(resolve_rad_s=omega, min_coarse_steps=int(need), window_1_s=t.exponent_window_1_s,
-                    exponent_tolerance_1_s=t.exponent_1_s, leading_tolerance_1_s=t.leading_exponent_1_s)
+                    exponent_tolerance_1_s=t.exponent_1_s, leading_tolerance_1_s=t.leading_exponent_1_s,
+                    mode_tolerance=1.0 - t.mode_mac_min)
 
 
 def predicted_near_boundary(pred: Prediction, st: SimulationSettings) -> bool:
@@ -520,7 +558,8 @@ def identify_mbs(desc: Description, speed_rpm: float, settings: SimulationSettin
     ``plan`` (:func:`step_plan`, from the modes the verdict judges) raises the pair where
     its coarse step would give fewer than :data:`STEPS_PER_MODE_CYCLE` steps per cycle of
     the fastest mode to resolve (the pair keeps its ratio), and runs a third step, twice the
-    finer one, where an estimated error reaches :data:`CHECK_FRACTION` of its tolerance:
+    finer one, where an estimated error reaches :data:`CHECK_FRACTION` of its tolerance (or a
+    judged mode shape's estimate, :data:`MODE_LIMIT_RATIO`, exceeds the MAC tolerance):
     the limit is then extrapolated from the two finer steps, and its error estimate is the
     larger of its distance to the finest step's exponent and to the coarser pair's limit.
     Without ``plan`` the steps are the T_P-based pair alone.
@@ -566,7 +605,8 @@ def identify_mbs(desc: Description, speed_rpm: float, settings: SimulationSettin
         corr = _correction(ex)
         err = plan.limit_errors(corr, _fit_sigma(fits, pair, ex), tp0 / pair[1])
         for _ in range(MAX_CHECK_STEPS):
-            if not plan.needs_check(ex.exponents, err, corr):
+            mode_err = _mode_errors(fits, pair, ex, _extrapolate_modes(fits, pair, ex))
+            if not plan.needs_check(ex.exponents, err, corr, mode_err):
                 break
             check = 2 * pair[1]
             run(check)
@@ -579,8 +619,9 @@ def identify_mbs(desc: Description, speed_rpm: float, settings: SimulationSettin
     id2, runs = fits[pair[1]]
     tp = id2.period_s
     j2 = [j for _, j in ex.pairs]
+    modes = _extrapolate_modes(fits, pair, ex)
     return Identified(
-        modes=_extrapolate_modes(fits, pair, ex),
+        modes=modes, mode_error_estimate=_mode_errors(fits, pair, ex, modes),
         speed_rpm=float(speed_rpm), period_s=tp, exponents=ex.exponents, exponents_h1=ex.exponents_h1,
         exponents_h2=ex.exponents_h2, error_estimate=err, model_order=int(id2.model_order),
         residual=float(id2.residual), settings=st, step_s=(tp / pair[0], tp / pair[1]),
@@ -613,6 +654,14 @@ def _extrapolate_modes(fits: dict, pair: tuple[int, int], ex: "StepExtrapolation
         v1 = v1 * (np.vdot(v1, v2) / n1) if abs(n1) > 0 else v1
         out[:, k] = v2 + (v2 - v1) / r
     return out
+
+
+def _mode_errors(fits: dict, pair: tuple[int, int], ex: "StepExtrapolation", modes: np.ndarray) -> np.ndarray:
+    """Estimated 1 - MAC of each extrapolated mode shape: :data:`MODE_LIMIT_RATIO` of its h^2
+    correction, 1 - MAC between the extrapolated shape and the finer step's."""
+    m2 = np.asarray(fits[pair[1]][0].modes)
+    corr = np.array([1.0 - mac(modes[:, k], m2[:, j]) for k, (_, j) in enumerate(ex.pairs)])
+    return MODE_LIMIT_RATIO * np.clip(corr, 0.0, None)
 
 
 def _fit_sigma(fits: dict, pair: tuple[int, int], ex: "StepExtrapolation") -> np.ndarray:
@@ -759,7 +808,8 @@ def mac(a: np.ndarray, b: np.ndarray) -> float:
 
 def compare(pred: Prediction, identified_exponents: np.ndarray, tol: Tolerances | None = None,
             identified_modes: np.ndarray | None = None,
-            error_estimates: np.ndarray | None = None) -> PointComparison:
+            error_estimates: np.ndarray | None = None,
+            mode_error_estimates: np.ndarray | None = None) -> PointComparison:
     """Match identified exponents (1/s) to the Floquet exponents and judge agreement.
 
     With ``identified_modes`` (columns aligned with the exponents, full state [y, y'])
@@ -772,6 +822,11 @@ def compare(pred: Prediction, identified_exponents: np.ndarray, tol: Tolerances 
     shape and, for the leading pair, the stability words are not judged), and a point where
     nothing judged disagrees but something is not resolved has the verdict
     :data:`~comparisons.results.verdict_words.NOT_RESOLVED`.
+
+    With ``mode_error_estimates`` (1 - MAC units, aligned with the exponents) a judged mode
+    shape is held to 1 - MAC <= (1 - ``mode_mac_min``) + its estimate: where the estimate
+    exceeds the MAC tolerance and 1 - MAC is within that sum, the mode is *not resolved* (its
+    exponent may still agree); beyond the sum it differs (a wrong model's shapes stay rejected).
     """
     from mbs_models.identification import match_exponents
 
@@ -791,6 +846,9 @@ def compare(pred: Prediction, identified_exponents: np.ndarray, tol: Tolerances 
     matched = []
     window_delta = 0.0
     min_mac = 1.0
+    mac_tol = 1.0 - t.mode_mac_min
+    mest = (None if mode_error_estimates is None
+            else np.asarray([np.inf if x is None else x for x in mode_error_estimates], dtype=float).reshape(-1))
     reasons = []
     n_judged = n_not_resolved = 0
     lead_counted = False
@@ -805,6 +863,8 @@ def compare(pred: Prediction, identified_exponents: np.ndarray, tol: Tolerances 
             row["mac"] = mac(np.asarray(identified_modes)[:, i], pred.floquet_modes[:, j])
         if error_estimates is not None:
             row["error_estimate_1_s"] = float(est[i])
+        if mest is not None and "mac" in row:
+            row["mode_error_estimate"] = float(mest[i])
         beyond = False
         if row["judged"]:
             n_judged += 1
@@ -814,10 +874,16 @@ def compare(pred: Prediction, identified_exponents: np.ndarray, tol: Tolerances 
             if not row["resolved"] and not beyond:
                 n_not_resolved += 1
                 lead_counted = lead_counted or i in twins
+            if "mode_error_estimate" in row and (row["resolved"] or beyond):
+                # the shape's own estimate: unresolved unless 1 - MAC exceeds tolerance + estimate
+                row["mode_resolved"] = bool(row["mode_error_estimate"] <= mac_tol
+                                            or not (1.0 - row["mac"] <= mac_tol + row["mode_error_estimate"]))
+                if not row["mode_resolved"]:
+                    n_not_resolved += 1
         matched.append(row)
         if row["judged"] and (row["resolved"] or beyond):
             window_delta = max(window_delta, abs(float(dre)))
-            if "mac" in row:
+            if "mac" in row and row.get("mode_resolved", True):
                 min_mac = row["mac"] if not np.isfinite(row["mac"]) else min(min_mac, row["mac"])
     extra = [i for i in m.unmatched_identified if ident_exp[i].real > t.exponent_window_1_s]
     if extra:
@@ -839,8 +905,8 @@ def compare(pred: Prediction, identified_exponents: np.ndarray, tol: Tolerances 
         n_not_resolved += 1
     verdict = DISAGREE if reasons else NOT_RESOLVED if n_not_resolved else AGREE
     if verdict == NOT_RESOLVED:
-        reasons.append(f"{n_not_resolved} judged exponent(s) not resolved: the identification's error estimate "
-                       "exceeds the tolerance (a finer step or a longer record would resolve them)")
+        reasons.append(f"{n_not_resolved} judged exponent(s) or mode shape(s) not resolved: the identification's "
+                       "error estimate exceeds the tolerance (a finer step or a longer record would resolve them)")
     return PointComparison(
         min_mac=min_mac,
         leading_delta_re_1_s=lead_delta, max_window_delta_re_1_s=window_delta, matched=tuple(matched),
@@ -870,7 +936,8 @@ def validate_speed(desc: Description, speed_rpm: float, settings: SimulationSett
 def numerical_failures() -> tuple[type[BaseException], ...]:
     """The numerical failures a sweep point may end in: the multibody integration
     (:class:`mbs_models.exudyn_model.SimulationError`) and the identification
-    (:class:`mbs_models.identification.IdentificationError`).
+    (:class:`mbs_models.identification.IdentificationError`) and the linear prediction
+    (:class:`PredictionError`, a monodromy that is not finite).
 
     Such a point is recorded as failed, with its message and traceback (``traceback`` of the
     entry, kept in ``DIR/points/`` and ``results.json``), and the sweep goes on. Anything
@@ -879,7 +946,7 @@ def numerical_failures() -> tuple[type[BaseException], ...]:
     from mbs_models.exudyn_model import SimulationError
     from mbs_models.identification import IdentificationError
 
-    return (SimulationError, IdentificationError)
+    return (SimulationError, IdentificationError, PredictionError)
 
 
 def _validate_into(entry: dict, desc: Description, speed_rpm: float, st: SimulationSettings,
@@ -891,7 +958,7 @@ def _validate_into(entry: dict, desc: Description, speed_rpm: float, st: Simulat
         ident = identify_mbs(desc, speed_rpm, st, refine=predicted_near_boundary(pred, st), plan=plan)
         entry["identified"] = ident.to_dict()
         t = tolerances or Tolerances()
-        cmp_ = compare(pred, ident.exponents, t, ident.modes, ident.error_estimate)
+        cmp_ = compare(pred, ident.exponents, t, ident.modes, ident.error_estimate, ident.mode_error_estimate)
         entry["tolerances"] = t.to_dict()
         entry.update(cmp_.to_dict())
         per_cycle = plan.steps_per_mode_cycle(ident.steps_per_period[0], ident.period_s)

@@ -173,13 +173,15 @@ class IdentifiedBlock:
     periodic identification still carry; it is no longer written, see ``docs/spintest.md``)
     are kept as data; they are only drawn or listed. ``steps_per_period`` and
     ``leading_by_steps_1_s`` are :data:`ABSENT` in files written before the step screening
-    (always the fixed pair then); ``as_measured`` is :data:`ABSENT` in files written since.
+    (always the fixed pair then); ``as_measured`` is :data:`ABSENT` in files written since;
+    ``mode_error_estimates`` (1 - MAC of each mode shape) is :data:`ABSENT` in files written before it.
     """
 
     SCHEMA_DEF: ClassVar[str] = "identified_block"
     KEYS: ClassVar[tuple[str, ...]] = ("modes", "exponents_1_s", "exponents_h1_1_s", "exponents_h2_1_s",
                                        "max_real_exponent", "error_estimate", "error_estimates", "model_order",
-                                       "residual", "as_measured", "steps_per_period", "leading_by_steps_1_s")
+                                       "residual", "as_measured", "steps_per_period", "leading_by_steps_1_s",
+                                       "mode_error_estimates")
 
     modes: list | None
     exponents_1_s: list
@@ -193,6 +195,7 @@ class IdentifiedBlock:
     steps_per_period: list | None | Any = ABSENT
     leading_by_steps_1_s: dict | None | Any = ABSENT
     as_measured: dict | None | Any = ABSENT
+    mode_error_estimates: list | None | Any = ABSENT
 
     @classmethod
     def from_dict(cls, d: Any, path: KeyPath = ()) -> IdentifiedBlock:
@@ -219,7 +222,9 @@ class IdentifiedBlock:
                    residual=_get(d, "residual", path, _num_or_null),
                    as_measured=_opt(d, "as_measured", path, _nullable(held)),
                    steps_per_period=_opt(d, "steps_per_period", path, _nullable(_ints)),
-                   leading_by_steps_1_s=_opt(d, "leading_by_steps_1_s", path, _nullable(by_steps)))
+                   leading_by_steps_1_s=_opt(d, "leading_by_steps_1_s", path, _nullable(by_steps)),
+                   mode_error_estimates=_opt(d, "mode_error_estimates", path,
+                                             _nullable(lambda v, p: numbers(v, p, null=True))))
 
     def to_dict(self) -> dict:
         return {"modes": [[list(z) for z in col] for col in self.modes] if self.modes is not None else None,
@@ -232,7 +237,8 @@ class IdentifiedBlock:
                 **_written({"as_measured": held(self.as_measured, ()) if isinstance(self.as_measured, dict)
                             else self.as_measured,
                             "steps_per_period": self.steps_per_period,
-                            "leading_by_steps_1_s": self.leading_by_steps_1_s})}
+                            "leading_by_steps_1_s": self.leading_by_steps_1_s,
+                            "mode_error_estimates": self.mode_error_estimates})}
 
 
 @dataclass(frozen=True)
@@ -242,11 +248,13 @@ class MatchedPair:
     ``error_estimate_1_s`` is the identified exponent's error estimate and ``resolved``
     (judged pairs only) whether it is within the tolerance the pair is judged with; both
     are :data:`ABSENT` in files written before the verdict knew "not resolved".
+    ``mode_error_estimate`` (the mode shape's estimated 1 - MAC) and ``mode_resolved`` (judged
+    pairs whose exponent is judged only) are :data:`ABSENT` in files written before them.
     """
 
     SCHEMA_DEF: ClassVar[str] = "matched_pair"
     KEYS: ClassVar[tuple[str, ...]] = ("predicted", "identified", "delta_re_1_s", "judged", "mac",
-                                       "error_estimate_1_s", "resolved")
+                                       "error_estimate_1_s", "resolved", "mode_error_estimate", "mode_resolved")
 
     predicted: list
     identified: list
@@ -255,6 +263,8 @@ class MatchedPair:
     mac: float | None | Any = ABSENT
     error_estimate_1_s: float | None | Any = ABSENT
     resolved: bool | Any = ABSENT
+    mode_error_estimate: float | None | Any = ABSENT
+    mode_resolved: bool | Any = ABSENT
 
     @classmethod
     def from_dict(cls, d: Any, path: KeyPath = ()) -> MatchedPair:
@@ -269,7 +279,9 @@ class MatchedPair:
                    delta_re_1_s=_get(d, "delta_re_1_s", path, _num_or_null),
                    judged=_get(d, "judged", path, boolean), mac=_opt(d, "mac", path, _num_or_null),
                    error_estimate_1_s=_opt(d, "error_estimate_1_s", path, _num_or_null),
-                   resolved=_opt(d, "resolved", path, boolean))
+                   resolved=_opt(d, "resolved", path, boolean),
+                   mode_error_estimate=_opt(d, "mode_error_estimate", path, _num_or_null),
+                   mode_resolved=_opt(d, "mode_resolved", path, boolean))
 
     def to_dict(self) -> dict:
         out = {"predicted": list(self.predicted), "identified": list(self.identified),
@@ -277,6 +289,8 @@ class MatchedPair:
         _put(out, "mac", self.mac)
         _put(out, "error_estimate_1_s", self.error_estimate_1_s)
         _put(out, "resolved", self.resolved)
+        _put(out, "mode_error_estimate", self.mode_error_estimate)
+        _put(out, "mode_resolved", self.mode_resolved)
         return out
 
 
