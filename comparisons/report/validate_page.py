@@ -296,12 +296,17 @@ def _speed_table(speeds: tuple[SpeedPoint, ...]) -> tuple[Table, Table | None]:
             matched_rows.append((fmt(sp, ".1f"), fmt_complex(mt.predicted), fmt_complex(mt.identified),
                                  fmt(num(mt.delta_re_1_s), ".3e"), fmt(mt.judged),
                                  fmt(num(_present(mt.error_estimate_1_s)), ".2e"),
-                                 None if resolved is None else ("yes" if resolved else NOT_RESOLVED)))
+                                 None if resolved is None else ("yes" if resolved else NOT_RESOLVED),
+                                 fmt(num(_present(mt.mac)), ".6f"),
+                                 fmt(num(_present(mt.mode_error_estimate)), ".1e"),
+                                 None if _present(mt.mode_resolved) is None
+                                 else ("yes" if mt.mode_resolved else NOT_RESOLVED)))
     main = Table(cols, rows, caption="Leading characteristic exponent per speed", row_classes=classes)
     matched = None
     if matched_rows:
         matched = Table(("speed [rpm]", "predicted \u03c1 [1/s]", "identified \u03c1 [1/s]",
-                         "\u0394 Re \u03c1 [1/s]", "judged", "id. error est. [1/s]", "resolved"), matched_rows,
+                         "\u0394 Re \u03c1 [1/s]", "judged", "id. error est. [1/s]", "resolved", "MAC",
+                         "shape error est. [1 \u2212 MAC]", "shape resolved"), matched_rows,
                         caption="Matched exponents (predicted Floquet vs identified)", collapsed=True)
     return main, matched
 
