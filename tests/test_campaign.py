@@ -31,8 +31,10 @@ ROOT = Path(__file__).resolve().parents[1]
 #: The map refines band edges to 0.05 rpm (its DEFAULT_EDGE_TOL_RPM) and the exact
 #: reference to 0.01 rpm; both brackets together stay below this (rpm).
 EDGE_AGREEMENT_RPM = 0.1
-#: Seconds a deliberately slow task sleeps, so that a client can be killed between tasks.
-SLOW_TASK_S = 0.4
+#: Seconds a deliberately slow task sleeps, so that a client can be killed between tasks: the
+#: three tasks after the first stored one give the test ~2.4 s to kill it (0.4 s, ~1.2 s,
+#: was once missed under the suite's load; only the killed run sleeps, the rerun does not).
+SLOW_TASK_S = 0.8
 #: Upper bound on waiting for the first stored result of the killed client (s): generous
 #: for a contended 2-core machine, where the first task also pays the imports.
 FIRST_RESULT_WAIT_S = 60.0
