@@ -34,21 +34,25 @@ periods = 11
 trajectories = 4
 steps_per_period = [100, 200]
 """
-#: Map tasks with no multibody checks: long enough to interrupt between two of them. Each
-#: task takes ~80 ms in one worker (measured), so after the first is stored the test has
-#: ~(N - 1) x 80 ms to send SIGINT before the run completes; ten tasks (~0.8 s) lost that race
-#: on the CI machine under the suite's load, as six had before on a loaded machine.
-SLOW_PLAN_TASKS = 30
-SLOW_PLAN = f"""
+#: Ten variants with no multibody checks: long enough to interrupt between two of them.
+# Ten ~0.2 s map tasks in one process: after the first is stored the test has ~2 s to send
+# SIGINT before the run completes (six tasks, ~1 s, lost that race once on a loaded machine).
+SLOW_PLAN_TASKS = 10
+SLOW_PLAN = """
 [grid]
-"damping.modal_damping_ratio" = {[round(0.010 + 0.0005 * i, 4) for i in range(SLOW_PLAN_TASKS)]}
+"damping.modal_damping_ratio" = [0.010, 0.011, 0.012, 0.013, 0.014, 0.015, 0.016, 0.017, 0.018, 0.019]
 [run]
 speeds_rpm = "1000:1600:13"
 mbs_speeds = "none"
 """
 # Runs the CLI in a subprocess (as a user would, so a real SIGINT / SIGKILL can reach it).
+# SIGINT is reset to Python's handler first: a process started in the background by a
+# non-interactive shell (as a CI job may be) inherits SIGINT ignored, and Python then installs
+# no KeyboardInterrupt handler, so the Ctrl-C test's signal would be lost and the run complete.
 LAUNCHER = """
+import signal
 import sys
+signal.signal(signal.SIGINT, signal.default_int_handler)
 import comparisons.cli as cli
 sys.exit(cli.main(sys.argv[1:]))
 """
