@@ -18,6 +18,7 @@ import pytest
 
 from comparisons.cli import main
 from comparisons.results.schema import check
+from other_tool_uff import time_record_set
 
 #: Rotor speed of the synthetic records, rpm.
 SPEED_RPM = 1125.0
@@ -32,23 +33,9 @@ MAX_STD_1_S = 0.05
 #: Keys of the identify JSON, exactly (the issue's contract).
 KEYS = {"schema", "kind", "speed_rpm", "hits", "method", "exponents_1_s", "leading", "verdict", "models"}
 
-_ZERO_EXPONENTS = dict.fromkeys(
-    ["abscissa_len_unit_exp", "abscissa_force_unit_exp", "abscissa_temp_unit_exp", "ordinate_len_unit_exp",
-     "ordinate_force_unit_exp", "ordinate_temp_unit_exp", "orddenom_spec_data_type", "orddenom_len_unit_exp",
-     "orddenom_force_unit_exp", "orddenom_temp_unit_exp", "z_axis_spec_data_type", "z_axis_len_unit_exp",
-     "z_axis_force_unit_exp", "z_axis_temp_unit_exp"], 0)
-
-
 def _set(name, node, direction, ordinate_type, t0, data, load_case, dt=1.0 / FS):
-    import pyuff
-
-    return pyuff.prepare_58(
-        func_type=1, id1=name, rsp_node=node, rsp_dir=direction, ref_node=0, ref_dir=0, binary=0,
-        data=np.asarray(data, dtype=float), abscissa_spacing=1, abscissa_min=float(t0), abscissa_inc=float(dt),
-        x=t0 + dt * np.arange(len(data)), num_pts=len(data), ord_data_type=4, load_case_id=load_case, ver_num=0,
-        ordinate_spec_data_type=ordinate_type, abscissa_spec_data_type=17, abscissa_axis_units_lab="s",
-        ordinate_axis_units_lab="", orddenom_axis_units_lab="", z_axis_axis_units_lab="", z_axis_value=0.0,
-        **_ZERO_EXPONENTS)
+    return time_record_set(name, node, direction, ordinate_type, t0 + dt * np.arange(len(data)), dt, data,
+                           load_case)
 
 
 def _floquet_records(hits=4, seed=0, noise=0.01, speed_rpm=SPEED_RPM, record_s=RECORD_S, tamper=None):

@@ -33,6 +33,7 @@ from comparisons.cli import main
 from comparisons.harness.spin_test import plan_rows
 from comparisons.results.schema import check
 from comparisons.testlab.periodic_id import ambient_min_periods
+from other_tool_uff import time_record_set
 
 #: The issue's accuracy: leading exponent within this of the linear prediction, 1/s ...
 LEAD_TOL_1_S = 0.01
@@ -64,19 +65,8 @@ AMBIENT_STEPS = 64
 
 
 def _ascii_set(name, node, direction, ordinate_type, t0, data, load_case):
-    import pyuff
-
-    zero = dict.fromkeys(
-        ["abscissa_len_unit_exp", "abscissa_force_unit_exp", "abscissa_temp_unit_exp", "ordinate_len_unit_exp",
-         "ordinate_force_unit_exp", "ordinate_temp_unit_exp", "orddenom_spec_data_type", "orddenom_len_unit_exp",
-         "orddenom_force_unit_exp", "orddenom_temp_unit_exp", "z_axis_spec_data_type", "z_axis_len_unit_exp",
-         "z_axis_force_unit_exp", "z_axis_temp_unit_exp"], 0)
-    return pyuff.prepare_58(
-        func_type=1, id1=name, rsp_node=node, rsp_dir=direction, ref_node=0, ref_dir=0, binary=0,
-        data=np.asarray(data, dtype=float), abscissa_spacing=1, abscissa_min=float(t0), abscissa_inc=1.0 / FS,
-        x=t0 + np.arange(len(data)) / FS, num_pts=len(data), ord_data_type=4, load_case_id=load_case, ver_num=0,
-        ordinate_spec_data_type=ordinate_type, abscissa_spec_data_type=17, abscissa_axis_units_lab="s",
-        ordinate_axis_units_lab="", orddenom_axis_units_lab="", z_axis_axis_units_lab="", z_axis_value=0.0, **zero)
+    return time_record_set(name, node, direction, ordinate_type, t0 + np.arange(len(data)) / FS, 1.0 / FS, data,
+                           load_case)
 
 
 def _linear_tool_file(path, builder, speed_rpm, *, hits=6, record_s=3.0, noise=0.01, seed=0):
@@ -268,20 +258,8 @@ def _ambient_linear_file(path, speed_rpm, record_s, *, noise=0.01, seed=0):
     acc += noise * np.sqrt(np.mean(acc**2, axis=1, keepdims=True)) * rng.normal(size=acc.shape)
     t = (settle + np.arange(acc.shape[1])) * tp / AMBIENT_STEPS
     omega = speed_rpm * math.pi / 30.0
-    zero = dict.fromkeys(
-        ["abscissa_len_unit_exp", "abscissa_force_unit_exp", "abscissa_temp_unit_exp", "ordinate_len_unit_exp",
-         "ordinate_force_unit_exp", "ordinate_temp_unit_exp", "orddenom_spec_data_type", "orddenom_len_unit_exp",
-         "orddenom_force_unit_exp", "orddenom_temp_unit_exp", "z_axis_spec_data_type", "z_axis_len_unit_exp",
-         "z_axis_force_unit_exp", "z_axis_temp_unit_exp"], 0)
-
     def rec(name, node, direction, ordinate_type, data):  # binary dataset 58, even abscissa
-        return pyuff.prepare_58(
-            func_type=1, id1=name, rsp_node=node, rsp_dir=direction, ref_node=0, ref_dir=0, binary=1,
-            data=np.asarray(data, dtype=float), abscissa_spacing=1, abscissa_min=float(t[0]),
-            abscissa_inc=float(tp / AMBIENT_STEPS), x=t, num_pts=t.size, ord_data_type=4, load_case_id=1, ver_num=0,
-            ordinate_spec_data_type=ordinate_type, abscissa_spec_data_type=17, abscissa_axis_units_lab="s",
-            ordinate_axis_units_lab="", orddenom_axis_units_lab="", z_axis_axis_units_lab="", z_axis_value=0.0,
-            **zero)
+        return time_record_set(name, node, direction, ordinate_type, t, tp / AMBIENT_STEPS, data, 1, binary=True)
 
     sets = [rec("tacho psi", 0, 1, 0, omega * t)] + [rec(f"acc rotor_end {d}", 1, 2 + d, 12, acc[d]) for d in range(2)]
     pyuff.UFF(str(path)).write_sets(sets, mode="add", force_double=True)
