@@ -281,12 +281,13 @@ def identify_hits(hits: list[HitRecords], speed_rpm: float | None, source: str) 
             return speed, identify_ambient(rec)
         except PeriodicIdError as exc:
             raise SpinTestError(f"{name}: {exc}") from exc
-    lifted = []
+    lifted, angles = [], []
     for h in hits:
         psi = np.unwrap(h.psi_rad) if h.psi_rad is not None else omega * h.times_s
+        angles.append((psi, _free_decay_start(h)))
         name = f"{source}: load case {h.hit}"
         try:
-            rec = lift(h.times_s, psi, h.acceleration_m_s2, start_s=_free_decay_start(h), name=name)
+            rec = lift(h.times_s, psi, h.acceleration_m_s2, start_s=angles[-1][1], name=name)
         except PeriodicIdError as exc:
             raise SpinTestError(str(exc)) from exc
         if rec.data.shape[0] < MIN_PERIODS:
@@ -296,8 +297,8 @@ def identify_hits(hits: list[HitRecords], speed_rpm: float | None, source: str) 
         lifted.append(rec)
     m = min(r.phases for r in lifted)
     if any(r.phases != m for r in lifted):  # same phases in every hit (uneven sample rates)
-        lifted = [lift(h.times_s, np.unwrap(h.psi_rad) if h.psi_rad is not None else omega * h.times_s,
-                       h.acceleration_m_s2, start_s=_free_decay_start(h), phases=m) for h in hits]
+        lifted = [lift(h.times_s, psi, h.acceleration_m_s2, start_s=start, phases=m)
+                  for h, (psi, start) in zip(hits, angles)]
     try:
         return speed, identify_free_decays(lifted)
     except PeriodicIdError as exc:
