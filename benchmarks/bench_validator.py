@@ -131,7 +131,7 @@ def main(argv=None) -> int:
                    for e in ok if e["verdict"] != AGREE]
         if maps:
             jobs.append((v, maps[0].payload["speeds_rpm"], maps[0].payload["unstable_bands_rpm"], ok))
-    t0, c0 = time.perf_counter(), resource.getrusage(resource.RUSAGE_SELF)
+    t0 = time.perf_counter()
     with ProcessPoolExecutor(args.workers) as ex:
         futs = [ex.submit(judge_variant, v.description.to_dict(), sp, bands, ok, plan.run.harmonics)
                 for v, sp, bands, ok in jobs]

@@ -12,7 +12,6 @@ chains behind a validate sweep, a beam-element run, a full baseline or a campaig
 from __future__ import annotations
 
 import json
-import shutil
 from pathlib import Path
 
 import numpy as np

@@ -618,7 +618,6 @@ def identify_mbs(desc: Description, speed_rpm: float, settings: SimulationSettin
                    + _order_uncertainty(coarse, ex))
     id2, runs = fits[pair[1]]
     tp = id2.period_s
-    j2 = [j for _, j in ex.pairs]
     modes = _extrapolate_modes(fits, pair, ex)
     return Identified(
         modes=modes, mode_error_estimate=_mode_errors(fits, pair, ex, modes),
