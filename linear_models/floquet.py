@@ -79,6 +79,7 @@ from .stability import MARGINAL_TOL, Stability, classify
 __all__ = [
     "FloquetError",
     "FloquetAccuracyWarning",
+    "FloquetOverflowError",
     "FloquetResult",
     "floquet",
     "floquet_many",
@@ -88,6 +89,16 @@ __all__ = [
 
 class FloquetError(ValueError):
     """Bad input to the Floquet analysis (empty batch, mixed n_dof, not a PeriodicSystem, bad option)."""
+
+
+class FloquetOverflowError(np.linalg.LinAlgError):
+    """The monodromy is not finite: the system grows past the float range within one period.
+
+    A numerical outcome of the system, not bad input (e.g. a mutated rotor whose tilt inertia
+    changes sign, exponents ~1e3 1/s: e^(1e3 T_P) overflows); callers that judge many models
+    record it for that model. A ``LinAlgError``, as numpy's eigenvalue routines raise for a
+    non-finite matrix, so the map's per-point handling records it as before.
+    """
 
 
 class FloquetAccuracyWarning(RuntimeWarning):
@@ -496,6 +507,9 @@ def floquet_many(
             na, nb, nc = levels[i][-3:]
             pa, pb, pc = phis[i][na], phis[i][nb], phis[i][nc]
             rab, rbc = _richardson(pa, pb, na, nb), _richardson(pb, pc, nb, nc)
+            if not (np.all(np.isfinite(rab)) and np.all(np.isfinite(rbc))):
+                raise FloquetOverflowError(f"system {int(i)}: monodromy not finite after {int(nc)} steps per "
+                                           "period (the solution grows past the float range within one period)")
             fac = _g(nb, nc) / (_g(na, nb) - _g(nb, nc))
             mu_ab, mu_bc = np.linalg.eigvals(rab), np.linalg.eigvals(rbc)
             est_mu = fac * _match_error(mu_bc, mu_ab)

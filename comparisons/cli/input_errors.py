@@ -98,6 +98,7 @@ NOT_INPUT_ERRORS: dict[str, str] = {
     "FineMeshError": "tolerances and start sizes the command sets, the mesh size checked by its limit",
     "MeshPolicyError": "mode counts from the fine-mesh policy's own basis ladder, never the user's",
     "IdentificationError": "an unidentifiable response; validate records it as a failed point",
+    "FloquetOverflowError": "a system that overflows within one period; validate turns it into a PredictionError",
     "PredictionError": "a linear model whose monodromy overflows; validate records a failed point or a rejected mutation",
     "ModelStructureError": "the Exudyn model built wrongly: a bug in the model builder",
 }

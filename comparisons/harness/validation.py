@@ -292,9 +292,9 @@ class Prediction:
 class PredictionError(ArithmeticError):
     """The linear model's Floquet solution is not finite at a speed (its monodromy overflows).
 
-    Raised by :func:`predict` in place of numpy's ``LinAlgError`` ("Array must not contain infs
-    or NaNs") from the monodromy's eigenvalues: a wildly unstable model (a mutation whose tilt
-    inertia changes sign, exponents ~1e3 1/s) grows past the float range within one T_P.
+    Raised by :func:`predict` for :class:`linear_models.floquet.FloquetOverflowError`: a wildly
+    unstable model (a mutation whose tilt inertia changes sign, exponents ~1e3 1/s) grows past
+    the float range within one T_P.
     """
 
 
@@ -322,7 +322,7 @@ def predict(desc: Description, speed_rpm: float, *, harmonics: int | None = None
     PredictionError
         If the Floquet monodromy is not finite (the model grows past the float range in one T_P).
     """
-    from linear_models.floquet import floquet
+    from linear_models.floquet import FloquetOverflowError, floquet
     from linear_models.hill import hill, hill_auto
     from linear_models.fine_mesh import converged_basis
     from linear_models.mesh_policy import is_fine
@@ -335,7 +335,7 @@ def predict(desc: Description, speed_rpm: float, *, harmonics: int | None = None
     s = build(desc, float(speed_rpm))
     try:
         f = floquet(s)
-    except np.linalg.LinAlgError as exc:  # non-finite monodromy: the model is not solvable here
+    except FloquetOverflowError as exc:  # the model is not solvable here, a numerical outcome
         raise PredictionError(f"Floquet monodromy not finite at {float(speed_rpm):g} rpm ({exc})") from exc
     h = hill_auto(s) if harmonics is None else hill(s, harmonics=harmonics)
     mu = np.asarray(f.multipliers)
