@@ -40,6 +40,10 @@ import tomllib
 __all__ = [
     "DescriptionError",
     "TubeSpec",
+    "TubeSectionSpec",
+    "TubeSegment",
+    "SupportSpec",
+    "SUPPORT_KINDS",
     "RotorSpec",
     "DampingSpec",
     "RigSpec",
@@ -77,6 +81,8 @@ def _plain(value: Any, annotation: str) -> Any:
     if hasattr(value, "tolist") and hasattr(value, "ndim"):  # a numpy array or scalar
         value = value.tolist()
     if annotation.startswith("tuple") and isinstance(value, (list, tuple)):
+        if "Spec" in annotation:  # a tuple of specs (tube sections): each spec stores plain fields itself
+            return tuple(value)
         return tuple(_plain(v, "str" if "str" in annotation else "float") for v in value)
     if isinstance(value, bool) or value is None:
         return value
@@ -111,8 +117,127 @@ _PLAUSIBLE: dict[str, tuple[float, float, str]] = {
     "rotor.mass_kg": (0.0, 1.0e5, "kg"),
     "rotor.polar_inertia_kg_m2": (0.0, 1.0e5, "kg m^2 (not kg cm^2)"),
     "rotor.mean_tilt_inertia_kg_m2": (0.0, 1.0e5, "kg m^2 (not kg cm^2)"),
+    "rotor.offset_m": (0.0, 1.0e3, "m (not mm)"),
     "damping.modal_damping_ratio": (0.0, 1.0, "(a fraction: 0.02 means 2 %, not 2)"),
 }
+
+
+#: The section properties a ``[[tube.sections]]`` entry may set; each defaults to the ``[tube]`` value.
+SECTION_PROPERTIES = ("outer_diameter_m", "wall_thickness_m", "youngs_modulus_pa", "density_kg_m3",
+                      "added_mass_kg_per_m", "stiffness_factor_z")
+
+
+@dataclass(frozen=True)
+class TubeSectionSpec(_PlainFields):
+    """One section of a stepped tube, from the previous section's end (0 for the first) to ``x_end_m``.
+
+    Attributes
+    ----------
+    x_end_m : axial position where the section ends, m.
+    outer_diameter_m, wall_thickness_m, youngs_modulus_pa, density_kg_m3, added_mass_kg_per_m,
+    stiffness_factor_z : the section's own values; None takes the ``[tube]`` value.
+    """
+
+    x_end_m: float
+    outer_diameter_m: float | None = None
+    wall_thickness_m: float | None = None
+    youngs_modulus_pa: float | None = None
+    density_kg_m3: float | None = None
+    added_mass_kg_per_m: float | None = None
+    stiffness_factor_z: float | None = None
+
+
+@dataclass(frozen=True)
+class TubeSegment:
+    """A resolved section of the tube: its extent and every property (none left to a default).
+
+    The derived properties are computed exactly as :class:`TubeSpec` computes them (same
+    expressions, same order of operations), so a tube without sections has one segment whose
+    numbers equal the tube's to the bit.
+    """
+
+    x_start_m: float
+    x_end_m: float
+    youngs_modulus_pa: float
+    density_kg_m3: float
+    outer_diameter_m: float
+    wall_thickness_m: float
+    added_mass_kg_per_m: float
+    stiffness_factor_z: float
+
+    @property
+    def length_m(self) -> float:
+        """Axial length of the segment, m."""
+        return self.x_end_m - self.x_start_m
+
+    @property
+    def area_m2(self) -> float:
+        """Cross-section area, m^2."""
+        ro = 0.5 * self.outer_diameter_m
+        ri = ro - self.wall_thickness_m
+        return math.pi * (ro**2 - ri**2)
+
+    @property
+    def second_moment_m4(self) -> float:
+        """Area moment of inertia I (about a diameter), m^4."""
+        ro = 0.5 * self.outer_diameter_m
+        ri = ro - self.wall_thickness_m
+        return math.pi / 4.0 * (ro**4 - ri**4)
+
+    @property
+    def mass_per_length_kg_m(self) -> float:
+        """Translational mass per length including the added mass, kg/m."""
+        return self.density_kg_m3 * self.area_m2 + self.added_mass_kg_per_m
+
+    @property
+    def bending_stiffness_y_n_m2(self) -> float:
+        """EI_y (vertical plane, displacement along z), N m^2."""
+        return self.youngs_modulus_pa * self.second_moment_m4
+
+    @property
+    def bending_stiffness_z_n_m2(self) -> float:
+        """EI_z (horizontal plane, displacement along y), N m^2."""
+        return self.stiffness_factor_z * self.youngs_modulus_pa * self.second_moment_m4
+
+
+#: Support kinds: ``pinned`` holds both lateral translations, ``clamped`` the translations and
+#: both slopes, ``elastic`` holds nothing and adds springs and dashpots to ground instead.
+SUPPORT_KINDS = ("pinned", "clamped", "elastic")
+#: The keys only an elastic support may give.
+ELASTIC_KEYS = ("stiffness_n_m", "rotational_stiffness_n_m_rad", "damping_n_s_m")
+
+
+@dataclass(frozen=True)
+class SupportSpec(_PlainFields):
+    """One support of the tube (a ``[[supports]]`` entry).
+
+    Attributes
+    ----------
+    x_m : axial position, m, in [0, length_m].
+    kind : ``"pinned"`` (lateral translations held, slopes free), ``"clamped"`` (translations and
+        slopes held) or ``"elastic"`` (springs and dashpots to ground, the same in y and z).
+    stiffness_n_m : elastic only: translational spring per direction, N/m.
+    rotational_stiffness_n_m_rad : elastic only: rotational spring on each slope, N m/rad.
+    damping_n_s_m : elastic only: translational dashpot per direction, N s/m.
+    """
+
+    x_m: float
+    kind: str
+    stiffness_n_m: float = 0.0
+    rotational_stiffness_n_m_rad: float = 0.0
+    damping_n_s_m: float = 0.0
+
+    @property
+    def holds_translation(self) -> bool:
+        """True for a pinned or clamped support (the lateral displacements are removed there)."""
+        return self.kind in ("pinned", "clamped")
+
+    def to_dict(self) -> dict[str, Any]:
+        """The TOML table: the elastic keys only for an elastic support."""
+        out: dict[str, Any] = {"x_m": self.x_m, "kind": self.kind}
+        if self.kind == "elastic":
+            out.update({k: getattr(self, k) for k in ELASTIC_KEYS})
+        return out
 
 
 @dataclass(frozen=True)
@@ -132,6 +257,10 @@ class TubeSpec(_PlainFields):
     elements_per_span : Euler-Bernoulli elements between neighbouring nodes of interest.
     stiffness_factor_z : EI_z / EI_y. EI_z (bending about z) governs the horizontal
         plane (displacement along y); EI_y governs the vertical plane (along z).
+    sections : optional :class:`TubeSectionSpec` entries, in order, that together cover
+        [0, length_m] exactly; the values above are the defaults of every section. Empty: one
+        uniform tube. The derived properties below (area, EI, ...) are those of the ``[tube]``
+        values; a model of a stepped tube reads :attr:`segments`.
     """
 
     youngs_modulus_pa: float
@@ -143,6 +272,20 @@ class TubeSpec(_PlainFields):
     length_m: float
     elements_per_span: int = 1
     stiffness_factor_z: float = 1.0
+    sections: tuple[TubeSectionSpec, ...] = ()
+
+    @property
+    def segments(self) -> tuple[TubeSegment, ...]:
+        """The resolved sections (one covering the tube when there are none), from x = 0 to length_m."""
+        base = {k: getattr(self, k) for k in SECTION_PROPERTIES}
+        if not self.sections:
+            return (TubeSegment(x_start_m=0.0, x_end_m=self.length_m, **base),)
+        out, x0 = [], 0.0
+        for sec in self.sections:
+            props = {k: (base[k] if getattr(sec, k) is None else getattr(sec, k)) for k in SECTION_PROPERTIES}
+            out.append(TubeSegment(x_start_m=x0, x_end_m=sec.x_end_m, **props))
+            x0 = sec.x_end_m
+        return tuple(out)
 
     @property
     def area_m2(self) -> float:
@@ -190,12 +333,16 @@ class RotorSpec(_PlainFields):
     polar_inertia_kg_m2 : J_e, about the spin axis, kg m^2.
     mean_tilt_inertia_kg_m2 : J_m = (J1 + J2) / 2, kg m^2.
     inertia_asymmetry_kg_m2 : dJ = (J2 - J1) / 2, kg m^2 (0 for a disc).
+    offset_m : distance of the rotor's centre beyond the tube's free end along x, m (>= 0),
+        on a rigid massless hub: the centre moves with the tip displacement plus offset_m
+        times the tip slope (docs/structures.md).
     """
 
     mass_kg: float
     polar_inertia_kg_m2: float
     mean_tilt_inertia_kg_m2: float
     inertia_asymmetry_kg_m2: float
+    offset_m: float = 0.0
 
     @property
     def tilt_inertias_kg_m2(self) -> tuple[float, float]:
@@ -268,7 +415,7 @@ class RigSpec(_PlainFields):
 DEFAULT_OVERHANG_SENSOR_M = 3.4
 
 
-def _rig_defaults(rig: RigSpec, tube: TubeSpec) -> RigSpec:
+def _rig_defaults(rig: RigSpec, d: "Description") -> RigSpec:
     """Fill default sensor positions (rotor end = length_m, overhang station) when not given."""
     if rig.sensor_positions_m is not None:
         return rig
@@ -276,20 +423,55 @@ def _rig_defaults(rig: RigSpec, tube: TubeSpec) -> RigSpec:
         raise DescriptionError(
             f"rig.sensor_names = {list(rig.sensor_names)!r}: give rig.sensor_positions_m too "
             "(defaults exist only for the default names)", "rig.sensor_positions_m", None)
+    tube = d.tube
+    last = d.support_list[-1].x_m  # the outermost support: the overhang begins there
     over = DEFAULT_OVERHANG_SENSOR_M
-    if not tube.sleeve_positions_m[-1] < over < tube.length_m:
-        over = 0.5 * (tube.sleeve_positions_m[-1] + tube.length_m)
+    if not last < over < tube.length_m:
+        over = 0.5 * (last + tube.length_m)
     return dataclasses.replace(rig, sensor_positions_m=(tube.length_m, over))
 
 
 @dataclass(frozen=True)
 class Description:
-    """The whole physical description: tube, rotor, damping, and the test rig (optional)."""
+    """The whole physical description: tube, rotor, damping, the test rig (optional) and supports.
+
+    ``supports`` holds the ``[[supports]]`` entries as given (empty: the tube rests on the pinned
+    sleeves of ``tube.sleeve_positions_m``); :attr:`support_list` is what a model reads.
+    """
 
     tube: TubeSpec
     rotor: RotorSpec
     damping: DampingSpec
     rig: RigSpec = RigSpec()
+    supports: tuple[SupportSpec, ...] = ()
+
+    def __post_init__(self) -> None:
+        if isinstance(self.supports, list):
+            object.__setattr__(self, "supports", tuple(self.supports))
+
+    @property
+    def support_list(self) -> tuple[SupportSpec, ...]:
+        """The effective supports sorted by x: ``[[supports]]`` if given, else one pinned per sleeve."""
+        if self.supports:
+            return tuple(sorted(self.supports, key=lambda s: s.x_m))
+        return tuple(SupportSpec(x_m=x, kind="pinned") for x in self.tube.sleeve_positions_m)
+
+    @property
+    def held_positions_m(self) -> tuple[float, ...]:
+        """Positions where the lateral displacement is held (pinned and clamped supports), m."""
+        return tuple(s.x_m for s in self.support_list if s.holds_translation)
+
+    @property
+    def span_ends_m(self) -> tuple[float, ...]:
+        """Sorted unique positions that bound spans: 0, section ends, supports, length_m, m.
+
+        ``tube.elements_per_span`` elements are put between neighbouring positions. Equals
+        ``tube.span_ends_m`` for a description without sections and ``[[supports]]``.
+        """
+        t = self.tube
+        pts = sorted(set((0.0, *(sec.x_end_m for sec in t.sections), *(s.x_m for s in self.support_list),
+                          t.length_m)))
+        return tuple(pts)
 
     def with_damping_ratio(self, zeta: float) -> "Description":
         """Return a copy with another modal damping ratio (validated)."""
@@ -311,9 +493,16 @@ class Description:
         """Return a copy with rotor fields changed (validated)."""
         return _validated(dataclasses.replace(self, rotor=dataclasses.replace(self.rotor, **changes)))
 
-    def to_dict(self) -> dict[str, dict[str, Any]]:
-        """Plain nested dict with the TOML key names (tuples become lists)."""
-        out: dict[str, dict[str, Any]] = {}
+    def to_dict(self) -> dict[str, Any]:
+        """Plain nested dict with the TOML key names (tuples become lists).
+
+        The keys of the generalised structures are written only when they say something:
+        ``tube.sections`` when the tube has sections (each without the keys left to the tube's
+        values), ``supports`` (a list of tables, after ``tube``) when given, ``tube.sleeve_positions_m``
+        unless it is empty (it then comes with ``supports``), ``rotor.offset_m`` when not 0. A
+        description of one uniform tube on sleeves therefore writes exactly the keys it always did.
+        """
+        out: dict[str, Any] = {}
         for section in ("tube", "rotor", "damping", "rig"):
             obj = getattr(self, section)
             out[section] = {
@@ -321,6 +510,19 @@ class Description:
                 for f in dataclasses.fields(obj)
                 for v in [getattr(obj, f.name)]
             }
+        tube = out["tube"]
+        if self.tube.sections:
+            tube["sections"] = [{f.name: getattr(sec, f.name) for f in dataclasses.fields(sec)
+                                 if getattr(sec, f.name) is not None} for sec in self.tube.sections]
+        else:
+            del tube["sections"]
+        if not self.tube.sleeve_positions_m:
+            del tube["sleeve_positions_m"]
+        if self.rotor.offset_m == 0.0:
+            del out["rotor"]["offset_m"]
+        if self.supports:
+            out = {"tube": out["tube"], "supports": [s.to_dict() for s in self.supports],
+                   **{k: v for k, v in out.items() if k != "tube"}}
         return out
 
 
@@ -347,8 +549,9 @@ def _number(key: str, value: Any) -> float:
     return v
 
 
-def _check_window(key: str, v: float, *, strictly_positive: bool) -> None:
-    lo, hi, unit = _PLAUSIBLE[key]
+def _check_window(key: str, v: float, *, strictly_positive: bool, window: str | None = None) -> None:
+    """Refuse ``v`` outside the plausible window of ``window`` (default: ``key`` itself), naming ``key``."""
+    lo, hi, unit = _PLAUSIBLE[window or key]
     if strictly_positive and v <= 0.0:
         raise DescriptionError(f"{key} = {v!r}: must be > 0 (unit: {unit})", key, v)
     if v < 0.0:
@@ -389,8 +592,19 @@ def _validated(d: Description) -> Description:
             f"tube.elements_per_span = {t.elements_per_span!r}: must be in 1..200",
             "tube.elements_per_span", t.elements_per_span,
         )
+    _validate_sections(t)
     sp = t.sleeve_positions_m
-    if not isinstance(sp, tuple) or len(sp) < 2:
+    if not isinstance(d.supports, tuple):
+        raise DescriptionError(f"supports = {d.supports!r}: expected a list of [[supports]] tables", "supports",
+                               d.supports)
+    if d.supports:
+        if sp:
+            raise DescriptionError(
+                f"tube.sleeve_positions_m = {list(sp) if isinstance(sp, tuple) else sp!r}: give either "
+                "tube.sleeve_positions_m (pinned sleeves) or [[supports]], not both",
+                "tube.sleeve_positions_m", sp)
+        _validate_supports(d.supports, t)
+    elif not isinstance(sp, tuple) or len(sp) < 2:
         raise DescriptionError(
             f"tube.sleeve_positions_m = {list(sp) if isinstance(sp, tuple) else sp!r}: "
             "need at least two sleeves (fewer leave a rigid-body mode)",
@@ -409,9 +623,9 @@ def _validated(d: Description) -> Description:
             f"tube.sleeve_positions_m = {list(sp)!r}: must be strictly increasing",
             "tube.sleeve_positions_m", list(sp),
         )
-    for name in ("mass_kg", "polar_inertia_kg_m2", "mean_tilt_inertia_kg_m2"):
+    for name in ("mass_kg", "polar_inertia_kg_m2", "mean_tilt_inertia_kg_m2", "offset_m"):
         key = f"rotor.{name}"
-        _check_window(key, _number(key, getattr(r, name)), strictly_positive=name != "mass_kg")
+        _check_window(key, _number(key, getattr(r, name)), strictly_positive=name not in ("mass_kg", "offset_m"))
     dj = _number("rotor.inertia_asymmetry_kg_m2", r.inertia_asymmetry_kg_m2)
     j1, j2 = r.tilt_inertias_kg_m2
     if min(j1, j2) <= 0.0:
@@ -436,9 +650,105 @@ def _validated(d: Description) -> Description:
         raise DescriptionError(
             f"{key} = {z!r}: must be in [0, 1) (a fraction: 0.02 means 2 %)", key, z
         )
-    rig = _rig_defaults(d.rig, t)
-    _validate_rig(rig, t)
+    rig = _rig_defaults(d.rig, d)
+    _validate_rig(rig, d)
     return d if rig is d.rig else dataclasses.replace(d, rig=rig)
+
+
+def _validate_sections(t: TubeSpec) -> None:
+    """Check ``tube.sections``: in order, inside the tube, covering it exactly, every value plausible."""
+    secs = t.sections
+    if not isinstance(secs, tuple):
+        raise DescriptionError(f"tube.sections = {secs!r}: expected a list of [[tube.sections]] tables",
+                               "tube.sections", secs)
+    positive = {"youngs_modulus_pa", "density_kg_m3", "outer_diameter_m", "wall_thickness_m", "stiffness_factor_z"}
+    prev = 0.0
+    for i, sec in enumerate(secs):
+        if not isinstance(sec, TubeSectionSpec):
+            raise DescriptionError(f"tube.sections[{i}] = {sec!r}: expected a table with x_end_m",
+                                   f"tube.sections[{i}]", sec)
+        key = f"tube.sections[{i}].x_end_m"
+        x = _number(key, sec.x_end_m)
+        if not x > prev:
+            where = "0 (the tube's root)" if i == 0 else f"tube.sections[{i - 1}].x_end_m = {prev!r}"
+            raise DescriptionError(f"{key} = {x!r}: must be greater than {where}", key, x)
+        if x > t.length_m:
+            raise DescriptionError(f"{key} = {x!r}: beyond the tube's end tube.length_m = {t.length_m!r}", key, x)
+        prev = x
+        for name in SECTION_PROPERTIES:
+            v = getattr(sec, name)
+            if v is not None:
+                k = f"tube.sections[{i}].{name}"
+                _check_window(k, _number(k, v), strictly_positive=name in positive, window=f"tube.{name}")
+    if secs and secs[-1].x_end_m != t.length_m:
+        key = f"tube.sections[{len(secs) - 1}].x_end_m"
+        raise DescriptionError(
+            f"{key} = {secs[-1].x_end_m!r}: the sections must cover the tube exactly, the last one ending at "
+            f"tube.length_m = {t.length_m!r}", key, secs[-1].x_end_m)
+    for i, (sec, seg) in enumerate(zip(secs, t.segments)):
+        if seg.wall_thickness_m > 0.5 * seg.outer_diameter_m:
+            name = "wall_thickness_m" if sec.wall_thickness_m is not None else "outer_diameter_m"
+            k = f"tube.sections[{i}].{name}"
+            raise DescriptionError(
+                f"{k} = {getattr(seg, name)!r}: the section's wall {seg.wall_thickness_m!r} m is thicker than its "
+                f"outer radius {0.5 * seg.outer_diameter_m!r} m", k, getattr(seg, name))
+
+
+#: Largest spring a support may have, N/m and N m/rad: 1e10 times the glider's bending stiffness
+#: scale EI/L^3 ~ 1e4 N/m, so a support meant rigid is expressible (1e12 is used as "rigid" in the
+#: tests) while K stays far from losing every digit of the beam to rounding (cond(K) < 1e16).
+MAX_SUPPORT_STIFFNESS = 1.0e14
+#: Largest support dashpot, N s/m (a 1 kg mass on it would have a decay rate of 1e9 1/s).
+MAX_SUPPORT_DAMPING_N_S_M = 1.0e9
+
+
+def _validate_supports(supports: tuple, t: TubeSpec) -> None:
+    """Check ``[[supports]]``: positions on the tube and distinct, known kinds, springs only where
+    elastic, none negative, and no rigid-body mode left (per plane: the translation held at two
+    positions, or the translation and the slope)."""
+    seen: dict[float, int] = {}
+    translation_at: list[float] = []
+    slope_held = False
+    for i, sp in enumerate(supports):
+        if not isinstance(sp, SupportSpec):
+            raise DescriptionError(f"supports[{i}] = {sp!r}: expected a table with x_m and kind", f"supports[{i}]", sp)
+        key = f"supports[{i}].x_m"
+        x = _number(key, sp.x_m)
+        if not 0.0 <= x <= t.length_m:
+            raise DescriptionError(f"{key} = {x!r}: outside the tube [0, {t.length_m!r}]", key, x)
+        if x in seen:
+            raise DescriptionError(f"{key} = {x!r}: the same position as supports[{seen[x]}]", key, x)
+        seen[x] = i
+        key = f"supports[{i}].kind"
+        if not isinstance(sp.kind, str) or sp.kind not in SUPPORT_KINDS:
+            raise DescriptionError(f"{key} = {sp.kind!r}: unknown kind; known: {', '.join(SUPPORT_KINDS)}",
+                                   key, sp.kind)
+        for name in ELASTIC_KEYS:
+            key = f"supports[{i}].{name}"
+            v = _number(key, getattr(sp, name))
+            if sp.kind != "elastic" and v != 0.0:
+                raise DescriptionError(
+                    f"{key} = {v!r}: only an elastic support has springs and dashpots (this one is "
+                    f"kind = {sp.kind!r})", key, v)
+            if v < 0.0:
+                raise DescriptionError(f"{key} = {v!r}: must be >= 0", key, v)
+            top = MAX_SUPPORT_DAMPING_N_S_M if name == "damping_n_s_m" else MAX_SUPPORT_STIFFNESS
+            if v > top:
+                raise DescriptionError(f"{key} = {v!r}: above {top:g} (a rigid support is kind = 'pinned' "
+                                       "or 'clamped')", key, v)
+        if sp.kind != "elastic" or sp.stiffness_n_m > 0.0:
+            translation_at.append(x)
+        if sp.kind == "clamped" or (sp.kind == "elastic" and sp.rotational_stiffness_n_m_rad > 0.0):
+            slope_held = True
+    if not translation_at:
+        raise DescriptionError(
+            "[[supports]]: no support holds the lateral translation (pinned, clamped, or elastic with "
+            "stiffness_n_m > 0): the tube has a rigid-body translation mode", "supports", None)
+    if len(translation_at) == 1 and not slope_held:
+        raise DescriptionError(
+            f"[[supports]]: only the translation at x = {translation_at[0]!r} m is held and no slope: the tube has "
+            "a rigid-body rotation mode about that point (add a second support, or make one clamped or elastic "
+            "with rotational_stiffness_n_m_rad > 0)", "supports", None)
 
 
 # A sensor closer than this to a sleeve (m) counts as "at the sleeve": its lateral
@@ -446,8 +756,9 @@ def _validated(d: Description) -> Description:
 _SLEEVE_CLEARANCE_M = 1.0e-6
 
 
-def _validate_rig(rig: RigSpec, t: TubeSpec) -> None:
+def _validate_rig(rig: RigSpec, d: "Description") -> None:
     """Check the [rig] table against the tube; raise :class:`DescriptionError` naming the key."""
+    t = d.tube
     names, xs = rig.sensor_names, rig.sensor_positions_m
     if not isinstance(names, tuple) or not names:
         raise DescriptionError(f"rig.sensor_names = {names!r}: need at least one sensor", "rig.sensor_names", names)
@@ -467,10 +778,11 @@ def _validate_rig(rig: RigSpec, t: TubeSpec) -> None:
         x = _number(key, x)
         if not 0.0 <= x <= t.length_m:
             raise DescriptionError(f"{key} = {x!r}: outside the tube [0, length_m = {t.length_m!r}] m", key, x)
-        near = [s for s in t.sleeve_positions_m if abs(x - s) <= _SLEEVE_CLEARANCE_M]
+        near = [s for s in d.held_positions_m if abs(x - s) <= _SLEEVE_CLEARANCE_M]
         if near:
+            where = "sleeve" if not d.supports else "support"
             raise DescriptionError(
-                f"{key} = {x!r}: at the sleeve at {near[0]!r} m, where the lateral displacement is held "
+                f"{key} = {x!r}: at the {where} at {near[0]!r} m, where the lateral displacement is held "
                 "(the sensor would read zero)", key, x)
     fs = _number("rig.sample_rate_hz", rig.sample_rate_hz)
     if not 1.0 <= fs <= 1.0e7:
@@ -496,23 +808,28 @@ def _validate_rig(rig: RigSpec, t: TubeSpec) -> None:
 def description_from_dict(data: Mapping[str, Any], source: str = "<dict>") -> Description:
     """Build and validate a :class:`Description` from nested mappings (parsed TOML).
 
-    Every key is required except ``tube.elements_per_span``, ``tube.stiffness_factor_z``
-    and the whole optional ``[rig]`` table (see :class:`RigSpec`); unknown sections or keys
-    are errors.
+    Every key is required except ``tube.elements_per_span``, ``tube.stiffness_factor_z``,
+    ``rotor.offset_m``, the whole optional ``[rig]`` table (see :class:`RigSpec`), the optional
+    arrays of tables ``[[tube.sections]]`` and ``[[supports]]`` (:class:`TubeSectionSpec`,
+    :class:`SupportSpec`), and ``tube.sleeve_positions_m`` when ``[[supports]]`` is given
+    (giving both is an error); unknown sections or keys are errors.
     """
     if not isinstance(data, Mapping):
         raise DescriptionError(f"{source}: expected a table of sections, got {type(data).__name__}")
     for sec in data:
-        if sec not in _SECTIONS:
+        if sec not in _SECTIONS and sec != "supports":
             raise DescriptionError(
-                f"unknown section [{sec}] in {source}; known: {', '.join(_SECTIONS)}", sec, None
+                f"unknown section [{sec}] in {source}; known: {', '.join(_SECTIONS)}, [[supports]]", sec, None
             )
+    supports = _tables_from_list(data, "supports", "supports", SupportSpec, source) if "supports" in data else ()
     parts: dict[str, Any] = {}
     for sec, cls in _SECTIONS.items():
         table = data.get(sec)
         fields = {f.name: f for f in dataclasses.fields(cls)}
         if table is None and sec in _OPTIONAL_SECTIONS:
             table = {}
+        if sec == "tube" and isinstance(table, Mapping) and supports and "sleeve_positions_m" not in table:
+            table = {**table, "sleeve_positions_m": []}  # the supports replace the sleeves
         if table is None:
             first = next(iter(fields))
             raise DescriptionError(f"missing key '{sec}.{first}' (section [{sec}] absent) in {source}",
@@ -545,6 +862,8 @@ def description_from_dict(data: Mapping[str, Any], source: str = "<dict>") -> De
                 if not isinstance(v, (list, tuple)):
                     raise DescriptionError(f"{dotted} = {v!r}: expected a list of numbers in m", dotted, v)
                 kwargs[name] = tuple(_number(f"{dotted}[{i}]", s) for i, s in enumerate(v))
+            elif name == "sections":
+                kwargs[name] = _tables_from_list(table, name, dotted, TubeSectionSpec, source)
             elif name == "elements_per_span":
                 if isinstance(v, bool) or not isinstance(v, int):
                     raise DescriptionError(f"{dotted} = {v!r}: expected a whole number", dotted, v)
@@ -552,7 +871,53 @@ def description_from_dict(data: Mapping[str, Any], source: str = "<dict>") -> De
             else:
                 kwargs[name] = _number(dotted, v)
         parts[sec] = cls(**kwargs)
-    return _validated(Description(**parts))
+    return _validated(Description(**parts, supports=supports))
+
+
+def _tables_from_list(parent: Mapping[str, Any], name: str, dotted: str, cls: type, source: str) -> tuple:
+    """``parent[name]``, a TOML array of tables, as a tuple of ``cls`` with every key checked.
+
+    Numbers are checked here (``dotted[i].key``); the kind of a support must be a string; the
+    elastic keys are refused on a support of another kind (given at all, even as 0).
+    """
+    items = parent[name]
+    if not isinstance(items, (list, tuple)):
+        raise DescriptionError(f"{dotted} = {items!r}: expected a list of tables ([[{dotted}]])", dotted, items)
+    fields = {f.name: f for f in dataclasses.fields(cls)}
+    out = []
+    for i, table in enumerate(items):
+        here = f"{dotted}[{i}]"
+        if not isinstance(table, Mapping):
+            raise DescriptionError(f"{here} = {table!r}: expected a table", here, table)
+        for key in table:
+            if key not in fields:
+                raise DescriptionError(
+                    f"unknown key '{here}.{key}' = {table[key]!r} in {source}; known keys: {', '.join(fields)}",
+                    f"{here}.{key}", table[key])
+        kwargs: dict[str, Any] = {}
+        for key, f in fields.items():
+            if key not in table:
+                if f.default is dataclasses.MISSING:
+                    raise DescriptionError(f"missing key '{here}.{key}' in {source}", f"{here}.{key}", None)
+                continue
+            v = table[key]
+            if hasattr(v, "tolist") and hasattr(v, "ndim"):
+                v = v.tolist()
+            if key == "kind":
+                if not isinstance(v, str):
+                    raise DescriptionError(f"{here}.kind = {v!r}: expected one of {', '.join(SUPPORT_KINDS)}",
+                                           f"{here}.kind", v)
+                kwargs[key] = v
+            else:
+                kwargs[key] = _number(f"{here}.{key}", v)
+        if cls is SupportSpec and kwargs["kind"] != "elastic":
+            for key in ELASTIC_KEYS:
+                if key in table:
+                    raise DescriptionError(
+                        f"{here}.{key} = {table[key]!r}: only an elastic support has springs and dashpots "
+                        f"(this one is kind = {kwargs['kind']!r})", f"{here}.{key}", table[key])
+        out.append(cls(**kwargs))
+    return tuple(out)
 
 
 def load_description(path: str | Path) -> Description:
@@ -609,8 +974,20 @@ def _toml_value(v: Any) -> str:
 def dumps_description(d: Description, header: str = "") -> str:
     """Write a description as TOML text that :func:`load_description` reads back exactly."""
     lines = [f"# {ln}" if ln else "#" for ln in header.splitlines()]
+
+    def array_of_tables(name: str, tables: list) -> None:
+        for table in tables:
+            lines.append(f"\n[[{name}]]")
+            lines.extend(f"{k} = {_toml_value(v)}" for k, v in table.items())
+
     for sec, table in d.to_dict().items():
+        if sec == "supports":
+            array_of_tables(sec, table)
+            continue
         lines.append(f"\n[{sec}]")
         for k, v in table.items():
-            lines.append(f"{k} = {_toml_value(v)}")
+            if k != "sections":
+                lines.append(f"{k} = {_toml_value(v)}")
+        if "sections" in table:  # after the table's own keys: a [[...]] header ends them
+            array_of_tables(f"{sec}.sections", table["sections"])
     return "\n".join(lines).lstrip("\n") + "\n"

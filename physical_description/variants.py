@@ -3,7 +3,9 @@
 A campaign varies a base description one key at a time or many at once. Keys are the
 TOML keys of the description, ``section.field`` (``damping.modal_damping_ratio``,
 ``rotor.inertia_asymmetry_kg_m2``, ``tube.elements_per_span``, ...); one sleeve is
-addressed by its index, ``tube.sleeve_positions_m[1]``. Every variant goes through the
+addressed by its index, ``tube.sleeve_positions_m[1]``, one field of a support or of a tube
+section by the entry's index, ``supports[1].stiffness_n_m``, ``tube.sections[0].outer_diameter_m``
+(the entries must exist in the base description). Every variant goes through the
 same validation as a TOML file (:func:`physical_description.description_from_dict`), so a
 variant the loader would reject is rejected here with the key and the value::
 
@@ -22,19 +24,43 @@ from __future__ import annotations
 import re
 from typing import Any, Mapping
 
-from . import Description, DescriptionError, description_from_dict
+from . import (
+    ELASTIC_KEYS,
+    SECTION_PROPERTIES,
+    Description,
+    DescriptionError,
+    description_from_dict,
+)
 
 __all__ = ["apply_overrides", "known_keys"]
 
 _INDEXED = re.compile(r"^(?P<key>[a-z_0-9]+\.[a-z_0-9]+)\[(?P<index>\d+)\]$")
+#: One field of one entry of an array of tables: ``supports[1].stiffness_n_m``, ``tube.sections[0].x_end_m``.
+_ENTRY = re.compile(r"^(?P<list>supports|tube\.sections)\[(?P<index>\d+)\]\.(?P<field>[a-z_0-9]+)$")
+_ENTRY_FIELDS = {"supports": ("x_m", "kind", *ELASTIC_KEYS), "tube.sections": ("x_end_m", *SECTION_PROPERTIES)}
 
 
 def known_keys(desc: Description) -> tuple[str, ...]:
-    """Every dotted key a variant may set (``section.field``)."""
-    return tuple(f"{sec}.{name}" for sec, table in desc.to_dict().items() for name in table)
+    """Every dotted key a variant may set (``section.field``, and ``list[i].field`` per entry)."""
+    data = desc.to_dict()
+    keys = [f"{sec}.{name}" for sec, table in data.items() if isinstance(table, dict)
+            for name in table if name != "sections"]
+    if "rotor.offset_m" not in keys:
+        keys.append("rotor.offset_m")
+    for lst, entries in (("supports", data.get("supports", [])), ("tube.sections", data["tube"].get("sections", []))):
+        keys.extend(f"{lst}[{i}].{f}" for i in range(len(entries)) for f in _ENTRY_FIELDS[lst])
+    return tuple(keys)
 
 
-def _set(data: dict[str, dict[str, Any]], key: str, value: Any, keys: tuple[str, ...], source: str) -> None:
+def _set(data: dict[str, Any], key: str, value: Any, keys: tuple[str, ...], source: str) -> None:
+    e = _ENTRY.match(key)
+    if e is not None:
+        if key not in keys:
+            raise DescriptionError(f"{source}: key {key!r} = {value!r}: unknown key; known keys: {', '.join(keys)}",
+                                   key, value)
+        entries = data["supports"] if e.group("list") == "supports" else data["tube"]["sections"]
+        entries[int(e.group("index"))][e.group("field")] = value
+        return
     m = _INDEXED.match(key)
     base = m.group("key") if m else key
     if base not in keys:

@@ -20,7 +20,13 @@ import numpy as np
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
-from physical_description import Description, description_from_dict, dumps_description, load_description
+from physical_description import (
+    Description,
+    TubeSectionSpec,
+    description_from_dict,
+    dumps_description,
+    load_description,
+)
 
 #: Examples per property: enough to mix every numpy kind into every field several times,
 #: few enough to keep the file near a second.
@@ -86,6 +92,31 @@ def descriptions(draw):
     number("rig", "unbalance_kg_m", draw(_real(0.0, 1.0)))
     number("rig", "noise_ratio", draw(_real(0.0, 1.0)))
     number("rig", "blade_angle_deg", draw(_real(-360.0, 360.0)))
+    if draw(st.booleans()):  # a stepped tube: 1-3 sections, some with their own values
+        cuts = sorted(set(draw(st.lists(_real(0.05, 0.95), min_size=0, max_size=2))))
+        ends = [c * length for c in cuts] + [length]
+        secs = []
+        for x_end in ends:
+            sec = {"x_end_m": x_end}
+            if draw(st.booleans()):  # never thinner than the tube's wall allows
+                sec["outer_diameter_m"] = _script_value(draw, outer * draw(_real(1.0, 2.0)), FLOAT_KINDS)[0]
+            if draw(st.booleans()):
+                sec["youngs_modulus_pa"] = _script_value(draw, draw(_real(1e8, 1e12)), FLOAT_KINDS)[0]
+            secs.append(sec)
+        given_["tube"]["sections"] = secs
+    if draw(st.booleans()):  # the sleeves as [[supports]] of any kind instead
+        sups = []
+        for x in sleeves:
+            kind = draw(st.sampled_from(("pinned", "clamped", "elastic")))
+            sup = {"x_m": x, "kind": kind}
+            if kind == "elastic":  # a translational spring > 0 keeps every support holding the tube
+                sup.update(stiffness_n_m=draw(_real(1.0, 1e12)), rotational_stiffness_n_m_rad=draw(_real(0.0, 1e6)),
+                           damping_n_s_m=draw(_real(0.0, 1e3)))
+            sups.append(sup)
+        given_["supports"] = sups
+        del given_["tube"]["sleeve_positions_m"], plain["tube"]["sleeve_positions_m"]
+    if draw(st.booleans()):
+        number("rotor", "offset_m", draw(_real(0.0, 2.0)))
     if draw(st.booleans()):  # two stations (tip, one on the overhang), or the defaults
         x = sleeves[-1] + draw(_real(0.05, 0.95)) * (length - sleeves[-1])
         given_["rig"]["sensor_names"] = draw(st.sampled_from((list, tuple, np.array)))(["tip", "mid"])
@@ -95,15 +126,20 @@ def descriptions(draw):
 
 
 def _assert_plain(d: Description) -> None:
-    for section in (d.tube, d.rotor, d.damping, d.rig):
+    for section in (d.tube, d.rotor, d.damping, d.rig, *d.tube.sections, *d.supports):
         for f in dataclasses.fields(section):
             v = getattr(section, f.name)
+            if f.name == "sections":
+                continue  # each section is checked as a spec of its own
             items = v if isinstance(v, tuple) else (v,)
             assert type(v) in (float, int, str, tuple, type(None)), (f.name, type(v))
-            assert all(type(x) in (float, int, str) for x in items), (f.name, [type(x) for x in items])
+            # a section's value left to the tube's is None
+            allowed = (float, int, str, type(None)) if isinstance(section, TubeSectionSpec) else (float, int, str)
+            assert all(type(x) in allowed for x in items), (f.name, [type(x) for x in items])
 
 
 def _assert_same(got: Description, want: Description) -> None:
+    assert repr(got.supports) == repr(want.supports), "supports read back differ"
     for sec in ("tube", "rotor", "damping", "rig"):
         g, w = getattr(got, sec), getattr(want, sec)
         for f in dataclasses.fields(g):
@@ -137,8 +173,11 @@ def test_any_description_survives_dumps_and_load_exactly(tmp_path, case):
 def test_copies_made_with_numpy_values_write_plain_toml(case, kind, e_pa, zeta):
     """The ``with_*`` copies (what calibration and scripts use) store plain values too."""
     _, plain = case
-    d = description_from_dict(plain).with_tube(youngs_modulus_pa=kind(e_pa),
-                                               sleeve_positions_m=np.asarray(plain["tube"]["sleeve_positions_m"]))
+    if "sleeve_positions_m" in plain["tube"]:
+        d = description_from_dict(plain).with_tube(youngs_modulus_pa=kind(e_pa),
+                                                   sleeve_positions_m=np.asarray(plain["tube"]["sleeve_positions_m"]))
+    else:
+        d = description_from_dict(case[0]).with_tube(youngs_modulus_pa=kind(e_pa))
     d = d.with_damping_ratio(np.float32(zeta))
     _assert_plain(d)
     assert d.tube.youngs_modulus_pa == np.asarray(kind(e_pa)).item()

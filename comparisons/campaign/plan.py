@@ -208,7 +208,8 @@ def _samples(table: Mapping[str, Any], base: Description) -> tuple[list[dict[str
     maps = [_inverse_cdf(k, table[k]) for k in keys]
     # ``seed=`` (not the newer ``rng=``, which draws other points) exists in every scipy >= 1.10
     u = qmc.Sobol(d=len(keys), scramble=True, seed=seed).random(n)
-    base_values = {f"{s}.{f}": v for s, t in base.to_dict().items() for f, v in t.items()}
+    # the whole-number keys of the base (``[[supports]]`` is a list of tables: none of its fields is whole)
+    base_values = {f"{s}.{f}": v for s, t in base.to_dict().items() if isinstance(t, dict) for f, v in t.items()}
     rows = []
     for i in range(n):
         row = {}
@@ -358,7 +359,8 @@ TEMPLATE = '''\
 # (add --scheduler local or --scheduler tcp://HOST:8786 to run on Dask; re-run to resume).
 #
 # Keys are dotted keys of the physical description (see `rotorstab init`), quoted;
-# one sleeve is addressed by index, e.g. "tube.sleeve_positions_m[1]". SI units.
+# one sleeve is addressed by index, e.g. "tube.sleeve_positions_m[1]", one support or tube section
+# field by the entry's index, e.g. "supports[1].stiffness_n_m", "tube.sections[0].outer_diameter_m". SI units.
 
 # base = "my_tube.toml"                   # optional; default: the embedded glider
 
