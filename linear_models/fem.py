@@ -16,6 +16,12 @@ within a node, with the lateral displacements at the sleeves removed.
 For the paper's mesh (sleeves at 0, 1.5, 3.0 m, tip at 3.8 m, one element per span)
 that gives 4 nodes, 2 x (8 - 3) = 10 DOF.
 
+Structures beyond the glider (``docs/structures.md``): nodes sit at 0, every section end,
+every support and the tip (:attr:`physical_description.Description.span_ends_m`), each element
+takes the properties of the tube section it lies in, a pinned support removes the node's
+lateral displacements, a clamped one its slopes too, and an elastic one removes nothing but
+adds springs to K and dashpots to the damping (:func:`support_stiffness`, :func:`support_damping`).
+
 With this choice the small tilt of the rotor about y is -w' and about z is +v';
 see :mod:`linear_models.rotor` for what that does to the gyroscopic terms.
 """
@@ -36,6 +42,9 @@ __all__ = [
     "StructureMatrices",
     "build_dof_map",
     "assemble_tube",
+    "support_stiffness",
+    "support_damping",
+    "rotor_hub_transformation",
     "structure_matrices",
     "modal_damping_matrix",
     "ModalResult",
@@ -95,14 +104,17 @@ class DofMap:
     Attributes
     ----------
     node_x_m : axial node positions, m.
-    sleeve_nodes : indices of nodes held at a sleeve.
+    sleeve_nodes : indices of nodes whose lateral displacements are held (the sleeves; every
+        pinned and clamped support).
     free : for every full-model DOF (plane, node, kind) its free index or -1.
         Full index = plane * 2 * n_nodes + 2 * node + kind (kind 0 disp, 1 slope).
+    clamped_nodes : indices of nodes whose slopes are held too (clamped supports).
     """
 
     node_x_m: tuple[float, ...]
     sleeve_nodes: tuple[int, ...]
     free: tuple[int, ...]
+    clamped_nodes: tuple[int, ...] = ()
 
     @property
     def n_nodes(self) -> int:
@@ -142,27 +154,39 @@ class DofMap:
         return names
 
 
+def _node_of(xs: list[float], x: float) -> int:
+    """The node at position ``x`` (every support and section end is a span end, hence a node)."""
+    return int(np.argmin(np.abs(np.array(xs) - x)))
+
+
 def build_dof_map(desc: Description) -> DofMap:
-    """Nodes at span ends subdivided ``elements_per_span`` times; sleeve translations removed."""
+    """Nodes at span ends subdivided ``elements_per_span`` times; held translations and slopes removed.
+
+    Span ends are :attr:`~physical_description.Description.span_ends_m` (0, section ends,
+    supports, the tip). Pinned and clamped supports remove the node's lateral displacements
+    (``sleeve_nodes``), clamped ones its slopes too (``clamped_nodes``).
+    """
     t = desc.tube
-    ends = t.span_ends_m
+    ends = desc.span_ends_m
     xs: list[float] = [ends[0]]
     for a, b in zip(ends[:-1], ends[1:]):
         for j in range(1, t.elements_per_span + 1):
             xs.append(a + (b - a) * j / t.elements_per_span)
-    sleeve_nodes = tuple(int(np.argmin(np.abs(np.array(xs) - s))) for s in t.sleeve_positions_m)
+    supports = desc.support_list
+    sleeve_nodes = tuple(_node_of(xs, s.x_m) for s in supports if s.holds_translation)
+    clamped_nodes = tuple(_node_of(xs, s.x_m) for s in supports if s.kind == "clamped")
     n = len(xs)
     free = []
     counter = 0
     for _plane in range(2):
         for node in range(n):
             for kind in range(2):
-                if kind == 0 and node in sleeve_nodes:
+                if (kind == 0 and node in sleeve_nodes) or (kind == 1 and node in clamped_nodes):
                     free.append(-1)
                 else:
                     free.append(counter)
                     counter += 1
-    return DofMap(node_x_m=tuple(xs), sleeve_nodes=sleeve_nodes, free=tuple(free))
+    return DofMap(node_x_m=tuple(xs), sleeve_nodes=sleeve_nodes, free=tuple(free), clamped_nodes=clamped_nodes)
 
 
 @dataclass(frozen=True)
@@ -173,7 +197,8 @@ class TubeMatrices:
     ----------
     dofs : the DOF map.
     mass : consistent mass, symmetric positive definite.
-    stiffness : bending stiffness, symmetric positive definite (sleeves remove rigid modes).
+    stiffness : bending stiffness, symmetric; positive definite when pinned and clamped supports
+        remove the rigid-body modes (elastic supports add their springs in :func:`structure_matrices`).
     """
 
     dofs: DofMap
@@ -181,19 +206,31 @@ class TubeMatrices:
     stiffness: np.ndarray
 
 
+def element_segments(desc: Description, dm: DofMap) -> list:
+    """The :class:`~physical_description.TubeSegment` each element lies in (by its midpoint)."""
+    segs = desc.tube.segments
+    ends = np.array([g.x_end_m for g in segs])
+    out = []
+    for e in range(dm.n_nodes - 1):
+        mid = 0.5 * (dm.node_x_m[e] + dm.node_x_m[e + 1])
+        out.append(segs[min(int(np.searchsorted(ends, mid)), len(segs) - 1)])
+    return out
+
+
 def assemble_tube(desc: Description) -> TubeMatrices:
-    """Assemble the tube's mass and stiffness matrices in both planes."""
-    t = desc.tube
+    """Assemble the tube's mass and stiffness matrices in both planes (each element its section's EI, rho A)."""
     dm = build_dof_map(desc)
     n = dm.n_nodes
     full = 4 * n
     k_full = np.zeros((full, full))
     m_full = np.zeros((full, full))
-    rho_a = t.mass_per_length_kg_m
-    for plane, ei in enumerate((t.bending_stiffness_z_n_m2, t.bending_stiffness_y_n_m2)):
+    segs = element_segments(desc, dm)
+    for plane in range(2):
         for e in range(n - 1):
+            g = segs[e]
+            ei = g.bending_stiffness_z_n_m2 if plane == 0 else g.bending_stiffness_y_n_m2
             l = dm.node_x_m[e + 1] - dm.node_x_m[e]
-            ke, me = beam_element_matrices(l, ei, rho_a)
+            ke, me = beam_element_matrices(l, ei, g.mass_per_length_kg_m)
             idx = plane * 2 * n + 2 * e + np.arange(4)
             k_full[np.ix_(idx, idx)] += ke
             m_full[np.ix_(idx, idx)] += me
@@ -203,6 +240,53 @@ def assemble_tube(desc: Description) -> TubeMatrices:
         mass=m_full[np.ix_(keep, keep)],
         stiffness=k_full[np.ix_(keep, keep)],
     )
+
+
+def _support_diagonal(desc: Description, dm: DofMap, per_kind: tuple[str, str]) -> np.ndarray:
+    """Diagonal matrix on the free DOFs: each elastic support's ``per_kind`` values (disp, slope), both planes."""
+    d = np.zeros(dm.n_dof)
+    for sp in desc.support_list:
+        if sp.kind != "elastic":
+            continue
+        node = _node_of(list(dm.node_x_m), sp.x_m)
+        for plane in range(2):
+            for kind, name in enumerate(per_kind):
+                if name:
+                    d[dm.index(plane, node, kind)] += getattr(sp, name)
+    return np.diag(d)
+
+
+def support_stiffness(desc: Description, dm: DofMap) -> np.ndarray:
+    """The elastic supports' springs on the free DOFs: ``stiffness_n_m`` on the node's lateral
+    displacements (N/m) and ``rotational_stiffness_n_m_rad`` on its slopes (N m/rad), y and z alike.
+
+    Diagonal; zero for a description without elastic supports.
+    """
+    return _support_diagonal(desc, dm, ("stiffness_n_m", "rotational_stiffness_n_m_rad"))
+
+
+def support_damping(desc: Description, dm: DofMap) -> np.ndarray:
+    """The elastic supports' dashpots on the free DOFs: ``damping_n_s_m`` on the lateral displacements, N s/m."""
+    return _support_diagonal(desc, dm, ("damping_n_s_m", ""))
+
+
+def rotor_hub_transformation(offset_m: float) -> np.ndarray:
+    """T with (rotor centre displacement, rotor tilt slope) = T (tip displacement, tip slope), one plane.
+
+    The rotor sits on a rigid massless hub at ``offset_m`` beyond the tip along x. A rigid body
+    rotated by the small slope s about the tip moves its point at distance a by a s, so its centre
+    moves by u_r = u + a s; its tilt is the slope itself, s_r = s::
+
+        T = [[1, a],
+             [0, 1]].
+
+    The rotor's kinetic energy 1/2 m u_r'^2 + 1/2 J s'^2 becomes 1/2 q'^T T^T diag(m, J) T q' on
+    q = (u, s), i.e. the mass block [[m, m a], [m a, J + m a^2]]: the parallel-axis term m a^2 on the
+    slope and the coupling m a between displacement and slope. The gyroscopic and periodic tilt
+    terms act on s_r = s and are unchanged; a force f on the rotor centre acts on q as T^T (f, 0) =
+    (f, a f) (a moment a f on the tip). a = 0 gives T = I, today's model.
+    """
+    return np.array([[1.0, float(offset_m)], [0.0, 1.0]])
 
 
 def modal_damping_matrix(mass: np.ndarray, stiffness: np.ndarray, zeta: float) -> np.ndarray:
@@ -231,9 +315,16 @@ class StructureMatrices:
     ----------
     dofs : the DOF map.
     mass_tube : tube mass only (what a multibody model adds its own rigid rotor to).
-    mass : M = tube + rotor mass on tip (v, w) + J_m on tip (v', w').
-    stiffness : K.
-    damping : B from modal damping of (M, K) with dJ = 0 (paper Eq. (1)).
+    mass : M = tube + the rotor's constant inertia on the tip: T^T diag(m, J_m) T per plane on
+        (tip displacement, tip slope), T of :func:`rotor_hub_transformation` (offset 0: m on
+        (v, w), J_m on (v', w')).
+    stiffness : K = bending + the elastic supports' springs (:func:`support_stiffness`).
+    damping : B = modal damping of (M, K) with dJ = 0 (paper Eq. (1), the supported structure's
+        modes) + the elastic supports' dashpots (:func:`support_damping`).
+    stiffness_tube : the bending stiffness alone (no support springs).
+    damping_modal : the modal part of B alone (no dashpots).
+
+    Without elastic supports ``stiffness_tube`` is ``stiffness`` and ``damping_modal`` is ``damping``.
     """
 
     dofs: DofMap
@@ -241,19 +332,33 @@ class StructureMatrices:
     mass: np.ndarray
     stiffness: np.ndarray
     damping: np.ndarray
+    stiffness_tube: np.ndarray | None = None
+    damping_modal: np.ndarray | None = None
 
 
 def structure_matrices(desc: Description) -> StructureMatrices:
-    """Tube + rotor constant inertia (rotor locked, dJ = 0) and modal damping."""
+    """Tube + rotor constant inertia (rotor locked, dJ = 0), support springs, modal damping and dashpots."""
     tube = assemble_tube(desc)
     m = tube.mass.copy()
     dm = tube.dofs
+    r = desc.rotor
+    a = r.offset_m
     for i in dm.tip_displacements:
-        m[i, i] += desc.rotor.mass_kg
-    for i in dm.tip_slopes:
-        m[i, i] += desc.rotor.mean_tilt_inertia_kg_m2
-    b = modal_damping_matrix(m, tube.stiffness, desc.damping.modal_damping_ratio)
-    return StructureMatrices(dofs=dm, mass_tube=tube.mass, mass=m, stiffness=tube.stiffness, damping=b)
+        m[i, i] += r.mass_kg
+    if a == 0.0:
+        for i in dm.tip_slopes:
+            m[i, i] += r.mean_tilt_inertia_kg_m2
+    else:  # T^T diag(m, J_m) T with T = [[1, a], [0, 1]] (rotor_hub_transformation)
+        for u, s in zip(dm.tip_displacements, dm.tip_slopes):
+            m[u, s] += r.mass_kg * a
+            m[s, u] += r.mass_kg * a
+            m[s, s] += r.mean_tilt_inertia_kg_m2 + r.mass_kg * a * a
+    elastic = any(sp.kind == "elastic" for sp in desc.support_list)
+    k = tube.stiffness + support_stiffness(desc, dm) if elastic else tube.stiffness
+    b_modal = modal_damping_matrix(m, k, desc.damping.modal_damping_ratio)
+    b = b_modal + support_damping(desc, dm) if elastic else b_modal
+    return StructureMatrices(dofs=dm, mass_tube=tube.mass, mass=m, stiffness=k, damping=b,
+                             stiffness_tube=tube.stiffness, damping_modal=b_modal)
 
 
 @dataclass(frozen=True)

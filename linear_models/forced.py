@@ -378,7 +378,8 @@ def _responses(desc, sp, st, smat, u, rotor_angle_rad, unbalance_angle_rad, harm
         else:
             system = builder(desc, rpm, structure=st, rotor_angle_rad=rotor_angle_rad)
         om = speed_rad_s(rpm)
-        f = unbalance_force(st.mass.shape[0], st.dofs.tip_displacements, u, om, rotor_angle_rad + unbalance_angle_rad)
+        f = unbalance_force(st.mass.shape[0], st.dofs.tip_displacements, u, om, rotor_angle_rad + unbalance_angle_rad,
+                            tip_slopes=st.dofs.tip_slopes, offset_m=desc.rotor.offset_m)
         r = harmonic_response(system, om, f if phi is None else phi.T @ f, harmonics=harmonics,
                               max_real_exponent=None if known_mre is None else float(known_mre[k]))
         unst[k], mre[k] = r.unstable, r.max_real_exponent

@@ -25,7 +25,7 @@ import numpy as np
 
 from physical_description import Description
 
-from .fem import StructureMatrices, build_dof_map, modal_damping_matrix, structure_matrices
+from .fem import StructureMatrices, build_dof_map, modal_damping_matrix, structure_matrices, support_damping
 from .periodic import PeriodicSystem
 from .rotor import check_periodic_speed, rotor_terms, speed_rad_s
 
@@ -86,7 +86,10 @@ class ModalBuilder:
     modes_per_plane : interior modes per plane.
     full_n_dof : n.
     key : what M and K depend on (tube, rotor mass, mean tilt inertia) of the basis's description.
-    mass, stiffness, damping_per_zeta : the projected (r, r) structure matrices.
+    mass, stiffness, damping_per_zeta : the projected (r, r) structure matrices (the modal
+        damping per unit ratio; the stiffness with the elastic supports' springs).
+    damping_fixed : the projected dashpots of elastic supports (not modal, not scaled by the
+        ratio), or None when there are none.
     plane_pairs : (horizontal, vertical) reduced coordinates that pair up as v and w of
         the same shape (the whirl pairing of :class:`~linear_models.campbell.GyroscopicSystem`),
         or None if the planes are coupled (one joint basis).
@@ -100,6 +103,7 @@ class ModalBuilder:
     stiffness: np.ndarray
     damping_per_zeta: np.ndarray
     plane_pairs: tuple | None = None
+    damping_fixed: np.ndarray | None = None
 
     affine_in_speed = True
     needs_structure = False
@@ -116,6 +120,8 @@ class ModalBuilder:
         if _structure_key(desc) == self.key:
             m, k = self.mass, self.stiffness
             b = desc.damping.modal_damping_ratio * self.damping_per_zeta
+            if self.damping_fixed is not None:
+                b = b + self.damping_fixed
             dofs = self.key[0]
         else:
             s = structure if structure is not None else structure_matrices(desc)
@@ -155,8 +161,9 @@ class ModalBuilder:
 
 
 def _structure_key(desc: Description) -> tuple:
-    """What M and K of ``desc`` depend on (not zeta, not dJ); the DOF map comes first."""
-    return (build_dof_map(desc), desc.tube, desc.rotor.mass_kg, desc.rotor.mean_tilt_inertia_kg_m2)
+    """What M, K and the dashpots of ``desc`` depend on (not zeta, not dJ); the DOF map comes first."""
+    return (build_dof_map(desc), desc.tube, desc.rotor.mass_kg, desc.rotor.mean_tilt_inertia_kg_m2,
+            desc.support_list, desc.rotor.offset_m)
 
 
 def _plane_sets(structure: StructureMatrices) -> list[np.ndarray]:
@@ -230,15 +237,22 @@ def modal_builder(desc: Description, modes_per_plane: int, structure: StructureM
     basis = np.hstack(cols)
     zeta = desc.damping.modal_damping_ratio
     # B is linear in zeta: reuse the assembled one (an eigen-solve of the full pencil) unless zeta = 0
-    b1 = s.damping / zeta if zeta > 0 else modal_damping_matrix(s.mass, s.stiffness, 1.0)
+    # (the modal part only: the dashpots of elastic supports do not scale with zeta, kept apart)
+    b_modal = s.damping if s.damping_modal is None else s.damping_modal
+    b1 = b_modal / zeta if zeta > 0 else modal_damping_matrix(s.mass, s.stiffness, 1.0)
     arrays = [basis, basis.T @ s.mass @ basis, basis.T @ s.stiffness @ basis, basis.T @ b1 @ basis]
+    fixed = None
+    if b_modal is not s.damping:  # elastic supports: their dashpots, projected once
+        fixed = basis.T @ support_damping(desc, s.dofs) @ basis
+        fixed.setflags(write=False)
     for a in arrays:
         a.setflags(write=False)
     pairs = None
     if len(cols) == 2 and cols[0].shape[1] == cols[1].shape[1]:
         r = cols[0].shape[1]
         pairs = (np.arange(r), np.arange(r, 2 * r))
-    return ModalBuilder(arrays[0], int(modes_per_plane), n, _structure_key(desc), *arrays[1:], plane_pairs=pairs)
+    return ModalBuilder(arrays[0], int(modes_per_plane), n, _structure_key(desc), *arrays[1:], plane_pairs=pairs,
+                        damping_fixed=fixed)
 
 
 def basis_ladder(desc: Description, start: int = START_MODES_PER_PLANE,

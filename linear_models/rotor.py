@@ -34,7 +34,15 @@ With E = exp(i(Omega_P t + 2 psi_0)) the Fourier coefficients (k = 1) are
     dM_1 = dJ/2 e^{2 i psi_0} [[1, -i], [-i, -1]],   dG_1 = i Omega_P dM_1.
 
 The rotor mass acts on the tip displacements (v, w) and J_m on the tip slopes; both
-are already in :func:`linear_models.fem.structure_matrices`. The printed paper
+are already in :func:`linear_models.fem.structure_matrices`.
+
+Rotor offset (``rotor.offset_m`` = a): the rotor sits on a rigid massless hub a beyond the
+tip, so its centre moves by u + a u' (per plane) and tilts by the tip slope u'
+(:func:`linear_models.fem.rotor_hub_transformation`, T = [[1, a], [0, 1]] on (u, u')). The
+tilt is still the tip slope, so G, dM(t), dG(t) above act on the tip slopes unchanged; only
+the rotor's mass moves: T^T diag(m, J_m) T adds m a on (u, u') and m a^2 on u'
+(``structure_matrices``), and a force on the rotor centre gains the moment a f on u'
+(:func:`unbalance_force`). The printed paper
 equations lost their signs; the signs here are fixed by this derivation and checked
 in the tests against the rotating-frame solution
 (:mod:`linear_models.rotating_frame`) and, independently, by the multibody model.
@@ -138,7 +146,8 @@ def glider_system(desc: Description, speed_rpm: float, *, rotor_angle_rad: float
 
 
 def unbalance_force(n_dof: int, tip_displacements: tuple[int, int], unbalance_kg_m: float, omega_rad_s: float,
-                    phase_rad: float = 0.0) -> np.ndarray:
+                    phase_rad: float = 0.0, *, tip_slopes: tuple[int, int] | None = None,
+                    offset_m: float = 0.0) -> np.ndarray:
     """Complex amplitude F of the 1x unbalance force on the tip displacements (v, w).
 
     Derivation: the rotor's centre of mass sits at e (cos psi_u, sin psi_u) off the spin
@@ -161,11 +170,20 @@ def unbalance_force(n_dof: int, tip_displacements: tuple[int, int], unbalance_kg
     unbalance_kg_m : U = m e, kg m (>= 0).
     omega_rad_s : spin speed, rad/s.
     phase_rad : angle of the unbalance from +y at t = 0, rad.
+    tip_slopes : free indices of (v', w') at the rotor node; needed when ``offset_m`` is not 0.
+    offset_m : rotor offset a beyond the tip (``rotor.offset_m``): the force acts on the rotor
+        centre, u + a u', so the tip slopes get a times the tip force
+        (T^T of :func:`linear_models.fem.rotor_hub_transformation`).
     """
     f = np.zeros(n_dof, dtype=complex)
     iv, iw = tip_displacements
     a = float(unbalance_kg_m) * omega_rad_s**2 * np.exp(1j * phase_rad)
     f[iv], f[iw] = a, -1j * a
+    if offset_m != 0.0:
+        if tip_slopes is None:
+            raise ValueError(f"offset_m = {offset_m!r}: give tip_slopes (the force's moment acts on them)")
+        sv, sw = tip_slopes
+        f[sv], f[sw] = offset_m * a, offset_m * (-1j * a)
     return f
 
 
