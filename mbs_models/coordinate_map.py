@@ -85,7 +85,8 @@ class CoordinateMap:
     sign_of_dof : +1 / -1, coordinate = sign * node coordinate.
     plane_of_dof : 0 horizontal, 1 vertical.
     kind_of_dof : :data:`DOF_DISPLACEMENT` or :data:`DOF_SLOPE`.
-    tip_displacements, tip_slopes : indices of (v, w) and (v', w') at the last node.
+    tip_displacements, tip_slopes : indices of (v, w) and (v', w') at the last node (-1 where
+        held, as :class:`linear_models.fem.DofMap` gives them).
     """
 
     labels: tuple[str, ...]
@@ -109,7 +110,7 @@ class CoordinateMap:
         return np.array([i for i, k in enumerate(self.kind_of_dof) if k == DOF_DISPLACEMENT], dtype=int)
 
     def index(self, plane: int, node: int, kind: str) -> int:
-        """Index of (plane, node of ``node_x_m``, kind); -1 if that coordinate is held (a sleeve)."""
+        """Index of (plane, node of ``node_x_m``, kind); -1 if that coordinate is held (a support)."""
         for i, (p, n, k) in enumerate(zip(self.plane_of_dof, self.node_of_dof, self.kind_of_dof)):
             if p == plane and n == node and k == kind:
                 return i
@@ -126,13 +127,14 @@ class CoordinateMap:
         return {k: list(v) if isinstance(v, tuple) else v for k, v in self.__dict__.items()}
 
 
-def _coordinate_map(node_x: Sequence[float], tube_node: Sequence[int], held: set[int],
+def _coordinate_map(node_x: Sequence[float], tube_node: Sequence[int], held: set[int], held_slopes: set[int],
                     label_format: str) -> CoordinateMap:
+    """Coordinates of every node, without the displacements of ``held`` and the slopes of ``held_slopes``."""
     cols: dict[str, list] = {k: [] for k in ("labels", "node", "tube", "coord", "sign", "plane", "kind")}
     for p in (PLANE_HORIZONTAL, PLANE_VERTICAL):
         for n, x in enumerate(node_x):
             for ki, kind in enumerate(_KINDS):
-                if kind == DOF_DISPLACEMENT and n in held:
+                if n in (held if kind == DOF_DISPLACEMENT else held_slopes):
                     continue
                 c, sg = _SIGN_MAP[(p, ki)]
                 for key, val in zip(cols, (label_format.format(_NAMES[p][ki], x), n, tube_node[n], c, sg, p, kind)):
@@ -143,8 +145,8 @@ def _coordinate_map(node_x: Sequence[float], tube_node: Sequence[int], held: set
         labels=tuple(cols["labels"]), node_x_m=tuple(float(x) for x in node_x), node_of_dof=tuple(cols["node"]),
         tube_node_of_dof=tuple(cols["tube"]), coordinate_of_dof=tuple(cols["coord"]),
         sign_of_dof=tuple(cols["sign"]), plane_of_dof=tuple(cols["plane"]), kind_of_dof=tuple(cols["kind"]),
-        tip_displacements=(tip_idx[(0, DOF_DISPLACEMENT)], tip_idx[(1, DOF_DISPLACEMENT)]),
-        tip_slopes=(tip_idx[(0, DOF_SLOPE)], tip_idx[(1, DOF_SLOPE)]),
+        tip_displacements=(tip_idx.get((0, DOF_DISPLACEMENT), -1), tip_idx.get((1, DOF_DISPLACEMENT), -1)),
+        tip_slopes=(tip_idx.get((0, DOF_SLOPE), -1), tip_idx.get((1, DOF_SLOPE), -1)),
     )
 
 
@@ -153,20 +155,28 @@ def fem_coordinate_map(desc: Any, tube_node_of_fem_node: Sequence[int], *, dof_m
 
     ``tube_node_of_fem_node[j]`` is the multibody tube node at fem node j. ``dof_map`` is
     ``build_dof_map(desc)`` if the caller has already built it (it is built here otherwise).
+    The displacements of its ``sleeve_nodes`` (pinned and clamped supports) and the slopes of
+    its ``clamped_nodes`` are held, so they are not coordinates here either.
     """
     dm = build_dof_map(desc) if dof_map is None else dof_map
     if len(tube_node_of_fem_node) != dm.n_nodes:
         raise CoordinateMapError(f"tube_node_of_fem_node: {len(tube_node_of_fem_node)} entries for "
                                  f"{dm.n_nodes} fem nodes")
-    cmap = _coordinate_map(dm.node_x_m, tube_node_of_fem_node, set(dm.sleeve_nodes), "{}@{:.2f}")
+    cmap = _coordinate_map(dm.node_x_m, tube_node_of_fem_node, set(dm.sleeve_nodes), set(dm.clamped_nodes),
+                           "{}@{:.2f}")
     if cmap.labels != tuple(dm.labels()):  # the fem ordering is the contract of this map
         raise AssertionError("coordinate map order differs from linear_models.fem.build_dof_map")
     return cmap
 
 
-def lateral_coordinate_map(node_x_m: Sequence[float], sleeve_nodes: set[int]) -> CoordinateMap:
-    """All lateral coordinates of every tube node (fem ordering), sleeve displacements removed."""
-    return _coordinate_map(node_x_m, range(len(node_x_m)), set(sleeve_nodes), "{}@{:.3f}")
+def lateral_coordinate_map(node_x_m: Sequence[float], sleeve_nodes: set[int],
+                           clamped_nodes: set[int] | frozenset[int] = frozenset()) -> CoordinateMap:
+    """All lateral coordinates of every tube node (fem ordering), held ones removed.
+
+    ``sleeve_nodes`` : nodes whose displacements are held (pinned and clamped supports);
+    ``clamped_nodes`` : nodes whose slopes are held too (clamped supports).
+    """
+    return _coordinate_map(node_x_m, range(len(node_x_m)), set(sleeve_nodes), set(clamped_nodes), "{}@{:.3f}")
 
 
 def station_weights(cmap: CoordinateMap, x_m: float, plane: int, *, derivative: int = 0) -> np.ndarray:

@@ -1,4 +1,4 @@
-"""Exudyn multibody model of the tube on sleeves with a rigid two-blade rotor at its tip.
+"""Exudyn multibody model of the tube on its supports with a rigid two-blade rotor at its tip.
 
 This is the independent half of the validation harness. The tube's structural matrices
 may come from :func:`linear_models.fem.structure_matrices` (that is the one shared piece),
@@ -12,11 +12,13 @@ Two tubes are available:
 
 ``tube="generic_ode2"`` (default)
     an ``ObjectGenericODE2`` carrying the Euler-Bernoulli tube mass ``mass_tube``,
-    stiffness and modal damping of :func:`linear_models.fem.structure_matrices` on one
-    ``NodeRigidBodyRxyz`` per beam node; the same mesh as the linear model.
+    bending stiffness ``stiffness_tube`` and modal damping ``damping_modal`` of
+    :func:`linear_models.fem.structure_matrices` (a stepped tube's sections are in them)
+    on one ``NodeRigidBodyRxyz`` per beam node; the same mesh as the linear model.
 ``tube="beam_elements"``
     Exudyn's own ``ObjectBeamGeometricallyExact`` elements (shear-flexible, linear
-    SE(3) interpolation) with the circular-tube section of the description; fully
+    SE(3) interpolation), each element with the circular-tube section of the tube section
+    it lies in (``desc.tube.segments``); fully
     independent of :mod:`linear_models.fem`. Its section damping is not used (Exudyn
     reads it back as zero), so it is undamped unless lumped lateral dashpots are
     requested; :func:`beam_tube_linearization` returns the matching M, K, D.
@@ -31,8 +33,8 @@ copies of tube + rotor can share one system and one solver loop: call
 
 * ``model_inputs`` -- tube kinds, defaults, the error classes, the speed check;
 * ``solver_settings`` -- :class:`SolverSettings`, :func:`quiet_settings`, :func:`quiet_exudyn`;
-* ``beam_section`` -- :func:`beam_tube_section` of the beam-element tube;
-* ``model_layout`` -- :func:`tube_layout`: nodes, sleeves and the coordinate maps
+* ``beam_section`` -- :func:`beam_tube_section`, :func:`beam_segment_section` of the beam-element tube;
+* ``model_layout`` -- :func:`tube_layout`: nodes, supports, the rotor's position and the coordinate maps
   (:mod:`mbs_models.coordinate_map`: node coordinate, sign, plane and DOF kind of every
   beam / lateral coordinate, built once and kept in the handle); :class:`ModelLayout`,
   everything taken from one description, built once and passed on;
@@ -55,10 +57,16 @@ Node coordinates of ``NodeRigidBodyRxyz`` are (u_x, u_y, u_z, r_x, r_y, r_z); fo
 rotations with r_x = 0, R = R_y(r_y) R_z(r_z) ~ I + [(0, r_y, r_z)]x, so r_y is the tilt
 about y and r_z the tilt about z (sign table in :mod:`mbs_models.coordinate_map`);
 y = S q with S a signed selection matrix; the GenericODE2 matrices are S^T X S.
-Axial translations u_x and torsion r_x of every tube node and the lateral translations
-at the sleeves are held by ``CoordinateConstraint``s to a ground node.
+Axial translations u_x and torsion r_x of every tube node, the lateral translations at
+pinned and clamped supports (the sleeves) and the bending rotations r_y, r_z at clamped
+supports are held by ``CoordinateConstraint``s to a ground node; an elastic support is a
+``CoordinateSpringDamper`` to ground on u_y, u_z (stiffness and dashpot) and on r_y, r_z
+(rotational stiffness). The held coordinates are not coordinates of the maps, as in the
+linear model's DOF map.
 
-The rotor node has reference position (L, 0, 0); its first Tait-Bryan angle is the spin
+The rotor node has reference position (L + d, 0, 0), d = ``rotor.offset_m`` the rigid hub
+beyond the tip (the joint's tip-side marker sits at the local position (d, 0, 0) of the tip
+node); its first Tait-Bryan angle is the spin
 psi (the Rxyz singularity is at the *second* angle, which stays ~ tilt). The rotor
 orientation is R_tip R_x(phi); the joint ``ObjectJointRevoluteZ`` has both marker frames
 rotated so that their local z is the node x axis. The spin is driven by a velocity-level
@@ -75,7 +83,13 @@ exactly so that stroboscopic samples fall on steps.
 
 from __future__ import annotations
 
-from .beam_section import POISSON_RATIO, THIN_TUBE_SHEAR_FACTOR, BeamTubeSection, beam_tube_section
+from .beam_section import (
+    POISSON_RATIO,
+    THIN_TUBE_SHEAR_FACTOR,
+    BeamTubeSection,
+    beam_segment_section,
+    beam_tube_section,
+)
 from .linearisation import BeamTubeLinearization, LinearizedBeamSystem, beam_tube_linearization, linearized_beam_system
 from .loads import add_point_force, add_two_per_rev_force
 from .model_handle import ModelHandle, build_copies, build_model, default_perturbation, ode2_indices
@@ -91,7 +105,7 @@ from .model_inputs import (
     check_speed_rpm,
     speed_rad_s,
 )
-from .model_layout import BeamCoordinateMap, ModelLayout, TubeLayout, initial_node_state, tube_layout
+from .model_layout import BeamCoordinateMap, ElasticSupport, ModelLayout, TubeLayout, initial_node_state, tube_layout
 from .model_parts import (
     TubeRotorPart,
     add_beam_element_tube,
@@ -101,6 +115,7 @@ from .model_parts import (
     add_tube_nodes,
     add_tube_rotor,
     add_tube_supports,
+    element_segments,
 )
 from .run_options import SAMPLE_EVERY_STEP, SAMPLE_STROBOSCOPIC, SAMPLES, ModelOptions, TimeGrid
 from .sensor_readout import (
@@ -136,6 +151,8 @@ __all__ = [
     "BeamCoordinateMap",
     "BeamTubeSection",
     "beam_tube_section",
+    "beam_segment_section",
+    "ElasticSupport",
     "TubeLayout",
     "tube_layout",
     "initial_node_state",
@@ -150,6 +167,7 @@ __all__ = [
     "add_tube_nodes",
     "add_generic_ode2_tube",
     "add_beam_element_tube",
+    "element_segments",
     "add_tube_supports",
     "add_rotor",
     "TubeRotorPart",

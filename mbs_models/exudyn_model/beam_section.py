@@ -1,13 +1,19 @@
-"""Section data of the circular thin-walled tube for Exudyn's ``ObjectBeamGeometricallyExact``."""
+"""Section data of the circular thin-walled tube for Exudyn's ``ObjectBeamGeometricallyExact``.
+
+:func:`beam_segment_section` gives the data of one resolved section of the tube
+(``desc.tube.segments``, a stepped tube has several); :func:`beam_tube_section` that of the
+``[tube]`` values (a uniform tube's only segment).
+"""
 
 from __future__ import annotations
 
 import dataclasses
 from dataclasses import dataclass
+from typing import Any
 
-from physical_description import Description
+from physical_description import Description, TubeSegment
 
-__all__ = ["THIN_TUBE_SHEAR_FACTOR", "POISSON_RATIO", "BeamTubeSection", "beam_tube_section"]
+__all__ = ["THIN_TUBE_SHEAR_FACTOR", "POISSON_RATIO", "BeamTubeSection", "beam_tube_section", "beam_segment_section"]
 
 #: Shear correction factor of a thin-walled circular tube (Timoshenko: k = 1/2).
 THIN_TUBE_SHEAR_FACTOR = 0.5
@@ -38,9 +44,8 @@ class BeamTubeSection:
         return dataclasses.asdict(self)
 
 
-def beam_tube_section(desc: Description) -> BeamTubeSection:
-    """Circular thin-walled tube section properties from the description."""
-    t = desc.tube
+def _section(t: Any) -> BeamTubeSection:
+    """Section data from anything with the tube's material and derived section properties."""
     e = t.youngs_modulus_pa
     g = e / (2.0 * (1.0 + POISSON_RATIO))
     a = t.area_m2
@@ -54,3 +59,17 @@ def beam_tube_section(desc: Description) -> BeamTubeSection:
         mass_per_length_kg_m=t.mass_per_length_kg_m,
         rotary_inertia_kg_m=t.density_kg_m3 * i,
     )
+
+
+def beam_tube_section(desc: Description) -> BeamTubeSection:
+    """Circular thin-walled tube section properties of the ``[tube]`` values (a uniform tube)."""
+    return _section(desc.tube)
+
+
+def beam_segment_section(segment: TubeSegment) -> BeamTubeSection:
+    """Section properties of one resolved section of the tube (an entry of ``desc.tube.segments``).
+
+    The same expressions as :func:`beam_tube_section`, so the only segment of a tube without
+    sections gives the same numbers.
+    """
+    return _section(segment)

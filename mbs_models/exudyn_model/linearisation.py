@@ -186,16 +186,22 @@ def beam_tube_linearization(desc: Description, n_elements: int = DEFAULT_BEAM_EL
 
     Uses ``ComputeLinearizedSystem`` of the Exudyn model and projects it into the null space
     of its constraints (see :class:`LinearizedBeamSystem`). ``mass_tube`` is ``mass`` minus the
-    rotor's m (tip displacements) and J_m (tip slopes).
+    rigid rotor's: on a hub of length d = ``rotor.offset_m`` its centre moves by
+    (tip displacement + d * tip slope) per plane, so per plane the rotor adds
+    m [[1, d], [d, d^2]] + J_m [[0, 0], [0, 1]] to the tip's (displacement, slope) block
+    (for d = 0: m on the displacements, J_m on the slopes). A held tip coordinate is zero
+    and drops out.
     """
     d0 = desc.with_asymmetry_factor(0.0)
     lin = linearized_beam_system(d0, tube=TUBE_BEAM_ELEMENTS, n_elements=n_elements,
                                  lateral_dashpot_n_s_m=lateral_dashpot_n_s_m, coordinates="lateral")
     m_tube = lin.mass.copy()
-    for i in lin.tip_displacements:
-        m_tube[i, i] -= desc.rotor.mass_kg
-    for i in lin.tip_slopes:
-        m_tube[i, i] -= desc.rotor.mean_tilt_inertia_kg_m2
+    m, jm, d = desc.rotor.mass_kg, desc.rotor.mean_tilt_inertia_kg_m2, float(desc.rotor.offset_m)
+    for i, j in zip(lin.tip_displacements, lin.tip_slopes):
+        block = {(i, i): m, (j, j): jm + m * d * d, (i, j): m * d, (j, i): m * d}
+        for (r, c), value in block.items():
+            if r >= 0 and c >= 0 and value != 0.0:
+                m_tube[r, c] -= value
     return BeamTubeLinearization(labels=lin.labels, node_x_m=lin.node_x_m, mass_tube=m_tube, mass=lin.mass,
                                  stiffness=lin.stiffness, damping=lin.damping,
                                  tip_displacements=lin.tip_displacements, tip_slopes=lin.tip_slopes,

@@ -1,8 +1,10 @@
 """Where the tube's nodes and coordinates are, decided from the description before Exudyn is touched.
 
 :func:`tube_layout` places the multibody tube nodes (the fem mesh, or a refinement of it
-for the beam-element tube) and builds the coordinate maps
-(:mod:`mbs_models.coordinate_map`); :func:`initial_node_state` turns a beam state into
+for the beam-element tube), decides which of them the supports hold (pinned: the lateral
+translations; clamped: also the two bending rotations) or spring to ground (elastic), where
+the rotor sits (``rotor.offset_m`` beyond the tip on a rigid hub) and builds the coordinate
+maps (:mod:`mbs_models.coordinate_map`); :func:`initial_node_state` turns a beam state into
 node coordinates. :class:`ModelLayout` bundles everything that depends on the description
 and the tube only -- build it once per description and pass it on. No exudyn here.
 """
@@ -18,9 +20,21 @@ from physical_description import Description
 from linear_models.fem import DofMap, StructureMatrices, build_dof_map, structure_matrices
 
 from ..coordinate_map import CoordinateMap, fem_coordinate_map, lateral_coordinate_map
-from .model_inputs import DEFAULT_BEAM_ELEMENTS, TUBE_BEAM_ELEMENTS, TUBE_GENERIC_ODE2, TUBE_KINDS, ModelInputError
+from .model_inputs import (
+    DEFAULT_BEAM_ELEMENTS,
+    TUBE_BEAM_ELEMENTS,
+    TUBE_GENERIC_ODE2,
+    TUBE_KINDS,
+    ModelInputError,
+    ModelStructureError,
+)
 
-__all__ = ["BeamCoordinateMap", "TubeLayout", "tube_layout", "initial_node_state", "ModelLayout"]
+__all__ = ["BeamCoordinateMap", "ElasticSupport", "TubeLayout", "tube_layout", "initial_node_state", "ModelLayout"]
+
+#: A support must sit on a fem node (the mesh puts nodes at supports, :func:`linear_models.fem.build_dof_map`);
+#: the nearest node farther than this fraction of the tube length means the mesh and the
+#: supports disagree (a bug, not bad input).
+SUPPORT_NODE_TOLERANCE = 1e-9
 
 #: The linear model's beam coordinates in the multibody model: one map class for the fem and
 #: the lateral coordinates (:class:`mbs_models.coordinate_map.CoordinateMap`).
@@ -55,6 +69,26 @@ def _beam_mesh(dm: DofMap, n_elements: int) -> tuple[list[float], list[int]]:
 
 
 @dataclass(frozen=True)
+class ElasticSupport:
+    """An elastic support on a tube node: springs and a dashpot to ground, the same in y and z.
+
+    Attributes
+    ----------
+    tube_node : index of the tube node it acts on.
+    x_m : its axial position, m.
+    stiffness_n_m : translational spring on u_y and u_z, N/m.
+    rotational_stiffness_n_m_rad : rotational spring on the bending rotations r_y and r_z, N m/rad.
+    damping_n_s_m : translational dashpot on u_y and u_z, N s/m.
+    """
+
+    tube_node: int
+    x_m: float
+    stiffness_n_m: float
+    rotational_stiffness_n_m_rad: float
+    damping_n_s_m: float
+
+
+@dataclass(frozen=True)
 class TubeLayout:
     """Geometry and coordinate maps of one tube, decided before anything is added to Exudyn.
 
@@ -63,9 +97,12 @@ class TubeLayout:
     tube : ``"generic_ode2"`` or ``"beam_elements"``.
     node_x_m : axial positions of the multibody tube nodes, m.
     tube_node_of_fem_node : tube node at every fem node of :func:`linear_models.fem.build_dof_map`.
-    sleeve_nodes : tube nodes whose lateral translations are held.
+    sleeve_nodes : tube nodes whose lateral translations are held (pinned and clamped supports).
     beam_map : the linear model's beam coordinates (fem nodes).
     lateral_map : every lateral coordinate of every tube node (fem ordering convention).
+    clamped_nodes : tube nodes whose two bending rotations are held too (clamped supports).
+    elastic_supports : the elastic supports, each on its tube node.
+    rotor_offset_m : the rotor centre's distance beyond the tip along x (a rigid hub), m.
     """
 
     tube: str
@@ -74,10 +111,27 @@ class TubeLayout:
     sleeve_nodes: frozenset[int]
     beam_map: CoordinateMap
     lateral_map: CoordinateMap
+    clamped_nodes: frozenset[int] = frozenset()
+    elastic_supports: tuple[ElasticSupport, ...] = ()
+    rotor_offset_m: float = 0.0
 
     @property
     def n_nodes(self) -> int:
         return len(self.node_x_m)
+
+    @property
+    def rotor_x_m(self) -> float:
+        """Axial position of the rotor centre (its node's reference position), m."""
+        return self.node_x_m[-1] + self.rotor_offset_m
+
+
+def _fem_node_at(dm: DofMap, x_m: float, key: str) -> int:
+    """The fem node at a support position; :class:`ModelStructureError` if the mesh has none there."""
+    xs = np.asarray(dm.node_x_m)
+    j = int(np.argmin(np.abs(xs - x_m)))
+    if abs(xs[j] - x_m) > SUPPORT_NODE_TOLERANCE * max(abs(xs[-1] - xs[0]), 1.0):
+        raise ModelStructureError(f"{key} = {x_m!r}: the fem mesh has no node there (nearest {xs[j]!r} m)")
+    return j
 
 
 def tube_layout(desc: Description, tube: str = TUBE_GENERIC_ODE2,
@@ -97,9 +151,17 @@ def tube_layout(desc: Description, tube: str = TUBE_GENERIC_ODE2,
             raise ModelInputError(f"n_elements = {n_elements!r}: expected a whole number")
         node_x, fem_nodes = _beam_mesh(dm, int(n_elements))
     sleeves = frozenset(fem_nodes[k] for k in dm.sleeve_nodes)
+    clamped = frozenset(fem_nodes[k] for k in dm.clamped_nodes)
+    elastic = tuple(
+        ElasticSupport(tube_node=fem_nodes[_fem_node_at(dm, s.x_m, f"supports[{i}].x_m")], x_m=float(s.x_m),
+                       stiffness_n_m=float(s.stiffness_n_m),
+                       rotational_stiffness_n_m_rad=float(s.rotational_stiffness_n_m_rad),
+                       damping_n_s_m=float(s.damping_n_s_m))
+        for i, s in enumerate(desc.support_list) if s.kind == "elastic")
     return TubeLayout(tube=tube, node_x_m=tuple(float(x) for x in node_x), tube_node_of_fem_node=tuple(fem_nodes),
                       sleeve_nodes=sleeves, beam_map=fem_coordinate_map(desc, fem_nodes, dof_map=dm),
-                      lateral_map=lateral_coordinate_map(node_x, set(sleeves)))
+                      lateral_map=lateral_coordinate_map(node_x, set(sleeves), set(clamped)),
+                      clamped_nodes=clamped, elastic_supports=elastic, rotor_offset_m=float(desc.rotor.offset_m))
 
 
 def _check_beam_state(state: Any, n: int) -> tuple[np.ndarray, np.ndarray]:
@@ -126,7 +188,8 @@ def initial_node_state(layout: TubeLayout, initial_state: Any) -> tuple[np.ndarr
     ``initial_state`` is (y0, ydot0) in the beam coordinates, or -- beam-element tube only --
     in the tube's own lateral coordinates (``layout.lateral_map``; e.g. an exact mode).
     A beam state of the beam-element tube is interpolated linearly between the fem nodes
-    (enough for a tiny perturbation); sleeve translations stay zero.
+    (enough for a tiny perturbation); held translations (sleeves) and held rotations
+    (clamped supports) stay zero.
     """
     bmap, lmap, n = layout.beam_map, layout.lateral_map, layout.n_nodes
     lateral_given = (layout.tube == TUBE_BEAM_ELEMENTS and initial_state is not None
@@ -144,6 +207,9 @@ def initial_node_state(layout: TubeLayout, initial_state: Any) -> tuple[np.ndarr
         for k in layout.sleeve_nodes:
             for vec in (q0, qd0):
                 vec[6 * k + 1] = vec[6 * k + 2] = 0.0
+        for k in layout.clamped_nodes:
+            for vec in (q0, qd0):
+                vec[6 * k + 4] = vec[6 * k + 5] = 0.0
     return q0, qd0
 
 
@@ -177,7 +243,7 @@ class ModelLayout:
     ----------
     description : the description it was built from.
     dof_map : :func:`linear_models.fem.build_dof_map` of it (the fem beam coordinates).
-    geometry : the :class:`TubeLayout` (tube nodes, sleeves, coordinate maps).
+    geometry : the :class:`TubeLayout` (tube nodes, supports, rotor position, coordinate maps).
     n_elements : beam elements of the beam-element tube (unused for the GenericODE2 tube).
     structure : :func:`linear_models.fem.structure_matrices` for the GenericODE2 tube, else None.
     """

@@ -1,8 +1,10 @@
 """The parts of one tube + rotor, each added to a ``MainSystem`` passed in.
 
-Ground, tube nodes, the tube itself (one ``ObjectGenericODE2`` or beam elements), its
-supports, the rigid rotor with its revolute joint and drive; :func:`add_tube_rotor` adds a
-complete independent copy (k copies may share one system and one solver loop).
+Ground, tube nodes, the tube itself (one ``ObjectGenericODE2`` or beam elements, each
+element with its own section's properties), its supports (pinned and clamped: coordinate
+constraints; elastic: coordinate spring-dampers to ground), the rigid rotor on a rigid hub
+with its revolute joint and drive; :func:`add_tube_rotor` adds a complete independent copy
+(k copies may share one system and one solver loop).
 """
 
 from __future__ import annotations
@@ -20,7 +22,7 @@ import exudyn.rigidBodyUtilities as erb
 from physical_description import Description
 from linear_models.fem import structure_matrices
 
-from .beam_section import beam_tube_section
+from .beam_section import beam_segment_section
 from .model_inputs import TUBE_GENERIC_ODE2, ModelInputError
 from .model_layout import TubeLayout, initial_node_state
 from .spin_drive import Drive, add_drive
@@ -30,6 +32,7 @@ __all__ = [
     "add_tube_nodes",
     "add_generic_ode2_tube",
     "add_beam_element_tube",
+    "element_segments",
     "add_tube_supports",
     "add_rotor",
     "TubeRotorPart",
@@ -41,12 +44,17 @@ __all__ = [
 _JOINT_FRAME = np.array([[0.0, 0.0, 1.0], [1.0, 0.0, 0.0], [0.0, 1.0, 0.0]])
 
 
-def _rotor_initial(tip_q: np.ndarray, tip_qd: np.ndarray, psi0: float, omega: float) -> tuple[list[float], list[float]]:
-    """Rotor node coordinates/velocities consistent with the revolute joint and the drive.
+def _rotor_initial(tip_q: np.ndarray, tip_qd: np.ndarray, psi0: float, omega: float,
+                   offset_m: float = 0.0) -> tuple[list[float], list[float]]:
+    """Rotor node coordinates/velocities consistent with the rigid hub, the revolute joint and the drive.
 
-    Orientation: R_rotor = R_tip R_x(psi0); translations equal the tip's. Velocities:
-    spin rate = tip r_x rate + omega (the drive constraint); the two remaining Tait-Bryan
-    rates make the relative angular velocity parallel to the joint axis R_tip e_x.
+    Orientation: R_rotor = R_tip R_x(psi0). Position: the hub is rigid, so the rotor centre
+    is at p_tip + R_tip (offset_m, 0, 0); the rotor node's reference position is offset_m
+    beyond the tip's, so its displacement is u_tip + R_tip (offset_m, 0, 0) - (offset_m, 0, 0)
+    (equal to the tip's for offset 0), and its velocity u'_tip + w_tip x R_tip (offset_m, 0, 0).
+    Angular velocities: spin rate = tip r_x rate + omega (the drive constraint); the two
+    remaining Tait-Bryan rates make the relative angular velocity parallel to the joint axis
+    R_tip e_x.
     """
     r_tip = erb.RotXYZ2RotationMatrix(tip_q[3:6])
     r_rot = r_tip @ erb.RotXYZ2RotationMatrix([psi0, 0.0, 0.0])
@@ -60,8 +68,13 @@ def _rotor_initial(tip_q: np.ndarray, tip_qd: np.ndarray, psi0: float, omega: fl
     lhs = perp.T @ g_rot[:, 1:3]
     rhs = perp.T @ (w_tip - g_rot[:, 0] * a_dot)
     bc_dot = np.linalg.solve(lhs, rhs)
-    q = [float(tip_q[0]), float(tip_q[1]), float(tip_q[2]), *map(float, ang)]
-    qd = [float(tip_qd[0]), float(tip_qd[1]), float(tip_qd[2]), float(a_dot), float(bc_dot[0]), float(bc_dot[1])]
+    u, ud = np.asarray(tip_q[0:3], dtype=float), np.asarray(tip_qd[0:3], dtype=float)
+    if offset_m != 0.0:
+        hub = r_tip @ np.array([offset_m, 0.0, 0.0])
+        u = u + hub - np.array([offset_m, 0.0, 0.0])
+        ud = ud + np.cross(w_tip, hub)
+    q = [float(u[0]), float(u[1]), float(u[2]), *map(float, ang)]
+    qd = [float(ud[0]), float(ud[1]), float(ud[2]), float(a_dot), float(bc_dot[0]), float(bc_dot[1])]
     return q, qd
 
 
@@ -82,33 +95,59 @@ def add_tube_nodes(mbs: Any, layout: TubeLayout, q0: np.ndarray, qd0: np.ndarray
 
 def add_generic_ode2_tube(mbs: Any, desc: Description, layout: TubeLayout, nodes: list[int],
                           include_damping: bool, structure: Any = None) -> int:
-    """The fem tube as one ``ObjectGenericODE2``: M, K, D of :func:`linear_models.fem.structure_matrices`, S^T X S.
+    """The fem tube as one ``ObjectGenericODE2``: the tube's own M, K, D of
+    :func:`linear_models.fem.structure_matrices`, S^T X S.
 
+    The tube's own matrices: ``mass_tube`` (no rotor), ``stiffness_tube`` (bending only, no
+    support springs) and ``damping_modal`` (the modal damping of the supported structure,
+    Eq. (1), no support dashpots); the elastic supports' springs and dashpots are Exudyn
+    spring-dampers (:func:`add_tube_supports`), the rotor a rigid body (:func:`add_rotor`).
     ``structure`` may pass precomputed :class:`linear_models.fem.StructureMatrices` (e.g.
     when k copies of the tube go into one system).
     """
     s = structure if structure is not None else structure_matrices(desc)
     smat = layout.beam_map.selection(layout.n_nodes)
-    damping = s.damping if include_damping else np.zeros_like(s.damping)
+    damping = s.damping_modal if include_damping else np.zeros_like(s.damping_modal)
     return int(mbs.AddObject(eii.ObjectGenericODE2(
-        nodeNumbers=nodes, massMatrix=smat.T @ s.mass_tube @ smat, stiffnessMatrix=smat.T @ s.stiffness @ smat,
+        nodeNumbers=nodes, massMatrix=smat.T @ s.mass_tube @ smat, stiffnessMatrix=smat.T @ s.stiffness_tube @ smat,
         dampingMatrix=smat.T @ damping @ smat)))
 
 
-def add_beam_element_tube(mbs: Any, desc: Description, layout: TubeLayout, nodes: list[int], m_ground: int,
-                          lateral_dashpot_n_s_m: float) -> None:
-    """``ObjectBeamGeometricallyExact`` elements between the tube nodes, plus lumped lateral dashpots."""
-    sec = beam_tube_section(desc)
+def _exudyn_section(segment: Any) -> Any:
+    """``exu.BeamSection`` of one resolved tube section (:func:`beam_segment_section`)."""
+    sec = beam_segment_section(segment)
     bs = exu.BeamSection()
     bs.stiffnessMatrix = np.diag([sec.ea_n, sec.ga_n, sec.ga_n, sec.gj_n_m2, sec.ei_y_n_m2, sec.ei_z_n_m2])
     bs.dampingMatrix = np.zeros((6, 6))
     bs.massPerLength = sec.mass_per_length_kg_m
     ri = sec.rotary_inertia_kg_m
     bs.inertia = np.diag([2.0 * ri, ri, ri])
+    return bs
+
+
+def element_segments(desc: Description, node_x_m: tuple[float, ...]) -> tuple[int, ...]:
+    """Index into ``desc.tube.segments`` of every element between neighbouring ``node_x_m``.
+
+    An element belongs to the section containing its midpoint; the mesh has nodes at every
+    section end, so no element straddles two sections.
+    """
+    ends = np.array([seg.x_end_m for seg in desc.tube.segments])
+    mids = 0.5 * (np.asarray(node_x_m[:-1]) + np.asarray(node_x_m[1:]))
+    return tuple(int(min(np.searchsorted(ends, m), len(ends) - 1)) for m in mids)
+
+
+def add_beam_element_tube(mbs: Any, desc: Description, layout: TubeLayout, nodes: list[int], m_ground: int,
+                          lateral_dashpot_n_s_m: float) -> None:
+    """``ObjectBeamGeometricallyExact`` elements between the tube nodes, plus lumped lateral dashpots.
+
+    Every element takes the section properties of the tube section it lies in
+    (``desc.tube.segments``, :func:`element_segments`).
+    """
+    sections = [_exudyn_section(seg) for seg in desc.tube.segments]
     x = layout.node_x_m
-    for k in range(layout.n_nodes - 1):
+    for k, j in enumerate(element_segments(desc, x)):
         mbs.AddObject(eii.ObjectBeamGeometricallyExact(
-            nodeNumbers=[nodes[k], nodes[k + 1]], length=x[k + 1] - x[k], sectionData=bs))
+            nodeNumbers=[nodes[k], nodes[k + 1]], length=x[k + 1] - x[k], sectionData=sections[j]))
     if lateral_dashpot_n_s_m > 0.0:
         for k in range(layout.n_nodes):
             if k in layout.sleeve_nodes:
@@ -119,22 +158,50 @@ def add_beam_element_tube(mbs: Any, desc: Description, layout: TubeLayout, nodes
                     markerNumbers=[m_ground, mk], stiffness=0.0, damping=lateral_dashpot_n_s_m))
 
 
-def add_tube_supports(mbs: Any, layout: TubeLayout, nodes: list[int], m_ground: int) -> None:
-    """Hold axial translation and torsion of every tube node, lateral translations at the sleeves."""
+def add_tube_supports(mbs: Any, layout: TubeLayout, nodes: list[int], m_ground: int, *,
+                      include_damping: bool = True) -> None:
+    """Hold axial translation and torsion of every tube node, and add the supports.
+
+    Pinned (sleeves): the lateral translations u_y, u_z held; clamped: also the bending
+    rotations r_y, r_z (``ObjectConnectorCoordinate`` to ground). Elastic:
+    ``ObjectConnectorCoordinateSpringDamper`` to ground on u_y and u_z (stiffness and dashpot)
+    and on r_y and r_z (rotational stiffness); a built-in Exudyn item, no Python callback.
+    ``include_damping`` False leaves the dashpots out (the undamped model).
+    """
     for k, node in enumerate(nodes):
         held = (0, 3, 1, 2) if k in layout.sleeve_nodes else (0, 3)
+        if k in layout.clamped_nodes:
+            held = held + (4, 5)
         for c in held:
             mk = mbs.AddMarker(eii.MarkerNodeCoordinate(nodeNumber=node, coordinate=c))
             mbs.AddObject(eii.ObjectConnectorCoordinate(markerNumbers=[m_ground, mk]))
+    for sup in layout.elastic_supports:
+        damping = sup.damping_n_s_m if include_damping else 0.0
+        springs = ((1, sup.stiffness_n_m, damping), (2, sup.stiffness_n_m, damping),
+                   (4, sup.rotational_stiffness_n_m_rad, 0.0), (5, sup.rotational_stiffness_n_m_rad, 0.0))
+        for c, stiffness, dashpot in springs:
+            if stiffness == 0.0 and dashpot == 0.0:
+                continue  # nothing to add: a free coordinate
+            mk = mbs.AddMarker(eii.MarkerNodeCoordinate(nodeNumber=nodes[sup.tube_node], coordinate=c))
+            mbs.AddObject(eii.ObjectConnectorCoordinateSpringDamper(
+                markerNumbers=[m_ground, mk], stiffness=float(stiffness), damping=float(dashpot)))
 
 
 def add_rotor(mbs: Any, desc: Description, layout: TubeLayout, tip_node: int, tip_q: np.ndarray,
               tip_qd: np.ndarray, drive: Drive, unbalance_kg_m: float = 0.0) -> tuple[int, int, Any]:
-    """Rigid rotor on its own node, revolute joint to the tube tip and the spin drive.
+    """Rigid rotor on its own node, on a rigid hub: revolute joint to the tube tip and the spin drive.
 
     Returns (rotor node, rotor body, the drive's symbolic user function or None). Principal
     inertias (J_e, J_m - dJ, J_m + dJ) about the centre of mass; the joint frames are rotated
     so that their local z is the node x axis (:data:`_JOINT_FRAME`).
+
+    The hub: the rotor node sits at ``layout.rotor_x_m`` = tip + d, d = ``rotor.offset_m``,
+    along x. The joint's tip-side marker is the tip node's frame; its rotor-side marker is the
+    rotor body's frame at the local position (-d, 0, 0), a point on the spin axis (Exudyn's
+    node markers carry no offset, a body marker does). The joint makes that point coincide
+    with the tip and the two axes parallel, so the rotor centre is at p_tip + R_tip (d, 0, 0)
+    whatever the spin angle: a massless rigid hub. Offset 0: both markers are node frames at
+    the same point, as the rotor always was.
 
     ``unbalance_kg_m`` U = m e puts the centre of mass at e = U / m along the rotor's J1 axis
     (local y, at angle psi from the tube's y): a static unbalance, the 1x forcing
@@ -144,9 +211,10 @@ def add_rotor(mbs: Any, desc: Description, layout: TubeLayout, tip_node: int, ti
     r = desc.rotor
     if not math.isfinite(unbalance_kg_m):
         raise ModelInputError(f"unbalance_kg_m = {unbalance_kg_m!r}: must be finite")
-    rq, rqd = _rotor_initial(tip_q, tip_qd, float(drive.angle_rad), drive.spin_rate_rad_s)
+    offset = float(layout.rotor_offset_m)
+    rq, rqd = _rotor_initial(tip_q, tip_qd, float(drive.angle_rad), drive.spin_rate_rad_s, offset)
     rotor_node = int(mbs.AddNode(eii.NodeRigidBodyRxyz(
-        referenceCoordinates=[layout.node_x_m[-1], 0.0, 0.0, 0.0, 0.0, 0.0],
+        referenceCoordinates=[layout.rotor_x_m, 0.0, 0.0, 0.0, 0.0, 0.0],
         initialCoordinates=rq, initialVelocities=rqd)))
     j1, j2 = r.tilt_inertias_kg_m2
     body = {"nodeNumber": rotor_node, "mass": r.mass_kg, "inertia": [r.polar_inertia_kg_m2, j1, j2, 0.0, 0.0, 0.0]}
@@ -156,7 +224,11 @@ def add_rotor(mbs: Any, desc: Description, layout: TubeLayout, tip_node: int, ti
         body.update(inertia=[r.polar_inertia_kg_m2 + me2, j1, j2 + me2, 0.0, 0.0, 0.0], centerOfMass=[0.0, e, 0.0])
     rotor_body = int(mbs.AddObject(eii.ObjectRigidBody(**body)))
     m_tip = mbs.AddMarker(eii.MarkerNodeRigid(nodeNumber=tip_node, localHT=exu.HT(rotation=_JOINT_FRAME)))
-    m_rot = mbs.AddMarker(eii.MarkerNodeRigid(nodeNumber=rotor_node, localHT=exu.HT(rotation=_JOINT_FRAME)))
+    if offset == 0.0:
+        m_rot = mbs.AddMarker(eii.MarkerNodeRigid(nodeNumber=rotor_node, localHT=exu.HT(rotation=_JOINT_FRAME)))
+    else:  # the hub: the rotor body's point on its spin axis at -offset meets the tip node
+        m_rot = mbs.AddMarker(eii.MarkerBodyRigid(bodyNumber=rotor_body, localHT=exu.HT(
+            rotation=_JOINT_FRAME, translation=[-offset, 0.0, 0.0])))
     mbs.AddObject(eii.ObjectJointRevoluteZ(markerNumbers=[m_tip, m_rot]))
     _, user_function = add_drive(mbs, tip_node, rotor_node, drive, rq[3])
     return rotor_node, rotor_body, user_function
@@ -185,7 +257,7 @@ def add_tube_rotor(mbs: Any, m_ground: int, desc: Description, layout: TubeLayou
         add_generic_ode2_tube(mbs, desc, layout, nodes, include_damping, structure)
     else:
         add_beam_element_tube(mbs, desc, layout, nodes, m_ground, lateral_dashpot_n_s_m)
-    add_tube_supports(mbs, layout, nodes, m_ground)
+    add_tube_supports(mbs, layout, nodes, m_ground, include_damping=include_damping)
     rotor_node, rotor_body, uf = add_rotor(mbs, desc, layout, nodes[-1], q0[-6:], qd0[-6:], drive, unbalance_kg_m)
     return TubeRotorPart(layout=layout, tube_nodes=tuple(nodes), rotor_node=rotor_node, rotor_body=rotor_body,
                          user_functions=() if uf is None else (uf,))
