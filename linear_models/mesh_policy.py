@@ -35,6 +35,7 @@ __all__ = [
     "MeshPolicyError",
     "ModalBuilder",
     "is_fine",
+    "has_elastic_supports",
     "modal_builder",
     "basis_ladder",
     "ReducedMap",
@@ -60,9 +61,23 @@ class MeshPolicyError(ValueError):
     """A reduction request the mesh cannot meet (bad mode count)."""
 
 
+def has_elastic_supports(desc: Description) -> bool:
+    """True when a support of ``desc`` is elastic (springs and dashpots to ground)."""
+    return any(s.kind == "elastic" for s in desc.support_list)
+
+
 def is_fine(desc: Description) -> bool:
-    """True when ``desc``'s mesh has more than :data:`FINE_MESH_DOF` DOF (the reduction applies)."""
-    return build_dof_map(desc).n_dof > FINE_MESH_DOF
+    """True when the reduction applies: ``desc``'s mesh has more than :data:`FINE_MESH_DOF` DOF, or
+    the structure has elastic supports.
+
+    An elastic support's spring is a free parameter, from a rubber mount to a support meant rigid
+    (1e12 N/m puts a support mode of the glider at 3.7e5 Hz, against 1.2e3 Hz for its highest
+    bending mode); the Floquet step count grows with that frequency and a full Floquet solve of the
+    glider on 1e10 N/m springs already overflows. On the modal basis the support modes above the
+    retained ones drop out, their effect on the low modes stays in the static constraint modes, and
+    the basis ladder states the error as for a fine mesh.
+    """
+    return build_dof_map(desc).n_dof > FINE_MESH_DOF or has_elastic_supports(desc)
 
 
 @dataclass(frozen=True, eq=False)

@@ -201,3 +201,10 @@ def check_floquet_size(desc: Description) -> None:
             f"--method floquet with tube.elements_per_span = {desc.tube.elements_per_span} ({n} DOF): above "
             f"the limit of {LIMITS['floquet_dof']} DOF for the full model (the step count grows with the highest "
             "natural frequency); use --method hill or --modes-per-plane")
+    from linear_models.mesh_policy import has_elastic_supports
+
+    if has_elastic_supports(desc):
+        raise UsageError(
+            "--method floquet with elastic [[supports]]: the full model's step count grows with the support "
+            "modes' frequency, which a stiff support spring makes arbitrarily high; use --method hill (solved "
+            "on the modal basis, linear_models.mesh_policy.is_fine)")
