@@ -50,6 +50,9 @@ __all__ = [
     "Description",
     "default_description",
     "default_toml_text",
+    "EXAMPLES",
+    "example_toml_text",
+    "example_description",
     "description_from_dict",
     "load_description",
     "dumps_description",
@@ -946,6 +949,35 @@ def load_description(path: str | Path) -> Description:
 def default_toml_text() -> str:
     """The embedded glider description as commented TOML text."""
     return resources.files(__package__).joinpath("glider.toml").read_text(encoding="utf-8")
+
+
+#: The example descriptions ``rotorstab init --example NAME`` writes: name -> one line on what it is.
+#: ``glider`` is the embedded default itself (``glider.toml``); the others are ``examples/NAME.toml``.
+EXAMPLES: dict[str, str] = {
+    "glider": "the paper's glider: a 3.8 m tube in three pinned sleeves, the rotor at its free end (the default)",
+    "mast": "the glider's tube section, material and rotor on a 1.5 m mast clamped at x = 0, zeta = 0.5 %",
+    "stepped": "the glider with a reinforced root section, rubber-mounted (elastic) sleeves and a 0.1 m hub",
+}
+
+
+def example_toml_text(name: str) -> str:
+    """The commented TOML text of the example ``name`` (a key of :data:`EXAMPLES`).
+
+    Raises
+    ------
+    DescriptionError
+        For an unknown name (the message lists the known ones).
+    """
+    if name not in EXAMPLES:
+        raise DescriptionError(f"example = {name!r}: unknown; known: {', '.join(EXAMPLES)}", "example", name)
+    if name == "glider":
+        return default_toml_text()
+    return resources.files(__package__).joinpath("examples", f"{name}.toml").read_text(encoding="utf-8")
+
+
+def example_description(name: str) -> Description:
+    """The example ``name`` (a key of :data:`EXAMPLES`), validated."""
+    return description_from_dict(tomllib.loads(example_toml_text(name)), source=f"<example {name}>")
 
 
 def default_description() -> Description:

@@ -45,12 +45,26 @@ from comparisons.cli.options import (
 
 # -- init -------------------------------------------------------------------------------
 def cmd_init(args: argparse.Namespace) -> int:
+    from physical_description import EXAMPLES, example_toml_text
+
+    if args.list:
+        if args.path is not None:
+            raise UsageError(f"PATH = {args.path!r}: --list writes nothing (give one of them)")
+        emit(args, {"examples": [{"name": k, "description": v} for k, v in EXAMPLES.items()]},
+             "\n".join(f"{k:10s} {v}" for k, v in EXAMPLES.items()))
+        return 0
+    if args.path is None:
+        raise UsageError("PATH: give the TOML file to write (or --list to name the examples)")
+    name = args.example
+    if name not in EXAMPLES:
+        raise UsageError(f"--example = {name!r}: unknown; known: {', '.join(EXAMPLES)} (rotorstab init --list)")
     p = Path(args.path)
     if p.exists() and not args.force:
         raise UsageError(f"PATH = {str(p)!r}: exists (use --force to overwrite)")
+    text = default_toml_text() if name == "glider" else example_toml_text(name)
     try:
         p.parent.mkdir(parents=True, exist_ok=True)
-        p.write_text(default_toml_text(), encoding="utf-8")
+        p.write_text(text, encoding="utf-8")
     except OSError as exc:
         raise UsageError(f"PATH = {str(p)!r}: cannot write ({exc.strerror or exc})") from exc
     emit(args, {"written": str(p)}, f"wrote {p}")
@@ -476,10 +490,14 @@ def cmd_campbell(args: argparse.Namespace) -> int:
 # -- parser -----------------------------------------------------------------------------
 def register(sub) -> None:
     """Add the linear-model commands to the ``rotorstab`` sub-parsers."""
-    s = sub.add_parser("init", help="write the default description as a commented TOML file",
-                       description="Write the embedded glider description as a commented TOML file.")
-    s.add_argument("path", metavar="PATH", help="TOML file to write")
+    s = sub.add_parser("init", help="write the default description (or an example) as a commented TOML file",
+                       description="Write the embedded glider description, or another example, as a commented "
+                                   "TOML file; --list names the examples.")
+    s.add_argument("path", metavar="PATH", nargs="?", default=None, help="TOML file to write")
     s.add_argument("--force", action="store_true", help="overwrite an existing file")
+    s.add_argument("--example", metavar="NAME", default="glider",
+                   help="which description: glider (the default), mast, stepped (see --list)")
+    s.add_argument("--list", action="store_true", help="name the examples and what each is, write nothing")
     add_common(s, config=False, out=None)
     s.set_defaults(func=cmd_init)
 
