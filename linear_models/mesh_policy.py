@@ -71,8 +71,8 @@ def is_fine(desc: Description) -> bool:
     the structure has elastic supports.
 
     An elastic support's spring is a free parameter, from a rubber mount to a support meant rigid
-    (1e12 N/m puts a support mode of the glider at 3.7e5 Hz, against 1.2e3 Hz for its highest
-    bending mode); the Floquet step count grows with that frequency and a full Floquet solve of the
+    (1e12 N/m puts a support mode of the glider at 3.7e5 Hz, against 464 Hz for the highest
+    mode of its 10-DOF pinned mesh); the Floquet step count grows with that frequency and a full Floquet solve of the
     glider on 1e10 N/m springs already overflows. On the modal basis the support modes above the
     retained ones drop out, their effect on the low modes stays in the static constraint modes, and
     the basis ladder states the error as for a fine mesh.
