@@ -14,6 +14,9 @@ This module estimates them from simulated or measured response data:
 
 * :func:`identify_from_states` -- full state observed (e.g. the 20 states of the 10-DOF beam):
   least-squares DMD ``C = Y X^+`` over one or several trajectories, with SVD truncation.
+* :func:`identify_through_channels` -- the state observed through a modal basis (a few
+  modal coordinates and their velocities, e.g. of a fine-mesh tube): full-state DMD of the
+  projected states, the modes expanded back to the full state.
 * :func:`identify_from_outputs` -- only a few output channels observed ("as measured"):
   block-Hankel embedding and the Eigensystem Realization Algorithm (ERA, Juang & Pappa 1985)
   for a free response.
@@ -68,6 +71,7 @@ All functions are pure (no I/O, no printing); invalid input raises :class:`Ident
 
 from __future__ import annotations
 
+import dataclasses
 import warnings
 from dataclasses import dataclass
 import numpy as np
@@ -81,6 +85,7 @@ __all__ = [
     "IdentificationResult",
     "Matching",
     "identify_from_states",
+    "identify_through_channels",
     "identify_from_outputs",
     "match_exponents",
     "richardson",
@@ -651,6 +656,77 @@ def identify_from_states(
         max_residual=max_residual,
         notes=notes,
     )
+
+
+def identify_through_channels(
+    trajectories,
+    period_s: float,
+    projector,
+    shapes,
+    *,
+    skip_samples: int = 0,
+    **kwargs,
+) -> IdentificationResult:
+    """Identify Floquet multipliers from full states observed through a modal basis.
+
+    Every sample ``x = [y, y']`` (``n`` coordinates and their velocities) is observed as
+    ``z = [P y, P y']`` with ``P = projector`` (``k x n``, e.g. ``Phi^T M`` for mass-normalised
+    shapes ``Phi``: an M-orthogonal projection, in which a mode outside the basis leaves no
+    trace), the first ``skip_samples`` samples of every run are left out (the transient of the
+    unobserved modes), and :func:`identify_from_states` fits the ``2 k`` observed states. The
+    identified modes (and the one-period map) are expanded back to the full state with
+    ``shapes`` (``n x k``, ``x = [Phi q, Phi q']``), so they compare with full-state
+    eigenvectors; the multipliers are those of the observed dynamics.
+
+    Parameters
+    ----------
+    trajectories : as for :func:`identify_from_states`, each sample of ``2 n`` states.
+    period_s : T_P, s.
+    projector : (k, n) real array, ``q = projector @ y``.
+    shapes : (n, k) real array, ``y = shapes @ q`` on the basis (``projector @ shapes = I``).
+    skip_samples : samples left out at the start of every run (>= 0; each run must keep at
+        least 2).
+    **kwargs : passed to :func:`identify_from_states` (rank, method, scale, ...).
+
+    Returns
+    -------
+    IdentificationResult whose ``modes`` are (2 n, r) and ``system_matrix`` (2 n, 2 n) of rank <= 2 k.
+
+    Raises
+    ------
+    IdentificationError
+        Bad shapes of the basis or the data, a negative or too large ``skip_samples``, and
+        everything :func:`identify_from_states` raises.
+    """
+    pr = np.asarray(projector, dtype=float)
+    sh = np.asarray(shapes, dtype=float)
+    if pr.ndim != 2 or sh.ndim != 2 or sh.shape != pr.shape[::-1]:
+        raise IdentificationError(f"projector {pr.shape} and shapes {sh.shape} must be (k, n) and (n, k)")
+    if not (np.all(np.isfinite(pr)) and np.all(np.isfinite(sh))):
+        raise IdentificationError("projector and shapes must be finite")
+    if isinstance(skip_samples, bool) or not isinstance(skip_samples, (int, np.integer)) or skip_samples < 0:
+        raise IdentificationError(f"skip_samples must be a whole number >= 0, got {skip_samples!r}")
+    k, n = pr.shape
+    trajs = _as_trajectories(trajectories, "trajectories", allow_1d=False)
+    if trajs[0].shape[1] != 2 * n:
+        raise IdentificationError(f"trajectories have {trajs[0].shape[1]} states, the basis needs 2 x {n}")
+    short = [i for i, a in enumerate(trajs) if a.shape[0] - skip_samples < 2]
+    if short:
+        raise IdentificationError(f"trajectories[{short[0]}]: {trajs[short[0]].shape[0]} samples, fewer than "
+                                  f"skip_samples = {skip_samples} + 2")
+    observed = [np.hstack([a[skip_samples:, :n] @ pr.T, a[skip_samples:, n:] @ pr.T]) for a in trajs]
+    res = identify_from_states(observed, period_s, **kwargs)
+    expand = np.zeros((2 * n, 2 * k))
+    expand[:n, :k] = sh
+    expand[n:, k:] = sh
+    project = np.zeros((2 * k, 2 * n))
+    project[:k, :n] = pr
+    project[k:, n:] = pr
+    modes = expand @ np.asarray(res.modes)
+    modes = modes / np.maximum(np.linalg.norm(modes, axis=0), np.finfo(float).tiny)
+    return dataclasses.replace(res, modes=modes, system_matrix=expand @ np.asarray(res.system_matrix) @ project,
+                               message=f"{res.message}; observed through {k} modal coordinates per "
+                                       f"position and velocity, first {skip_samples} sample(s) of every run left out")
 
 
 # --------------------------------------------------------------------------------------

@@ -29,6 +29,7 @@ from comparisons.results.verdict_words import AGREE, DISAGREE, FAILED, NOT_RESOL
 
 if TYPE_CHECKING:  # the multibody model is imported where it runs (exudyn loads only then)
     from mbs_models.exudyn_model import ModelLayout, ModelOptions
+    from mbs_models.modal_channels import ModalChannels
 
 __all__ = [
     "Tolerances",
@@ -50,6 +51,7 @@ __all__ = [
     "StepPlan",
     "step_plan",
     "numerical_failures",
+    "observation_channels",
 ]
 
 SystemBuilder = Callable[[Description, float], Any]
@@ -168,6 +170,26 @@ MAX_CHECK_STEPS = 2
 #: Changes of an exponent between steps below this (1/s) are identification noise, not a
 #: step error, and say nothing about the asymptotic range (a hundredth of the leading tolerance).
 STEP_CHANGE_FLOOR_1_S = 1e-5
+#: Fine meshes (more DOF than :data:`linear_models.mesh_policy.FINE_MESH_DOF`) are observed
+#: through the lowest rest modes per plane of the non-rotating structure
+#: (:func:`observation_channels`, :mod:`mbs_models.modal_channels`) instead of every state, so
+#: the runs the fit needs do not grow with the mesh. The basis holds every rest mode up to this
+#: multiple of the fastest judged mode's frequency (``StepPlan.resolve_rad_s``): a judged
+#: whirl mode at speed is a rest mode moved by the rotor's gyroscopic and tilt terms (the
+#: glider's first bending pair, 124 rad/s at rest, is 114 / 134 rad/s at 1125 rpm), and a
+#: factor 2 holds the rest mode it comes from wherever the split is below 2x.
+OBSERVE_FREQUENCY_RATIO = 2.0
+#: ... plus this many modes per plane above them: the margin that keeps the unobserved modes,
+#: whose start-up transient the rotor's coupling excites and the channels see as a bias, fast and
+#: weakly coupled (see :data:`TRANSIENT_NEPERS`; measured on the 4-per-span glider's linear
+#: monodromy, 42 sweep speeds: see docs/meshes.md).
+OBSERVE_MARGIN_MODES = 6
+#: The first periods of every run are left out of the fit until the slowest unobserved rest
+#: mode has decayed by exp(-TRANSIENT_NEPERS) (its modal decay rate at rest), and the runs are
+#: that much longer (the fit keeps ``periods`` periods). Measured on the linear monodromy of the
+#: 4-per-span glider at 2500 rpm, 8 modes per plane: leading exponent off by 1.2e-3 1/s with every
+#: sample, 6e-5 after 1.4 nepers, 9e-9 after 4.3.
+TRANSIENT_NEPERS = 4.0
 
 @dataclass(frozen=True)
 class SimulationSettings:
@@ -264,7 +286,8 @@ class Prediction:
     hill_harmonics: int | None = None  # the truncation L the Hill result used
     # a fine mesh (linear_models.mesh_policy): interior modes per plane of the basis solved on,
     # and the basis's error estimate on max Re rho, 1/s (None: the full mesh was solved). Not
-    # written by to_dict: results.json's speed point has no key for it (its schema is closed).
+    # written by to_dict: the speed point holds them as reduction_modes_per_plane and
+    # reduction_error_1_s (validate_speed), only where the mesh is fine.
     modes_per_plane: int | None = None
     reduction_error_1_s: float | None = None
 
@@ -423,16 +446,28 @@ class Identified:
         }
 
 
-def n_trajectories(desc: Description, settings: SimulationSettings) -> int:
-    """Trajectories per step size for ``desc`` (its beam state has 2 n_dof entries)."""
+def n_trajectories(desc: Description, settings: SimulationSettings, channels: ModalChannels | None = None) -> int:
+    """Trajectories per step size for ``desc`` (its beam state has 2 n_dof entries), or for the
+    observed states of ``channels`` (:func:`observation_channels`) where given."""
+    if channels is not None:
+        return settings.n_trajectories(channels.n_states)
     from linear_models.fem import build_dof_map
 
     return settings.n_trajectories(2 * build_dof_map(desc).n_dof)
 
 
+def _transient_periods(channels: ModalChannels | None, speed_rpm: float) -> int:
+    """Periods left out at the start of every run (:data:`TRANSIENT_NEPERS`); 0 without channels."""
+    return 0 if channels is None else channels.transient_periods(30.0 / speed_rpm, TRANSIENT_NEPERS)
+
+
 def _trajectories(desc: Description, speed_rpm: float, steps: int, settings: SimulationSettings, *,
-                  options: ModelOptions | None = None, layout: ModelLayout | None = None):
-    """One run per trajectory at ``steps`` per T_P, all on one model layout (built here if not given)."""
+                  options: ModelOptions | None = None, layout: ModelLayout | None = None,
+                  channels: ModalChannels | None = None):
+    """One run per trajectory at ``steps`` per T_P, all on one model layout (built here if not given).
+
+    With ``channels`` the initial states lie in their span and every run is longer by the
+    transient periods the fit leaves out."""
     from mbs_models.exudyn_model import ModelOptions, TimeGrid, default_perturbation, simulate
 
     omega = speed_rpm * math.pi / 30.0
@@ -440,25 +475,57 @@ def _trajectories(desc: Description, speed_rpm: float, steps: int, settings: Sim
     opt = ModelOptions() if options is None else options
     layout = opt.layout_for(desc) if layout is None else layout
     # identification reads x(k T_P) only: sensors written once per period (~3 % faster)
-    grid = TimeGrid(duration_s=settings.periods * tp, steps_per_period=steps, store_every_step=False)
+    periods = settings.periods if channels is None else settings.periods + _transient_periods(channels, speed_rpm)
+    grid = TimeGrid(duration_s=periods * tp, steps_per_period=steps, store_every_step=False)
     runs = []
-    for k in range(n_trajectories(desc, settings)):
-        y0 = default_perturbation(desc, settings.amplitude_m, seed=settings.seed + k, layout=layout)
+    for k in range(n_trajectories(desc, settings, channels)):
+        if channels is None:
+            y0 = default_perturbation(desc, settings.amplitude_m, seed=settings.seed + k, layout=layout)
+        else:
+            y0 = channels.perturbation(settings.amplitude_m, settings.seed + k)
         runs.append(simulate(desc, speed_rpm, grid, opt, initial_beam_state=y0, layout=layout))
     return runs
 
 
 def fit_at_steps(desc: Description, speed_rpm: float, steps: int, st: SimulationSettings, *,
-                 options: ModelOptions | None = None, layout: ModelLayout | None = None):
-    """Runs at ``steps`` per T_P and their full-state identification: (identification, runs).
+                 options: ModelOptions | None = None, layout: ModelLayout | None = None,
+                 channels: ModalChannels | None = None):
+    """Runs at ``steps`` per T_P and their identification: (identification, runs).
 
     ``options`` : the multibody model's options (default :class:`~mbs_models.exudyn_model.ModelOptions`);
-    ``layout`` : its layout of ``desc`` if the caller built it once (built here otherwise).
+    ``layout`` : its layout of ``desc`` if the caller built it once (built here otherwise);
+    ``channels`` : observe the runs through these modal channels
+    (:func:`mbs_models.identification.identify_through_channels`, the transient periods left
+    out) instead of every state (None: full-state DMD).
     """
-    from mbs_models.identification import identify_from_states
+    from mbs_models.identification import identify_from_states, identify_through_channels
 
-    runs = _trajectories(desc, speed_rpm, steps, st, options=options, layout=layout)
-    return identify_from_states([r.states for r in runs], runs[0].parameter_period_s), runs
+    runs = _trajectories(desc, speed_rpm, steps, st, options=options, layout=layout, channels=channels)
+    if channels is None:
+        return identify_from_states([r.states for r in runs], runs[0].parameter_period_s), runs
+    return identify_through_channels([r.states for r in runs], runs[0].parameter_period_s, channels.projector,
+                                     channels.shapes, skip_samples=_transient_periods(channels, speed_rpm)), runs
+
+
+def observation_channels(desc: Description, plan: StepPlan) -> ModalChannels | None:
+    """The modal channels a point's multibody runs are observed through, or None (every state).
+
+    None where the mesh is not fine (:func:`linear_models.mesh_policy.is_fine`: the paper mesh
+    and anything up to its size keep the full-state identification). Otherwise the lowest
+    rest modes per plane of the non-rotating structure: every mode up to
+    :data:`OBSERVE_FREQUENCY_RATIO` times ``plan.resolve_rad_s`` (the fastest mode the verdict
+    judges) in either plane, plus :data:`OBSERVE_MARGIN_MODES`, at most a plane's modes.
+    """
+    from linear_models.mesh_policy import is_fine
+
+    if not is_fine(desc):
+        return None
+    from mbs_models.modal_channels import modal_channels, rest_modes_by_plane
+
+    planes, _ = rest_modes_by_plane(desc)
+    limit = OBSERVE_FREQUENCY_RATIO * plan.resolve_rad_s
+    held = max(int(np.count_nonzero(pl.frequencies_rad_s <= limit)) for pl in planes)
+    return modal_channels(desc, min(held + OBSERVE_MARGIN_MODES, min(pl.n_modes for pl in planes)))
 
 
 @dataclass(frozen=True)
@@ -544,7 +611,7 @@ def predicted_near_boundary(pred: Prediction, st: SimulationSettings) -> bool:
 
 def identify_mbs(desc: Description, speed_rpm: float, settings: SimulationSettings | None = None, *,
                  refine: bool = False, options: ModelOptions | None = None,
-                 plan: StepPlan | None = None) -> Identified:
+                 plan: StepPlan | None = None, channels: ModalChannels | None = None) -> Identified:
     """Simulate at two step sizes (a third where needed), identify, extrapolate (see module docstring).
 
     With ``settings.screen_pair`` (the default) the half-step pair (n1/2, n1) is run first;
@@ -568,6 +635,10 @@ def identify_mbs(desc: Description, speed_rpm: float, settings: SimulationSettin
     :class:`~mbs_models.exudyn_model.ModelOptions`); its layout of ``desc`` is built once
     here and serves every run of the point.
 
+    ``channels`` (:func:`observation_channels`): every run is observed through these modal
+    channels (:func:`fit_at_steps`); the exponents are still the full simulation's, the modes
+    are expanded to the full state. None: full-state DMD.
+
     Raises
     ------
     mbs_models.exudyn_model.SimulationError
@@ -583,7 +654,7 @@ def identify_mbs(desc: Description, speed_rpm: float, settings: SimulationSettin
 
     def run(n: int) -> None:
         if n not in fits:
-            fits[n] = fit_at_steps(desc, speed_rpm, n, st, options=opt, layout=layout)
+            fits[n] = fit_at_steps(desc, speed_rpm, n, st, options=opt, layout=layout, channels=channels)
 
     screened = st.screen_pair is not None and not refine
     pair = st.screen_pair if screened else st.steps_per_period
@@ -808,7 +879,8 @@ def mac(a: np.ndarray, b: np.ndarray) -> float:
 def compare(pred: Prediction, identified_exponents: np.ndarray, tol: Tolerances | None = None,
             identified_modes: np.ndarray | None = None,
             error_estimates: np.ndarray | None = None,
-            mode_error_estimates: np.ndarray | None = None) -> PointComparison:
+            mode_error_estimates: np.ndarray | None = None,
+            observed_top_rad_s: float | None = None) -> PointComparison:
     """Match identified exponents (1/s) to the Floquet exponents and judge agreement.
 
     With ``identified_modes`` (columns aligned with the exponents, full state [y, y'])
@@ -826,6 +898,15 @@ def compare(pred: Prediction, identified_exponents: np.ndarray, tol: Tolerances 
     shape is held to 1 - MAC <= (1 - ``mode_mac_min``) + its estimate: where the estimate
     exceeds the MAC tolerance and 1 - MAC is within that sum, the mode is *not resolved* (its
     exponent may still agree); beyond the sum it differs (a wrong model's shapes stay rejected).
+
+    With ``observed_top_rad_s`` (the highest rest frequency of the modal channels the runs were
+    observed through, :func:`observation_channels`) a predicted exponent in the window whose
+    mode lies above the basis (its frequency, the |Im| of the Hill exponent with the nearest
+    multiplier, exceeds it) cannot be seen by the identification: it is *not observed*, counted
+    among the not resolved (``n_not_resolved``, its row ``resolved`` false, its delta and shape
+    not judged; missing from the identification it is not "not identified"), and a reason says
+    so. The window is not cut below the basis: a point whose judged modes are not all observed
+    is not confirmed.
     """
     from mbs_models.identification import match_exponents
 
@@ -835,11 +916,14 @@ def compare(pred: Prediction, identified_exponents: np.ndarray, tol: Tolerances 
            else np.asarray(error_estimates, dtype=float).reshape(-1))
     m = match_exponents(ident_exp, pred.floquet_exponents, pred.period_s)
     lead_pred = pred.floquet_max_real_exponent
+    unseen = _unobserved(pred, t.exponent_window_1_s, observed_top_rad_s)
     i_lead = int(np.argmax(ident_exp.real))
     ident_max = float(ident_exp.real[i_lead])
     lead_delta = float(ident_max - lead_pred)
     lead_limit = t.leading_exponent_1_s
     lead_resolved = bool(est[i_lead] <= lead_limit or abs(lead_delta) > lead_limit + est[i_lead])
+    if int(np.argmax(pred.floquet_exponents.real)) in unseen:  # the leading mode is above the basis
+        lead_resolved = False
     twins = {i_lead} | {int(k) for k in np.flatnonzero(np.abs(ident_exp - np.conj(ident_exp[i_lead]))
                                                          <= 1e-9 * max(1.0, abs(ident_exp[i_lead])))}
     matched = []
@@ -865,7 +949,12 @@ def compare(pred: Prediction, identified_exponents: np.ndarray, tol: Tolerances 
         if mest is not None and "mac" in row:
             row["mode_error_estimate"] = float(mest[i])
         beyond = False
-        if row["judged"]:
+        if row["judged"] and j in unseen:  # above the observed basis: its partner cannot be its mode
+            n_judged += 1
+            row["resolved"] = False
+            n_not_resolved += 1
+            lead_counted = lead_counted or i in twins
+        elif row["judged"]:
             n_judged += 1
             limit = lead_limit if i in twins else t.exponent_1_s
             row["resolved"] = bool(est[i] <= limit)
@@ -891,6 +980,9 @@ def compare(pred: Prediction, identified_exponents: np.ndarray, tol: Tolerances 
     if not np.isfinite(min_mac) or min_mac < t.mode_mac_min:
         reasons.append(f"a judged mode shape differs: MAC = {min_mac:.6f} (< {t.mode_mac_min})")
     missing = [j for j in m.unmatched_predicted if pred.floquet_exponents[j].real > t.exponent_window_1_s]
+    unseen_missing = [j for j in missing if j in unseen]
+    n_not_resolved += len(unseen_missing)
+    missing = [j for j in missing if j not in unseen]
     if missing:
         reasons.append(f"{len(missing)} predicted exponent(s) with Re > {t.exponent_window_1_s} 1/s not identified")
     if window_delta > t.exponent_1_s:
@@ -903,9 +995,14 @@ def compare(pred: Prediction, identified_exponents: np.ndarray, tol: Tolerances 
     elif not lead_counted:
         n_not_resolved += 1
     verdict = DISAGREE if reasons else NOT_RESOLVED if n_not_resolved else AGREE
-    if verdict == NOT_RESOLVED:
-        reasons.append(f"{n_not_resolved} judged exponent(s) or mode shape(s) not resolved: the identification's "
-                       "error estimate exceeds the tolerance (a finer step or a longer record would resolve them)")
+    if verdict == NOT_RESOLVED and n_not_resolved > len(unseen):
+        reasons.append(f"{n_not_resolved - len(unseen)} judged exponent(s) or mode shape(s) not resolved: the "
+                       "identification's error estimate exceeds the tolerance (a finer step or a longer record "
+                       "would resolve them)")
+    if unseen:
+        reasons.append(f"{len(unseen)} predicted exponent(s) with Re > {t.exponent_window_1_s} 1/s not observed: "
+                       f"their modes lie above the observed modal basis (top {observed_top_rad_s:.6g} rad/s; a basis "
+                       "with more modes per plane would observe them)")
     return PointComparison(
         min_mac=min_mac,
         leading_delta_re_1_s=lead_delta, max_window_delta_re_1_s=window_delta, matched=tuple(matched),
@@ -913,6 +1010,25 @@ def compare(pred: Prediction, identified_exponents: np.ndarray, tol: Tolerances 
         identified_stable=judged.identified_stable,
         verdict=verdict, reasons=tuple(reasons), n_judged=n_judged, n_not_resolved=n_not_resolved,
     )
+
+
+def _unobserved(pred: Prediction, window_1_s: float, top_rad_s: float | None) -> set[int]:
+    """Indices of the predicted Floquet exponents in the window whose mode lies above ``top_rad_s``.
+
+    A Floquet exponent's imaginary part is folded into one parameter frequency; its mode's own
+    frequency is the |Im| of the Hill exponent with the nearest multiplier exp(rho T_P).
+    """
+    if top_rad_s is None:
+        return set()
+    fe = np.asarray(pred.floquet_exponents, dtype=complex)
+    he = np.asarray(pred.hill_exponents, dtype=complex)
+    he = he[np.isfinite(he)]
+    if he.size == 0:
+        return set()
+    tp = pred.period_s
+    dist = np.abs(np.exp(fe[:, None] * tp) - np.exp(he[None, :] * tp))
+    freq = np.abs(he.imag[np.argmin(dist, axis=1)])
+    return {int(j) for j in np.flatnonzero((fe.real > window_1_s) & (freq > top_rad_s))}
 
 
 def validate_speed(desc: Description, speed_rpm: float, settings: SimulationSettings | None = None,
@@ -953,23 +1069,33 @@ def _validate_into(entry: dict, desc: Description, speed_rpm: float, st: Simulat
     try:
         pred = predict(desc, speed_rpm, harmonics=harmonics)
         entry.update(pred.to_dict())
+        if pred.modes_per_plane is not None:  # a fine mesh: the linear side solved on a modal basis
+            entry["reduction_modes_per_plane"] = pred.modes_per_plane
+            entry["reduction_error_1_s"] = pred.reduction_error_1_s
         plan = step_plan(pred, tolerances)
-        ident = identify_mbs(desc, speed_rpm, st, refine=predicted_near_boundary(pred, st), plan=plan)
+        channels = observation_channels(desc, plan)
+        ident = identify_mbs(desc, speed_rpm, st, refine=predicted_near_boundary(pred, st), plan=plan,
+                             channels=channels)
         entry["identified"] = ident.to_dict()
         t = tolerances or Tolerances()
-        cmp_ = compare(pred, ident.exponents, t, ident.modes, ident.error_estimate, ident.mode_error_estimate)
+        cmp_ = compare(pred, ident.exponents, t, ident.modes, ident.error_estimate, ident.mode_error_estimate,
+                       observed_top_rad_s=None if channels is None else channels.top_rad_s)
         entry["tolerances"] = t.to_dict()
         entry.update(cmp_.to_dict())
         per_cycle = plan.steps_per_mode_cycle(ident.steps_per_period[0], ident.period_s)
         entry["settings"] = {
             "step_s": list(ident.step_s), "steps_per_period": list(ident.steps_per_period), "periods": st.periods, "duration_s": st.periods * ident.period_s,
-            "amplitude_m": st.amplitude_m, "trajectories": n_trajectories(desc, st),
+            "amplitude_m": st.amplitude_m, "trajectories": n_trajectories(desc, st, channels),
             "max_amplitude_m": ident.max_amplitude_m, "richardson_order": 2,
             "wall_time_s": ident.wall_time_s,
             "resolve_rad_s": plan.resolve_rad_s,
             "steps_per_mode_cycle": per_cycle,
             "check_steps_per_period": ident.check_steps_per_period,
         }
+        if channels is not None:  # what the identification could see (absent: every state)
+            entry["settings"].update({
+                "observed_modes_per_plane": channels.modes_per_plane, "observed_top_rad_s": channels.top_rad_s,
+                "transient_periods": _transient_periods(channels, speed_rpm)})
     except numerical_failures() as exc:  # a sweep records why a point failed and goes on; a bug propagates
         logger.info("validate point at %g rpm failed", float(speed_rpm), exc_info=True)
         entry["status"] = "failed"

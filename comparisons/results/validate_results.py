@@ -302,13 +302,17 @@ class PointSettings:
     ``resolve_rad_s`` (the fastest mode the step resolves), ``steps_per_mode_cycle`` (the
     coarse step's steps per cycle of it, null without one) and ``check_steps_per_period``
     (the third step that checked the pair, null if not needed) in files written before the
-    step was chosen from the judged modes.
+    step was chosen from the judged modes. ``observed_modes_per_plane``,
+    ``observed_top_rad_s`` (the highest rest frequency of the modal basis the runs were
+    observed through, rad/s) and ``transient_periods`` (periods left out at the start of every
+    run) are there only where a fine mesh was observed through a modal basis (absent: every state).
     """
 
     SCHEMA_DEF: ClassVar[str] = "point_settings"
     KEYS: ClassVar[tuple[str, ...]] = ("step_s", "steps_per_period", "periods", "duration_s", "amplitude_m",
                                        "trajectories", "max_amplitude_m", "richardson_order", "wall_time_s",
-                                       "resolve_rad_s", "steps_per_mode_cycle", "check_steps_per_period")
+                                       "resolve_rad_s", "steps_per_mode_cycle", "check_steps_per_period",
+                                       "observed_modes_per_plane", "observed_top_rad_s", "transient_periods")
 
     step_s: list
     periods: int
@@ -322,6 +326,9 @@ class PointSettings:
     resolve_rad_s: float | Any = ABSENT
     steps_per_mode_cycle: float | None | Any = ABSENT
     check_steps_per_period: int | None | Any = ABSENT
+    observed_modes_per_plane: int | Any = ABSENT
+    observed_top_rad_s: float | Any = ABSENT
+    transient_periods: int | Any = ABSENT
 
     @classmethod
     def from_dict(cls, d: Any, path: KeyPath = ()) -> PointSettings:
@@ -336,7 +343,10 @@ class PointSettings:
                    wall_time_s=_get(d, "wall_time_s", path, number),
                    resolve_rad_s=_opt(d, "resolve_rad_s", path, number),
                    steps_per_mode_cycle=_opt(d, "steps_per_mode_cycle", path, _num_or_null),
-                   check_steps_per_period=_opt(d, "check_steps_per_period", path, _int_or_null))
+                   check_steps_per_period=_opt(d, "check_steps_per_period", path, _int_or_null),
+                   observed_modes_per_plane=_opt(d, "observed_modes_per_plane", path, integer),
+                   observed_top_rad_s=_opt(d, "observed_top_rad_s", path, number),
+                   transient_periods=_opt(d, "transient_periods", path, integer))
 
     def to_dict(self) -> dict:
         out = {"step_s": list(self.step_s)}
@@ -358,10 +368,14 @@ class SpeedPoint:
     ``tolerances`` (the limits and judged window the point was judged with), ``n_judged`` and
     ``n_not_resolved`` (judged exponents, and those whose error estimate exceeds their
     tolerance) are :data:`ABSENT` in files written before the verdict knew "not resolved".
+    ``reduction_modes_per_plane`` and ``reduction_error_1_s`` (the modal basis the linear
+    prediction was solved on where the mesh is fine, and its error estimate on max Re rho, 1/s)
+    are there only for a fine mesh.
     """
 
     SCHEMA_DEF: ClassVar[str] = "speed_point"
-    KEYS: ClassVar[tuple[str, ...]] = ("speed_rpm", "status", "message", "hill", "floquet", "identified",
+    KEYS: ClassVar[tuple[str, ...]] = ("speed_rpm", "status", "message", "hill", "floquet",
+                                       "reduction_modes_per_plane", "reduction_error_1_s", "identified",
                                        "tolerances", "n_judged", "n_not_resolved",
                                        "leading_delta_re_1_s", "max_window_delta_re_1_s", "min_mac", "matched",
                                        "predicted_stable", "identified_stable", "verdict", "reasons",
@@ -391,6 +405,8 @@ class SpeedPoint:
     n_judged: int | Any = ABSENT
     n_not_resolved: int | Any = ABSENT
     traceback: str | Any = ABSENT
+    reduction_modes_per_plane: int | Any = ABSENT
+    reduction_error_1_s: float | None | Any = ABSENT
 
     @property
     def ok(self) -> bool:
@@ -411,6 +427,8 @@ class SpeedPoint:
             speed_rpm=_get(d, "speed_rpm", path, number), status=status, message=_get(d, "message", path, string),
             verdict=_opt(d, "verdict", path, _point_verdict),
             hill=_opt(d, "hill", path, HillBlock.from_dict), floquet=_opt(d, "floquet", path, FloquetBlock.from_dict),
+            reduction_modes_per_plane=_opt(d, "reduction_modes_per_plane", path, integer),
+            reduction_error_1_s=_opt(d, "reduction_error_1_s", path, _num_or_null),
             identified=_opt(d, "identified", path, IdentifiedBlock.from_dict),
             tolerances=_opt(d, "tolerances", path, ValidateTolerances.from_dict),
             n_judged=_opt(d, "n_judged", path, integer), n_not_resolved=_opt(d, "n_not_resolved", path, integer),
@@ -432,6 +450,9 @@ class SpeedPoint:
         """The entry as :func:`comparisons.harness.validation.validate_speed` and the sweep write it."""
         out: dict[str, Any] = {"speed_rpm": self.speed_rpm, "status": self.status, "message": self.message}
         for k in ("hill", "floquet", "identified"):
+            if k == "identified":
+                _put(out, "reduction_modes_per_plane", self.reduction_modes_per_plane)
+                _put(out, "reduction_error_1_s", self.reduction_error_1_s)
             v = getattr(self, k)
             _put(out, k, v.to_dict() if v is not ABSENT else ABSENT)
         _put(out, "tolerances", self.tolerances.to_dict() if self.tolerances is not ABSENT else ABSENT)
