@@ -334,3 +334,18 @@ def test_offset_unbalance_force_puts_the_moment_on_the_slopes():
     f = unbalance_force(dm.n_dof, dm.tip_displacements, 1e-4, om, tip_slopes=dm.tip_slopes, offset_m=0.2)
     np.testing.assert_allclose(f[list(dm.tip_slopes)], 0.2 * f[list(dm.tip_displacements)], rtol=EXACT,
                                err_msg="T^T (f, 0) = (f, a f)")
+
+
+def test_a_campaign_plan_varies_a_support_and_a_section():
+    from pathlib import Path
+
+    from comparisons.campaign.plan import plan_from_dict
+
+    examples = Path(__file__).resolve().parents[1] / "physical_description" / "examples"
+    plan = plan_from_dict({"base": "stepped.toml",
+                           "grid": {"supports[1].stiffness_n_m": [1.0e6, 4.0e6],
+                                    "tube.sections[0].wall_thickness_m": [0.0025, 0.003]},
+                           "run": {"speeds_rpm": "900:1300:5", "mbs_speeds": "none"}}, base_dir=examples)
+    got = sorted((v.description.supports[1].stiffness_n_m, v.description.tube.sections[0].wall_thickness_m)
+                 for v in plan.variants)
+    assert got == [(1.0e6, 0.0025), (1.0e6, 0.003), (4.0e6, 0.0025), (4.0e6, 0.003)]
