@@ -7,9 +7,10 @@ GenericODE2 tube carries the shared fem matrices. The references are
 
 * the frequency equation of an Euler-Bernoulli beam with a root spring / clamp and a rigid
   tip body on a hub, solved by the exact field transfer matrix of each uniform section
-  (Pestel & Leckie, *Matrix Methods in Elastomechanics*, 1963, ch. 5; the boundary
-  conditions of a rigid tip body: Meirovitch, *Fundamentals of Vibrations*, 2001, sec. 8.4),
-  written here from the textbook, not from the fem code;
+  (Pestel & Leckie, *Matrix Methods in Elastomechanics*, 1963; the natural boundary
+  conditions of springs and a rigid tip body follow from the beam's energy by Hamilton's
+  principle, e.g. Meirovitch, *Fundamentals of Vibrations*, 2001), written here from the
+  textbook, not from the fem code;
 * the rest frequencies of :func:`linear_models.fem.modes_at_rest` (the shared structural
   matrices plus the rotor's constant inertia as the linear model adds it), an independent
   implementation of supports and hub on the linear side;
@@ -61,8 +62,8 @@ BEAM_ELEMENT_RTOL = 1e-2
 #: frequency shifts up to 1.5e-6 relative, inside the 1e-5 the limit k -> infinity is asked to meet.
 RIGID_SPRING_N_M = 1.0e12
 RIGID_SPRING_RTOL = 1e-5
-#: A frequency this small (Hz) is a rigid-body mode of the linearisation (round-off of an
-#: exactly singular K: ~1e-5 Hz measured).
+#: A frequency this small (Hz) is a rigid-body mode: a root rotation on 1e-6 N m/rad gives
+#: 2.1e-4 Hz (one plane) and 0 (the other, round-off clipped), the first elastic mode 34 Hz.
 RIGID_MODE_HZ = 1e-3
 
 
@@ -116,7 +117,7 @@ def _segment_transfer(length_m: float, ei: float, rho_a: float, omega: float) ->
 def _frequency_determinant(omega: float, segments, ei_name: str, root: dict, tip: tuple) -> float:
     """det of the two tip conditions over the two free root states (zero at a natural frequency).
 
-    Root (x = 0): clamped W = W' = 0; elastic EI W''' = -k W, EI W'' = k_r W' (Meirovitch).
+    Root (x = 0): clamped W = W' = 0; elastic EI W''' = -k W, EI W'' = k_r W' (natural conditions).
     Tip body of mass m and rotary inertia J about its centre at distance d beyond the tip:
     centre displacement U = W + d W', EI W''' = -omega^2 m U, EI W'' = omega^2 (J W' + m d U).
     """
@@ -296,6 +297,22 @@ def test_rotor_initial_state_follows_the_hub():
     p_rot = np.asarray(h.mbs.GetNodeOutput(h.rotor_node, ovt.Position))
     np.testing.assert_allclose(p_rot, p_tip + r_tip @ [OFFSET_M, 0.0, 0.0], rtol=0, atol=1e-15,
                                err_msg="rotor node off the rigid hub at t = 0")
+
+
+def test_beam_tube_mass_without_the_rotor_does_not_depend_on_the_hub():
+    """beam_tube_linearization removes the rotor on its hub, m [[1, d], [d, d^2]] + J_m on the tip
+    (displacement, slope): what is left is the tube's own mass, the same with or without a hub."""
+    from mbs_models.exudyn_model import beam_tube_linearization
+
+    on_hub = beam_tube_linearization(_mast(offset_m=OFFSET_M))
+    at_tip = beam_tube_linearization(_mast())
+    assert on_hub.labels == at_tip.labels
+    np.testing.assert_allclose(on_hub.mass_tube, at_tip.mass_tube, rtol=0.0,
+                               atol=SAME_MATRICES_RTOL * np.abs(at_tip.mass_tube).max(),
+                               err_msg="beam-element tube mass with the rotor on a hub removed")
+    i, j = on_hub.tip_displacements[1], on_hub.tip_slopes[1]
+    r = _mast().rotor
+    assert abs((on_hub.mass - at_tip.mass)[i, j] - r.mass_kg * OFFSET_M) < 1e-9, "hub coupling m d missing"
 
 
 # --------------------------------------------------------------------------- sections, beam elements
