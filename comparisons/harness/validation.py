@@ -167,6 +167,16 @@ ASYMPTOTIC_RATIO_TOL = 1.0
 #: stiffness_factor_z 0.8, zeta 0.5 %: (425, 850, 1700) per T_P were not in range for the
 #: second bending pair while (850, 1700) agreed with Floquet to 4e-5 1/s.
 MAX_CHECK_STEPS = 2
+#: After those, one more halving where an estimate still exceeds its tolerance (the point would be
+#: *not resolved*). Measured on a validator-campaign design (zeta 0.32 %, ``stiffness_factor_z``
+#: 0.88, dJ 0.086 kg m^2) at 1264.9 rpm, inside an unstable band: the -2.383 +- 93.0i 1/s pair,
+#: 3 1/s from a -4.50 +- 96.2i neighbour, came out of the steps (118, 236, 472, 944, 1888) per T_P
+#: at -2.956, -2.324, -2.3808, -2.38276 (Floquet -2.38287) with its shape's estimate falling
+#: 9.8e-3, 3.6e-3, 1.1e-4, 6.1e-6 (tolerance 1e-4): two checks left it not resolved, the third
+#: resolves it. It runs only where an exponent identified in the window (or its shape) still has an
+#: estimate above its tolerance after the two checks -- where the verdict would be *not resolved*
+#: -- so a point whose every estimate is within its tolerance runs exactly as before.
+UNRESOLVED_CHECK_STEPS = 1
 #: Changes of an exponent between steps below this (1/s) are identification noise, not a
 #: step error, and say nothing about the asymptotic range (a hundredth of the leading tolerance).
 STEP_CHANGE_FLOOR_1_S = 1e-5
@@ -576,6 +586,27 @@ class StepPlan:
         return bool(np.any(~(err[judged] < CHECK_FRACTION * self.exponent_tolerance_1_s))
                     or np.any(~(corr[judged] <= self.exponent_tolerance_1_s)))
 
+    def unresolved(self, exponents: np.ndarray, errors: np.ndarray, corrections: np.ndarray,
+                   mode_errors: np.ndarray | None = None) -> bool:
+        """True if a judged exponent's estimated error exceeds the tolerance it is judged with (the
+        leading one's: ``leading_tolerance_1_s``), or a judged mode shape's estimated 1 - MAC exceeds
+        the MAC tolerance: what :func:`compare` would report *not resolved* (``corrections`` is
+        unused; the signature is :meth:`needs_check`'s, so the two rules are interchangeable)."""
+        ex = np.asarray(exponents, dtype=complex)
+        if ex.size == 0:
+            return False
+        judged = ex.real > self.window_1_s
+        err = np.asarray(errors, dtype=float)
+        limit = np.full(ex.size, self.exponent_tolerance_1_s)
+        top = ex[int(np.argmax(ex.real))]  # the leading exponent and its conjugate, as compare's twins
+        limit[np.abs(ex.real - top.real) <= 1e-9 * max(1.0, abs(top))] = self.leading_tolerance_1_s
+        if np.any(~(err[judged] <= limit[judged])):
+            return True
+        if mode_errors is not None:
+            me = np.asarray(mode_errors, dtype=float)
+            return bool(np.any(~(me[judged] <= self.mode_tolerance)))
+        return False
+
     def limit_errors(self, corrections: np.ndarray, sigma: np.ndarray, fine_step_s: float) -> np.ndarray:
         """Estimated error of each Richardson limit (1/s) from its h^2 correction and the fit's sigma.
 
@@ -675,9 +706,10 @@ def identify_mbs(desc: Description, speed_rpm: float, settings: SimulationSettin
         tp0 = fits[pair[1]][0].period_s
         corr = _correction(ex)
         err = plan.limit_errors(corr, _fit_sigma(fits, pair, ex), tp0 / pair[1])
-        for _ in range(MAX_CHECK_STEPS):
+        for k in range(MAX_CHECK_STEPS + UNRESOLVED_CHECK_STEPS):
             mode_err = _mode_errors(fits, pair, ex, _extrapolate_modes(fits, pair, ex))
-            if not plan.needs_check(ex.exponents, err, corr, mode_err):
+            check_rule = plan.needs_check if k < MAX_CHECK_STEPS else plan.unresolved
+            if not check_rule(ex.exponents, err, corr, mode_err):
                 break
             check = 2 * pair[1]
             run(check)
