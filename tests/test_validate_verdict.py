@@ -107,6 +107,27 @@ def test_the_third_step_runs_only_where_an_estimate_nears_its_tolerance():
     assert plan.needs_check(EXPONENTS, low, big_step)
 
 
+def test_the_last_halving_runs_only_where_the_verdict_would_be_not_resolved():
+    plan = StepPlan(resolve_rad_s=632.0, min_coarse_steps=403)
+    near = np.full(len(EXPONENTS), 1e-7)
+    near[2] = CHECK_FRACTION * TOL.exponent_1_s  # asks for a check, but is within its tolerance
+    assert plan.needs_check(EXPONENTS, near, near) and not plan.unresolved(EXPONENTS, near, near)
+    est = np.full(len(EXPONENTS), 1e-6)
+    est[2:4] = SHIFT_1_S  # the estimate of the not-resolved case above: the rule and the verdict agree
+    assert plan.unresolved(EXPONENTS, est, est)
+    assert compare(_prediction(EXPONENTS), _shifted(), NO_MAC, None, est).verdict == NOT_RESOLVED
+    lead = np.full(len(EXPONENTS), 1e-6)
+    lead[1] = 2 * TOL.leading_exponent_1_s  # the leading pair's conjugate: judged with the leading tolerance
+    assert plan.unresolved(EXPONENTS, lead, lead)
+    far_out = np.full(len(EXPONENTS), 1e-6)
+    far_out[4] = 10 * TOL.exponent_1_s  # outside the window: not judged
+    assert not plan.unresolved(EXPONENTS, far_out, far_out)
+    mode_err = np.zeros(len(EXPONENTS))
+    mode_err[3] = 2 * (1 - TOL.mode_mac_min)  # a judged shape's estimate above the MAC tolerance
+    low = np.full(len(EXPONENTS), 1e-6)
+    assert plan.unresolved(EXPONENTS, low, low, mode_err)
+
+
 def test_summary_counts_the_points_not_resolved_and_is_not_confirmed():
     pts = (SpeedPoint(speed_rpm=300.0, status="ok", message="", verdict=NOT_RESOLVED, leading_delta_re_1_s=1e-6),
            SpeedPoint(speed_rpm=600.0, status="ok", message="", verdict=AGREE, leading_delta_re_1_s=2e-6))
