@@ -191,14 +191,18 @@ STEP_CHANGE_FLOOR_1_S = 1e-5
 OBSERVE_FREQUENCY_RATIO = 2.0
 #: ... plus this many modes per plane above them: the margin that keeps the unobserved modes,
 #: whose start-up transient the rotor's coupling excites and the channels see as a bias, fast and
-#: weakly coupled (see :data:`TRANSIENT_NEPERS`; measured on the 4-per-span glider's linear
-#: monodromy, 42 sweep speeds: see docs/meshes.md).
+#: weakly coupled. Measured with the runs' own rule (initial states in the basis, 11 periods kept,
+#: the transient left out as :data:`TRANSIENT_NEPERS` says) on the linear monodromy of the
+#: 4-per-span glider at 300, 1125, 1299.07, 1308.15, 1969 and 2500 rpm, worst |Re| error of the
+#: leading and every window exponent: 1.1e-4 1/s with a margin of 4 (5 modes per plane), 1.7e-5
+#: with 6 (7 modes); 6 with nothing left out: 1.4e-3. On 8 per span (1125, 1299.07 rpm): 7.6e-7.
 OBSERVE_MARGIN_MODES = 6
 #: The first periods of every run are left out of the fit until the slowest unobserved rest
 #: mode has decayed by exp(-TRANSIENT_NEPERS) (its modal decay rate at rest), and the runs are
 #: that much longer (the fit keeps ``periods`` periods). Measured on the linear monodromy of the
 #: 4-per-span glider at 2500 rpm, 8 modes per plane: leading exponent off by 1.2e-3 1/s with every
-#: sample, 6e-5 after 1.4 nepers, 9e-9 after 4.3.
+#: sample, 6e-5 after 1.4 nepers, 9e-9 after 4.3; over the six speeds above with 7 modes per
+#: plane the worst error is 5.9e-5 at 3 nepers, 1.7e-5 at 4 (1-4 periods left out).
 TRANSIENT_NEPERS = 4.0
 
 @dataclass(frozen=True)
@@ -520,15 +524,17 @@ def fit_at_steps(desc: Description, speed_rpm: float, steps: int, st: Simulation
 def observation_channels(desc: Description, plan: StepPlan) -> ModalChannels | None:
     """The modal channels a point's multibody runs are observed through, or None (every state).
 
-    None where the mesh is not fine (:func:`linear_models.mesh_policy.is_fine`: the paper mesh
-    and anything up to its size keep the full-state identification). Otherwise the lowest
-    rest modes per plane of the non-rotating structure: every mode up to
-    :data:`OBSERVE_FREQUENCY_RATIO` times ``plan.resolve_rad_s`` (the fastest mode the verdict
-    judges) in either plane, plus :data:`OBSERVE_MARGIN_MODES`, at most a plane's modes.
+    None up to :data:`linear_models.mesh_policy.FINE_MESH_DOF` DOF (the paper mesh and anything
+    up to that size keep the full-state identification; the size alone decides, as the number
+    of states the full-state fit needs is what grows). Otherwise the lowest rest modes per
+    plane of the non-rotating structure: every mode up to :data:`OBSERVE_FREQUENCY_RATIO` times
+    ``plan.resolve_rad_s`` (the fastest mode the verdict judges) in either plane, plus
+    :data:`OBSERVE_MARGIN_MODES`, at most a plane's modes.
     """
-    from linear_models.mesh_policy import is_fine
+    from linear_models.fem import build_dof_map
+    from linear_models.mesh_policy import FINE_MESH_DOF
 
-    if not is_fine(desc):
+    if build_dof_map(desc).n_dof <= FINE_MESH_DOF:
         return None
     from mbs_models.modal_channels import modal_channels, rest_modes_by_plane
 
