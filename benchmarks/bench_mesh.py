@@ -1,6 +1,7 @@
 """Cost and answers of the linear commands against the mesh: fine meshes at the paper mesh's cost.
 
 Run:  python benchmarks/bench_mesh.py [--meshes 1,2,4,8,16,32] [--figure PATH] [--skip-table]
+      python benchmarks/bench_mesh.py --validate [--validate-meshes 1,4,8] [--validate-speeds RPMS]
 
 Every row runs the command a user runs (``python -m comparisons ... --json`` in a fresh
 interpreter, one BLAS thread, ``--workers 1``) on the default glider with
@@ -23,6 +24,14 @@ the number to compare on a shared machine). The baseline of every ratio is the 1
 5. the cost-versus-mesh table (map of one damping ratio and asymmetry at 200 speeds, as
    the issue measured it; stability at 1299.2855 rpm; model with the meshes up to that
    one) and its figure (``--figure``, default docs/figures/mesh_cost.png).
+
+``--validate`` (minutes: only this section runs) measures the multibody side instead:
+``rotorstab validate --sweep-only --workers 2`` (the 42 default speeds, or
+``--validate-speeds``) on each of ``--validate-meshes`` against 1 element per span in the
+same invocation: wall, CPU (the child and its pool), agreeing speeds, max |leading delta|,
+and per point the runs, the step pair, the DOF and the modal basis observed; then one speed
+(1125 rpm) of the 4-element tube identified from every state (the full-state DMD that fine
+meshes no longer use), for the cost the basis saves.
 """
 
 import os
@@ -202,6 +211,70 @@ def cost_table(tmp: Path, meshes: tuple[int, ...], figure: Path | None) -> None:
         print(f"figure: {figure}")
 
 
+FULL_STATE_POINT = """
+import time
+from comparisons.harness.validation import identify_mbs, n_trajectories, predict, step_plan, SimulationSettings
+from physical_description import default_description
+d = default_description().with_tube(elements_per_span={eps})
+p = predict(d, {rpm!r})
+i = identify_mbs(d, {rpm!r}, refine=False, plan=step_plan(p))
+print(n_trajectories(d, SimulationSettings()), i.steps_per_period[0], i.steps_per_period[1],
+      i.max_real_exponent - p.floquet_max_real_exponent)
+"""
+FULL_STATE_RPM = 1125.0
+
+
+def validate_rows(tmp: Path, meshes: tuple[int, ...], speeds: str | None) -> None:
+    print("\n== rotorstab validate --sweep-only --workers 2 (multibody runs + identification per speed) ==")
+    print(f"{'el/span':>7s} {'DOF':>4s} {'wall s':>7s} {'CPU s':>8s} {'CPU/1 el':>8s} {'agree':>6s} {'max|lead d|':>11s}"
+          f" {'runs':>6s} {'steps/T_P':>10s} {'basis m':>7s} {'top rad/s':>9s} {'skip T_P':>8s} {'wall s/pt':>9s}")
+    base = None
+    for eps in meshes:
+        out = tmp / f"validate_{eps}"
+        extra = ["--speeds-rpm", speeds] if speeds else []
+        wall, cpu, rc, _, err = run(["validate", "--config", str(config(tmp, eps)), "--sweep-only", "--workers", "2",
+                                     "--out", str(out), "-q", *extra])
+        if rc not in (0, 1):
+            raise SystemExit(f"validate on {eps} el/span: exit {rc}: {err}")
+        res = json.loads((out / "results.json").read_text(encoding="utf-8"))
+        pts = [p for p in res["speeds"] if p["status"] == "ok"]
+        st = [p["settings"] for p in pts]
+        base = cpu if eps == 1 else base
+        runs = sorted({s["trajectories"] for s in st})
+        steps = sorted({tuple(s["steps_per_period"]) for s in st})
+        ms = sorted({s.get("observed_modes_per_plane", "-") for s in st}, key=str)
+        tops = [s["observed_top_rad_s"] for s in st if "observed_top_rad_s" in s]
+        skips = [s["transient_periods"] for s in st if "transient_periods" in s]
+        sm = res["summary"]
+        print(f"{eps:7d} {build_dof_map(default_description().with_tube(elements_per_span=eps)).n_dof:4d} {wall:7.1f} "
+              f"{cpu:8.1f} {cpu / base if base else float('nan'):8.2f} {sm['n_agree']:3d}/{sm['n_speeds']:<2d} "
+              f"{sm['max_leading_delta_1_s']:11.2e} {','.join(map(str, runs)):>6s} "
+              f"{' '.join(f'{a}/{b}' for a, b in steps)[:10]:>10s} {','.join(map(str, ms)):>7s} "
+              f"{(f'{max(tops):.0f}' if tops else '-'):>9s} "
+              f"{(f'{min(skips)}-{max(skips)}' if skips else '-'):>8s} "
+              f"{sum(s['wall_time_s'] for s in st) / max(len(st), 1):9.1f}")
+        if sm["n_agree"] != sm["n_speeds"]:
+            for p in res["speeds"]:
+                if p.get("verdict") != "agree":
+                    print(f"    {p['speed_rpm']:.3f} rpm: {p.get('verdict', p['status'])}: {p.get('reasons') or p['message']}")
+    eps = 4
+    env = {**os.environ, "PYTHONPATH": str(ROOT)}
+    with tempfile.TemporaryFile() as o, tempfile.TemporaryFile() as e:
+        t = time.perf_counter()
+        p = subprocess.Popen([sys.executable, "-c", FULL_STATE_POINT.format(eps=eps, rpm=FULL_STATE_RPM)], cwd=ROOT,
+                             env=env, stdout=o, stderr=e)
+        _, status, ru = os.wait4(p.pid, 0)
+        wall = time.perf_counter() - t
+        o.seek(0)
+        e.seek(0)
+        if os.waitstatus_to_exitcode(status) != 0:
+            raise SystemExit(f"full-state point: {e.read().decode().strip()}")
+        n_runs, n1, n2, delta = o.read().decode().split()
+    print(f"every state observed (full-state DMD), {eps} el/span at {FULL_STATE_RPM:g} rpm, one point: {n_runs} runs, "
+          f"steps {n1}/{n2} per T_P, leading delta {float(delta):.1e} 1/s, {wall:.1f} s wall, "
+          f"{ru.ru_utime + ru.ru_stime:.1f} s CPU")
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--meshes", default="1,2,4,8,16,32", help="elements per span of the cost table")
@@ -210,7 +283,15 @@ def main() -> None:
     ap.add_argument("--skip-table", action="store_true", help="only the paper grid and stability rows")
     ap.add_argument("--skip-full-floquet", action="store_true",
                     help="leave out the full 94-DOF Floquet solve at the band peak (~2.3 min CPU, 1.8 GB)")
+    ap.add_argument("--validate", action="store_true",
+                    help="only the validate rows (minutes): 42 speeds per mesh of --validate-meshes")
+    ap.add_argument("--validate-meshes", default="1,4,8", help="elements per span of the validate rows (1 first)")
+    ap.add_argument("--validate-speeds", default=None, help="speeds of the validate rows (default: validate's own)")
     args = ap.parse_args()
+    if args.validate:
+        with tempfile.TemporaryDirectory() as tmp:
+            validate_rows(Path(tmp), tuple(int(x) for x in args.validate_meshes.split(",")), args.validate_speeds)
+        return
     with tempfile.TemporaryDirectory() as tmp:
         paper_grid(Path(tmp), with_full_floquet=not args.skip_full_floquet)
         stability_rows(Path(tmp))
