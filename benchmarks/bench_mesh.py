@@ -224,13 +224,13 @@ print(n_trajectories(d, SimulationSettings()), i.steps_per_period[0], i.steps_pe
 FULL_STATE_RPM = 1125.0
 
 
-def validate_rows(tmp: Path, meshes: tuple[int, ...], speeds: str | None) -> None:
+def validate_rows(tmp: Path, meshes: tuple[int, ...], speeds: str | None, keep: Path | None = None) -> None:
     print("\n== rotorstab validate --sweep-only --workers 2 (multibody runs + identification per speed) ==")
     print(f"{'el/span':>7s} {'DOF':>4s} {'wall s':>7s} {'CPU s':>8s} {'CPU/1 el':>8s} {'agree':>6s} {'max|lead d|':>11s}"
           f" {'runs':>6s} {'steps/T_P':>10s} {'basis m':>7s} {'top rad/s':>9s} {'skip T_P':>8s} {'wall s/pt':>9s}")
     base = None
     for eps in meshes:
-        out = tmp / f"validate_{eps}"
+        out = (keep or tmp) / f"validate_{eps}"
         extra = ["--speeds-rpm", speeds] if speeds else []
         wall, cpu, rc, _, err = run(["validate", "--config", str(config(tmp, eps)), "--sweep-only", "--workers", "2",
                                      "--out", str(out), "-q", *extra])
@@ -249,7 +249,7 @@ def validate_rows(tmp: Path, meshes: tuple[int, ...], speeds: str | None) -> Non
         print(f"{eps:7d} {build_dof_map(default_description().with_tube(elements_per_span=eps)).n_dof:4d} {wall:7.1f} "
               f"{cpu:8.1f} {cpu / base if base else float('nan'):8.2f} {sm['n_agree']:3d}/{sm['n_speeds']:<2d} "
               f"{sm['max_leading_delta_1_s']:11.2e} {','.join(map(str, runs)):>6s} "
-              f"{' '.join(f'{a}/{b}' for a, b in steps)[:10]:>10s} {','.join(map(str, ms)):>7s} "
+              f"{' '.join(f'{a}/{b}' for a, b in steps):>10s} {','.join(map(str, ms)):>7s} "
               f"{(f'{max(tops):.0f}' if tops else '-'):>9s} "
               f"{(f'{min(skips)}-{max(skips)}' if skips else '-'):>8s} "
               f"{sum(s['wall_time_s'] for s in st) / max(len(st), 1):9.1f}")
@@ -287,10 +287,12 @@ def main() -> None:
                     help="only the validate rows (minutes): 42 speeds per mesh of --validate-meshes")
     ap.add_argument("--validate-meshes", default="1,4,8", help="elements per span of the validate rows (1 first)")
     ap.add_argument("--validate-speeds", default=None, help="speeds of the validate rows (default: validate's own)")
+    ap.add_argument("--validate-keep", default=None, help="keep each mesh's validate output in DIR/validate_N")
     args = ap.parse_args()
     if args.validate:
         with tempfile.TemporaryDirectory() as tmp:
-            validate_rows(Path(tmp), tuple(int(x) for x in args.validate_meshes.split(",")), args.validate_speeds)
+            validate_rows(Path(tmp), tuple(int(x) for x in args.validate_meshes.split(",")), args.validate_speeds,
+                          Path(args.validate_keep) if args.validate_keep else None)
         return
     with tempfile.TemporaryDirectory() as tmp:
         paper_grid(Path(tmp), with_full_floquet=not args.skip_full_floquet)
