@@ -343,10 +343,35 @@ def test_stepped_generic_ode2_tube_is_the_stepped_beam():
 
 # --------------------------------------------------------------------------- the harness on the mast
 
-@pytest.mark.slow
-def test_validate_one_speed_on_the_mast(mast):
-    from comparisons.harness.validation import validate_speed
+#: Speeds inside the unstable band of the inertia asymmetry (dJ) of each mast, found with the
+#: linear prediction (Floquet, in 25 and 4 rpm steps: 785 rpm in [760, 810) for the mast, whose
+#: band is 778.7-791.0 rpm in the rotating frame; 644 rpm in [640, 652) for the mast with the
+#: hub); each test asserts that the prediction is
+#: unstable there, so a moved band fails loudly instead of testing a stable point.
+MAST_BAND_RPM = 785.0
+HUB_MAST_BAND_RPM = 644.0
 
-    entry = validate_speed(mast, 1125.0)
+
+def _validate_unstable_point(desc, speed_rpm: float) -> None:
+    from comparisons.harness.validation import validate_speed
+    from comparisons.results.verdict_words import AGREE
+
+    entry = validate_speed(desc, speed_rpm)
     assert entry["status"] == "ok", entry.get("message")
-    assert entry["verdict"]["agree"], entry["verdict"]
+    assert entry["predicted_stable"] is False, "the speed is meant to lie in the predicted unstable band"
+    assert entry["verdict"] == AGREE, entry["reasons"]
+    assert entry["identified_stable"] is False
+
+
+@pytest.mark.slow
+def test_validate_one_speed_in_the_band_of_the_mast(mast):
+    """Harness on the clamped mast at one speed (measured: agree, leading delta 5e-5 1/s, 127 s)."""
+    _validate_unstable_point(mast, MAST_BAND_RPM)
+
+
+@pytest.mark.slow
+def test_validate_one_speed_in_the_band_of_the_mast_with_a_hub():
+    """Harness on the clamped mast with the rotor on a 0.25 m hub: the hub's gyroscopic and
+    parametric terms come from Exudyn's rigid body on its body marker, the linear model's from
+    its hub transformation."""
+    _validate_unstable_point(_mast(offset_m=OFFSET_M), HUB_MAST_BAND_RPM)
