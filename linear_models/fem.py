@@ -132,15 +132,24 @@ class DofMap:
     def tip_node(self) -> int:
         return self.n_nodes - 1
 
+    def _tip(self, kind: int) -> tuple[int, int]:
+        out = (self.index(0, self.tip_node, kind), self.index(1, self.tip_node, kind))
+        if min(out) < 0:  # the description refuses a held rotor end; -1 would index the last free DOF
+            raise RuntimeError(
+                f"internal error: the rotor node's {('displacements', 'slopes')[kind]} are held (free indices "
+                f"{out}); the rotor end must be free (physical_description refuses pinned and clamped supports "
+                "there)")
+        return out
+
     @property
     def tip_displacements(self) -> tuple[int, int]:
-        """Free indices of (v, w) at the rotor node."""
-        return (self.index(0, self.tip_node, 0), self.index(1, self.tip_node, 0))
+        """Free indices of (v, w) at the rotor node (RuntimeError if they are held: never a -1)."""
+        return self._tip(0)
 
     @property
     def tip_slopes(self) -> tuple[int, int]:
-        """Free indices of (v', w') at the rotor node."""
-        return (self.index(0, self.tip_node, 1), self.index(1, self.tip_node, 1))
+        """Free indices of (v', w') at the rotor node (RuntimeError if they are held: never a -1)."""
+        return self._tip(1)
 
     def labels(self) -> list[str]:
         """Human-readable name of each free DOF, e.g. ``'v@3.80'``, ``"w'@1.50"``."""

@@ -722,10 +722,14 @@ def _validate_supports(supports: tuple, t: TubeSpec) -> None:
         if x in seen:
             raise DescriptionError(f"{key} = {x!r}: the same position as supports[{seen[x]}]", key, x)
         seen[x] = i
-        key = f"supports[{i}].kind"
+        kind_key = f"supports[{i}].kind"
         if not isinstance(sp.kind, str) or sp.kind not in SUPPORT_KINDS:
-            raise DescriptionError(f"{key} = {sp.kind!r}: unknown kind; known: {', '.join(SUPPORT_KINDS)}",
-                                   key, sp.kind)
+            raise DescriptionError(f"{kind_key} = {sp.kind!r}: unknown kind; known: {', '.join(SUPPORT_KINDS)}",
+                                   kind_key, sp.kind)
+        if sp.holds_translation and x >= t.length_m:  # the rotor's tip displacements must stay free DOFs
+            raise DescriptionError(
+                f"{key} = {x!r}: a {sp.kind} support at the rotor end, which must be free (use kind = "
+                "'elastic' for a spring there)", key, x)
         for name in ELASTIC_KEYS:
             key = f"supports[{i}].{name}"
             v = _number(key, getattr(sp, name))

@@ -109,6 +109,10 @@ PINNED3 = [{"x_m": 0.0, "kind": "pinned"}, {"x_m": 1.5, "kind": "pinned"}, {"x_m
     (lambda d: d["tube"].update(sections=[{"x_end_m": 3.8, "wall_thickness_m": 0.05}]),
      "tube.sections[0].wall_thickness_m = 0.05: the section's wall"),
     (lambda d: d["rotor"].update(offset_m=-0.1), "rotor.offset_m = -0.1: must be >= 0"),
+    (lambda d: d["supports"].append({"x_m": 3.8, "kind": "pinned"}),
+     "supports[3].x_m = 3.8: a pinned support at the rotor end, which must be free"),
+    (lambda d: d["supports"][2].update(x_m=3.8, kind="clamped"),
+     "supports[2].x_m = 3.8: a clamped support at the rotor end, which must be free"),
 ])
 def test_bad_structures_name_the_key_and_index(change, key):
     d = _with_supports([dict(s) for s in PINNED3])
@@ -133,6 +137,23 @@ def test_one_clamp_or_a_spring_with_a_rotational_spring_holds_the_tube():
     description_from_dict(_with_supports([{"x_m": 0.0, "kind": "clamped"}]))
     description_from_dict(_with_supports([{"x_m": 0.0, "kind": "elastic", "stiffness_n_m": 1e6,
                                            "rotational_stiffness_n_m_rad": 1e4}]))
+
+
+def test_an_elastic_support_at_the_rotor_end_is_a_spring_on_the_free_tip():
+    d = description_from_dict(_with_supports([*PINNED3, {"x_m": 3.8, "kind": "elastic", "stiffness_n_m": 1.0e5}]))
+    s = structure_matrices(d)
+    tip = list(s.dofs.tip_displacements)
+    assert min(tip) >= 0 and np.all(np.diag(s.stiffness - s.stiffness_tube)[tip] == 1.0e5), tip
+
+
+def test_a_held_rotor_end_that_bypassed_the_description_is_an_internal_error_not_a_wrong_dof():
+    """A Description built without validation (the dataclass alone) with the tip pinned: fem refuses
+    it instead of putting the rotor on index -1, i.e. on the last free DOF."""
+    d0 = default_description()
+    bad = dataclasses.replace(d0, tube=dataclasses.replace(d0.tube, sleeve_positions_m=()),
+                              supports=(SupportSpec(0.0, "pinned"), SupportSpec(3.8, "pinned")))
+    with pytest.raises(RuntimeError, match="rotor node's displacements are held"):
+        structure_matrices(bad)
 
 
 def test_bad_support_exits_2_with_one_line(tmp_path, capsys):
