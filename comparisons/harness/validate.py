@@ -242,12 +242,17 @@ def _validation_job(desc: Description, out: Path | None, *, settings: Simulation
     study reuses the sweep's own runs at the shown speed. ``scheduler`` picks the executor
     (:func:`comparisons.harness.executor.open_executor`; None: local processes).
     """
+    from linear_models.mesh_policy import converged_map, is_fine
     from linear_models.stability_map import stability_map
 
     t_start = time.perf_counter()
     timings: dict[str, float] = {}
-    own = stability_map(desc, [desc.damping.modal_damping_ratio], [1.0], defaults.map_speeds_rpm(),
-                        method="hill", harmonics=harmonics)
+    if is_fine(desc):  # the fine-mesh policy's reduced map: the full one costs minutes on 8 per span
+        own = converged_map(desc, [desc.damping.modal_damping_ratio], [1.0], defaults.map_speeds_rpm(),
+                            method="hill", harmonics=harmonics).map
+    else:
+        own = stability_map(desc, [desc.damping.modal_damping_ratio], [1.0], defaults.map_speeds_rpm(),
+                            method="hill", harmonics=harmonics)
     bands = [list(b) for b in own.unstable_bands_rpm[0][0]]
     sp = np.asarray(speeds, dtype=float) if speeds is not None else validation_speeds(bands)
     timings["linear_band_map_s"] = time.perf_counter() - t_start
