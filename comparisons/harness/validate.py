@@ -37,7 +37,8 @@ from comparisons.harness.sweep import SideJob, SideResult, run_sweep, validation
 from comparisons.harness.verdicts import with_forced_verdicts
 from comparisons.harness.validation import (CHECK_FRACTION, RESOLVE_MARGIN_1_S, STEPS_PER_MODE_CYCLE,
                                             PredictionError, SimulationSettings, Tolerances, compare, fit_at_steps,
-                                            identify_mbs, predict, predicted_near_boundary)
+                                            identify_mbs, observation_channels, observed_through_channels, predict,
+                                            predicted_near_boundary, step_plan)
 
 __all__ = ["StoredResultsError", "run_validation", "validate_lock", "attach_stored_files", "write_outputs",
            "load_results", "rebuild_report", "judge_mutations", "FailedPrediction"]
@@ -114,8 +115,11 @@ def _time_history(speed: float, t: np.ndarray, sig: np.ndarray, sigma: float) ->
 
 
 def _step_study_run(desc: Description, speed: float, st: SimulationSettings, steps: int) -> tuple[float, float]:
-    """One step count of the step study (a side job): (step s, identified leading Re rho 1/s)."""
-    idn, runs = fit_at_steps(desc, speed, steps, st)
+    """One step count of the step study (a side job): (step s, identified leading Re rho 1/s).
+
+    A fine mesh is observed through the sweep's modal channels (:func:`observation_channels`)."""
+    channels = observation_channels(desc, step_plan(predict(desc, speed))) if observed_through_channels(desc) else None
+    idn, runs = fit_at_steps(desc, speed, steps, st, channels=channels)
     return runs[0].step_s, float(idn.max_real_exponent)
 
 

@@ -52,6 +52,7 @@ __all__ = [
     "step_plan",
     "numerical_failures",
     "observation_channels",
+    "observed_through_channels",
 ]
 
 SystemBuilder = Callable[[Description, float], Any]
@@ -521,6 +522,15 @@ def fit_at_steps(desc: Description, speed_rpm: float, steps: int, st: Simulation
                                      channels.shapes, skip_samples=_transient_periods(channels, speed_rpm)), runs
 
 
+def observed_through_channels(desc: Description) -> bool:
+    """True where :func:`observation_channels` gives a basis: more DOF than
+    :data:`linear_models.mesh_policy.FINE_MESH_DOF`."""
+    from linear_models.fem import build_dof_map
+    from linear_models.mesh_policy import FINE_MESH_DOF
+
+    return build_dof_map(desc).n_dof > FINE_MESH_DOF
+
+
 def observation_channels(desc: Description, plan: StepPlan) -> ModalChannels | None:
     """The modal channels a point's multibody runs are observed through, or None (every state).
 
@@ -531,10 +541,7 @@ def observation_channels(desc: Description, plan: StepPlan) -> ModalChannels | N
     ``plan.resolve_rad_s`` (the fastest mode the verdict judges) in either plane, plus
     :data:`OBSERVE_MARGIN_MODES`, at most a plane's modes.
     """
-    from linear_models.fem import build_dof_map
-    from linear_models.mesh_policy import FINE_MESH_DOF
-
-    if build_dof_map(desc).n_dof <= FINE_MESH_DOF:
+    if not observed_through_channels(desc):
         return None
     from mbs_models.modal_channels import modal_channels, rest_modes_by_plane
 
