@@ -626,6 +626,7 @@ def _validated(d: Description) -> Description:
             f"tube.sleeve_positions_m = {list(sp)!r}: must be strictly increasing",
             "tube.sleeve_positions_m", list(sp),
         )
+    _validate_span_lengths(d)
     for name in ("mass_kg", "polar_inertia_kg_m2", "mean_tilt_inertia_kg_m2", "offset_m"):
         key = f"rotor.{name}"
         _check_window(key, _number(key, getattr(r, name)), strictly_positive=name not in ("mass_kg", "offset_m"))
@@ -695,6 +696,35 @@ def _validate_sections(t: TubeSpec) -> None:
             raise DescriptionError(
                 f"{k} = {getattr(seg, name)!r}: the section's wall {seg.wall_thickness_m!r} m is thicker than its "
                 f"outer radius {0.5 * seg.outer_diameter_m!r} m", k, getattr(seg, name))
+
+
+#: Shortest span between neighbouring span ends (root, section ends, supports or sleeves, tip), as a
+#: fraction of tube.length_m. An element's stiffness grows as EI / l^3: a span of 1e-4 L is 1e12
+#: times stiffer than one element over the whole tube, which leaves K about 4 of a double's 16
+#: digits for the beam (a 1e-10 m span leaves none: its eigenvalues come out at 1e8 rad/s and more).
+#: Points at exactly the same x are one node and allowed.
+MIN_SPAN_FRACTION = 1.0e-4
+
+
+def _validate_span_lengths(d: "Description") -> None:
+    """Refuse neighbouring span ends closer than :data:`MIN_SPAN_FRACTION` times the length, naming the
+    later point's key (the earlier one's when the later is the tube's end, which stays where it is)."""
+    t = d.tube
+    points = [(0.0, "the tube's root x")]
+    points += [(sec.x_end_m, f"tube.sections[{i}].x_end_m") for i, sec in enumerate(t.sections)]
+    points += [(sp.x_m, f"supports[{i}].x_m") for i, sp in enumerate(d.supports)]
+    points += [(x, f"tube.sleeve_positions_m[{i}]") for i, x in enumerate(t.sleeve_positions_m)]
+    points.append((t.length_m, "tube.length_m"))
+    points.sort(key=lambda p: p[0])
+    shortest = MIN_SPAN_FRACTION * t.length_m
+    for (xa, ka), (xb, kb) in zip(points, points[1:]):
+        if 0.0 < xb - xa < shortest:
+            at_end = xb == t.length_m  # the later point is the tube's end (the last section's end with it)
+            (x, key), (x_other, other) = ((xa, ka), (xb, "tube.length_m")) if at_end else ((xb, kb), (xa, ka))
+            raise DescriptionError(
+                f"{key} = {x!r}: {xb - xa:.3g} m from {other} = {x_other!r}; spans shorter than {shortest:.3g} m "
+                f"({MIN_SPAN_FRACTION:g} of tube.length_m) make K ill-conditioned (put the two at the same x, "
+                "or further apart)", key, x)
 
 
 #: Largest spring a support may have, N/m and N m/rad: 1e10 times the glider's bending stiffness

@@ -70,7 +70,8 @@ def descriptions(draw):
     length = number("tube", "length_m", draw(_real(0.5, 20.0)))
     fractions = sorted(set(draw(st.lists(_real(0.0, 0.95), min_size=2, max_size=5))))
     sleeves = [f * length for f in fractions]
-    if len(sleeves) < 2 or any(b <= a for a, b in zip(sleeves, sleeves[1:])):
+    # (span ends closer than physical_description.MIN_SPAN_FRACTION of the length are refused)
+    if len(sleeves) < 2 or any(b - a < 1e-3 * length for a, b in zip([0.0, *sleeves], sleeves) if b > 0.0):
         sleeves = [0.0, 0.5 * length]
     sequence("tube", "sleeve_positions_m", sleeves)
     outer = number("tube", "outer_diameter_m", draw(_real(1e-3, 0.5)))
@@ -94,7 +95,8 @@ def descriptions(draw):
     number("rig", "blade_angle_deg", draw(_real(-360.0, 360.0)))
     if draw(st.booleans()):  # a stepped tube: 1-3 sections, some with their own values
         cuts = sorted(set(draw(st.lists(_real(0.05, 0.95), min_size=0, max_size=2))))
-        ends = [c * length for c in cuts] + [length]
+        ends = [c * length for c in cuts if min(abs(c * length - x) for x in sleeves) >= 1e-3 * length]
+        ends = [x for i, x in enumerate(ends) if i == 0 or x - ends[i - 1] >= 1e-3 * length] + [length]
         secs = []
         for x_end in ends:
             sec = {"x_end_m": x_end}

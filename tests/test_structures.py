@@ -122,6 +122,30 @@ def test_bad_structures_name_the_key_and_index(change, key):
     assert str(exc.value).startswith(key) or key in str(exc.value), str(exc.value)
 
 
+@pytest.mark.parametrize("change, says", [
+    (lambda d: d["supports"].append({"x_m": 1.5000000001, "kind": "pinned"}),
+     "supports[3].x_m = 1.5000000001: 1e-10 m from supports[1].x_m = 1.5; spans shorter than 0.00038 m"),
+    (lambda d: d["tube"].update(sections=[{"x_end_m": 1.5000000001}, {"x_end_m": 3.8}]),
+     "tube.sections[0].x_end_m = 1.5000000001: 1e-10 m from supports[1].x_m = 1.5"),
+    (lambda d: d["tube"].update(sections=[{"x_end_m": 3.7999999999}, {"x_end_m": 3.8}]),
+     "tube.sections[0].x_end_m = 3.7999999999: 1e-10 m from tube.length_m = 3.8"),
+    (lambda d: d["supports"][0].update(x_m=1.0e-10), "supports[0].x_m = 1e-10: 1e-10 m from the tube's root x = 0.0"),
+])
+def test_span_ends_closer_than_the_minimum_span_are_refused_naming_the_later_key(change, says):
+    """The minimum span is MIN_SPAN_FRACTION = 1e-4 of the length (0.00038 m on the glider's 3.8 m tube)."""
+    d = _with_supports([dict(s) for s in PINNED3])
+    change(d)
+    with pytest.raises(DescriptionError) as exc:
+        description_from_dict(d)
+    assert str(exc.value).startswith(says), str(exc.value)
+
+
+def test_span_ends_at_the_same_x_or_a_minimum_span_apart_are_accepted():
+    d = _with_supports([dict(s) for s in PINNED3], sections=[{"x_end_m": 1.5}, {"x_end_m": 1.5 + 3.8e-4},
+                                                             {"x_end_m": 3.8}])
+    assert description_from_dict(d).span_ends_m == (0.0, 1.5, 1.5 + 3.8e-4, 3.0, 3.8)
+
+
 @pytest.mark.parametrize("supports, says", [
     ([{"x_m": 0.0, "kind": "pinned"}], "rigid-body rotation mode"),
     ([{"x_m": 0.0, "kind": "elastic", "stiffness_n_m": 0.0}, {"x_m": 1.5, "kind": "elastic"}],
