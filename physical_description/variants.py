@@ -5,7 +5,8 @@ TOML keys of the description, ``section.field`` (``damping.modal_damping_ratio``
 ``rotor.inertia_asymmetry_kg_m2``, ``tube.elements_per_span``, ...); one sleeve is
 addressed by its index, ``tube.sleeve_positions_m[1]``, one field of a support or of a tube
 section by the entry's index, ``supports[1].stiffness_n_m``, ``tube.sections[0].outer_diameter_m``
-(the entries must exist in the base description). Every variant goes through the
+(the entries must exist in the base description; a support made pinned or clamped drops its
+springs and dashpots). Every variant goes through the
 same validation as a TOML file (:func:`physical_description.description_from_dict`), so a
 variant the loader would reject is rejected here with the key and the value::
 
@@ -80,6 +81,24 @@ def _set(data: dict[str, Any], key: str, value: Any, keys: tuple[str, ...], sour
     seq[i] = value
 
 
+def _drop_springs_of_rigid_kinds(data: dict[str, Any], overrides: Mapping[str, Any]) -> None:
+    """A support the overrides make pinned or clamped loses the base's spring and dashpot keys.
+
+    The base entry of an elastic support carries all of :data:`~physical_description.ELASTIC_KEYS`,
+    which the loader refuses on any other kind; an elastic key the overrides set themselves stays,
+    so ``{"supports[0].kind": "pinned", "supports[0].stiffness_n_m": 1e6}`` is still refused.
+    """
+    for key, value in overrides.items():
+        e = _ENTRY.match(str(key))
+        if e is None or e.group("list") != "supports" or e.group("field") != "kind" or value == "elastic":
+            continue
+        i = e.group("index")
+        entry = data["supports"][int(i)]
+        for name in ELASTIC_KEYS:
+            if f"supports[{i}].{name}" not in overrides:
+                entry.pop(name, None)
+
+
 def apply_overrides(desc: Description, overrides: Mapping[str, Any], *, source: str = "variant") -> Description:
     """Return ``desc`` with the dotted-key ``overrides`` applied, validated like a TOML file.
 
@@ -99,6 +118,7 @@ def apply_overrides(desc: Description, overrides: Mapping[str, Any], *, source: 
     keys = known_keys(desc)
     for key, value in overrides.items():
         _set(data, str(key), value, keys, source)
+    _drop_springs_of_rigid_kinds(data, overrides)
     try:
         return description_from_dict(data, source=source)
     except DescriptionError as exc:

@@ -228,6 +228,19 @@ def test_variants_address_supports_and_sections():
         apply_overrides(base, {"supports[7].x_m": 1.0})
 
 
+@pytest.mark.parametrize("kind", ["pinned", "clamped"])
+def test_a_variant_makes_an_elastic_support_rigid_and_back(kind):
+    """Rubber sleeves against rigid ones: the kind alone changes, the base's springs and dashpots go."""
+    base = example_description("stepped")
+    v = apply_overrides(base, {"supports[0].kind": kind, "supports[1].kind": "pinned"})
+    assert v.supports[0] == SupportSpec(0.0, kind) and v.supports[1] == SupportSpec(1.5, "pinned")
+    assert v.supports[2] == base.supports[2]
+    assert apply_overrides(v, {"supports[0].kind": "elastic", "supports[0].stiffness_n_m": 2.0e6}).supports[0] == \
+        SupportSpec(0.0, "elastic", stiffness_n_m=2.0e6)
+    with pytest.raises(DescriptionError, match=r"supports\[0\]\.stiffness_n_m = 1000000.0: only an elastic"):
+        apply_overrides(base, {"supports[0].kind": kind, "supports[0].stiffness_n_m": 1.0e6})
+
+
 # -- the mesh and the matrices ---------------------------------------------------------------------
 def test_pinned_supports_are_the_sleeve_model_bit_for_bit():
     d0 = default_description()
