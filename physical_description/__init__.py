@@ -427,7 +427,8 @@ def _rig_defaults(rig: RigSpec, d: "Description") -> RigSpec:
             f"rig.sensor_names = {list(rig.sensor_names)!r}: give rig.sensor_positions_m too "
             "(defaults exist only for the default names)", "rig.sensor_positions_m", None)
     tube = d.tube
-    last = d.support_list[-1].x_m  # the outermost support: the overhang begins there
+    # the overhang begins at the outermost support short of the tip (an elastic one may sit at the tip)
+    last = max((s.x_m for s in d.support_list if s.x_m < tube.length_m), default=0.0)
     over = DEFAULT_OVERHANG_SENSOR_M
     if not last < over < tube.length_m:
         over = 0.5 * (last + tube.length_m)
@@ -815,6 +816,9 @@ def _validate_rig(rig: RigSpec, d: "Description") -> None:
         x = _number(key, x)
         if not 0.0 <= x <= t.length_m:
             raise DescriptionError(f"{key} = {x!r}: outside the tube [0, length_m = {t.length_m!r}] m", key, x)
+        if x in xs[:i]:
+            raise DescriptionError(f"{key} = {x!r}: the same position as rig.sensor_positions_m[{xs.index(x)}] "
+                                   "(two channels would read one point)", key, x)
         near = [s for s in d.held_positions_m if abs(x - s) <= _SLEEVE_CLEARANCE_M]
         if near:
             where = "sleeve" if not d.supports else "support"

@@ -180,6 +180,25 @@ def test_a_held_rotor_end_that_bypassed_the_description_is_an_internal_error_not
         structure_matrices(bad)
 
 
+def test_default_sensors_stay_apart_with_an_elastic_support_at_the_tip():
+    """The overhang station is taken from the outermost support short of the tip, not the tip spring."""
+    d = description_from_dict(_with_supports([{"x_m": 0.0, "kind": "clamped"},
+                                              {"x_m": 1.5, "kind": "elastic", "stiffness_n_m": 1.0e5}],
+                                             length_m=1.5))
+    assert d.rig.sensor_positions_m == (1.5, 0.75), d.rig.sensor_positions_m
+    g = _with_supports([*PINNED3, {"x_m": 3.8, "kind": "elastic", "stiffness_n_m": 1.0e5}])
+    del g["rig"]
+    assert description_from_dict(g).rig.sensor_positions_m == (3.8, 3.4)
+
+
+def test_two_sensors_at_one_position_are_refused():
+    g = _with_supports([dict(s) for s in PINNED3])
+    g["rig"]["sensor_positions_m"] = [3.8, 3.8]
+    with pytest.raises(DescriptionError, match=r"^rig.sensor_positions_m\[1\] = 3.8: the same position as "
+                                               r"rig.sensor_positions_m\[0\]"):
+        description_from_dict(g)
+
+
 def test_bad_support_exits_2_with_one_line(tmp_path, capsys):
     p = tmp_path / "bad.toml"
     p.write_text(dumps_description(description_from_dict(_with_supports(PINNED3))).replace("x_m = 3.0", "x_m = 4.1"))
