@@ -44,12 +44,13 @@ from physical_description.variants import apply_overrides
 
 #: Stiff springs (1e12 N/m) against the glider's pinned sleeves: the springs' compliance is
 #: ~1e-8 of the tube's (measured: first five frequencies per plane off by <= 1.5e-6, band edges
-#: by 1.2e-7); the issue asks for 1e-5.
+#: by 1.2e-7); the required agreement is 1e-5 (the pinned glider is the reference).
 RIGID_SPRING_N_M = 1.0e12
 RIGID_RTOL = 1.0e-5
 #: A rotor offset against the same rotor at the end of an extra near-rigid tube segment (E 1e13 Pa,
 #: a 10 m thin-walled section: EI 1.6e5 times the tube's, 6e-5 kg over 0.2 m against the 2.8 kg
-#: rotor): the segment's flexibility and mass shift the frequencies by ~1e-5 (measured); asked 1e-4.
+#: rotor): the segment's flexibility and mass shift the frequencies by ~1e-5 (measured); the required
+#: agreement is 1e-4. The static response to the unbalance force agrees to 8e-9 (measured).
 OFFSET_RTOL = 1.0e-4
 #: The Hermite cubic beam element is exact for a static tip load on a piecewise-uniform cantilever
 #: (the deflection is a cubic per element): round-off only.
@@ -59,11 +60,18 @@ MODAL_ATOL_REL = 1.0e-9
 #: Soft springs (rigid-body limit): omega^2 of a mode on springs is linear in k while k is far
 #: below the tube's bending stiffness (1e-2 and 1 N/m against ~1e5 N/m): sqrt(100) = 10 to ~1e-5.
 SOFT_RATIO_RTOL = 1.0e-4
-#: Near-rigid modes: their exponents lie within this of 0 (1/s) at 1000 rpm (measured -2e-6):
-#: the modal damping 2 zeta omega of a 0.006 Hz mode is ~1e-3 1/s and more.
-NEAR_RIGID_EXPONENT_1_S = 1.0e-2
-#: The dashpot as given, N s/m: exact copy on the diagonal.
+#: Near-rigid modes (the glider on three 1e-2 N/m springs): the leading exponent at 1000 rpm, Hill on
+#: the modal basis, measured -2.1e-6 1/s; 1e-4 is a margin of ~50 on it, still far below the flexible
+#: modes' decay rates (zeta omega = 2.5 1/s for the 19.75 Hz mode at zeta = 2 %).
+NEAR_RIGID_EXPONENT_1_S = 1.0e-4
+#: Copied values, no arithmetic (a spring or dashpot as given, the unbalance moment): exact.
 EXACT = 0.0
+#: (B_modal + C) - B_modal recovers the dashpot C up to the round-off of the sum at B's scale.
+SUM_RTOL = 1.0e-12
+#: Soft springs of 1e-2 N/m: the rigid-body modes lie below this, Hz (measured 0.0060 and 0.0127 Hz) ...
+RIGID_BODY_BELOW_HZ = 0.1
+#: ... and the first bending mode stays near the pinned glider's 19.75 Hz, above this.
+BENDING_ABOVE_HZ = 10.0
 SPEED_IN_BAND_RPM = 1299.2855  # the glider's band peak (README)
 
 
@@ -307,7 +315,7 @@ def test_springs_and_dashpots_sit_where_the_supports_are():
     np.testing.assert_allclose(np.diag(k_extra)[disp], 2.0e6, rtol=EXACT, err_msg="springs on the displacements")
     assert np.count_nonzero(k_extra) == len(disp)
     c_extra = s.damping - s.damping_modal
-    np.testing.assert_allclose(np.diag(c_extra)[disp], 150.0, rtol=1e-12, err_msg="dashpots on the displacements")
+    np.testing.assert_allclose(np.diag(c_extra)[disp], 150.0, rtol=SUM_RTOL, err_msg="dashpots on the displacements")
     np.testing.assert_allclose(support_damping(_elastic_glider(2.0e6, 150.0), dm)[np.ix_(disp, disp)],
                                150.0 * np.eye(len(disp)), rtol=EXACT, err_msg="support_damping")
     assert np.array_equal(support_stiffness(_elastic_glider(2.0e6, 150.0), dm), k_extra)
@@ -351,7 +359,7 @@ def test_soft_springs_give_the_rigid_body_modes_and_the_harness_calls_them_not_u
     lo = plane_modes(_elastic_glider(1.0e-2)).frequencies_hz
     hi = plane_modes(_elastic_glider(1.0)).frequencies_hz
     for p in range(2):
-        assert np.all(lo[p][:2] < 0.1) and lo[p][2] > 10.0, lo[p][:3]
+        assert np.all(lo[p][:2] < RIGID_BODY_BELOW_HZ) and lo[p][2] > BENDING_ABOVE_HZ, lo[p][:3]
         np.testing.assert_allclose(hi[p][:2] / lo[p][:2], 10.0, rtol=SOFT_RATIO_RTOL,
                                    err_msg=f"plane {p}: rigid-body modes on springs, omega proportional to sqrt(k)")
     r = leading_exponent(_elastic_glider(1.0e-2), 1000.0).hill
@@ -404,13 +412,22 @@ def test_offset_matches_a_near_rigid_extra_segment():
     np.testing.assert_allclose(b_off[0], b_seg[0], rtol=OFFSET_RTOL, err_msg="band edges")
 
 
-def test_offset_unbalance_force_puts_the_moment_on_the_slopes():
-    off, _ = _offset_pair(0.2)
-    dm = build_dof_map(off)
+def test_offset_unbalance_response_matches_the_force_at_the_end_of_an_extra_segment():
+    """The unbalance on the offset rotor's centre, T^T (f, 0) on the tip, against the plain force f at
+    the end node of the near-rigid extra segment: the tube's static displacement and slope at x = 3.8
+    must agree (a moment of the wrong sign or size is off by ~50 %, measured)."""
+    off, seg = _offset_pair(0.2)
     om = speed_rad_s(1000.0)
-    f = unbalance_force(dm.n_dof, dm.tip_displacements, 1e-4, om, tip_slopes=dm.tip_slopes, offset_m=0.2)
-    np.testing.assert_allclose(f[list(dm.tip_slopes)], 0.2 * f[list(dm.tip_displacements)], rtol=EXACT,
-                               err_msg="T^T (f, 0) = (f, a f)")
+    responses = []
+    for d, offset in ((off, 0.2), (seg, 0.0)):
+        t = assemble_tube(d)
+        dm = t.dofs
+        f = unbalance_force(dm.n_dof, dm.tip_displacements, 1e-4, om, tip_slopes=dm.tip_slopes, offset_m=offset)
+        q = np.linalg.solve(t.stiffness, f)
+        node = dm.node_x_m.index(3.8)
+        responses.append(q[[dm.index(p, node, kind) for p in range(2) for kind in range(2)]])
+    np.testing.assert_allclose(responses[0], responses[1], rtol=OFFSET_RTOL,
+                               err_msg="(v, v', w, w') at x = 3.8: offset hub vs extra segment")
 
 
 def test_a_campaign_plan_varies_a_support_and_a_section():
