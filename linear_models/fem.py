@@ -183,7 +183,7 @@ def build_dof_map(desc: Description) -> DofMap:
             xs.append(a + (b - a) * j / t.elements_per_span)
     supports = desc.support_list
     sleeve_nodes = tuple(_node_of(xs, s.x_m) for s in supports if s.holds_translation)
-    clamped_nodes = tuple(_node_of(xs, s.x_m) for s in supports if s.kind == "clamped")
+    clamped_nodes = tuple(_node_of(xs, s.x_m) for s in supports if s.holds_slope)
     n = len(xs)
     free = []
     counter = 0
@@ -255,7 +255,7 @@ def _support_diagonal(desc: Description, dm: DofMap, per_kind: tuple[str, str]) 
     """Diagonal matrix on the free DOFs: each elastic support's ``per_kind`` values (disp, slope), both planes."""
     d = np.zeros(dm.n_dof)
     for sp in desc.support_list:
-        if sp.kind != "elastic":
+        if not sp.is_elastic:
             continue
         node = _node_of(list(dm.node_x_m), sp.x_m)
         for plane in range(2):
@@ -341,8 +341,8 @@ class StructureMatrices:
     mass: np.ndarray
     stiffness: np.ndarray
     damping: np.ndarray
-    stiffness_tube: np.ndarray | None = None
-    damping_modal: np.ndarray | None = None
+    stiffness_tube: np.ndarray
+    damping_modal: np.ndarray
 
 
 def structure_matrices(desc: Description) -> StructureMatrices:
@@ -362,7 +362,7 @@ def structure_matrices(desc: Description) -> StructureMatrices:
             m[u, s] += r.mass_kg * a
             m[s, u] += r.mass_kg * a
             m[s, s] += r.mean_tilt_inertia_kg_m2 + r.mass_kg * a * a
-    elastic = any(sp.kind == "elastic" for sp in desc.support_list)
+    elastic = desc.has_elastic_supports
     k = tube.stiffness + support_stiffness(desc, dm) if elastic else tube.stiffness
     b_modal = modal_damping_matrix(m, k, desc.damping.modal_damping_ratio)
     b = b_modal + support_damping(desc, dm) if elastic else b_modal

@@ -62,8 +62,8 @@ class MeshPolicyError(ValueError):
 
 
 def has_elastic_supports(desc: Description) -> bool:
-    """True when a support of ``desc`` is elastic (springs and dashpots to ground)."""
-    return any(s.kind == "elastic" for s in desc.support_list)
+    """True when a support of ``desc`` is elastic (:attr:`~physical_description.Description.has_elastic_supports`)."""
+    return desc.has_elastic_supports
 
 
 def is_fine(desc: Description) -> bool:
@@ -253,11 +253,11 @@ def modal_builder(desc: Description, modes_per_plane: int, structure: StructureM
     zeta = desc.damping.modal_damping_ratio
     # B is linear in zeta: reuse the assembled one (an eigen-solve of the full pencil) unless zeta = 0
     # (the modal part only: the dashpots of elastic supports do not scale with zeta, kept apart)
-    b_modal = s.damping if s.damping_modal is None else s.damping_modal
+    b_modal = s.damping_modal
     b1 = b_modal / zeta if zeta > 0 else modal_damping_matrix(s.mass, s.stiffness, 1.0)
     arrays = [basis, basis.T @ s.mass @ basis, basis.T @ s.stiffness @ basis, basis.T @ b1 @ basis]
     fixed = None
-    if b_modal is not s.damping:  # elastic supports: their dashpots, projected once
+    if desc.has_elastic_supports:  # their dashpots, projected once
         fixed = basis.T @ support_damping(desc, s.dofs) @ basis
         fixed.setflags(write=False)
     for a in arrays:

@@ -84,7 +84,7 @@ def _plain(value: Any, annotation: str) -> Any:
     if hasattr(value, "tolist") and hasattr(value, "ndim"):  # a numpy array or scalar
         value = value.tolist()
     if annotation.startswith("tuple") and isinstance(value, (list, tuple)):
-        if "Spec" in annotation:  # a tuple of specs (tube sections): each spec stores plain fields itself
+        if value and all(isinstance(v, _PlainFields) for v in value):  # specs store plain fields themselves
             return tuple(value)
         return tuple(_plain(v, "str" if "str" in annotation else "float") for v in value)
     if isinstance(value, bool) or value is None:
@@ -154,9 +154,9 @@ class TubeSectionSpec(_PlainFields):
 class TubeSegment:
     """A resolved section of the tube: its extent and every property (none left to a default).
 
-    The derived properties are computed exactly as :class:`TubeSpec` computes them (same
-    expressions, same order of operations), so a tube without sections has one segment whose
-    numbers equal the tube's to the bit.
+    The one definition of the section formulas (area, I, mass per length, EI): :class:`TubeSpec`'s
+    derived properties are those of its uniform segment, so a tube without sections has one
+    segment whose numbers equal the tube's to the bit.
     """
 
     x_start_m: float
@@ -231,14 +231,24 @@ class SupportSpec(_PlainFields):
     damping_n_s_m: float = 0.0
 
     @property
+    def is_elastic(self) -> bool:
+        """True for an elastic support (springs and dashpots to ground; nothing held)."""
+        return self.kind == "elastic"
+
+    @property
     def holds_translation(self) -> bool:
         """True for a pinned or clamped support (the lateral displacements are removed there)."""
         return self.kind in ("pinned", "clamped")
 
+    @property
+    def holds_slope(self) -> bool:
+        """True for a clamped support (the slopes are removed there too)."""
+        return self.kind == "clamped"
+
     def to_dict(self) -> dict[str, Any]:
         """The TOML table: the elastic keys only for an elastic support."""
         out: dict[str, Any] = {"x_m": self.x_m, "kind": self.kind}
-        if self.kind == "elastic":
+        if self.is_elastic:
             out.update({k: getattr(self, k) for k in ELASTIC_KEYS})
         return out
 
@@ -277,12 +287,16 @@ class TubeSpec(_PlainFields):
     stiffness_factor_z: float = 1.0
     sections: tuple[TubeSectionSpec, ...] = ()
 
+    def _uniform_segment(self) -> TubeSegment:
+        """The whole tube as one segment of the ``[tube]`` values (its section formulas are TubeSpec's)."""
+        return TubeSegment(x_start_m=0.0, x_end_m=self.length_m, **{k: getattr(self, k) for k in SECTION_PROPERTIES})
+
     @property
     def segments(self) -> tuple[TubeSegment, ...]:
         """The resolved sections (one covering the tube when there are none), from x = 0 to length_m."""
         base = {k: getattr(self, k) for k in SECTION_PROPERTIES}
         if not self.sections:
-            return (TubeSegment(x_start_m=0.0, x_end_m=self.length_m, **base),)
+            return (self._uniform_segment(),)
         out, x0 = [], 0.0
         for sec in self.sections:
             props = {k: (base[k] if getattr(sec, k) is None else getattr(sec, k)) for k in SECTION_PROPERTIES}
@@ -292,36 +306,36 @@ class TubeSpec(_PlainFields):
 
     @property
     def area_m2(self) -> float:
-        """Cross-section area, m^2."""
-        ro = 0.5 * self.outer_diameter_m
-        ri = ro - self.wall_thickness_m
-        return math.pi * (ro**2 - ri**2)
+        """Cross-section area of the ``[tube]`` values, m^2."""
+        return self._uniform_segment().area_m2
 
     @property
     def second_moment_m4(self) -> float:
-        """Area moment of inertia I (about a diameter), m^4."""
-        ro = 0.5 * self.outer_diameter_m
-        ri = ro - self.wall_thickness_m
-        return math.pi / 4.0 * (ro**4 - ri**4)
+        """Area moment of inertia I (about a diameter) of the ``[tube]`` values, m^4."""
+        return self._uniform_segment().second_moment_m4
 
     @property
     def mass_per_length_kg_m(self) -> float:
-        """Translational mass per length including the added mass, kg/m."""
-        return self.density_kg_m3 * self.area_m2 + self.added_mass_kg_per_m
+        """Translational mass per length including the added mass, of the ``[tube]`` values, kg/m."""
+        return self._uniform_segment().mass_per_length_kg_m
 
     @property
     def bending_stiffness_y_n_m2(self) -> float:
-        """EI_y (vertical plane, displacement along z), N m^2."""
-        return self.youngs_modulus_pa * self.second_moment_m4
+        """EI_y (vertical plane, displacement along z) of the ``[tube]`` values, N m^2."""
+        return self._uniform_segment().bending_stiffness_y_n_m2
 
     @property
     def bending_stiffness_z_n_m2(self) -> float:
-        """EI_z (horizontal plane, displacement along y), N m^2."""
-        return self.stiffness_factor_z * self.youngs_modulus_pa * self.second_moment_m4
+        """EI_z (horizontal plane, displacement along y) of the ``[tube]`` values, N m^2."""
+        return self._uniform_segment().bending_stiffness_z_n_m2
 
     @property
     def span_ends_m(self) -> tuple[float, ...]:
-        """Sorted axial positions that bound spans: tube ends and sleeves, m."""
+        """Sorted axial positions of the tube ends and sleeves, m (the older callers' view).
+
+        It ignores sections and ``[[supports]]``: a model reads
+        :attr:`Description.span_ends_m`, which equals this for a tube without either.
+        """
         pts = sorted(set((0.0, *self.sleeve_positions_m, self.length_m)))
         return tuple(pts)
 
@@ -461,6 +475,11 @@ class Description:
         return tuple(SupportSpec(x_m=x, kind="pinned") for x in self.tube.sleeve_positions_m)
 
     @property
+    def has_elastic_supports(self) -> bool:
+        """True when a support is elastic (springs and dashpots to ground)."""
+        return any(s.is_elastic for s in self.support_list)
+
+    @property
     def held_positions_m(self) -> tuple[float, ...]:
         """Positions where the lateral displacement is held (pinned and clamped supports), m."""
         return tuple(s.x_m for s in self.support_list if s.holds_translation)
@@ -568,17 +587,18 @@ def _check_window(key: str, v: float, *, strictly_positive: bool, window: str | 
         )
 
 
+#: The tube's (and a section's) values that must be > 0; the added mass may be 0.
+_STRICTLY_POSITIVE_TUBE = frozenset({"youngs_modulus_pa", "density_kg_m3", "outer_diameter_m", "wall_thickness_m",
+                                     "length_m", "stiffness_factor_z"})
+
+
 def _validated(d: Description) -> Description:
     """Check physical consistency of an assembled description; return it unchanged."""
     t, r, dmp = d.tube, d.rotor, d.damping
-    positive = {
-        "youngs_modulus_pa", "density_kg_m3", "outer_diameter_m", "wall_thickness_m",
-        "length_m", "stiffness_factor_z",
-    }
     for name in ("youngs_modulus_pa", "density_kg_m3", "outer_diameter_m", "wall_thickness_m",
                  "added_mass_kg_per_m", "length_m", "stiffness_factor_z"):
         key = f"tube.{name}"
-        _check_window(key, _number(key, getattr(t, name)), strictly_positive=name in positive)
+        _check_window(key, _number(key, getattr(t, name)), strictly_positive=name in _STRICTLY_POSITIVE_TUBE)
     if t.wall_thickness_m > 0.5 * t.outer_diameter_m:
         raise DescriptionError(
             f"tube.wall_thickness_m = {t.wall_thickness_m!r}: thicker than the outer radius "
@@ -666,7 +686,6 @@ def _validate_sections(t: TubeSpec) -> None:
     if not isinstance(secs, tuple):
         raise DescriptionError(f"tube.sections = {secs!r}: expected a list of [[tube.sections]] tables",
                                "tube.sections", secs)
-    positive = {"youngs_modulus_pa", "density_kg_m3", "outer_diameter_m", "wall_thickness_m", "stiffness_factor_z"}
     prev = 0.0
     for i, sec in enumerate(secs):
         if not isinstance(sec, TubeSectionSpec):
@@ -684,7 +703,8 @@ def _validate_sections(t: TubeSpec) -> None:
             v = getattr(sec, name)
             if v is not None:
                 k = f"tube.sections[{i}].{name}"
-                _check_window(k, _number(k, v), strictly_positive=name in positive, window=f"tube.{name}")
+                _check_window(k, _number(k, v), strictly_positive=name in _STRICTLY_POSITIVE_TUBE,
+                              window=f"tube.{name}")
     if secs and secs[-1].x_end_m != t.length_m:
         key = f"tube.sections[{len(secs) - 1}].x_end_m"
         raise DescriptionError(
@@ -764,7 +784,7 @@ def _validate_supports(supports: tuple, t: TubeSpec) -> None:
         for name in ELASTIC_KEYS:
             key = f"supports[{i}].{name}"
             v = _number(key, getattr(sp, name))
-            if sp.kind != "elastic" and v != 0.0:
+            if not sp.is_elastic and v != 0.0:
                 raise DescriptionError(
                     f"{key} = {v!r}: only an elastic support has springs and dashpots (this one is "
                     f"kind = {sp.kind!r})", key, v)
@@ -774,9 +794,9 @@ def _validate_supports(supports: tuple, t: TubeSpec) -> None:
             if v > top:
                 raise DescriptionError(f"{key} = {v!r}: above {top:g} (a rigid support is kind = 'pinned' "
                                        "or 'clamped')", key, v)
-        if sp.kind != "elastic" or sp.stiffness_n_m > 0.0:
+        if sp.holds_translation or sp.stiffness_n_m > 0.0:
             translation_at.append(x)
-        if sp.kind == "clamped" or (sp.kind == "elastic" and sp.rotational_stiffness_n_m_rad > 0.0):
+        if sp.holds_slope or sp.rotational_stiffness_n_m_rad > 0.0:
             slope_held = True
     if not translation_at:
         raise DescriptionError(
@@ -951,7 +971,7 @@ def _tables_from_list(parent: Mapping[str, Any], name: str, dotted: str, cls: ty
                 kwargs[key] = v
             else:
                 kwargs[key] = _number(f"{here}.{key}", v)
-        if cls is SupportSpec and kwargs["kind"] != "elastic":
+        if cls is SupportSpec and kwargs["kind"] != "elastic":  # before SupportSpec exists: the raw kind
             for key in ELASTIC_KEYS:
                 if key in table:
                     raise DescriptionError(
