@@ -354,6 +354,17 @@ def test_stiff_springs_reproduce_the_pinned_glider():
     np.testing.assert_allclose(r1, r0, rtol=RIGID_RTOL, err_msg="leading exponent at the band peak")
 
 
+def test_full_model_floquet_is_refused_only_for_a_support_mode_above_its_frequency_limit():
+    """Rubber mounts (the stepped example, highest mode 672 Hz on the glider's sleeves) may use the full
+    model's Floquet solve; 1e12 N/m springs (a support mode at 3.7e5 Hz, where it overflows) may not."""
+    from comparisons.results.limits import FLOQUET_MAX_FREQUENCY_HZ, UsageError, check_floquet_size
+
+    check_floquet_size(example_description("stepped"))
+    check_floquet_size(_elastic_glider(2.0e6, 100.0))
+    with pytest.raises(UsageError, match=f"above {FLOQUET_MAX_FREQUENCY_HZ:g} Hz"):
+        check_floquet_size(_elastic_glider(RIGID_SPRING_N_M))
+
+
 def test_soft_springs_give_the_rigid_body_modes_and_the_harness_calls_them_not_unstable():
     """All three sleeves on springs -> 0: per plane a translation and a rotation mode, omega ~ sqrt(k)."""
     lo = plane_modes(_elastic_glider(1.0e-2)).frequencies_hz

@@ -201,10 +201,23 @@ def check_floquet_size(desc: Description) -> None:
             f"--method floquet with tube.elements_per_span = {desc.tube.elements_per_span} ({n} DOF): above "
             f"the limit of {LIMITS['floquet_dof']} DOF for the full model (the step count grows with the highest "
             "natural frequency); use --method hill or --modes-per-plane")
-    from linear_models.mesh_policy import has_elastic_supports
+    if desc.has_elastic_supports:  # a stiff spring puts a support mode arbitrarily high
+        import numpy as np
 
-    if has_elastic_supports(desc):
-        raise UsageError(
-            "--method floquet with elastic [[supports]]: the full model's step count grows with the support "
-            "modes' frequency, which a stiff support spring makes arbitrarily high; use --method hill (solved "
-            "on the modal basis, linear_models.mesh_policy.is_fine)")
+        from linear_models.fem import structure_matrices
+
+        s = structure_matrices(desc)
+        f_max = float(np.sqrt(np.max(np.linalg.eigvals(np.linalg.solve(s.mass, s.stiffness)).real)) / (2 * np.pi))
+        if f_max > FLOQUET_MAX_FREQUENCY_HZ:
+            raise UsageError(
+                f"--method floquet with elastic [[supports]]: the highest natural frequency {f_max:.3g} Hz is above "
+                f"{FLOQUET_MAX_FREQUENCY_HZ:g} Hz, where the full model's Floquet solve overflows (stiffer support "
+                "springs); use --method hill (solved on the modal basis, linear_models.mesh_policy.is_fine)")
+
+
+#: Highest natural frequency of a structure on elastic supports for a full-model Floquet solve, Hz.
+#: Measured on the glider with three elastic sleeves (100 N s/m each, zeta 2 %): the solve converges with
+#: f_max = 1.15e4 Hz (1e9 N/m) at 100, 300 and 1300 rpm, 2.0e4 Hz (3e9 N/m) at 300, 1300 and 2500 rpm and
+#: 2.6e4 Hz (5e9 N/m) at 1300 rpm in 0.1-8 s; at 3.6e4 Hz (1e10 N/m) it overflows at 1300 rpm. Rubber
+#: mounts (2e6 N/m: 672 Hz, 0.1 s) are far below.
+FLOQUET_MAX_FREQUENCY_HZ = 2.0e4
