@@ -35,7 +35,6 @@ __all__ = [
     "MeshPolicyError",
     "ModalBuilder",
     "is_fine",
-    "has_elastic_supports",
     "modal_builder",
     "basis_ladder",
     "ReducedMap",
@@ -61,11 +60,6 @@ class MeshPolicyError(ValueError):
     """A reduction request the mesh cannot meet (bad mode count)."""
 
 
-def has_elastic_supports(desc: Description) -> bool:
-    """True when a support of ``desc`` is elastic (:attr:`~physical_description.Description.has_elastic_supports`)."""
-    return desc.has_elastic_supports
-
-
 def is_fine(desc: Description) -> bool:
     """True when the reduction applies: ``desc``'s mesh has more than :data:`FINE_MESH_DOF` DOF, or
     the structure has elastic supports.
@@ -77,7 +71,7 @@ def is_fine(desc: Description) -> bool:
     retained ones drop out, their effect on the low modes stays in the static constraint modes, and
     the basis ladder states the error as for a fine mesh.
     """
-    return build_dof_map(desc).n_dof > FINE_MESH_DOF or has_elastic_supports(desc)
+    return build_dof_map(desc).n_dof > FINE_MESH_DOF or desc.has_elastic_supports
 
 
 @dataclass(frozen=True, eq=False)
