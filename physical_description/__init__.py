@@ -756,6 +756,13 @@ MAX_SUPPORT_STIFFNESS = 1.0e14
 MAX_SUPPORT_DAMPING_N_S_M = 1.0e9
 
 
+#: A support spring holds its coordinate only above this fraction of the tube's bending scale (EI/L^3
+#: for a translation, EI/L for a slope, the softest section's EI): below it, its eigenvalue is buried in
+#: the bending matrix's round-off (~1e-16 of its largest entries, which exceed EI/L^3 by the mesh's
+#: (L/l)^3), so the "held" mode is a rigid-body mode in all but name (1e-300 N/m was accepted).
+SPRING_FLOOR_FRACTION = 1.0e-12
+
+
 def _validate_supports(supports: tuple, t: TubeSpec) -> None:
     """Check ``[[supports]]``: positions on the tube and distinct, known kinds, springs only where
     elastic, none negative, and no rigid-body mode left (per plane: the translation held at two
@@ -763,6 +770,9 @@ def _validate_supports(supports: tuple, t: TubeSpec) -> None:
     seen: dict[float, int] = {}
     translation_at: list[float] = []
     slope_held = False
+    ei = min(min(g.bending_stiffness_y_n_m2, g.bending_stiffness_z_n_m2) for g in t.segments)
+    k_floor = SPRING_FLOOR_FRACTION * ei / t.length_m**3  # the tube's bending scales, N/m and N m/rad
+    r_floor = SPRING_FLOOR_FRACTION * ei / t.length_m
     for i, sp in enumerate(supports):
         if not isinstance(sp, SupportSpec):
             raise DescriptionError(f"supports[{i}] = {sp!r}: expected a table with x_m and kind", f"supports[{i}]", sp)
@@ -794,19 +804,21 @@ def _validate_supports(supports: tuple, t: TubeSpec) -> None:
             if v > top:
                 raise DescriptionError(f"{key} = {v!r}: above {top:g} (a rigid support is kind = 'pinned' "
                                        "or 'clamped')", key, v)
-        if sp.holds_translation or sp.stiffness_n_m > 0.0:
+        if sp.holds_translation or sp.stiffness_n_m > k_floor:
             translation_at.append(x)
-        if sp.holds_slope or sp.rotational_stiffness_n_m_rad > 0.0:
+        if sp.holds_slope or sp.rotational_stiffness_n_m_rad > r_floor:
             slope_held = True
     if not translation_at:
         raise DescriptionError(
             "[[supports]]: no support holds the lateral translation (pinned, clamped, or elastic with "
-            "stiffness_n_m > 0): the tube has a rigid-body translation mode", "supports", None)
+            f"stiffness_n_m > {k_floor:.3g} N/m, {SPRING_FLOOR_FRACTION:g} EI/L^3; a softer spring is a rigid-body "
+            "mode to round-off): the tube has a rigid-body translation mode", "supports", None)
     if len(translation_at) == 1 and not slope_held:
         raise DescriptionError(
             f"[[supports]]: only the translation at x = {translation_at[0]!r} m is held and no slope: the tube has "
             "a rigid-body rotation mode about that point (add a second support, or make one clamped or elastic "
-            "with rotational_stiffness_n_m_rad > 0)", "supports", None)
+            f"with rotational_stiffness_n_m_rad > {r_floor:.3g} N m/rad, {SPRING_FLOOR_FRACTION:g} EI/L)",
+            "supports", None)
 
 
 # A sensor closer than this to a sleeve (m) counts as "at the sleeve": its lateral

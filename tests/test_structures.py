@@ -159,6 +159,10 @@ def test_span_ends_at_the_same_x_or_a_minimum_span_apart_are_accepted():
     ([{"x_m": 0.0, "kind": "elastic", "stiffness_n_m": 0.0}, {"x_m": 1.5, "kind": "elastic"}],
      "rigid-body translation mode"),
     ([{"x_m": 0.0, "kind": "elastic", "stiffness_n_m": 1.0e6}], "rigid-body rotation mode"),
+    ([{"x_m": x, "kind": "elastic", "stiffness_n_m": 1.0e-300} for x in (0.0, 1.5, 3.0)],
+     "a softer spring is a rigid-body mode to round-off"),
+    ([{"x_m": 0.0, "kind": "pinned"}, {"x_m": 1.5, "kind": "elastic", "stiffness_n_m": 1.0e-300}],
+     "rigid-body rotation mode"),
 ])
 def test_supports_that_leave_a_rigid_body_mode_are_refused(supports, says):
     with pytest.raises(DescriptionError, match=says):
