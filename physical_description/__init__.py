@@ -923,7 +923,8 @@ def description_from_dict(data: Mapping[str, Any], source: str = "<dict>") -> De
                 if f.default is not dataclasses.MISSING:
                     kwargs[name] = f.default
                     continue
-                raise DescriptionError(f"missing key '{dotted}' in {source}", dotted, None)
+                hint = " (give it, or at least one [[supports]] table)" if dotted == "tube.sleeve_positions_m" else ""
+                raise DescriptionError(f"missing key '{dotted}' in {source}{hint}", dotted, None)
             v = table[name]
             if hasattr(v, "tolist") and hasattr(v, "ndim"):  # a numpy array or scalar from a script
                 v = v.tolist()

@@ -169,6 +169,11 @@ def test_supports_that_leave_a_rigid_body_mode_are_refused(supports, says):
         description_from_dict(_with_supports(supports))
 
 
+def test_an_empty_supports_list_without_sleeves_names_both_alternatives():
+    with pytest.raises(DescriptionError, match=r"missing key 'tube.sleeve_positions_m' .* at least one \[\[supports\]\]"):
+        description_from_dict(_with_supports([]))
+
+
 def test_one_clamp_or_a_spring_with_a_rotational_spring_holds_the_tube():
     description_from_dict(_with_supports([{"x_m": 0.0, "kind": "clamped"}]))
     description_from_dict(_with_supports([{"x_m": 0.0, "kind": "elastic", "stiffness_n_m": 1e6,
