@@ -113,20 +113,29 @@ print(float(np.max(floquet(glider_system(default_description().with_tube(element
 """
 
 
-def full_floquet(eps: int, rpm: float) -> tuple[float, float, float, float]:
-    """(max Re rho, wall s, CPU s, peak RSS MB) of the full, unreduced Floquet solve in a fresh interpreter."""
+def run_snippet(code: str, what: str, *python_flags: str) -> tuple[str, float, float, float]:
+    """(stdout, wall s, CPU s, peak RSS MB) of ``code`` run in a fresh interpreter on this tree.
+
+    Raises SystemExit naming ``what`` with the snippet's stderr if it fails.
+    """
     env = {**os.environ, "PYTHONPATH": str(ROOT)}
     with tempfile.TemporaryFile() as out, tempfile.TemporaryFile() as err:
         t = time.perf_counter()
-        p = subprocess.Popen([sys.executable, "-W", "error::RuntimeWarning", "-c", FULL_FLOQUET.format(eps=eps, rpm=rpm)],
-                             cwd=ROOT, env=env, stdout=out, stderr=err)
+        p = subprocess.Popen([sys.executable, *python_flags, "-c", code], cwd=ROOT, env=env, stdout=out, stderr=err)
         _, status, ru = os.wait4(p.pid, 0)
         wall = time.perf_counter() - t
         out.seek(0)
         err.seek(0)
         if os.waitstatus_to_exitcode(status) != 0:
-            raise SystemExit(f"full Floquet on {eps} el/span: {err.read().decode().strip()}")
-        return float(out.read().decode()), wall, ru.ru_utime + ru.ru_stime, ru.ru_maxrss / 1024.0
+            raise SystemExit(f"{what}: {err.read().decode().strip()}")
+        return out.read().decode(), wall, ru.ru_utime + ru.ru_stime, ru.ru_maxrss / 1024.0
+
+
+def full_floquet(eps: int, rpm: float) -> tuple[float, float, float, float]:
+    """(max Re rho, wall s, CPU s, peak RSS MB) of the full, unreduced Floquet solve in a fresh interpreter."""
+    text, wall, cpu, rss = run_snippet(FULL_FLOQUET.format(eps=eps, rpm=rpm), f"full Floquet on {eps} el/span",
+                                       "-W", "error::RuntimeWarning")
+    return float(text), wall, cpu, rss
 
 
 def paper_grid(tmp: Path, with_full_floquet: bool = True) -> None:
@@ -258,21 +267,11 @@ def validate_rows(tmp: Path, meshes: tuple[int, ...], speeds: str | None, keep: 
                 if p.get("verdict") != "agree":
                     print(f"    {p['speed_rpm']:.3f} rpm: {p.get('verdict', p['status'])}: {p.get('reasons') or p['message']}")
     eps = 4
-    env = {**os.environ, "PYTHONPATH": str(ROOT)}
-    with tempfile.TemporaryFile() as o, tempfile.TemporaryFile() as e:
-        t = time.perf_counter()
-        p = subprocess.Popen([sys.executable, "-c", FULL_STATE_POINT.format(eps=eps, rpm=FULL_STATE_RPM)], cwd=ROOT,
-                             env=env, stdout=o, stderr=e)
-        _, status, ru = os.wait4(p.pid, 0)
-        wall = time.perf_counter() - t
-        o.seek(0)
-        e.seek(0)
-        if os.waitstatus_to_exitcode(status) != 0:
-            raise SystemExit(f"full-state point: {e.read().decode().strip()}")
-        n_runs, n1, n2, delta = o.read().decode().split()
+    text, wall, cpu, _ = run_snippet(FULL_STATE_POINT.format(eps=eps, rpm=FULL_STATE_RPM), "full-state point")
+    n_runs, n1, n2, delta = text.split()
     print(f"every state observed (full-state DMD), {eps} el/span at {FULL_STATE_RPM:g} rpm, one point: {n_runs} runs, "
           f"steps {n1}/{n2} per T_P, leading delta {float(delta):.1e} 1/s, {wall:.1f} s wall, "
-          f"{ru.ru_utime + ru.ru_stime:.1f} s CPU")
+          f"{cpu:.1f} s CPU")
 
 
 def main() -> None:
