@@ -34,6 +34,7 @@ __all__ = [
     "START_MODES_PER_PLANE",
     "MeshPolicyError",
     "ModalBuilder",
+    "ProjectedBuilder",
     "is_fine",
     "modal_builder",
     "basis_ladder",
@@ -167,6 +168,40 @@ class ModalBuilder:
         lam, phi = linalg.eigh(k, m)
         return GyroscopicSystem(m, b, k, g1, np.asarray(self.plane_pairs[0]), np.asarray(self.plane_pairs[1]),
                                 phi, np.sqrt(np.clip(lam, 0.0, None)), phi.T @ b @ phi, phi.T @ g1 @ phi)
+
+
+@dataclass(frozen=True, eq=False)
+class ProjectedBuilder:
+    """Any full-mesh ``system_builder`` (e.g. a mutated model) projected on a fixed modal basis.
+
+    ``builder(desc, speed_rpm, ...)`` is built on the full mesh and every Fourier coefficient
+    is projected, Phi^T X_k Phi (:func:`linear_models.reduction.reduce_periodic_system`). A
+    mutated copy of the glider is so judged on the same basis as the glider itself on a fine
+    mesh, at the cost of one full-size assembly per call instead of a full-size solve.
+    Picklable when ``builder`` is a top-level function.
+
+    Attributes
+    ----------
+    builder : the full-mesh builder, ``f(desc, speed_rpm, structure=None, **kw) -> PeriodicSystem``.
+    basis : (n, r) basis, e.g. :attr:`ModalBuilder.basis`.
+    """
+
+    builder: object
+    basis: np.ndarray
+
+    @property
+    def affine_in_speed(self) -> bool:
+        """As the wrapped builder's (a projection is linear, so it keeps the affine speed dependence)."""
+        return bool(getattr(self.builder, "affine_in_speed", False))
+
+    @property
+    def needs_structure(self) -> bool:
+        return bool(getattr(self.builder, "needs_structure", True))
+
+    def __call__(self, desc: Description, speed_rpm: float, **kw) -> PeriodicSystem:
+        from .reduction import reduce_periodic_system
+
+        return reduce_periodic_system(self.builder(desc, speed_rpm, **kw), self.basis)
 
 
 def _structure_key(desc: Description) -> tuple:

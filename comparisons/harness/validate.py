@@ -141,6 +141,7 @@ def _mutation_predictions(desc: Description, name: str, speeds: list[float], har
     A speed where the mutated model cannot be solved (:class:`PredictionError`: its monodromy
     is not finite) has the error's message in place of its prediction.
     """
+    from linear_models.mesh_policy import ProjectedBuilder, converged_map, is_fine
     from linear_models.stability_map import stability_map
 
     from comparisons.harness.mutations import MUTATIONS
@@ -152,8 +153,13 @@ def _mutation_predictions(desc: Description, name: str, speeds: list[float], har
             preds.append(predict(desc, s, harmonics=harmonics, system_builder=builder))
         except PredictionError as exc:  # the mutated model, not the harness: judged at that speed
             preds.append(FailedPrediction(speed_rpm=float(s), reason=str(exc)))
+    map_builder = builder
+    if is_fine(desc):  # the mutated model on the basis of the glider's own reduced map
+        own = converged_map(desc, [desc.damping.modal_damping_ratio], [1.0], speeds_grid, method="hill",
+                            harmonics=harmonics)
+        map_builder = ProjectedBuilder(builder, own.builder.basis)
     m = stability_map(desc, [desc.damping.modal_damping_ratio], [1.0], speeds_grid, method="hill",
-                      harmonics=harmonics, system_builder=builder)
+                      harmonics=harmonics, system_builder=map_builder)
     return preds, [list(b) for b in m.unstable_bands_rpm[0][0]]
 
 

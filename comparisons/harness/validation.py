@@ -349,11 +349,15 @@ def predict(desc: Description, speed_rpm: float, *, harmonics: int | None = None
     (:func:`linear_models.hill.hill_auto`; a fixed L = 2 is under-resolved on anisotropic
     tubes, which need L ~ 4).
 
-    On a fine mesh (:func:`linear_models.mesh_policy.is_fine`) without ``system_builder``,
-    both methods solve the glider on the Craig-Bampton basis the fine-mesh policy converges
+    On a fine mesh (:func:`linear_models.mesh_policy.is_fine`) both methods solve the glider
+    on the Craig-Bampton basis the fine-mesh policy converges
     (:func:`linear_models.fine_mesh.converged_basis`); the exponents are the reduced
     system's, the Floquet modes are expanded to the full state [y, y'], and
-    ``reduction_error_1_s`` carries the basis's error estimate.
+    ``reduction_error_1_s`` carries the basis's error estimate. A ``system_builder`` (a
+    mutated copy) is projected on the glider's own basis at that speed
+    (:class:`linear_models.mesh_policy.ProjectedBuilder`): the mutation is judged on the
+    system the glider is, and a full-size solve per mutation and speed (minutes and ~2 GB
+    per worker on the 64-DOF mast) is avoided.
 
     Raises
     ------
@@ -363,13 +367,16 @@ def predict(desc: Description, speed_rpm: float, *, harmonics: int | None = None
     from linear_models.floquet import FloquetOverflowError, floquet
     from linear_models.hill import hill, hill_auto
     from linear_models.fine_mesh import converged_basis
-    from linear_models.mesh_policy import is_fine
+    from linear_models.mesh_policy import ProjectedBuilder, is_fine
     from linear_models.rotor import glider_system
 
     basis = None
-    if system_builder is None and is_fine(desc):
+    if is_fine(desc):
         basis = converged_basis(desc, float(speed_rpm), harmonics=harmonics)
-    build = system_builder or (basis.builder if basis is not None else glider_system)
+    if system_builder is not None:
+        build = system_builder if basis is None else ProjectedBuilder(system_builder, basis.builder.basis)
+    else:
+        build = basis.builder if basis is not None else glider_system
     s = build(desc, float(speed_rpm))
     try:
         f = floquet(s)
