@@ -283,3 +283,15 @@ def test_an_unsolvable_model_is_a_typed_prediction_failure_and_a_rejected_mutati
     (m,) = judge_mutations(pts, TOL, {"runaway": ([FailedPrediction(300.0, "monodromy not finite")], [])})
     assert m.flagged and m.flagged_at_rpm == [300.0], m
     assert "rejected: prediction failed at 1 speed(s) (monodromy not finite)" in m.note
+
+
+def test_a_resumed_point_is_paired_with_its_mutated_prediction_at_the_resume_resolution():
+    """A resumed point keeps its stored speed (777.190547 rpm), while the mutated predictions are
+    computed at the requested one (here 2e-4 rpm away: a band edge of this run's map, which moved
+    within the map's edge tolerance): they are paired as the sweep pairs them on resume (the
+    1e-3 rpm of the point files). Matched at 1e-6 rpm this was a KeyError, exit 3."""
+    from comparisons.harness.validate import FailedPrediction, judge_mutations
+
+    pts = (SpeedPoint(speed_rpm=777.190547, status="ok", message="", verdict=AGREE, leading_delta_re_1_s=1e-6),)
+    (m,) = judge_mutations(pts, TOL, {"runaway": ([FailedPrediction(777.190747, "monodromy not finite")], [])})
+    assert m.flagged and m.flagged_at_rpm == [777.190547], m

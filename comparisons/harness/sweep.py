@@ -30,7 +30,7 @@ from comparisons.results.jsonio import write_json
 from comparisons.results.verdict_words import FAILED
 from comparisons.harness.validation import SimulationSettings, Tolerances, validate_speed
 
-__all__ = ["validation_speeds", "run_sweep", "description_hash", "point_path", "load_points", "write_json",
+__all__ = ["validation_speeds", "run_sweep", "description_hash", "point_path", "load_points", "speed_key", "write_json",
            "SideJob", "SideResult", "SweepOutcome"]
 
 #: Edge points sit this far outside / inside each predicted band edge (rpm): far enough
@@ -88,8 +88,9 @@ def description_hash(desc: Description, settings: SimulationSettings, tol: Toler
     return hashlib.sha256(blob.encode()).hexdigest()[:16]
 
 
-def _key(speed_rpm: float) -> float:
-    """Speeds are matched on resume at the resolution of the point file names (1e-3 rpm)."""
+def speed_key(speed_rpm: float) -> float:
+    """Speeds are matched on resume at the resolution of the point file names (1e-3 rpm); whatever
+    is paired with a resumed point (its mutated predictions) is matched by the same key."""
     return round(float(speed_rpm), 3)
 
 
@@ -106,7 +107,7 @@ def load_points(directory: Path, run_hash: str) -> dict[float, dict]:
         except (OSError, json.JSONDecodeError):
             continue
         if d.get("run_hash") == run_hash and d.get("status") == "ok":  # failed points are retried
-            out[_key(float(d["speed_rpm"]))] = d
+            out[speed_key(float(d["speed_rpm"]))] = d
     return out
 
 
@@ -172,7 +173,7 @@ def run_sweep(desc: Description, speeds_rpm: Iterable[float], directory: Path | 
     done: dict[float, dict] = {}
     if directory is not None and resume:
         stored = load_points(directory, run_hash)
-        done = {s: stored[_key(s)] for s in speeds if _key(s) in stored}
+        done = {s: stored[speed_key(s)] for s in speeds if speed_key(s) in stored}
     todo = [s for s in speeds if s not in done]
     total, reused = len(speeds), len(done)
     if progress:

@@ -33,7 +33,7 @@ from comparisons.results.validate_results import (VALIDATE_KIND, BeamCheckRecord
                                                   ValidateResults, ValidateSettings, ValidateSummary,
                                                   ValidateTolerances)
 from comparisons.harness.beam_check import with_current_names
-from comparisons.harness.sweep import SideJob, SideResult, run_sweep, validation_speeds
+from comparisons.harness.sweep import SideJob, SideResult, run_sweep, speed_key, validation_speeds
 from comparisons.harness.verdicts import with_forced_verdicts
 from comparisons.harness.validation import (CHECK_FRACTION, RESOLVE_MARGIN_1_S, STEPS_PER_MODE_CYCLE,
                                             PredictionError, SimulationSettings, Tolerances, compare, fit_at_steps,
@@ -181,11 +181,12 @@ def judge_mutations(points: tuple[SpeedPoint, ...], tol: Tolerances,
     out = []
     ok = [p for p in points if p.ok]
     for name, (preds, band) in computed.items():
-        by_speed = {round(pr.speed_rpm, 6): pr for pr in preds}
+        # a resumed point carries its stored speed, matched to the requested one within speed_key's resolution
+        by_speed = {speed_key(pr.speed_rpm): pr for pr in preds}
         flagged_at = []
         failed = []
         for p in ok:
-            pred = by_speed[round(float(p.speed_rpm), 6)]
+            pred = by_speed[speed_key(p.speed_rpm)]
             if isinstance(pred, FailedPrediction):
                 flagged_at.append(p.speed_rpm)
                 failed.append(pred)
