@@ -301,17 +301,11 @@ def _show_speed(bands: list) -> float:
 
 
 def _paper_grid_map(desc: Description, harmonics: int | None):
-    """The paper's Figure 6 grid (a side job: one process, the pool is already busy).
-
-    On a fine mesh it is the fine-mesh policy's reduced map: the full Hill map of the 64-DOF
-    mast held ~1.9 GB and ran for minutes in this side job."""
-    from linear_models.mesh_policy import converged_map, is_fine
+    """The paper's Figure 6 grid (a side job: one process, the pool is already busy)."""
     from linear_models.stability_map import stability_map
 
-    args = (desc, list(defaults.PAPER_DAMPING_RATIOS), list(defaults.PAPER_ASYMMETRY_FACTORS), defaults.map_speeds_rpm())
-    if is_fine(desc):
-        return converged_map(*args, method="hill", harmonics=harmonics).map
-    return stability_map(*args, method="hill", harmonics=harmonics)
+    return stability_map(desc, list(defaults.PAPER_DAMPING_RATIOS), list(defaults.PAPER_ASYMMETRY_FACTORS),
+                         defaults.map_speeds_rpm(), method="hill", harmonics=harmonics)
 
 
 def _study_settings(st: SimulationSettings) -> SimulationSettings:
