@@ -221,3 +221,34 @@ def test_four_elements_per_span_validate_agrees():
     assert entry["settings"]["observed_modes_per_plane"] >= 1
     assert entry["settings"]["trajectories"] < n_trajectories(desc, SimulationSettings())
     assert entry["reduction_error_1_s"] is not None
+
+
+#: The glider's band moves by 0.14 / 0.29 rpm (lower / upper edge) from 1 to 4 elements per span;
+#: its peak (1299.284 rpm on the paper mesh) moves by as much, 0.5 rpm allows it.
+ORIGIN_PEAK_RPM = 0.5
+
+
+def test_a_reduced_band_map_gives_its_band_origins_on_its_own_basis():
+    """validate's band map on a fine mesh is the reduced map, and its band origins are solved on the
+    same basis: the full model's family does not fit a reduced map's seeds (on the mast this was
+    a ValueError after the sweep). Reference: the paper mesh's origin of the same band (its
+    mechanism does not depend on the mesh; the full 46-DOF origin costs ~35 s)."""
+    from linear_models.band_origin import band_origin, map_band_origins
+
+    from comparisons.harness.validate import band_map
+
+    paper = default_description()
+    desc = paper.with_tube(elements_per_span=4)
+    zeta = desc.damping.modal_damping_ratio
+    reduced = band_map(desc, [zeta], [1.0], None)
+    assert reduced.builder is not None, "a 4-per-span glider is a fine mesh: its band map must be the reduced one"
+    bands = reduced.map.unstable_bands_rpm[0][0]
+    assert bands, "the glider at its own damping has an unstable band"
+    found = map_band_origins(desc, reduced.map, system_builder=reduced.builder).origins[0][0]
+    alone = band_origin(desc, bands[0], system_builder=reduced.builder)
+    ref = band_origin(paper, band_map(paper, [zeta], [1.0], None).map.unstable_bands_rpm[0][0][0])
+    for got, how in ((found[0], "map_band_origins"), (alone, "band_origin")):
+        assert (got.kind, got.modes, got.whirls, got.order) == (ref.kind, ref.modes, ref.whirls, ref.order), (
+            f"{how} on the reduced basis explains the band as the paper mesh does")
+        np.testing.assert_allclose(got.peak_rpm, ref.peak_rpm, atol=ORIGIN_PEAK_RPM,
+                                   err_msg=f"{how}: the reduced band's peak is the paper mesh's")

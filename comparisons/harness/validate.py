@@ -41,7 +41,8 @@ from comparisons.harness.validation import (CHECK_FRACTION, RESOLVE_MARGIN_1_S, 
                                             predicted_near_boundary, step_plan)
 
 __all__ = ["StoredResultsError", "run_validation", "validate_lock", "attach_stored_files", "write_outputs",
-           "load_results", "rebuild_report", "judge_mutations", "FailedPrediction"]
+           "load_results", "rebuild_report", "judge_mutations", "FailedPrediction",
+           "BandMap", "band_map"]
 
 
 
@@ -135,13 +136,15 @@ def _step_convergence(speed: float, by_steps: dict[int, tuple[float, float]], re
 
 
 def _mutation_predictions(desc: Description, name: str, speeds: list[float], harmonics: int | None,
-                          speeds_grid: np.ndarray) -> tuple[list, list]:
+                          speeds_grid: np.ndarray, map_basis: np.ndarray | None = None) -> tuple[list, list]:
     """A side job: the mutated model's predictions at the sweep speeds and its band map.
 
     A speed where the mutated model cannot be solved (:class:`PredictionError`: its monodromy
-    is not finite) has the error's message in place of its prediction.
+    is not finite) has the error's message in place of its prediction. ``map_basis``: on a
+    fine mesh, the basis of the glider's own reduced band map (:attr:`ModalBuilder.basis`),
+    on which the mutated model's band map is solved too; None: the full mesh.
     """
-    from linear_models.mesh_policy import ProjectedBuilder, converged_map, is_fine
+    from linear_models.mesh_policy import ProjectedBuilder
     from linear_models.stability_map import stability_map
 
     from comparisons.harness.mutations import MUTATIONS
@@ -153,11 +156,8 @@ def _mutation_predictions(desc: Description, name: str, speeds: list[float], har
             preds.append(predict(desc, s, harmonics=harmonics, system_builder=builder))
         except PredictionError as exc:  # the mutated model, not the harness: judged at that speed
             preds.append(FailedPrediction(speed_rpm=float(s), reason=str(exc)))
-    map_builder = builder
-    if is_fine(desc):  # the mutated model on the basis of the glider's own reduced map
-        own = converged_map(desc, [desc.damping.modal_damping_ratio], [1.0], speeds_grid, method="hill",
-                            harmonics=harmonics)
-        map_builder = ProjectedBuilder(builder, own.builder.basis)
+    # on a fine mesh the mutated model on the basis of the glider's own reduced map
+    map_builder = builder if map_basis is None else ProjectedBuilder(builder, map_basis)
     m = stability_map(desc, [desc.damping.modal_damping_ratio], [1.0], speeds_grid, method="hill",
                       harmonics=harmonics, system_builder=map_builder)
     return preds, [list(b) for b in m.unstable_bands_rpm[0][0]]
@@ -253,22 +253,15 @@ def _validation_job(desc: Description, out: Path | None, *, settings: Simulation
     study reuses the sweep's own runs at the shown speed. ``scheduler`` picks the executor
     (:func:`comparisons.harness.executor.open_executor`; None: local processes).
     """
-    from linear_models.mesh_policy import converged_map, is_fine
-    from linear_models.stability_map import stability_map
-
     t_start = time.perf_counter()
     timings: dict[str, float] = {}
-    if is_fine(desc):  # the fine-mesh policy's reduced map: the full one costs minutes on 8 per span
-        own = converged_map(desc, [desc.damping.modal_damping_ratio], [1.0], defaults.map_speeds_rpm(),
-                            method="hill", harmonics=harmonics).map
-    else:
-        own = stability_map(desc, [desc.damping.modal_damping_ratio], [1.0], defaults.map_speeds_rpm(),
-                            method="hill", harmonics=harmonics)
-    bands = [list(b) for b in own.unstable_bands_rpm[0][0]]
+    own = band_map(desc, [desc.damping.modal_damping_ratio], [1.0], harmonics)
+    bands = [list(b) for b in own.map.unstable_bands_rpm[0][0]]
     sp = np.asarray(speeds, dtype=float) if speeds is not None else validation_speeds(bands)
     timings["linear_band_map_s"] = time.perf_counter() - t_start
     show = _show_speed(bands)
-    side = _side_jobs(desc, [float(x) for x in sp], show, settings, harmonics, full_map) if extras else {}
+    basis = None if own.builder is None else own.builder.basis
+    side = _side_jobs(desc, [float(x) for x in sp], show, settings, harmonics, full_map, basis) if extras else {}
     t0 = time.perf_counter()
     sweep = run_sweep(desc, _submission_order(sp, bands), out, settings=settings, tolerances=tol,
                       harmonics=harmonics, workers=workers, resume=resume, progress=progress, side_jobs=side,
@@ -300,12 +293,36 @@ def _show_speed(bands: list) -> float:
     return 0.5 * (bands[0][0] + bands[0][1]) if bands else FALLBACK_SHOW_SPEED_RPM
 
 
-def _paper_grid_map(desc: Description, harmonics: int | None):
-    """The paper's Figure 6 grid (a side job: one process, the pool is already busy)."""
+@dataclasses.dataclass(frozen=True)
+class BandMap:
+    """A band map and the system builder it was solved with (band origins need the same system).
+
+    ``builder`` is the fine-mesh policy's :class:`~linear_models.mesh_policy.ModalBuilder`
+    on a fine mesh, None on the full mesh.
+    """
+
+    map: object
+    builder: object = None
+
+
+def band_map(desc: Description, damping_ratios: list, asymmetry_factors: list, harmonics: int | None) -> BandMap:
+    """The Hill band map over the default map speeds; on a fine mesh the fine-mesh policy's reduced map.
+
+    The full map of a fine mesh costs minutes (8 per span) and ~1.9 GB (the 64-DOF mast).
+    """
+    from linear_models.mesh_policy import converged_map, is_fine
     from linear_models.stability_map import stability_map
 
-    return stability_map(desc, list(defaults.PAPER_DAMPING_RATIOS), list(defaults.PAPER_ASYMMETRY_FACTORS),
-                         defaults.map_speeds_rpm(), method="hill", harmonics=harmonics)
+    args = (desc, damping_ratios, asymmetry_factors, defaults.map_speeds_rpm())
+    if is_fine(desc):
+        reduced = converged_map(*args, method="hill", harmonics=harmonics)
+        return BandMap(reduced.map, reduced.builder)
+    return BandMap(stability_map(*args, method="hill", harmonics=harmonics))
+
+
+def _paper_grid_map(desc: Description, harmonics: int | None) -> BandMap:
+    """The paper's Figure 6 grid (a side job: one process, the pool is already busy)."""
+    return band_map(desc, list(defaults.PAPER_DAMPING_RATIOS), list(defaults.PAPER_ASYMMETRY_FACTORS), harmonics)
 
 
 def _study_settings(st: SimulationSettings) -> SimulationSettings:
@@ -327,8 +344,11 @@ def _reused_steps(show: float, speeds: list[float], st: SimulationSettings, near
 
 
 def _side_jobs(desc: Description, speeds: list[float], show: float, st: SimulationSettings, harmonics: int | None,
-               full_map: bool) -> dict[str, SideJob]:
-    """The extras that run on the sweep's pool, longest first (paper map, fine steps, time history, mutations)."""
+               full_map: bool, map_basis: np.ndarray | None = None) -> dict[str, SideJob]:
+    """The extras that run on the sweep's pool, longest first (paper map, fine steps, time history, mutations).
+
+    ``map_basis``: the basis of validate's own reduced band map on a fine mesh (the mutated
+    models' band maps are solved on it), None on the full mesh."""
     from comparisons.harness.mutations import MUTATIONS
 
     near = predicted_near_boundary(predict(desc, show, harmonics=harmonics), st)
@@ -341,7 +361,7 @@ def _side_jobs(desc: Description, speeds: list[float], show: float, st: Simulati
     jobs["time_history"] = SideJob(_time_history_run, (desc, show, st))
     grid = defaults.map_speeds_rpm()
     for name in MUTATIONS:
-        jobs[f"mutation_{name}"] = SideJob(_mutation_predictions, (desc, name, speeds, harmonics, grid))
+        jobs[f"mutation_{name}"] = SideJob(_mutation_predictions, (desc, name, speeds, harmonics, grid, map_basis))
     return jobs
 
 
@@ -379,7 +399,7 @@ def _sweep_results(desc: Description, sweep, settings: SimulationSettings, tol: 
     )
 
 
-def _extras(results: ValidateResults, desc: Description, own, side: dict[str, SideResult], show: float,
+def _extras(results: ValidateResults, desc: Description, own: BandMap, side: dict[str, SideResult], show: float,
             settings: SimulationSettings, tol: Tolerances, harmonics: int | None, timings: dict) -> dict:
     """The extras' fields of :class:`ValidateResults` (map to findings), for ``dataclasses.replace``.
 
@@ -408,10 +428,10 @@ def _extras(results: ValidateResults, desc: Description, own, side: dict[str, Si
     return {"campbell": CampbellRecord.from_dict(camp, ("campbell",)), "warnings": tuple(notes),
             "multipliers": {f"{s:g}": p for s, p in zip(defaults.PAPER_SPEEDS_RPM, (s1125, s2500))},
             **shown, "mutations": mutations,
-            **_findings(results, desc, mp, s1125, s2500, mutations, harmonics)}
+            **_findings(results, desc, own, mp, s1125, s2500, mutations, harmonics)}
 
 
-def _findings(results: ValidateResults, desc: Description, mp, s1125: MultiplierSet, s2500: MultiplierSet,
+def _findings(results: ValidateResults, desc: Description, own: BandMap, mp: BandMap, s1125: MultiplierSet, s2500: MultiplierSet,
               mutations: tuple[Mutation, ...], harmonics: int | None) -> dict:
     """The map with its band origins, the band origins of the described rotor, and the findings built from them."""
     from linear_models.band_origin import band_origin, map_band_origins
@@ -419,8 +439,12 @@ def _findings(results: ValidateResults, desc: Description, mp, s1125: Multiplier
     from comparisons.harness.findings import build_findings
 
     bands = results.unstable_bands_rpm
-    origins = [band_origin(desc, b, harmonics=harmonics) for b in bands]
-    map_data = {**mp.to_dict(), "band_origins": map_band_origins(desc, mp).to_dict()["band_origins"]}
+    # each origin on the system its band was found on: a fine mesh's reduced map and basis (the
+    # full 46-DOF origin alone costs ~35 s, the reduced one 0.1 s)
+    origins = [band_origin(desc, b, harmonics=harmonics, system_builder=own.builder) for b in bands]
+    # the map's origins on the map's own system: a reduced map's seeds live on its modal basis
+    map_data = {**mp.map.to_dict(),
+                "band_origins": map_band_origins(desc, mp.map, system_builder=mp.builder).to_dict()["band_origins"]}
     found = build_findings(desc, bands, s1125.to_dict(), s2500.to_dict(), [p.to_dict() for p in results.speeds],
                            [m.to_dict() for m in mutations], origins=origins)
     return {"map": MapRecord.from_dict(map_data, ("map",)), "band_origins": [o.to_dict() for o in origins],
