@@ -37,8 +37,8 @@ from comparisons.harness.sweep import SideJob, SideResult, run_sweep, speed_key,
 from comparisons.harness.verdicts import with_forced_verdicts
 from comparisons.harness.validation import (CHECK_FRACTION, RESOLVE_MARGIN_1_S, STEPS_PER_MODE_CYCLE,
                                             PredictionError, SimulationSettings, Tolerances, compare, fit_at_steps,
-                                            identify_mbs, observation_channels, observed_through_channels, predict,
-                                            predicted_near_boundary, step_plan)
+                                            identify_mbs, multibody_options, observation_channels,
+                                            observed_through_channels, predict, predicted_near_boundary, step_plan)
 
 __all__ = ["StoredResultsError", "run_validation", "validate_lock", "attach_stored_files", "write_outputs",
            "load_results", "rebuild_report", "judge_mutations", "FailedPrediction",
@@ -81,10 +81,19 @@ def _versions() -> dict:
 
 # -- validate -------------------------------------------------------------------------
 def _stab_payload(desc: Description, speed_rpm: float) -> MultiplierSet:
+    """Floquet multipliers at one speed; on a fine mesh those of the point's converged modal basis
+    (:func:`linear_models.fine_mesh.converged_basis`, as ``stability`` solves it): the full
+    64-DOF mast took minutes here, with the Campbell diagram."""
     from linear_models.floquet import floquet
+    from linear_models.mesh_policy import is_fine
     from linear_models.rotor import glider_system
 
-    r = floquet(glider_system(desc, speed_rpm))
+    if is_fine(desc):
+        from linear_models.fine_mesh import converged_basis
+
+        r = floquet(converged_basis(desc, speed_rpm).builder(desc, speed_rpm))
+    else:
+        r = floquet(glider_system(desc, speed_rpm))
     mu = np.asarray(r.multipliers)
     return MultiplierSet(speed_rpm=speed_rpm, method="floquet", multipliers=cplx(mu), exponents_1_s=cplx(r.exponents),
                          max_real_exponent=float(r.max_real_exponent),
@@ -94,12 +103,14 @@ def _stab_payload(desc: Description, speed_rpm: float) -> MultiplierSet:
 
 def _time_history_run(desc: Description, speed: float, st: SimulationSettings) -> tuple[np.ndarray, np.ndarray]:
     """The time-history simulation (a side job of the sweep): tip times and horizontal displacement."""
-    from mbs_models.exudyn_model import ModelOptions, TimeGrid, default_perturbation, simulate
+    from mbs_models.exudyn_model import TimeGrid, default_perturbation, simulate
 
     # Long enough for the damped modes (Re rho ~ -2 1/s) to die out so that the leading
     # mode's envelope is visible; the figure needs no Richardson accuracy, so a coarser step.
     grid = TimeGrid(duration_s=TIME_HISTORY_S, steps_per_period=TIME_HISTORY_STEPS, sample="stroboscopic")
-    r = simulate(desc, speed, grid, ModelOptions(tip_sensors=True),
+    # the sweep's tube: on a fine mesh the Craig-Bampton tube of the point's channels
+    channels = observation_channels(desc, step_plan(predict(desc, speed))) if observed_through_channels(desc) else None
+    r = simulate(desc, speed, grid, multibody_options(channels),
                  initial_beam_state=default_perturbation(desc, st.amplitude_m, seed=st.seed))
     return r.tip_times_s, r.tip_displacement_m[:, 0]
 
@@ -120,7 +131,7 @@ def _step_study_run(desc: Description, speed: float, st: SimulationSettings, ste
 
     A fine mesh is observed through the sweep's modal channels (:func:`observation_channels`)."""
     channels = observation_channels(desc, step_plan(predict(desc, speed))) if observed_through_channels(desc) else None
-    idn, runs = fit_at_steps(desc, speed, steps, st, channels=channels)
+    idn, runs = fit_at_steps(desc, speed, steps, st, channels=channels, options=multibody_options(channels))
     return runs[0].step_s, float(idn.max_real_exponent)
 
 
@@ -406,14 +417,17 @@ def _extras(results: ValidateResults, desc: Description, own: BandMap, side: dic
     ``timings`` gets the extras' wall times (s).
     """
     from linear_models.campbell import campbell
+    from linear_models.mesh_policy import converged_campbell, is_fine
 
     from comparisons.harness.mutations import MUTATIONS
 
     mp = side["paper_grid_map"].get() if "paper_grid_map" in side else own
     t0 = time.perf_counter()
+    camp_speeds = np.linspace(0.0, defaults.OPERATING_RANGE_RPM[1], 251)
     with warnings.catch_warnings(record=True) as caught:
         warnings.simplefilter("always")
-        camp = campbell(desc, np.linspace(0.0, defaults.OPERATING_RANGE_RPM[1], 251)).to_dict()
+        # a fine mesh's diagram on the modal basis its modes agree on (the `campbell` command's rule)
+        camp = (converged_campbell(desc, camp_speeds).campbell if is_fine(desc) else campbell(desc, camp_speeds)).to_dict()
     notes = [str(w.message) for w in caught]
     s1125, s2500 = (_stab_payload(desc, s) for s in defaults.PAPER_SPEEDS_RPM)
     timings["campbell_and_multipliers_s"] = time.perf_counter() - t0

@@ -53,6 +53,7 @@ __all__ = [
     "numerical_failures",
     "observation_channels",
     "observed_through_channels",
+    "multibody_options",
 ]
 
 SystemBuilder = Callable[[Description, float], Any]
@@ -527,6 +528,25 @@ def fit_at_steps(desc: Description, speed_rpm: float, steps: int, st: Simulation
         return identify_from_states([r.states for r in runs], runs[0].parameter_period_s), runs
     return identify_through_channels([r.states for r in runs], runs[0].parameter_period_s, channels.projector,
                                      channels.shapes, skip_samples=_transient_periods(channels, speed_rpm)), runs
+
+
+def multibody_options(channels: ModalChannels | None) -> ModelOptions:
+    """The multibody model a point runs: the full fem tube, or on a fine mesh the Craig-Bampton tube.
+
+    Where the runs are observed through ``channels`` (:func:`observation_channels`), the tube
+    is reduced on its tip and every fixed-interface mode up to
+    :data:`mbs_models.tube_reduction.CUTOFF_FREQUENCY_RATIO` times the highest observed rest
+    mode (``channels.top_rad_s``; :mod:`mbs_models.tube_reduction`): one Exudyn step then
+    costs the same on every mesh, where the full tube's grows as ~n_dof^2 (2.3 ms per step
+    on 8 elements per span, 0.12 ms on the paper mesh). Without channels: the full tube
+    (the paper mesh runs as it always did).
+    """
+    from mbs_models.exudyn_model import TUBE_CRAIG_BAMPTON, ModelOptions
+    from mbs_models.tube_reduction import CUTOFF_FREQUENCY_RATIO
+
+    if channels is None:
+        return ModelOptions()
+    return ModelOptions(tube=TUBE_CRAIG_BAMPTON, reduction_cutoff_rad_s=CUTOFF_FREQUENCY_RATIO * channels.top_rad_s)
 
 
 def observed_through_channels(desc: Description) -> bool:
@@ -1126,8 +1146,9 @@ def _validate_into(entry: dict, desc: Description, speed_rpm: float, st: Simulat
             entry["reduction_error_1_s"] = pred.reduction_error_1_s
         plan = step_plan(pred, tolerances)
         channels = observation_channels(desc, plan)
+        options = multibody_options(channels)
         ident = identify_mbs(desc, speed_rpm, st, refine=predicted_near_boundary(pred, st), plan=plan,
-                             channels=channels)
+                             channels=channels, options=options)
         entry["identified"] = ident.to_dict()
         t = tolerances or Tolerances()
         cmp_ = compare(pred, ident.exponents, t, ident.modes, ident.error_estimate, ident.mode_error_estimate,
@@ -1148,6 +1169,10 @@ def _validate_into(entry: dict, desc: Description, speed_rpm: float, st: Simulat
             entry["settings"].update({
                 "observed_modes_per_plane": channels.modes_per_plane, "observed_top_rad_s": channels.top_rad_s,
                 "transient_periods": _transient_periods(channels, speed_rpm)})
+        if options.reduction_cutoff_rad_s is not None:  # the runs' tube (absent: the full fem tube)
+            red = options.layout_for(desc).geometry.reduction
+            entry["settings"].update({"mbs_tube_modes": red.n_modes,
+                                      "mbs_tube_cutoff_rad_s": float(options.reduction_cutoff_rad_s)})
     except numerical_failures() as exc:  # a sweep records why a point failed and goes on; a bug propagates
         logger.info("validate point at %g rpm failed", float(speed_rpm), exc_info=True)
         entry["status"] = "failed"

@@ -306,13 +306,17 @@ class PointSettings:
     ``observed_top_rad_s`` (the highest rest frequency of the modal basis the runs were
     observed through, rad/s) and ``transient_periods`` (periods left out at the start of every
     run) are there only where a fine mesh was observed through a modal basis (absent: every state).
+    ``mbs_tube_modes`` and ``mbs_tube_cutoff_rad_s`` (the fixed-interface modes of the
+    Craig-Bampton multibody tube and their cutoff, rad/s) are there only where the runs were
+    made on that tube (absent: the full fem tube).
     """
 
     SCHEMA_DEF: ClassVar[str] = "point_settings"
     KEYS: ClassVar[tuple[str, ...]] = ("step_s", "steps_per_period", "periods", "duration_s", "amplitude_m",
                                        "trajectories", "max_amplitude_m", "richardson_order", "wall_time_s",
                                        "resolve_rad_s", "steps_per_mode_cycle", "check_steps_per_period",
-                                       "observed_modes_per_plane", "observed_top_rad_s", "transient_periods")
+                                       "observed_modes_per_plane", "observed_top_rad_s", "transient_periods",
+                                       "mbs_tube_modes", "mbs_tube_cutoff_rad_s")
 
     step_s: list
     periods: int
@@ -329,6 +333,8 @@ class PointSettings:
     observed_modes_per_plane: int | Any = ABSENT
     observed_top_rad_s: float | Any = ABSENT
     transient_periods: int | Any = ABSENT
+    mbs_tube_modes: int | Any = ABSENT
+    mbs_tube_cutoff_rad_s: float | Any = ABSENT
 
     @classmethod
     def from_dict(cls, d: Any, path: KeyPath = ()) -> PointSettings:
@@ -346,7 +352,9 @@ class PointSettings:
                    check_steps_per_period=_opt(d, "check_steps_per_period", path, _int_or_null),
                    observed_modes_per_plane=_opt(d, "observed_modes_per_plane", path, integer),
                    observed_top_rad_s=_opt(d, "observed_top_rad_s", path, number),
-                   transient_periods=_opt(d, "transient_periods", path, integer))
+                   transient_periods=_opt(d, "transient_periods", path, integer),
+                   mbs_tube_modes=_opt(d, "mbs_tube_modes", path, integer),
+                   mbs_tube_cutoff_rad_s=_opt(d, "mbs_tube_cutoff_rad_s", path, number))
 
     def to_dict(self) -> dict:
         out = {"step_s": list(self.step_s)}

@@ -97,6 +97,7 @@ from .model_inputs import (
     DEFAULT_BEAM_ELEMENTS,
     DEFAULT_GROWTH_LIMIT,
     TUBE_BEAM_ELEMENTS,
+    TUBE_CRAIG_BAMPTON,
     TUBE_GENERIC_ODE2,
     TUBE_KINDS,
     ModelInputError,
@@ -134,6 +135,7 @@ from .time_integration import STROBOSCOPIC_WRITE_SHORTFALL, RunStatus, Simulatio
 __all__ = [
     "TUBE_GENERIC_ODE2",
     "TUBE_BEAM_ELEMENTS",
+    "TUBE_CRAIG_BAMPTON",
     "TUBE_KINDS",
     "DEFAULT_BEAM_ELEMENTS",
     "DEFAULT_GROWTH_LIMIT",

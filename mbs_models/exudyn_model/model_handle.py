@@ -22,7 +22,7 @@ from linear_models.fem import build_dof_map
 from ..coordinate_map import CoordinateMap
 from .model_inputs import DEFAULT_BEAM_ELEMENTS, TUBE_GENERIC_ODE2, ModelInputError, check_speed_rpm, speed_rad_s
 from .model_layout import ModelLayout
-from .model_parts import TubeRotorPart, add_ground, add_tube_rotor
+from .model_parts import TubeRotorPart, add_ground, add_tube_rotor, boundary_selection
 from .run_options import ModelOptions
 from .sensors import add_sensors
 from .solver_settings import quiet_exudyn
@@ -44,6 +44,10 @@ class ModelHandle:
     lateral_ode2_index : global ODE2 index of every lateral tube coordinate (all tube
         nodes, fem ordering convention), the coordinates of :func:`beam_tube_linearization`.
     sensors : sensor name -> Exudyn sensor number.
+    beam_recovery : the Craig-Bampton tube's R (n_dof x (6 + m)) with y = R q[beam_ode2_index],
+        ``beam_ode2_index`` then the tip node's six and the modal node's m coordinates
+        (R = T blockdiag(S_b, I), :mod:`mbs_models.tube_reduction`); None for the other
+        tubes, whose beam coordinates are node coordinates (y = sign * q[beam_ode2_index]).
     """
 
     system_container: Any
@@ -53,6 +57,7 @@ class ModelHandle:
     beam_ode2_index: np.ndarray
     lateral_ode2_index: np.ndarray
     sensors: dict[str, int] = field(default_factory=dict)
+    beam_recovery: np.ndarray | None = None
 
     tube = property(lambda self: self.part.layout.tube, doc="``generic_ode2`` or ``beam_elements``.")
     omega_rad_s = property(lambda self: float(self.drive.speed_rad_s), doc="Rotor speed (0 at a fixed angle).")
@@ -78,6 +83,8 @@ class ModelHandle:
         sd = self.mbs.systemData
         q = np.asarray(sd.GetODE2Coordinates())
         qd = np.asarray(sd.GetODE2Coordinates_t())
+        if self.beam_recovery is not None:
+            return self.beam_recovery @ q[self.beam_ode2_index], self.beam_recovery @ qd[self.beam_ode2_index]
         return self.beam_sign * q[self.beam_ode2_index], self.beam_sign * qd[self.beam_ode2_index]
 
     def to_dict(self) -> dict[str, Any]:
@@ -121,9 +128,10 @@ def build_copies(desc: Description, drive: Drive, initial_states: Sequence[Any],
     if len(initial_states) < 1:
         raise ModelInputError("initial_states: need at least one copy")
     if layout is None:
-        layout = ModelLayout.build(desc, tube, n_elements)
+        layout = ModelLayout.build(desc, tube, n_elements, include_damping=include_damping)
     else:
         layout.require(desc, tube, n_elements)
+        layout.require_reduction(None, include_damping)
     geometry, structure = layout.geometry, layout.structure
     sc = exu.SystemContainer()
     mbs = sc.AddSystem()
@@ -138,10 +146,26 @@ def build_copies(desc: Description, drive: Drive, initial_states: Sequence[Any],
                                    accelerations=accelerations))
     with quiet_exudyn():
         mbs.Assemble()
+    if geometry.reduction is not None:
+        return tuple(_reduced_handle(sc, mbs, part, drive, sens) for part, sens in zip(parts, sensors))
     return tuple(ModelHandle(system_container=sc, mbs=mbs, part=part, drive=drive,
                              beam_ode2_index=ode2_indices(mbs, part, geometry.beam_map),
                              lateral_ode2_index=ode2_indices(mbs, part, geometry.lateral_map), sensors=sens)
                  for part, sens in zip(parts, sensors))
+
+
+def _reduced_handle(sc: Any, mbs: Any, part: TubeRotorPart, drive: Drive, sensors: dict[str, int]) -> ModelHandle:
+    """The handle of a Craig-Bampton copy: its beam coordinates recovered from the tip and the modes."""
+    red = part.layout.reduction
+    nb = len(red.boundary_dofs)
+    q = np.zeros((red.n_coordinates, 6 + red.n_modes))
+    q[:nb, :6] = boundary_selection(part.layout)
+    q[nb:, 6:] = np.eye(red.n_modes)
+    tip0, modal0 = mbs.GetNodeODE2Index(part.tube_nodes[-1]), mbs.GetNodeODE2Index(part.modal_node)
+    idx = np.concatenate([tip0 + np.arange(6), modal0 + np.arange(red.n_modes)]).astype(int)
+    return ModelHandle(system_container=sc, mbs=mbs, part=part, drive=drive, beam_ode2_index=idx,
+                       lateral_ode2_index=np.zeros(0, dtype=int), sensors=sensors,
+                       beam_recovery=red.transform @ q)
 
 
 def build_model(desc: Description, speed_rpm: float, options: ModelOptions | None = None, *,

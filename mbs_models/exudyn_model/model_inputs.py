@@ -11,6 +11,7 @@ import math
 __all__ = [
     "TUBE_GENERIC_ODE2",
     "TUBE_BEAM_ELEMENTS",
+    "TUBE_CRAIG_BAMPTON",
     "TUBE_KINDS",
     "DEFAULT_BEAM_ELEMENTS",
     "DEFAULT_GROWTH_LIMIT",
@@ -23,8 +24,11 @@ __all__ = [
 
 TUBE_GENERIC_ODE2 = "generic_ode2"
 TUBE_BEAM_ELEMENTS = "beam_elements"
+#: The fem tube reduced on its tip and its lowest fixed-interface modes
+#: (:mod:`mbs_models.tube_reduction`): one rigid tip node and one modal node.
+TUBE_CRAIG_BAMPTON = "craig_bampton"
 #: Every tube the model can build (see the package docstring).
-TUBE_KINDS = (TUBE_GENERIC_ODE2, TUBE_BEAM_ELEMENTS)
+TUBE_KINDS = (TUBE_GENERIC_ODE2, TUBE_BEAM_ELEMENTS, TUBE_CRAIG_BAMPTON)
 
 #: Default number of ObjectBeamGeometricallyExact elements; a prototype found >= 24
 #: needed for the first natural frequency within 0.1 % (linear interpolation, from above).

@@ -11,6 +11,7 @@ and the tube only -- build it once per description and pass it on. No exudyn her
 
 from __future__ import annotations
 
+import dataclasses
 from dataclasses import dataclass
 from typing import Any
 
@@ -20,9 +21,11 @@ from physical_description import Description
 from linear_models.fem import DofMap, StructureMatrices, build_dof_map, structure_matrices
 
 from ..coordinate_map import CoordinateMap, fem_coordinate_map, lateral_coordinate_map
+from ..tube_reduction import TubeReduction, TubeReductionError, craig_bampton_tube
 from .model_inputs import (
     DEFAULT_BEAM_ELEMENTS,
     TUBE_BEAM_ELEMENTS,
+    TUBE_CRAIG_BAMPTON,
     TUBE_GENERIC_ODE2,
     TUBE_KINDS,
     ModelInputError,
@@ -94,8 +97,9 @@ class TubeLayout:
 
     Attributes
     ----------
-    tube : ``"generic_ode2"`` or ``"beam_elements"``.
-    node_x_m : axial positions of the multibody tube nodes, m.
+    tube : ``"generic_ode2"``, ``"beam_elements"`` or ``"craig_bampton"``.
+    node_x_m : axial positions of the multibody tube nodes, m (the Craig-Bampton tube: the
+        fem nodes its beam coordinates are recovered at; only the tip is a node in Exudyn).
     tube_node_of_fem_node : tube node at every fem node of :func:`linear_models.fem.build_dof_map`.
     sleeve_nodes : tube nodes whose lateral translations are held (pinned and clamped supports).
     beam_map : the linear model's beam coordinates (fem nodes).
@@ -103,6 +107,8 @@ class TubeLayout:
     clamped_nodes : tube nodes whose two bending rotations are held too (clamped supports).
     elastic_supports : the elastic supports, each on its tube node.
     rotor_offset_m : the rotor centre's distance beyond the tip along x (a rigid hub), m.
+    reduction : the Craig-Bampton tube's :class:`~mbs_models.tube_reduction.TubeReduction`
+        (None for the other tubes).
     """
 
     tube: str
@@ -114,6 +120,7 @@ class TubeLayout:
     clamped_nodes: frozenset[int] = frozenset()
     elastic_supports: tuple[ElasticSupport, ...] = ()
     rotor_offset_m: float = 0.0
+    reduction: TubeReduction | None = None
 
     @property
     def n_nodes(self) -> int:
@@ -144,7 +151,7 @@ def tube_layout(desc: Description, tube: str = TUBE_GENERIC_ODE2,
     if tube not in TUBE_KINDS:
         raise ModelInputError(f"tube = {tube!r}: expected one of {', '.join(TUBE_KINDS)}")
     dm = build_dof_map(desc) if dof_map is None else dof_map
-    if tube == TUBE_GENERIC_ODE2:
+    if tube in (TUBE_GENERIC_ODE2, TUBE_CRAIG_BAMPTON):
         node_x, fem_nodes = list(dm.node_x_m), list(range(dm.n_nodes))
     else:
         if isinstance(n_elements, bool) or not isinstance(n_elements, (int, np.integer)):
@@ -244,8 +251,12 @@ class ModelLayout:
     description : the description it was built from.
     dof_map : :func:`linear_models.fem.build_dof_map` of it (the fem beam coordinates).
     geometry : the :class:`TubeLayout` (tube nodes, supports, rotor position, coordinate maps).
-    n_elements : beam elements of the beam-element tube (unused for the GenericODE2 tube).
-    structure : :func:`linear_models.fem.structure_matrices` for the GenericODE2 tube, else None.
+    n_elements : beam elements of the beam-element tube (unused for the other tubes).
+    structure : :func:`linear_models.fem.structure_matrices` for the GenericODE2 and
+        Craig-Bampton tubes, else None.
+    cutoff_rad_s : the Craig-Bampton tube's fixed-interface cutoff, rad/s (None for the others).
+    include_damping : whether the Craig-Bampton tube's reduced damping is the description's
+        (the other tubes take damping when they are built).
     """
 
     description: Description
@@ -253,15 +264,30 @@ class ModelLayout:
     geometry: TubeLayout
     n_elements: int
     structure: StructureMatrices | None
+    cutoff_rad_s: float | None = None
+    include_damping: bool = True
 
     @classmethod
     def build(cls, desc: Description, tube: str = TUBE_GENERIC_ODE2,
-              n_elements: int = DEFAULT_BEAM_ELEMENTS) -> "ModelLayout":
-        """The layout of ``desc`` for ``tube`` (and ``n_elements`` beam elements)."""
+              n_elements: int = DEFAULT_BEAM_ELEMENTS, *, cutoff_rad_s: float | None = None,
+              include_damping: bool = True) -> "ModelLayout":
+        """The layout of ``desc`` for ``tube`` (and ``n_elements`` beam elements, or the
+        Craig-Bampton tube's ``cutoff_rad_s``)."""
         dm = build_dof_map(desc)
         geometry = tube_layout(desc, tube, n_elements, dof_map=dm)
-        structure = structure_matrices(desc) if tube == TUBE_GENERIC_ODE2 else None
-        return cls(description=desc, dof_map=dm, geometry=geometry, n_elements=n_elements, structure=structure)
+        structure = structure_matrices(desc) if tube in (TUBE_GENERIC_ODE2, TUBE_CRAIG_BAMPTON) else None
+        if tube == TUBE_CRAIG_BAMPTON:
+            if cutoff_rad_s is None:
+                raise ModelInputError(f"reduction_cutoff_rad_s = None: the '{TUBE_CRAIG_BAMPTON}' tube needs "
+                                      "the cutoff of its fixed-interface modes (rad/s)")
+            try:
+                red = craig_bampton_tube(structure, cutoff_rad_s, include_damping=include_damping)
+            except TubeReductionError as exc:
+                raise ModelInputError(f"reduction_{exc}") from exc
+            geometry = dataclasses.replace(geometry, reduction=red)
+        return cls(description=desc, dof_map=dm, geometry=geometry, n_elements=n_elements, structure=structure,
+                   cutoff_rad_s=None if tube != TUBE_CRAIG_BAMPTON else float(cutoff_rad_s),
+                   include_damping=bool(include_damping))
 
     @property
     def tube(self) -> str:
@@ -286,3 +312,14 @@ class ModelLayout:
         if n_elements is not None and self.tube == TUBE_BEAM_ELEMENTS and self.n_elements != n_elements:
             raise ModelInputError(f"layout: built with n_elements = {self.n_elements!r}, the options ask for "
                                   f"{n_elements!r}")
+
+    def require_reduction(self, cutoff_rad_s: float | None, include_damping: bool) -> None:
+        """Raise :class:`ModelInputError` unless a Craig-Bampton layout has this cutoff and damping."""
+        if self.tube != TUBE_CRAIG_BAMPTON:
+            return
+        if cutoff_rad_s is not None and self.cutoff_rad_s != float(cutoff_rad_s):
+            raise ModelInputError(f"layout: built with reduction_cutoff_rad_s = {self.cutoff_rad_s!r}, the options "
+                                  f"ask for {cutoff_rad_s!r}")
+        if self.include_damping != bool(include_damping):
+            raise ModelInputError(f"layout: built with include_damping = {self.include_damping!r}, the options "
+                                  f"ask for {include_damping!r}")

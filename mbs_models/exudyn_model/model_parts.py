@@ -1,7 +1,8 @@
 """The parts of one tube + rotor, each added to a ``MainSystem`` passed in.
 
-Ground, tube nodes, the tube itself (one ``ObjectGenericODE2`` or beam elements, each
-element with its own section's properties), its supports (pinned and clamped: coordinate
+Ground, tube nodes, the tube itself (one ``ObjectGenericODE2``, beam elements with each
+element's own section properties, or the Craig-Bampton tube: a rigid tip node and a modal
+node in one ``ObjectGenericODE2``), its supports (pinned and clamped: coordinate
 constraints; elastic: coordinate spring-dampers to ground), the rigid rotor on a rigid hub
 with its revolute joint and drive; :func:`add_tube_rotor` adds a complete independent copy
 (k copies may share one system and one solver loop).
@@ -23,7 +24,7 @@ from physical_description import Description
 from linear_models.fem import structure_matrices
 
 from .beam_section import beam_segment_section
-from .model_inputs import TUBE_GENERIC_ODE2, ModelInputError
+from .model_inputs import TUBE_CRAIG_BAMPTON, TUBE_GENERIC_ODE2, ModelInputError, ModelStructureError
 from .model_layout import TubeLayout, initial_node_state
 from .spin_drive import Drive, add_drive
 
@@ -32,6 +33,8 @@ __all__ = [
     "add_tube_nodes",
     "add_generic_ode2_tube",
     "add_beam_element_tube",
+    "boundary_selection",
+    "add_craig_bampton_tube",
     "element_segments",
     "add_tube_supports",
     "add_rotor",
@@ -111,6 +114,52 @@ def add_generic_ode2_tube(mbs: Any, desc: Description, layout: TubeLayout, nodes
     return int(mbs.AddObject(eii.ObjectGenericODE2(
         nodeNumbers=nodes, massMatrix=smat.T @ s.mass_tube @ smat, stiffnessMatrix=smat.T @ s.stiffness_tube @ smat,
         dampingMatrix=smat.T @ damping @ smat)))
+
+
+def boundary_selection(layout: TubeLayout) -> np.ndarray:
+    """Signed selection S_b (n_b x 6) with y_b = S_b q_tip: the Craig-Bampton tube's boundary
+    coordinates (``layout.reduction.boundary_dofs``) from the tip node's six coordinates."""
+    bmap, red = layout.beam_map, layout.reduction
+    tip = layout.n_nodes - 1
+    s = np.zeros((len(red.boundary_dofs), 6))
+    for row, i in enumerate(red.boundary_dofs):
+        if bmap.tube_node_of_dof[i] != tip:
+            raise ModelStructureError(f"boundary coordinate {bmap.labels[i]} is not on the tip node")
+        s[row, bmap.coordinate_of_dof[i]] = bmap.sign_of_dof[i]
+    return s
+
+
+def add_craig_bampton_tube(mbs: Any, layout: TubeLayout, y0: np.ndarray, yd0: np.ndarray) -> tuple[int, int]:
+    """The Craig-Bampton tube (:mod:`mbs_models.tube_reduction`): one ``ObjectGenericODE2`` on the
+    tip node (``NodeRigidBodyRxyz``) and a ``NodeGenericODE2`` of the fixed-interface modes.
+
+    The object's coordinates are (the tip node's six, eta); its matrices are
+    Q^T X_z Q with z = Q (q_tip, eta), Q = blockdiag(S_b, I) (:func:`boundary_selection`),
+    X_z the reduced mass, stiffness and damping (the supports' springs and dashpots are in
+    them, so no support item is added). The initial state (y0, yd0) in beam coordinates is
+    taken to z by :meth:`~mbs_models.tube_reduction.TubeReduction.coordinates_of`. The tip's
+    axial translation and torsion are held like every tube node's (:func:`add_tube_supports`).
+    Returns (tip node, modal node).
+    """
+    red = layout.reduction
+    z0, zd0 = red.coordinates_of(y0), red.coordinates_of(yd0)
+    nb = len(red.boundary_dofs)
+    sb = boundary_selection(layout)
+    # S_b has one signed unit per row: its transpose takes y_b back to the tip node's coordinates
+    q_tip, qd_tip = sb.T @ z0[:nb], sb.T @ zd0[:nb]
+    tip = int(mbs.AddNode(eii.NodeRigidBodyRxyz(
+        referenceCoordinates=[layout.node_x_m[-1], 0.0, 0.0, 0.0, 0.0, 0.0],
+        initialCoordinates=[float(v) for v in q_tip], initialVelocities=[float(v) for v in qd_tip])))
+    modal = int(mbs.AddNode(eii.NodeGenericODE2(
+        referenceCoordinates=[0.0] * red.n_modes, initialCoordinates=[float(v) for v in z0[nb:]],
+        initialCoordinates_t=[float(v) for v in zd0[nb:]], numberOfODE2Coordinates=red.n_modes)))
+    q = np.zeros((red.n_coordinates, 6 + red.n_modes))
+    q[:nb, :6] = sb
+    q[nb:, 6:] = np.eye(red.n_modes)
+    mbs.AddObject(eii.ObjectGenericODE2(
+        nodeNumbers=[tip, modal], massMatrix=q.T @ red.mass @ q, stiffnessMatrix=q.T @ red.stiffness @ q,
+        dampingMatrix=q.T @ red.damping @ q))
+    return tip, modal
 
 
 def _exudyn_section(segment: Any) -> Any:
@@ -243,6 +292,7 @@ class TubeRotorPart:
     rotor_node: int
     rotor_body: int
     user_functions: tuple[Any, ...] = ()  # symbolic functions the system uses: kept alive here
+    modal_node: int | None = None  # the Craig-Bampton tube's fixed-interface modes (else None)
 
 
 def add_tube_rotor(mbs: Any, m_ground: int, desc: Description, layout: TubeLayout, initial_state: Any,
@@ -251,6 +301,8 @@ def add_tube_rotor(mbs: Any, m_ground: int, desc: Description, layout: TubeLayou
     """Add one complete tube with supports, rotor, joint and drive; independent of anything else in ``mbs``."""
     if not (math.isfinite(lateral_dashpot_n_s_m) and lateral_dashpot_n_s_m >= 0):
         raise ModelInputError(f"lateral_dashpot_n_s_m = {lateral_dashpot_n_s_m!r}: must be finite and >= 0")
+    if layout.tube == TUBE_CRAIG_BAMPTON:
+        return _add_craig_bampton_tube_rotor(mbs, m_ground, desc, layout, initial_state, drive, unbalance_kg_m)
     q0, qd0 = initial_node_state(layout, initial_state)
     nodes = add_tube_nodes(mbs, layout, q0, qd0)
     if layout.tube == TUBE_GENERIC_ODE2:
@@ -261,3 +313,21 @@ def add_tube_rotor(mbs: Any, m_ground: int, desc: Description, layout: TubeLayou
     rotor_node, rotor_body, uf = add_rotor(mbs, desc, layout, nodes[-1], q0[-6:], qd0[-6:], drive, unbalance_kg_m)
     return TubeRotorPart(layout=layout, tube_nodes=tuple(nodes), rotor_node=rotor_node, rotor_body=rotor_body,
                          user_functions=() if uf is None else (uf,))
+
+
+def _add_craig_bampton_tube_rotor(mbs: Any, m_ground: int, desc: Description, layout: TubeLayout,
+                                  initial_state: Any, drive: Drive, unbalance_kg_m: float) -> TubeRotorPart:
+    """:func:`add_tube_rotor` for the Craig-Bampton tube: tip and modal node, the tip's axial and
+    torsion holds, the rotor on the tip."""
+    q_all, qd_all = initial_node_state(layout, initial_state)  # checks the state's size and values
+    smat = layout.beam_map.selection(layout.n_nodes)
+    y0, yd0 = smat @ q_all, smat @ qd_all
+    tip, modal = add_craig_bampton_tube(mbs, layout, y0, yd0)
+    for c in (0, 3):
+        mk = mbs.AddMarker(eii.MarkerNodeCoordinate(nodeNumber=tip, coordinate=c))
+        mbs.AddObject(eii.ObjectConnectorCoordinate(markerNumbers=[m_ground, mk]))
+    tip_q = np.asarray(mbs.GetNode(tip)["initialCoordinates"], dtype=float)
+    tip_qd = np.asarray(mbs.GetNode(tip)["initialVelocities"], dtype=float)
+    rotor_node, rotor_body, uf = add_rotor(mbs, desc, layout, tip, tip_q, tip_qd, drive, unbalance_kg_m)
+    return TubeRotorPart(layout=layout, tube_nodes=(tip,), rotor_node=rotor_node, rotor_body=rotor_body,
+                         user_functions=() if uf is None else (uf,), modal_node=modal)

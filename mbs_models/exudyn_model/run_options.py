@@ -20,6 +20,7 @@ from .model_inputs import (
     DEFAULT_BEAM_ELEMENTS,
     DEFAULT_GROWTH_LIMIT,
     TUBE_BEAM_ELEMENTS,
+    TUBE_CRAIG_BAMPTON,
     TUBE_GENERIC_ODE2,
     TUBE_KINDS,
     ModelInputError,
@@ -41,8 +42,9 @@ class ModelOptions:
 
     Attributes
     ----------
-    tube : :data:`~mbs_models.exudyn_model.TUBE_GENERIC_ODE2` (the fem matrices) or
-        :data:`~mbs_models.exudyn_model.TUBE_BEAM_ELEMENTS` (Exudyn's beams).
+    tube : :data:`~mbs_models.exudyn_model.TUBE_GENERIC_ODE2` (the fem matrices),
+        :data:`~mbs_models.exudyn_model.TUBE_BEAM_ELEMENTS` (Exudyn's beams) or
+        :data:`~mbs_models.exudyn_model.TUBE_CRAIG_BAMPTON` (the fem tube reduced on its tip).
     n_elements : number of beam elements (beam-element tube only).
     include_damping : GenericODE2 tube: use the modal damping matrix of the description.
     lateral_dashpot_n_s_m : beam-element tube: lumped lateral dashpots to ground at every
@@ -50,6 +52,8 @@ class ModelOptions:
     solver : integrator settings; None: Newmark/trapezoidal with index-2 constraints, for
         the beam-element tube :data:`~mbs_models.exudyn_model.BEAM_ELEMENT_SOLVER`
         (:meth:`solver_settings`).
+    reduction_cutoff_rad_s : Craig-Bampton tube only: keep every fixed-interface mode up to
+        this frequency, rad/s (:func:`mbs_models.tube_reduction.craig_bampton_tube`).
     tip_sensors : add tip displacement / acceleration sensors.
     growth_limit : a run whose displacement exceeds ``growth_limit`` times the initial
         amplitude is a divergence.
@@ -67,6 +71,7 @@ class ModelOptions:
     solver: SolverSettings | None = None
     tip_sensors: bool = True
     growth_limit: float = DEFAULT_GROWTH_LIMIT
+    reduction_cutoff_rad_s: float | None = None
 
     def __post_init__(self) -> None:
         if self.tube not in TUBE_KINDS:
@@ -79,6 +84,13 @@ class ModelOptions:
             raise ModelInputError(f"lateral_dashpot_n_s_m = {d!r}: must be finite and >= 0")
         if self.solver is not None and not isinstance(self.solver, SolverSettings):
             raise ModelInputError(f"solver = {self.solver!r}: expected SolverSettings or None")
+        c = self.reduction_cutoff_rad_s
+        if self.tube == TUBE_CRAIG_BAMPTON:
+            if isinstance(c, bool) or not isinstance(c, (int, float)) or not (math.isfinite(c) and c > 0):
+                raise ModelInputError(f"reduction_cutoff_rad_s = {c!r}: the '{TUBE_CRAIG_BAMPTON}' tube needs a "
+                                      "finite cutoff > 0 (rad/s)")
+        elif c is not None:
+            raise ModelInputError(f"reduction_cutoff_rad_s = {c!r}: only the '{TUBE_CRAIG_BAMPTON}' tube is reduced")
         g = self.growth_limit
         if not (isinstance(g, (int, float)) and math.isfinite(g) and g > 0):
             raise ModelInputError(f"growth_limit = {g!r}: must be a finite number > 0")
@@ -91,7 +103,8 @@ class ModelOptions:
 
     def layout_for(self, desc: Description) -> ModelLayout:
         """The :class:`~mbs_models.exudyn_model.ModelLayout` of ``desc`` for these options (build once, reuse)."""
-        return ModelLayout.build(desc, self.tube, self.n_elements)
+        return ModelLayout.build(desc, self.tube, self.n_elements, cutoff_rad_s=self.reduction_cutoff_rad_s,
+                                 include_damping=self.include_damping)
 
     def to_dict(self) -> dict[str, Any]:
         return dataclasses.asdict(self)

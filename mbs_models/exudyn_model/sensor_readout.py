@@ -12,8 +12,8 @@ import numpy as np
 
 from ..coordinate_map import station_weights
 from .model_handle import ModelHandle
-from .model_inputs import TUBE_GENERIC_ODE2, ModelInputError
-from .sensors import fem_node_sensor_name
+from .model_inputs import TUBE_CRAIG_BAMPTON, TUBE_GENERIC_ODE2, ModelInputError
+from .sensors import fem_node_sensor_name, reduced_sensor_name
 
 __all__ = ["beam_channels", "beam_history", "StationResponse", "station_response", "tip_history",
            "spin_angle_error"]
@@ -22,6 +22,13 @@ __all__ = ["beam_channels", "beam_history", "StationResponse", "station_response
 def beam_channels(handle: ModelHandle, kind: str) -> tuple[np.ndarray, np.ndarray]:
     """(times, values) of the beam coordinates from the fem-node sensors ``kind`` ("q", "qd", "qdd")."""
     mbs, bmap = handle.mbs, handle.beam_map
+    if handle.part.modal_node is not None:  # the Craig-Bampton tube: y = T z, z = (S_b q_tip, eta)
+        tip = np.asarray(mbs.GetSensorStoredData(handle.sensors[reduced_sensor_name(kind, "tip")]))
+        modes = np.asarray(mbs.GetSensorStoredData(handle.sensors[reduced_sensor_name(kind, "modes")]))
+        times = tip[:, 0] if tip.ndim == 2 and tip.size else np.zeros(0)
+        if not times.size:
+            return times, np.zeros((0, bmap.n_dof))
+        return times, np.hstack([tip[:, 1:], modes[:, 1:]]) @ handle.beam_recovery.T
     data = [np.asarray(mbs.GetSensorStoredData(handle.sensors[fem_node_sensor_name(kind, j)]))
             for j in range(len(bmap.node_x_m))]
     times = data[0][:, 0] if data[0].ndim == 2 and data[0].size else np.zeros(0)
@@ -57,13 +64,15 @@ class StationResponse:
 def station_response(handle: ModelHandle, x_m: float, plane: int) -> StationResponse:
     """Displacement and acceleration at any x, from the fem-node sensors and the beam shape functions.
 
-    GenericODE2 tube only: its displacement field *is* the Hermite interpolation of the fem
-    nodes (:func:`mbs_models.coordinate_map.station_weights`); the model must have been built
+    GenericODE2 and Craig-Bampton tubes only: their displacement field *is* the Hermite
+    interpolation of the fem nodes (:func:`mbs_models.coordinate_map.station_weights`; the
+    Craig-Bampton tube's beam coordinates are recovered, y = T z); the model must have been built
     with ``add_sensors(..., accelerations=True)`` and solved.
     """
-    if handle.tube != TUBE_GENERIC_ODE2:
-        raise ModelInputError(f"tube = {handle.tube!r}: stations between nodes need the '{TUBE_GENERIC_ODE2}' tube")
-    if fem_node_sensor_name("qdd", 0) not in handle.sensors:
+    if handle.tube not in (TUBE_GENERIC_ODE2, TUBE_CRAIG_BAMPTON):
+        raise ModelInputError(f"tube = {handle.tube!r}: stations between nodes need the '{TUBE_GENERIC_ODE2}' "
+                              f"or '{TUBE_CRAIG_BAMPTON}' tube")
+    if fem_node_sensor_name("qdd", 0) not in handle.sensors and reduced_sensor_name("qdd", "tip") not in handle.sensors:
         raise ModelInputError("station_response: the model has no acceleration sensors (accelerations=True)")
     w = station_weights(handle.beam_map, x_m, plane)
     times, disp = beam_channels(handle, "q")

@@ -9,12 +9,17 @@ import exudyn.itemInterface as eii
 
 from .model_parts import TubeRotorPart
 
-__all__ = ["fem_node_sensor_name", "add_sensors"]
+__all__ = ["fem_node_sensor_name", "reduced_sensor_name", "add_sensors"]
 
 
 def fem_node_sensor_name(kind: str, fem_node: int) -> str:
     """Name of the node sensor (``kind`` "q", "qd" or "qdd") at fem node ``fem_node``."""
     return f"{kind}{fem_node}"
+
+
+def reduced_sensor_name(kind: str, source: str) -> str:
+    """Name of the Craig-Bampton tube's sensor ``kind`` ("q", "qd", "qdd") of ``source`` ("tip" or "modes")."""
+    return f"{kind}_{source}"
 
 
 def add_sensors(mbs: Any, part: TubeRotorPart, *, node_sensors: bool, tip_sensors: bool,
@@ -32,7 +37,13 @@ def add_sensors(mbs: Any, part: TubeRotorPart, *, node_sensors: bool, tip_sensor
     def node_sensor(node: int, var: Any) -> int:
         return int(mbs.AddSensor(eii.SensorNode(nodeNumber=node, storeInternal=True, outputVariableType=var)))
 
-    if node_sensors:
+    if node_sensors and part.modal_node is not None:  # the Craig-Bampton tube: y = T z from the tip and the modes
+        for kind, var in (("q", ovt.Coordinates), ("qd", ovt.Coordinates_t)) + (
+                (("qdd", ovt.Coordinates_tt),) if accelerations else ()):
+            sensors[reduced_sensor_name(kind, "tip")] = node_sensor(part.tube_nodes[-1], var)
+            sensors[reduced_sensor_name(kind, "modes")] = node_sensor(part.modal_node, var)
+        sensors["spin"] = node_sensor(part.rotor_node, ovt.Coordinates)
+    elif node_sensors:
         for j, k in enumerate(part.layout.tube_node_of_fem_node):
             sensors[fem_node_sensor_name("q", j)] = node_sensor(part.tube_nodes[k], ovt.Coordinates)
             sensors[fem_node_sensor_name("qd", j)] = node_sensor(part.tube_nodes[k], ovt.Coordinates_t)
