@@ -29,9 +29,10 @@ the number to compare on a shared machine). The baseline of every ratio is the 1
 ``rotorstab validate --sweep-only --workers 2`` (the 42 default speeds, or
 ``--validate-speeds``) on each of ``--validate-meshes`` against 1 element per span in the
 same invocation: wall, CPU (the child and its pool), agreeing speeds, max |leading delta|,
-and per point the runs, the step pair, the DOF and the modal basis observed; then one speed
-(1125 rpm) of the 4-element tube identified from every state (the full-state DMD that fine
-meshes no longer use), for the cost the basis saves.
+and per point the runs, the step pair, the DOF, the modal basis observed and the multibody
+tube (``full``, or the Craig-Bampton tube's fixed-interface modes); then one speed
+(1125 rpm) of the 4-element full tube identified from every state (the full-state DMD that
+fine meshes no longer use), for the cost the basis saves.
 """
 
 import os
@@ -236,7 +237,7 @@ FULL_STATE_RPM = 1125.0
 def validate_rows(tmp: Path, meshes: tuple[int, ...], speeds: str | None, keep: Path | None = None) -> None:
     print("\n== rotorstab validate --sweep-only --workers 2 (multibody runs + identification per speed) ==")
     print(f"{'el/span':>7s} {'DOF':>4s} {'wall s':>7s} {'CPU s':>8s} {'CPU/1 el':>8s} {'agree':>6s} {'max|lead d|':>11s}"
-          f" {'runs':>6s} {'steps/T_P':>10s} {'basis m':>7s} {'top rad/s':>9s} {'skip T_P':>8s} {'wall s/pt':>9s}")
+          f" {'runs':>6s} {'steps/T_P':>10s} {'basis m':>7s} {'top rad/s':>9s} {'skip T_P':>8s} {'tube m':>6s} {'wall s/pt':>9s}")
     base = None
     for eps in meshes:
         out = (keep or tmp) / f"validate_{eps}"
@@ -254,6 +255,7 @@ def validate_rows(tmp: Path, meshes: tuple[int, ...], speeds: str | None, keep: 
         ms = sorted({s.get("observed_modes_per_plane", "-") for s in st}, key=str)
         tops = [s["observed_top_rad_s"] for s in st if "observed_top_rad_s" in s]
         skips = [s["transient_periods"] for s in st if "transient_periods" in s]
+        tube_m = sorted({s["mbs_tube_modes"] for s in st if "mbs_tube_modes" in s})
         sm = res["summary"]
         print(f"{eps:7d} {build_dof_map(default_description().with_tube(elements_per_span=eps)).n_dof:4d} {wall:7.1f} "
               f"{cpu:8.1f} {cpu / base if base else float('nan'):8.2f} {sm['n_agree']:3d}/{sm['n_speeds']:<2d} "
@@ -261,6 +263,7 @@ def validate_rows(tmp: Path, meshes: tuple[int, ...], speeds: str | None, keep: 
               f"{' '.join(f'{a}/{b}' for a, b in steps):>10s} {','.join(map(str, ms)):>7s} "
               f"{(f'{max(tops):.0f}' if tops else '-'):>9s} "
               f"{(f'{min(skips)}-{max(skips)}' if skips else '-'):>8s} "
+              f"{(','.join(map(str, tube_m)) if tube_m else 'full'):>6s} "
               f"{sum(s['wall_time_s'] for s in st) / max(len(st), 1):9.1f}")
         if sm["n_agree"] != sm["n_speeds"]:
             for p in res["speeds"]:
