@@ -208,19 +208,25 @@ def test_mode_above_the_basis_is_not_observed():
     assert both.verdict == DISAGREE, "a mode inside the basis that is not identified still disagrees"
 
 
-@pytest.mark.slow
-def test_four_elements_per_span_validate_agrees():
-    """One speed of validate on 4 elements per span agrees, observed through the modal basis
-    (~20 s of CPU)."""
+def test_one_speed_of_validate_on_sixteen_elements_per_span_agrees_on_the_reduced_tube():
+    """One speed of validate on 16 elements per span (190 DOF) agrees: the runs observed through
+    the modal basis, made on the Craig-Bampton multibody tube (~8 s of CPU; the full tube ~10
+    min). The point's entry, with the tube's optional keys, reads back as the results file's type."""
     from comparisons.harness.validation import validate_speed
+    from comparisons.results.validate_results import SpeedPoint
 
-    desc = default_description().with_tube(elements_per_span=4)
+    desc = default_description().with_tube(elements_per_span=16)
     entry = validate_speed(desc, 1125.0)
     assert entry["status"] == "ok", entry["message"]
     assert entry["verdict"] == AGREE, entry["reasons"]
-    assert entry["settings"]["observed_modes_per_plane"] >= 1
-    assert entry["settings"]["trajectories"] < n_trajectories(desc, SimulationSettings())
+    st = entry["settings"]
+    assert st["observed_modes_per_plane"] >= 1
+    assert st["trajectories"] < n_trajectories(desc, SimulationSettings())
     assert entry["reduction_error_1_s"] is not None
+    assert 1 <= st["mbs_tube_modes"] < 2 * 16 * 3, "the multibody tube is reduced to a few modes"
+    assert st["mbs_tube_cutoff_rad_s"] > st["observed_top_rad_s"], "its modes reach above the observed ones"
+    back = SpeedPoint.from_dict(entry, ("speeds", 0))
+    assert back.settings.mbs_tube_modes == st["mbs_tube_modes"]
 
 
 #: The glider's band moves by 0.14 / 0.29 rpm (lower / upper edge) from 1 to 4 elements per span;

@@ -29,6 +29,7 @@ from mbs_models.exudyn_model import (  # noqa: E402
     ModelInputError,
     ModelOptions,
     TimeGrid,
+    linearized_beam_system,
     simulate,
 )
 from mbs_models.modal_channels import modal_channels  # noqa: E402
@@ -95,5 +96,7 @@ def test_the_reduced_tube_needs_its_cutoff_and_only_it_has_one():
         ModelOptions(tube=TUBE_CRAIG_BAMPTON, reduction_cutoff_rad_s=-1.0)
     with pytest.raises(ModelInputError, match="only the 'craig_bampton' tube"):
         ModelOptions(reduction_cutoff_rad_s=1e4)
+    with pytest.raises(ModelInputError, match="tube = 'craig_bampton': its reduced coordinates"):
+        linearized_beam_system(default_description(), tube=TUBE_CRAIG_BAMPTON)
     with pytest.raises(TubeReductionError, match="cutoff_rad_s = nan"):
         craig_bampton_tube(structure_matrices(default_description()), float("nan"))

@@ -19,6 +19,7 @@ from .model_handle import ModelHandle, build_copies
 from .model_inputs import (
     DEFAULT_BEAM_ELEMENTS,
     TUBE_BEAM_ELEMENTS,
+    TUBE_CRAIG_BAMPTON,
     TUBE_GENERIC_ODE2,
     ModelInputError,
     ModelStructureError,
@@ -122,6 +123,9 @@ def linearized_beam_system(desc: Description, *, rotor_angle_rad: float = 0.0, s
     """
     if coordinates not in ("beam", "lateral"):
         raise ModelInputError(f"coordinates = {coordinates!r}: expected 'beam' or 'lateral'")
+    if tube == TUBE_CRAIG_BAMPTON:
+        raise ModelInputError(f"tube = {tube!r}: its reduced coordinates are fewer than the beam coordinates "
+                              "a linearisation is projected on; use the 'generic_ode2' tube")
     if coordinates == "beam" and tube == TUBE_BEAM_ELEMENTS:
         raise ModelInputError("coordinates = 'beam' with tube = 'beam_elements': the other beam nodes "
                               "would be left unconstrained; use coordinates = 'lateral'")
