@@ -638,8 +638,7 @@ class StepPlan:
         judged = ex.real > self.window_1_s
         err = np.asarray(errors, dtype=float)
         limit = np.full(ex.size, self.exponent_tolerance_1_s)
-        top = ex[int(np.argmax(ex.real))]  # the leading exponent and its conjugate, as compare's twins
-        limit[np.abs(ex.real - top.real) <= 1e-9 * max(1.0, abs(top))] = self.leading_tolerance_1_s
+        limit[sorted(leading_pair(ex))] = self.leading_tolerance_1_s
         if np.any(~(err[judged] <= limit[judged])):
             return True
         if mode_errors is not None:
@@ -948,6 +947,23 @@ def mac(a: np.ndarray, b: np.ndarray) -> float:
     return float(abs(np.vdot(a, b)) ** 2 / (np.vdot(a, a).real * np.vdot(b, b).real))
 
 
+#: Two identified exponents are one conjugate pair where they differ by this, relative to the
+#: exponent (the real fit returns conjugates to round-off, ~1e-15 relative).
+CONJUGATE_RTOL = 1e-9
+
+
+def leading_pair(exponents: np.ndarray) -> set[int]:
+    """Indices of the leading exponent (largest real part) and its conjugate twin(s).
+
+    The pair is judged with the leading exponent's tolerance, by :func:`compare` and by
+    :meth:`StepPlan.unresolved` alike (one rule, so a step halving runs exactly where the
+    verdict would be *not resolved*)."""
+    ex = np.asarray(exponents, dtype=complex)
+    i = int(np.argmax(ex.real))
+    close = np.abs(ex - np.conj(ex[i])) <= CONJUGATE_RTOL * max(1.0, abs(ex[i]))
+    return {i} | {int(k) for k in np.flatnonzero(close)}
+
+
 def compare(pred: Prediction, identified_exponents: np.ndarray, tol: Tolerances | None = None,
             identified_modes: np.ndarray | None = None,
             error_estimates: np.ndarray | None = None,
@@ -996,8 +1012,7 @@ def compare(pred: Prediction, identified_exponents: np.ndarray, tol: Tolerances 
     lead_resolved = bool(est[i_lead] <= lead_limit or abs(lead_delta) > lead_limit + est[i_lead])
     if int(np.argmax(pred.floquet_exponents.real)) in unseen:  # the leading mode is above the basis
         lead_resolved = False
-    twins = {i_lead} | {int(k) for k in np.flatnonzero(np.abs(ident_exp - np.conj(ident_exp[i_lead]))
-                                                         <= 1e-9 * max(1.0, abs(ident_exp[i_lead])))}
+    twins = leading_pair(ident_exp)
     matched = []
     window_delta = 0.0
     min_mac = 1.0
