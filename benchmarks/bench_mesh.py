@@ -1,6 +1,6 @@
 """Cost and answers of the linear commands against the mesh: fine meshes at the paper mesh's cost.
 
-Run:  python benchmarks/bench_mesh.py [--meshes 1,2,4,8,16,32] [--figure PATH] [--skip-table]
+Run:  python benchmarks/bench_mesh.py [--meshes 1,2,4,8,16,32] [--figure PATH] [--skip-table | --table-only]
       python benchmarks/bench_mesh.py --validate [--validate-meshes 1,4,8] [--validate-speeds RPMS]
 
 Every row runs the command a user runs (``python -m comparisons ... --json`` in a fresh
@@ -23,7 +23,9 @@ the number to compare on a shared machine). The baseline of every ratio is the 1
 4. ``rotorstab campbell`` (default speeds) on 32 elements per span against 1 element;
 5. the cost-versus-mesh table (map of one damping ratio and asymmetry at 200 speeds, as
    the issue measured it; stability at 1299.2855 rpm; model with the meshes up to that
-   one) and its figure (``--figure``, default docs/figures/mesh_cost.png).
+   one), stored as ``FIGURE.json``, and its figure (``--figure``, default
+   docs/figures/mesh_cost.png), drawn from the stored tables: ``FIGURE.json`` and, where
+   ``--validate`` wrote it, ``FIGURE_validate.json`` (validate's CPU per mesh, a second panel).
 
 ``--validate`` (minutes: only this section runs) measures the multibody side instead:
 ``rotorstab validate --sweep-only --workers 2`` (the 42 default speeds, or
@@ -213,12 +215,25 @@ def cost_table(tmp: Path, meshes: tuple[int, ...], figure: Path | None) -> None:
               f"{cm[1]:7.2f} {cs[1]:9.2f} {cmod[1]:7.2f}  {upto}")
     print(f"model --meshes {','.join(str(m) for m in meshes)} CPU {rows['model'][-1]:.2f} s (demand <= 10 s)")
     if figure is not None:
-        from comparisons.report.figures.linear_plots import plot_mesh_cost
+        record = figure.with_suffix(".json")
+        record.parent.mkdir(parents=True, exist_ok=True)
+        record.write_text(json.dumps({"elements_per_span": list(meshes), "cpu_s": rows}, indent=1) + "\n",
+                          encoding="utf-8")
+        print(f"table: {record}")
+        draw_cost_figure(figure)
 
-        fig = plot_mesh_cost({"elements_per_span": list(meshes), "cpu_s": rows})
-        figure.parent.mkdir(parents=True, exist_ok=True)
-        fig.savefig(figure, dpi=110)
-        print(f"figure: {figure}")
+
+def draw_cost_figure(figure: Path) -> None:
+    """The cost figure from the stored tables: ``FIGURE.json`` (the linear commands) and, where
+    it exists, ``FIGURE_validate.json`` (``--validate``'s CPU per mesh)."""
+    from comparisons.report.figures.linear_plots import plot_mesh_cost
+
+    data = json.loads(figure.with_suffix(".json").read_text(encoding="utf-8"))
+    mb = figure.with_name(figure.stem + "_validate.json")
+    if mb.exists():
+        data["multibody"] = json.loads(mb.read_text(encoding="utf-8"))
+    plot_mesh_cost(data).savefig(figure, dpi=110)
+    print(f"figure: {figure}")
 
 
 FULL_STATE_POINT = """
@@ -234,11 +249,13 @@ print(n_trajectories(d, SimulationSettings()), i.steps_per_period[0], i.steps_pe
 FULL_STATE_RPM = 1125.0
 
 
-def validate_rows(tmp: Path, meshes: tuple[int, ...], speeds: str | None, keep: Path | None = None) -> None:
+def validate_rows(tmp: Path, meshes: tuple[int, ...], speeds: str | None, keep: Path | None = None,
+                  record: Path | None = None) -> None:
     print("\n== rotorstab validate --sweep-only --workers 2 (multibody runs + identification per speed) ==")
     print(f"{'el/span':>7s} {'DOF':>4s} {'wall s':>7s} {'CPU s':>8s} {'CPU/1 el':>8s} {'agree':>6s} {'max|lead d|':>11s}"
           f" {'runs':>6s} {'steps/T_P':>10s} {'basis m':>7s} {'top rad/s':>9s} {'skip T_P':>8s} {'tube m':>6s} {'wall s/pt':>9s}")
     base = None
+    cpus = []
     for eps in meshes:
         out = (keep or tmp) / f"validate_{eps}"
         extra = ["--speeds-rpm", speeds] if speeds else []
@@ -250,6 +267,7 @@ def validate_rows(tmp: Path, meshes: tuple[int, ...], speeds: str | None, keep: 
         pts = [p for p in res["speeds"] if p["status"] == "ok"]
         st = [p["settings"] for p in pts]
         base = cpu if eps == 1 else base
+        cpus.append(cpu)
         runs = sorted({s["trajectories"] for s in st})
         steps = sorted({tuple(s["steps_per_period"]) for s in st})
         ms = sorted({s.get("observed_modes_per_plane", "-") for s in st}, key=str)
@@ -269,6 +287,10 @@ def validate_rows(tmp: Path, meshes: tuple[int, ...], speeds: str | None, keep: 
             for p in res["speeds"]:
                 if p.get("verdict") != "agree":
                     print(f"    {p['speed_rpm']:.3f} rpm: {p.get('verdict', p['status'])}: {p.get('reasons') or p['message']}")
+    if record is not None and speeds is None:  # the figure's multibody panel: the 42 default speeds only
+        record.write_text(json.dumps({"elements_per_span": list(meshes), "cpu_s": {"validate --sweep-only": cpus}},
+                                     indent=1) + "\n", encoding="utf-8")
+        print(f"table: {record}")
     eps = 4
     text, wall, cpu, _ = run_snippet(FULL_STATE_POINT.format(eps=eps, rpm=FULL_STATE_RPM), "full-state point")
     n_runs, n1, n2, delta = text.split()
@@ -290,11 +312,20 @@ def main() -> None:
     ap.add_argument("--validate-meshes", default="1,4,8", help="elements per span of the validate rows (1 first)")
     ap.add_argument("--validate-speeds", default=None, help="speeds of the validate rows (default: validate's own)")
     ap.add_argument("--validate-keep", default=None, help="keep each mesh's validate output in DIR/validate_N")
+    ap.add_argument("--table-only", action="store_true", help="only the cost table and its figure")
     args = ap.parse_args()
+    figure = Path(args.figure) if args.figure else None
     if args.validate:
         with tempfile.TemporaryDirectory() as tmp:
             validate_rows(Path(tmp), tuple(int(x) for x in args.validate_meshes.split(",")), args.validate_speeds,
-                          Path(args.validate_keep) if args.validate_keep else None)
+                          Path(args.validate_keep) if args.validate_keep else None,
+                          None if figure is None else figure.with_name(figure.stem + "_validate.json"))
+        if figure is not None and figure.with_suffix(".json").exists():
+            draw_cost_figure(figure)
+        return
+    if args.table_only:
+        with tempfile.TemporaryDirectory() as tmp:
+            cost_table(Path(tmp), tuple(int(x) for x in args.meshes.split(",")), figure)
         return
     with tempfile.TemporaryDirectory() as tmp:
         paper_grid(Path(tmp), with_full_floquet=not args.skip_full_floquet)

@@ -344,3 +344,20 @@ def test_campbell_critical_speed_explaining_a_band_is_labelled_once():
     texts = [t.get_text() for t in ax.texts]
     assert sum("1234 rpm" in t for t in texts) == 1, texts
     assert "1100 rpm" in texts, "other critical speeds keep their label"
+
+
+def test_the_mesh_cost_figure_draws_the_stored_tables():
+    """``benchmarks/bench_mesh.py`` stores its cost tables next to the figure and draws it from them:
+    the stored files read back into one line per command, the multibody table on its own axes."""
+    figures = Path(__file__).resolve().parents[1] / "docs" / "figures"
+    data = json.loads((figures / "mesh_cost.json").read_text(encoding="utf-8"))
+    data["multibody"] = json.loads((figures / "mesh_cost_validate.json").read_text(encoding="utf-8"))
+    fig = linear_plots.plot_mesh_cost(data)
+    left, right = fig.axes[:2]
+    assert {ln.get_label() for ln in left.get_lines()} == set(data["cpu_s"])
+    (line,) = right.get_lines()
+    np.testing.assert_array_equal(line.get_ydata(), data["multibody"]["cpu_s"]["validate --sweep-only"],
+                                  err_msg="the validate panel draws the stored CPU times")
+    bad = dict(data, multibody={"elements_per_span": [1, 2], "cpu_s": {"validate": [1.0]}})
+    with pytest.raises(PlotError, match=r"multibody\.cpu_s\.validate' has 1 values for 2 meshes"):
+        linear_plots.plot_mesh_cost(bad)

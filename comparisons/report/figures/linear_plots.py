@@ -625,33 +625,48 @@ def plot_convergence_table(c: Mapping[str, Any]) -> Figure:
     return fig
 
 
+def _cost_lines(ax, n: np.ndarray, cost: Any, key: str, where: str) -> None:
+    """One line per command of ``cost`` ({command: [one CPU time per mesh]}) against ``n``."""
+    if not isinstance(cost, Mapping) or not cost:
+        raise PlotError(f"{where}: key {key!r} must map command names to one time per mesh")
+    for name, vals in cost.items():
+        v = floats(vals, f"{key}.{name}", where)
+        if v.size != n.size:
+            raise PlotError(f"{where}: key '{key}.{name}' has {v.size} values for {n.size} meshes")
+        ax.plot(n, v, "o-", label=str(name))
+    ax.set_xscale("log", base=2)
+    ax.set_ylim(bottom=0.0)
+
+
 def plot_mesh_cost(c: Mapping[str, Any]) -> Figure:
-    """CPU time of the linear commands against the mesh (``benchmarks/bench_mesh.py``).
+    """CPU time of the commands against the mesh (``benchmarks/bench_mesh.py``).
 
     Parameters
     ----------
     c : dict
-        ``{"elements_per_span": [n_mesh], "cpu_s": {command: [n_mesh]}}``.
+        ``{"elements_per_span": [n_mesh], "cpu_s": {command: [n_mesh]}}``, optionally with
+        ``"multibody": {"elements_per_span": [k], "cpu_s": {command: [k]}}`` (``validate``:
+        minutes, not seconds, so on a second axes).
 
     Returns
     -------
     Figure
-        One log-x axes, one line per command.
+        One log-x axes, one line per command; two side by side with ``multibody``.
     """
     where = "plot_mesh_cost"
     n = floats(require(c, "elements_per_span", where), "elements_per_span", where)
-    cost = require(c, "cpu_s", where)
-    if not isinstance(cost, Mapping) or not cost:
-        raise PlotError(f"{where}: key 'cpu_s' must map command names to one time per mesh")
-    fig = new_figure((6.5, 4.2))
-    ax = fig.subplots()
-    for name, vals in cost.items():
-        v = floats(vals, f"cpu_s.{name}", where)
-        if v.size != n.size:
-            raise PlotError(f"{where}: key 'cpu_s.{name}' has {v.size} values for {n.size} meshes")
-        ax.plot(n, v, "o-", label=str(name))
-    ax.set_xscale("log", base=2)
-    ax.set_ylim(bottom=0.0)
-    style_axes(ax, xlabel="elements per span", ylabel="CPU time [s]", title="Cost against the mesh")
-    legend_outside(ax)
+    mb = c.get("multibody")
+    fig = new_figure((11.0, 4.2) if mb is not None else (6.5, 4.2))
+    axes = fig.subplots(1, 2 if mb is not None else 1, squeeze=False)[0]
+    _cost_lines(axes[0], n, require(c, "cpu_s", where), "cpu_s", where)
+    style_axes(axes[0], xlabel="elements per span", ylabel="CPU time [s]", title="Cost against the mesh")
+    legend_outside(axes[0])
+    if mb is not None:
+        if not isinstance(mb, Mapping):
+            raise PlotError(f"{where}: key 'multibody' must be a dict with elements_per_span and cpu_s")
+        nm = floats(require(mb, "elements_per_span", f"{where}.multibody"), "multibody.elements_per_span", where)
+        _cost_lines(axes[1], nm, require(mb, "cpu_s", f"{where}.multibody"), "multibody.cpu_s", where)
+        style_axes(axes[1], xlabel="elements per span", ylabel="CPU time [s]",
+                   title="validate --sweep-only (42 speeds)")
+        legend_outside(axes[1])
     return fig
