@@ -101,4 +101,5 @@ NOT_INPUT_ERRORS: dict[str, str] = {
     "FloquetOverflowError": "a system that overflows within one period; validate turns it into a PredictionError",
     "PredictionError": "a linear model whose monodromy overflows; validate records a failed point or a rejected mutation",
     "ModelStructureError": "the Exudyn model built wrongly: a bug in the model builder",
+    "TubeReductionError": "the Craig-Bampton cutoff the harness sets; a model option's is re-raised as ModelInputError",
 }
