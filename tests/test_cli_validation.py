@@ -40,8 +40,10 @@ def test_simulate_bad_speed_exit_2(capsys):
 
 @pytest.fixture(scope="module")
 def validated(tmp_path_factory):
+    # 1299.2855 rpm is the band centre, where the time history and step study are shown: the
+    # extras reuse that point's runs instead of identifying the speed again (~7 s)
     out = tmp_path_factory.mktemp("val")
-    rc = main(["validate", "--speeds-rpm", "1125,1299", "--quick", "--workers", "2", "--out", str(out)])
+    rc = main(["validate", "--speeds-rpm", "1125,1299.2855", "--quick", "--workers", "2", "--out", str(out)])
     return rc, out
 
 
@@ -51,7 +53,7 @@ def test_validate_small_sweep_confirms_and_writes_report(validated):
     res = json.loads((out / "results.json").read_text())
     check(res, "results.json")  # the one results schema
     assert res["summary"]["verdict"] == "confirmed"
-    assert [p["speed_rpm"] for p in res["speeds"]] == [1125.0, 1299.0]
+    assert [p["speed_rpm"] for p in res["speeds"]] == [1125.0, 1299.2855]
     for p in res["speeds"]:
         for k in ("speed_rpm", "hill", "floquet", "identified", "leading_delta_re_1_s", "settings", "verdict"):
             assert k in p, k

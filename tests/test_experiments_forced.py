@@ -21,8 +21,9 @@ from linear_models.campbell import critical_speeds
 from physical_description import default_description
 
 DESC = default_description()
-#: Four speeds outside the band, below and above it.
-SPEEDS_RPM = (600.0, 900.0, 1700.0, 2200.0)
+#: Two speeds outside the band, one below and one above it (four took 14 s of the suite for the
+#: same comparison; the harmonic balance itself is checked at many more in tests/test_forced.py).
+SPEEDS_RPM = (900.0, 1700.0)
 #: Amplitude bound 1 % (a test-lab accelerometer's calibration class). Measured: <= 5e-4 at these speeds (trapezoidal-like
 #: O((omega h)^2) error of generalized alpha at 200 steps/rev and the O(e^2) inertia terms).
 AMPLITUDE_RTOL = 0.01

@@ -24,10 +24,12 @@ from physical_description import default_description
 
 DESC = default_description()
 FORWARD_1X_RPM = critical_speeds(DESC, 1, n_modes=1).first("forward", 0)
+#: The ramps: 600 rpm in 4 s (150 rpm/s; 6 s took 23 s of the suite for the same checks).
+RAMP_DURATION_S = 4.0
 #: The 1x line in the waterfall: the spectral peak of each window lies within one line
 #: (1 / window = 1 Hz) of the window-averaged speed / 60, plus the 1x drift inside the window
-#: (rate x window / 60 = 100 rpm/s x 1 s / 60 = 1.7 Hz), which flattens the peak over those lines.
-WATERFALL_LINE_TOL_HZ = 1.0 + 100.0 * 1.0 / 60.0
+#: (rate x window / 60 = 150 rpm/s x 1 s / 60 = 2.5 Hz), which flattens the peak over those lines.
+WATERFALL_LINE_TOL_HZ = 1.0 + 600.0 / RAMP_DURATION_S * 1.0 / 60.0
 #: A 2/rev tip force of 1 N must lift the 2x order cut this far above the noise-only 2x cut.
 TWO_PER_REV_MIN_GAIN = 10.0
 #: The payload carries the Campbell critical speed itself (the same function, same input):
@@ -36,7 +38,7 @@ SAME_VALUE_RTOL = 1e-12
 
 
 def _runup(capsys, tmp_path, frm, to, out=None):
-    argv = ["runup", "--from-rpm", str(frm), "--to-rpm", str(to), "--duration-s", "6", "--json"]
+    argv = ["runup", "--from-rpm", str(frm), "--to-rpm", str(to), "--duration-s", f"{RAMP_DURATION_S:g}", "--json"]
     if out:
         argv += ["--out", str(tmp_path / out)]
     assert main(argv) == 0

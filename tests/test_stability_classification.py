@@ -145,7 +145,10 @@ def _words(systems):
     return [r.stability for r in fl], [classify(r.max_real_exponent, r.period_s) for r in hl], fl
 
 
-@pytest.mark.parametrize("damping_ratio", PAPER_DAMPING_RATIOS)
+# The paper's lightest damping (0.5 %) holds the band and runs by default; the two heavier
+# ratios are the same comparison further from the stability boundary (4.5 s each), kept slow.
+@pytest.mark.parametrize("damping_ratio", [
+    pytest.param(z, marks=() if z == min(PAPER_DAMPING_RATIOS) else pytest.mark.slow) for z in PAPER_DAMPING_RATIOS])
 def test_floquet_and_hill_agree_on_the_paper_grid(damping_ratio):
     d0 = default_description().with_damping_ratio(damping_ratio)
     speeds = PAPER_SPEEDS_RPM[::SPEED_SUBSAMPLE]
