@@ -124,8 +124,7 @@ def craig_bampton_tube(structure: StructureMatrices, cutoff_rad_s: float, *,
     if isinstance(cutoff_rad_s, bool) or not (math.isfinite(c) and c > 0.0):
         raise TubeReductionError(f"cutoff_rad_s = {cutoff_rad_s!r}: must be a finite number > 0 (rad/s)")
     dm = structure.dofs
-    boundary = tuple(int(i) for pair in zip(dm.tip_displacements, dm.tip_slopes) for i in pair if i >= 0)
-    boundary = tuple(sorted(boundary, key=lambda i: i))
+    boundary = tuple(sorted(int(i) for i in (*dm.tip_displacements, *dm.tip_slopes) if i >= 0))
     if not boundary:
         raise TubeReductionError("the tube's tip has no free lateral coordinate to reduce onto")
     n = structure.mass.shape[0]
