@@ -184,10 +184,13 @@ class ProjectedBuilder:
     ----------
     builder : the full-mesh builder, ``f(desc, speed_rpm, structure=None, **kw) -> PeriodicSystem``.
     basis : (n, r) basis, e.g. :attr:`ModalBuilder.basis`.
+    plane_pairs : the basis's whirl pairing (:attr:`ModalBuilder.plane_pairs`), or None: what the
+        band origins of the projected model need to name the whirl senses of its coordinates.
     """
 
     builder: object
     basis: np.ndarray
+    plane_pairs: tuple | None = None
 
     @property
     def affine_in_speed(self) -> bool:

@@ -57,3 +57,36 @@ def test_a_fine_mesh_mutation_on_the_glider_basis_matches_its_full_solve(name):
     np.testing.assert_allclose(p.floquet_max_real_exponent, float(np.max(np.asarray(f.exponents).real)), rtol=0,
                                atol=REDUCED_MUTATION_TOL_1_S,
                                err_msg=f"{name}: reduced mutated prediction against the full Floquet solve")
+
+
+#: A mutated band's origin on the fine mesh's basis against the paper mesh's full-model origin
+#: of the same mutation: the mechanism (kind, modes, whirls, order) is the same, the crossing
+#: speed moves with the mesh as the glider's own does (0.21 rpm from 1 to 4 per span).
+ORIGIN_CROSSING_RPM = 1.0
+
+
+def test_a_mutated_band_origin_on_the_fine_mesh_basis_is_the_paper_meshes():
+    """validate's findings explain a mutated model's moved band on the basis its band map was
+    solved on (the full 64-DOF mast's mutated origins took minutes and ~3.5 GB)."""
+    from linear_models.stability_map import stability_map
+
+    from comparisons.harness.findings import mutation_origins
+    from comparisons.harness.validate import band_map
+    from comparisons.results import defaults
+
+    name = "flipped_gyroscopic"
+    found = {}
+    for eps in (1, 4):
+        d = default_description().with_tube(elements_per_span=eps)
+        zeta = d.damping.modal_damping_ratio
+        own = band_map(d, [zeta], [1.0], None)
+        build = MUTATIONS[name] if own.builder is None else ProjectedBuilder(MUTATIONS[name], own.builder.basis)
+        mut = stability_map(d, [zeta], [1.0], defaults.map_speeds_rpm(), method="hill", system_builder=build)
+        entry = {"name": name, "band_rpm": [list(b) for b in mut.unstable_bands_rpm[0][0]]}
+        found[eps] = mutation_origins(d, [entry], own.map.unstable_bands_rpm[0][0], basis_builder=own.builder)[name]
+    assert found[1], "the flipped gyroscopic model's band moves on the paper mesh"
+    assert len(found[4]) == len(found[1])
+    for a, b in zip(found[4], found[1]):
+        assert (a.kind, a.modes, a.whirls, a.order) == (b.kind, b.modes, b.whirls, b.order)
+        np.testing.assert_allclose(a.crossing_rpm, b.crossing_rpm, atol=ORIGIN_CROSSING_RPM,
+                                   err_msg="the mutated band's condition sits where the paper mesh has it")

@@ -197,14 +197,25 @@ def _moved(band: Sequence[float], own: Sequence[Sequence[float]]) -> bool:
     return not any(abs(band[0] - a) <= MOVED_BAND_RPM and abs(band[1] - b) <= MOVED_BAND_RPM for a, b in own)
 
 
-def mutation_origins(desc: Description, mutations: Sequence[Mapping],
-                     bands: Sequence[Sequence[float]]) -> dict[str, tuple[BandOrigin, ...]]:
-    """Origins of the bands of every mutation (validate's ``mutations`` entries) that moved."""
+def mutation_origins(desc: Description, mutations: Sequence[Mapping], bands: Sequence[Sequence[float]], *,
+                     basis_builder=None) -> dict[str, tuple[BandOrigin, ...]]:
+    """Origins of the bands of every mutation (validate's ``mutations`` entries) that moved.
+
+    ``basis_builder`` : on a fine mesh the :class:`~linear_models.mesh_policy.ModalBuilder` the
+    mutations' band maps were solved on; each mutated model is projected on its basis
+    (:class:`~linear_models.mesh_policy.ProjectedBuilder`), as its bands were found (the full
+    64-DOF mast's mutated origins took minutes and ~3.5 GB). None: the full mesh.
+    """
+    from linear_models.mesh_policy import ProjectedBuilder
+
     out = {}
     for m in mutations:
         moved = [b for b in m.get("band_rpm", []) if _moved(b, bands)]
         if moved and m["name"] in MUTATIONS:
-            out[m["name"]] = tuple(band_origin(desc, b, system_builder=MUTATIONS[m["name"]]) for b in moved)
+            build = MUTATIONS[m["name"]]
+            if basis_builder is not None:
+                build = ProjectedBuilder(build, basis_builder.basis, basis_builder.plane_pairs)
+            out[m["name"]] = tuple(band_origin(desc, b, system_builder=build) for b in moved)
     return out
 
 

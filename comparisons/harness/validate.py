@@ -450,7 +450,7 @@ def _findings(results: ValidateResults, desc: Description, own: BandMap, mp: Ban
     """The map with its band origins, the band origins of the described rotor, and the findings built from them."""
     from linear_models.band_origin import band_origin, map_band_origins
 
-    from comparisons.harness.findings import build_findings
+    from comparisons.harness.findings import build_findings, mutation_origins
 
     bands = results.unstable_bands_rpm
     # each origin on the system its band was found on: a fine mesh's reduced map and basis (the
@@ -459,8 +459,10 @@ def _findings(results: ValidateResults, desc: Description, own: BandMap, mp: Ban
     # the map's origins on the map's own system: a reduced map's seeds live on its modal basis
     map_data = {**mp.map.to_dict(),
                 "band_origins": map_band_origins(desc, mp.map, system_builder=mp.builder).to_dict()["band_origins"]}
+    muts = [m.to_dict() for m in mutations]
     found = build_findings(desc, bands, s1125.to_dict(), s2500.to_dict(), [p.to_dict() for p in results.speeds],
-                           [m.to_dict() for m in mutations], origins=origins)
+                           muts, origins=origins,
+                           mutation_band_origins=mutation_origins(desc, muts, bands, basis_builder=own.builder))
     return {"map": MapRecord.from_dict(map_data, ("map",)), "band_origins": [o.to_dict() for o in origins],
             "findings": tuple(f.text for f in found), "findings_evidence": [f.to_dict() for f in found]}
 
