@@ -2,7 +2,8 @@
 
 References: multipliers chosen in closed form (a state map built from them), numpy's
 eigenvalues of a full map, the glider's calibration target (19.75 Hz at rest), the trajectory
-rule of ``SimulationSettings`` evaluated by hand; the slow test: the linear prediction.
+rule of ``SimulationSettings`` evaluated by hand; the 16-per-span point: the linear prediction;
+the band origins: the paper mesh's, whose mechanism does not depend on the mesh.
 """
 
 from __future__ import annotations
