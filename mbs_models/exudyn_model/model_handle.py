@@ -22,7 +22,7 @@ from linear_models.fem import build_dof_map
 from ..coordinate_map import CoordinateMap
 from .model_inputs import DEFAULT_BEAM_ELEMENTS, TUBE_GENERIC_ODE2, ModelInputError, check_speed_rpm, speed_rad_s
 from .model_layout import ModelLayout
-from .model_parts import TubeRotorPart, add_ground, add_tube_rotor, boundary_selection
+from .model_parts import TubeRotorPart, add_ground, add_tube_rotor, reduced_selection
 from .run_options import ModelOptions
 from .sensors import add_sensors
 from .solver_settings import quiet_exudyn
@@ -157,15 +157,11 @@ def build_copies(desc: Description, drive: Drive, initial_states: Sequence[Any],
 def _reduced_handle(sc: Any, mbs: Any, part: TubeRotorPart, drive: Drive, sensors: dict[str, int]) -> ModelHandle:
     """The handle of a Craig-Bampton copy: its beam coordinates recovered from the tip and the modes."""
     red = part.layout.reduction
-    nb = len(red.boundary_dofs)
-    q = np.zeros((red.n_coordinates, 6 + red.n_modes))
-    q[:nb, :6] = boundary_selection(part.layout)
-    q[nb:, 6:] = np.eye(red.n_modes)
     tip0, modal0 = mbs.GetNodeODE2Index(part.tube_nodes[-1]), mbs.GetNodeODE2Index(part.modal_node)
     idx = np.concatenate([tip0 + np.arange(6), modal0 + np.arange(red.n_modes)]).astype(int)
     return ModelHandle(system_container=sc, mbs=mbs, part=part, drive=drive, beam_ode2_index=idx,
                        lateral_ode2_index=np.zeros(0, dtype=int), sensors=sensors,
-                       beam_recovery=red.transform @ q)
+                       beam_recovery=red.transform @ reduced_selection(part.layout))
 
 
 def build_model(desc: Description, speed_rpm: float, options: ModelOptions | None = None, *,

@@ -33,7 +33,7 @@ __all__ = [
     "add_tube_nodes",
     "add_generic_ode2_tube",
     "add_beam_element_tube",
-    "boundary_selection",
+    "reduced_selection",
     "add_craig_bampton_tube",
     "element_segments",
     "add_tube_supports",
@@ -116,17 +116,21 @@ def add_generic_ode2_tube(mbs: Any, desc: Description, layout: TubeLayout, nodes
         dampingMatrix=smat.T @ damping @ smat)))
 
 
-def boundary_selection(layout: TubeLayout) -> np.ndarray:
-    """Signed selection S_b (n_b x 6) with y_b = S_b q_tip: the Craig-Bampton tube's boundary
-    coordinates (``layout.reduction.boundary_dofs``) from the tip node's six coordinates."""
+def reduced_selection(layout: TubeLayout) -> np.ndarray:
+    """Q ((n_b + m) x (6 + m)) with z = Q (q_tip, eta): the Craig-Bampton tube's reduced
+    coordinates from its object's coordinates, the tip node's six and the modal node's m.
+
+    Q = blockdiag(S_b, I): S_b the signed selection of the boundary coordinates
+    (``layout.reduction.boundary_dofs``) from the tip node, one signed unit per row."""
     bmap, red = layout.beam_map, layout.reduction
-    tip = layout.n_nodes - 1
-    s = np.zeros((len(red.boundary_dofs), 6))
+    nb, tip = len(red.boundary_dofs), layout.n_nodes - 1
+    q = np.zeros((red.n_coordinates, 6 + red.n_modes))
     for row, i in enumerate(red.boundary_dofs):
         if bmap.tube_node_of_dof[i] != tip:
             raise ModelStructureError(f"boundary coordinate {bmap.labels[i]} is not on the tip node")
-        s[row, bmap.coordinate_of_dof[i]] = bmap.sign_of_dof[i]
-    return s
+        q[row, bmap.coordinate_of_dof[i]] = bmap.sign_of_dof[i]
+    q[nb:, 6:] = np.eye(red.n_modes)
+    return q
 
 
 def add_craig_bampton_tube(mbs: Any, layout: TubeLayout, y0: np.ndarray, yd0: np.ndarray) -> tuple[int, int]:
@@ -134,7 +138,7 @@ def add_craig_bampton_tube(mbs: Any, layout: TubeLayout, y0: np.ndarray, yd0: np
     tip node (``NodeRigidBodyRxyz``) and a ``NodeGenericODE2`` of the fixed-interface modes.
 
     The object's coordinates are (the tip node's six, eta); its matrices are
-    Q^T X_z Q with z = Q (q_tip, eta), Q = blockdiag(S_b, I) (:func:`boundary_selection`),
+    Q^T X_z Q with z = Q (q_tip, eta) (:func:`reduced_selection`),
     X_z the reduced mass, stiffness and damping (the supports' springs and dashpots are in
     them, so no support item is added). The initial state (y0, yd0) in beam coordinates is
     taken to z by :meth:`~mbs_models.tube_reduction.TubeReduction.coordinates_of`. The tip's
@@ -144,18 +148,15 @@ def add_craig_bampton_tube(mbs: Any, layout: TubeLayout, y0: np.ndarray, yd0: np
     red = layout.reduction
     z0, zd0 = red.coordinates_of(y0), red.coordinates_of(yd0)
     nb = len(red.boundary_dofs)
-    sb = boundary_selection(layout)
-    # S_b has one signed unit per row: its transpose takes y_b back to the tip node's coordinates
-    q_tip, qd_tip = sb.T @ z0[:nb], sb.T @ zd0[:nb]
+    q = reduced_selection(layout)
+    # S_b = Q[:nb, :6] has one signed unit per row: its transpose takes y_b back to the tip node
+    q_tip, qd_tip = q[:nb, :6].T @ z0[:nb], q[:nb, :6].T @ zd0[:nb]
     tip = int(mbs.AddNode(eii.NodeRigidBodyRxyz(
         referenceCoordinates=[layout.node_x_m[-1], 0.0, 0.0, 0.0, 0.0, 0.0],
         initialCoordinates=[float(v) for v in q_tip], initialVelocities=[float(v) for v in qd_tip])))
     modal = int(mbs.AddNode(eii.NodeGenericODE2(
         referenceCoordinates=[0.0] * red.n_modes, initialCoordinates=[float(v) for v in z0[nb:]],
         initialCoordinates_t=[float(v) for v in zd0[nb:]], numberOfODE2Coordinates=red.n_modes)))
-    q = np.zeros((red.n_coordinates, 6 + red.n_modes))
-    q[:nb, :6] = sb
-    q[nb:, 6:] = np.eye(red.n_modes)
     mbs.AddObject(eii.ObjectGenericODE2(
         nodeNumbers=[tip, modal], massMatrix=q.T @ red.mass @ q, stiffnessMatrix=q.T @ red.stiffness @ q,
         dampingMatrix=q.T @ red.damping @ q))
