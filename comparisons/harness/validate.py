@@ -17,6 +17,8 @@ import time
 import warnings
 from datetime import datetime, timezone
 from pathlib import Path
+from typing import TYPE_CHECKING
+
 import numpy as np
 
 from physical_description import Description
@@ -36,9 +38,12 @@ from comparisons.harness.beam_check import with_current_names
 from comparisons.harness.sweep import SideJob, SideResult, run_sweep, speed_key, validation_speeds
 from comparisons.harness.verdicts import with_forced_verdicts
 from comparisons.harness.validation import (CHECK_FRACTION, RESOLVE_MARGIN_1_S, STEPS_PER_MODE_CYCLE,
-                                            PredictionError, SimulationSettings, Tolerances, compare, fit_at_steps,
-                                            identify_mbs, multibody_options, observation_channels,
-                                            observed_through_channels, predict, predicted_near_boundary, step_plan)
+                                            Prediction, PredictionError, SimulationSettings, Tolerances, compare,
+                                            fit_at_steps, identify_mbs, multibody_options, observation_channels,
+                                            predict, predicted_near_boundary, step_plan)
+
+if TYPE_CHECKING:
+    from mbs_models.modal_channels import ModalChannels
 
 __all__ = ["StoredResultsError", "run_validation", "validate_lock", "attach_stored_files", "write_outputs",
            "load_results", "rebuild_report", "judge_mutations", "FailedPrediction",
@@ -101,15 +106,17 @@ def _stab_payload(desc: Description, speed_rpm: float) -> MultiplierSet:
                          stability=r.stability.value)
 
 
-def _time_history_run(desc: Description, speed: float, st: SimulationSettings) -> tuple[np.ndarray, np.ndarray]:
-    """The time-history simulation (a side job of the sweep): tip times and horizontal displacement."""
+def _time_history_run(desc: Description, speed: float, st: SimulationSettings,
+                      channels: ModalChannels | None = None) -> tuple[np.ndarray, np.ndarray]:
+    """The time-history simulation (a side job of the sweep): tip times and horizontal displacement.
+
+    ``channels``: the shown speed's modal channels (:func:`_show_channels`), whose tube the run uses."""
     from mbs_models.exudyn_model import TimeGrid, default_perturbation, simulate
 
     # Long enough for the damped modes (Re rho ~ -2 1/s) to die out so that the leading
     # mode's envelope is visible; the figure needs no Richardson accuracy, so a coarser step.
     grid = TimeGrid(duration_s=TIME_HISTORY_S, steps_per_period=TIME_HISTORY_STEPS, sample="stroboscopic")
     # the sweep's tube: on a fine mesh the Craig-Bampton tube of the point's channels
-    channels = observation_channels(desc, step_plan(predict(desc, speed))) if observed_through_channels(desc) else None
     r = simulate(desc, speed, grid, multibody_options(channels),
                  initial_beam_state=default_perturbation(desc, st.amplitude_m, seed=st.seed))
     return r.tip_times_s, r.tip_displacement_m[:, 0]
@@ -126,11 +133,17 @@ def _time_history(speed: float, t: np.ndarray, sig: np.ndarray, sigma: float) ->
                        envelope=(a * np.exp(sigma * t[::stride])).tolist(), identified_exponent_1_s=sigma)
 
 
-def _step_study_run(desc: Description, speed: float, st: SimulationSettings, steps: int) -> tuple[float, float]:
+def _show_channels(desc: Description, pred: Prediction) -> ModalChannels | None:
+    """The modal channels of the shown speed, from its prediction (:func:`observation_channels`, the
+    sweep's rule): the time history and the step study run on their tube. None on the paper mesh."""
+    return observation_channels(desc, step_plan(pred))
+
+
+def _step_study_run(desc: Description, speed: float, st: SimulationSettings, steps: int,
+                    channels: ModalChannels | None = None) -> tuple[float, float]:
     """One step count of the step study (a side job): (step s, identified leading Re rho 1/s).
 
-    A fine mesh is observed through the sweep's modal channels (:func:`observation_channels`)."""
-    channels = observation_channels(desc, step_plan(predict(desc, speed))) if observed_through_channels(desc) else None
+    A fine mesh is observed through the shown speed's modal channels (:func:`_show_channels`)."""
     idn, runs = fit_at_steps(desc, speed, steps, st, channels=channels, options=multibody_options(channels))
     return runs[0].step_s, float(idn.max_real_exponent)
 
@@ -362,14 +375,16 @@ def _side_jobs(desc: Description, speeds: list[float], show: float, st: Simulati
     models' band maps are solved on it), None on the full mesh."""
     from comparisons.harness.mutations import MUTATIONS
 
-    near = predicted_near_boundary(predict(desc, show, harmonics=harmonics), st)
+    pred = predict(desc, show, harmonics=harmonics)
+    near = predicted_near_boundary(pred, st)
+    channels = _show_channels(desc, pred)  # once here, not in every run's process
     reused = _reused_steps(show, speeds, st, near) if _study_settings(st) is st else set()
     jobs: dict[str, SideJob] = {}
     if full_map:
         jobs["paper_grid_map"] = SideJob(_paper_grid_map, (desc, harmonics))
     for n in sorted(set(CONVERGENCE_STEPS) - reused, reverse=True):
-        jobs[f"step_study_{n}"] = SideJob(_step_study_run, (desc, show, _study_settings(st), n))
-    jobs["time_history"] = SideJob(_time_history_run, (desc, show, st))
+        jobs[f"step_study_{n}"] = SideJob(_step_study_run, (desc, show, _study_settings(st), n, channels))
+    jobs["time_history"] = SideJob(_time_history_run, (desc, show, st, channels))
     grid = defaults.map_speeds_rpm()
     for name in MUTATIONS:
         jobs[f"mutation_{name}"] = SideJob(_mutation_predictions, (desc, name, speeds, harmonics, grid, map_basis))
@@ -499,7 +514,7 @@ def _time_history_and_steps(points: tuple[SpeedPoint, ...], desc: Description, s
         for n, lead in (stored or {}).items():
             by_steps[int(n)] = (tp / int(n), float(lead))
         for n in set(CONVERGENCE_STEPS) - set(by_steps):
-            by_steps[n] = _step_study_run(desc, show, study, n)
+            by_steps[n] = _step_study_run(desc, show, study, n, _show_channels(desc, ref))
         return {"time_history": history,
                 "step_convergence": _step_convergence(show, by_steps, ref.floquet_max_real_exponent)}
     except (SimulationError, IdentificationError) as exc:  # a diverging run at the shown speed must not lose the sweep

@@ -680,7 +680,7 @@ def predicted_near_boundary(pred: Prediction, st: SimulationSettings) -> bool:
 
 
 def identify_mbs(desc: Description, speed_rpm: float, settings: SimulationSettings | None = None, *,
-                 refine: bool = False, options: ModelOptions | None = None,
+                 refine: bool = False, options: ModelOptions | None = None, layout: ModelLayout | None = None,
                  plan: StepPlan | None = None, channels: ModalChannels | None = None) -> Identified:
     """Simulate at two step sizes (a third where needed), identify, extrapolate (see module docstring).
 
@@ -702,8 +702,8 @@ def identify_mbs(desc: Description, speed_rpm: float, settings: SimulationSettin
     Without ``plan`` the steps are the T_P-based pair alone.
 
     ``options`` : the multibody model's options (default
-    :class:`~mbs_models.exudyn_model.ModelOptions`); its layout of ``desc`` is built once
-    here and serves every run of the point.
+    :class:`~mbs_models.exudyn_model.ModelOptions`); its layout of ``desc`` (``layout``, if the
+    caller built it, else built here) serves every run of the point.
 
     ``channels`` (:func:`observation_channels`): every run is observed through these modal
     channels (:func:`fit_at_steps`); the exponents are still the full simulation's, the modes
@@ -719,7 +719,7 @@ def identify_mbs(desc: Description, speed_rpm: float, settings: SimulationSettin
     st = settings or SimulationSettings()
     t0 = time.perf_counter()
     opt = ModelOptions() if options is None else options
-    layout = opt.layout_for(desc)
+    layout = opt.layout_for(desc) if layout is None else layout
     fits: dict[int, tuple[Any, list]] = {}
 
     def run(n: int) -> None:
@@ -1162,8 +1162,9 @@ def _validate_into(entry: dict, desc: Description, speed_rpm: float, st: Simulat
         plan = step_plan(pred, tolerances)
         channels = observation_channels(desc, plan)
         options = multibody_options(channels)
+        layout = options.layout_for(desc)
         ident = identify_mbs(desc, speed_rpm, st, refine=predicted_near_boundary(pred, st), plan=plan,
-                             channels=channels, options=options)
+                             channels=channels, options=options, layout=layout)
         entry["identified"] = ident.to_dict()
         t = tolerances or Tolerances()
         cmp_ = compare(pred, ident.exponents, t, ident.modes, ident.error_estimate, ident.mode_error_estimate,
@@ -1185,7 +1186,7 @@ def _validate_into(entry: dict, desc: Description, speed_rpm: float, st: Simulat
                 "observed_modes_per_plane": channels.modes_per_plane, "observed_top_rad_s": channels.top_rad_s,
                 "transient_periods": _transient_periods(channels, speed_rpm)})
         if options.reduction_cutoff_rad_s is not None:  # the runs' tube (absent: the full fem tube)
-            red = options.layout_for(desc).geometry.reduction
+            red = layout.geometry.reduction
             entry["settings"].update({"mbs_tube_modes": red.n_modes,
                                       "mbs_tube_cutoff_rad_s": float(options.reduction_cutoff_rad_s)})
     except numerical_failures() as exc:  # a sweep records why a point failed and goes on; a bug propagates
