@@ -59,8 +59,8 @@ class TubeReduction:
 
     Attributes
     ----------
-    boundary_dofs : indices into the fem beam coordinates of y_b (the tip's v, v', w, w'
-        that are free), in that order.
+    boundary_dofs : indices into the fem beam coordinates of y_b (the tip's v, v', w, w'),
+        ascending.
     transform : (n_dof, n_b + m) T with y = T z, z = [y_b, eta].
     mass, stiffness, damping : (n_b + m) square T^T X T of the tube's own mass, the bending
         stiffness with the supports' springs, the damping with the supports' dashpots
@@ -118,15 +118,14 @@ def craig_bampton_tube(structure: StructureMatrices, cutoff_rad_s: float, *,
     Raises
     ------
     TubeReductionError
-        A cutoff that is not a finite number > 0, or a tip without a free lateral coordinate.
+        A cutoff that is not a finite number > 0.
     """
     c = float(cutoff_rad_s) if isinstance(cutoff_rad_s, (int, float, np.floating)) else math.nan
     if isinstance(cutoff_rad_s, bool) or not (math.isfinite(c) and c > 0.0):
         raise TubeReductionError(f"cutoff_rad_s = {cutoff_rad_s!r}: must be a finite number > 0 (rad/s)")
     dm = structure.dofs
-    boundary = tuple(sorted(int(i) for i in (*dm.tip_displacements, *dm.tip_slopes) if i >= 0))
-    if not boundary:
-        raise TubeReductionError("the tube's tip has no free lateral coordinate to reduce onto")
+    # the tip's four lateral coordinates are always free (DofMap raises if the rotor end is held)
+    boundary = tuple(sorted(int(i) for i in (*dm.tip_displacements, *dm.tip_slopes)))
     n = structure.mass.shape[0]
     interior = np.array([i for i in range(n) if i not in boundary], dtype=int)
     b = np.array(boundary, dtype=int)
